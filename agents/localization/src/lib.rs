@@ -1,0 +1,128 @@
+//! `localization`: every localizer behind the [`Localizer`] trait, registered by name.
+//!
+//! A localizer predicts with odometry (the motion the walking engine believes it made),
+//! updates with the frame's [`Percepts`] (which carry the frame's quality), and reports an
+//! [`Estimate`]. It is built from a [`Context`] holding only what a robot may know: the
+//! field map, the scenario's announced start pose, its parameters and its own seed. This
+//! crate does not depend on `sim`, so ground truth cannot reach it.
+#![warn(missing_docs)]
+
+mod odometry;
+
+pub use odometry::DeadReckoning;
+
+use field::{Field, Landmark, ParamError, Params, Percepts, Pose2};
+use serde::Serialize;
+use thiserror::Error;
+
+/// A pose estimate.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Estimate {
+    /// Estimated pose.
+    pub pose: Pose2,
+    /// Covariance of (x, y, θ), row-major; for sample-based filters the sample covariance.
+    pub covariance: [[f64; 3]; 3],
+    /// Confidence in `[0, 1]` (the localizer's own notion; 0 = lost).
+    pub confidence: f64,
+}
+
+/// Counters a localizer exposes to the harness.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+pub struct LocalizerStats {
+    /// Re-initialisations, restarts or injections performed so far.
+    pub resets: u64,
+}
+
+/// The one interface every localizer implements.
+pub trait Localizer: Send {
+    /// Registered name.
+    fn name(&self) -> &'static str;
+    /// Motion update with the odometry step (robot frame of the previous frame).
+    fn predict(&mut self, odometry: &Pose2);
+    /// Measurement update with this frame's percepts and quality.
+    fn update(&mut self, percepts: &Percepts);
+    /// Current estimate.
+    fn estimate(&self) -> Estimate;
+    /// Counters (resets, injections).
+    fn stats(&self) -> LocalizerStats {
+        LocalizerStats::default()
+    }
+}
+
+/// Errors building a localizer.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum LocalizationError {
+    /// No localizer of that name.
+    #[error("unknown localizer `{name}`; known: {known}")]
+    Unknown {
+        /// What was asked for.
+        name: String,
+        /// The registered names.
+        known: String,
+    },
+    /// A parameter was refused.
+    #[error("localizer `{localizer}`: {source}")]
+    Param {
+        /// The localizer.
+        localizer: String,
+        /// Why.
+        #[source]
+        source: ParamError,
+    },
+}
+
+/// What a localizer may know when it is built.
+#[derive(Debug, Clone)]
+pub struct Context<'a> {
+    /// The field.
+    pub field: &'a Field,
+    /// The field's landmark map (`field.landmarks()`).
+    pub landmarks: &'a [Landmark],
+    /// The start pose the scenario announces (the robot is placed there by hand; a
+    /// localizer doing global localization ignores it).
+    pub start: Pose2,
+    /// The run seed (derive streams with `field::seed::stream_seed(seed, name)`).
+    pub seed: u64,
+    /// Parameters from the scenario and the command line.
+    pub params: &'a Params,
+}
+
+/// One registered localizer.
+pub struct Registration {
+    /// Name to select it by.
+    pub name: &'static str,
+    /// One line on what it is.
+    pub description: &'static str,
+    build: fn(&Context<'_>) -> Result<Box<dyn Localizer>, ParamError>,
+}
+
+/// Every localizer, in a fixed order.
+pub const REGISTRY: &[Registration] = &[Registration {
+    name: "odometry",
+    description: "dead reckoning from the scenario's start pose (no vision)",
+    build: |ctx| Ok(Box::new(DeadReckoning::new(ctx)?)),
+}];
+
+/// Names of every localizer, in registry order.
+pub fn names() -> Vec<&'static str> {
+    REGISTRY.iter().map(|r| r.name).collect()
+}
+
+/// Builds a localizer by name; fails on an unknown name or a refused parameter.
+pub fn build(name: &str, ctx: &Context<'_>) -> Result<Box<dyn Localizer>, LocalizationError> {
+    let reg =
+        REGISTRY
+            .iter()
+            .find(|r| r.name == name)
+            .ok_or_else(|| LocalizationError::Unknown {
+                name: name.to_string(),
+                known: names().join(", "),
+            })?;
+    let param = |source| LocalizationError::Param {
+        localizer: name.to_string(),
+        source,
+    };
+    let loc = (reg.build)(ctx).map_err(param)?;
+    ctx.params.finish(name).map_err(param)?;
+    Ok(loc)
+}

@@ -1,0 +1,24 @@
+//! `camera`: the camera model, the frame type, and the renderer.
+//!
+//! * [`CameraModel`]: intrinsics from the preset's field of view, mounting on the robot,
+//!   head yaw/pitch and body pitch; projection robot/world → pixel, pixel → ground, and the
+//!   horizon. The robot side uses this model as its own calibration (the GA detector
+//!   projects 3-D object models with it); the world uses it to render.
+//! * [`Frame`]: an 8-bit, three-channel image in the preset's colour space (BT.601 YCbCr
+//!   studio range for the AIBO, full-range YUV for the NAO).
+//! * [`render`]: the tiny-skia renderer with lighting and sensor effects (world side only).
+//!
+//! Frames: robot frame x forward, y left, z up, origin on the ground under the robot's
+//! centre; camera (optical) frame x right, y down, z forward; pixel (u, v) with u to the
+//! right and v down, pixel (i, j) covering `[i, i+1) × [j, j+1)`.
+#![warn(missing_docs)]
+
+pub mod frame;
+pub mod model;
+pub mod preset;
+pub mod render;
+
+pub use frame::{ColourSpace, Frame};
+pub use model::{CameraModel, HeadJoints, Horizon, Intrinsics, Mount};
+pub use preset::{CameraError, CameraPreset};
+pub use render::{FrameEffects, Lighting, Renderer, Scene, SceneRobot, SensorSettings};

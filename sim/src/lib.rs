@@ -1,0 +1,19 @@
+//! `sim`: the world. Only the harness sees this crate's [`GroundTruth`]; the robot side
+//! receives an [`Observation`], made only of types from `field` and `camera`.
+//!
+//! One call to [`World::step`] advances one camera frame: `substeps` fixed physics ticks
+//! (rapier2d with `enhanced-determinism`), the walking engine, odometry with its noise,
+//! scripted events, and the rendering of the frame.
+#![warn(missing_docs)]
+
+pub mod config;
+pub mod event;
+pub mod odometry;
+pub mod oracle;
+pub mod world;
+
+pub use config::{OtherRobot, WorldConfig};
+pub use event::{Event, TimedEvent};
+pub use odometry::OdometryNoise;
+pub use oracle::{Oracle, OracleConfig};
+pub use world::{Command, GroundTruth, Observation, SimError, World};
