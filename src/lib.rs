@@ -1,0 +1,6 @@
+//! The `fieldsim` harness: scenario loading, the run loop, logs, metrics, comparison and
+//! the CLI's work. It is the one place that sees both the world's ground truth (`sim`) and
+//! the robot's estimate (`localization`), and the only place that computes errors.
+#![warn(missing_docs)]
+
+pub mod scenario;
