@@ -4,8 +4,8 @@
 //! never silently falls back to its default.
 
 use serde::{Deserialize, Serialize};
-use std::cell::RefCell;
 use std::collections::{BTreeMap, BTreeSet};
+use std::sync::Mutex;
 use thiserror::Error;
 
 /// One parameter value as written in a file or on the command line.
@@ -87,13 +87,31 @@ pub enum ParamError {
     },
 }
 
-/// Named parameters with use tracking (see the module docs).
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+/// Named parameters with use tracking (see the module docs). `Sync`, so scenarios that
+/// hold parameters can be shared by the worker threads of a batch.
+#[derive(Debug, Default, Serialize, Deserialize)]
 #[serde(transparent)]
 pub struct Params {
     values: BTreeMap<String, ParamValue>,
     #[serde(skip)]
-    read: RefCell<BTreeSet<String>>,
+    read: Mutex<BTreeSet<String>>,
+}
+
+impl Clone for Params {
+    /// A copy of the values; the copy has read nothing yet.
+    fn clone(&self) -> Self {
+        Params {
+            values: self.values.clone(),
+            read: Mutex::default(),
+        }
+    }
+}
+
+impl PartialEq for Params {
+    /// Equal values (what was read does not matter).
+    fn eq(&self, other: &Self) -> bool {
+        self.values == other.values
+    }
 }
 
 impl Params {
@@ -128,7 +146,7 @@ impl Params {
 
     /// A real parameter with its default and inclusive range.
     pub fn f64(&self, key: &str, default: f64, min: f64, max: f64) -> Result<f64, ParamError> {
-        self.read.borrow_mut().insert(key.to_string());
+        self.mark_read(key);
         let v = match self.values.get(key) {
             None => return Ok(default),
             Some(ParamValue::Float(f)) => *f,
@@ -154,7 +172,7 @@ impl Params {
 
     /// An integer parameter with its default and inclusive range.
     pub fn int(&self, key: &str, default: i64, min: i64, max: i64) -> Result<i64, ParamError> {
-        self.read.borrow_mut().insert(key.to_string());
+        self.mark_read(key);
         let v = match self.values.get(key) {
             None => return Ok(default),
             Some(ParamValue::Int(i)) => *i,
@@ -179,7 +197,7 @@ impl Params {
 
     /// A boolean parameter with its default.
     pub fn bool(&self, key: &str, default: bool) -> Result<bool, ParamError> {
-        self.read.borrow_mut().insert(key.to_string());
+        self.mark_read(key);
         match self.values.get(key) {
             None => Ok(default),
             Some(ParamValue::Bool(b)) => Ok(*b),
@@ -191,9 +209,16 @@ impl Params {
         }
     }
 
+    fn mark_read(&self, key: &str) {
+        self.read
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .insert(key.to_string());
+    }
+
     /// Fails on any key that was set but never read; call after constructing the component.
     pub fn finish(&self, component: &str) -> Result<(), ParamError> {
-        let read = self.read.borrow();
+        let read = self.read.lock().unwrap_or_else(|e| e.into_inner());
         if let Some(k) = self.values.keys().find(|k| !read.contains(*k)) {
             return Err(ParamError::Unknown {
                 key: k.clone(),
