@@ -4,3 +4,8 @@
 #![warn(missing_docs)]
 
 pub mod scenario;
+pub mod detector;
+pub mod metrics;
+pub mod output;
+pub mod run;
+pub mod compare;

@@ -1,0 +1,403 @@
+//! `fieldsim compare`: every scenario × detector × localizer × seed, in parallel across
+//! runs (each run single-threaded and deterministic), aggregated serially in input order.
+
+use crate::metrics::quantile;
+use crate::output::{run_dir, write_atomic};
+use crate::run::{RunError, RunOutput, RunRequest, run};
+use crate::scenario::{ControlMode, Scenario};
+use field::Params;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// Seed of the bootstrap's random stream: fixed, so intervals are reproducible.
+pub const BOOTSTRAP_SEED: u64 = 0x0b00_7577_a9;
+/// Bootstrap resamples.
+pub const BOOTSTRAP_RESAMPLES: usize = 2000;
+
+/// A batch to run.
+pub struct Batch<'a> {
+    /// Scenarios, in order.
+    pub scenarios: &'a [Scenario],
+    /// Detector names.
+    pub detectors: &'a [String],
+    /// Localizer names.
+    pub localizers: &'a [String],
+    /// Seeds.
+    pub seeds: &'a [u64],
+    /// Parallel workers.
+    pub jobs: usize,
+    /// Output directory (`None`: write nothing).
+    pub out: Option<&'a Path>,
+    /// Command-line parameters per component.
+    pub overrides: &'a BTreeMap<String, Params>,
+}
+
+/// One run's outcome in a batch.
+#[derive(Debug, Clone)]
+pub struct RunRecord {
+    /// Scenario name.
+    pub scenario: String,
+    /// Detector name.
+    pub detector: String,
+    /// Localizer name.
+    pub localizer: String,
+    /// Seed.
+    pub seed: u64,
+    /// The summary, or the error message.
+    pub result: Result<crate::run::Summary, String>,
+}
+
+/// A unit of parallel work: one world, feeding one or more localizers.
+struct Job {
+    scenario: usize,
+    detector: usize,
+    seed: u64,
+    localizers: Vec<String>,
+}
+
+fn write_run(out: &Path, o: &RunOutput) -> std::io::Result<()> {
+    let s = &o.summary;
+    let dir = run_dir(out, &s.scenario, &s.detector, &s.localizer, s.seed);
+    write_atomic(&dir.join("frames.csv"), o.frames_csv.as_bytes())?;
+    write_atomic(&dir.join("detections.csv"), o.detections_csv.as_bytes())?;
+    let json = serde_json::to_string_pretty(s).expect("summary serialises");
+    // the summary last: its presence means the run is complete
+    write_atomic(&dir.join("summary.json"), json.as_bytes())
+}
+
+fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
+    if let Some(s) = p.downcast_ref::<&str>() {
+        s.to_string()
+    } else if let Some(s) = p.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "panic".to_string()
+    }
+}
+
+/// Runs a batch; every run's record in deterministic order (scenario, detector,
+/// localizer, seed), whatever the number of jobs.
+pub fn run_batch(b: &Batch<'_>) -> Vec<RunRecord> {
+    let mut jobs = Vec::new();
+    for (si, sc) in b.scenarios.iter().enumerate() {
+        for di in 0..b.detectors.len() {
+            for &seed in b.seeds {
+                match sc.control {
+                    ControlMode::Scripted => jobs.push(Job {
+                        scenario: si,
+                        detector: di,
+                        seed,
+                        localizers: b.localizers.to_vec(),
+                    }),
+                    ControlMode::ClosedLoop => {
+                        for l in b.localizers {
+                            jobs.push(Job {
+                                scenario: si,
+                                detector: di,
+                                seed,
+                                localizers: vec![l.clone()],
+                            });
+                        }
+                    }
+                }
+            }
+        }
+    }
+    let next = AtomicUsize::new(0);
+    let done: Mutex<Vec<(usize, Vec<RunRecord>)>> = Mutex::new(Vec::new());
+    let workers = b.jobs.clamp(1, jobs.len().max(1));
+    std::thread::scope(|scope| {
+        for _ in 0..workers {
+            scope.spawn(|| {
+                loop {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(job) = jobs.get(i) else { break };
+                    let records = run_job(b, job);
+                    done.lock().expect("no worker panics holding the lock").push((i, records));
+                }
+            });
+        }
+    });
+    let mut done = done.into_inner().expect("workers finished");
+    done.sort_by_key(|d| d.0);
+    let mut records: Vec<RunRecord> = done.into_iter().flat_map(|d| d.1).collect();
+    let order = |r: &RunRecord| {
+        (
+            b.scenarios.iter().position(|s| s.name == r.scenario),
+            b.detectors.iter().position(|d| *d == r.detector),
+            b.localizers.iter().position(|l| *l == r.localizer),
+            r.seed,
+        )
+    };
+    records.sort_by_key(order);
+    records
+}
+
+fn run_job(b: &Batch<'_>, job: &Job) -> Vec<RunRecord> {
+    let sc = &b.scenarios[job.scenario];
+    let det = &b.detectors[job.detector];
+    let req = RunRequest {
+        scenario: sc,
+        detector: det,
+        localizers: &job.localizers,
+        seed: job.seed,
+        overrides: b.overrides,
+    };
+    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| run(&req)));
+    let record = |localizer: &str, result| RunRecord {
+        scenario: sc.name.clone(),
+        detector: det.clone(),
+        localizer: localizer.to_string(),
+        seed: job.seed,
+        result,
+    };
+    match outcome {
+        Err(p) => {
+            let msg = format!("panicked: {}", panic_message(p.as_ref()));
+            job.localizers.iter().map(|l| record(l, Err(msg.clone()))).collect()
+        }
+        Ok(results) => results
+            .into_iter()
+            .map(|(l, r): (String, Result<RunOutput, RunError>)| {
+                let r = match r {
+                    Err(e) => Err(e.to_string()),
+                    Ok(o) => match b.out.map(|out| write_run(out, &o)) {
+                        Some(Err(e)) => Err(format!("writing the run directory: {e}")),
+                        _ => Ok(o.summary),
+                    },
+                };
+                record(&l, r)
+            })
+            .collect(),
+    }
+}
+
+/// A value with its 95 % interval.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Interval {
+    /// Mean over seeds.
+    pub mean: f64,
+    /// Lower bound of the 95 % percentile-bootstrap interval of the mean.
+    pub lo: f64,
+    /// Upper bound.
+    pub hi: f64,
+}
+
+/// Mean of `v` with a percentile-bootstrap 95 % interval (fixed seed).
+pub fn bootstrap_mean(v: &[f64]) -> Interval {
+    let n = v.len();
+    let mean = if n == 0 { f64::NAN } else { v.iter().sum::<f64>() / n as f64 };
+    if n < 2 {
+        return Interval { mean, lo: mean, hi: mean };
+    }
+    let mut rng = ChaCha8Rng::from_seed(field::seed::stream_seed(BOOTSTRAP_SEED, "bootstrap"));
+    let mut means = Vec::with_capacity(BOOTSTRAP_RESAMPLES);
+    for _ in 0..BOOTSTRAP_RESAMPLES {
+        let mut s = 0.0;
+        for _ in 0..n {
+            s += v[rng.random_range(0..n)];
+        }
+        means.push(s / n as f64);
+    }
+    Interval {
+        mean,
+        lo: quantile(&means, 0.025),
+        hi: quantile(&means, 0.975),
+    }
+}
+
+/// One row of the comparison: a scenario × detector × localizer across seeds.
+#[derive(Debug, Clone, Serialize)]
+pub struct Row {
+    /// Scenario.
+    pub scenario: String,
+    /// Detector.
+    pub detector: String,
+    /// Localizer.
+    pub localizer: String,
+    /// Seeds that completed.
+    pub seeds: usize,
+    /// Runs that failed.
+    pub failed: usize,
+    /// First failure's message.
+    pub failure: Option<String>,
+    /// Position MAE, metres, with its interval over seeds.
+    pub pos_mae_m: Interval,
+    /// Position RMSE, metres (mean over seeds).
+    pub pos_rmse_m: f64,
+    /// 95th percentile of the position error, metres (mean over seeds).
+    pub pos_p95_m: f64,
+    /// Heading MAE, degrees (mean over seeds).
+    pub theta_mae_deg: f64,
+    /// Share of frames with position error > 0.5 m (mean over seeds).
+    pub lost_share: f64,
+    /// Kidnaps across seeds.
+    pub kidnaps: usize,
+    /// Kidnaps recovered from.
+    pub recovered: usize,
+    /// Median recovery time, seconds.
+    pub recovery_median_s: Option<f64>,
+    /// Median frames per second over seeds.
+    pub frames_per_s: f64,
+}
+
+/// Aggregates records into rows, in record order.
+pub fn aggregate(records: &[RunRecord]) -> Vec<Row> {
+    let mut rows: Vec<Row> = Vec::new();
+    let mut i = 0;
+    while i < records.len() {
+        let r0 = &records[i];
+        let mut j = i;
+        while j < records.len()
+            && records[j].scenario == r0.scenario
+            && records[j].detector == r0.detector
+            && records[j].localizer == r0.localizer
+        {
+            j += 1;
+        }
+        let group = &records[i..j];
+        let ok: Vec<_> = group.iter().filter_map(|r| r.result.as_ref().ok()).collect();
+        let failure = group.iter().find_map(|r| r.result.as_ref().err().cloned());
+        let mean = |f: &dyn Fn(&crate::run::Summary) -> f64| {
+            if ok.is_empty() {
+                f64::NAN
+            } else {
+                ok.iter().map(|s| f(s)).sum::<f64>() / ok.len() as f64
+            }
+        };
+        let rec: Vec<f64> = ok
+            .iter()
+            .flat_map(|s| s.kidnaps.iter().filter_map(|k| k.recovered_after_s))
+            .collect();
+        let fps: Vec<f64> = ok.iter().map(|s| s.frames_per_s).collect();
+        rows.push(Row {
+            scenario: r0.scenario.clone(),
+            detector: r0.detector.clone(),
+            localizer: r0.localizer.clone(),
+            seeds: ok.len(),
+            failed: group.len() - ok.len(),
+            failure,
+            pos_mae_m: bootstrap_mean(&ok.iter().map(|s| s.stats.pos_mae_m).collect::<Vec<_>>()),
+            pos_rmse_m: mean(&|s| s.stats.pos_rmse_m),
+            pos_p95_m: mean(&|s| s.stats.pos_p95_m),
+            theta_mae_deg: mean(&|s| s.stats.theta_mae_deg),
+            lost_share: mean(&|s| s.stats.lost_share),
+            kidnaps: ok.iter().map(|s| s.kidnaps.len()).sum(),
+            recovered: rec.len(),
+            recovery_median_s: (!rec.is_empty()).then(|| quantile(&rec, 0.5)),
+            frames_per_s: if fps.is_empty() { 0.0 } else { quantile(&fps, 0.5) },
+        });
+        i = j;
+    }
+    rows
+}
+
+/// The comparison as a Markdown table.
+pub fn markdown(rows: &[Row]) -> String {
+    let mut s = String::from(
+        "| scenario | detector | localizer | seeds | pos MAE m [95% CI] | RMSE m | p95 m | θ MAE ° | lost % | kidnaps recovered | median recovery s | frames/s | failed |\n\
+         |---|---|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+    );
+    for r in rows {
+        let kid = if r.kidnaps == 0 {
+            "–".to_string()
+        } else {
+            format!("{}/{}", r.recovered, r.kidnaps)
+        };
+        let med = r
+            .recovery_median_s
+            .map(|m| format!("{m:.1}"))
+            .unwrap_or_else(|| "–".into());
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {:.3} [{:.3}, {:.3}] | {:.3} | {:.3} | {:.1} | {:.1} | {} | {} | {:.0} | {} |",
+            r.scenario,
+            r.detector,
+            r.localizer,
+            r.seeds,
+            r.pos_mae_m.mean,
+            r.pos_mae_m.lo,
+            r.pos_mae_m.hi,
+            r.pos_rmse_m,
+            r.pos_p95_m,
+            r.theta_mae_deg,
+            100.0 * r.lost_share,
+            kid,
+            med,
+            r.frames_per_s,
+            r.failed
+        );
+    }
+    let failures: Vec<_> = rows.iter().filter_map(|r| r.failure.as_ref().map(|f| (r, f))).collect();
+    if !failures.is_empty() {
+        s.push_str("\nFailed runs:\n");
+        for (r, f) in failures {
+            let _ = writeln!(s, "- {} / {} / {}: {}", r.scenario, r.detector, r.localizer, f);
+        }
+    }
+    s
+}
+
+/// The comparison as CSV.
+pub fn csv(rows: &[Row]) -> String {
+    let mut s = String::from(
+        "scenario,detector,localizer,seeds,failed,pos_mae_m,pos_mae_lo_m,pos_mae_hi_m,pos_rmse_m,pos_p95_m,theta_mae_deg,lost_share,kidnaps,recovered,recovery_median_s,frames_per_s\n",
+    );
+    for r in rows {
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{},{},{},{:.1}",
+            r.scenario,
+            r.detector,
+            r.localizer,
+            r.seeds,
+            r.failed,
+            r.pos_mae_m.mean,
+            r.pos_mae_m.lo,
+            r.pos_mae_m.hi,
+            r.pos_rmse_m,
+            r.pos_p95_m,
+            r.theta_mae_deg,
+            r.lost_share,
+            r.kidnaps,
+            r.recovered,
+            r.recovery_median_s.map(|m| format!("{m:.3}")).unwrap_or_default(),
+            r.frames_per_s
+        );
+    }
+    s
+}
+
+/// Writes compare.md, compare.csv and compare.json into `out`.
+pub fn write_comparison(out: &Path, rows: &[Row]) -> std::io::Result<Vec<PathBuf>> {
+    let md = out.join("compare.md");
+    let c = out.join("compare.csv");
+    let j = out.join("compare.json");
+    write_atomic(&md, markdown(rows).as_bytes())?;
+    write_atomic(&c, csv(rows).as_bytes())?;
+    let json = serde_json::to_string_pretty(rows).expect("rows serialise");
+    write_atomic(&j, json.as_bytes())?;
+    Ok(vec![md, c, j])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bootstrap_interval_brackets_the_mean_and_is_reproducible() {
+        let v = [0.2, 0.25, 0.3, 0.5, 0.22];
+        let a = bootstrap_mean(&v);
+        let b = bootstrap_mean(&v);
+        assert_eq!(a, b);
+        assert!(a.lo <= a.mean && a.mean <= a.hi);
+        assert!(a.lo >= 0.2 && a.hi <= 0.5);
+        assert!(a.hi - a.lo > 0.01);
+    }
+}

@@ -1,0 +1,388 @@
+//! The run loop: one scenario × detector × seed, feeding one or more localizers.
+//!
+//! Per camera frame: the controller picks a walk command from a pose (ground truth in
+//! `scripted` mode, the localizer's estimate in `closed-loop` mode), the world steps and
+//! renders, the detector turns the frame into percepts, every localizer predicts with
+//! the odometry and updates with the percepts, and the harness logs ground truth beside
+//! each estimate. In scripted mode all localizers of a pairing see the identical stream
+//! (the frame is rendered and detected once); in closed-loop mode each localizer drives
+//! its own world.
+
+use crate::detector::{Detector, UnknownDetector};
+use crate::metrics::{ErrorSeries, ErrorStats, KidnapRecovery};
+use crate::scenario::{ControlMode, Scenario};
+use behavior::WaypointController;
+use field::{Landmark, ObjectKind, Params, Percept, Percepts, Pose2, angle_diff};
+use localization::{Context, LocalizationError, Localizer};
+use serde::Serialize;
+use sha2::{Digest, Sha256};
+use sim::{Command, GroundTruth, SimError, World};
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::time::{Duration, Instant};
+
+/// Header of `frames.csv` (the contract's columns, in order).
+pub const FRAMES_HEADER: &str = "frame,t_s,gt_x_m,gt_y_m,gt_theta_deg,est_x_m,est_y_m,est_theta_deg,pos_err_m,theta_err_deg,quality,percepts,event";
+/// Header of `detections.csv`.
+pub const DETECTIONS_HEADER: &str =
+    "frame,object,est_dist_m,true_dist_m,est_bearing_deg,true_bearing_deg,fitness,visible_frac";
+
+/// Why a run could not complete.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// A localizer could not be built.
+    #[error(transparent)]
+    Localizer(#[from] LocalizationError),
+    /// The detector is unknown.
+    #[error(transparent)]
+    Detector(#[from] UnknownDetector),
+    /// The world could not be built.
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    /// A component produced NaN or infinity.
+    #[error("{component} produced a non-finite value at frame {frame}")]
+    NonFinite {
+        /// The component's name.
+        component: String,
+        /// The frame.
+        frame: u64,
+    },
+}
+
+/// What to run.
+#[derive(Debug, Clone)]
+pub struct RunRequest<'a> {
+    /// The scenario.
+    pub scenario: &'a Scenario,
+    /// Detector name.
+    pub detector: &'a str,
+    /// Localizer names (all fed from one stream in scripted mode).
+    pub localizers: &'a [String],
+    /// Run seed.
+    pub seed: u64,
+    /// Parameters from the command line per component name, over the scenario's.
+    pub overrides: &'a BTreeMap<String, Params>,
+}
+
+/// `summary.json` of one run.
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary {
+    /// Scenario name.
+    pub scenario: String,
+    /// Localizer name.
+    pub localizer: String,
+    /// Detector name.
+    pub detector: String,
+    /// Run seed.
+    pub seed: u64,
+    /// Control mode.
+    pub control: &'static str,
+    /// Camera frames simulated.
+    pub frames: u64,
+    /// Error statistics.
+    #[serde(flatten)]
+    pub stats: ErrorStats,
+    /// Recovery after each kidnap.
+    pub kidnaps: Vec<KidnapRecovery>,
+    /// Resets or injections the localizer reports.
+    pub resets: u64,
+    /// Frames per second of wall time for this run (its share of the shared stream plus
+    /// its own localizer time).
+    pub frames_per_s: f64,
+    /// Simulated seconds per wall second.
+    pub real_time_factor: f64,
+    /// SHA-256 of `frames.csv`: equal digests mean bit-identical runs.
+    pub digest: String,
+    /// Hash of everything that determines the run (scenario file, detector, localizer,
+    /// parameters, seed, fieldsim version).
+    pub config_hash: String,
+    /// fieldsim version.
+    pub fieldsim_version: &'static str,
+}
+
+/// One finished run: its logs and summary.
+#[derive(Debug, Clone)]
+pub struct RunOutput {
+    /// `frames.csv` contents.
+    pub frames_csv: String,
+    /// `detections.csv` contents.
+    pub detections_csv: String,
+    /// `summary.json` contents.
+    pub summary: Summary,
+}
+
+/// A localizer being fed, with its logs.
+struct Slot {
+    name: String,
+    localizer: Box<dyn Localizer>,
+    frames_csv: String,
+    errors: ErrorSeries,
+    own_time: Duration,
+    failed: Option<RunError>,
+    config_hash: String,
+}
+
+/// Hex SHA-256.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    let d = Sha256::digest(bytes);
+    let mut s = String::with_capacity(64);
+    for b in d {
+        let _ = write!(s, "{b:02x}");
+    }
+    s
+}
+
+/// The parameters a component gets: the scenario's table, then the command line's.
+fn params_for(
+    name: &str,
+    scenario_params: &BTreeMap<String, Params>,
+    overrides: &BTreeMap<String, Params>,
+) -> Params {
+    let base = scenario_params.get(name).cloned().unwrap_or_default();
+    match overrides.get(name) {
+        Some(o) => base.merged(o),
+        None => base,
+    }
+}
+
+/// Hash of a run's configuration: what `compare` compares to decide whether a stored
+/// summary is still valid.
+pub fn config_hash(
+    scenario: &Scenario,
+    detector: &str,
+    localizer: &str,
+    params: &Params,
+    seed: u64,
+) -> String {
+    let mut text = format!(
+        "fieldsim {}\nscenario {}\ndetector {detector}\nlocalizer {localizer}\nseed {seed}\n",
+        env!("CARGO_PKG_VERSION"),
+        scenario.file_sha256
+    );
+    for (k, v) in params.iter() {
+        let _ = writeln!(text, "param {k}={v}");
+    }
+    sha256_hex(text.as_bytes())
+}
+
+/// Runs one request. In scripted mode all localizers share one world; in closed-loop
+/// mode each gets its own. Returns one result per localizer, in request order: a
+/// localizer that fails (NaN, a refused parameter) fails alone.
+pub fn run(req: &RunRequest<'_>) -> Vec<(String, Result<RunOutput, RunError>)> {
+    match req.scenario.control {
+        ControlMode::Scripted => run_shared(req, req.localizers),
+        ControlMode::ClosedLoop => req
+            .localizers
+            .iter()
+            .flat_map(|l| run_shared(req, std::slice::from_ref(l)))
+            .collect(),
+    }
+}
+
+fn fmt_f(s: &mut String, v: f64) {
+    // fixed precision: the text (and so the digest) depends only on the value
+    let _ = write!(s, "{v:.6},");
+}
+
+fn run_shared(req: &RunRequest<'_>, names: &[String]) -> Vec<(String, Result<RunOutput, RunError>)> {
+    let fail_all = |e: &dyn Fn() -> RunError| names.iter().map(|n| (n.clone(), Err(e()))).collect();
+    let sc = req.scenario;
+    let mut detector = match Detector::build(req.detector, sc, req.seed) {
+        Ok(d) => d,
+        Err(e) => return fail_all(&|| RunError::Detector(e.clone())),
+    };
+    let mut world = match World::new(sc.world.clone(), req.seed) {
+        Ok(w) => w,
+        Err(e) => return fail_all(&|| RunError::Sim(e.clone())),
+    };
+    let landmarks = sc.world.field.landmarks();
+    let mut slots: Vec<Slot> = Vec::with_capacity(names.len());
+    let mut results: Vec<(String, Option<Result<RunOutput, RunError>>)> = Vec::new();
+    for name in names {
+        let params = params_for(name, &sc.localizer_params, req.overrides);
+        let ctx = Context {
+            field: &sc.world.field,
+            landmarks: &landmarks,
+            start: sc.world.start,
+            seed: req.seed,
+            params: &params,
+        };
+        match localization::build(name, &ctx) {
+            Ok(localizer) => {
+                let mut frames_csv = String::with_capacity(sc.world.frames as usize * 110 + 200);
+                frames_csv.push_str(FRAMES_HEADER);
+                frames_csv.push('\n');
+                slots.push(Slot {
+                    name: name.clone(),
+                    localizer,
+                    frames_csv,
+                    errors: ErrorSeries::default(),
+                    own_time: Duration::ZERO,
+                    failed: None,
+                    config_hash: config_hash(sc, req.detector, name, &params, req.seed),
+                });
+                results.push((name.clone(), None));
+            }
+            Err(e) => results.push((name.clone(), Some(Err(RunError::Localizer(e))))),
+        }
+    }
+
+    let mut controller = WaypointController::new(sc.tour.clone(), sc.controller);
+    let mut percepts = Percepts::default();
+    let mut detections_csv = String::from(DETECTIONS_HEADER);
+    detections_csv.push('\n');
+    let mut kidnap_frames: Vec<usize> = Vec::new();
+    let mut truth_pose = sc.world.start;
+    let mut t_s = 0.0;
+    let mut shared_time = Duration::ZERO;
+    let mut event = String::new();
+
+    for frame in 0..sc.world.frames {
+        let t0 = Instant::now();
+        // the pose the controller walks on
+        let drive_pose = match sc.control {
+            ControlMode::Scripted => truth_pose,
+            ControlMode::ClosedLoop => match slots.first() {
+                Some(s) if s.failed.is_none() => s.localizer.estimate().pose,
+                _ => truth_pose,
+            },
+        };
+        let command = Command {
+            walk: controller.command(&drive_pose),
+            head: sc.head.joints(t_s),
+            sensor: None,
+        };
+        let (obs, gt) = world.step(&command);
+        detector.detect(&world, &mut percepts);
+        truth_pose = gt.pose;
+        t_s = obs.t_s;
+        if gt.events.contains(&"kidnap") {
+            kidnap_frames.push(frame as usize);
+        }
+        event.clear();
+        event.push_str(&gt.events.join("+"));
+        log_detections(&mut detections_csv, frame, &percepts, &gt, &landmarks);
+        shared_time += t0.elapsed();
+
+        for slot in slots.iter_mut().filter(|s| s.failed.is_none()) {
+            let t1 = Instant::now();
+            slot.localizer.predict(&obs.odometry);
+            slot.localizer.update(&percepts);
+            let est = slot.localizer.estimate();
+            slot.own_time += t1.elapsed();
+            if !est.pose.is_finite() {
+                slot.failed = Some(RunError::NonFinite {
+                    component: format!("localizer `{}`", slot.name),
+                    frame,
+                });
+                continue;
+            }
+            let pos_err = gt.pose.distance(&est.pose);
+            let theta_err = angle_diff(est.pose.theta, gt.pose.theta).abs().to_degrees();
+            slot.errors.push(obs.t_s, pos_err, theta_err);
+            let s = &mut slot.frames_csv;
+            let _ = write!(s, "{frame},");
+            for v in [
+                obs.t_s,
+                gt.pose.x,
+                gt.pose.y,
+                gt.pose.theta.to_degrees(),
+                est.pose.x,
+                est.pose.y,
+                est.pose.theta.to_degrees(),
+                pos_err,
+                theta_err,
+            ] {
+                fmt_f(s, v);
+            }
+            let quality = percepts.quality.as_ref().map(|q| q.class.name()).unwrap_or("");
+            let _ = writeln!(s, "{quality},{},{event}", percepts.landmarks().count());
+        }
+    }
+
+    let frames = sc.world.frames;
+    let sim_s = t_s;
+    let mut slots = slots.into_iter();
+    results
+        .into_iter()
+        .map(|(name, r)| {
+            if let Some(r) = r {
+                return (name, r);
+            }
+            let slot = slots.next().expect("one slot per built localizer");
+            if let Some(e) = slot.failed {
+                return (name, Err(e));
+            }
+            let wall = (shared_time + slot.own_time).as_secs_f64().max(1e-9);
+            let summary = Summary {
+                scenario: sc.name.clone(),
+                localizer: slot.name.clone(),
+                detector: req.detector.to_string(),
+                seed: req.seed,
+                control: sc.control.name(),
+                frames,
+                stats: slot.errors.stats(),
+                kidnaps: slot.errors.kidnap_recoveries(&kidnap_frames),
+                resets: slot.localizer.stats().resets,
+                frames_per_s: frames as f64 / wall,
+                real_time_factor: sim_s / wall,
+                digest: sha256_hex(slot.frames_csv.as_bytes()),
+                config_hash: slot.config_hash,
+                fieldsim_version: env!("CARGO_PKG_VERSION"),
+            };
+            (
+                name,
+                Ok(RunOutput {
+                    frames_csv: slot.frames_csv,
+                    detections_csv: detections_csv.clone(),
+                    summary,
+                }),
+            )
+        })
+        .collect()
+}
+
+/// The landmark a percept is of, by its identity or, when the detector could not tell,
+/// the candidate of its kind and colour nearest in bearing.
+fn true_landmark<'l>(p: &Percept, truth: &Pose2, landmarks: &'l [Landmark]) -> Option<&'l Landmark> {
+    if let Some(id) = p.landmark {
+        return landmarks.get(id.0 as usize);
+    }
+    landmarks
+        .iter()
+        .filter(|l| ObjectKind::of_landmark(&l.kind) == p.kind && l.material == p.material)
+        .min_by(|a, b| {
+            let ba = angle_diff(truth.range_bearing_to(a.position).1, p.bearing_rad).abs();
+            let bb = angle_diff(truth.range_bearing_to(b.position).1, p.bearing_rad).abs();
+            ba.total_cmp(&bb)
+        })
+}
+
+fn log_detections(
+    out: &mut String,
+    frame: u64,
+    percepts: &Percepts,
+    gt: &GroundTruth,
+    landmarks: &[Landmark],
+) {
+    for p in &percepts.items {
+        let (name, truth) = if p.kind == ObjectKind::Ball {
+            ("ball", gt.ball.map(|b| gt.pose.range_bearing_to(b)))
+        } else {
+            match true_landmark(p, &gt.pose, landmarks) {
+                Some(l) => (l.name.as_str(), Some(gt.pose.range_bearing_to(l.position))),
+                None => ("unknown", None),
+            }
+        };
+        let (td, tb) = truth
+            .map(|(r, b)| (format!("{r:.4}"), format!("{:.3}", b.to_degrees())))
+            .unwrap_or_default();
+        let _ = writeln!(
+            out,
+            "{frame},{name},{:.4},{td},{:.3},{tb},{:.4},1",
+            p.range_m,
+            p.bearing_rad.to_degrees(),
+            p.quality
+        );
+    }
+}
