@@ -16,7 +16,7 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Seed of the bootstrap's random stream: fixed, so intervals are reproducible.
-pub const BOOTSTRAP_SEED: u64 = 0x0b00_7577_a9;
+pub const BOOTSTRAP_SEED: u64 = 0x000b_0075_77a9;
 /// Bootstrap resamples.
 pub const BOOTSTRAP_RESAMPLES: usize = 2000;
 
@@ -119,7 +119,9 @@ pub fn run_batch(b: &Batch<'_>) -> Vec<RunRecord> {
                     let i = next.fetch_add(1, Ordering::Relaxed);
                     let Some(job) = jobs.get(i) else { break };
                     let records = run_job(b, job);
-                    done.lock().expect("no worker panics holding the lock").push((i, records));
+                    done.lock()
+                        .expect("no worker panics holding the lock")
+                        .push((i, records));
                 }
             });
         }
@@ -160,7 +162,10 @@ fn run_job(b: &Batch<'_>, job: &Job) -> Vec<RunRecord> {
     match outcome {
         Err(p) => {
             let msg = format!("panicked: {}", panic_message(p.as_ref()));
-            job.localizers.iter().map(|l| record(l, Err(msg.clone()))).collect()
+            job.localizers
+                .iter()
+                .map(|l| record(l, Err(msg.clone())))
+                .collect()
         }
         Ok(results) => results
             .into_iter()
@@ -192,9 +197,17 @@ pub struct Interval {
 /// Mean of `v` with a percentile-bootstrap 95 % interval (fixed seed).
 pub fn bootstrap_mean(v: &[f64]) -> Interval {
     let n = v.len();
-    let mean = if n == 0 { f64::NAN } else { v.iter().sum::<f64>() / n as f64 };
+    let mean = if n == 0 {
+        f64::NAN
+    } else {
+        v.iter().sum::<f64>() / n as f64
+    };
     if n < 2 {
-        return Interval { mean, lo: mean, hi: mean };
+        return Interval {
+            mean,
+            lo: mean,
+            hi: mean,
+        };
     }
     let mut rng = ChaCha8Rng::from_seed(field::seed::stream_seed(BOOTSTRAP_SEED, "bootstrap"));
     let mut means = Vec::with_capacity(BOOTSTRAP_RESAMPLES);
@@ -262,7 +275,10 @@ pub fn aggregate(records: &[RunRecord]) -> Vec<Row> {
             j += 1;
         }
         let group = &records[i..j];
-        let ok: Vec<_> = group.iter().filter_map(|r| r.result.as_ref().ok()).collect();
+        let ok: Vec<_> = group
+            .iter()
+            .filter_map(|r| r.result.as_ref().ok())
+            .collect();
         let failure = group.iter().find_map(|r| r.result.as_ref().err().cloned());
         let mean = |f: &dyn Fn(&crate::run::Summary) -> f64| {
             if ok.is_empty() {
@@ -291,7 +307,11 @@ pub fn aggregate(records: &[RunRecord]) -> Vec<Row> {
             kidnaps: ok.iter().map(|s| s.kidnaps.len()).sum(),
             recovered: rec.len(),
             recovery_median_s: (!rec.is_empty()).then(|| quantile(&rec, 0.5)),
-            frames_per_s: if fps.is_empty() { 0.0 } else { quantile(&fps, 0.5) },
+            frames_per_s: if fps.is_empty() {
+                0.0
+            } else {
+                quantile(&fps, 0.5)
+            },
         });
         i = j;
     }
@@ -334,11 +354,18 @@ pub fn markdown(rows: &[Row]) -> String {
             r.failed
         );
     }
-    let failures: Vec<_> = rows.iter().filter_map(|r| r.failure.as_ref().map(|f| (r, f))).collect();
+    let failures: Vec<_> = rows
+        .iter()
+        .filter_map(|r| r.failure.as_ref().map(|f| (r, f)))
+        .collect();
     if !failures.is_empty() {
         s.push_str("\nFailed runs:\n");
         for (r, f) in failures {
-            let _ = writeln!(s, "- {} / {} / {}: {}", r.scenario, r.detector, r.localizer, f);
+            let _ = writeln!(
+                s,
+                "- {} / {} / {}: {}",
+                r.scenario, r.detector, r.localizer, f
+            );
         }
     }
     s
@@ -367,7 +394,9 @@ pub fn csv(rows: &[Row]) -> String {
             r.lost_share,
             r.kidnaps,
             r.recovered,
-            r.recovery_median_s.map(|m| format!("{m:.3}")).unwrap_or_default(),
+            r.recovery_median_s
+                .map(|m| format!("{m:.3}"))
+                .unwrap_or_default(),
             r.frames_per_s
         );
     }

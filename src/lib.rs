@@ -3,9 +3,11 @@
 //! the robot's estimate (`localization`), and the only place that computes errors.
 #![warn(missing_docs)]
 
-pub mod scenario;
+pub mod compare;
 pub mod detector;
 pub mod metrics;
 pub mod output;
 pub mod run;
-pub mod compare;
+pub mod scenario;
+pub mod snapshot;
+pub mod suite;

@@ -1,1 +1,339 @@
-fn main() {}
+//! The `fieldsim` command line. Exit status: 0 success, 1 a run failed, 2 bad input
+//! (usage, scenario files, unknown names).
+
+use anyhow::{Context as _, Result, bail};
+use clap::{Parser, Subcommand, ValueEnum};
+use field::{ParamValue, Params};
+use fieldsim::compare::{Batch, aggregate, markdown, run_batch, write_comparison};
+use fieldsim::run::{RunRequest, run};
+use fieldsim::{detector, output, suite};
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+/// Deterministic RoboCup soccer-field simulator and localization evaluation harness.
+///
+/// Without a command, runs `compare` on the default suite.
+#[derive(Parser)]
+#[command(version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Cmd>,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Side-by-side table of every scenario × detector × localizer × seed.
+    Compare(CompareArgs),
+    /// One scenario, one seed: writes the run directories and prints the summaries.
+    Run(RunArgs),
+    /// Renders one frame of a scenario to PNG.
+    Render(RenderArgs),
+    /// Lists scenarios, localizers, detectors and presets.
+    List,
+}
+
+#[derive(clap::Args, Default)]
+struct CompareArgs {
+    /// Scenario files, directories, or names from the default suite (default: the suite).
+    scenarios: Vec<String>,
+    /// Localizers to compare (repeatable; default: every registered localizer).
+    #[arg(long = "localizer", short = 'l')]
+    localizers: Vec<String>,
+    /// Detectors (repeatable; default: oracle).
+    #[arg(long = "detector", short = 'd')]
+    detectors: Vec<String>,
+    /// Seeds 1..=N.
+    #[arg(long, default_value_t = 3)]
+    seeds: u64,
+    /// Parallel runs (default: all cores).
+    #[arg(long, short = 'j')]
+    jobs: Option<usize>,
+    /// Output directory.
+    #[arg(long, default_value = "out")]
+    out: PathBuf,
+    /// Component parameter `NAME.KEY=VALUE` (e.g. `odometry.sigma_per_m=0.2`), over the
+    /// scenario's `[localizer.NAME]` / `[detector.NAME]` tables.
+    #[arg(long = "param", short = 'p')]
+    params: Vec<String>,
+}
+
+#[derive(clap::Args)]
+struct RunArgs {
+    /// Scenario file or name.
+    scenario: String,
+    /// Localizers (repeatable; default: odometry).
+    #[arg(long = "localizer", short = 'l')]
+    localizers: Vec<String>,
+    /// Detector.
+    #[arg(long, short = 'd', default_value = "oracle")]
+    detector: String,
+    /// Run seed.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Output directory.
+    #[arg(long, default_value = "out")]
+    out: PathBuf,
+    /// Component parameter `NAME.KEY=VALUE`.
+    #[arg(long = "param", short = 'p')]
+    params: Vec<String>,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum View {
+    /// The frame exactly as the robot gets it, converted to RGB.
+    Camera,
+    /// The field from above: true pose, estimate, other robots, ball.
+    Top,
+}
+
+#[derive(clap::Args)]
+struct RenderArgs {
+    /// Scenario file or name.
+    scenario: String,
+    /// Time of the frame, seconds.
+    #[arg(long)]
+    at: f64,
+    /// Run seed.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// What to draw.
+    #[arg(long, value_enum, default_value_t = View::Camera)]
+    view: View,
+    /// Localizer whose estimate the top view shows.
+    #[arg(long, default_value = "odometry")]
+    localizer: String,
+    /// Output PNG.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+/// Bad input: exit status 2.
+#[derive(Debug, thiserror::Error)]
+#[error("{0:#}")]
+struct InputError(anyhow::Error);
+
+fn input<E: Into<anyhow::Error>>(e: E) -> anyhow::Error {
+    InputError(e.into()).into()
+}
+
+fn parse_params(args: &[String]) -> Result<BTreeMap<String, Params>> {
+    let mut out: BTreeMap<String, Params> = BTreeMap::new();
+    for a in args {
+        let Some((lhs, value)) = a.split_once('=') else {
+            return Err(input(anyhow::anyhow!(
+                "--param `{a}`: expected NAME.KEY=VALUE, e.g. odometry.sigma_per_m=0.2"
+            )));
+        };
+        let Some((name, key)) = lhs.split_once('.') else {
+            return Err(input(anyhow::anyhow!(
+                "--param `{a}`: expected NAME.KEY=VALUE, e.g. odometry.sigma_per_m=0.2"
+            )));
+        };
+        out.entry(name.to_string())
+            .or_default()
+            .set(key, ParamValue::parse(value));
+    }
+    Ok(out)
+}
+
+fn check_localizers(names: &[String]) -> Result<()> {
+    let known = localization::names();
+    for n in names {
+        if !known.contains(&n.as_str()) {
+            return Err(input(anyhow::anyhow!(
+                "unknown localizer `{n}`; known: {}",
+                known.join(", ")
+            )));
+        }
+    }
+    Ok(())
+}
+
+fn check_detectors(names: &[String]) -> Result<()> {
+    for n in names {
+        detector::check(n).map_err(input)?;
+    }
+    Ok(())
+}
+
+fn compare(a: CompareArgs) -> Result<ExitCode> {
+    let localizers = if a.localizers.is_empty() {
+        localization::names()
+            .iter()
+            .map(|s| s.to_string())
+            .collect()
+    } else {
+        a.localizers
+    };
+    let detectors = if a.detectors.is_empty() {
+        vec!["oracle".to_string()]
+    } else {
+        a.detectors
+    };
+    check_localizers(&localizers)?;
+    check_detectors(&detectors)?;
+    if a.seeds == 0 {
+        return Err(input(anyhow::anyhow!(
+            "--seeds 0: at least one seed is needed"
+        )));
+    }
+    let overrides = parse_params(&a.params)?;
+    let scenarios = suite::load_all(&a.scenarios).map_err(input)?;
+    let seeds: Vec<u64> = (1..=a.seeds).collect();
+    let jobs = a
+        .jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let t0 = Instant::now();
+    let records = run_batch(&Batch {
+        scenarios: &scenarios,
+        detectors: &detectors,
+        localizers: &localizers,
+        seeds: &seeds,
+        jobs,
+        out: Some(&a.out),
+        overrides: &overrides,
+    });
+    let rows = aggregate(&records);
+    write_comparison(&a.out, &rows)
+        .with_context(|| format!("writing the comparison into {}", a.out.display()))?;
+    print!("{}", markdown(&rows));
+    let wall = t0.elapsed().as_secs_f64();
+    let frames: u64 = records
+        .iter()
+        .filter_map(|r| r.result.as_ref().ok().map(|s| s.frames))
+        .sum();
+    let failed = records.iter().filter(|r| r.result.is_err()).count();
+    eprintln!(
+        "{} runs ({} failed) in {:.1} s on {} jobs: {:.0} localizer-frames/s; tables in {}",
+        records.len(),
+        failed,
+        wall,
+        jobs,
+        frames as f64 / wall,
+        a.out.join("compare.md").display()
+    );
+    Ok(if failed > 0 {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    })
+}
+
+fn run_one(a: RunArgs) -> Result<ExitCode> {
+    let localizers = if a.localizers.is_empty() {
+        vec!["odometry".to_string()]
+    } else {
+        a.localizers
+    };
+    check_localizers(&localizers)?;
+    check_detectors(std::slice::from_ref(&a.detector))?;
+    let overrides = parse_params(&a.params)?;
+    let scenario = suite::load_all(std::slice::from_ref(&a.scenario)).map_err(input)?;
+    let scenario = &scenario[0];
+    let results = run(&RunRequest {
+        scenario,
+        detector: &a.detector,
+        localizers: &localizers,
+        seed: a.seed,
+        overrides: &overrides,
+    });
+    let mut failed = false;
+    for (name, r) in results {
+        match r {
+            Ok(o) => {
+                let dir = output::run_dir(&a.out, &scenario.name, &a.detector, &name, a.seed);
+                let json = serde_json::to_string_pretty(&o.summary)?;
+                output::write_atomic(&dir.join("frames.csv"), o.frames_csv.as_bytes())?;
+                output::write_atomic(&dir.join("detections.csv"), o.detections_csv.as_bytes())?;
+                output::write_atomic(&dir.join("summary.json"), json.as_bytes())?;
+                println!("{json}");
+                eprintln!("wrote {}", dir.display());
+            }
+            Err(e) => {
+                failed = true;
+                eprintln!(
+                    "error: run {} / {} / {name} failed: {e}",
+                    scenario.name, a.detector
+                );
+            }
+        }
+    }
+    Ok(if failed {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    })
+}
+
+fn list() -> Result<ExitCode> {
+    println!("scenarios ({}):", suite::default_dir().display());
+    match suite::load_all(&[]) {
+        Ok(all) => {
+            for s in all {
+                println!("  {:<28} {}", s.name, s.description);
+            }
+        }
+        Err(e) => println!("  (cannot load the suite: {e})"),
+    }
+    println!("localizers:");
+    for r in localization::REGISTRY {
+        println!("  {:<28} {}", r.name, r.description);
+    }
+    println!("detectors:");
+    for (n, d) in detector::DETECTORS {
+        println!("  {n:<28} {d}");
+    }
+    println!("field presets:  {}", field::Field::PRESETS.join(", "));
+    println!("robot presets:  {}", field::RobotSpec::PRESETS.join(", "));
+    println!(
+        "camera presets: {}",
+        camera::CameraPreset::PRESETS.join(", ")
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+fn render(a: RenderArgs) -> Result<ExitCode> {
+    check_localizers(std::slice::from_ref(&a.localizer))?;
+    let scenario = suite::load_all(std::slice::from_ref(&a.scenario)).map_err(input)?;
+    let sc = &scenario[0];
+    let max_s = sc.world.frames as f64 / sc.world.frame_rate_hz;
+    if !(a.at.is_finite() && a.at >= 0.0 && a.at < max_s) {
+        bail!(input(anyhow::anyhow!(
+            "--at {}: allowed 0 <= at < {max_s} (the scenario's duration)",
+            a.at
+        )));
+    }
+    let (w, h, rgb) =
+        fieldsim::snapshot::snapshot(sc, &a.localizer, a.seed, a.at, matches!(a.view, View::Top))?;
+    fieldsim::snapshot::write_png(&a.out, w, h, &rgb)?;
+    eprintln!("wrote {} ({w} × {h})", a.out.display());
+    Ok(ExitCode::SUCCESS)
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        None => compare(CompareArgs {
+            seeds: 3,
+            out: PathBuf::from("out"),
+            ..Default::default()
+        }),
+        Some(Cmd::Compare(a)) => compare(a),
+        Some(Cmd::Run(a)) => run_one(a),
+        Some(Cmd::Render(a)) => render(a),
+        Some(Cmd::List) => list(),
+    };
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            if e.downcast_ref::<InputError>().is_some() {
+                ExitCode::from(2)
+            } else {
+                ExitCode::from(1)
+            }
+        }
+    }
+}

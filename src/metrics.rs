@@ -166,7 +166,10 @@ mod tests {
         let r = s.kidnap_recoveries(&[5]);
         assert_eq!(r.len(), 1);
         assert!((r[0].at_s - 0.5).abs() < 1e-12);
-        assert!((r[0].recovered_after_s.unwrap() - 1.1).abs() < 1e-9, "{r:?}");
+        assert!(
+            (r[0].recovered_after_s.unwrap() - 1.1).abs() < 1e-9,
+            "{r:?}"
+        );
         // good from 4.0 s to the end at 5.9 s: 1.9 s is short of the 2 s hold
         let r = s.kidnap_recoveries(&[40]);
         assert_eq!(r[0].recovered_after_s, None);

@@ -13,7 +13,7 @@ use crate::metrics::{ErrorSeries, ErrorStats, KidnapRecovery};
 use crate::scenario::{ControlMode, Scenario};
 use behavior::WaypointController;
 use field::{Landmark, ObjectKind, Params, Percept, Percepts, Pose2, angle_diff};
-use localization::{Context, LocalizationError, Localizer};
+use localization::{Context, Estimate, LocalizationError, Localizer};
 use serde::Serialize;
 use sha2::{Digest, Sha256};
 use sim::{Command, GroundTruth, SimError, World};
@@ -169,12 +169,32 @@ pub fn config_hash(
 /// mode each gets its own. Returns one result per localizer, in request order: a
 /// localizer that fails (NaN, a refused parameter) fails alone.
 pub fn run(req: &RunRequest<'_>) -> Vec<(String, Result<RunOutput, RunError>)> {
+    run_with_hook(req, &mut |_| true)
+}
+
+/// What a hook sees after each frame.
+pub struct FrameView<'a> {
+    /// Frame index.
+    pub frame: u64,
+    /// The world after the step (image, configuration).
+    pub world: &'a World,
+    /// Ground truth at the capture.
+    pub truth: &'a GroundTruth,
+    /// The estimate of each localizer still running, in request order.
+    pub estimates: &'a [Estimate],
+}
+
+/// [`run`], calling `hook` after every frame; the run stops early when it returns false.
+pub fn run_with_hook(
+    req: &RunRequest<'_>,
+    hook: &mut dyn FnMut(&FrameView<'_>) -> bool,
+) -> Vec<(String, Result<RunOutput, RunError>)> {
     match req.scenario.control {
-        ControlMode::Scripted => run_shared(req, req.localizers),
+        ControlMode::Scripted => run_shared(req, req.localizers, hook),
         ControlMode::ClosedLoop => req
             .localizers
             .iter()
-            .flat_map(|l| run_shared(req, std::slice::from_ref(l)))
+            .flat_map(|l| run_shared(req, std::slice::from_ref(l), hook))
             .collect(),
     }
 }
@@ -184,7 +204,11 @@ fn fmt_f(s: &mut String, v: f64) {
     let _ = write!(s, "{v:.6},");
 }
 
-fn run_shared(req: &RunRequest<'_>, names: &[String]) -> Vec<(String, Result<RunOutput, RunError>)> {
+fn run_shared(
+    req: &RunRequest<'_>,
+    names: &[String],
+    hook: &mut dyn FnMut(&FrameView<'_>) -> bool,
+) -> Vec<(String, Result<RunOutput, RunError>)> {
     let fail_all = |e: &dyn Fn() -> RunError| names.iter().map(|n| (n.clone(), Err(e()))).collect();
     let sc = req.scenario;
     let mut detector = match Detector::build(req.detector, sc, req.seed) {
@@ -236,8 +260,11 @@ fn run_shared(req: &RunRequest<'_>, names: &[String]) -> Vec<(String, Result<Run
     let mut t_s = 0.0;
     let mut shared_time = Duration::ZERO;
     let mut event = String::new();
+    let mut estimates: Vec<Estimate> = Vec::with_capacity(names.len());
+    let mut frames = 0;
 
     for frame in 0..sc.world.frames {
+        frames = frame + 1;
         let t0 = Instant::now();
         // the pose the controller walks on
         let drive_pose = match sc.control {
@@ -295,12 +322,27 @@ fn run_shared(req: &RunRequest<'_>, names: &[String]) -> Vec<(String, Result<Run
             ] {
                 fmt_f(s, v);
             }
-            let quality = percepts.quality.as_ref().map(|q| q.class.name()).unwrap_or("");
+            let quality = percepts
+                .quality
+                .as_ref()
+                .map(|q| q.class.name())
+                .unwrap_or("");
             let _ = writeln!(s, "{quality},{},{event}", percepts.landmarks().count());
+            estimates.push(est);
+        }
+        let view = FrameView {
+            frame,
+            world: &world,
+            truth: &gt,
+            estimates: &estimates,
+        };
+        let go_on = hook(&view);
+        estimates.clear();
+        if !go_on {
+            break;
         }
     }
 
-    let frames = sc.world.frames;
     let sim_s = t_s;
     let mut slots = slots.into_iter();
     results
@@ -344,7 +386,11 @@ fn run_shared(req: &RunRequest<'_>, names: &[String]) -> Vec<(String, Result<Run
 
 /// The landmark a percept is of, by its identity or, when the detector could not tell,
 /// the candidate of its kind and colour nearest in bearing.
-fn true_landmark<'l>(p: &Percept, truth: &Pose2, landmarks: &'l [Landmark]) -> Option<&'l Landmark> {
+fn true_landmark<'l>(
+    p: &Percept,
+    truth: &Pose2,
+    landmarks: &'l [Landmark],
+) -> Option<&'l Landmark> {
     if let Some(id) = p.landmark {
         return landmarks.get(id.0 as usize);
     }
