@@ -278,7 +278,7 @@ fn list() -> Result<ExitCode> {
         Err(e) => println!("  (cannot load the suite: {e})"),
     }
     println!("localizers:");
-    for r in localization::REGISTRY {
+    for r in localization::registry() {
         println!("  {:<28} {}", r.name, r.description);
     }
     println!("detectors:");

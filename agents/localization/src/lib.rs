@@ -7,7 +7,10 @@
 //! crate does not depend on `sim`, so ground truth cannot reach it.
 #![warn(missing_docs)]
 
+mod gaussian;
 mod odometry;
+mod sampling;
+pub mod sensor;
 
 pub use odometry::DeadReckoning;
 
@@ -96,28 +99,48 @@ pub struct Registration {
     build: fn(&Context<'_>) -> Result<Box<dyn Localizer>, ParamError>,
 }
 
-/// Every localizer, in a fixed order.
-pub const REGISTRY: &[Registration] = &[Registration {
-    name: "odometry",
-    description: "dead reckoning from the scenario's start pose (no vision)",
-    build: |ctx| Ok(Box::new(DeadReckoning::new(ctx)?)),
-}];
+impl Registration {
+    /// A registration (for the family modules' tables).
+    pub const fn new(
+        name: &'static str,
+        description: &'static str,
+        build: fn(&Context<'_>) -> Result<Box<dyn Localizer>, ParamError>,
+    ) -> Registration {
+        Registration {
+            name,
+            description,
+            build,
+        }
+    }
+}
+
+const BASE: &[Registration] = &[Registration::new(
+    "odometry",
+    "dead reckoning from the scenario's start pose (no vision)",
+    |ctx| Ok(Box::new(DeadReckoning::new(ctx)?)),
+)];
+
+/// Every localizer, in a fixed order: the base, the Gaussian family (vision, EKF, UKF),
+/// the sampling and grid family (Markov, MCL variants).
+pub fn registry() -> impl Iterator<Item = &'static Registration> {
+    BASE.iter()
+        .chain(gaussian::REGISTRATIONS)
+        .chain(sampling::REGISTRATIONS)
+}
 
 /// Names of every localizer, in registry order.
 pub fn names() -> Vec<&'static str> {
-    REGISTRY.iter().map(|r| r.name).collect()
+    registry().map(|r| r.name).collect()
 }
 
 /// Builds a localizer by name; fails on an unknown name or a refused parameter.
 pub fn build(name: &str, ctx: &Context<'_>) -> Result<Box<dyn Localizer>, LocalizationError> {
-    let reg =
-        REGISTRY
-            .iter()
-            .find(|r| r.name == name)
-            .ok_or_else(|| LocalizationError::Unknown {
-                name: name.to_string(),
-                known: names().join(", "),
-            })?;
+    let reg = registry()
+        .find(|r| r.name == name)
+        .ok_or_else(|| LocalizationError::Unknown {
+            name: name.to_string(),
+            known: names().join(", "),
+        })?;
     let param = |source| LocalizationError::Param {
         localizer: name.to_string(),
         source,
