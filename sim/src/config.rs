@@ -1,9 +1,10 @@
 //! Everything a world is built from. The harness fills this from a scenario file.
 
-use crate::event::TimedEvent;
+use crate::event::{Event, TimedEvent};
 use crate::odometry::OdometryNoise;
+use crate::world::SimError;
 use camera::{CameraPreset, Lighting, SensorSettings};
-use field::{Field, Pose2, RobotSpec};
+use field::{Field, Footprint, Pose2, RobotSpec};
 use glam::DVec2;
 
 /// Another robot on the field: an obstacle and occluder that walks its own tour.
@@ -66,4 +67,305 @@ impl WorldConfig {
     pub fn default_substeps(frame_rate_hz: f64) -> u32 {
         ((120.0 / frame_rate_hz).ceil() as u32).max(4)
     }
+
+    /// Length of one camera frame, seconds (`substeps · dt`).
+    pub fn frame_dt_s(&self) -> f64 {
+        1.0 / self.frame_rate_hz
+    }
+
+    /// A small, noise-free configuration for a field preset, for tests and examples:
+    /// the field's era robot and camera (`four-legged-2007` → `aibo-ers7`, `spl-2008` →
+    /// `nao-v3`, `spl-2020` → `nao-v6`), 30 frames/s with the default sub-steps, 300
+    /// frames, start at (−1, 0) facing +x, no odometry noise, no other robots, no ball
+    /// (rolling deceleration 0.4 m/s² if one is added), nominal light and sensor,
+    /// rendering off, no events.
+    pub fn example(field_preset: &str) -> Result<WorldConfig, SimError> {
+        let field = Field::preset(field_preset).map_err(|e| SimError::Invalid(e.to_string()))?;
+        let robot_name = match field_preset {
+            "four-legged-2007" => "aibo-ers7",
+            "spl-2008" => "nao-v3",
+            _ => "nao-v6",
+        };
+        let robot = RobotSpec::preset(robot_name).map_err(|e| SimError::Invalid(e.to_string()))?;
+        let camera =
+            CameraPreset::preset(&robot.camera).map_err(|e| SimError::Invalid(e.to_string()))?;
+        Ok(WorldConfig {
+            field,
+            robot,
+            camera,
+            frame_rate_hz: 30.0,
+            substeps: Self::default_substeps(30.0),
+            frames: 300,
+            start: Pose2::new(-1.0, 0.0, 0.0),
+            odometry: OdometryNoise::none(),
+            others: vec![],
+            ball: None,
+            ball_rolling_decel_mps2: 0.4,
+            lighting: Lighting::default(),
+            sensor: SensorSettings::default(),
+            render: false,
+            events: vec![],
+        })
+    }
+
+    /// Checks that the world is possible: positive frame rate and sub-steps, valid field,
+    /// camera and robot presets, every start pose, waypoint, ball and kidnap target on the
+    /// carpet, lighting and sensor settings in their documented ranges, finite
+    /// non-negative durations. The message names the offending key.
+    pub fn validate(&self) -> Result<(), SimError> {
+        let bad = |msg: String| Err(SimError::Invalid(msg));
+        if !(self.frame_rate_hz.is_finite() && self.frame_rate_hz > 0.0) {
+            return bad(format!(
+                "frame_rate_hz = {} must be finite and > 0",
+                self.frame_rate_hz
+            ));
+        }
+        if self.substeps == 0 {
+            return bad("substeps = 0: at least one physics tick per frame".into());
+        }
+        if !(self.dt_s().is_finite() && self.dt_s() > 0.0) {
+            return bad(format!(
+                "physics tick dt = {} s is not positive",
+                self.dt_s()
+            ));
+        }
+        self.field
+            .validate()
+            .map_err(|e| SimError::Invalid(e.to_string()))?;
+        self.camera
+            .validate()
+            .map_err(|e| SimError::Invalid(e.to_string()))?;
+        validate_robot("robot", &self.robot)?;
+        let on_carpet = |what: &str, p: DVec2| {
+            if p.is_finite() && self.field.on_carpet(p) {
+                Ok(())
+            } else {
+                let h = self.field.carpet_half_extent();
+                bad(format!(
+                    "{what} = ({}, {}) is off the carpet (|x| <= {}, |y| <= {})",
+                    p.x, p.y, h.x, h.y
+                ))
+            }
+        };
+        if !self.start.is_finite() {
+            return bad(format!("start = {:?} is not finite", self.start));
+        }
+        on_carpet("start", self.start.position())?;
+        for (i, o) in self.others.iter().enumerate() {
+            validate_robot(&format!("others[{i}] `{}`", o.name), &o.spec)?;
+            if !o.start.is_finite() {
+                return bad(format!("others[{i}].start = {:?} is not finite", o.start));
+            }
+            on_carpet(&format!("others[{i}].start"), o.start.position())?;
+            for (j, w) in o.tour.iter().enumerate() {
+                on_carpet(&format!("others[{i}].tour[{j}]"), *w)?;
+            }
+            if !(o.speed_mps.is_finite() && o.speed_mps >= 0.0) {
+                return bad(format!(
+                    "others[{i}].speed_mps = {} must be finite and >= 0",
+                    o.speed_mps
+                ));
+            }
+        }
+        if let Some(b) = self.ball {
+            on_carpet("ball", b)?;
+        }
+        if !(self.ball_rolling_decel_mps2.is_finite() && self.ball_rolling_decel_mps2 >= 0.0) {
+            return bad(format!(
+                "ball_rolling_decel_mps2 = {} must be finite and >= 0",
+                self.ball_rolling_decel_mps2
+            ));
+        }
+        validate_lighting("lighting", &self.lighting)?;
+        validate_sensor("sensor", &self.sensor)?;
+        validate_odometry(&self.odometry)?;
+        let duration = |key: String, v: f64| {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                bad(format!("{key} = {v} must be finite and >= 0"))
+            }
+        };
+        for (i, e) in self.events.iter().enumerate() {
+            let key = format!("events[{i}] ({} at frame {})", e.event.kind(), e.frame);
+            match &e.event {
+                Event::Kidnap { to } => {
+                    if !to.is_finite() {
+                        return bad(format!("{key}: to = {to:?} is not finite"));
+                    }
+                    on_carpet(&format!("{key}: to"), to.position())?;
+                }
+                Event::Lighting { target, ramp_s } => {
+                    validate_lighting(&format!("{key}: target"), target)?;
+                    duration(format!("{key}: ramp_s"), *ramp_s)?;
+                }
+                Event::Push { impulse_ns } => {
+                    if !impulse_ns.is_finite() {
+                        return bad(format!("{key}: impulse_ns is not finite"));
+                    }
+                }
+                Event::Fall {
+                    duration_s,
+                    heading_after_rad,
+                } => {
+                    duration(format!("{key}: duration_s"), *duration_s)?;
+                    if heading_after_rad.is_some_and(|h| !h.is_finite()) {
+                        return bad(format!("{key}: heading_after_rad is not finite"));
+                    }
+                }
+                Event::Blur { px, duration_s } => {
+                    duration(format!("{key}: px"), *px)?;
+                    duration(format!("{key}: duration_s"), *duration_s)?;
+                }
+                Event::Occluder { panel, duration_s } => {
+                    duration(format!("{key}: duration_s"), *duration_s)?;
+                    let finite = panel
+                        .from_m
+                        .iter()
+                        .chain(panel.to_m.iter())
+                        .all(|v| v.is_finite());
+                    if !(finite
+                        && panel.bottom_m.is_finite()
+                        && panel.top_m.is_finite()
+                        && panel.top_m > panel.bottom_m)
+                    {
+                        return bad(format!(
+                            "{key}: panel must have finite ends and top_m > bottom_m"
+                        ));
+                    }
+                }
+                Event::Exposure { exposure_ms } => {
+                    if !(exposure_ms.is_finite() && (0.1..=100.0).contains(exposure_ms)) {
+                        return bad(format!(
+                            "{key}: exposure_ms = {exposure_ms} must be in [0.1, 100]"
+                        ));
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+fn validate_robot(what: &str, r: &RobotSpec) -> Result<(), SimError> {
+    let bad = |key: &str, v: f64, allowed: &str| {
+        Err(SimError::Invalid(format!(
+            "{what} `{}`: {key} = {v} must be {allowed}",
+            r.name
+        )))
+    };
+    match r.footprint {
+        Footprint::Box { length_m, width_m } => {
+            for (k, v) in [
+                ("footprint.length_m", length_m),
+                ("footprint.width_m", width_m),
+            ] {
+                if !(v.is_finite() && v > 0.0 && v < 10.0) {
+                    return bad(k, v, "in (0, 10) m");
+                }
+            }
+        }
+        Footprint::Circle { diameter_m } => {
+            if !(diameter_m.is_finite() && diameter_m > 0.0 && diameter_m < 10.0) {
+                return bad("footprint.diameter_m", diameter_m, "in (0, 10) m");
+            }
+        }
+    }
+    let positive = [
+        ("mass_kg", r.mass_kg),
+        ("body_height_m", r.body_height_m),
+        ("camera_height_m", r.camera_height_m),
+        ("max_accel_mps2", r.max_accel_mps2),
+        ("max_turn_accel_rps2", r.max_turn_accel_rps2),
+    ];
+    for (k, v) in positive {
+        if !(v.is_finite() && v > 0.0) {
+            return bad(k, v, "finite and > 0");
+        }
+    }
+    let nonneg = [
+        ("max_forward_mps", r.max_forward_mps),
+        ("max_backward_mps", r.max_backward_mps),
+        ("max_side_mps", r.max_side_mps),
+        ("max_turn_rps", r.max_turn_rps),
+    ];
+    for (k, v) in nonneg {
+        if !(v.is_finite() && v >= 0.0) {
+            return bad(k, v, "finite and >= 0");
+        }
+    }
+    for (k, [lo, hi]) in [
+        ("head_yaw_range_rad", r.head_yaw_range_rad),
+        ("head_pitch_range_rad", r.head_pitch_range_rad),
+    ] {
+        if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
+            return bad(k, lo, "a finite range [lo, hi] with lo <= hi");
+        }
+    }
+    Ok(())
+}
+
+fn validate_lighting(what: &str, l: &Lighting) -> Result<(), SimError> {
+    let ok = l.illuminance.is_finite()
+        && l.illuminance > 0.0
+        && l.illuminance <= 20.0
+        && (2000.0..=12000.0).contains(&l.colour_temperature_k)
+        && (-0.9..=0.9).contains(&l.gradient)
+        && l.gradient_direction_rad.is_finite();
+    if ok {
+        Ok(())
+    } else {
+        Err(SimError::Invalid(format!(
+            "{what} = {l:?}: illuminance must be in (0, 20], colour_temperature_k in \
+             [2000, 12000], gradient in [-0.9, 0.9], gradient_direction_rad finite"
+        )))
+    }
+}
+
+fn validate_sensor(what: &str, s: &SensorSettings) -> Result<(), SimError> {
+    let ok = (0.1..=100.0).contains(&s.exposure_ms)
+        && (0.25..=16.0).contains(&s.gain)
+        && s.read_noise.is_finite()
+        && s.read_noise >= 0.0
+        && s.shot_noise.is_finite()
+        && s.shot_noise >= 0.0;
+    if ok {
+        Ok(())
+    } else {
+        Err(SimError::Invalid(format!(
+            "{what} = {s:?}: exposure_ms must be in [0.1, 100], gain in [0.25, 16], \
+             read_noise and shot_noise finite and >= 0"
+        )))
+    }
+}
+
+fn validate_odometry(o: &OdometryNoise) -> Result<(), SimError> {
+    let nonneg = [
+        ("k_x", o.k_x),
+        ("k_y", o.k_y),
+        ("k_theta", o.k_theta),
+        ("k_theta_per_m", o.k_theta_per_m),
+        ("floor_x_m", o.floor_x_m),
+        ("floor_y_m", o.floor_y_m),
+        ("floor_theta_rad", o.floor_theta_rad),
+    ];
+    for (k, v) in nonneg {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(SimError::Invalid(format!(
+                "odometry.{k} = {v} must be finite and >= 0"
+            )));
+        }
+    }
+    for (k, v) in [
+        ("bias_x", o.bias_x),
+        ("bias_y", o.bias_y),
+        ("bias_theta_rps", o.bias_theta_rps),
+    ] {
+        if !(v.is_finite() && v.abs() < 1.0) {
+            return Err(SimError::Invalid(format!(
+                "odometry.{k} = {v} must be finite with |{k}| < 1"
+            )));
+        }
+    }
+    Ok(())
 }

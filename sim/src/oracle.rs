@@ -3,6 +3,12 @@
 //! B-Human's oracled percepts). It lives in the world because it needs the truth; its
 //! output is the same [`field::Percepts`] type a real detector produces.
 
+use field::seed::stream_seed;
+use field::{Landmark, LandmarkId, Material, ObjectKind, Percept, Percepts, wrap_angle};
+use glam::DVec2;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 
 /// Oracle detector parameters (defaults documented in `docs/scenarios.md`).
@@ -46,22 +52,180 @@ impl Default for OracleConfig {
 }
 
 /// The oracle detector with its own random stream (`stream_seed(seed, "oracle")`).
+///
+/// For every landmark of the map (in map order), then the ball (if `report_ball`):
+/// * visible when its range from the robot's centre is at most `max_range_m`; with
+///   `use_fov`, when its point at half its height (the ball: its centre) projects inside
+///   the image of the robot's camera at the capture; with `use_occlusion`, when the ground
+///   segment from the robot's centre to it passes through no other robot's bounding
+///   circle before reaching it;
+/// * a visible object is dropped with probability `dropout`;
+/// * with probability `false_positive` a landmark is reported as its confusable twin: the
+///   landmark at the position mirrored through the centre spot (the other goal, the
+///   diagonally opposite post, the other beacon), with that twin's colour, at the true
+///   object's range and bearing;
+/// * range and bearing get Gaussian noise, σ_range = `range_sigma_rel`·range +
+///   `range_sigma_m` (the range is then clamped at 0) and σ_bearing = `bearing_sigma_rad`;
+/// * `landmark` is `None` when another landmark of the same kind has the same colour (a
+///   colour detector cannot tell them apart: all goals and posts on `spl-2020`, the two
+///   posts of one goal on every field); the ball never has a landmark id;
+/// * `quality` = 1 − σ_range / measured range, clamped into `[0, 1]`.
+///
+/// Every candidate consumes the same four random numbers per frame whether it is visible
+/// or not, so the stream does not depend on what the robot happens to see.
 pub struct Oracle {
     /// Parameters.
     pub config: OracleConfig,
+    rng: ChaCha8Rng,
+}
+
+/// The landmark seen instead of `i` by a false positive: the same kind, mirrored through
+/// the centre spot (falls back to `i` itself when the map has no such twin).
+fn confusable(landmarks: &[Landmark], i: usize) -> usize {
+    let me = &landmarks[i];
+    let kind = ObjectKind::of_landmark(&me.kind);
+    landmarks
+        .iter()
+        .enumerate()
+        .filter(|(j, l)| *j != i && ObjectKind::of_landmark(&l.kind) == kind)
+        .min_by(|a, b| {
+            let da = (a.1.position + me.position).length();
+            let db = (b.1.position + me.position).length();
+            da.total_cmp(&db)
+        })
+        .map_or(i, |(j, _)| j)
+}
+
+/// True when another landmark of the same kind has the same colour.
+fn ambiguous(landmarks: &[Landmark], i: usize) -> bool {
+    let me = &landmarks[i];
+    let kind = ObjectKind::of_landmark(&me.kind);
+    landmarks.iter().enumerate().any(|(j, l)| {
+        j != i && ObjectKind::of_landmark(&l.kind) == kind && l.material == me.material
+    })
 }
 
 impl Oracle {
     /// An oracle for run `seed`.
     pub fn new(config: OracleConfig, seed: u64) -> Oracle {
-        let _ = seed;
-        Oracle { config }
+        Oracle {
+            config,
+            rng: ChaCha8Rng::from_seed(stream_seed(seed, "oracle")),
+        }
+    }
+
+    /// Whether a point at height `z_m` is visible from the robot (range, field of view,
+    /// occlusion by other robots), per the configuration.
+    fn visible(&self, world: &crate::World, p: DVec2, z_m: f64) -> bool {
+        let pose = world.truth().pose;
+        let d = p - pose.position();
+        let range = d.length();
+        if range > self.config.max_range_m {
+            return false;
+        }
+        if self.config.use_fov {
+            let cam = world.camera();
+            match cam.project_world(&pose, p.extend(z_m)) {
+                Some(px) if cam.intrinsics().contains(px) => {}
+                _ => return false,
+            }
+        }
+        if self.config.use_occlusion && range > 0.0 {
+            let u = d / range;
+            for r in world.scene_robots() {
+                let c = r.pose.position() - pose.position();
+                let radius = r.footprint.bounding_radius_m();
+                let t = c.dot(u);
+                if t <= 0.0 || t >= range {
+                    continue;
+                }
+                let perp = (c - u * t).length();
+                if perp < radius {
+                    return false;
+                }
+            }
+        }
+        true
+    }
+
+    /// One percept (or none) for an object at `p`; draws exactly four random numbers.
+    #[allow(clippy::too_many_arguments)]
+    fn candidate(
+        &mut self,
+        world: &crate::World,
+        p: DVec2,
+        z_m: f64,
+        kind: ObjectKind,
+        material: Material,
+        landmark: Option<LandmarkId>,
+        out: &mut Percepts,
+    ) {
+        let c = self.config;
+        let u_drop: f64 = self.rng.random();
+        let n_range: f64 = self.rng.sample(StandardNormal);
+        let n_bearing: f64 = self.rng.sample(StandardNormal);
+        if !self.visible(world, p, z_m) || u_drop < c.dropout {
+            return;
+        }
+        let (range, bearing) = world.truth().pose.range_bearing_to(p);
+        let sigma = c.range_sigma_rel * range + c.range_sigma_m;
+        let range_m = (range + sigma * n_range).max(0.0);
+        let quality = if range_m > 0.0 {
+            (1.0 - sigma / range_m).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        out.items.push(Percept {
+            kind,
+            material,
+            landmark,
+            range_m,
+            bearing_rad: wrap_angle(bearing + c.bearing_sigma_rad * n_bearing),
+            orientation_rad: None,
+            quality,
+            population: Vec::new(),
+        });
     }
 
     /// Percepts of what the robot under test can see in the world's current state
     /// (ranges and bearings from the robot's centre, as a real detector reports them).
+    /// Clears `out` first; allocates nothing when its capacity suffices.
     pub fn detect(&mut self, world: &crate::World, out: &mut field::Percepts) {
-        let _ = (world, out);
-        todo!("oracle")
+        out.clear();
+        let landmarks = world.landmarks();
+        for (i, l) in landmarks.iter().enumerate() {
+            let u_fp: f64 = self.rng.random();
+            let shown = if u_fp < self.config.false_positive {
+                confusable(landmarks, i)
+            } else {
+                i
+            };
+            let s = &landmarks[shown];
+            let id = (!ambiguous(landmarks, shown)).then_some(s.id);
+            self.candidate(
+                world,
+                l.position,
+                l.height_m / 2.0,
+                ObjectKind::of_landmark(&s.kind),
+                s.material,
+                id,
+                out,
+            );
+        }
+        if self.config.report_ball {
+            let _: f64 = self.rng.random(); // keep four draws per candidate
+            if let Some(b) = world.ball() {
+                let material = world.config().field.ball_material;
+                self.candidate(
+                    world,
+                    b,
+                    world.ball_radius_m(),
+                    ObjectKind::Ball,
+                    material,
+                    None,
+                    out,
+                );
+            }
+        }
     }
 }
