@@ -1,0 +1,257 @@
+//! End-to-end tests of the `fieldsim` binary: the contracts users and CI rely on (run
+//! directory layout and columns, summary keys, digest, determinism across seeds and job
+//! counts, exit statuses and error messages, PNG output).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_fieldsim"))
+}
+
+/// A fresh scratch directory for one test.
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("fieldsim-e2e-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A short scenario with a kidnap, written into `dir`.
+fn short_scenario(dir: &Path, name: &str, control: &str) -> PathBuf {
+    let p = dir.join(format!("{name}.toml"));
+    std::fs::write(
+        &p,
+        format!(
+            r#"description = "e2e: a short tour with one kidnap"
+field = "four-legged-2007"
+duration_s = 3.0
+control = "{control}"
+
+[start]
+x_m = -1.0
+y_m = 0.0
+
+[tour]
+looping = true
+waypoints = [ {{ x_m = 1.0, y_m = 0.5 }}, {{ x_m = -1.0, y_m = -0.5 }} ]
+
+[[events]]
+at_s = 1.5
+kind = "kidnap"
+to = {{ x_m = 0.5, y_m = 0.5, theta_deg = 90 }}
+"#
+        ),
+    )
+    .unwrap();
+    p
+}
+
+fn ok(out: &Output) -> &Output {
+    assert!(
+        out.status.success(),
+        "status {:?}\nstdout:\n{}\nstderr:\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+fn summary(dir: &Path, scenario: &str, localizer: &str, seed: u64) -> serde_json::Value {
+    let p = dir
+        .join(scenario)
+        .join("oracle")
+        .join(localizer)
+        .join(format!("seed-{seed}"))
+        .join("summary.json");
+    serde_json::from_slice(&std::fs::read(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display())))
+        .unwrap()
+}
+
+#[test]
+fn run_writes_the_contracted_files_and_columns() {
+    let d = scratch("contract");
+    let sc = short_scenario(&d, "short", "scripted");
+    let out = d.join("out");
+    ok(&bin()
+        .args(["run", sc.to_str().unwrap(), "--seed", "7", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap());
+    let run = out.join("short/oracle/odometry/seed-7");
+    let frames = std::fs::read_to_string(run.join("frames.csv")).unwrap();
+    let mut lines = frames.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "frame,t_s,gt_x_m,gt_y_m,gt_theta_deg,est_x_m,est_y_m,est_theta_deg,pos_err_m,theta_err_deg,quality,percepts,event"
+    );
+    let rows: Vec<&str> = lines.collect();
+    assert_eq!(rows.len(), 90, "3 s at 30 Hz");
+    assert!(
+        rows.iter().filter(|r| r.ends_with(",kidnap")).count() == 1,
+        "the kidnap is logged on exactly one frame"
+    );
+    let det = std::fs::read_to_string(run.join("detections.csv")).unwrap();
+    assert!(det.starts_with(
+        "frame,object,est_dist_m,true_dist_m,est_bearing_deg,true_bearing_deg,fitness,visible_frac\n"
+    ));
+    let s = summary(&out, "short", "odometry", 7);
+    for key in [
+        "scenario",
+        "localizer",
+        "detector",
+        "seed",
+        "frames",
+        "pos_mae_m",
+        "pos_std_m",
+        "pos_rmse_m",
+        "pos_p95_m",
+        "theta_mae_deg",
+        "theta_std_deg",
+        "kidnaps",
+        "frames_per_s",
+        "digest",
+    ] {
+        assert!(s.get(key).is_some(), "summary.json lacks `{key}`: {s}");
+    }
+    assert_eq!(s["frames"], 90);
+    assert_eq!(s["kidnaps"].as_array().unwrap().len(), 1);
+    assert!((s["kidnaps"][0]["at_s"].as_f64().unwrap() - 1.5).abs() < 0.05);
+    // odometry cannot know about the kidnap: it never recovers
+    assert!(s["kidnaps"][0]["recovered_after_s"].is_null());
+    // the digest is the SHA-256 of frames.csv
+    let digest = fieldsim::run::sha256_hex(frames.as_bytes());
+    assert_eq!(s["digest"], digest.as_str());
+    assert!(s["frames_per_s"].as_f64().unwrap() > 0.0);
+}
+
+#[test]
+fn same_seed_same_digest_other_seed_other_digest() {
+    let d = scratch("seeds");
+    let sc = short_scenario(&d, "short", "scripted");
+    let digest = |seed: &str, out: &str| {
+        let out = d.join(out);
+        ok(&bin()
+            .args(["run", sc.to_str().unwrap(), "--seed", seed, "--out"])
+            .arg(&out)
+            .output()
+            .unwrap());
+        summary(&out, "short", "odometry", seed.parse().unwrap())["digest"]
+            .as_str()
+            .unwrap()
+            .to_string()
+    };
+    let a = digest("3", "a");
+    let b = digest("3", "b");
+    let c = digest("4", "c");
+    assert_eq!(a, b, "same scenario + seed + build must give the same digest");
+    assert_ne!(a, c, "another seed must give another noise stream");
+}
+
+#[test]
+fn compare_digests_do_not_depend_on_the_job_count() {
+    let d = scratch("jobs");
+    short_scenario(&d, "one", "scripted");
+    short_scenario(&d, "two", "closed-loop");
+    let mut digests = Vec::new();
+    for jobs in ["1", "2"] {
+        let out = d.join(format!("out-{jobs}"));
+        let o = bin()
+            .args(["compare", d.to_str().unwrap(), "--seeds", "2", "--jobs", jobs, "--out"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        ok(&o);
+        let table = String::from_utf8_lossy(&o.stdout);
+        assert!(table.contains("| one | oracle | odometry |"), "{table}");
+        assert!(out.join("compare.md").is_file() && out.join("compare.json").is_file());
+        let mut ds = Vec::new();
+        for sc in ["one", "two"] {
+            for seed in 1..=2 {
+                ds.push(summary(&out, sc, "odometry", seed)["digest"].to_string());
+            }
+        }
+        digests.push(ds);
+    }
+    assert_eq!(digests[0], digests[1]);
+}
+
+#[test]
+fn unknown_localizer_and_detector_list_the_known_names() {
+    let o = bin().args(["run", "nominal-four-legged-2007", "--localizer", "kalmann"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("kalmann") && err.contains("odometry"), "{err}");
+    let o = bin().args(["run", "nominal-four-legged-2007", "--detector", "eyes"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("eyes") && err.contains("oracle"), "{err}");
+}
+
+#[test]
+fn a_bad_scenario_is_refused_with_its_path_and_line_and_nothing_is_written() {
+    let d = scratch("bad");
+    let p = d.join("bad.toml");
+    std::fs::write(
+        &p,
+        "field = \"four-legged-2007\"\nduration_s = 3.0\n[start]\nx_m = 9.0\ny_m = 0.0\n[tour]\nwaypoints = [ { x_m = 1.0, y_m = 0.5 } ]\n",
+    )
+    .unwrap();
+    let out = d.join("out");
+    let o = bin().args(["run", p.to_str().unwrap(), "--out"]).arg(&out).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains(&format!("{}:4", p.display())), "{err}");
+    assert!(err.contains("x_m"), "{err}");
+    assert!(!out.exists(), "nothing may be written for a refused scenario");
+}
+
+#[test]
+fn render_writes_camera_and_top_view_pngs() {
+    let d = scratch("render");
+    let sc = short_scenario(&d, "short", "scripted");
+    for (view, w, h) in [("camera", 208, 160), ("top", 0, 0)] {
+        let png = d.join(format!("{view}.png"));
+        ok(&bin()
+            .args(["render", sc.to_str().unwrap(), "--at", "1.0", "--view", view, "--out"])
+            .arg(&png)
+            .output()
+            .unwrap());
+        let bytes = std::fs::read(&png).unwrap();
+        assert_eq!(&bytes[1..4], b"PNG");
+        let width = u32::from_be_bytes(bytes[16..20].try_into().unwrap());
+        let height = u32::from_be_bytes(bytes[20..24].try_into().unwrap());
+        if w > 0 {
+            assert_eq!((width, height), (w, h), "the camera view is the frame itself");
+        } else {
+            assert!(width > 100 && height > 100);
+        }
+    }
+    let o = bin()
+        .args(["render", sc.to_str().unwrap(), "--at", "99", "--out"])
+        .arg(d.join("x.png"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "a time past the end is refused");
+}
+
+#[test]
+fn list_names_presets_localizers_detectors_and_the_suite() {
+    let o = bin().arg("list").output().unwrap();
+    ok(&o);
+    let s = String::from_utf8_lossy(&o.stdout);
+    for needle in [
+        "four-legged-2007",
+        "spl-2008",
+        "spl-2020",
+        "aibo-ers7",
+        "nao-v3",
+        "nao-v6",
+        "odometry",
+        "oracle",
+        "nominal-four-legged-2007",
+    ] {
+        assert!(s.contains(needle), "`list` lacks {needle}:\n{s}");
+    }
+}
