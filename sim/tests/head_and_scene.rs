@@ -1,0 +1,138 @@
+//! The head moves towards its (range-clamped) targets at a finite speed; other robots walk
+//! their tours; blur and occluder events last their duration; the scene accessors the
+//! harness draws from reflect the state at the capture.
+
+mod common;
+use camera::HeadJoints;
+use common::*;
+use field::{Clutter, Material, Pose2};
+use glam::DVec2;
+use sim::world::{HEAD_PITCH_SPEED_RPS, HEAD_YAW_SPEED_RPS};
+use sim::{Command, Event, OtherRobot, TimedEvent, World};
+
+#[test]
+fn head_moves_at_finite_speed_and_stops_at_its_range() {
+    let cfg = aibo();
+    let frame = 1.0 / cfg.frame_rate_hz;
+    let [_, yaw_max] = cfg.robot.head_yaw_range_rad;
+    let [_, pitch_max] = cfg.robot.head_pitch_range_rad;
+    let mut world = World::new(cfg, 1).unwrap();
+    let cmd = Command {
+        head: HeadJoints {
+            yaw_rad: 10.0,
+            pitch_rad: 10.0,
+        },
+        ..Command::default()
+    };
+    let (o, _) = world.step(&cmd);
+    let j = o.camera.joints();
+    assert!(
+        (j.yaw_rad - HEAD_YAW_SPEED_RPS * frame).abs() < 1e-12,
+        "{j:?}"
+    );
+    assert!(
+        (j.pitch_rad - HEAD_PITCH_SPEED_RPS * frame).abs() < 1e-12,
+        "{j:?}"
+    );
+    let steps = run(&mut world, &cmd, 30);
+    let j = steps.last().unwrap().0.camera.joints();
+    assert_eq!((j.yaw_rad, j.pitch_rad), (yaw_max, pitch_max));
+    assert_eq!(world.head(), j);
+}
+
+#[test]
+fn other_robot_walks_its_tour_in_a_loop() {
+    let mut cfg = aibo();
+    cfg.start = Pose2::new(-2.5, -1.5, 0.0);
+    let tour = vec![DVec2::new(1.0, 0.0), DVec2::new(1.0, 1.0)];
+    cfg.others.push(OtherRobot {
+        name: "walker".into(),
+        spec: cfg.robot.clone(),
+        start: Pose2::new(0.0, 0.0, 0.0),
+        tour: tour.clone(),
+        speed_mps: 0.25,
+    });
+    let mut world = World::new(cfg, 1).unwrap();
+    let steps = run(&mut world, &walk(0.0, 0.0, 0.0), 900);
+    // it gets near both waypoints, more than once
+    for w in &tour {
+        let visits = steps
+            .windows(2)
+            .filter(|s| {
+                let near = |t: &sim::GroundTruth| (t.others[0].position() - *w).length() < 0.06;
+                !near(&s[0].1) && near(&s[1].1)
+            })
+            .count();
+        assert!(visits >= 2, "waypoint {w} visited {visits} times");
+    }
+    let max_step = steps
+        .windows(2)
+        .map(|s| s[0].1.others[0].distance(&s[1].1.others[0]))
+        .fold(0.0, f64::max);
+    assert!(
+        max_step * 30.0 <= 0.25 * 1.01,
+        "too fast: {}",
+        max_step * 30.0
+    );
+    assert_eq!(
+        world.scene_robots()[0].pose,
+        steps.last().unwrap().1.others[0]
+    );
+}
+
+#[test]
+fn occluder_appears_for_its_duration() {
+    let mut cfg = aibo();
+    let panel = Clutter {
+        from_m: [0.5, -0.2],
+        to_m: [0.5, 0.2],
+        bottom_m: 0.0,
+        top_m: 0.5,
+        material: Material::ClutterRed,
+    };
+    cfg.events.push(TimedEvent {
+        frame: 3,
+        event: Event::Occluder {
+            panel: panel.clone(),
+            duration_s: 0.5,
+        },
+    });
+    let mut world = World::new(cfg, 1).unwrap();
+    for f in 0..30 {
+        world.step(&Command::default());
+        // fired at the start of frame 3 (tick 12), lasts 60 ticks: captures up to tick 72
+        let active = (3..=17).contains(&f);
+        assert_eq!(world.occluders().len(), usize::from(active), "frame {f}");
+        assert_eq!(world.scene().occluders.len(), usize::from(active));
+    }
+}
+
+#[test]
+fn events_fire_in_frame_order_whatever_the_config_order() {
+    let mut cfg = aibo();
+    cfg.events = vec![
+        TimedEvent {
+            frame: 5,
+            event: Event::Blur {
+                px: 3.0,
+                duration_s: 0.1,
+            },
+        },
+        TimedEvent {
+            frame: 2,
+            event: Event::Exposure { exposure_ms: 5.0 },
+        },
+        TimedEvent {
+            frame: 5,
+            event: Event::Kidnap {
+                to: Pose2::new(0.0, 0.0, 0.0),
+            },
+        },
+    ];
+    let mut world = World::new(cfg, 1).unwrap();
+    let steps = run(&mut world, &Command::default(), 7);
+    let fired: Vec<_> = steps.iter().map(|s| s.1.events.clone()).collect();
+    assert_eq!(fired[2], vec!["exposure"]);
+    assert_eq!(fired[5], vec!["blur", "kidnap"]);
+    assert_eq!(fired.iter().map(Vec::len).sum::<usize>(), 3);
+}
