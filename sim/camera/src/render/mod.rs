@@ -20,16 +20,20 @@
 //! `|head_yaw_rate| · exposure · fx` pixels plus any scripted blur, and is finally converted
 //! to 8-bit YCbCr / YUV (BT.601).
 
+mod geom;
+mod light;
 mod top;
 
 pub use top::{TopView, render_top_view};
 
 use crate::frame::Frame;
 use crate::model::CameraModel;
-use field::{Clutter, Field, Footprint, Material, Pose2};
-use glam::DVec3;
+use field::{Clutter, Field, Footprint, GoalKind, LineSegment, Material, Pose2};
+use glam::{DVec2, DVec3};
 use rand_chacha::ChaCha8Rng;
+use rand_chacha::rand_core::Rng;
 use serde::{Deserialize, Serialize};
+use tiny_skia::{BlendMode, Color, FillRule, Paint, PathBuilder, Pixmap, Transform};
 
 /// Exposure (shutter) time at which nominal illuminance gives the calibrated colours.
 pub const NOMINAL_EXPOSURE_MS: f64 = 10.0;
@@ -122,20 +126,92 @@ pub struct Scene<'a> {
     pub lighting: Lighting,
 }
 
-/// Reusable render buffers for one camera resolution. Rendering allocates nothing per frame.
+/// Linear reflectance of the dark, neutral ceiling / background above the walls.
+const CEILING_ALBEDO: [f32; 3] = [0.04, 0.04, 0.045];
+/// Side length of the penalty-mark cross, metres.
+const PENALTY_MARK_SIZE_M: f64 = 0.10;
+/// Segments of the polygonised centre circle.
+const CIRCLE_SEGMENTS: usize = 48;
+
+/// Where a surface's illuminance is evaluated.
+#[derive(Debug, Clone, Copy)]
+enum LightAt {
+    /// Per pixel, at the pixel's ground point (clamped to the carpet).
+    Ground,
+    /// Once per object, at this field position (clamped to the carpet).
+    Point(DVec2),
+}
+
+/// A painted surface: what an id in the pixmap stands for.
+#[derive(Debug, Clone, Copy)]
+struct Surface {
+    albedo: [f32; 3],
+    light: LightAt,
+}
+
+/// Reusable render buffers for one camera resolution. Rendering allocates nothing per frame
+/// (beyond what tiny-skia's rasteriser does internally); the first frame, and a frame with
+/// a different field, grow the buffers once.
 pub struct Renderer {
     width: u32,
     height: u32,
+    /// Surface ids (R = low byte, G = high byte), painted without anti-aliasing.
+    pixmap: Pixmap,
+    pb: Option<PathBuilder>,
+    geom: geom::Geometry,
+    clip: geom::ClipScratch,
+    surfaces: Vec<Surface>,
+    /// Per surface: linear signal before the per-pixel illuminance (if `per_pixel`).
+    lin: Vec<[f32; 3]>,
+    per_pixel: Vec<bool>,
+    row: Vec<[f32; 3]>,
+    row2: Vec<[f32; 3]>,
+    prefix: Vec<[f64; 3]>,
+    gauss: Vec<f32>,
+    gamma: Vec<f32>,
+    sigma: Vec<f32>,
+    sigma_key: Option<[f64; 3]>,
+    field: Option<Field>,
+    lines: Vec<LineSegment>,
+    marks: Vec<DVec2>,
 }
 
 impl Renderer {
-    /// A renderer for frames of this size.
+    /// A renderer for frames of this size (a zero size is treated as 1).
     pub fn new(width: u32, height: u32) -> Renderer {
-        Renderer { width, height }
+        let (w, h) = (width.max(1), height.max(1));
+        let mut gamma = vec![0.0; light::LUT_LEN];
+        light::gamma_lut(&mut gamma);
+        Renderer {
+            width,
+            height,
+            pixmap: Pixmap::new(w, h).expect("frame size too large for a pixmap"),
+            pb: Some(PathBuilder::with_capacity(256, 256)),
+            geom: geom::Geometry::default(),
+            clip: geom::ClipScratch::default(),
+            surfaces: Vec::with_capacity(64),
+            lin: Vec::with_capacity(64),
+            per_pixel: Vec::with_capacity(64),
+            row: vec![[0.0; 3]; w as usize],
+            row2: vec![[0.0; 3]; w as usize],
+            prefix: vec![[0.0; 3]; w as usize + 1],
+            gauss: light::gauss_table(),
+            gamma,
+            sigma: vec![0.0; light::LUT_LEN],
+            sigma_key: None,
+            field: None,
+            lines: Vec::new(),
+            marks: Vec::new(),
+        }
     }
 
     /// Renders the scene seen by `camera` on the robot at `robot` into `out` (whose size
     /// and colour space must match the renderer's and the camera preset's).
+    ///
+    /// Never panics on geometry: anything behind the near plane or outside the image is
+    /// clipped away. A frame whose size differs from the renderer's is left untouched
+    /// (debug builds assert).
+    #[allow(clippy::too_many_arguments)]
     pub fn render(
         &mut self,
         scene: &Scene<'_>,
@@ -146,8 +222,345 @@ impl Renderer {
         rng: &mut ChaCha8Rng,
         out: &mut Frame,
     ) {
-        let _ = (scene, camera, robot, sensor, effects, rng);
         debug_assert_eq!((out.width, out.height), (self.width, self.height));
-        todo!("renderer")
+        let n = self.width as usize * self.height as usize;
+        if (out.width, out.height) != (self.width, self.height) || out.data.len() != n * 3 || n == 0
+        {
+            return;
+        }
+        if self.field.as_ref() != Some(scene.field) {
+            self.field = Some(scene.field.clone());
+            self.lines = scene.field.lines();
+            self.marks = scene.field.penalty_marks();
+        }
+        let (_, eye) = camera.world_extrinsics(robot);
+        self.build(scene, eye);
+        self.rasterise(camera, robot);
+        self.shade(scene, camera, robot, sensor, effects, rng, out);
+    }
+
+    fn surface(&mut self, albedo: [f32; 3], light: LightAt) -> u16 {
+        self.surfaces.push(Surface { albedo, light });
+        (self.surfaces.len() - 1) as u16
+    }
+
+    /// Builds the frame's polygons and surfaces: fixed-order ground layers first, then the
+    /// upright objects (sorted far to near).
+    fn build(&mut self, scene: &Scene<'_>, eye: DVec3) {
+        let f = scene.field;
+        self.surfaces.clear();
+        self.geom.clear(eye);
+        // id 0: ceiling / background (the pixmap's fill)
+        self.surface(CEILING_ALBEDO, LightAt::Point(DVec2::ZERO));
+        let half = f.carpet_half_extent();
+        let room = half + DVec2::splat(f.wall_distance_m);
+        let border = f.border_material.albedo();
+        // walls: a convex room seen from inside, so they never overlap each other
+        let corners = [
+            DVec2::new(room.x, room.y),
+            DVec2::new(-room.x, room.y),
+            DVec2::new(-room.x, -room.y),
+            DVec2::new(room.x, -room.y),
+        ];
+        if f.wall_height_m > 0.0 {
+            for i in 0..4 {
+                let (a, b) = (corners[i], corners[(i + 1) % 4]);
+                let mid = (a + b) / 2.0;
+                let id = self.surface(border, LightAt::Point(mid));
+                self.geom.begin(id, mid.extend(0.0));
+                self.geom.panel(a, b, 0.0, f.wall_height_m);
+                self.geom.end();
+            }
+        }
+        let id = self.surface(border, LightAt::Ground);
+        self.geom.begin(id, DVec3::ZERO);
+        self.geom.ground(&corners);
+        self.geom.end();
+        let id = self.surface(Material::Carpet.albedo(), LightAt::Ground);
+        self.geom.begin(id, DVec3::ZERO);
+        self.geom.ground(&[
+            DVec2::new(half.x, half.y),
+            DVec2::new(-half.x, half.y),
+            DVec2::new(-half.x, -half.y),
+            DVec2::new(half.x, -half.y),
+        ]);
+        self.geom.end();
+        // lines, centre circle, penalty marks: one surface
+        let w = f.line_width_m;
+        let id = self.surface(Material::Line.albedo(), LightAt::Ground);
+        self.geom.begin(id, DVec3::ZERO);
+        for l in &self.lines {
+            self.geom.ground_strip(l.from, l.to, w);
+        }
+        let (cc, r) = f.centre_circle();
+        if r > 0.0 {
+            let (ri, ro) = ((r - w / 2.0).max(0.0), r + w / 2.0);
+            let at = |i: usize, rad: f64| {
+                let a = i as f64 * std::f64::consts::TAU / CIRCLE_SEGMENTS as f64;
+                cc + DVec2::new(libm::cos(a), libm::sin(a)) * rad
+            };
+            for i in 0..CIRCLE_SEGMENTS {
+                self.geom
+                    .ground(&[at(i, ri), at(i, ro), at(i + 1, ro), at(i + 1, ri)]);
+            }
+        }
+        for &m in &self.marks {
+            let d = DVec2::new(PENALTY_MARK_SIZE_M / 2.0, 0.0);
+            self.geom.ground_strip(m - d, m + d, w);
+            self.geom.ground_strip(m - d.perp(), m + d.perp(), w);
+        }
+        self.geom.end();
+        self.geom.fix_order();
+
+        // goals
+        let g = &f.goal;
+        let gx = -f.own_goal_line_x();
+        let d = g.post_diameter_m;
+        for (s, mat) in [(-1.0, f.own_goal_material), (1.0, f.opp_goal_material)] {
+            let alb = mat.albedo();
+            let x0 = s * gx;
+            match g.kind {
+                GoalKind::Box => {
+                    let xm = s * (gx + g.depth_m / 2.0);
+                    let xb = s * (gx + g.depth_m);
+                    let walls = [
+                        // (centre, half extents along x and y)
+                        (
+                            DVec2::new(xb, 0.0),
+                            DVec2::new(d / 2.0, g.post_centre_y_m + d / 2.0),
+                        ),
+                        (
+                            DVec2::new(xm, g.post_centre_y_m),
+                            DVec2::new(g.depth_m / 2.0, d / 2.0),
+                        ),
+                        (
+                            DVec2::new(xm, -g.post_centre_y_m),
+                            DVec2::new(g.depth_m / 2.0, d / 2.0),
+                        ),
+                    ];
+                    for (c, h) in walls {
+                        let id = self.surface(alb, LightAt::Point(c));
+                        self.geom.begin(id, c.extend(g.height_m / 2.0));
+                        self.geom.cuboid(c, DVec2::X, h, 0.0, g.height_m);
+                        self.geom.end();
+                    }
+                }
+                GoalKind::Posts => {
+                    for y in [g.post_centre_y_m, -g.post_centre_y_m] {
+                        let c = DVec2::new(x0, y);
+                        let id = self.surface(alb, LightAt::Point(c));
+                        self.geom.begin(id, c.extend(g.height_m / 2.0));
+                        self.geom.cylinder(c, d / 2.0, 0.0, g.height_m, true);
+                        self.geom.end();
+                    }
+                    let c = DVec2::new(x0, 0.0);
+                    let id = self.surface(alb, LightAt::Point(c));
+                    self.geom.begin(id, c.extend(g.height_m - d / 2.0));
+                    self.geom.cuboid(
+                        c,
+                        DVec2::X,
+                        DVec2::new(d / 2.0, g.post_centre_y_m),
+                        (g.height_m - d).max(0.0),
+                        g.height_m,
+                    );
+                    self.geom.end();
+                }
+            }
+        }
+        // beacons: bands from the ground up, all with the beacon's sort key
+        for b in &f.beacons {
+            let c = DVec2::new(b.x_m, b.y_m);
+            let reference = c.extend(b.height_m() / 2.0);
+            let mut z = 0.0;
+            let n = b.bands.len();
+            for (i, &(mat, h)) in b.bands.iter().enumerate() {
+                let id = self.surface(mat.albedo(), LightAt::Point(c));
+                self.geom.begin(id, reference);
+                self.geom
+                    .cylinder(c, b.diameter_m / 2.0, z, z + h, i + 1 == n);
+                self.geom.end();
+                z += h;
+            }
+        }
+        // ball
+        if let Some(ball) = scene.ball {
+            let id = self.surface(f.ball_material.albedo(), LightAt::Point(ball.truncate()));
+            self.geom.begin(id, ball);
+            self.geom.sphere(ball, f.ball_diameter_m / 2.0);
+            self.geom.end();
+        }
+        // other robots
+        for r in scene.robots {
+            let c = r.pose.position();
+            let id = self.surface(r.material.albedo(), LightAt::Point(c));
+            self.geom.begin(id, c.extend(r.height_m / 2.0));
+            match r.footprint {
+                Footprint::Box { length_m, width_m } => self.geom.cuboid(
+                    c,
+                    r.pose.heading(),
+                    DVec2::new(length_m / 2.0, width_m / 2.0),
+                    0.0,
+                    r.height_m,
+                ),
+                Footprint::Circle { diameter_m } => {
+                    self.geom
+                        .cylinder(c, diameter_m / 2.0, 0.0, r.height_m, true)
+                }
+            }
+            self.geom.end();
+        }
+        // clutter and scripted occluders: vertical panels
+        for p in f.clutter.iter().chain(scene.occluders.iter()) {
+            let (a, b) = (DVec2::from(p.from_m), DVec2::from(p.to_m));
+            let mid = (a + b) / 2.0;
+            let id = self.surface(p.material.albedo(), LightAt::Point(mid));
+            self.geom
+                .begin(id, mid.extend((p.bottom_m + p.top_m) / 2.0));
+            self.geom.panel(a, b, p.bottom_m, p.top_m);
+            self.geom.end();
+        }
+        self.geom.sort();
+    }
+
+    /// Paints every object's surface id into the pixmap, in painter's order.
+    fn rasterise(&mut self, camera: &CameraModel, robot: &Pose2) {
+        self.pixmap.fill(Color::from_rgba8(0, 0, 0, 255));
+        let proj = geom::Projector::new(camera, robot);
+        let mut paint = Paint {
+            anti_alias: false,
+            blend_mode: BlendMode::Source,
+            ..Paint::default()
+        };
+        for i in 0..self.geom.objs.len() {
+            let o = self.geom.objs[i];
+            let mut pb = self.pb.take().unwrap_or_default();
+            let any = self.geom.outline(&o, &proj, &mut self.clip, &mut pb);
+            if !any {
+                self.pb = Some(pb);
+                continue;
+            }
+            match pb.finish() {
+                Some(path) => {
+                    let [lo, hi] = o.surface.to_le_bytes();
+                    paint.set_color_rgba8(lo, hi, 0, 255);
+                    self.pixmap.fill_path(
+                        &path,
+                        &paint,
+                        FillRule::Winding,
+                        Transform::identity(),
+                        None,
+                    );
+                    self.pb = Some(path.clear());
+                }
+                None => self.pb = Some(PathBuilder::new()),
+            }
+        }
+    }
+
+    /// The light model, per pixel: surface signal × illuminance, blur, noise, clipping,
+    /// gamma, BT.601.
+    #[allow(clippy::too_many_arguments)]
+    fn shade(
+        &mut self,
+        scene: &Scene<'_>,
+        camera: &CameraModel,
+        robot: &Pose2,
+        sensor: &SensorSettings,
+        effects: &FrameEffects,
+        rng: &mut ChaCha8Rng,
+        out: &mut Frame,
+    ) {
+        let l = &scene.lighting;
+        let half = scene.field.carpet_half_extent();
+        let ill = light::Illuminance::new(l, half);
+        let wb = light::white_balance(l.colour_temperature_k);
+        let exposure = sensor.exposure_ms.max(0.0) / NOMINAL_EXPOSURE_MS;
+        let gain = sensor.gain.max(0.0);
+        let k = exposure * gain;
+        self.lin.clear();
+        self.per_pixel.clear();
+        for s in &self.surfaces {
+            let e = match s.light {
+                LightAt::Point(p) => Some(ill.at(p)),
+                LightAt::Ground if ill.uniform() => Some(ill.at(DVec2::ZERO)),
+                LightAt::Ground => None,
+            };
+            let m = k * e.unwrap_or(1.0);
+            self.lin.push([
+                (f64::from(s.albedo[0]) * wb[0] * m) as f32,
+                (f64::from(s.albedo[1]) * wb[1] * m) as f32,
+                (f64::from(s.albedo[2]) * wb[2] * m) as f32,
+            ]);
+            self.per_pixel.push(e.is_none());
+        }
+        let key = [sensor.shot_noise, sensor.read_noise, gain];
+        if self.sigma_key != Some(key) {
+            light::sigma_lut(&mut self.sigma, sensor.shot_noise, sensor.read_noise, gain);
+            self.sigma_key = Some(key);
+        }
+        let intr = *camera.intrinsics();
+        let blur_px = effects.head_yaw_rate_rps.abs() * sensor.exposure_ms.max(0.0) / 1000.0
+            * intr.fx
+            + effects.extra_blur_px.max(0.0);
+        let blur_px = if blur_px.is_finite() {
+            blur_px.min(4.0 * f64::from(self.width))
+        } else {
+            0.0
+        };
+        // per-pixel ground point: ray d = fwd − left·xn − up·yn from the camera centre c
+        let (rot, c) = camera.world_extrinsics(robot);
+        let (fwd, left, up) = (
+            rot.x_axis.as_vec3(),
+            rot.y_axis.as_vec3(),
+            rot.z_axis.as_vec3(),
+        );
+        let cz = c.z as f32;
+        let (cx0, cy0) = (c.x as f32, c.y as f32);
+        let (ga, gb, gc, gfloor) = ill.linear();
+        let (hx, hy) = (half.x as f32, half.y as f32);
+        let (w, h) = (self.width as usize, self.height as usize);
+        let ids = self.pixmap.data();
+        let cs = out.colour_space;
+        const MASK: usize = light::GAUSS_LEN - 1;
+        for v in 0..h {
+            let yn = ((v as f64 + 0.5 - intr.cy) / intr.fy) as f32;
+            let base = fwd - up * yn;
+            let row_ids = &ids[v * w * 4..(v + 1) * w * 4];
+            for (u, (px, dst)) in row_ids.chunks_exact(4).zip(self.row.iter_mut()).enumerate() {
+                let id = usize::from(u16::from_le_bytes([px[0], px[1]]));
+                let id = if id < self.lin.len() { id } else { 0 };
+                let mut s = self.lin[id];
+                if self.per_pixel[id] {
+                    let xn = ((u as f64 + 0.5 - intr.cx) / intr.fx) as f32;
+                    let d = base - left * xn;
+                    // far away (or above the horizon): the carpet edge in that direction
+                    let t = if d.z < -1e-6 { -cz / d.z } else { 1e6 };
+                    let gx = (cx0 + d.x * t).clamp(-hx, hx);
+                    let gy = (cy0 + d.y * t).clamp(-hy, hy);
+                    let e = (ga * gx + gb * gy + gc).max(gfloor);
+                    s = [s[0] * e, s[1] * e, s[2] * e];
+                }
+                *dst = s;
+            }
+            let row: &[[f32; 3]] = if blur_px > 1e-3 {
+                light::blur_row(&self.row, &mut self.row2, &mut self.prefix, blur_px);
+                &self.row2
+            } else {
+                &self.row
+            };
+            let off = rng.next_u32() as usize;
+            let out_row = &mut out.data[v * w * 3..(v + 1) * w * 3];
+            for (u, (s, o)) in row.iter().zip(out_row.chunks_exact_mut(3)).enumerate() {
+                let mut g = [0.0f32; 3];
+                for ch in 0..3 {
+                    let x = s[ch].clamp(0.0, 1.0);
+                    let sigma = self.sigma[light::lut_index(x)];
+                    let n = self.gauss[(off + 3 * u + ch) & MASK];
+                    let y = (s[ch] + sigma * n).clamp(0.0, 1.0);
+                    g[ch] = self.gamma[light::lut_index(y)];
+                }
+                o.copy_from_slice(&cs.from_rgb(g[0], g[1], g[2]));
+            }
+        }
     }
 }

@@ -1,0 +1,372 @@
+//! Scene geometry for the renderer: world-space polygons grouped into objects, and the
+//! clip → project → clip pipeline that turns them into image-space paths.
+//!
+//! Every polygon is transformed into the camera's optical frame with
+//! [`CameraModel::robot_to_optical`], clipped against `z >= NEAR_PLANE_M`
+//! (Sutherland–Hodgman) *before* projection with [`CameraModel::project_optical`], then
+//! clipped in the image against a rectangle slightly larger than the frame so that the
+//! rasteriser never sees huge or non-finite coordinates.
+
+use crate::model::{CameraModel, NEAR_PLANE_M};
+use field::Pose2;
+use glam::{DVec2, DVec3};
+use tiny_skia::PathBuilder;
+
+/// Margin of the image-space clip rectangle around the frame, pixels.
+const GUARD_PX: f64 = 2.0;
+
+/// One object: polygons painted with one surface, ordered by `key` (far first).
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Obj {
+    /// Surface index (the id painted into the pixmap).
+    pub surface: u16,
+    /// First polygon in [`Geometry::polys`].
+    pub first: u32,
+    /// One past the last polygon.
+    pub end: u32,
+    /// Squared distance from the camera centre to the object's reference point.
+    pub key: f64,
+}
+
+/// World-space polygons of one frame, in reusable buffers.
+#[derive(Default)]
+pub(super) struct Geometry {
+    verts: Vec<DVec3>,
+    /// `(first vertex, one past the last vertex)`.
+    polys: Vec<(u32, u32)>,
+    /// Objects; the first `n_fixed` keep their insertion order, the rest get sorted.
+    pub objs: Vec<Obj>,
+    /// Number of leading objects drawn in insertion order (background, floor, carpet, lines).
+    pub n_fixed: usize,
+    /// Camera centre in the field frame.
+    pub eye: DVec3,
+    open: Option<(u16, DVec3)>,
+    open_first: u32,
+}
+
+impl Geometry {
+    /// Empties the buffers (keeping their capacity).
+    pub fn clear(&mut self, eye: DVec3) {
+        self.verts.clear();
+        self.polys.clear();
+        self.objs.clear();
+        self.n_fixed = 0;
+        self.eye = eye;
+        self.open = None;
+    }
+
+    /// Starts an object painted with `surface`, sorted by distance to `reference`.
+    pub fn begin(&mut self, surface: u16, reference: DVec3) {
+        debug_assert!(self.open.is_none());
+        self.open = Some((surface, reference));
+        self.open_first = self.polys.len() as u32;
+    }
+
+    /// Ends the current object.
+    pub fn end(&mut self) {
+        if let Some((surface, r)) = self.open.take() {
+            let end = self.polys.len() as u32;
+            if end > self.open_first {
+                self.objs.push(Obj {
+                    surface,
+                    first: self.open_first,
+                    end,
+                    key: (r - self.eye).length_squared(),
+                });
+            }
+        }
+    }
+
+    /// Marks every object so far as drawn in insertion order, before the sorted ones.
+    pub fn fix_order(&mut self) {
+        self.n_fixed = self.objs.len();
+    }
+
+    /// Adds a polygon (any orientation, at least three vertices) to the current object.
+    pub fn poly(&mut self, pts: &[DVec3]) {
+        if pts.len() < 3 {
+            return;
+        }
+        let first = self.verts.len() as u32;
+        self.verts.extend_from_slice(pts);
+        self.polys.push((first, self.verts.len() as u32));
+    }
+
+    /// A ground polygon (z = 0).
+    pub fn ground(&mut self, pts: &[DVec2]) {
+        if pts.len() < 3 {
+            return;
+        }
+        let first = self.verts.len() as u32;
+        self.verts.extend(pts.iter().map(|p| p.extend(0.0)));
+        self.polys.push((first, self.verts.len() as u32));
+    }
+
+    /// A ground rectangle of width `w` around the segment `a`–`b`, extended by `w/2` at
+    /// both ends (so that line corners join).
+    pub fn ground_strip(&mut self, a: DVec2, b: DVec2, w: f64) {
+        let d = b - a;
+        let len = d.length();
+        if !(len > 1e-12) {
+            return;
+        }
+        let t = d / len * (w / 2.0);
+        let n = DVec2::new(-t.y, t.x);
+        self.ground(&[a - t - n, b + t - n, b + t + n, a - t + n]);
+    }
+
+    /// A vertical panel from the ground segment `a`–`b`, between heights `z0` and `z1`.
+    pub fn panel(&mut self, a: DVec2, b: DVec2, z0: f64, z1: f64) {
+        self.poly(&[a.extend(z0), b.extend(z0), b.extend(z1), a.extend(z1)]);
+    }
+
+    /// A box: an oriented rectangle footprint (centre, unit x axis, half extents) between
+    /// heights. All faces but the bottom; the painted union is the silhouette.
+    pub fn cuboid(&mut self, c: DVec2, ax: DVec2, half: DVec2, z0: f64, z1: f64) {
+        let ay = DVec2::new(-ax.y, ax.x);
+        let k = [
+            c + ax * half.x + ay * half.y,
+            c - ax * half.x + ay * half.y,
+            c - ax * half.x - ay * half.y,
+            c + ax * half.x - ay * half.y,
+        ];
+        for i in 0..4 {
+            self.panel(k[i], k[(i + 1) % 4], z0, z1);
+        }
+        self.poly(&[
+            k[0].extend(z1),
+            k[1].extend(z1),
+            k[2].extend(z1),
+            k[3].extend(z1),
+        ]);
+    }
+
+    /// A vertical cylinder: a camera-facing quad of its diameter plus, if `caps`, its top
+    /// and bottom discs (12-gons). The painted union approximates the silhouette.
+    pub fn cylinder(&mut self, c: DVec2, r: f64, z0: f64, z1: f64, caps: bool) {
+        let v = c - self.eye.truncate();
+        let l = v.length();
+        let side = if l > 1e-9 {
+            DVec2::new(-v.y, v.x) / l * r
+        } else {
+            DVec2::new(0.0, r)
+        };
+        self.panel(c - side, c + side, z0, z1);
+        if caps {
+            const N: usize = 12;
+            let mut ring = [DVec3::ZERO; N];
+            for z in [z0, z1] {
+                for (i, p) in ring.iter_mut().enumerate() {
+                    let a = i as f64 * std::f64::consts::TAU / N as f64;
+                    *p = DVec3::new(c.x + r * libm::cos(a), c.y + r * libm::sin(a), z);
+                }
+                self.poly(&ring);
+            }
+        }
+    }
+
+    /// A sphere: its exact silhouette circle (where the tangent cone from the eye touches
+    /// it), as a 20-gon in 3-D. Nothing when the eye is inside the sphere.
+    pub fn sphere(&mut self, c: DVec3, r: f64) {
+        let v = c - self.eye;
+        let d2 = v.length_squared();
+        if !(d2 > r * r * 1.0001) {
+            return;
+        }
+        let q = self.eye + v * (1.0 - r * r / d2);
+        let rho = r * (d2 - r * r).sqrt() / d2.sqrt();
+        let n = v / d2.sqrt();
+        let helper = if n.z.abs() < 0.9 { DVec3::Z } else { DVec3::X };
+        let e1 = n.cross(helper).normalize();
+        let e2 = n.cross(e1);
+        const N: usize = 20;
+        let mut ring = [DVec3::ZERO; N];
+        for (i, p) in ring.iter_mut().enumerate() {
+            let a = i as f64 * std::f64::consts::TAU / N as f64;
+            *p = q + (e1 * libm::cos(a) + e2 * libm::sin(a)) * rho;
+        }
+        self.poly(&ring);
+    }
+
+    /// Sorts the non-fixed objects far to near (ties: insertion order).
+    pub fn sort(&mut self) {
+        let tail = &mut self.objs[self.n_fixed..];
+        // stable sort: equal keys keep their (deterministic) insertion order
+        tail.sort_by(|a, b| b.key.total_cmp(&a.key));
+    }
+
+    /// Appends the image-space outline of object `o`'s polygons to `pb`, all in the same
+    /// (positive-area) orientation so that a winding fill paints their union. Returns
+    /// whether anything was added.
+    pub fn outline(
+        &self,
+        o: &Obj,
+        proj: &Projector<'_>,
+        s: &mut ClipScratch,
+        pb: &mut PathBuilder,
+    ) -> bool {
+        let mut any = false;
+        for &(a, b) in &self.polys[o.first as usize..o.end as usize] {
+            let pts = &self.verts[a as usize..b as usize];
+            s.opt.clear();
+            s.opt.extend(pts.iter().map(|&p| proj.to_optical(p)));
+            clip_near(&s.opt, &mut s.opt2);
+            if s.opt2.len() < 3 {
+                continue;
+            }
+            s.img.clear();
+            s.img.extend(
+                s.opt2
+                    .iter()
+                    .filter_map(|&p| proj.camera.project_optical(p)),
+            );
+            clip_rect(&mut s.img, &mut s.img2, proj.w, proj.h);
+            let poly = &s.img;
+            if poly.len() < 3 {
+                continue;
+            }
+            let mut area2 = 0.0;
+            for i in 0..poly.len() {
+                let (p, q) = (poly[i], poly[(i + 1) % poly.len()]);
+                area2 += p.x * q.y - q.x * p.y;
+            }
+            if !(area2.abs() > 1e-9) {
+                continue;
+            }
+            let mut push = |i: usize, first: bool| {
+                let p = poly[i];
+                if first {
+                    pb.move_to(p.x as f32, p.y as f32);
+                } else {
+                    pb.line_to(p.x as f32, p.y as f32);
+                }
+            };
+            if area2 > 0.0 {
+                for i in 0..poly.len() {
+                    push(i, i == 0);
+                }
+            } else {
+                for i in (0..poly.len()).rev() {
+                    push(i, i == poly.len() - 1);
+                }
+            }
+            pb.close();
+            any = true;
+        }
+        any
+    }
+}
+
+/// Scratch buffers of the clipper.
+#[derive(Default)]
+pub(super) struct ClipScratch {
+    opt: Vec<DVec3>,
+    opt2: Vec<DVec3>,
+    img: Vec<DVec2>,
+    img2: Vec<DVec2>,
+}
+
+/// Field frame → optical frame → pixels, through the camera model.
+pub(super) struct Projector<'a> {
+    /// The camera.
+    pub camera: &'a CameraModel,
+    robot: Pose2,
+    sin: f64,
+    cos: f64,
+    w: f64,
+    h: f64,
+}
+
+impl<'a> Projector<'a> {
+    /// For a camera on a robot at `robot`.
+    pub fn new(camera: &'a CameraModel, robot: &Pose2) -> Projector<'a> {
+        let k = camera.intrinsics();
+        Projector {
+            camera,
+            robot: *robot,
+            sin: libm::sin(robot.theta),
+            cos: libm::cos(robot.theta),
+            w: f64::from(k.width),
+            h: f64::from(k.height),
+        }
+    }
+
+    /// A field-frame point in the camera's optical frame.
+    #[inline]
+    pub fn to_optical(&self, p: DVec3) -> DVec3 {
+        let dx = p.x - self.robot.x;
+        let dy = p.y - self.robot.y;
+        let local = DVec3::new(
+            self.cos * dx + self.sin * dy,
+            -self.sin * dx + self.cos * dy,
+            p.z,
+        );
+        self.camera.robot_to_optical(local)
+    }
+}
+
+/// Sutherland–Hodgman clip of a polygon against `z >= NEAR_PLANE_M` (optical frame).
+/// Vertices created on the plane get exactly `z = NEAR_PLANE_M`; non-finite vertices are
+/// dropped.
+pub(super) fn clip_near(input: &[DVec3], out: &mut Vec<DVec3>) {
+    out.clear();
+    let n = input.len();
+    for i in 0..n {
+        let a = input[i];
+        let b = input[(i + 1) % n];
+        let ina = a.z >= NEAR_PLANE_M && a.is_finite();
+        let inb = b.z >= NEAR_PLANE_M && b.is_finite();
+        if ina {
+            out.push(a);
+        }
+        if ina != inb && a.is_finite() && b.is_finite() {
+            let t = (NEAR_PLANE_M - a.z) / (b.z - a.z);
+            let mut p = a + (b - a) * t;
+            p.z = NEAR_PLANE_M;
+            out.push(p);
+        }
+    }
+}
+
+/// Clips an image polygon in place against the frame grown by [`GUARD_PX`].
+fn clip_rect(poly: &mut Vec<DVec2>, tmp: &mut Vec<DVec2>, w: f64, h: f64) {
+    let lo = -GUARD_PX;
+    // (axis, limit, keep >= limit?)
+    for (axis, lim, ge) in [
+        (0, lo, true),
+        (0, w + GUARD_PX, false),
+        (1, lo, true),
+        (1, h + GUARD_PX, false),
+    ] {
+        tmp.clear();
+        let n = poly.len();
+        let inside = |p: DVec2| {
+            let c = if axis == 0 { p.x } else { p.y };
+            if ge { c >= lim } else { c <= lim }
+        };
+        for i in 0..n {
+            let a = poly[i];
+            let b = poly[(i + 1) % n];
+            let (ia, ib) = (inside(a), inside(b));
+            if ia {
+                tmp.push(a);
+            }
+            if ia != ib {
+                let (ca, cb) = if axis == 0 { (a.x, b.x) } else { (a.y, b.y) };
+                let t = (lim - ca) / (cb - ca);
+                let mut p = a + (b - a) * t;
+                if axis == 0 {
+                    p.x = lim;
+                } else {
+                    p.y = lim;
+                }
+                tmp.push(p);
+            }
+        }
+        std::mem::swap(poly, tmp);
+        if poly.len() < 3 {
+            poly.clear();
+            return;
+        }
+    }
+}

@@ -1,0 +1,196 @@
+//! Light-model helpers: white balance, the illuminance field, tone LUTs, the noise table
+//! and the motion blur.
+
+use super::{Lighting, NOMINAL_COLOUR_TEMPERATURE_K};
+use glam::DVec2;
+use rand_chacha::ChaCha8Rng;
+use rand_chacha::rand_core::SeedableRng;
+use rand_core_compat::next_u32;
+
+/// Second radiation constant h·c/k, metres·kelvin.
+const C2: f64 = 0.014_388;
+/// Effective wavelengths of the sensor's red, green and blue channels, metres.
+const LAMBDA: [f64; 3] = [610e-9, 545e-9, 465e-9];
+
+/// Planck radiance at wavelength `l` and temperature `k`, without the λ⁻⁵ factor (it
+/// cancels in the normalised ratios).
+fn planck(l: f64, k: f64) -> f64 {
+    1.0 / (libm::exp(C2 / (l * k)) - 1.0)
+}
+
+/// Per-channel white-balance error T(K) of a camera balanced for
+/// [`NOMINAL_COLOUR_TEMPERATURE_K`] under black-body light of temperature `k`: the
+/// channel's Planck radiance relative to green's, divided by the same ratio at the nominal
+/// temperature. Green is always 1, T = (1, 1, 1) at the nominal temperature; warmer
+/// (lower K) light gives more red and less blue.
+pub(super) fn white_balance(k: f64) -> [f64; 3] {
+    let k = k.clamp(1000.0, 40_000.0);
+    let k0 = NOMINAL_COLOUR_TEMPERATURE_K;
+    let g = planck(LAMBDA[1], k) / planck(LAMBDA[1], k0);
+    let ch = |i: usize| planck(LAMBDA[i], k) / planck(LAMBDA[i], k0) / g;
+    [ch(0), 1.0, ch(2)]
+}
+
+/// The illuminance field E(p) of the module doc, with `p` already clamped to the carpet.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Illuminance {
+    level: f64,
+    gradient: f64,
+    dir: DVec2,
+    half_len: f64,
+    half: DVec2,
+}
+
+impl Illuminance {
+    /// For a lighting and a carpet of half extents `half`.
+    pub fn new(l: &Lighting, half: DVec2) -> Illuminance {
+        Illuminance {
+            level: l.illuminance,
+            gradient: l.gradient,
+            dir: DVec2::new(
+                libm::cos(l.gradient_direction_rad),
+                libm::sin(l.gradient_direction_rad),
+            ),
+            half_len: half.x.max(1e-6),
+            half,
+        }
+    }
+
+    /// True when E does not depend on the position.
+    pub fn uniform(&self) -> bool {
+        self.gradient == 0.0
+    }
+
+    /// E at field position `p` (clamped to the carpet first).
+    #[inline]
+    pub fn at(&self, p: DVec2) -> f64 {
+        let p = p.clamp(-self.half, self.half);
+        self.level * (1.0 + self.gradient * self.dir.dot(p) / self.half_len).max(0.05)
+    }
+
+    /// Coefficients `(a, b, c)` of the linear part `a·x + b·y + c` with the floor applied
+    /// by the caller: E = max(0.05·level, a·x + b·y + c) for a clamped `(x, y)`.
+    pub fn linear(&self) -> (f32, f32, f32, f32) {
+        let k = self.level * self.gradient / self.half_len;
+        (
+            (k * self.dir.x) as f32,
+            (k * self.dir.y) as f32,
+            self.level as f32,
+            (0.05 * self.level) as f32,
+        )
+    }
+}
+
+/// Number of mantissa bits kept by the log-domain LUT index.
+const MANT_BITS: u32 = 7;
+/// The smallest signal the LUTs resolve (smaller is black): 2⁻¹⁶.
+const LUT_MIN_EXP: i32 = -16;
+/// `(bits of 2^LUT_MIN_EXP) >> (23 − MANT_BITS)`.
+const LUT_BASE: i32 = ((127 + LUT_MIN_EXP) << MANT_BITS) as i32;
+/// Entries: one for "below the minimum", then `(−LUT_MIN_EXP) · 2^MANT_BITS` bins up to 1,
+/// and one for exactly 1.
+pub(super) const LUT_LEN: usize = ((-LUT_MIN_EXP) as usize) * (1 << MANT_BITS) + 2;
+
+/// Index into a log-domain LUT for a signal in `[0, 1]` (relative bin width 1/128).
+#[inline(always)]
+pub(super) fn lut_index(s: f32) -> usize {
+    let i = (s.to_bits() >> (23 - MANT_BITS)) as i32 - LUT_BASE + 1;
+    i.clamp(0, LUT_LEN as i32 - 1) as usize
+}
+
+/// The signal a LUT bin stands for (its geometric middle).
+fn lut_value(i: usize) -> f64 {
+    if i == 0 {
+        return 0.0;
+    }
+    if i == LUT_LEN - 1 {
+        return 1.0;
+    }
+    let j = (i - 1) as i32;
+    let e = LUT_MIN_EXP + (j >> MANT_BITS);
+    let m = f64::from(j & ((1 << MANT_BITS) - 1)) + 0.5;
+    libm::ldexp(1.0 + m / f64::from(1 << MANT_BITS), e)
+}
+
+/// Fills the gamma LUT: `s ↦ s^(1/2.2)`.
+pub(super) fn gamma_lut(out: &mut [f32]) {
+    for (i, v) in out.iter_mut().enumerate() {
+        *v = libm::pow(lut_value(i), 1.0 / 2.2) as f32;
+    }
+}
+
+/// Fills the noise LUT: `s ↦ σ(s) = sqrt(shot · gain · s + (read · gain)²)`, full-scale
+/// units, for the signal `s` after gain.
+pub(super) fn sigma_lut(out: &mut [f32], shot: f64, read: f64, gain: f64) {
+    for (i, v) in out.iter_mut().enumerate() {
+        let s = lut_value(i);
+        *v = (shot.max(0.0) * gain * s + (read * gain) * (read * gain)).sqrt() as f32;
+    }
+}
+
+/// Size of the Gaussian table (a power of two).
+pub(super) const GAUSS_LEN: usize = 1 << 16;
+
+/// A table of standard normal deviates (Box–Muller from a fixed stream): the noise is
+/// read from it at random per-row offsets.
+pub(super) fn gauss_table() -> Vec<f32> {
+    let mut rng = ChaCha8Rng::from_seed(field::seed::stream_seed(0, "camera-noise-table"));
+    let mut out = Vec::with_capacity(GAUSS_LEN);
+    while out.len() < GAUSS_LEN {
+        let u1 = (f64::from(next_u32(&mut rng)) + 1.0) / 4_294_967_297.0;
+        let u2 = f64::from(next_u32(&mut rng)) / 4_294_967_296.0;
+        let r = (-2.0 * libm::log(u1)).sqrt();
+        let a = std::f64::consts::TAU * u2;
+        out.push((r * libm::cos(a)) as f32);
+        out.push((r * libm::sin(a)) as f32);
+    }
+    out
+}
+
+/// Horizontal box blur of width `w` pixels (centred; the row's edge pixels extended) of
+/// the RGB row `src` into `dst`, using `prefix` (length ≥ `src.len() + 1`) as scratch.
+/// Exact for a piecewise-constant row: each output is the mean of the row over
+/// `[x + ½ − w/2, x + ½ + w/2]`.
+pub(super) fn blur_row(src: &[[f32; 3]], dst: &mut [[f32; 3]], prefix: &mut [[f64; 3]], w: f64) {
+    let n = src.len();
+    if n == 0 {
+        return;
+    }
+    prefix[0] = [0.0; 3];
+    for i in 0..n {
+        for c in 0..3 {
+            prefix[i + 1][c] = prefix[i][c] + f64::from(src[i][c]);
+        }
+    }
+    let nf = n as f64;
+    let integral = |t: f64, c: usize| -> f64 {
+        if t <= 0.0 {
+            t * f64::from(src[0][c])
+        } else if t >= nf {
+            prefix[n][c] + (t - nf) * f64::from(src[n - 1][c])
+        } else {
+            let k = t as usize;
+            prefix[k][c] + (t - k as f64) * f64::from(src[k][c])
+        }
+    };
+    let half = w / 2.0;
+    let inv = 1.0 / w;
+    for (x, d) in dst.iter_mut().enumerate().take(n) {
+        let lo = x as f64 + 0.5 - half;
+        let hi = x as f64 + 0.5 + half;
+        for (c, v) in d.iter_mut().enumerate() {
+            *v = ((integral(hi, c) - integral(lo, c)) * inv) as f32;
+        }
+    }
+}
+
+/// `next_u32` without depending on how rand 0.10 names its traits in this file's users.
+mod rand_core_compat {
+    use rand_chacha::rand_core::Rng;
+
+    /// The next `u32` of a generator.
+    #[inline]
+    pub fn next_u32<R: Rng>(r: &mut R) -> u32 {
+        r.next_u32()
+    }
+}
