@@ -2,11 +2,26 @@
 //! and the robot side's configuration. The format is documented key by key in
 //! `docs/scenarios.md`; every error names the file, the line and the key.
 
-use behavior::{ControllerConfig, HeadScan, Tour};
-use field::Params;
-use sim::{OracleConfig, WorldConfig};
+mod check;
+mod doc;
+mod raw;
+#[cfg(test)]
+mod tests;
+
+use behavior::{ControllerConfig, HeadScan, Tour, Waypoint};
+use camera::{CameraError, CameraPreset, Lighting, SensorSettings};
+use check::{Hi, Lo, fmt_num, num, opt, opt_deg, overlap, placement};
+use doc::{Doc, Issue, join};
+use field::{Clutter, Field, FieldError, Material, ParamValue, Params, Pose2, RobotSpec};
+use glam::DVec2;
+use raw::*;
+use serde::Serialize;
+use serde::de::{Deserialize, DeserializeOwned};
+use sim::{Event, OdometryNoise, OracleConfig, OtherRobot, TimedEvent, WorldConfig};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use toml::Spanned;
+use toml::de::{DeTable, DeValue, ValueDeserializer};
 
 /// How the robot's controller is fed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -85,8 +100,1023 @@ impl ScenarioError {
     }
 }
 
+/// The event kinds, as written in files.
+pub const EVENT_KINDS: [&str; 7] = [
+    "kidnap", "lighting", "push", "fall", "blur", "occluder", "exposure",
+];
+
+/// The control modes, as written in files.
+pub const CONTROL_MODES: [&str; 2] = ["scripted", "closed-loop"];
+
+/// The head patterns, as written in files.
+pub const HEAD_PATTERNS: [&str; 2] = ["sweep", "fixed"];
+
+/// The field preset used when a file names none.
+pub const DEFAULT_FIELD: &str = "four-legged-2007";
+
+/// Ball deceleration when a file sets none, m/s².
+pub const DEFAULT_BALL_ROLLING_DECEL_MPS2: f64 = 0.3;
+
+/// Walking speed of another robot when its table sets none, m/s.
+pub const DEFAULT_OTHER_SPEED_MPS: f64 = 0.15;
+
+/// The robot preset that goes with a field preset (the league's robot of that year).
+pub fn default_robot(field: &str) -> &'static str {
+    match field {
+        "spl-2008" => "nao-v3",
+        "spl-2020" => "nao-v6",
+        _ => "aibo-ers7",
+    }
+}
+
 /// Loads and validates a scenario file.
 pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
-    let _ = path;
-    todo!("scenario loading")
+    let fail = |line: Option<usize>, message: String| ScenarioError {
+        path: path.to_path_buf(),
+        line,
+        key: None,
+        message,
+    };
+    let meta = std::fs::metadata(path).map_err(|e| match e.kind() {
+        std::io::ErrorKind::NotFound => fail(None, "no such file".to_string()),
+        _ => fail(None, format!("cannot read the file: {e}")),
+    })?;
+    if meta.is_dir() {
+        return Err(fail(
+            None,
+            "is a directory: expected a scenario file (`.toml`)".to_string(),
+        ));
+    }
+    let bytes =
+        std::fs::read(path).map_err(|e| fail(None, format!("cannot read the file: {e}")))?;
+    let text = std::str::from_utf8(&bytes).map_err(|e| {
+        let at = e.valid_up_to();
+        let line = doc::line_of_bytes(&bytes, at);
+        fail(
+            Some(line),
+            format!("the file is not valid UTF-8 (first invalid byte at offset {at}): scenario files are UTF-8 text"),
+        )
+    })?;
+    load_str(text, path)
+}
+
+/// Parses and validates scenario text as if read from `path` (which names the scenario and
+/// appears in errors; it is not read).
+pub fn load_str(text: &str, path: &Path) -> Result<Scenario, ScenarioError> {
+    let doc = Doc::parse(text, path)?;
+    let raw = RawScenario::deserialize(toml::de::Deserializer::from(doc.tree.clone()))
+        .map_err(|e| doc.de_error(&e, "", ""))?;
+    build(&doc, raw)
+}
+
+/// Converts an [`Issue`] into an error with its line.
+trait At<T> {
+    fn at(self, doc: &Doc<'_>) -> Result<T, ScenarioError>;
+}
+
+impl<T> At<T> for Result<T, Issue> {
+    fn at(self, doc: &Doc<'_>) -> Result<T, ScenarioError> {
+        self.map_err(|i| doc.error(i))
+    }
+}
+
+fn deg(key: &str, v: f64) -> Result<f64, Issue> {
+    num(key, v, Lo::Any, Hi::Any).map(f64::to_radians)
+}
+
+fn pose(key: &str, p: &RawPose) -> Result<Pose2, Issue> {
+    let x = num(&join(key, "x_m"), p.x_m, Lo::Any, Hi::Any)?;
+    let y = num(&join(key, "y_m"), p.y_m, Lo::Any, Hi::Any)?;
+    let t = deg(&join(key, "theta_deg"), p.theta_deg)?;
+    Ok(Pose2::new(x, y, t))
+}
+
+fn point(key: &str, x: f64, y: f64) -> Result<DVec2, Issue> {
+    Ok(DVec2::new(
+        num(&join(key, "x_m"), x, Lo::Any, Hi::Any)?,
+        num(&join(key, "y_m"), y, Lo::Any, Hi::Any)?,
+    ))
+}
+
+fn unknown_name(kind: &str, name: &str, known: &[&str]) -> String {
+    format!(
+        "unknown {kind} `{name}`: known {kind}s are {}",
+        known.join(", ")
+    )
+}
+
+/// The whole conversion, in file order.
+fn build(doc: &Doc<'_>, raw: RawScenario) -> Result<Scenario, ScenarioError> {
+    // presets and their overrides
+    let field_name = raw.field.as_deref().unwrap_or(DEFAULT_FIELD);
+    let field = Field::preset(field_name)
+        .map_err(|_| {
+            Issue::new(
+                "field",
+                unknown_name("field preset", field_name, &Field::PRESETS),
+            )
+        })
+        .at(doc)?;
+    let field: Field = with_overrides(doc, "field_overrides", &field)?;
+    field
+        .validate()
+        .map_err(|e| match e {
+            FieldError::Invalid {
+                key,
+                value,
+                allowed,
+                ..
+            } => override_issue(doc, "field_overrides", key, value, &allowed),
+            other => Issue::new("field", other.to_string()),
+        })
+        .at(doc)?;
+    let robot_name = raw
+        .robot
+        .clone()
+        .unwrap_or_else(|| default_robot(field_name).to_string());
+    let robot = RobotSpec::preset(&robot_name)
+        .map_err(|_| {
+            Issue::new(
+                "robot",
+                unknown_name("robot preset", &robot_name, &RobotSpec::PRESETS),
+            )
+        })
+        .at(doc)?;
+    let camera_name = raw.camera.clone().unwrap_or_else(|| robot.camera.clone());
+    let camera = CameraPreset::preset(&camera_name)
+        .map_err(|_| {
+            Issue::new(
+                "camera",
+                unknown_name("camera preset", &camera_name, &CameraPreset::PRESETS),
+            )
+        })
+        .at(doc)?;
+    let camera: CameraPreset = with_overrides(doc, "camera_overrides", &camera)?;
+    camera
+        .validate()
+        .map_err(|e| match e {
+            CameraError::Invalid {
+                key,
+                value,
+                allowed,
+                ..
+            } => override_issue(doc, "camera_overrides", key, value, allowed),
+            other => Issue::new("camera", other.to_string()),
+        })
+        .at(doc)?;
+
+    // timing
+    let duration_s = num("duration_s", raw.duration_s, Lo::Gt(0.0), Hi::Le(86400.0)).at(doc)?;
+    let frame_rate_hz = opt(
+        "frame_rate_hz",
+        raw.frame_rate_hz,
+        camera.fps,
+        Lo::Gt(0.0),
+        Hi::Le(1000.0),
+    )
+    .at(doc)?;
+    let frames = (duration_s * frame_rate_hz).round() as u64;
+    if frames == 0 {
+        return Err(doc.error(Issue::new(
+            "duration_s",
+            format!(
+                "duration_s = {duration_s} gives no frame at {frame_rate_hz} Hz: allowed \
+                 duration_s >= {} (half a frame)",
+                fmt_num(0.5 / frame_rate_hz)
+            ),
+        )));
+    }
+    let substeps = match raw.substeps {
+        None => WorldConfig::default_substeps(frame_rate_hz),
+        Some(n) if (1..=1000).contains(&n) => n as u32,
+        Some(n) => {
+            return Err(doc.error(Issue::new(
+                "substeps",
+                format!("substeps = {n} is out of range: allowed 1 <= substeps <= 1000"),
+            )));
+        }
+    };
+    let control = match raw.control.as_deref() {
+        None | Some("scripted") => ControlMode::Scripted,
+        Some("closed-loop") => ControlMode::ClosedLoop,
+        Some(other) => {
+            return Err(doc.error(Issue::new(
+                "control",
+                format!(
+                    "unknown control mode `{other}`: allowed {}",
+                    CONTROL_MODES.join(", ")
+                ),
+            )));
+        }
+    };
+
+    // the robot under test
+    let start = pose("start", &raw.start).at(doc)?;
+    placement(&field, &robot, "start", "the start pose", &start).at(doc)?;
+    let tour = build_tour(&field, &raw.tour).at(doc)?;
+    let controller = build_controller(&raw.controller).at(doc)?;
+    let head = build_head(doc, &robot)?;
+    let odometry = build_odometry(&raw.odometry).at(doc)?;
+    let lighting = build_lighting("lighting", &raw.lighting, &Lighting::default()).at(doc)?;
+    let sensor = build_sensor(&raw.sensor).at(doc)?;
+    let (ball, ball_rolling_decel_mps2) = match &raw.ball {
+        None => (None, DEFAULT_BALL_ROLLING_DECEL_MPS2),
+        Some(b) => {
+            let p = point("ball", b.x_m, b.y_m).at(doc)?;
+            check::on_carpet(&field, "ball", "the ball", p).at(doc)?;
+            let d = opt(
+                "ball.rolling_decel_mps2",
+                b.rolling_decel_mps2,
+                DEFAULT_BALL_ROLLING_DECEL_MPS2,
+                Lo::Ge(0.0),
+                Hi::Le(10.0),
+            )
+            .at(doc)?;
+            (Some(p), d)
+        }
+    };
+    let oracle = build_oracle(&raw.oracle).at(doc)?;
+    let others = build_others(&field, &robot, &start, &raw.others).at(doc)?;
+    let events = build_events(
+        doc,
+        &field,
+        &robot,
+        &lighting,
+        duration_s,
+        frame_rate_hz,
+        frames,
+    )?;
+    let localizer_params = build_params("localizer", &raw.localizer).at(doc)?;
+    let detector_params = build_params("detector", &raw.detector).at(doc)?;
+
+    let world = WorldConfig {
+        field,
+        robot,
+        camera,
+        frame_rate_hz,
+        substeps,
+        frames,
+        start,
+        odometry,
+        others,
+        ball,
+        ball_rolling_decel_mps2,
+        lighting,
+        sensor,
+        render: raw.render,
+        events,
+    };
+    Ok(Scenario {
+        name: doc
+            .path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default(),
+        path: doc.path.to_path_buf(),
+        description: raw.description,
+        world,
+        control,
+        tour,
+        controller,
+        head,
+        oracle,
+        localizer_params,
+        detector_params,
+        file_sha256: sha256_hex(doc.text.as_bytes()),
+    })
+}
+
+/// Lower-case hex SHA-256.
+fn sha256_hex(bytes: &[u8]) -> String {
+    use sha2::Digest;
+    let digest = sha2::Sha256::digest(bytes);
+    digest.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// A preset's validation error, blamed on the override key when the file sets it, else on
+/// the override table (the preset's own value clashes with an overridden one).
+fn override_issue(doc: &Doc<'_>, table: &str, key: &str, value: f64, allowed: &str) -> Issue {
+    let path = join(table, key);
+    let path = if doc.value(&path).is_some() {
+        path
+    } else {
+        table.to_string()
+    };
+    Issue::new(
+        path,
+        format!(
+            "{key} = {} is out of range: allowed {allowed}",
+            fmt_num(value)
+        ),
+    )
+}
+
+/// Merges `[table]` over the preset (tables merge key by key, other values replace) and
+/// deserialises the result, refusing unknown keys; errors point into the file.
+fn with_overrides<T: Serialize + DeserializeOwned + Clone>(
+    doc: &Doc<'_>,
+    table: &str,
+    preset: &T,
+) -> Result<T, ScenarioError> {
+    let Some(over) = doc.value(table) else {
+        return Ok(preset.clone());
+    };
+    let DeValue::Table(over_table) = over.get_ref() else {
+        return Err(doc.error(Issue::new(
+            table,
+            format!("wrong type: `{table}` must be a table of preset keys and their values"),
+        )));
+    };
+    if over_table.get("name").is_some() {
+        return Err(doc.error(Issue::new(
+            join(table, "name"),
+            "the preset's name cannot be overridden: choose the preset with `field` / `camera`",
+        )));
+    }
+    let preset_text = toml::to_string(preset).expect("presets serialise to TOML");
+    let base = DeTable::parse(&preset_text).expect("serialised presets parse");
+    let mut merged = base.into_inner();
+    merge(&mut merged, over_table);
+    let value = Spanned::new(over.span(), DeValue::Table(merged));
+    T::deserialize(ValueDeserializer::from(value))
+        .map_err(|e| doc.de_error(&e, table, &format!("`{table}`")))
+}
+
+fn merge<'i>(base: &mut DeTable<'i>, over: &DeTable<'i>) {
+    for (k, v) in over.iter() {
+        let key: &str = k.get_ref();
+        if let (Some(b), DeValue::Table(ot)) = (base.get_mut(key), v.get_ref())
+            && let DeValue::Table(bt) = b.get_mut()
+        {
+            merge(bt, ot);
+            let inner = std::mem::replace(b.get_mut(), DeValue::Boolean(false));
+            *b = Spanned::new(v.span(), inner);
+            continue;
+        }
+        base.remove(key);
+        base.insert(k.clone(), v.clone());
+    }
+}
+
+fn build_tour(field: &Field, t: &RawTour) -> Result<Tour, Issue> {
+    if t.waypoints.is_empty() {
+        return Err(Issue::new(
+            "tour.waypoints",
+            "the tour is empty: allowed at least one waypoint, e.g. \
+             waypoints = [ { x_m = 1.0, y_m = 0.5 } ]",
+        ));
+    }
+    let mut waypoints = Vec::with_capacity(t.waypoints.len());
+    for (i, w) in t.waypoints.iter().enumerate() {
+        let key = format!("tour.waypoints[{i}]");
+        let p = point(&key, w.x_m, w.y_m)?;
+        check::on_carpet(field, &key, &format!("waypoint {i}"), p)?;
+        let heading_rad = match w.theta_deg {
+            None => None,
+            Some(t) => Some(field::wrap_angle(deg(&join(&key, "theta_deg"), t)?)),
+        };
+        waypoints.push(Waypoint {
+            position: p,
+            heading_rad,
+        });
+    }
+    Ok(Tour {
+        waypoints,
+        looping: t.looping,
+    })
+}
+
+fn build_controller(c: &RawController) -> Result<ControllerConfig, Issue> {
+    let d = ControllerConfig::default();
+    let k = |name: &str| join("controller", name);
+    Ok(ControllerConfig {
+        speed_mps: opt(
+            &k("speed_mps"),
+            c.speed_mps,
+            d.speed_mps,
+            Lo::Gt(0.0),
+            Hi::Le(2.0),
+        )?,
+        turn_gain: opt(
+            &k("turn_gain_per_s"),
+            c.turn_gain_per_s,
+            d.turn_gain,
+            Lo::Gt(0.0),
+            Hi::Le(50.0),
+        )?,
+        max_turn_rps: opt_deg(
+            &k("max_turn_deg_per_s"),
+            c.max_turn_deg_per_s,
+            d.max_turn_rps,
+            Lo::Gt(0.0),
+            Hi::Le(720.0),
+        )?,
+        reach_m: opt(
+            &k("reach_m"),
+            c.reach_m,
+            d.reach_m,
+            Lo::Gt(0.0),
+            Hi::Le(1.0),
+        )?,
+        heading_tol_rad: opt_deg(
+            &k("heading_tol_deg"),
+            c.heading_tol_deg,
+            d.heading_tol_rad,
+            Lo::Gt(0.0),
+            Hi::Le(180.0),
+        )?,
+        turn_in_place_rad: opt_deg(
+            &k("turn_in_place_deg"),
+            c.turn_in_place_deg,
+            d.turn_in_place_rad,
+            Lo::Gt(0.0),
+            Hi::Le(180.0),
+        )?,
+    })
+}
+
+/// Default sweep: ±60° over 4 s, head level.
+pub const DEFAULT_HEAD_YAW_AMPLITUDE_DEG: f64 = 60.0;
+/// Default sweep period, seconds.
+pub const DEFAULT_HEAD_PERIOD_S: f64 = 4.0;
+
+fn build_head(doc: &Doc<'_>, robot: &RobotSpec) -> Result<HeadScan, ScenarioError> {
+    // ranges in whole-ish degrees: the presets' `90f64.to_radians()` back in degrees is
+    // 90.00000000000001, and `yaw_amplitude_deg = 90` must pass
+    let to_deg = |r: f64| (r.to_degrees() * 1e9).round() / 1e9;
+    let [ylo, yhi] = robot.head_yaw_range_rad.map(to_deg);
+    let [plo, phi] = robot.head_pitch_range_rad.map(to_deg);
+    let pitch = |v: Option<f64>| {
+        let key = "head.pitch_deg";
+        let p = opt(key, v, 0.0, Lo::Ge(plo), Hi::Le(phi)).map_err(|mut i| {
+            i.message.push_str(&format!(
+                " ({}'s head pitch range, positive = down)",
+                robot.name
+            ));
+            i
+        })?;
+        Ok::<f64, Issue>(p.to_radians())
+    };
+    let Some(value) = doc.value("head") else {
+        return Ok(HeadScan::Sweep {
+            yaw_amplitude_rad: DEFAULT_HEAD_YAW_AMPLITUDE_DEG.to_radians(),
+            period_s: DEFAULT_HEAD_PERIOD_S,
+            pitch_rad: 0.0,
+        });
+    };
+    let pattern = tag(doc, "head", value, "pattern", &HEAD_PATTERNS, false)?;
+    let de = ValueDeserializer::from(value.clone());
+    match pattern.as_deref().unwrap_or("sweep") {
+        "fixed" => {
+            let h = RawHeadFixed::deserialize(de)
+                .map_err(|e| doc.de_error(&e, "head", "a `fixed` head"))?;
+            let yaw = opt("head.yaw_deg", h.yaw_deg, 0.0, Lo::Ge(ylo), Hi::Le(yhi))
+                .map_err(|mut i| {
+                    i.message
+                        .push_str(&format!(" ({}'s head yaw range)", robot.name));
+                    i
+                })
+                .at(doc)?;
+            Ok(HeadScan::Fixed {
+                yaw_rad: yaw.to_radians(),
+                pitch_rad: pitch(h.pitch_deg).at(doc)?,
+            })
+        }
+        _ => {
+            let h = RawHeadSweep::deserialize(de)
+                .map_err(|e| doc.de_error(&e, "head", "a `sweep` head"))?;
+            let max_amp = (-ylo).min(yhi);
+            let amp = opt(
+                "head.yaw_amplitude_deg",
+                h.yaw_amplitude_deg,
+                DEFAULT_HEAD_YAW_AMPLITUDE_DEG,
+                Lo::Ge(0.0),
+                Hi::Le(max_amp),
+            )
+            .map_err(|mut i| {
+                i.message
+                    .push_str(&format!(" ({}'s head yaw range)", robot.name));
+                i
+            })
+            .at(doc)?;
+            Ok(HeadScan::Sweep {
+                yaw_amplitude_rad: amp.to_radians(),
+                period_s: opt(
+                    "head.period_s",
+                    h.period_s,
+                    DEFAULT_HEAD_PERIOD_S,
+                    Lo::Gt(0.0),
+                    Hi::Le(600.0),
+                )
+                .at(doc)?,
+                pitch_rad: pitch(h.pitch_deg).at(doc)?,
+            })
+        }
+    }
+}
+
+/// Reads a tag (`pattern`, `kind`) from a table in the tree: `Ok(None)` when absent and
+/// optional; errors name the allowed values.
+fn tag(
+    doc: &Doc<'_>,
+    key: &str,
+    value: &Spanned<DeValue<'_>>,
+    tag_key: &str,
+    allowed: &[&str],
+    required: bool,
+) -> Result<Option<String>, ScenarioError> {
+    let DeValue::Table(t) = value.get_ref() else {
+        return Err(doc.error(Issue::new(
+            key,
+            format!("wrong type: `{key}` must be a table"),
+        )));
+    };
+    let tk = join(key, tag_key);
+    match t.get(tag_key).map(|v| v.get_ref()) {
+        None if required => Err(doc.error(Issue::new(
+            tk,
+            format!(
+                "missing required key `{tag_key}`: allowed {}",
+                allowed.join(", ")
+            ),
+        ))),
+        None => Ok(None),
+        Some(DeValue::String(s)) if allowed.contains(&s.as_ref()) => Ok(Some(s.to_string())),
+        Some(DeValue::String(s)) => Err(doc.error(Issue::new(
+            tk,
+            format!("unknown {tag_key} `{s}`: allowed {}", allowed.join(", ")),
+        ))),
+        Some(other) => Err(doc.error(Issue::new(
+            tk,
+            format!(
+                "wrong type: {}, expected a string: one of {}",
+                other.type_str(),
+                allowed.join(", ")
+            ),
+        ))),
+    }
+}
+
+fn build_odometry(o: &RawOdometry) -> Result<OdometryNoise, Issue> {
+    let d = match o.preset.as_deref() {
+        None | Some("default") => OdometryNoise::default(),
+        Some("none") => OdometryNoise::none(),
+        Some(other) => {
+            return Err(Issue::new(
+                "odometry.preset",
+                format!("unknown odometry preset `{other}`: allowed default, none"),
+            ));
+        }
+    };
+    let k = |name: &str| join("odometry", name);
+    let unit = |key: &str, v, d| opt(&k(key), v, d, Lo::Ge(0.0), Hi::Le(1.0));
+    let bias = |key: &str, v, d| opt(&k(key), v, d, Lo::Ge(-0.5), Hi::Le(0.5));
+    Ok(OdometryNoise {
+        k_x: unit("k_x", o.k_x, d.k_x)?,
+        k_y: unit("k_y", o.k_y, d.k_y)?,
+        k_theta: unit("k_theta", o.k_theta, d.k_theta)?,
+        k_theta_per_m: opt_deg(
+            &k("k_theta_deg_per_m"),
+            o.k_theta_deg_per_m,
+            d.k_theta_per_m,
+            Lo::Ge(0.0),
+            Hi::Le(90.0),
+        )?,
+        floor_x_m: opt(
+            &k("floor_x_m"),
+            o.floor_x_m,
+            d.floor_x_m,
+            Lo::Ge(0.0),
+            Hi::Le(0.1),
+        )?,
+        floor_y_m: opt(
+            &k("floor_y_m"),
+            o.floor_y_m,
+            d.floor_y_m,
+            Lo::Ge(0.0),
+            Hi::Le(0.1),
+        )?,
+        floor_theta_rad: opt_deg(
+            &k("floor_theta_deg"),
+            o.floor_theta_deg,
+            d.floor_theta_rad,
+            Lo::Ge(0.0),
+            Hi::Le(10.0),
+        )?,
+        bias_x: bias("bias_x", o.bias_x, d.bias_x)?,
+        bias_y: bias("bias_y", o.bias_y, d.bias_y)?,
+        bias_theta_rps: opt_deg(
+            &k("bias_theta_deg_per_s"),
+            o.bias_theta_deg_per_s,
+            d.bias_theta_rps,
+            Lo::Ge(-90.0),
+            Hi::Le(90.0),
+        )?,
+    })
+}
+
+/// Lighting keys over `base` (`[lighting]` over the default; an event's over the lighting
+/// before it).
+fn build_lighting(table: &str, l: &RawLighting, base: &Lighting) -> Result<Lighting, Issue> {
+    let k = |name: &str| join(table, name);
+    Ok(Lighting {
+        illuminance: opt(
+            &k("illuminance"),
+            l.illuminance,
+            base.illuminance,
+            Lo::Gt(0.0),
+            Hi::Le(20.0),
+        )?,
+        colour_temperature_k: opt(
+            &k("colour_temperature_k"),
+            l.colour_temperature_k,
+            base.colour_temperature_k,
+            Lo::Ge(2000.0),
+            Hi::Le(12000.0),
+        )?,
+        gradient: opt(
+            &k("gradient"),
+            l.gradient,
+            base.gradient,
+            Lo::Ge(-0.9),
+            Hi::Le(0.9),
+        )?,
+        gradient_direction_rad: match l.gradient_direction_deg {
+            None => base.gradient_direction_rad,
+            Some(v) => field::wrap_angle(deg(&k("gradient_direction_deg"), v)?),
+        },
+    })
+}
+
+fn build_sensor(s: &RawSensor) -> Result<SensorSettings, Issue> {
+    let d = SensorSettings::default();
+    let k = |name: &str| join("sensor", name);
+    Ok(SensorSettings {
+        exposure_ms: opt(
+            &k("exposure_ms"),
+            s.exposure_ms,
+            d.exposure_ms,
+            Lo::Ge(0.1),
+            Hi::Le(100.0),
+        )?,
+        gain: opt(&k("gain"), s.gain, d.gain, Lo::Ge(0.25), Hi::Le(16.0))?,
+        read_noise: opt(
+            &k("read_noise"),
+            s.read_noise,
+            d.read_noise,
+            Lo::Ge(0.0),
+            Hi::Le(0.1),
+        )?,
+        shot_noise: opt(
+            &k("shot_noise"),
+            s.shot_noise,
+            d.shot_noise,
+            Lo::Ge(0.0),
+            Hi::Le(0.01),
+        )?,
+    })
+}
+
+fn build_oracle(o: &RawOracle) -> Result<OracleConfig, Issue> {
+    let d = OracleConfig::default();
+    let k = |name: &str| join("oracle", name);
+    let share = |key: &str, v, d| opt(&k(key), v, d, Lo::Ge(0.0), Hi::Le(1.0));
+    Ok(OracleConfig {
+        range_sigma_rel: share("range_sigma_rel", o.range_sigma_rel, d.range_sigma_rel)?,
+        range_sigma_m: opt(
+            &k("range_sigma_m"),
+            o.range_sigma_m,
+            d.range_sigma_m,
+            Lo::Ge(0.0),
+            Hi::Le(2.0),
+        )?,
+        bearing_sigma_rad: opt_deg(
+            &k("bearing_sigma_deg"),
+            o.bearing_sigma_deg,
+            d.bearing_sigma_rad,
+            Lo::Ge(0.0),
+            Hi::Le(45.0),
+        )?,
+        dropout: share("dropout", o.dropout, d.dropout)?,
+        false_positive: share("false_positive", o.false_positive, d.false_positive)?,
+        max_range_m: opt(
+            &k("max_range_m"),
+            o.max_range_m,
+            d.max_range_m,
+            Lo::Gt(0.0),
+            Hi::Le(100.0),
+        )?,
+        use_fov: o.use_fov.unwrap_or(d.use_fov),
+        use_occlusion: o.use_occlusion.unwrap_or(d.use_occlusion),
+        report_ball: o.report_ball.unwrap_or(d.report_ball),
+    })
+}
+
+fn build_others(
+    field: &Field,
+    robot: &RobotSpec,
+    start: &Pose2,
+    raw: &[RawOther],
+) -> Result<Vec<OtherRobot>, Issue> {
+    let mut out: Vec<OtherRobot> = Vec::with_capacity(raw.len());
+    let own = check::footprint(robot, start);
+    for (i, o) in raw.iter().enumerate() {
+        let key = format!("others[{i}]");
+        let name = o.name.clone().unwrap_or_else(|| format!("other-{}", i + 1));
+        if let Some(j) = out.iter().position(|p| p.name == name) {
+            return Err(Issue::new(
+                join(&key, "name"),
+                format!("name `{name}` is already used by others[{j}]: names must be unique"),
+            ));
+        }
+        let spec_name = o.robot.clone().unwrap_or_else(|| robot.name.clone());
+        let spec = RobotSpec::preset(&spec_name).map_err(|_| {
+            Issue::new(
+                join(&key, "robot"),
+                unknown_name("robot preset", &spec_name, &RobotSpec::PRESETS),
+            )
+        })?;
+        let skey = join(&key, "start");
+        let p = pose(&skey, &o.start)?;
+        placement(field, &spec, &skey, &format!("{name}'s start pose"), &p)?;
+        let shape = check::footprint(&spec, &p);
+        if overlap(&shape, &own) {
+            return Err(Issue::new(
+                skey,
+                format!(
+                    "{name}'s start pose ({}, {}) overlaps the robot under test at ({}, {}): \
+                     allowed start poses keep the footprints apart",
+                    fmt_num(p.x),
+                    fmt_num(p.y),
+                    fmt_num(start.x),
+                    fmt_num(start.y)
+                ),
+            ));
+        }
+        for (j, q) in out.iter().enumerate() {
+            if overlap(&shape, &check::footprint(&q.spec, &q.start)) {
+                return Err(Issue::new(
+                    skey,
+                    format!(
+                        "{name}'s start pose overlaps others[{j}] (`{}`): allowed start \
+                         poses keep the footprints apart",
+                        q.name
+                    ),
+                ));
+            }
+        }
+        let mut tour = Vec::with_capacity(o.tour.len());
+        for (j, w) in o.tour.iter().enumerate() {
+            let wkey = format!("{key}.tour[{j}]");
+            let q = point(&wkey, w.x_m, w.y_m)?;
+            check::on_carpet(field, &wkey, &format!("{name}'s waypoint {j}"), q)?;
+            tour.push(q);
+        }
+        let speed_mps = opt(
+            &join(&key, "speed_mps"),
+            o.speed_mps,
+            DEFAULT_OTHER_SPEED_MPS,
+            Lo::Gt(0.0),
+            Hi::Le(2.0),
+        )?;
+        out.push(OtherRobot {
+            name,
+            spec,
+            start: p,
+            tour,
+            speed_mps,
+        });
+    }
+    Ok(out)
+}
+
+/// An event before the lighting keys are resolved against the lighting before it.
+enum Pending {
+    Ready(Event),
+    Lighting {
+        key: String,
+        keys: RawLighting,
+        ramp_s: f64,
+    },
+}
+
+fn build_events(
+    doc: &Doc<'_>,
+    field: &Field,
+    robot: &RobotSpec,
+    start_lighting: &Lighting,
+    duration_s: f64,
+    frame_rate_hz: f64,
+    frames: u64,
+) -> Result<Vec<TimedEvent>, ScenarioError> {
+    let Some(list) = doc.value("events") else {
+        return Ok(Vec::new());
+    };
+    let DeValue::Array(items) = list.get_ref() else {
+        return Err(doc.error(Issue::new(
+            "events",
+            "wrong type: `events` must be an array of tables (`[[events]]` sections)",
+        )));
+    };
+    let mut pending: Vec<(u64, Pending)> = Vec::with_capacity(items.len());
+    for (i, item) in items.iter().enumerate() {
+        let key = format!("events[{i}]");
+        let kind = tag(doc, &key, item, "kind", &EVENT_KINDS, true)?.unwrap_or_default();
+        let what = format!("a `{kind}` event");
+        let de = || ValueDeserializer::from(item.clone());
+        let fail = |e: toml::de::Error| doc.de_error(&e, &key, &what);
+        let k = |name: &str| join(&key, name);
+        let (at_s, ev) = match kind.as_str() {
+            "kidnap" => {
+                let r = RawKidnap::deserialize(de()).map_err(fail)?;
+                let to = pose(&k("to"), &r.to).at(doc)?;
+                placement(field, robot, &k("to"), "the kidnap target", &to).at(doc)?;
+                (r.at_s, Pending::Ready(Event::Kidnap { to }))
+            }
+            "lighting" => {
+                let r = RawLightingEvent::deserialize(de()).map_err(fail)?;
+                let keys = RawLighting {
+                    illuminance: r.illuminance,
+                    colour_temperature_k: r.colour_temperature_k,
+                    gradient: r.gradient,
+                    gradient_direction_deg: r.gradient_direction_deg,
+                };
+                if keys.illuminance.is_none()
+                    && keys.colour_temperature_k.is_none()
+                    && keys.gradient.is_none()
+                    && keys.gradient_direction_deg.is_none()
+                {
+                    return Err(doc.error(Issue::new(
+                        key,
+                        "a `lighting` event changes nothing: set at least one of illuminance, \
+                         colour_temperature_k, gradient, gradient_direction_deg",
+                    )));
+                }
+                // checked now for the message; resolved after sorting
+                build_lighting(&key, &keys, start_lighting).at(doc)?;
+                let ramp_s =
+                    opt(&k("ramp_s"), r.ramp_s, 0.0, Lo::Ge(0.0), Hi::Le(3600.0)).at(doc)?;
+                (
+                    r.at_s,
+                    Pending::Lighting {
+                        key: key.clone(),
+                        keys,
+                        ramp_s,
+                    },
+                )
+            }
+            "push" => {
+                let r = RawPush::deserialize(de()).map_err(fail)?;
+                let range = |n: &str, v: Option<f64>| {
+                    opt(&k(n), v, 0.0, Lo::Ge(-20.0), Hi::Le(20.0)).at(doc)
+                };
+                let impulse = DVec2::new(
+                    range("impulse_x_ns", r.impulse_x_ns)?,
+                    range("impulse_y_ns", r.impulse_y_ns)?,
+                );
+                if impulse == DVec2::ZERO {
+                    return Err(doc.error(Issue::new(
+                        key,
+                        "a `push` event without impulse: set impulse_x_ns and/or impulse_y_ns \
+                         (allowed -20 <= each <= 20, not both 0)",
+                    )));
+                }
+                (
+                    r.at_s,
+                    Pending::Ready(Event::Push {
+                        impulse_ns: impulse,
+                    }),
+                )
+            }
+            "fall" => {
+                let r = RawFall::deserialize(de()).map_err(fail)?;
+                let duration_s =
+                    num(&k("duration_s"), r.duration_s, Lo::Gt(0.0), Hi::Le(3600.0)).at(doc)?;
+                let heading_after_rad = match r.heading_after_deg {
+                    None => None,
+                    Some(h) => Some(field::wrap_angle(deg(&k("heading_after_deg"), h).at(doc)?)),
+                };
+                (
+                    r.at_s,
+                    Pending::Ready(Event::Fall {
+                        duration_s,
+                        heading_after_rad,
+                    }),
+                )
+            }
+            "blur" => {
+                let r = RawBlur::deserialize(de()).map_err(fail)?;
+                let px = num(&k("px"), r.px, Lo::Ge(0.0), Hi::Le(100.0)).at(doc)?;
+                let duration_s =
+                    num(&k("duration_s"), r.duration_s, Lo::Gt(0.0), Hi::Le(3600.0)).at(doc)?;
+                (r.at_s, Pending::Ready(Event::Blur { px, duration_s }))
+            }
+            "occluder" => {
+                let r = RawOccluder::deserialize(de()).map_err(fail)?;
+                let coord = |n: &str, c: [f64; 2]| -> Result<[f64; 2], ScenarioError> {
+                    for (j, v) in c.iter().enumerate() {
+                        num(
+                            &format!("{key}.{n}[{j}]"),
+                            *v,
+                            Lo::Ge(-100.0),
+                            Hi::Le(100.0),
+                        )
+                        .at(doc)?;
+                    }
+                    Ok(c)
+                };
+                let from_m = coord("from_m", r.from_m)?;
+                let to_m = coord("to_m", r.to_m)?;
+                let bottom_m =
+                    opt(&k("bottom_m"), r.bottom_m, 0.0, Lo::Ge(0.0), Hi::Le(10.0)).at(doc)?;
+                let top_m = num(&k("top_m"), r.top_m, Lo::Gt(bottom_m), Hi::Le(10.0)).at(doc)?;
+                let duration_s =
+                    num(&k("duration_s"), r.duration_s, Lo::Gt(0.0), Hi::Le(3600.0)).at(doc)?;
+                (
+                    r.at_s,
+                    Pending::Ready(Event::Occluder {
+                        panel: Clutter {
+                            from_m,
+                            to_m,
+                            bottom_m,
+                            top_m,
+                            material: r.material.unwrap_or(Material::RobotDark),
+                        },
+                        duration_s,
+                    }),
+                )
+            }
+            _ => {
+                // "exposure": `tag` refused every other kind
+                let r = RawExposure::deserialize(de()).map_err(fail)?;
+                let exposure_ms =
+                    num(&k("exposure_ms"), r.exposure_ms, Lo::Ge(0.1), Hi::Le(100.0)).at(doc)?;
+                (r.at_s, Pending::Ready(Event::Exposure { exposure_ms }))
+            }
+        };
+        let at_key = k("at_s");
+        let at_s = num(&at_key, at_s, Lo::Ge(0.0), Hi::Any).at(doc)?;
+        let frame = (at_s * frame_rate_hz).round() as u64;
+        if at_s >= duration_s || frame >= frames {
+            return Err(doc.error(Issue::new(
+                at_key,
+                format!(
+                    "at_s = {at_s} is after the end of the run: allowed 0 <= at_s < {} \
+                     (duration_s; the event must fire on one of frames 0..={} at \
+                     {} Hz, and at_s = {at_s} is frame {frame})",
+                    fmt_num(duration_s),
+                    frames - 1,
+                    fmt_num(frame_rate_hz)
+                ),
+            )));
+        }
+        pending.push((frame, ev));
+    }
+    // stable: events on the same frame keep their file order
+    pending.sort_by_key(|p| p.0);
+    let mut lighting = *start_lighting;
+    let mut out = Vec::with_capacity(pending.len());
+    for (frame, ev) in pending {
+        let event = match ev {
+            Pending::Ready(e) => e,
+            Pending::Lighting { key, keys, ramp_s } => {
+                let target = build_lighting(&key, &keys, &lighting).at(doc)?;
+                lighting = target;
+                Event::Lighting { target, ramp_s }
+            }
+        };
+        out.push(TimedEvent { frame, event });
+    }
+    Ok(out)
+}
+
+fn build_params(
+    table: &str,
+    raw: &BTreeMap<String, BTreeMap<String, toml::Value>>,
+) -> Result<BTreeMap<String, Params>, Issue> {
+    let mut out = BTreeMap::new();
+    for (name, values) in raw {
+        let mut p = Params::new();
+        for (k, v) in values {
+            let key = format!("{table}.{name}.{k}");
+            let value = match v {
+                toml::Value::Boolean(b) => ParamValue::Bool(*b),
+                toml::Value::Integer(i) => ParamValue::Int(*i),
+                toml::Value::Float(f) => ParamValue::Float(num(&key, *f, Lo::Any, Hi::Any)?),
+                toml::Value::String(s) => ParamValue::Str(s.clone()),
+                other => {
+                    return Err(Issue::new(
+                        key,
+                        format!(
+                            "wrong type: {}, expected a boolean, an integer, a real or a string",
+                            other.type_str()
+                        ),
+                    ));
+                }
+            };
+            p.set(k.clone(), value);
+        }
+        out.insert(name.clone(), p);
+    }
+    Ok(out)
 }

@@ -1,0 +1,290 @@
+//! The file format as serde sees it: every table refuses unknown keys, every optional key
+//! is an `Option` (its default is applied, and documented, in `docs/scenarios.md` and in
+//! the conversion). Tables whose keys depend on a tag (`[head]` by `pattern`, `[[events]]`
+//! by `kind`) and the override tables are read separately from the span-preserving parse,
+//! so that each variant's unknown-key error lists that variant's keys.
+
+use field::Material;
+use serde::Deserialize;
+use serde::de::IgnoredAny;
+use std::collections::BTreeMap;
+
+fn yes() -> bool {
+    true
+}
+
+/// The top level.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawScenario {
+    #[serde(default)]
+    pub description: String,
+    pub field: Option<String>,
+    pub robot: Option<String>,
+    pub camera: Option<String>,
+    pub duration_s: f64,
+    pub frame_rate_hz: Option<f64>,
+    pub substeps: Option<i64>,
+    pub control: Option<String>,
+    #[serde(default = "yes")]
+    pub render: bool,
+    /// Read from the tree (merged over the preset).
+    #[serde(default)]
+    #[allow(dead_code)] // accepted here, read from the tree
+    pub field_overrides: IgnoredAny,
+    /// Read from the tree (merged over the preset).
+    #[serde(default)]
+    #[allow(dead_code)] // accepted here, read from the tree
+    pub camera_overrides: IgnoredAny,
+    pub start: RawPose,
+    pub tour: RawTour,
+    #[serde(default)]
+    pub controller: RawController,
+    /// Read from the tree (tagged by `pattern`).
+    #[serde(default)]
+    #[allow(dead_code)] // accepted here, read from the tree
+    pub head: IgnoredAny,
+    #[serde(default)]
+    pub odometry: RawOdometry,
+    #[serde(default)]
+    pub lighting: RawLighting,
+    #[serde(default)]
+    pub sensor: RawSensor,
+    pub ball: Option<RawBall>,
+    #[serde(default)]
+    pub oracle: RawOracle,
+    #[serde(default)]
+    pub others: Vec<RawOther>,
+    /// Read from the tree (tagged by `kind`).
+    #[serde(default)]
+    #[allow(dead_code)] // accepted here, read from the tree
+    pub events: IgnoredAny,
+    #[serde(default)]
+    pub localizer: BTreeMap<String, BTreeMap<String, toml::Value>>,
+    #[serde(default)]
+    pub detector: BTreeMap<String, BTreeMap<String, toml::Value>>,
+}
+
+/// A pose: position in metres, heading in degrees (default 0).
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawPose {
+    pub x_m: f64,
+    pub y_m: f64,
+    #[serde(default)]
+    pub theta_deg: f64,
+}
+
+/// A point on the field.
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawPoint {
+    pub x_m: f64,
+    pub y_m: f64,
+}
+
+/// A waypoint of the tour under test: the heading is optional.
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawWaypoint {
+    pub x_m: f64,
+    pub y_m: f64,
+    pub theta_deg: Option<f64>,
+}
+
+/// `[tour]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawTour {
+    #[serde(default = "yes")]
+    pub looping: bool,
+    pub waypoints: Vec<RawWaypoint>,
+}
+
+/// `[controller]`.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawController {
+    pub speed_mps: Option<f64>,
+    pub turn_gain_per_s: Option<f64>,
+    pub max_turn_deg_per_s: Option<f64>,
+    pub reach_m: Option<f64>,
+    pub heading_tol_deg: Option<f64>,
+    pub turn_in_place_deg: Option<f64>,
+}
+
+/// `[head]` with `pattern = "fixed"`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawHeadFixed {
+    #[allow(dead_code)] // the tag, read before
+    pub pattern: String,
+    pub yaw_deg: Option<f64>,
+    pub pitch_deg: Option<f64>,
+}
+
+/// `[head]` with `pattern = "sweep"` (the default).
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawHeadSweep {
+    #[allow(dead_code)] // the tag, read before
+    pub pattern: Option<String>,
+    pub yaw_amplitude_deg: Option<f64>,
+    pub period_s: Option<f64>,
+    pub pitch_deg: Option<f64>,
+}
+
+/// `[odometry]`: every `OdometryNoise` field, angles in degrees.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawOdometry {
+    pub preset: Option<String>,
+    pub k_x: Option<f64>,
+    pub k_y: Option<f64>,
+    pub k_theta: Option<f64>,
+    pub k_theta_deg_per_m: Option<f64>,
+    pub floor_x_m: Option<f64>,
+    pub floor_y_m: Option<f64>,
+    pub floor_theta_deg: Option<f64>,
+    pub bias_x: Option<f64>,
+    pub bias_y: Option<f64>,
+    pub bias_theta_deg_per_s: Option<f64>,
+}
+
+/// `[lighting]`, and the lighting keys of a `lighting` event.
+#[derive(Debug, Default, Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawLighting {
+    pub illuminance: Option<f64>,
+    pub colour_temperature_k: Option<f64>,
+    pub gradient: Option<f64>,
+    pub gradient_direction_deg: Option<f64>,
+}
+
+/// `[sensor]`.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawSensor {
+    pub exposure_ms: Option<f64>,
+    pub gain: Option<f64>,
+    pub read_noise: Option<f64>,
+    pub shot_noise: Option<f64>,
+}
+
+/// `[ball]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawBall {
+    pub x_m: f64,
+    pub y_m: f64,
+    pub rolling_decel_mps2: Option<f64>,
+}
+
+/// `[oracle]`: every `OracleConfig` field, angles in degrees.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawOracle {
+    pub range_sigma_rel: Option<f64>,
+    pub range_sigma_m: Option<f64>,
+    pub bearing_sigma_deg: Option<f64>,
+    pub dropout: Option<f64>,
+    pub false_positive: Option<f64>,
+    pub max_range_m: Option<f64>,
+    pub use_fov: Option<bool>,
+    pub use_occlusion: Option<bool>,
+    pub report_ball: Option<bool>,
+}
+
+/// `[[others]]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawOther {
+    pub name: Option<String>,
+    pub robot: Option<String>,
+    pub start: RawPose,
+    #[serde(default)]
+    pub tour: Vec<RawPoint>,
+    pub speed_mps: Option<f64>,
+}
+
+/// `kind = "kidnap"`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawKidnap {
+    pub at_s: f64,
+    #[allow(dead_code)] // the tag
+    pub kind: String,
+    pub to: RawPose,
+}
+
+/// `kind = "lighting"`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawLightingEvent {
+    pub at_s: f64,
+    #[allow(dead_code)] // the tag
+    pub kind: String,
+    pub illuminance: Option<f64>,
+    pub colour_temperature_k: Option<f64>,
+    pub gradient: Option<f64>,
+    pub gradient_direction_deg: Option<f64>,
+    pub ramp_s: Option<f64>,
+}
+
+/// `kind = "push"`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawPush {
+    pub at_s: f64,
+    #[allow(dead_code)] // the tag
+    pub kind: String,
+    pub impulse_x_ns: Option<f64>,
+    pub impulse_y_ns: Option<f64>,
+}
+
+/// `kind = "fall"`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawFall {
+    pub at_s: f64,
+    #[allow(dead_code)] // the tag
+    pub kind: String,
+    pub duration_s: f64,
+    pub heading_after_deg: Option<f64>,
+}
+
+/// `kind = "blur"`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawBlur {
+    pub at_s: f64,
+    #[allow(dead_code)] // the tag
+    pub kind: String,
+    pub px: f64,
+    pub duration_s: f64,
+}
+
+/// `kind = "occluder"`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawOccluder {
+    pub at_s: f64,
+    #[allow(dead_code)] // the tag
+    pub kind: String,
+    pub from_m: [f64; 2],
+    pub to_m: [f64; 2],
+    pub bottom_m: Option<f64>,
+    pub top_m: f64,
+    pub material: Option<Material>,
+    pub duration_s: f64,
+}
+
+/// `kind = "exposure"`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawExposure {
+    pub at_s: f64,
+    #[allow(dead_code)] // the tag
+    pub kind: String,
+    pub exposure_ms: f64,
+}

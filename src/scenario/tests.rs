@@ -1,0 +1,751 @@
+//! Scenario loading: the conversion (defaults, units, event order) and one test per class
+//! of bad input, each pinning that the error names the file, the line, the key, and what
+//! would be allowed — the promise `docs/scenarios.md` makes to users.
+
+use super::*;
+use std::f64::consts::PI;
+
+const PATH: &str = "scenarios/test-case.toml";
+
+/// The smallest valid file; tests append to it.
+const MINIMAL: &str = "duration_s = 10.0
+[start]
+x_m = 0.0
+y_m = 0.5
+[tour]
+waypoints = [ { x_m = 1.0, y_m = 0.0 } ]
+";
+
+fn ok(text: &str) -> Scenario {
+    load_str(text, Path::new(PATH)).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn err(text: &str) -> ScenarioError {
+    match load_str(text, Path::new(PATH)) {
+        Ok(_) => panic!("loaded but should not have:\n{text}"),
+        Err(e) => e,
+    }
+}
+
+/// Asserts the error's line, key, and that its rendered text has the path and `needles`.
+#[track_caller]
+fn expect(e: &ScenarioError, line: usize, key: &str, needles: &[&str]) {
+    let text = e.to_string();
+    assert_eq!(e.line, Some(line), "line of: {text}");
+    assert_eq!(e.key.as_deref(), Some(key), "key of: {text}");
+    assert!(
+        text.starts_with(&format!("{PATH}:{line}: key `{key}`: ")),
+        "{text}"
+    );
+    for n in needles {
+        assert!(text.contains(n), "`{n}` missing from: {text}");
+    }
+}
+
+/// The line (1-based) of the first line of `text` containing `needle`.
+fn line_with(text: &str, needle: &str) -> usize {
+    text.lines()
+        .position(|l| l.contains(needle))
+        .expect("needle")
+        + 1
+}
+
+#[test]
+fn minimal_file_gets_the_documented_defaults() {
+    let s = ok(MINIMAL);
+    assert_eq!(s.name, "test-case");
+    assert_eq!(s.world.field.name, DEFAULT_FIELD);
+    assert_eq!(s.world.robot.name, "aibo-ers7");
+    assert_eq!(s.world.camera.name, "aibo-ers7");
+    assert_eq!(s.world.frame_rate_hz, s.world.camera.fps);
+    assert_eq!(s.world.frames, (10.0 * s.world.camera.fps).round() as u64);
+    assert_eq!(
+        s.world.substeps,
+        WorldConfig::default_substeps(s.world.frame_rate_hz)
+    );
+    assert_eq!(s.control, ControlMode::Scripted);
+    assert!(s.world.render);
+    assert!(s.tour.looping);
+    assert_eq!(s.controller, ControllerConfig::default());
+    assert_eq!(s.world.odometry, OdometryNoise::default());
+    assert_eq!(s.oracle, OracleConfig::default());
+    assert_eq!(s.world.lighting, Lighting::default());
+    assert_eq!(s.world.sensor, SensorSettings::default());
+    assert!(s.world.ball.is_none() && s.world.others.is_empty() && s.world.events.is_empty());
+    assert!(matches!(s.head, HeadScan::Sweep { .. }));
+    assert_eq!(s.file_sha256.len(), 64);
+}
+
+#[test]
+fn robot_and_camera_follow_the_field_unless_given() {
+    let spl = ok(&format!("field = \"spl-2020\"\n{MINIMAL}"));
+    assert_eq!(spl.world.robot.name, "nao-v6");
+    assert_eq!(spl.world.camera.name, "nao-v6");
+    let spl08 = ok(&format!("field = \"spl-2008\"\n{MINIMAL}"));
+    assert_eq!(spl08.world.robot.name, "nao-v3");
+    let mixed = ok(&format!(
+        "robot = \"nao-v6\"\ncamera = \"nao-v3\"\n{MINIMAL}"
+    ));
+    assert_eq!(mixed.world.robot.name, "nao-v6");
+    assert_eq!(mixed.world.camera.name, "nao-v3");
+}
+
+#[test]
+fn degrees_in_the_file_are_radians_in_the_config() {
+    let s = ok("duration_s = 10
+[start]
+x_m = -1.0
+y_m = 0.0
+theta_deg = 90
+[tour]
+waypoints = [ { x_m = 1.0, y_m = 0.0, theta_deg = -180 }, { x_m = 0.0, y_m = 1.0 } ]
+[head]
+pattern = \"fixed\"
+yaw_deg = 30
+pitch_deg = 10
+[controller]
+max_turn_deg_per_s = 90
+[oracle]
+bearing_sigma_deg = 2
+[lighting]
+gradient = 0.5
+gradient_direction_deg = 270
+");
+    assert!((s.world.start.theta - PI / 2.0).abs() < 1e-12);
+    assert!(
+        (s.tour.waypoints[0].heading_rad.unwrap() - PI).abs() < 1e-12,
+        "wrapped to π"
+    );
+    assert_eq!(s.tour.waypoints[1].heading_rad, None);
+    let HeadScan::Fixed { yaw_rad, pitch_rad } = s.head else {
+        panic!("fixed head expected");
+    };
+    assert!((yaw_rad - PI / 6.0).abs() < 1e-12 && (pitch_rad - PI / 18.0).abs() < 1e-12);
+    assert!((s.controller.max_turn_rps - PI / 2.0).abs() < 1e-12);
+    assert!((s.oracle.bearing_sigma_rad - 2f64.to_radians()).abs() < 1e-15);
+    assert!((s.world.lighting.gradient_direction_rad + PI / 2.0).abs() < 1e-12);
+}
+
+#[test]
+fn events_become_frames_sorted_stably_and_lighting_keeps_unset_keys() {
+    let text = format!(
+        "frame_rate_hz = 20.0
+{MINIMAL}[lighting]
+illuminance = 0.5
+colour_temperature_k = 4000
+[[events]]
+at_s = 5.0
+kind = \"lighting\"
+illuminance = 2.0
+ramp_s = 1.0
+[[events]]
+at_s = 2.0
+kind = \"blur\"
+px = 3
+duration_s = 0.5
+[[events]]
+at_s = 2.01
+kind = \"exposure\"
+exposure_ms = 20
+[[events]]
+at_s = 1.0
+kind = \"lighting\"
+colour_temperature_k = 3000
+"
+    );
+    let s = ok(&text);
+    let frames: Vec<u64> = s.world.events.iter().map(|e| e.frame).collect();
+    assert_eq!(frames, vec![20, 40, 40, 100]);
+    let kinds: Vec<&str> = s.world.events.iter().map(|e| e.event.kind()).collect();
+    assert_eq!(
+        kinds,
+        vec!["lighting", "blur", "exposure", "lighting"],
+        "stable"
+    );
+    let Event::Lighting { target, .. } = s.world.events[0].event else {
+        panic!()
+    };
+    assert_eq!(
+        (target.illuminance, target.colour_temperature_k),
+        (0.5, 3000.0)
+    );
+    let Event::Lighting { target, ramp_s } = s.world.events[3].event else {
+        panic!()
+    };
+    assert_eq!(
+        (target.illuminance, target.colour_temperature_k),
+        (2.0, 3000.0)
+    );
+    assert_eq!(ramp_s, 1.0);
+}
+
+#[test]
+fn every_event_kind_converts() {
+    let s = ok(&format!(
+        "{MINIMAL}
+[[events]]
+at_s = 1
+kind = \"kidnap\"
+to = {{ x_m = 1.0, y_m = -1.0, theta_deg = 90 }}
+[[events]]
+at_s = 2
+kind = \"push\"
+impulse_y_ns = -0.5
+[[events]]
+at_s = 3
+kind = \"fall\"
+duration_s = 2
+heading_after_deg = 180
+[[events]]
+at_s = 4
+kind = \"occluder\"
+from_m = [0.5, 0.5]
+to_m = [0.5, 0.8]
+top_m = 0.6
+material = \"clutter-red\"
+duration_s = 1
+[[events]]
+at_s = 5
+kind = \"fall\"
+duration_s = 1
+"
+    ));
+    let e: Vec<&Event> = s.world.events.iter().map(|t| &t.event).collect();
+    assert!(matches!(e[0], Event::Kidnap { to } if (to.theta - PI / 2.0).abs() < 1e-12));
+    assert!(
+        matches!(e[1], Event::Push { impulse_ns } if impulse_ns.x == 0.0 && impulse_ns.y == -0.5)
+    );
+    assert!(
+        matches!(e[2], Event::Fall { heading_after_rad: Some(h), .. } if (h - PI).abs() < 1e-12)
+    );
+    assert!(
+        matches!(e[3], Event::Occluder { panel, .. } if panel.material == Material::ClutterRed && panel.bottom_m == 0.0)
+    );
+    assert!(matches!(
+        e[4],
+        Event::Fall {
+            heading_after_rad: None,
+            ..
+        }
+    ));
+}
+
+#[test]
+fn others_get_names_specs_and_default_speed() {
+    let s = ok(&format!(
+        "{MINIMAL}
+[[others]]
+start = {{ x_m = 1.0, y_m = 1.0 }}
+[[others]]
+name = \"keeper\"
+robot = \"nao-v6\"
+start = {{ x_m = 2.3, y_m = 0.0, theta_deg = 180 }}
+tour = [ {{ x_m = 2.3, y_m = 0.3 }} ]
+speed_mps = 0.05
+"
+    ));
+    let o = &s.world.others;
+    assert_eq!(o[0].name, "other-1");
+    assert_eq!(o[0].spec.name, "aibo-ers7");
+    assert_eq!(o[0].speed_mps, DEFAULT_OTHER_SPEED_MPS);
+    assert_eq!(o[1].name, "keeper");
+    assert_eq!(o[1].spec.name, "nao-v6");
+    assert_eq!(o[1].tour, vec![DVec2::new(2.3, 0.3)]);
+}
+
+#[test]
+fn component_tables_become_params() {
+    let s = ok(&format!(
+        "{MINIMAL}[localizer.mcl]\nparticles = 500\nsigma_m = 0.2\n[detector.ga]\nmode = \"fast\"\nuse_ball = true\n"
+    ));
+    let mcl: Vec<_> = s.localizer_params["mcl"].iter().collect();
+    assert_eq!(mcl.len(), 2);
+    assert_eq!(*mcl[0].1, ParamValue::Int(500));
+    assert_eq!(*mcl[1].1, ParamValue::Float(0.2));
+    let ga: Vec<_> = s.detector_params["ga"].iter().collect();
+    assert_eq!(*ga[0].1, ParamValue::Str("fast".into()));
+    assert_eq!(*ga[1].1, ParamValue::Bool(true));
+}
+
+#[test]
+fn param_values_must_be_scalars() {
+    let text = format!("{MINIMAL}[localizer.mcl]\nparticles = [1, 2]\n");
+    let e = err(&text);
+    expect(
+        &e,
+        line_with(&text, "particles"),
+        "localizer.mcl.particles",
+        &[
+            "array",
+            "expected a boolean, an integer, a real or a string",
+        ],
+    );
+}
+
+#[test]
+fn the_hash_is_of_the_bytes() {
+    let a = ok(MINIMAL);
+    let b = ok(&format!("{MINIMAL}# a comment changes the hash\n"));
+    assert_ne!(a.file_sha256, b.file_sha256);
+    assert!(
+        a.file_sha256
+            .chars()
+            .all(|c| c.is_ascii_hexdigit() && !c.is_ascii_uppercase())
+    );
+}
+
+#[test]
+fn field_overrides_merge_over_the_preset() {
+    let s = ok(&format!(
+        "{MINIMAL}[field_overrides]\ncarpet_length_m = 6.4\ngoal = {{ depth_m = 0.4 }}\n[camera_overrides]\nwidth = 416\nheight = 320\n"
+    ));
+    let preset = Field::four_legged_2007();
+    assert_eq!(s.world.field.carpet_length_m, 6.4);
+    assert_eq!(s.world.field.goal.depth_m, 0.4);
+    assert_eq!(
+        s.world.field.goal.post_centre_y_m, preset.goal.post_centre_y_m,
+        "kept"
+    );
+    assert_eq!(s.world.field.beacons, preset.beacons);
+    assert_eq!((s.world.camera.width, s.world.camera.height), (416, 320));
+}
+
+// ---- bad input, one class per test ----
+
+#[test]
+fn syntax_error_has_its_line() {
+    let text = "duration_s = 10\n[start]\nx_m = = 1\n";
+    let e = err(text);
+    assert_eq!(e.line, Some(3), "{e}");
+    assert!(
+        e.to_string()
+            .starts_with(&format!("{PATH}:3: TOML syntax error")),
+        "{e}"
+    );
+}
+
+#[test]
+fn unknown_top_level_key_lists_the_allowed_keys() {
+    let text = format!("duration = 10\n{MINIMAL}");
+    let e = err(&text);
+    expect(
+        &e,
+        1,
+        "duration",
+        &[
+            "unknown key `duration`",
+            "allowed keys:",
+            "duration_s",
+            "frame_rate_hz",
+            "events",
+        ],
+    );
+}
+
+#[test]
+fn unknown_keys_are_found_at_every_level() {
+    let text = MINIMAL.replace("y_m = 0.5", "y_m = 0.5\ntheta_rad = 1");
+    expect(
+        &err(&text),
+        5,
+        "start.theta_rad",
+        &["allowed keys: x_m, y_m, theta_deg"],
+    );
+
+    let text = MINIMAL.replace(
+        "{ x_m = 1.0, y_m = 0.0 }",
+        "{ x_m = 1.0, y_m = 0.0 }, { x_m = 1, y = 2 }",
+    );
+    expect(
+        &err(&text),
+        6,
+        "tour.waypoints[1].y",
+        &["allowed keys: x_m, y_m, theta_deg"],
+    );
+
+    let text =
+        format!("{MINIMAL}[[events]]\nat_s = 1\nkind = \"blur\"\npx = 2\nduration_s = 1\nto = 3\n");
+    expect(
+        &err(&text),
+        12,
+        "events[0].to",
+        &[
+            "in a `blur` event",
+            "allowed keys: at_s, kind, px, duration_s",
+        ],
+    );
+
+    let text = format!("{MINIMAL}[head]\npattern = \"fixed\"\nperiod_s = 4\n");
+    expect(
+        &err(&text),
+        9,
+        "head.period_s",
+        &[
+            "in a `fixed` head",
+            "allowed keys: pattern, yaw_deg, pitch_deg",
+        ],
+    );
+
+    let text = format!("{MINIMAL}[odometry]\nk_xx = 0.1\n");
+    expect(
+        &err(&text),
+        8,
+        "odometry.k_xx",
+        &["allowed keys: preset, k_x,"],
+    );
+
+    let text = format!("{MINIMAL}[[others]]\nstart = {{ x_m = 1, y_m = 1 }}\nsped_mps = 0.2\n");
+    expect(
+        &err(&text),
+        9,
+        "others[0].sped_mps",
+        &["allowed keys: name, robot, start, tour, speed_mps"],
+    );
+}
+
+#[test]
+fn wrong_type_names_the_expected_type() {
+    let text = MINIMAL.replace("duration_s = 10.0", "duration_s = \"ten\"");
+    expect(
+        &err(&text),
+        1,
+        "duration_s",
+        &["wrong type: string \"ten\", expected a number"],
+    );
+    let text = format!("render = 1\n{MINIMAL}");
+    expect(
+        &err(&text),
+        1,
+        "render",
+        &["wrong type", "expected true or false"],
+    );
+    let text = format!("substeps = 2.5\n{MINIMAL}");
+    expect(&err(&text), 1, "substeps", &["expected an integer"]);
+}
+
+#[test]
+fn missing_required_key_is_named() {
+    let text = MINIMAL.replace("y_m = 0.5\n", "");
+    expect(&err(&text), 2, "start.y_m", &["missing required key `y_m`"]);
+    let e = err("[start]\nx_m = 0\ny_m = 0\n[tour]\nwaypoints = [ { x_m = 1, y_m = 0 } ]\n");
+    assert_eq!(e.key.as_deref(), Some("duration_s"), "{e}");
+    assert!(
+        e.to_string().contains("missing required key `duration_s`"),
+        "{e}"
+    );
+}
+
+#[test]
+fn out_of_range_says_the_allowed_range() {
+    let text = MINIMAL.replace("duration_s = 10.0", "duration_s = -5");
+    expect(
+        &err(&text),
+        1,
+        "duration_s",
+        &["duration_s = -5 is out of range: allowed 0 < duration_s <= 86400"],
+    );
+    let text = format!("{MINIMAL}[controller]\nspeed_mps = 3\n");
+    expect(
+        &err(&text),
+        8,
+        "controller.speed_mps",
+        &["allowed 0 < speed_mps <= 2"],
+    );
+    let text = format!("{MINIMAL}[sensor]\ngain = 0.1\n");
+    expect(
+        &err(&text),
+        8,
+        "sensor.gain",
+        &["allowed 0.25 <= gain <= 16"],
+    );
+    let text = format!("substeps = 0\n{MINIMAL}");
+    expect(
+        &err(&text),
+        1,
+        "substeps",
+        &["allowed 1 <= substeps <= 1000"],
+    );
+    let text = format!("{MINIMAL}[head]\nyaw_amplitude_deg = 100\n");
+    expect(
+        &err(&text),
+        8,
+        "head.yaw_amplitude_deg",
+        &[
+            "allowed 0 <= yaw_amplitude_deg <= 90",
+            "aibo-ers7's head yaw range",
+        ],
+    );
+}
+
+#[test]
+fn nan_and_infinity_are_refused() {
+    let text = MINIMAL.replace("x_m = 0.0", "x_m = nan");
+    expect(
+        &err(&text),
+        3,
+        "start.x_m",
+        &["x_m = NaN is not a finite number"],
+    );
+    let text = format!("{MINIMAL}[lighting]\nilluminance = inf\n");
+    expect(
+        &err(&text),
+        8,
+        "lighting.illuminance",
+        &["not a finite number: allowed 0 < illuminance <= 20"],
+    );
+}
+
+#[test]
+fn pose_off_the_carpet_says_the_carpet_extent() {
+    let text = MINIMAL.replace("x_m = 0.0", "x_m = 3.5");
+    expect(
+        &err(&text),
+        3,
+        "start.x_m",
+        &[
+            "off the carpet",
+            "-3 <= x_m <= 3",
+            "-2 <= y_m <= 2",
+            "6 × 4 m",
+        ],
+    );
+    let text = MINIMAL.replace("{ x_m = 1.0, y_m = 0.0 }", "{ x_m = 1.0, y_m = -2.2 }");
+    expect(
+        &err(&text),
+        6,
+        "tour.waypoints[0].y_m",
+        &["waypoint 0 (1, -2.2) is off the carpet"],
+    );
+    let text = format!("field = \"spl-2020\"\n{MINIMAL}[ball]\nx_m = 5.3\ny_m = 0\n");
+    expect(
+        &err(&text),
+        9,
+        "ball.x_m",
+        &["-5.2 <= x_m <= 5.2", "10.4 × 7.4 m"],
+    );
+}
+
+#[test]
+fn kidnap_onto_a_post_or_beacon_is_refused() {
+    let text = format!(
+        "{MINIMAL}[[events]]\nat_s = 1\nkind = \"kidnap\"\nto = {{ x_m = 0.0, y_m = 1.9 }}\n"
+    );
+    expect(
+        &err(&text),
+        10,
+        "events[0].to",
+        &[
+            "the kidnap target (0, 1.9, 0°)",
+            "beacon-left at (0, 1.95)",
+            "aibo-ers7 footprint (0.3 × 0.18 m box)",
+        ],
+    );
+    let text = format!(
+        "field = \"spl-2008\"\n{MINIMAL}[[events]]\nat_s = 1\nkind = \"kidnap\"\nto = {{ x_m = 2.9, y_m = -0.7 }}\n"
+    );
+    expect(
+        &err(&text),
+        11,
+        "events[0].to",
+        &["goal post post-opp-right at (2.975, -0.7)"],
+    );
+    // a start pose inside a box goal's side wall, too
+    let text = MINIMAL.replace("x_m = 0.0\ny_m = 0.5", "x_m = -2.8\ny_m = 0.4");
+    expect(
+        &err(&text),
+        2,
+        "start",
+        &["the own goal's left post and side wall"],
+    );
+}
+
+#[test]
+fn other_robots_may_not_start_on_the_robot_under_test() {
+    let text =
+        format!("{MINIMAL}[[others]]\nname = \"twin\"\nstart = {{ x_m = 0.1, y_m = 0.5 }}\n");
+    expect(
+        &err(&text),
+        9,
+        "others[0].start",
+        &["twin's start pose (0.1, 0.5) overlaps the robot under test"],
+    );
+}
+
+#[test]
+fn unknown_presets_list_the_known_ones() {
+    let text = format!("field = \"four-legged-2008\"\n{MINIMAL}");
+    expect(
+        &err(&text),
+        1,
+        "field",
+        &[
+            "unknown field preset `four-legged-2008`",
+            "four-legged-2007, spl-2008, spl-2020",
+        ],
+    );
+    let text = format!("robot = \"ers-210\"\n{MINIMAL}");
+    expect(&err(&text), 1, "robot", &["aibo-ers7, nao-v3, nao-v6"]);
+    let text = format!("camera = \"webcam\"\n{MINIMAL}");
+    expect(
+        &err(&text),
+        1,
+        "camera",
+        &[
+            "unknown camera preset `webcam`",
+            "aibo-ers7, nao-v3, nao-v6",
+        ],
+    );
+    let text = format!("{MINIMAL}[[others]]\nrobot = \"r2d2\"\nstart = {{ x_m = 1, y_m = 1 }}\n");
+    expect(
+        &err(&text),
+        8,
+        "others[0].robot",
+        &["unknown robot preset `r2d2`"],
+    );
+    let text = format!("control = \"open-loop\"\n{MINIMAL}");
+    expect(
+        &err(&text),
+        1,
+        "control",
+        &["allowed scripted, closed-loop"],
+    );
+}
+
+#[test]
+fn unknown_event_kind_lists_the_kinds() {
+    let text = format!("{MINIMAL}[[events]]\nat_s = 1\nkind = \"earthquake\"\n");
+    expect(
+        &err(&text),
+        9,
+        "events[0].kind",
+        &[
+            "unknown kind `earthquake`",
+            "kidnap, lighting, push, fall, blur, occluder, exposure",
+        ],
+    );
+    let text = format!("{MINIMAL}[[events]]\nat_s = 1\n");
+    expect(
+        &err(&text),
+        7,
+        "events[0].kind",
+        &["missing required key `kind`", "kidnap, lighting"],
+    );
+}
+
+#[test]
+fn event_after_the_end_is_refused() {
+    let text = format!("{MINIMAL}[[events]]\nat_s = 10\nkind = \"fall\"\nduration_s = 1\n");
+    expect(
+        &err(&text),
+        8,
+        "events[0].at_s",
+        &["after the end of the run", "allowed 0 <= at_s < 10"],
+    );
+    let text = format!("{MINIMAL}[[events]]\nat_s = -1\nkind = \"fall\"\nduration_s = 1\n");
+    expect(&err(&text), 8, "events[0].at_s", &["allowed 0 <= at_s"]);
+}
+
+#[test]
+fn empty_tour_is_refused() {
+    let text = MINIMAL.replace("[ { x_m = 1.0, y_m = 0.0 } ]", "[]");
+    expect(
+        &err(&text),
+        6,
+        "tour.waypoints",
+        &["the tour is empty", "at least one waypoint"],
+    );
+}
+
+#[test]
+fn override_errors_point_at_the_override() {
+    let text = format!("{MINIMAL}[field_overrides]\ncarpet_lenght_m = 7\n");
+    expect(
+        &err(&text),
+        8,
+        "field_overrides.carpet_lenght_m",
+        &["unknown key", "carpet_length_m"],
+    );
+    let text = format!("{MINIMAL}[field_overrides]\nline_width_m = -0.02\n");
+    expect(
+        &err(&text),
+        8,
+        "field_overrides.line_width_m",
+        &["line_width_m = -0.02 is out of range: allowed a finite length in (0, 100) m"],
+    );
+    let text = format!("{MINIMAL}[field_overrides]\ngoal = {{ depth_m = \"deep\" }}\n");
+    expect(
+        &err(&text),
+        8,
+        "field_overrides.goal.depth_m",
+        &["wrong type"],
+    );
+    // a clash with the preset's own value is blamed on the table
+    let text = format!("{MINIMAL}[field_overrides]\ncarpet_length_m = 5.0\n");
+    expect(
+        &err(&text),
+        7,
+        "field_overrides",
+        &["field_length_m = 5.4", "at most carpet_length_m"],
+    );
+    let text = format!("{MINIMAL}[camera_overrides]\nhfov_deg = 200\n");
+    expect(
+        &err(&text),
+        8,
+        "camera_overrides.hfov_deg",
+        &["1 < hfov_deg < 170"],
+    );
+    let text = format!("{MINIMAL}[camera_overrides]\ncolour_space = \"rgb\"\n");
+    expect(
+        &err(&text),
+        8,
+        "camera_overrides.colour_space",
+        &["unknown value `rgb`", "ycbcr, yuv"],
+    );
+}
+
+fn temp_path(name: &str) -> PathBuf {
+    std::env::temp_dir().join(format!("fieldsim-scenario-{}-{name}", std::process::id()))
+}
+
+#[test]
+fn file_that_is_not_utf8_is_refused_with_its_line() {
+    let path = temp_path("latin1.toml");
+    let mut bytes = MINIMAL.as_bytes().to_vec();
+    bytes.extend_from_slice(b"description = \"caf\xe9\"\n");
+    std::fs::write(&path, &bytes).unwrap();
+    let e = load(&path).unwrap_err();
+    std::fs::remove_file(&path).ok();
+    assert_eq!(e.line, Some(7), "{e}");
+    assert!(e.to_string().contains("not valid UTF-8"), "{e}");
+    assert!(
+        e.to_string().starts_with(&path.display().to_string()),
+        "{e}"
+    );
+}
+
+#[test]
+fn directory_and_missing_file_are_refused() {
+    let dir = temp_path("dir");
+    std::fs::create_dir_all(&dir).unwrap();
+    let e = load(&dir).unwrap_err();
+    std::fs::remove_dir(&dir).ok();
+    assert!(e.to_string().contains("is a directory"), "{e}");
+    let missing = temp_path("missing.toml");
+    let e = load(&missing).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        format!("{}: no such file", missing.display())
+    );
+}
+
+#[test]
+fn a_file_on_disk_loads_like_its_text() {
+    let path = temp_path("ok.toml");
+    std::fs::write(&path, MINIMAL).unwrap();
+    let from_file = load(&path);
+    std::fs::remove_file(&path).ok();
+    let from_file = from_file.unwrap();
+    let from_text = load_str(MINIMAL, &path).unwrap();
+    assert_eq!(from_file.world, from_text.world);
+    assert_eq!(from_file.file_sha256, from_text.file_sha256);
+}
