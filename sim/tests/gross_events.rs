@@ -27,7 +27,7 @@ fn kidnap_teleports_and_odometry_reports_nothing_of_it() {
         steps
             .iter()
             .enumerate()
-            .all(|(i, s)| (i == 20) == !s.1.events.is_empty())
+            .all(|(i, s)| (i == 20) != s.1.events.is_empty())
     );
     // put down at `to`, then one frame of walking along the new heading
     assert!(gt.pose.distance(&to) <= max_step * 1.001, "{:?}", gt.pose);
