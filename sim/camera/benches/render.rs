@@ -4,7 +4,7 @@
 use camera::render::{FrameEffects, Lighting, Renderer, Scene, SceneRobot, SensorSettings};
 use camera::{CameraModel, CameraPreset, Frame, HeadJoints};
 use criterion::{Criterion, criterion_group, criterion_main};
-use field::{Field, Footprint, Material, Pose2, RobotSpec};
+use field::{Field, Material, Pose2, RobotSpec};
 use glam::DVec3;
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::SeedableRng;

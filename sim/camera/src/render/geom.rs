@@ -107,7 +107,7 @@ impl Geometry {
     pub fn ground_strip(&mut self, a: DVec2, b: DVec2, w: f64) {
         let d = b - a;
         let len = d.length();
-        if !(len > 1e-12) {
+        if len.is_nan() || len <= 1e-12 {
             return;
         }
         let t = d / len * (w / 2.0);
@@ -170,7 +170,7 @@ impl Geometry {
     pub fn sphere(&mut self, c: DVec3, r: f64) {
         let v = c - self.eye;
         let d2 = v.length_squared();
-        if !(d2 > r * r * 1.0001) {
+        if d2.is_nan() || d2 <= r * r * 1.0001 {
             return;
         }
         let q = self.eye + v * (1.0 - r * r / d2);
@@ -230,7 +230,7 @@ impl Geometry {
                 let (p, q) = (poly[i], poly[(i + 1) % poly.len()]);
                 area2 += p.x * q.y - q.x * p.y;
             }
-            if !(area2.abs() > 1e-9) {
+            if area2.is_nan() || area2.abs() <= 1e-9 {
                 continue;
             }
             let mut push = |i: usize, first: bool| {

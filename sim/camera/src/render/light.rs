@@ -86,7 +86,7 @@ const MANT_BITS: u32 = 7;
 /// The smallest signal the LUTs resolve (smaller is black): 2⁻¹⁶.
 const LUT_MIN_EXP: i32 = -16;
 /// `(bits of 2^LUT_MIN_EXP) >> (23 − MANT_BITS)`.
-const LUT_BASE: i32 = ((127 + LUT_MIN_EXP) << MANT_BITS) as i32;
+const LUT_BASE: i32 = (127 + LUT_MIN_EXP) << MANT_BITS;
 /// Entries: one for "below the minimum", then `(−LUT_MIN_EXP) · 2^MANT_BITS` bins up to 1,
 /// and one for exactly 1.
 pub(super) const LUT_LEN: usize = ((-LUT_MIN_EXP) as usize) * (1 << MANT_BITS) + 2;
@@ -112,19 +112,22 @@ fn lut_value(i: usize) -> f64 {
     libm::ldexp(1.0 + m / f64::from(1 << MANT_BITS), e)
 }
 
-/// Fills the gamma LUT: `s ↦ s^(1/2.2)`.
-pub(super) fn gamma_lut(out: &mut [f32]) {
-    for (i, v) in out.iter_mut().enumerate() {
-        *v = libm::pow(lut_value(i), 1.0 / 2.2) as f32;
-    }
+/// The gamma curve `s ↦ s^(1/2.2)` (clamped to `[0, 1]`).
+fn gamma(s: f64) -> f64 {
+    libm::pow(s.clamp(0.0, 1.0), 1.0 / 2.2)
 }
 
-/// Fills the noise LUT: `s ↦ σ(s) = sqrt(shot · gain · s + (read · gain)²)`, full-scale
-/// units, for the signal `s` after gain.
-pub(super) fn sigma_lut(out: &mut [f32], shot: f64, read: f64, gain: f64) {
+/// Fills the tone LUT: per signal bin `s` (linear, after gain), the gamma-encoded value
+/// `Γ(s)` and the gamma-domain noise standard deviation `Γ(s + σ(s)) − Γ(s)`, where
+/// `σ(s) = sqrt(shot · gain · s + (read · gain)²)` is the linear-domain sensor noise
+/// (shot noise: variance ∝ photo-electrons, amplified by the gain; read noise: ∝ gain).
+/// The secant (not the tangent) of Γ keeps the noise finite at black.
+pub(super) fn tone_lut(out: &mut [[f32; 2]], shot: f64, read: f64, gain: f64) {
     for (i, v) in out.iter_mut().enumerate() {
         let s = lut_value(i);
-        *v = (shot.max(0.0) * gain * s + (read * gain) * (read * gain)).sqrt() as f32;
+        let sigma = (shot.max(0.0) * gain * s + (read * gain) * (read * gain)).sqrt();
+        let g = gamma(s);
+        *v = [g as f32, (gamma(s + sigma) - g) as f32];
     }
 }
 
@@ -148,38 +151,47 @@ pub(super) fn gauss_table() -> Vec<f32> {
 }
 
 /// Horizontal box blur of width `w` pixels (centred; the row's edge pixels extended) of
-/// the RGB row `src` into `dst`, using `prefix` (length ≥ `src.len() + 1`) as scratch.
-/// Exact for a piecewise-constant row: each output is the mean of the row over
-/// `[x + ½ − w/2, x + ½ + w/2]`.
-pub(super) fn blur_row(src: &[[f32; 3]], dst: &mut [[f32; 3]], prefix: &mut [[f64; 3]], w: f64) {
+/// the RGB row `src` into `dst`. Exact for a piecewise-constant row: each output is the
+/// mean of the row over `[x + ½ − w/2, x + ½ + w/2]`. `pad` and `prefix` are scratch of
+/// length ≥ `src.len() + 2·(⌈w/2⌉ + 2)` (+1 for `prefix`); `w` must be ≥ 1e-3.
+pub(super) fn blur_row(
+    src: &[[f32; 3]],
+    dst: &mut [[f32; 3]],
+    pad: &mut [[f32; 3]],
+    prefix: &mut [[f32; 3]],
+    w: f64,
+) {
     let n = src.len();
     if n == 0 {
         return;
     }
-    prefix[0] = [0.0; 3];
-    for i in 0..n {
-        for c in 0..3 {
-            prefix[i + 1][c] = prefix[i][c] + f64::from(src[i][c]);
-        }
-    }
-    let nf = n as f64;
-    let integral = |t: f64, c: usize| -> f64 {
-        if t <= 0.0 {
-            t * f64::from(src[0][c])
-        } else if t >= nf {
-            prefix[n][c] + (t - nf) * f64::from(src[n - 1][c])
-        } else {
-            let k = t as usize;
-            prefix[k][c] + (t - k as f64) * f64::from(src[k][c])
-        }
-    };
     let half = w / 2.0;
-    let inv = 1.0 / w;
+    let p = half.ceil() as usize + 2;
+    let m = n + 2 * p;
+    // edge-extended row: pad[i] = src[clamp(i − p)]
+    pad[..p].fill(src[0]);
+    pad[p..p + n].copy_from_slice(src);
+    pad[p + n..m].fill(src[n - 1]);
+    prefix[0] = [0.0; 3];
+    let mut acc = [0.0f32; 3];
+    for i in 0..m {
+        for c in 0..3 {
+            acc[c] += pad[i][c];
+        }
+        prefix[i + 1] = acc;
+    }
+    // window of pixel x in padded coordinates: [x + p + ½ − half, x + p + ½ + half]
+    let lo = p as f64 + 0.5 - half;
+    let hi = p as f64 + 0.5 + half;
+    let (kl, kh) = (lo.floor() as usize, hi.floor() as usize);
+    let (fl, fh) = ((lo - lo.floor()) as f32, (hi - hi.floor()) as f32);
+    let inv = (1.0 / w) as f32;
     for (x, d) in dst.iter_mut().enumerate().take(n) {
-        let lo = x as f64 + 0.5 - half;
-        let hi = x as f64 + 0.5 + half;
-        for (c, v) in d.iter_mut().enumerate() {
-            *v = ((integral(hi, c) - integral(lo, c)) * inv) as f32;
+        let (a, b) = (x + kl, x + kh);
+        for c in 0..3 {
+            let f_lo = prefix[a][c] + fl * pad[a][c];
+            let f_hi = prefix[b][c] + fh * pad[b.min(m - 1)][c];
+            d[c] = (f_hi - f_lo) * inv;
         }
     }
 }

@@ -130,6 +130,8 @@ pub struct Scene<'a> {
 const CEILING_ALBEDO: [f32; 3] = [0.04, 0.04, 0.045];
 /// Side length of the penalty-mark cross, metres.
 const PENALTY_MARK_SIZE_M: f64 = 0.10;
+/// The blur is capped at this many frame widths − 1 (a longer smear is a flat row anyway).
+const MAX_BLUR_FACTOR: usize = 4;
 /// Segments of the polygonised centre circle.
 const CIRCLE_SEGMENTS: usize = 48;
 
@@ -166,11 +168,11 @@ pub struct Renderer {
     per_pixel: Vec<bool>,
     row: Vec<[f32; 3]>,
     row2: Vec<[f32; 3]>,
-    prefix: Vec<[f64; 3]>,
+    prefix: Vec<[f32; 3]>,
     gauss: Vec<f32>,
-    gamma: Vec<f32>,
-    sigma: Vec<f32>,
-    sigma_key: Option<[f64; 3]>,
+    tone: Vec<[f32; 2]>,
+    pad: Vec<[f32; 3]>,
+    tone_key: Option<[f64; 3]>,
     field: Option<Field>,
     lines: Vec<LineSegment>,
     marks: Vec<DVec2>,
@@ -180,8 +182,6 @@ impl Renderer {
     /// A renderer for frames of this size (a zero size is treated as 1).
     pub fn new(width: u32, height: u32) -> Renderer {
         let (w, h) = (width.max(1), height.max(1));
-        let mut gamma = vec![0.0; light::LUT_LEN];
-        light::gamma_lut(&mut gamma);
         Renderer {
             width,
             height,
@@ -194,11 +194,11 @@ impl Renderer {
             per_pixel: Vec::with_capacity(64),
             row: vec![[0.0; 3]; w as usize],
             row2: vec![[0.0; 3]; w as usize],
-            prefix: vec![[0.0; 3]; w as usize + 1],
+            prefix: vec![[0.0; 3]; MAX_BLUR_FACTOR * w as usize + 9],
             gauss: light::gauss_table(),
-            gamma,
-            sigma: vec![0.0; light::LUT_LEN],
-            sigma_key: None,
+            tone: vec![[0.0; 2]; light::LUT_LEN],
+            pad: vec![[0.0; 3]; MAX_BLUR_FACTOR * w as usize + 8],
+            tone_key: None,
             field: None,
             lines: Vec::new(),
             marks: Vec::new(),
@@ -494,16 +494,17 @@ impl Renderer {
             self.per_pixel.push(e.is_none());
         }
         let key = [sensor.shot_noise, sensor.read_noise, gain];
-        if self.sigma_key != Some(key) {
-            light::sigma_lut(&mut self.sigma, sensor.shot_noise, sensor.read_noise, gain);
-            self.sigma_key = Some(key);
+        if self.tone_key != Some(key) {
+            light::tone_lut(&mut self.tone, sensor.shot_noise, sensor.read_noise, gain);
+            self.tone_key = Some(key);
         }
         let intr = *camera.intrinsics();
         let blur_px = effects.head_yaw_rate_rps.abs() * sensor.exposure_ms.max(0.0) / 1000.0
             * intr.fx
             + effects.extra_blur_px.max(0.0);
+        let max_blur = ((MAX_BLUR_FACTOR - 1) * self.width as usize) as f64;
         let blur_px = if blur_px.is_finite() {
-            blur_px.min(4.0 * f64::from(self.width))
+            blur_px.min(max_blur)
         } else {
             0.0
         };
@@ -518,21 +519,24 @@ impl Renderer {
         let (cx0, cy0) = (c.x as f32, c.y as f32);
         let (ga, gb, gc, gfloor) = ill.linear();
         let (hx, hy) = (half.x as f32, half.y as f32);
+        let xn0 = ((0.5 - intr.cx) / intr.fx) as f32;
+        let dxn = (1.0 / intr.fx) as f32;
         let (w, h) = (self.width as usize, self.height as usize);
         let ids = self.pixmap.data();
         let cs = out.colour_space;
+        let nsurf = self.lin.len();
         const MASK: usize = light::GAUSS_LEN - 1;
         for v in 0..h {
             let yn = ((v as f64 + 0.5 - intr.cy) / intr.fy) as f32;
-            let base = fwd - up * yn;
+            let d0 = fwd - up * yn - left * xn0;
+            let dl = left * dxn;
             let row_ids = &ids[v * w * 4..(v + 1) * w * 4];
             for (u, (px, dst)) in row_ids.chunks_exact(4).zip(self.row.iter_mut()).enumerate() {
                 let id = usize::from(u16::from_le_bytes([px[0], px[1]]));
-                let id = if id < self.lin.len() { id } else { 0 };
+                let id = if id < nsurf { id } else { 0 };
                 let mut s = self.lin[id];
                 if self.per_pixel[id] {
-                    let xn = ((u as f64 + 0.5 - intr.cx) / intr.fx) as f32;
-                    let d = base - left * xn;
+                    let d = d0 - dl * u as f32;
                     // far away (or above the horizon): the carpet edge in that direction
                     let t = if d.z < -1e-6 { -cz / d.z } else { 1e6 };
                     let gx = (cx0 + d.x * t).clamp(-hx, hx);
@@ -543,21 +547,28 @@ impl Renderer {
                 *dst = s;
             }
             let row: &[[f32; 3]] = if blur_px > 1e-3 {
-                light::blur_row(&self.row, &mut self.row2, &mut self.prefix, blur_px);
+                light::blur_row(
+                    &self.row,
+                    &mut self.row2,
+                    &mut self.pad,
+                    &mut self.prefix,
+                    blur_px,
+                );
                 &self.row2
             } else {
                 &self.row
             };
             let off = rng.next_u32() as usize;
+            let noise = &self.gauss;
+            let tone = &self.tone[..];
             let out_row = &mut out.data[v * w * 3..(v + 1) * w * 3];
             for (u, (s, o)) in row.iter().zip(out_row.chunks_exact_mut(3)).enumerate() {
                 let mut g = [0.0f32; 3];
+                let base = off + 3 * u;
                 for ch in 0..3 {
-                    let x = s[ch].clamp(0.0, 1.0);
-                    let sigma = self.sigma[light::lut_index(x)];
-                    let n = self.gauss[(off + 3 * u + ch) & MASK];
-                    let y = (s[ch] + sigma * n).clamp(0.0, 1.0);
-                    g[ch] = self.gamma[light::lut_index(y)];
+                    let [gv, gs] = tone[light::lut_index(s[ch].clamp(0.0, 1.0))];
+                    let n = noise[(base + ch) & MASK];
+                    g[ch] = (gv + gs * n).clamp(0.0, 1.0);
                 }
                 o.copy_from_slice(&cs.from_rgb(g[0], g[1], g[2]));
             }

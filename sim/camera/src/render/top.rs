@@ -216,8 +216,10 @@ pub fn render_top_view(
     fill_poly(&mut pm, &disc(truth.position(), mr), white);
     fill_poly(&mut pm, &disc(truth.position(), mr * 0.75), black);
     fill_poly(&mut pm, &heading(truth, 2.5 * mr), white);
-    if let Some(e) = estimate {
-        if e.is_finite() {
+    if let Some(e) = estimate
+        && e.is_finite()
+    {
+        {
             let mut ring_pts = disc(e.position(), mr);
             let mut inner = disc(e.position(), mr * 0.7);
             inner.reverse();
