@@ -1,0 +1,194 @@
+//! `ekf`: the landmark range/bearing extended Kalman filter (methods §3.7).
+
+use super::linalg::{M2, M3, VarBounds, add3, diag3, inverse2, make_pd3, quad2, sandwich3};
+use super::lsq::{MIN_RANGE_M, measure};
+use super::{MotionNoise, gate_param};
+use crate::sensor::{SensorModel, could_be};
+use crate::{Context, Estimate, Localizer};
+use field::{Landmark, ParamError, Percepts, Pose2, angle_diff};
+
+/// An association candidate: Mahalanobis², innovation, measurement Jacobian, S⁻¹.
+type Candidate = (f64, [f64; 2], [[f64; 3]; 2], M2);
+
+/// Extended Kalman filter on (x, y, θ), started at the announced start pose.
+///
+/// * **Predict**: x ← x ∘ u (the odometry step composed in the robot frame);
+///   P ← F·P·Fᵀ + G·Σ_u·Gᵀ with F = ∂(x ∘ u)/∂x and Σ_u the process noise of
+///   the step ([`MotionNoise`](super::MotionNoise): proportional to the step, plus a
+///   per-step floor).
+/// * **Update**, sequentially per landmark percept: measurement (range, bearing) with
+///   R = diag(σ_r², σ_b²)/q from the shared [`SensorModel`] and the percept's quality q
+///   (clamped to ≥ 0.05; percepts of quality 0 are ignored). A percept whose landmark
+///   is unknown takes the candidate (same kind and colour) of smallest Mahalanobis²
+///   d² = νᵀS⁻¹ν, S = H·P·Hᵀ + R. Percepts with d² > `gate_chi2` are rejected
+///   (χ² gate on 2 DOF). Accepted ones update with the Joseph form
+///   P ← (I − KH)·P·(I − KH)ᵀ + K·R·Kᵀ; P is then symmetrised and clamped (variances
+///   σ_xy ∈ [1 mm, 20 m], σ_θ ∈ [0.01°, 2π], correlations |ρ| ≤ 0.99) so it stays
+///   symmetric positive-definite. Percepts nearer than 5 cm (measured or expected)
+///   carry no usable bearing and are skipped.
+/// * A single hypothesis: after a kidnap every percept fails the gate and the filter
+///   keeps dead-reckoning; it does not recover by itself (methods §3.7).
+/// * Confidence: a = running acceptance rate of percepts (updated as
+///   a ← 0.9·a + 0.1·accepted/seen in frames with percepts, starting at 1) times
+///   exp(−σ_pos / 0.5 m), σ_pos = √(P_xx + P_yy).
+///
+/// | key | default | unit | meaning |
+/// |---|---|---|---|
+/// | `init_sigma_xy_m` | 0.3 | m | initial σ of x and y around the start pose |
+/// | `init_sigma_theta_deg` | 15 | ° | initial σ of θ |
+/// | `gate_chi2` | 9.21 | χ² (2 DOF) | Mahalanobis² gate (99 %) |
+/// | `odom_sigma_per_m` | 0.1 | m/m | translation σ per metre of step |
+/// | `odom_sigma_theta_per_rad` | 0.1 | rad/rad | rotation σ per radian turned |
+/// | `odom_sigma_theta_per_m` | 0.05 | rad/m | rotation σ per metre walked |
+/// | `process_sigma_m` | 0.002 | m | translation σ added every step |
+/// | `process_sigma_theta_deg` | 0.1 | ° | rotation σ added every step |
+/// | `sensor_*` | | | the shared sensor model, see [`SensorModel::from_params`] |
+#[derive(Debug, Clone)]
+pub(crate) struct Ekf {
+    landmarks: Vec<Landmark>,
+    sensor: SensorModel,
+    noise: MotionNoise,
+    gate: f64,
+    bounds: VarBounds,
+    x: Pose2,
+    p: M3,
+    accept: f64,
+}
+
+impl Ekf {
+    /// Builds it from the context (parameters in the type docs).
+    pub fn new(ctx: &Context<'_>) -> Result<Self, ParamError> {
+        let prm = ctx.params;
+        let sxy = prm.f64("init_sigma_xy_m", 0.3, 1e-3, 20.0)?;
+        let st = prm
+            .f64("init_sigma_theta_deg", 15.0, 0.01, 360.0)?
+            .to_radians();
+        let bounds = super::bounds();
+        Ok(Ekf {
+            landmarks: ctx.landmarks.to_vec(),
+            sensor: SensorModel::from_params(prm)?,
+            noise: MotionNoise::from_params(prm)?,
+            gate: gate_param(prm)?,
+            bounds,
+            x: ctx.start,
+            p: make_pd3(&diag3(sxy * sxy, sxy * sxy, st * st), &bounds),
+            accept: 1.0,
+        })
+    }
+}
+
+impl Localizer for Ekf {
+    fn name(&self) -> &'static str {
+        "ekf"
+    }
+
+    fn predict(&mut self, u: &Pose2) {
+        if !u.is_finite() {
+            return;
+        }
+        let (s, c) = (libm::sin(self.x.theta), libm::cos(self.x.theta));
+        let f = [
+            [1.0, 0.0, -s * u.x - c * u.y],
+            [0.0, 1.0, c * u.x - s * u.y],
+            [0.0, 0.0, 1.0],
+        ];
+        let q = self.noise.field_noise(self.x.theta, u);
+        self.x = self.x.compose(u);
+        self.p = make_pd3(&add3(&sandwich3(&f, &self.p), &q), &self.bounds);
+    }
+
+    fn update(&mut self, percepts: &Percepts) {
+        let (mut seen, mut accepted) = (0u32, 0u32);
+        for z in percepts.landmarks() {
+            let q = z.quality;
+            if !(q.is_finite() && q > 0.0 && z.range_m.is_finite() && z.bearing_rad.is_finite())
+                || z.range_m < MIN_RANGE_M
+            {
+                continue;
+            }
+            let q = q.clamp(0.05, 1.0);
+            let sr = self.sensor.range_sigma(z.range_m);
+            let sb = self.sensor.bearing_sigma_rad;
+            let r: M2 = [[sr * sr / q, 0.0], [0.0, sb * sb / q]];
+            // association: the candidate of smallest Mahalanobis²
+            let mut best: Option<Candidate> = None;
+            for l in self.landmarks.iter().filter(|l| could_be(z, l)) {
+                let m = measure(&self.x, l.position);
+                if !m.bearing_ok {
+                    continue;
+                }
+                let h = [m.hr, m.hb];
+                let nu = [z.range_m - m.r, angle_diff(z.bearing_rad, m.b)];
+                let mut sm = r;
+                for (i, row) in sm.iter_mut().enumerate() {
+                    for (j, v) in row.iter_mut().enumerate() {
+                        for a in 0..3 {
+                            for b in 0..3 {
+                                *v += h[i][a] * self.p[a][b] * h[j][b];
+                            }
+                        }
+                    }
+                }
+                let Some((si, _)) = inverse2(&sm) else {
+                    continue;
+                };
+                let d2 = quad2(&si, nu);
+                if d2.is_finite() && best.is_none_or(|b| d2 < b.0) {
+                    best = Some((d2, nu, h, si));
+                }
+            }
+            let Some((d2, nu, h, si)) = best else {
+                continue;
+            };
+            seen += 1;
+            if d2 > self.gate {
+                continue;
+            }
+            // K = P Hᵀ S⁻¹ (3×2)
+            let mut pht = [[0.0; 2]; 3];
+            for (a, row) in pht.iter_mut().enumerate() {
+                for (i, v) in row.iter_mut().enumerate() {
+                    *v = (0..3).map(|b| self.p[a][b] * h[i][b]).sum();
+                }
+            }
+            let mut k = [[0.0; 2]; 3];
+            for a in 0..3 {
+                for i in 0..2 {
+                    k[a][i] = pht[a][0] * si[0][i] + pht[a][1] * si[1][i];
+                }
+            }
+            let dx: [f64; 3] = std::array::from_fn(|a| k[a][0] * nu[0] + k[a][1] * nu[1]);
+            if !dx.iter().all(|v| v.is_finite()) {
+                continue;
+            }
+            // Joseph form
+            let mut ikh = diag3(1.0, 1.0, 1.0);
+            for (a, row) in ikh.iter_mut().enumerate() {
+                for (b, v) in row.iter_mut().enumerate() {
+                    *v -= k[a][0] * h[0][b] + k[a][1] * h[1][b];
+                }
+            }
+            let mut krk = [[0.0; 3]; 3];
+            for (a, row) in krk.iter_mut().enumerate() {
+                for (b, v) in row.iter_mut().enumerate() {
+                    *v = k[a][0] * r[0][0] * k[b][0] + k[a][1] * r[1][1] * k[b][1];
+                }
+            }
+            self.x = Pose2::new(self.x.x + dx[0], self.x.y + dx[1], self.x.theta + dx[2]);
+            self.p = make_pd3(&add3(&sandwich3(&ikh, &self.p), &krk), &self.bounds);
+            accepted += 1;
+        }
+        if seen > 0 {
+            self.accept = 0.9 * self.accept + 0.1 * f64::from(accepted) / f64::from(seen);
+        }
+    }
+
+    fn estimate(&self) -> Estimate {
+        let sp = (self.p[0][0] + self.p[1][1]).sqrt();
+        Estimate {
+            pose: self.x,
+            covariance: self.p,
+            confidence: (self.accept * libm::exp(-sp / 0.5)).clamp(0.0, 1.0),
+        }
+    }
+}
