@@ -3,22 +3,42 @@
 //!
 //! # Light model
 //! A surface of linear reflectance ρ (per RGB channel, [`field::Material::albedo`]) at
-//! field position p delivers the sensor signal
+//! field position p delivers the linear sensor signal
 //!
 //! ```text
 //! s = ρ · E(p) · T(K) · (exposure_ms / NOMINAL_EXPOSURE_MS) · gain
-//! E(p) = illuminance · max(0.05, 1 + gradient · ⟨p, dir⟩ / (carpet_length / 2))
+//! E(p) = illuminance · max(0.05, 1 + gradient · ⟨clamp(p), dir⟩ / (carpet_length / 2))
 //! ```
 //!
 //! where `illuminance` is relative to the calibration level (1 = the light the default
 //! colour tables were made under), `dir` the unit vector of `gradient_direction_rad`, and
-//! T(K) the per-channel white-balance error of a camera balanced for
-//! [`NOMINAL_COLOUR_TEMPERATURE_K`] under light of colour temperature K (warmer light:
-//! more red, less blue). The signal saturates at 1 (clipping), is gamma-encoded
-//! (`s^(1/2.2)`), gets sensor noise whose standard deviation grows with gain and in the
-//! dark (shot + read noise), a horizontal motion blur of
-//! `|head_yaw_rate| · exposure · fx` pixels plus any scripted blur, and is finally converted
-//! to 8-bit YCbCr / YUV (BT.601).
+//! `clamp(p)` the position clamped to the carpet rectangle. T(K) is the per-channel
+//! white-balance error of a camera balanced for [`NOMINAL_COLOUR_TEMPERATURE_K`] under
+//! black-body light of temperature K: Planck radiance at effective wavelengths
+//! 610 / 545 / 465 nm relative to green, divided by the same ratio at the nominal
+//! temperature (green ≡ 1; warmer light: more red, less blue).
+//!
+//! Where p is evaluated: ground surfaces (floor, carpet, lines) per pixel at the pixel
+//! ray's ground point (rays at or above the horizon: far along the ray, i.e. the carpet
+//! edge in that direction); every upright object once, at its base position (a beacon's
+//! bands, a post, a goal wall, a robot, the ball, a panel); the walls at the middle of
+//! their carpet edge; the ceiling at the centre spot.
+//!
+//! Then, per row: a horizontal box blur of width
+//! `|head_yaw_rate| · exposure · fx + extra_blur_px` pixels (exact box over the
+//! piecewise-constant row, edges extended) on the linear signal; gamma encoding
+//! `Γ(s) = clamp(s, 0, 1)^(1/2.2)`; sensor noise `Γ(s) + (Γ(s + σ) − Γ(s)) · n`, clipped to
+//! `[0, 1]`, with `σ(s) = sqrt(shot_noise · gain · s + (read_noise · gain)²)` (shot noise
+//! from the photo-electrons, amplified by the gain; read noise ∝ gain: relative noise grows
+//! in the dark, absolute noise with the gain) and `n` a standard normal deviate; finally
+//! [`crate::ColourSpace::from_rgb`] (BT.601) into the frame.
+//!
+//! Implementation: objects are painted as surface *ids* into a tiny-skia pixmap without
+//! anti-aliasing (ground layers first, then upright objects far to near by the distance
+//! of their reference point, ties in insertion order), so the light model works on exact
+//! float reflectances. Γ and the noise scale come from one log-domain LUT (bins of 1/128
+//! relative width, signals below 2⁻¹⁶ are black); `n` is read from a fixed table of 65 536
+//! normal deviates at an offset drawn from the caller's `rng` once per row.
 
 mod geom;
 mod light;
