@@ -1,6 +1,243 @@
 //! The grid and sampling family: `markov`, `iqe-markov`, the MCL variants.
+//!
+//! Shared here: [`Scan`], one frame's landmark percepts prepared once per update for the
+//! fast evaluation of the shared [`SensorModel`] at thousands of poses, and the *fit* of a
+//! pose, the quantity the restart rules of this family compare with their thresholds.
+//!
+//! **Fit.** For one percept the sensor model's likelihood is
+//! `floor + (1 − floor)·q·m` with `m` the best candidate's Gaussian match in `(0, 1]` and
+//! `q` the percept's quality. The fit of a pose is the mean over the frame's percepts of
+//! `q·m`, in `[0, 1]`: 0 when nothing seen matches, 1 when everything matches exactly,
+//! independent of the outlier floor and of how many percepts the frame holds. The thesis's
+//! particle weights (ch. 5.1.3: the share of SIFT keypoints a test frame shares with a
+//! training frame) are such a similarity in `[0, 1]`, which is what makes its thresholds
+//! (best weight < 0.05, radius `3 m · w̄` at most 3 m) meaningful; the product likelihood
+//! cannot play that role here, because with the default outlier floor of 0.05 a single
+//! percept never scores below 0.05.
+//!
+//! Frames without landmark percepts carry no evidence in this sensor model (every pose is
+//! equally likely), so they change no weights, trigger no restarts and make no stability
+//! decision (the thesis's SIFT similarity scores an empty frame low everywhere instead).
+
+mod augmented;
+mod grid;
+mod mcl;
+mod particles;
+mod srl;
 
 use crate::Registration;
+use crate::sensor::{SensorModel, could_be};
+use field::{Landmark, Percepts};
 
 /// This family's localizers, in registry order.
-pub(crate) const REGISTRATIONS: &[Registration] = &[];
+pub(crate) const REGISTRATIONS: &[Registration] = &[
+    Registration::new(
+        "markov",
+        "Markov grid: 20 cm cells x 8 headings over the carpet, Gaussian motion kernels",
+        |ctx| Ok(Box::new(grid::Markov::new(ctx, grid::Variant::Standard)?)),
+    ),
+    Registration::new(
+        "iqe-markov",
+        "Markov grid with the frame-quality blend of thesis eq. 5.3",
+        |ctx| Ok(Box::new(grid::Markov::new(ctx, grid::Variant::Iqe)?)),
+    ),
+    Registration::new(
+        "mcl",
+        "Monte Carlo localization, low-variance resampling on low effective sample size",
+        |ctx| Ok(Box::new(mcl::Mcl::new(ctx, mcl::Variant::Plain)?)),
+    ),
+    Registration::new(
+        "mcl-reinit",
+        "MCL re-initialised over the whole field when the best fit < 0.05 (thesis fig. 5.9)",
+        |ctx| Ok(Box::new(mcl::Mcl::new(ctx, mcl::Variant::Reinit)?)),
+    ),
+    Registration::new(
+        "mcl-restarts",
+        "MCL with stability estimation and controlled restarts (thesis ch. 5.1.3)",
+        |ctx| Ok(Box::new(mcl::Mcl::new(ctx, mcl::Variant::Restarts)?)),
+    ),
+    Registration::new(
+        "augmented-mcl",
+        "Augmented MCL as in nav2 AMCL: w_slow/w_fast random injection, KLD-adaptive count",
+        |ctx| Ok(Box::new(augmented::AugmentedMcl::new(ctx)?)),
+    ),
+    Registration::new(
+        "sensor-resetting",
+        "Sensor-resetting localization (Lenser & Veloso): percept-drawn poses when fit is low",
+        |ctx| Ok(Box::new(srl::SensorResetting::new(ctx)?)),
+    ),
+];
+
+/// `exp(-x/2)` for `x` above this is below 4e-18: the match is treated as 0.
+const GATE_SQ: f64 = 80.0;
+
+/// One landmark percept, prepared.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Obs {
+    /// Measured range, m.
+    pub range: f64,
+    /// Measured bearing, rad.
+    pub bearing: f64,
+    /// cos / sin of the measured bearing.
+    pub cb: f64,
+    pub sb: f64,
+    /// 1 / range σ for this range.
+    pub inv_sr: f64,
+    /// Quality clamped to [0, 1].
+    pub q: f64,
+    /// Candidate landmarks: `Scan::cand[first..end]`.
+    pub first: usize,
+    pub end: usize,
+}
+
+/// A frame's landmark percepts prepared for evaluation at many poses (buffers reused).
+#[derive(Debug, Clone)]
+pub(crate) struct Scan {
+    pub model: SensorModel,
+    pub obs: Vec<Obs>,
+    /// Candidate landmark positions, and their index in the map.
+    pub cand: Vec<([f64; 2], usize)>,
+    inv_sb: f64,
+    /// True when a bearing error beyond 90° is certainly gated (σ_b small enough).
+    skip_back: bool,
+}
+
+impl Scan {
+    pub fn new(model: SensorModel) -> Scan {
+        let inv_sb = 1.0 / model.bearing_sigma_rad;
+        Scan {
+            model,
+            obs: Vec::with_capacity(32),
+            cand: Vec::with_capacity(128),
+            inv_sb,
+            skip_back: std::f64::consts::FRAC_PI_2 * std::f64::consts::FRAC_PI_2 * inv_sb * inv_sb
+                > GATE_SQ,
+        }
+    }
+
+    /// Loads the landmark percepts of a frame; percepts with non-finite fields or no
+    /// candidate landmark in the map are skipped (they cannot tell poses apart).
+    pub fn load(&mut self, percepts: &Percepts, landmarks: &[Landmark]) {
+        self.obs.clear();
+        self.cand.clear();
+        for p in percepts.landmarks() {
+            if !(p.range_m.is_finite() && p.bearing_rad.is_finite() && p.quality.is_finite()) {
+                continue;
+            }
+            let first = self.cand.len();
+            for (i, l) in landmarks.iter().enumerate() {
+                if could_be(p, l) {
+                    self.cand.push(([l.position.x, l.position.y], i));
+                }
+            }
+            if self.cand.len() == first {
+                continue;
+            }
+            let (sb, cb) = libm::sincos(p.bearing_rad);
+            self.obs.push(Obs {
+                range: p.range_m,
+                bearing: p.bearing_rad,
+                cb,
+                sb,
+                inv_sr: 1.0 / self.model.range_sigma(p.range_m),
+                q: p.quality.clamp(0.0, 1.0),
+                first,
+                end: self.cand.len(),
+            });
+        }
+    }
+
+    /// True when the frame holds no usable landmark percept.
+    pub fn is_empty(&self) -> bool {
+        self.obs.is_empty()
+    }
+
+    /// `(likelihood, fit)` at the pose `(x, y)` with heading cosine `c` and sine `s`: the
+    /// likelihood is the product over percepts of [`SensorModel::likelihood`], the fit the
+    /// mean of `q·m` (module docs). Matches below 4e-18 are treated as 0.
+    #[inline]
+    pub fn eval(&self, x: f64, y: f64, c: f64, s: f64) -> (f64, f64) {
+        let floor = self.model.outlier;
+        let mut lik = 1.0;
+        let mut fit = 0.0;
+        for o in &self.obs {
+            let mut best = 0.0f64;
+            for &([lx, ly], _) in &self.cand[o.first..o.end] {
+                let dx = lx - x;
+                let dy = ly - y;
+                let fx = c * dx + s * dy;
+                let fy = c * dy - s * dx;
+                let r = (fx * fx + fy * fy).sqrt();
+                let er = (o.range - r) * o.inv_sr;
+                let e2 = er * er;
+                if e2 > GATE_SQ {
+                    continue;
+                }
+                // the landmark's direction rotated by minus the measured bearing
+                let u = o.cb * fx + o.sb * fy;
+                let v = o.cb * fy - o.sb * fx;
+                if u <= 0.0 && self.skip_back {
+                    continue;
+                }
+                let eb = libm::atan2(v, u) * self.inv_sb;
+                let m = libm::exp(-0.5 * (e2 + eb * eb));
+                if m > best {
+                    best = m;
+                }
+            }
+            let qm = o.q * best;
+            lik *= floor + (1.0 - floor) * qm;
+            fit += qm;
+        }
+        if self.obs.is_empty() {
+            (1.0, 0.0)
+        } else {
+            (lik, fit / self.obs.len() as f64)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! The fast evaluation must be the shared sensor model, not a look-alike.
+    use super::*;
+    use field::{Field, ObjectKind, Percept, Pose2};
+
+    #[test]
+    fn scan_likelihood_is_the_product_of_the_shared_sensor_model() {
+        let f = Field::spl_2020();
+        let lm = f.landmarks();
+        let truth = Pose2::new(1.0, 0.5, 0.3);
+        let mut ps = Percepts::default();
+        for (i, l) in lm.iter().enumerate().take(4) {
+            let (r, b) = truth.range_bearing_to(l.position);
+            ps.items.push(Percept {
+                kind: ObjectKind::of_landmark(&l.kind),
+                material: l.material,
+                landmark: (i % 2 == 0).then_some(l.id),
+                range_m: r * 1.1,
+                bearing_rad: b + 0.05,
+                orientation_rad: None,
+                quality: 0.8,
+                population: vec![],
+            });
+        }
+        let m = SensorModel::default();
+        let mut scan = Scan::new(m);
+        scan.load(&ps, &lm);
+        for pose in [truth, Pose2::new(-2.0, 1.0, 2.0), Pose2::new(0.9, 0.4, 0.2)] {
+            let want: f64 = ps
+                .items
+                .iter()
+                .map(|p| m.likelihood(&pose, p, &lm))
+                .product();
+            let (got, fit) =
+                scan.eval(pose.x, pose.y, libm::cos(pose.theta), libm::sin(pose.theta));
+            assert!(
+                (got - want).abs() <= 1e-12 * want.max(1e-300),
+                "{got} vs {want}"
+            );
+            assert!((0.0..=1.0).contains(&fit));
+        }
+    }
+}

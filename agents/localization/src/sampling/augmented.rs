@@ -1,0 +1,207 @@
+//! `augmented-mcl`: Augmented MCL (Thrun, Burgard & Fox, *Probabilistic Robotics*, table
+//! 8.3) with KLD-adaptive sample counts (Fox 2003), as nav2's AMCL combines them.
+
+use super::particles::{Cloud, CloudParams};
+use crate::{Context, Estimate, Localizer, LocalizerStats};
+use field::{ParamError, Percepts, Pose2};
+use rand::RngExt;
+use std::f64::consts::PI;
+
+/// Augmented MCL with KLD sampling.
+///
+/// Per frame with landmark percepts: weight by the shared sensor model; `w_avg` =
+/// Σ ŵᵢ·p(z|xᵢ) with the weights before this frame (Thrun's mean likelihood; equal to it
+/// right after resampling, when the weights are uniform); `w_slow += α_slow(w_avg −
+/// w_slow)`, `w_fast += α_fast(w_avg − w_fast)` (both set to `w_avg` on their first
+/// frame, as nav2). Then resample every such frame: each new particle is, with
+/// probability `max(0, 1 − w_fast/w_slow)`, a pose drawn uniformly over the carpet
+/// (an *injection*), otherwise a draw from the weighted set (multinomial by the
+/// cumulative weights, since KLD sampling does not know the count in advance). Drawing
+/// stops when the count reaches the KLD bound for the number k of occupied bins
+/// (0.5 m × 0.5 m × 10°): `M = (k−1)/(2ε)·(1 − 2/(9(k−1)) + √(2/(9(k−1)))·z)³`, kept in
+/// [`min_particles`, `max_particles`]. After a frame with injections `w_slow` and
+/// `w_fast` are reset to 0 (nav2), so recovery injects in bursts rather than forever.
+/// Frames without percepts only predict. Injected particles are counted as resets.
+///
+/// `z` is the upper 0.99 quantile of the standard normal, 2.326 (Fox's definition; nav2
+/// plugs its `pf_z = 0.99` into the formula directly, which asks for fewer particles).
+///
+/// | key | default | unit | meaning |
+/// |---|---|---|---|
+/// | `min_particles` | 500 | – | lower bound of the sample count (nav2 default) |
+/// | `max_particles` | 2000 | – | upper bound and initial count (nav2 default) |
+/// | `alpha_slow` | 0.001 | – | long-term likelihood average rate |
+/// | `alpha_fast` | 0.1 | – | short-term likelihood average rate |
+/// | `kld_err` | 0.05 | – | ε, KLD error bound |
+/// | `kld_z` | 2.326 | – | z, upper standard-normal quantile (0.99) |
+/// | `kld_bin_m` | 0.5 | m | KLD bin size in x and y |
+/// | `kld_bin_deg` | 10 | ° | KLD bin size in θ |
+/// | `known_start`, `start_sigma_m`, `start_sigma_deg` | false, 0.1, 5 | | as `mcl` |
+/// | `motion_*`, `sensor_*` | | | as `mcl` |
+pub(crate) struct AugmentedMcl {
+    cloud: Cloud,
+    min_n: usize,
+    max_n: usize,
+    alpha_slow: f64,
+    alpha_fast: f64,
+    kld_err: f64,
+    kld_z: f64,
+    bin_m: f64,
+    bin_rad: f64,
+    nbx: usize,
+    nby: usize,
+    nbt: usize,
+    /// Epoch stamps of the KLD bins (a bin is occupied when it holds the current epoch).
+    stamps: Vec<u32>,
+    epoch: u32,
+    w_slow: f64,
+    w_fast: f64,
+    injected: u64,
+}
+
+impl AugmentedMcl {
+    /// Builds it (parameters in the struct docs).
+    pub fn new(ctx: &Context<'_>) -> Result<AugmentedMcl, ParamError> {
+        let p = ctx.params;
+        let min_n = p.int("min_particles", 500, 1, 1_000_000)? as usize;
+        let max_n = p.int("max_particles", 2000, min_n as i64, 1_000_000)? as usize;
+        let cp = CloudParams {
+            n: max_n,
+            known_start: p.bool("known_start", false)?,
+            start_sigma_m: p.f64("start_sigma_m", 0.1, 0.0, 10.0)?,
+            start_sigma_rad: p.f64("start_sigma_deg", 5.0, 0.0, 180.0)?.to_radians(),
+        };
+        let cloud = Cloud::new(ctx, "augmented-mcl", cp, max_n)?;
+        let bin_m = p.f64("kld_bin_m", 0.5, 0.01, 10.0)?;
+        let bin_rad = p.f64("kld_bin_deg", 10.0, 0.1, 360.0)?.to_radians();
+        let nbx = ((2.0 * cloud.hx / bin_m).ceil() as usize).max(1);
+        let nby = ((2.0 * cloud.hy / bin_m).ceil() as usize).max(1);
+        let nbt = ((2.0 * PI / bin_rad).ceil() as usize).max(1);
+        Ok(AugmentedMcl {
+            cloud,
+            min_n,
+            max_n,
+            alpha_slow: p.f64("alpha_slow", 0.001, 0.0, 1.0)?,
+            alpha_fast: p.f64("alpha_fast", 0.1, 0.0, 1.0)?,
+            kld_err: p.f64("kld_err", 0.05, 1e-4, 1.0)?,
+            kld_z: p.f64("kld_z", 2.326, 0.0, 10.0)?,
+            bin_m,
+            bin_rad,
+            nbx,
+            nby,
+            nbt,
+            stamps: vec![0; nbx * nby * nbt],
+            epoch: 0,
+            w_slow: 0.0,
+            w_fast: 0.0,
+            injected: 0,
+        })
+    }
+
+    /// The KLD bound for `k` occupied bins, clamped to [min, max].
+    fn kld_limit(&self, k: usize) -> usize {
+        if k <= 1 {
+            return self.min_n;
+        }
+        let k1 = (k - 1) as f64;
+        let b = 2.0 / (9.0 * k1);
+        let x = 1.0 - b + b.sqrt() * self.kld_z;
+        let m = (k1 / (2.0 * self.kld_err) * x * x * x).ceil();
+        (m as usize).clamp(self.min_n, self.max_n)
+    }
+
+    fn bin(&self, x: f64, y: f64, th: f64) -> usize {
+        let c = |v: f64, n: usize| (v.floor().max(0.0) as usize).min(n - 1);
+        let bx = c((x + self.cloud.hx) / self.bin_m, self.nbx);
+        let by = c((y + self.cloud.hy) / self.bin_m, self.nby);
+        let bt = c((th + PI) / self.bin_rad, self.nbt);
+        (bt * self.nby + by) * self.nbx + bx
+    }
+
+    fn resample_kld(&mut self, p_inject: f64) -> u64 {
+        let n = self.cloud.p.len();
+        let mut acc = 0.0;
+        for i in 0..n {
+            acc += self.cloud.w[i];
+            self.cloud.cum[i] = acc;
+        }
+        self.epoch = self.epoch.wrapping_add(1);
+        if self.epoch == 0 {
+            self.stamps.fill(0);
+            self.epoch = 1;
+        }
+        let mut k = 0;
+        let mut injected = 0;
+        let mut out = self.cloud.take_back();
+        out.clear();
+        loop {
+            let q = if p_inject > 0.0 && self.cloud.rng.random::<f64>() < p_inject {
+                injected += 1;
+                self.cloud.random_pose()
+            } else {
+                let u = self.cloud.rng.random::<f64>() * acc;
+                let j = self.cloud.cum[..n].partition_point(|&c| c < u).min(n - 1);
+                self.cloud.p[j]
+            };
+            let b = self.bin(q.x, q.y, q.th);
+            if self.stamps[b] != self.epoch {
+                self.stamps[b] = self.epoch;
+                k += 1;
+            }
+            out.push(q);
+            if out.len() >= self.max_n || out.len() >= self.kld_limit(k) {
+                break;
+            }
+        }
+        self.cloud.swap_in(out);
+        injected
+    }
+}
+
+impl Localizer for AugmentedMcl {
+    fn name(&self) -> &'static str {
+        "augmented-mcl"
+    }
+
+    fn predict(&mut self, odometry: &Pose2) {
+        self.cloud.predict(odometry);
+    }
+
+    fn update(&mut self, percepts: &Percepts) {
+        let Some(wg) = self.cloud.weigh(percepts) else {
+            return;
+        };
+        let w_avg = wg.expected_lik;
+        if self.w_slow == 0.0 {
+            self.w_slow = w_avg;
+        } else {
+            self.w_slow += self.alpha_slow * (w_avg - self.w_slow);
+        }
+        if self.w_fast == 0.0 {
+            self.w_fast = w_avg;
+        } else {
+            self.w_fast += self.alpha_fast * (w_avg - self.w_fast);
+        }
+        let p_inject = if self.w_slow > 0.0 {
+            (1.0 - self.w_fast / self.w_slow).max(0.0)
+        } else {
+            0.0
+        };
+        let injected = self.resample_kld(p_inject);
+        if injected > 0 {
+            self.w_slow = 0.0;
+            self.w_fast = 0.0;
+        }
+        self.injected += injected;
+    }
+
+    fn estimate(&self) -> Estimate {
+        self.cloud.estimate()
+    }
+
+    fn stats(&self) -> LocalizerStats {
+        LocalizerStats {
+            resets: self.injected,
+        }
+    }
+}

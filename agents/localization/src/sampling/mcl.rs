@@ -1,0 +1,258 @@
+//! `mcl`, `mcl-reinit` and `mcl-restarts`: Monte Carlo localization and the thesis's two
+//! answers to wrong convergence (ch. 5.1.3).
+
+use super::particles::{Cloud, CloudParams};
+use crate::{Context, Estimate, Localizer, LocalizerStats};
+use field::{ParamError, Percepts, Pose2};
+use std::collections::VecDeque;
+
+/// Which member of the family.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Variant {
+    /// `mcl`.
+    Plain,
+    /// `mcl-reinit`.
+    Reinit,
+    /// `mcl-restarts`.
+    Restarts,
+}
+
+/// Stability estimation and controlled restarts (thesis ch. 5.1.3, methods §3.6).
+#[derive(Debug, Clone)]
+struct Stability {
+    n: usize,
+    threshold_m: f64,
+    min_best_fit: f64,
+    radius_per_fit_m: f64,
+    radius_max_m: f64,
+    radius_min_m: f64,
+    /// Estimates of the last `n` decided frames.
+    hist: VecDeque<(f64, f64)>,
+    /// Mean particle fit of the last `n` frames with percepts.
+    fits: VecDeque<f64>,
+    stable_run: usize,
+    unstable_run: usize,
+    reference: Option<(f64, f64)>,
+}
+
+/// Monte Carlo localization (`mcl`) and its restart variants (`mcl-reinit`,
+/// `mcl-restarts`).
+///
+/// **Every step.** Predict: each particle moves by the odometry step perturbed by
+/// Gaussian noise of σ = `motion_sigma_rel`·|step| + `motion_sigma_m` (translation, both
+/// axes of the robot frame) and σ = `motion_sigma_theta_rel`·|Δθ| +
+/// `motion_sigma_theta_per_m`·|step| + `motion_sigma_theta_deg` (heading). Update (frames
+/// with landmark percepts only): `wᵢ ← wᵢ·p(z|xᵢ)` with the shared sensor model (product
+/// over percepts), normalised (all-zero → uniform); low-variance (systematic) resampling
+/// when the effective sample size `1/Σwᵢ²` falls below `resample_ess`·N. Estimate: the
+/// weighted mean (circular for θ) of the heaviest 1.5 m cluster, confidence its weight.
+///
+/// **`mcl-reinit`.** After weighting, when the best particle *fit* (the mean over the
+/// frame's percepts of quality × Gaussian match, in `[0, 1]`; see the family docs for why
+/// not the product likelihood) is below `reinit_fit` (0.05, the thesis's threshold), the
+/// whole population is re-drawn uniformly over the carpet: the fig. 5.9 behaviour, where
+/// one bad frame throws a converged filter away. Each re-initialisation counts as a reset.
+///
+/// **`mcl-restarts`** (stability estimation and controlled restarts). On each frame with
+/// percepts the estimate is appended to a window of the last `n` (12) estimates. Once
+/// the window is full the frame is *stable* when max − min of x and of y over the window
+/// are both below `stable_range_m` and the best fit is at least `reinit_fit`; otherwise
+/// *unstable* (frames with a partly filled window, e.g. the n − 1 frames after a restart,
+/// and frames without percepts decide nothing). Then:
+/// * stable: the particles are kept and the reference ⟨x̄, ȳ⟩ = Σ wᵢ⟨xᵢ, yᵢ⟩ (normalised
+///   weights, after this frame's weighting) is updated;
+/// * *unstable* — unstable now after at least `n` consecutive stable frames: the
+///   population is re-drawn uniformly inside the disc around the last stable reference
+///   of radius r = `restart_radius_per_fit_m` · w̄ clamped to [`restart_radius_min_m`,
+///   `restart_radius_max_m`] (3 m · w̄, at most 3 m), where w̄ is the mean over the last
+///   n frames with percepts of the mean particle fit (every particle counted once, the
+///   thesis's "average weight for all the population particles"); headings uniform;
+/// * *highly unstable* — `n` consecutive unstable frames: the population is re-drawn
+///   over the whole carpet (also when no stable reference exists yet);
+/// * otherwise (unstable, but neither): nothing, the population gets `n` frames to settle.
+///
+/// Each restart clears the estimate window and counts as a reset. Resampling as `mcl`.
+///
+/// | key | default | unit | meaning |
+/// |---|---|---|---|
+/// | `particles` | 1000 | – | number of particles |
+/// | `known_start` | false | – | start around the announced start pose instead of uniform (global) |
+/// | `start_sigma_m` | 0.1 | m | position σ of the start spread with `known_start` |
+/// | `start_sigma_deg` | 5 | ° | heading σ of the start spread with `known_start` |
+/// | `resample_ess` | 0.5 | share of N | resample when the effective sample size is below it |
+/// | `motion_sigma_rel` | 0.1 | m/m | translation noise per metre of step |
+/// | `motion_sigma_m` | 0.01 | m | translation noise floor per frame |
+/// | `motion_sigma_theta_rel` | 0.1 | rad/rad | heading noise per radian turned |
+/// | `motion_sigma_theta_per_m` | 0.2 | rad/m | heading noise per metre walked |
+/// | `motion_sigma_theta_deg` | 1.0 | ° | heading noise floor per frame |
+/// | `sensor_*` | see [`crate::sensor::SensorModel::from_params`] | | sensor model |
+/// | `reinit_fit` | 0.05 | fit | (`mcl-reinit`, `mcl-restarts`) best-fit threshold |
+/// | `stable_window` | 12 | frames | (`mcl-restarts`) n |
+/// | `stable_range_m` | 3.0 | m | (`mcl-restarts`) max − min of x and y for stability |
+/// | `restart_radius_per_fit_m` | 3.0 | m | (`mcl-restarts`) r = this · w̄ |
+/// | `restart_radius_max_m` | 3.0 | m | (`mcl-restarts`) cap of r |
+/// | `restart_radius_min_m` | 0.2 | m | (`mcl-restarts`) floor of r (not in the thesis: r = 0 would be a point) |
+///
+/// The thesis gives the variation threshold twice as 3 m (the empirical choice in ch.
+/// 5.1.3 and the tuned value of ch. 7's submitted runs) and once as 2 m; 3 m is the
+/// default. It does not say how the variation is measured: max − min over the window.
+pub(crate) struct Mcl {
+    name: &'static str,
+    variant: Variant,
+    cloud: Cloud,
+    resample_ess: f64,
+    reinit_fit: f64,
+    stab: Option<Stability>,
+    resets: u64,
+}
+
+impl Mcl {
+    /// Builds the variant from the context (parameters in the struct docs).
+    pub fn new(ctx: &Context<'_>, variant: Variant) -> Result<Mcl, ParamError> {
+        let name = match variant {
+            Variant::Plain => "mcl",
+            Variant::Reinit => "mcl-reinit",
+            Variant::Restarts => "mcl-restarts",
+        };
+        let p = ctx.params;
+        let cp = CloudParams::from_params(ctx, 1000, 1_000_000)?;
+        let cloud = Cloud::new(ctx, name, cp, cp.n)?;
+        let resample_ess = p.f64("resample_ess", 0.5, 0.0, 1.0)?;
+        let reinit_fit = if variant == Variant::Plain {
+            0.0
+        } else {
+            p.f64("reinit_fit", 0.05, 0.0, 1.0)?
+        };
+        let stab = if variant == Variant::Restarts {
+            let n = p.int("stable_window", 12, 2, 10_000)? as usize;
+            let radius_min_m = p.f64("restart_radius_min_m", 0.2, 0.0, 100.0)?;
+            Some(Stability {
+                n,
+                threshold_m: p.f64("stable_range_m", 3.0, 0.0, 100.0)?,
+                min_best_fit: reinit_fit,
+                radius_per_fit_m: p.f64("restart_radius_per_fit_m", 3.0, 0.0, 100.0)?,
+                radius_max_m: p.f64("restart_radius_max_m", 3.0, radius_min_m, 100.0)?,
+                radius_min_m,
+                hist: VecDeque::with_capacity(n + 1),
+                fits: VecDeque::with_capacity(n + 1),
+                stable_run: 0,
+                unstable_run: 0,
+                reference: None,
+            })
+        } else {
+            None
+        };
+        Ok(Mcl {
+            name,
+            variant,
+            cloud,
+            resample_ess,
+            reinit_fit,
+            stab,
+            resets: 0,
+        })
+    }
+
+    fn restarts_step(&mut self, best_fit: f64, mean_fit: f64) {
+        let Some(st) = self.stab.as_mut() else {
+            return;
+        };
+        let e = self.cloud.estimate().pose;
+        st.hist.push_back((e.x, e.y));
+        if st.hist.len() > st.n {
+            st.hist.pop_front();
+        }
+        st.fits.push_back(mean_fit);
+        if st.fits.len() > st.n {
+            st.fits.pop_front();
+        }
+        if st.hist.len() < st.n {
+            return; // undecided
+        }
+        let range = |f: fn(&(f64, f64)) -> f64| {
+            let (lo, hi) = st
+                .hist
+                .iter()
+                .map(f)
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                    (a.min(v), b.max(v))
+                });
+            hi - lo
+        };
+        let stable = range(|p| p.0) < st.threshold_m
+            && range(|p| p.1) < st.threshold_m
+            && best_fit >= st.min_best_fit;
+        if stable {
+            st.stable_run += 1;
+            st.unstable_run = 0;
+            st.reference = Some(self.cloud.mean_xy());
+            return;
+        }
+        if st.stable_run >= st.n
+            && let Some((cx, cy)) = st.reference
+        {
+            let wbar = st.fits.iter().sum::<f64>() / st.fits.len().max(1) as f64;
+            let r = (st.radius_per_fit_m * wbar).clamp(st.radius_min_m, st.radius_max_m);
+            self.cloud.init_disc(cx, cy, r);
+            st.stable_run = 0;
+            st.unstable_run = 1;
+            st.hist.clear();
+            self.resets += 1;
+            return;
+        }
+        st.stable_run = 0;
+        st.unstable_run += 1;
+        if st.unstable_run >= st.n {
+            let n = self.cloud.p.len();
+            self.cloud.init_uniform(n);
+            st.unstable_run = 0;
+            st.hist.clear();
+            self.resets += 1;
+        }
+    }
+}
+
+impl Localizer for Mcl {
+    fn name(&self) -> &'static str {
+        self.name
+    }
+
+    fn predict(&mut self, odometry: &Pose2) {
+        self.cloud.predict(odometry);
+    }
+
+    fn update(&mut self, percepts: &Percepts) {
+        let Some(wg) = self.cloud.weigh(percepts) else {
+            return;
+        };
+        match self.variant {
+            Variant::Plain => {}
+            Variant::Reinit => {
+                if wg.best_fit < self.reinit_fit {
+                    let n = self.cloud.p.len();
+                    self.cloud.init_uniform(n);
+                    self.resets += 1;
+                    return;
+                }
+            }
+            Variant::Restarts => {
+                let before = self.resets;
+                self.restarts_step(wg.best_fit, wg.mean_fit);
+                if self.resets != before {
+                    return;
+                }
+            }
+        }
+        self.cloud.resample_if(self.resample_ess);
+    }
+
+    fn estimate(&self) -> Estimate {
+        self.cloud.estimate()
+    }
+
+    fn stats(&self) -> LocalizerStats {
+        LocalizerStats {
+            resets: self.resets,
+        }
+    }
+}

@@ -1,0 +1,166 @@
+//! `sensor-resetting`: Sensor Resetting Localization (Lenser & Veloso, 2000).
+
+use super::particles::{Cloud, CloudParams, Particle};
+use super::{Obs, Scan};
+use crate::{Context, Estimate, Localizer, LocalizerStats};
+use field::{ParamError, Percepts, Pose2};
+use rand::RngExt;
+use std::f64::consts::{PI, TAU};
+
+/// MCL that replaces part of its particles by poses drawn from the current percepts when
+/// the percepts fit the particles badly.
+///
+/// Per frame with landmark percepts: weight as `mcl`; the *expected fit* is Σ ŵᵢ·fitᵢ
+/// (weights before this frame; fit = mean over percepts of quality × Gaussian match, in
+/// `[0, 1]`). When it is below `reset_fit`, the set is resampled (systematic) and then each
+/// particle is independently replaced, with probability `1 − expected_fit/reset_fit`
+/// (Lenser & Veloso's share `1 − p̄/threshold`), by a pose drawn from the percepts;
+/// otherwise resampling as `mcl` (effective sample size below `resample_ess`·N).
+///
+/// A pose drawn from the percepts: with two or more percepts having candidates at
+/// distinct positions, two of them are picked at random with a random candidate landmark
+/// each, the two ranges are perturbed by their σ, and the robot is put at the
+/// intersection of the two range circles on the side where the bearing difference
+/// matches; otherwise (or when the circles do not meet) one percept and candidate are
+/// picked and the robot is put on the circle of the (perturbed) measured range around it
+/// at a uniform angle. The heading then makes the measured bearing (perturbed by its σ)
+/// point at the landmark. Draws off the carpet are retried up to 4 times. Every replaced
+/// particle counts as a reset (an injection).
+///
+/// | key | default | unit | meaning |
+/// |---|---|---|---|
+/// | `particles` | 1000 | – | number of particles |
+/// | `reset_fit` | 0.1 | fit | expected fit below which the sensor reset starts |
+/// | `resample_ess` | 0.5 | share of N | as `mcl` |
+/// | `known_start`, `start_sigma_m`, `start_sigma_deg` | false, 0.1, 5 | | as `mcl` |
+/// | `motion_*`, `sensor_*` | | | as `mcl` |
+pub(crate) struct SensorResetting {
+    cloud: Cloud,
+    reset_fit: f64,
+    resample_ess: f64,
+    replaced: u64,
+}
+
+impl SensorResetting {
+    /// Builds it (parameters in the struct docs).
+    pub fn new(ctx: &Context<'_>) -> Result<SensorResetting, ParamError> {
+        let p = ctx.params;
+        let cp = CloudParams::from_params(ctx, 1000, 1_000_000)?;
+        Ok(SensorResetting {
+            cloud: Cloud::new(ctx, "sensor-resetting", cp, cp.n)?,
+            reset_fit: p.f64("reset_fit", 0.1, 0.0, 1.0)?,
+            resample_ess: p.f64("resample_ess", 0.5, 0.0, 1.0)?,
+            replaced: 0,
+        })
+    }
+}
+
+/// A pose drawn from the percepts in `scan` (struct docs of [`SensorResetting`]).
+fn draw_from_percepts(cloud: &mut Cloud) -> Particle {
+    let mut last = None;
+    for _ in 0..5 {
+        let q = draw_once(cloud);
+        if q.x.abs() <= cloud.hx && q.y.abs() <= cloud.hy {
+            return q;
+        }
+        last = Some(q);
+    }
+    last.unwrap_or_else(|| cloud.random_pose())
+}
+
+fn pick_candidate(cloud: &mut Cloud, o: &Obs) -> [f64; 2] {
+    let k = cloud.rng.random_range(o.first..o.end);
+    cloud.scan.cand[k].0
+}
+
+fn perturbed_range(cloud: &mut Cloud, o: &Obs) -> f64 {
+    let s = cloud.scan.model.range_sigma(o.range);
+    (o.range + s * cloud.normal()).max(0.0)
+}
+
+fn draw_once(cloud: &mut Cloud) -> Particle {
+    let scan: &Scan = &cloud.scan;
+    let n = scan.obs.len();
+    let sb = scan.model.bearing_sigma_rad;
+    let i = cloud.rng.random_range(0..n);
+    let oi = cloud.scan.obs[i];
+    let li = pick_candidate(cloud, &oi);
+    let ri = perturbed_range(cloud, &oi);
+    if n >= 2 {
+        let mut j = cloud.rng.random_range(0..n - 1);
+        if j >= i {
+            j += 1;
+        }
+        let oj = cloud.scan.obs[j];
+        let lj = pick_candidate(cloud, &oj);
+        let rj = perturbed_range(cloud, &oj);
+        let (dx, dy) = (lj[0] - li[0], lj[1] - li[1]);
+        let d = (dx * dx + dy * dy).sqrt();
+        if d > 1e-6 && ri + rj >= d && (ri - rj).abs() <= d {
+            // circle intersection
+            let a = (ri * ri - rj * rj + d * d) / (2.0 * d);
+            let h = (ri * ri - a * a).max(0.0).sqrt();
+            let (ux, uy) = (dx / d, dy / d);
+            let (mx, my) = (li[0] + a * ux, li[1] + a * uy);
+            let want = field::angle_diff(oi.bearing, oj.bearing);
+            let mut best = (f64::INFINITY, 0.0, 0.0);
+            for sgn in [1.0, -1.0] {
+                let (px, py) = (mx - sgn * h * uy, my + sgn * h * ux);
+                let ai = libm::atan2(li[1] - py, li[0] - px);
+                let aj = libm::atan2(lj[1] - py, lj[0] - px);
+                let err = field::angle_diff(field::angle_diff(ai, aj), want).abs();
+                if err < best.0 {
+                    best = (err, px, py);
+                }
+            }
+            let (_, px, py) = best;
+            let ai = libm::atan2(li[1] - py, li[0] - px);
+            let th = ai - oi.bearing + sb * cloud.normal();
+            return Particle::new(px, py, th);
+        }
+    }
+    let phi = cloud.rng.random::<f64>() * TAU - PI;
+    let (px, py) = (li[0] + ri * libm::cos(phi), li[1] + ri * libm::sin(phi));
+    // the landmark is seen in the direction phi + π from the robot
+    let th = phi + PI - oi.bearing + sb * cloud.normal();
+    Particle::new(px, py, th)
+}
+
+impl Localizer for SensorResetting {
+    fn name(&self) -> &'static str {
+        "sensor-resetting"
+    }
+
+    fn predict(&mut self, odometry: &Pose2) {
+        self.cloud.predict(odometry);
+    }
+
+    fn update(&mut self, percepts: &Percepts) {
+        let Some(wg) = self.cloud.weigh(percepts) else {
+            return;
+        };
+        if self.reset_fit > 0.0 && wg.expected_fit < self.reset_fit {
+            let share = (1.0 - wg.expected_fit / self.reset_fit).clamp(0.0, 1.0);
+            self.cloud.resample();
+            for i in 0..self.cloud.p.len() {
+                if self.cloud.rng.random::<f64>() < share {
+                    let q = draw_from_percepts(&mut self.cloud);
+                    self.cloud.p[i] = q;
+                    self.replaced += 1;
+                }
+            }
+        } else {
+            self.cloud.resample_if(self.resample_ess);
+        }
+    }
+
+    fn estimate(&self) -> Estimate {
+        self.cloud.estimate()
+    }
+
+    fn stats(&self) -> LocalizerStats {
+        LocalizerStats {
+            resets: self.replaced,
+        }
+    }
+}

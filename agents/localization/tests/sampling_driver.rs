@@ -1,0 +1,141 @@
+//! Shared deterministic driver for the sampling-family tests (localizers cannot use `sim`):
+//! a ground-truth tour, exact odometry deltas and exact percepts of the landmarks within
+//! ±30° of the heading and 6 m.
+#![allow(dead_code)]
+
+use field::{Field, ObjectKind, ParamValue, Params, Percept, Percepts, Pose2};
+use localization::{Context, Localizer, build};
+
+/// The tour: a rounded rectangle walked at 0.3 m/s and 30 Hz, turning on the spot at
+/// the corners, so every landmark comes into view in turn.
+pub fn tour(field: &Field, frames: usize) -> Vec<Pose2> {
+    let h = field.carpet_half_extent();
+    let (ax, ay) = (h.x * 0.5, h.y * 0.45);
+    let corners = [(-ax, -ay), (ax, -ay), (ax, ay), (-ax, ay)];
+    let v = 0.3 / 30.0;
+    let w = 1.5 / 30.0;
+    let mut out = Vec::with_capacity(frames);
+    let mut pose = Pose2::new(corners[0].0, corners[0].1, 0.0);
+    let mut k = 1;
+    while out.len() < frames {
+        out.push(pose);
+        let (tx, ty) = corners[k % 4];
+        let (dx, dy) = (tx - pose.x, ty - pose.y);
+        let want = libm::atan2(dy, dx);
+        let turn = field::angle_diff(want, pose.theta);
+        if turn.abs() > 1e-9 {
+            pose = Pose2::new(pose.x, pose.y, pose.theta + turn.clamp(-w, w));
+        } else if (dx * dx + dy * dy).sqrt() <= v {
+            pose = Pose2::new(tx, ty, pose.theta);
+            k += 1;
+        } else {
+            pose = pose.compose(&Pose2::new(v, 0.0, 0.0));
+        }
+    }
+    out
+}
+
+/// Exact percepts of the landmarks within ±30° of the heading and 6 m.
+pub fn percepts(field: &Field, truth: &Pose2) -> Percepts {
+    let mut ps = Percepts::default();
+    for l in field.landmarks() {
+        let (r, b) = truth.range_bearing_to(l.position);
+        if b.abs() <= 30f64.to_radians() && r <= 6.0 {
+            ps.items.push(Percept {
+                kind: ObjectKind::of_landmark(&l.kind),
+                material: l.material,
+                landmark: Some(l.id),
+                range_m: r,
+                bearing_rad: b,
+                orientation_rad: None,
+                quality: 1.0,
+                population: vec![],
+            });
+        }
+    }
+    ps
+}
+
+/// Parameters from `(key, value)` pairs.
+pub fn params(kv: &[(&str, ParamValue)]) -> Params {
+    let mut p = Params::new();
+    for (k, v) in kv {
+        p.set(*k, v.clone());
+    }
+    p
+}
+
+/// Builds `name` on `field` with `start`, `seed` and `params`.
+pub fn make(name: &str, field: &Field, start: Pose2, seed: u64, p: &Params) -> Box<dyn Localizer> {
+    let lm = field.landmarks();
+    let ctx = Context {
+        field,
+        landmarks: &lm,
+        start,
+        seed,
+        params: p,
+    };
+    build(name, &ctx).unwrap()
+}
+
+/// Runs `loc` along `truth` (frame 0 is the start: no predict), returning the position
+/// error per frame. `kidnap` = (frame, pose): from that frame on the truth is the tour
+/// moved rigidly so that frame lands on `pose`; the odometry of that frame says nothing.
+pub fn run(
+    loc: &mut dyn Localizer,
+    field: &Field,
+    truth: &[Pose2],
+    kidnap: Option<(usize, Pose2)>,
+) -> Vec<f64> {
+    let moved: Vec<Pose2> = match kidnap {
+        None => truth.to_vec(),
+        Some((k, to)) => {
+            let shift = to.compose(&truth[k].inverse());
+            truth
+                .iter()
+                .enumerate()
+                .map(|(i, p)| if i < k { *p } else { shift.compose(p) })
+                .collect()
+        }
+    };
+    let mut err = Vec::with_capacity(truth.len());
+    for i in 0..moved.len() {
+        if i > 0 {
+            let odo = match kidnap {
+                Some((k, _)) if i == k => Pose2::IDENTITY,
+                _ => moved[i - 1].between(&moved[i]),
+            };
+            loc.predict(&odo);
+        }
+        loc.update(&percepts(field, &moved[i]));
+        err.push(loc.estimate().pose.distance(&moved[i]));
+    }
+    err
+}
+
+/// Estimates of a run, for determinism checks.
+pub fn estimates(loc: &mut dyn Localizer, field: &Field, truth: &[Pose2]) -> Vec<[u64; 3]> {
+    let mut out = Vec::new();
+    for i in 0..truth.len() {
+        if i > 0 {
+            loc.predict(&truth[i - 1].between(&truth[i]));
+        }
+        loc.update(&percepts(field, &truth[i]));
+        let p = loc.estimate().pose;
+        out.push([p.x.to_bits(), p.y.to_bits(), p.theta.to_bits()]);
+    }
+    out
+}
+
+/// First frame from which the error stays below `tol` to the end (None if never).
+pub fn settled_from(err: &[f64], tol: f64) -> Option<usize> {
+    let mut from = None;
+    for (i, &e) in err.iter().enumerate() {
+        if e < tol {
+            from.get_or_insert(i);
+        } else {
+            from = None;
+        }
+    }
+    from
+}
