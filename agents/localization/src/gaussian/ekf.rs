@@ -14,7 +14,7 @@ type Candidate = (f64, [f64; 2], [[f64; 3]; 2], M2);
 ///
 /// * **Predict**: x ← x ∘ u (the odometry step composed in the robot frame);
 ///   P ← F·P·Fᵀ + G·Σ_u·Gᵀ with F = ∂(x ∘ u)/∂x and Σ_u the process noise of
-///   the step ([`MotionNoise`](super::MotionNoise): proportional to the step, plus a
+///   the step ([`MotionNoise`]: proportional to the step, plus a
 ///   per-step floor).
 /// * **Update**, sequentially per landmark percept: measurement (range, bearing) with
 ///   R = diag(σ_r², σ_b²)/q from the shared [`SensorModel`] and the percept's quality q

@@ -33,7 +33,7 @@ struct Hyp {
 ///   means of angles (headings, bearings) are taken as the reference point's angle plus
 ///   the weighted mean of the wrapped differences to it.
 /// * **Predict**: every sigma point is composed with the odometry step, then
-///   P ← Σ wᵢ·dᵢdᵢᵀ + G·Σ_u·Gᵀ ([`MotionNoise`](super::MotionNoise)).
+///   P ← Σ wᵢ·dᵢdᵢᵀ + G·Σ_u·Gᵀ ([`MotionNoise`]).
 /// * **Update**, per hypothesis and landmark percept: association with the candidate of
 ///   smallest (linearised) Mahalanobis², then the unscented update with
 ///   R = diag(σ_r², σ_b²)/q (quality q clamped to ≥ 0.05). The hypothesis' weight is
