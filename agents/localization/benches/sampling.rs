@@ -47,7 +47,7 @@ fn bench_step(c: &mut Criterion, name: &str, known_start: bool) {
     let mut loc = build(name, &ctx).unwrap();
     let step = Pose2::new(0.01, 0.0, 0.002);
     let mut truth = start;
-    let mut frame = |loc: &mut Box<dyn localization::Localizer>, truth: &mut Pose2| {
+    let frame = |loc: &mut Box<dyn localization::Localizer>, truth: &mut Pose2| {
         let next = truth.compose(&step);
         let next = if next.x.abs() > 1.5 { start } else { next };
         let odo = truth.between(&next);

@@ -79,36 +79,26 @@ pub fn make(name: &str, field: &Field, start: Pose2, seed: u64, p: &Params) -> B
 }
 
 /// Runs `loc` along `truth` (frame 0 is the start: no predict), returning the position
-/// error per frame. `kidnap` = (frame, pose): from that frame on the truth is the tour
-/// moved rigidly so that frame lands on `pose`; the odometry of that frame says nothing.
+/// error per frame. At frame `kidnap`, if any, the odometry says nothing (the robot was
+/// carried to wherever `truth` says).
 pub fn run(
     loc: &mut dyn Localizer,
     field: &Field,
     truth: &[Pose2],
-    kidnap: Option<(usize, Pose2)>,
+    kidnap: Option<usize>,
 ) -> Vec<f64> {
-    let moved: Vec<Pose2> = match kidnap {
-        None => truth.to_vec(),
-        Some((k, to)) => {
-            let shift = to.compose(&truth[k].inverse());
-            truth
-                .iter()
-                .enumerate()
-                .map(|(i, p)| if i < k { *p } else { shift.compose(p) })
-                .collect()
-        }
-    };
     let mut err = Vec::with_capacity(truth.len());
-    for i in 0..moved.len() {
+    for i in 0..truth.len() {
         if i > 0 {
-            let odo = match kidnap {
-                Some((k, _)) if i == k => Pose2::IDENTITY,
-                _ => moved[i - 1].between(&moved[i]),
+            let odo = if kidnap == Some(i) {
+                Pose2::IDENTITY
+            } else {
+                truth[i - 1].between(&truth[i])
             };
             loc.predict(&odo);
         }
-        loc.update(&percepts(field, &moved[i]));
-        err.push(loc.estimate().pose.distance(&moved[i]));
+        loc.update(&percepts(field, &truth[i]));
+        err.push(loc.estimate().pose.distance(&truth[i]));
     }
     err
 }

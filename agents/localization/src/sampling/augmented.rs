@@ -19,8 +19,11 @@ use std::f64::consts::PI;
 /// cumulative weights, since KLD sampling does not know the count in advance). Drawing
 /// stops when the count reaches the KLD bound for the number k of occupied bins
 /// (0.5 m × 0.5 m × 10°): `M = (k−1)/(2ε)·(1 − 2/(9(k−1)) + √(2/(9(k−1)))·z)³`, kept in
-/// [`min_particles`, `max_particles`]. After a frame with injections `w_slow` and
-/// `w_fast` are reset to 0 (nav2), so recovery injects in bursts rather than forever.
+/// [`min_particles`, `max_particles`]. With `reset_averages` (nav2's behaviour), `w_slow`
+/// and `w_fast` are reset to 0 after a frame with injections, so recovery injects in
+/// single bursts; off by default (Thrun's algorithm), because after one burst both
+/// averages restart equal and nothing more is injected until the likelihood falls again:
+/// on the kidnap test that delays recovery past 10 s.
 /// Frames without percepts only predict. Injected particles are counted as resets.
 ///
 /// `z` is the upper 0.99 quantile of the standard normal, 2.326 (Fox's definition; nav2
@@ -36,6 +39,7 @@ use std::f64::consts::PI;
 /// | `kld_z` | 2.326 | – | z, upper standard-normal quantile (0.99) |
 /// | `kld_bin_m` | 0.5 | m | KLD bin size in x and y |
 /// | `kld_bin_deg` | 10 | ° | KLD bin size in θ |
+/// | `reset_averages` | false | – | nav2's reset of `w_slow`, `w_fast` after injecting |
 /// | `known_start`, `start_sigma_m`, `start_sigma_deg` | false, 0.1, 5 | | as `mcl` |
 /// | `motion_*`, `sensor_*` | | | as `mcl` |
 pub(crate) struct AugmentedMcl {
@@ -57,6 +61,7 @@ pub(crate) struct AugmentedMcl {
     w_slow: f64,
     w_fast: f64,
     injected: u64,
+    reset_averages: bool,
 }
 
 impl AugmentedMcl {
@@ -95,6 +100,7 @@ impl AugmentedMcl {
             w_slow: 0.0,
             w_fast: 0.0,
             injected: 0,
+            reset_averages: p.bool("reset_averages", false)?,
         })
     }
 
@@ -188,7 +194,7 @@ impl Localizer for AugmentedMcl {
             0.0
         };
         let injected = self.resample_kld(p_inject);
-        if injected > 0 {
+        if injected > 0 && self.reset_averages {
             self.w_slow = 0.0;
             self.w_fast = 0.0;
         }

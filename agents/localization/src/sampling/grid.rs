@@ -242,7 +242,7 @@ impl Markov {
 
     fn blur(&mut self, var: f64, size: f64, f: fn(&mut Markov, f64)) {
         let a_total = var / (2.0 * size * size);
-        if !(a_total > 1e-15) {
+        if a_total.is_nan() || a_total <= 1e-15 {
             return;
         }
         let passes = (a_total / 0.25).ceil().clamp(1.0, 64.0);
@@ -520,6 +520,62 @@ impl Localizer for Markov {
             pose: Pose2::new(ex, ey, et),
             covariance: cov,
             confidence: m.clamp(0.0, 1.0),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! The grid is a probability distribution: it must sum to 1 after every prediction and
+    //! every update, whatever the motion and whatever the percepts (none, contradictory,
+    //! absurd), for both update rules and every quality class.
+    use super::*;
+    use field::{Field, FrameQuality, Material, ObjectKind, Params, Percept};
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+        #[test]
+        fn grid_mass_stays_one_after_predict_and_update(
+            items in proptest::collection::vec(
+                (proptest::option::of(0u16..10), 0u8..3, -1.0f64..20.0, -10.0f64..10.0, 0.0f64..1.0),
+                0..5),
+            steps in proptest::collection::vec((-0.5f64..0.5, -0.5f64..0.5, -4.0f64..4.0), 1..4),
+            quality in proptest::option::of(0u8..3),
+            iqe in any::<bool>(),
+        ) {
+            let f = Field::four_legged_2007();
+            let lm = f.landmarks();
+            let params = Params::new();
+            let ctx = Context { field: &f, landmarks: &lm, start: Pose2::IDENTITY, seed: 1, params: &params };
+            let mut g = Markov::new(&ctx, if iqe { Variant::Iqe } else { Variant::Standard }).unwrap();
+            let mats = [Material::Yellow, Material::SkyBlue, Material::White];
+            let kinds = [ObjectKind::Goal, ObjectKind::Post, ObjectKind::Beacon];
+            let classes = [QualityClass::Low, QualityClass::Medium, QualityClass::High];
+            let mut ps = Percepts {
+                items: vec![],
+                quality: quality.map(|q| FrameQuality { class: classes[q as usize], features: vec![] }),
+            };
+            for (id, k, r, b, q) in items {
+                ps.items.push(Percept {
+                    kind: kinds[k as usize],
+                    material: mats[k as usize],
+                    landmark: id.map(field::LandmarkId),
+                    range_m: r,
+                    bearing_rad: b,
+                    orientation_rad: None,
+                    quality: q,
+                    population: vec![],
+                });
+            }
+            for (dx, dy, dt) in steps {
+                g.predict(&Pose2::new(dx, dy, dt));
+                prop_assert!((g.mass() - 1.0).abs() < 1e-9, "after predict {}", g.mass());
+                g.update(&ps);
+                prop_assert!((g.mass() - 1.0).abs() < 1e-9, "after update {}", g.mass());
+                prop_assert!(g.p.iter().all(|v| v.is_finite() && *v >= 0.0));
+                prop_assert!(g.estimate().pose.is_finite());
+            }
         }
     }
 }

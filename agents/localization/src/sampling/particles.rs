@@ -417,7 +417,7 @@ impl Cloud {
                 sn += w * q.s;
             }
         }
-        if !(m > 0.0) {
+        if m.is_nan() || m <= 0.0 {
             return Estimate {
                 pose: Pose2::IDENTITY,
                 covariance: [[1e3, 0.0, 0.0], [0.0, 1e3, 0.0], [0.0, 0.0, 1e3]],

@@ -1,0 +1,57 @@
+//! Kidnap recovery: at frame 300 of a 30 Hz tour the robot is carried back to the tour's
+//! start (3 m away on both fields) and walks the tour again from there; the odometry of
+//! that frame says nothing. (The start is chosen because landmarks are in view there: a
+//! robot that sees one landmark at a time cannot be relocalized by anyone.) The test measures the first frame from
+//! which the position error stays below 0.3 m to the end of the run and requires it
+//! within 10 s (300 frames) of the kidnap for `mcl-restarts`, `augmented-mcl` and
+//! `sensor-resetting`; `mcl-reinit` must at least have reset once.
+
+#[path = "sampling_driver.rs"]
+mod driver;
+
+use driver::{make, params, run, settled_from, tour};
+use field::{Field, ParamValue};
+
+const KIDNAP: usize = 300;
+const FRAMES: usize = 900;
+
+fn kidnapped(name: &str, f: &Field) -> (Vec<f64>, u64) {
+    let lap = tour(f, FRAMES);
+    let truth: Vec<_> = lap[..KIDNAP]
+        .iter()
+        .chain(&lap[..FRAMES - KIDNAP])
+        .copied()
+        .collect();
+    assert!(truth[KIDNAP - 1].distance(&truth[KIDNAP]) > 2.5);
+    let p = params(&[("known_start", ParamValue::Bool(true))]);
+    let mut loc = make(name, f, truth[0], 5, &p);
+    let err = run(loc.as_mut(), f, &truth, Some(KIDNAP));
+    (err, loc.stats().resets)
+}
+
+#[test]
+fn recovering_localizers_recover_within_10_s_of_a_kidnap() {
+    for f in [Field::four_legged_2007(), Field::spl_2008()] {
+        for name in ["mcl-restarts", "augmented-mcl", "sensor-resetting"] {
+            let (err, resets) = kidnapped(name, &f);
+            assert!(
+                err[KIDNAP + 1] > 0.3,
+                "the kidnap must be felt: {name} on {}",
+                f.name
+            );
+            let from = settled_from(&err, 0.3);
+            assert!(
+                from.is_some_and(|k| k > KIDNAP && k <= KIDNAP + 300),
+                "{name} on {}: below 0.3 m from frame {from:?} (kidnap at {KIDNAP}), resets {resets}",
+                f.name
+            );
+            assert!(resets > 0, "{name} recovered without a reset or injection");
+        }
+    }
+}
+
+#[test]
+fn mcl_reinit_resets_after_a_kidnap() {
+    let (_, resets) = kidnapped("mcl-reinit", &Field::four_legged_2007());
+    assert!(resets >= 1, "resets {resets}");
+}
