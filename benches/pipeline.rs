@@ -11,7 +11,8 @@ use std::path::Path;
 const FRAMES: u64 = 300;
 
 fn pipeline(c: &mut Criterion) {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/nominal-four-legged-2007.toml");
+    let path =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/nominal-four-legged-2007.toml");
     let mut scenario = load(&path).expect("the suite's nominal scenario loads");
     scenario.world.frames = FRAMES;
     let overrides = BTreeMap::new();
@@ -20,7 +21,11 @@ fn pipeline(c: &mut Criterion) {
     g.sample_size(20);
     for (label, control, render) in [
         ("closed-loop/odometry/render", ControlMode::ClosedLoop, true),
-        ("closed-loop/odometry/no-render", ControlMode::ClosedLoop, false),
+        (
+            "closed-loop/odometry/no-render",
+            ControlMode::ClosedLoop,
+            false,
+        ),
     ] {
         let mut sc = scenario.clone();
         sc.control = control;

@@ -15,6 +15,18 @@ use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+/// The main localizers: what `compare` (and `cargo run --release`) runs when no
+/// `--localizer` is given. One per family, plus the thesis's methods.
+pub const DEFAULT_LOCALIZERS: &[&str] = &[
+    "odometry",
+    "vision",
+    "ekf",
+    "ukf-mht",
+    "markov",
+    "mcl-restarts",
+    "augmented-mcl",
+];
+
 /// Seed of the bootstrap's random stream: fixed, so intervals are reproducible.
 pub const BOOTSTRAP_SEED: u64 = 0x000b_0075_77a9;
 /// Bootstrap resamples.

@@ -4,7 +4,9 @@
 use anyhow::{Context as _, Result, bail};
 use clap::{Parser, Subcommand, ValueEnum};
 use field::{ParamValue, Params};
-use fieldsim::compare::{Batch, aggregate, markdown, run_batch, write_comparison};
+use fieldsim::compare::{
+    Batch, DEFAULT_LOCALIZERS, aggregate, markdown, run_batch, write_comparison,
+};
 use fieldsim::run::{RunRequest, run};
 use fieldsim::{detector, output, suite};
 use std::collections::BTreeMap;
@@ -38,7 +40,7 @@ enum Cmd {
 struct CompareArgs {
     /// Scenario files, directories, or names from the default suite (default: the suite).
     scenarios: Vec<String>,
-    /// Localizers to compare (repeatable; default: every registered localizer).
+    /// Localizers to compare (repeatable; default: the main ones, see `fieldsim list`).
     #[arg(long = "localizer", short = 'l')]
     localizers: Vec<String>,
     /// Detectors (repeatable; default: oracle).
@@ -160,10 +162,7 @@ fn check_detectors(names: &[String]) -> Result<()> {
 
 fn compare(a: CompareArgs) -> Result<ExitCode> {
     let localizers = if a.localizers.is_empty() {
-        localization::names()
-            .iter()
-            .map(|s| s.to_string())
-            .collect()
+        DEFAULT_LOCALIZERS.iter().map(|s| s.to_string()).collect()
     } else {
         a.localizers
     };
@@ -277,9 +276,14 @@ fn list() -> Result<ExitCode> {
         }
         Err(e) => println!("  (cannot load the suite: {e})"),
     }
-    println!("localizers:");
+    println!("localizers (* = in the default comparison):");
     for r in localization::registry() {
-        println!("  {:<28} {}", r.name, r.description);
+        let star = if DEFAULT_LOCALIZERS.contains(&r.name) {
+            "*"
+        } else {
+            " "
+        };
+        println!("{star} {:<28} {}", r.name, r.description);
     }
     println!("detectors:");
     for (n, d) in detector::DETECTORS {

@@ -145,7 +145,10 @@ fn same_seed_same_digest_other_seed_other_digest() {
     let a = digest("3", "a");
     let b = digest("3", "b");
     let c = digest("4", "c");
-    assert_eq!(a, b, "same scenario + seed + build must give the same digest");
+    assert_eq!(
+        a, b,
+        "same scenario + seed + build must give the same digest"
+    );
     assert_ne!(a, c, "another seed must give another noise stream");
 }
 
@@ -158,7 +161,15 @@ fn compare_digests_do_not_depend_on_the_job_count() {
     for jobs in ["1", "2"] {
         let out = d.join(format!("out-{jobs}"));
         let o = bin()
-            .args(["compare", d.to_str().unwrap(), "--seeds", "2", "--jobs", jobs, "--out"])
+            .args([
+                "compare",
+                d.to_str().unwrap(),
+                "--seeds",
+                "2",
+                "--jobs",
+                jobs,
+                "--out",
+            ])
             .arg(&out)
             .output()
             .unwrap();
@@ -179,11 +190,17 @@ fn compare_digests_do_not_depend_on_the_job_count() {
 
 #[test]
 fn unknown_localizer_and_detector_list_the_known_names() {
-    let o = bin().args(["run", "nominal-four-legged-2007", "--localizer", "kalmann"]).output().unwrap();
+    let o = bin()
+        .args(["run", "nominal-four-legged-2007", "--localizer", "kalmann"])
+        .output()
+        .unwrap();
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("kalmann") && err.contains("odometry"), "{err}");
-    let o = bin().args(["run", "nominal-four-legged-2007", "--detector", "eyes"]).output().unwrap();
+    let o = bin()
+        .args(["run", "nominal-four-legged-2007", "--detector", "eyes"])
+        .output()
+        .unwrap();
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("eyes") && err.contains("oracle"), "{err}");
@@ -199,12 +216,19 @@ fn a_bad_scenario_is_refused_with_its_path_and_line_and_nothing_is_written() {
     )
     .unwrap();
     let out = d.join("out");
-    let o = bin().args(["run", p.to_str().unwrap(), "--out"]).arg(&out).output().unwrap();
+    let o = bin()
+        .args(["run", p.to_str().unwrap(), "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains(&format!("{}:4", p.display())), "{err}");
     assert!(err.contains("x_m"), "{err}");
-    assert!(!out.exists(), "nothing may be written for a refused scenario");
+    assert!(
+        !out.exists(),
+        "nothing may be written for a refused scenario"
+    );
 }
 
 #[test]
@@ -214,7 +238,15 @@ fn render_writes_camera_and_top_view_pngs() {
     for (view, w, h) in [("camera", 208, 160), ("top", 0, 0)] {
         let png = d.join(format!("{view}.png"));
         ok(&bin()
-            .args(["render", sc.to_str().unwrap(), "--at", "1.0", "--view", view, "--out"])
+            .args([
+                "render",
+                sc.to_str().unwrap(),
+                "--at",
+                "1.0",
+                "--view",
+                view,
+                "--out",
+            ])
             .arg(&png)
             .output()
             .unwrap());
@@ -223,7 +255,11 @@ fn render_writes_camera_and_top_view_pngs() {
         let width = u32::from_be_bytes(bytes[16..20].try_into().unwrap());
         let height = u32::from_be_bytes(bytes[20..24].try_into().unwrap());
         if w > 0 {
-            assert_eq!((width, height), (w, h), "the camera view is the frame itself");
+            assert_eq!(
+                (width, height),
+                (w, h),
+                "the camera view is the frame itself"
+            );
         } else {
             assert!(width > 100 && height > 100);
         }

@@ -36,10 +36,10 @@ mod tests {
         assert_ne!(stream_seed(1, "odometry"), stream_seed(1, "image-noise"));
         assert_ne!(stream_seed(1, "odometry"), stream_seed(2, "odometry"));
         assert_eq!(stream_seed(7, "mcl"), stream_seed(7, "mcl"));
-        // golden: the derivation must never change (it would change every digest)
-        assert_eq!(
-            stream_seed(0, "")[..8],
-            splitmix(splitmix(0x6669_656C_6473_696D) ^ 0).to_le_bytes()
-        );
+        // golden (computed independently): the derivation must never change, it would
+        // change every digest
+        let s = stream_seed(42, "odometry");
+        assert_eq!(u64::from_le_bytes(s[..8].try_into().unwrap()), 0x1936_ffe8_5dd9_248b);
+        assert_eq!(u64::from_le_bytes(s[24..].try_into().unwrap()), 0x93d5_83c2_2b20_f850);
     }
 }
