@@ -39,7 +39,13 @@ mod tests {
         // golden (computed independently): the derivation must never change, it would
         // change every digest
         let s = stream_seed(42, "odometry");
-        assert_eq!(u64::from_le_bytes(s[..8].try_into().unwrap()), 0x1936_ffe8_5dd9_248b);
-        assert_eq!(u64::from_le_bytes(s[24..].try_into().unwrap()), 0x93d5_83c2_2b20_f850);
+        assert_eq!(
+            u64::from_le_bytes(s[..8].try_into().unwrap()),
+            0x1936_ffe8_5dd9_248b
+        );
+        assert_eq!(
+            u64::from_le_bytes(s[24..].try_into().unwrap()),
+            0x93d5_83c2_2b20_f850
+        );
     }
 }
