@@ -1,7 +1,8 @@
 //! Scenario files on disk: every file of the suite in `scenarios/` loads (a broken suite
 //! file would fail the default `compare` run), and every file in `tests/bad-scenarios/`
 //! is refused with the error its `# expect:` header lines promise — each header line's
-//! text must appear in the rendered error, which must also start with the file's path.
+//! text must appear in the rendered error, which must also start with the file's path and,
+//! when a header line is `:N:`, with `path:N: ` (the line the error must point at).
 //! Add a bad example by dropping a file there; no code change needed.
 
 use fieldsim::scenario::load;
@@ -65,9 +66,10 @@ fn the_suite_covers_the_named_situations() {
 }
 
 #[test]
-fn every_bad_example_fails_with_its_expected_error() {
+fn every_bad_example_fails_with_its_expected_error_on_its_line() {
     let files = toml_files("tests/bad-scenarios");
-    assert!(!files.is_empty());
+    assert!(files.len() >= 30, "the corpus has {} files", files.len());
+    let mut failures = Vec::new();
     for f in &files {
         let text = std::fs::read(f).unwrap();
         let text = String::from_utf8_lossy(&text);
@@ -75,22 +77,47 @@ fn every_bad_example_fails_with_its_expected_error() {
             .lines()
             .map_while(|l| l.strip_prefix("# expect: "))
             .collect();
-        assert!(
-            !expected.is_empty(),
-            "{}: no `# expect: ` header line",
-            f.display()
-        );
+        if expected.is_empty() {
+            failures.push(format!("{}: no `# expect: ` header line", f.display()));
+            continue;
+        }
         let error = match load(f) {
-            Ok(_) => panic!("{} loaded but should fail", f.display()),
+            Ok(_) => {
+                failures.push(format!("{} loaded but should fail", f.display()));
+                continue;
+            }
             Err(e) => e.to_string(),
         };
-        assert!(error.starts_with(&f.display().to_string()), "{error}");
-        for e in expected {
-            assert!(
-                error.contains(e),
-                "{}: expected `{e}` in:\n{error}",
+        let path = f.display().to_string();
+        if !error.starts_with(&path) {
+            failures.push(format!("{}: does not start with the path:\n{error}", f.display()));
+        }
+        // the line: an expect line `:N:` pins it (`# expect: no line` for errors about
+        // something the file lacks, which has no line to point at)
+        let line = expected.iter().find_map(|e| {
+            let n = e.strip_prefix(':')?.split(':').next()?;
+            n.parse::<usize>().ok()
+        });
+        match line {
+            Some(n) if !error.starts_with(&format!("{path}:{n}: ")) => {
+                failures.push(format!("{}: expected line {n} in:\n{error}", f.display()))
+            }
+            Some(_) => {}
+            None if expected.contains(&"no line") => {
+                if error.starts_with(&format!("{path}:")) && !error.starts_with(&format!("{path}: ")) {
+                    failures.push(format!("{}: expected no line in:\n{error}", f.display()));
+                }
+            }
+            None => failures.push(format!(
+                "{}: no `# expect: :N:` line (or `# expect: no line`)",
                 f.display()
-            );
+            )),
+        }
+        for e in expected {
+            if e != "no line" && !error.contains(e.trim_end()) {
+                failures.push(format!("{}: expected `{e}` in:\n{error}", f.display()));
+            }
         }
     }
+    assert!(failures.is_empty(), "{}", failures.join("\n\n"));
 }
