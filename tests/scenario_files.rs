@@ -90,7 +90,10 @@ fn every_bad_example_fails_with_its_expected_error_on_its_line() {
         };
         let path = f.display().to_string();
         if !error.starts_with(&path) {
-            failures.push(format!("{}: does not start with the path:\n{error}", f.display()));
+            failures.push(format!(
+                "{}: does not start with the path:\n{error}",
+                f.display()
+            ));
         }
         // the line: an expect line `:N:` pins it (`# expect: no line` for errors about
         // something the file lacks, which has no line to point at)
@@ -104,7 +107,9 @@ fn every_bad_example_fails_with_its_expected_error_on_its_line() {
             }
             Some(_) => {}
             None if expected.contains(&"no line") => {
-                if error.starts_with(&format!("{path}:")) && !error.starts_with(&format!("{path}: ")) {
+                if error.starts_with(&format!("{path}:"))
+                    && !error.starts_with(&format!("{path}: "))
+                {
                     failures.push(format!("{}: expected no line in:\n{error}", f.display()));
                 }
             }

@@ -1,0 +1,419 @@
+//! Reliability of input handling: nothing a user types may crash fieldsim. End to end, every
+//! file of the bad-scenario corpus, a directory and a missing file are refused by the
+//! binary with exit status 2, a message starting with the path and nothing written; under
+//! proptest (the CI stand-in for the cargo-fuzz targets in `fuzz/`), arbitrary bytes and
+//! mutated valid scenarios load or fail with a located error, never a panic, and the
+//! renderer draws any in-range pose and head angle.
+
+use camera::render::{FrameEffects, Lighting, Renderer, Scene, SensorSettings};
+use camera::{CameraModel, CameraPreset, Frame, HeadJoints};
+use field::{Field, Pose2, RobotSpec};
+use fieldsim::scenario::{load, load_str};
+use proptest::prelude::*;
+use rand_chacha::ChaCha8Rng;
+use rand_chacha::rand_core::SeedableRng;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// A fresh scratch directory for one test.
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!(
+        "fieldsim-reliability-{}-{name}",
+        std::process::id()
+    ));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Runs `fieldsim run <scenario> --out <out>` and checks the bad-input contract: exit
+/// status 2, no panic, the error message (after the `error: ` prefix) starts with the
+/// scenario's path, and nothing was written to `out`. Returns the message, or what failed.
+fn refused_by_the_binary(scenario: &Path, out: &Path) -> Result<String, String> {
+    refused_naming(scenario, scenario, out)
+}
+
+/// [`refused_by_the_binary`] for an argument whose error names another path (a file in
+/// the directory given).
+fn refused_naming(arg: &Path, named: &Path, out: &Path) -> Result<String, String> {
+    let scenario = arg;
+    let o = Command::new(env!("CARGO_BIN_EXE_fieldsim"))
+        .arg("run")
+        .arg(scenario)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr).into_owned();
+    let what = scenario.display();
+    if stderr.contains("panicked") {
+        return Err(format!("{what}: panicked:\n{stderr}"));
+    }
+    if o.status.code() != Some(2) {
+        return Err(format!("{what}: status {:?}, not 2:\n{stderr}", o.status));
+    }
+    let message = stderr.strip_prefix("error: ").unwrap_or(&stderr);
+    if !message.starts_with(&named.display().to_string()) {
+        return Err(format!(
+            "{what}: the message does not start with the path:\n{stderr}"
+        ));
+    }
+    let written: Vec<_> = match std::fs::read_dir(out) {
+        Ok(entries) => entries.map(|e| e.unwrap().path()).collect(),
+        Err(_) => Vec::new(),
+    };
+    if !written.is_empty() {
+        return Err(format!("{what}: wrote {written:?}"));
+    }
+    Ok(message.to_string())
+}
+
+#[test]
+fn every_bad_scenario_is_refused_by_the_binary_with_status_2_and_nothing_written() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/bad-scenarios");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 30, "the corpus has {} files", files.len());
+    let work = scratch("corpus");
+    let failures: Vec<String> = files
+        .iter()
+        .enumerate()
+        .filter_map(|(i, f)| refused_by_the_binary(f, &work.join(format!("out-{i}"))).err())
+        .collect();
+    assert!(failures.is_empty(), "{}", failures.join("\n\n"));
+}
+
+#[test]
+fn a_directory_where_a_scenario_file_is_expected_is_refused_with_status_2() {
+    // `run DIR` runs the directory's `*.toml` files: one of them is a directory
+    let work = scratch("dir");
+    let suite = work.join("suite");
+    let as_file = suite.join("scenario.toml");
+    std::fs::create_dir_all(&as_file).unwrap();
+    let message = refused_naming(&suite, &as_file, &work.join("out")).unwrap();
+    assert!(message.contains("is a directory"), "{message}");
+    // and given directly
+    let message = refused_by_the_binary(&as_file, &work.join("out")).unwrap();
+    assert!(message.contains("no scenario files"), "{message}");
+}
+
+#[test]
+fn a_directory_without_scenarios_is_refused_with_status_2() {
+    let work = scratch("empty-dir");
+    let empty = work.join("empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    let message = refused_by_the_binary(&empty, &work.join("out")).unwrap();
+    assert!(message.contains("no scenario files"), "{message}");
+}
+
+#[test]
+fn a_missing_scenario_file_is_refused_with_status_2() {
+    let work = scratch("missing");
+    let missing = work.join("no-such-scenario.toml");
+    let message = refused_by_the_binary(&missing, &work.join("out")).unwrap();
+    assert!(message.contains("no such file"), "{message}");
+}
+
+/// A valid scenario touching every table, one `key = value` per line, so a mutation can
+/// replace any single value or key. `load_str` accepts it unchanged (pinned below).
+const VALID: &str = r#"description = "reliability: every table"
+field = "spl-2008"
+robot = "nao-v3"
+duration_s = 4.0
+frame_rate_hz = 30.0
+substeps = 4
+control = "scripted"
+[start]
+x_m = -1.0
+y_m = 0.5
+theta_deg = 30.0
+[tour]
+looping = true
+waypoints = [ { x_m = 1.0, y_m = 0.5 }, { x_m = -1.0, y_m = -0.5, theta_deg = 90.0 } ]
+[controller]
+speed_mps = 0.2
+reach_m = 0.1
+[head]
+pattern = "sweep"
+yaw_amplitude_deg = 45.0
+period_s = 3.0
+pitch_deg = 10.0
+[odometry]
+k_x = 0.05
+bias_theta_deg_per_s = 1.0
+[lighting]
+illuminance = 1.0
+colour_temperature_k = 5000.0
+gradient = 0.2
+[sensor]
+exposure_ms = 10.0
+gain = 2.0
+[ball]
+x_m = 0.5
+y_m = 0.0
+rolling_decel_mps2 = 0.3
+[oracle]
+dropout = 0.1
+max_range_m = 6.0
+[field_overrides]
+wall_distance_m = 0.5
+[camera_overrides]
+fps = 30.0
+[[others]]
+start = { x_m = 2.0, y_m = -1.5, theta_deg = 180.0 }
+speed_mps = 0.1
+[[events]]
+at_s = 1.0
+kind = "kidnap"
+to = { x_m = 1.0, y_m = -1.0, theta_deg = 45.0 }
+[[events]]
+at_s = 2.0
+kind = "lighting"
+illuminance = 0.5
+ramp_s = 1.0
+[[events]]
+at_s = 3.0
+kind = "blur"
+px = 3.0
+duration_s = 0.5
+"#;
+
+fn path() -> &'static Path {
+    Path::new("fuzzed/scenario.toml")
+}
+
+/// The contract for any input: Ok, or an error that starts with the path and (unless it is
+/// about a key the file lacks, which has no line) names a line.
+fn located_or_ok(text: &str) -> Result<(), TestCaseError> {
+    match load_str(text, path()) {
+        Ok(_) => Ok(()),
+        Err(e) => {
+            let s = e.to_string();
+            let p = path().display().to_string();
+            prop_assert!(s.starts_with(&p), "{s}");
+            prop_assert!(
+                e.line.is_some() || e.message.contains("missing required key"),
+                "no line in: {s}\nfor:\n{text}"
+            );
+            if let Some(l) = e.line {
+                prop_assert!(s.starts_with(&format!("{p}:{l}: ")), "{s}");
+                prop_assert!(l >= 1 && l <= text.lines().count().max(1) + 1, "{s}");
+            }
+            Ok(())
+        }
+    }
+}
+
+/// A TOML literal for any f64, including `nan`, `inf` and `-inf`.
+fn toml_float(v: f64) -> String {
+    if v.is_nan() {
+        "nan".to_string()
+    } else if v.is_infinite() {
+        if v > 0.0 { "inf" } else { "-inf" }.to_string()
+    } else {
+        // `{:?}` always writes a `.` or an exponent, both valid TOML floats
+        format!("{v:?}")
+    }
+}
+
+/// Numbers a user might type, and ones they should not: specials, signs, huge, tiny.
+fn number() -> impl Strategy<Value = String> {
+    prop_oneof![
+        Just("nan".to_string()),
+        Just("inf".to_string()),
+        Just("-inf".to_string()),
+        Just("0".to_string()),
+        Just("-0.0".to_string()),
+        Just("1e308".to_string()),
+        Just("-1e308".to_string()),
+        Just("9223372036854775807".to_string()),
+        Just("-9223372036854775808".to_string()),
+        any::<i64>().prop_map(|i| i.to_string()),
+        (-1000.0f64..1000.0).prop_map(toml_float),
+        any::<f64>().prop_map(toml_float),
+    ]
+}
+
+/// Any value, mostly numbers.
+fn value() -> impl Strategy<Value = String> {
+    prop_oneof![
+        6 => number(),
+        1 => Just("true".to_string()),
+        1 => "[a-z-]{0,12}".prop_map(|s| format!("\"{s}\"")),
+        1 => Just("[]".to_string()),
+        1 => Just("{}".to_string()),
+        1 => (number(), number()).prop_map(|(a, b)| format!("{{ x_m = {a}, y_m = {b} }}")),
+        1 => (number(), number()).prop_map(|(a, b)| format!("[{a}, {b}]")),
+    ]
+}
+
+/// One mutation of the valid scenario.
+#[derive(Debug, Clone)]
+enum Mutation {
+    /// Replace the value on line `n` (mod the line count) of the lines holding `key = value`.
+    Value(usize, String),
+    /// Rename the key on line `n`.
+    Key(usize, String),
+    /// Insert a `key = value` line after line `n`.
+    Insert(usize, String, String),
+    /// Replace a number inside an inline table or array on line `n`.
+    Inner(usize, usize, String),
+}
+
+fn mutation() -> impl Strategy<Value = Mutation> {
+    let key = "[a-z_]{1,16}";
+    prop_oneof![
+        4 => (any::<usize>(), value()).prop_map(|(n, v)| Mutation::Value(n, v)),
+        2 => (any::<usize>(), key).prop_map(|(n, k)| Mutation::Key(n, k)),
+        2 => (any::<usize>(), key, value()).prop_map(|(n, k, v)| Mutation::Insert(n, k, v)),
+        2 => (any::<usize>(), any::<usize>(), number()).prop_map(|(n, i, v)| Mutation::Inner(n, i, v)),
+    ]
+}
+
+fn mutate(m: &Mutation) -> String {
+    let mut lines: Vec<String> = VALID.lines().map(str::to_string).collect();
+    let assignments: Vec<usize> = (0..lines.len())
+        .filter(|&i| lines[i].contains(" = "))
+        .collect();
+    let pick = |n: usize| assignments[n % assignments.len()];
+    match m {
+        Mutation::Value(n, v) => {
+            let i = pick(*n);
+            let k = lines[i].split(" = ").next().unwrap().to_string();
+            lines[i] = format!("{k} = {v}");
+        }
+        Mutation::Key(n, k) => {
+            let i = pick(*n);
+            let v = lines[i].split_once(" = ").unwrap().1.to_string();
+            lines[i] = format!("{k} = {v}");
+        }
+        Mutation::Insert(n, k, v) => {
+            let i = *n % lines.len();
+            lines.insert(i + 1, format!("{k} = {v}"));
+        }
+        Mutation::Inner(n, j, v) => {
+            let i = pick(*n);
+            // the numbers of the line: maximal runs of digits, '.', '-'
+            let line = lines[i].clone();
+            let mut spans = Vec::new();
+            let mut start = None;
+            for (p, c) in line.char_indices() {
+                let numeric = c.is_ascii_digit() || c == '.' || c == '-';
+                match (numeric, start) {
+                    (true, None) => start = Some(p),
+                    (false, Some(s)) => {
+                        spans.push(s..p);
+                        start = None;
+                    }
+                    _ => {}
+                }
+            }
+            if let Some(s) = start {
+                spans.push(s..line.len());
+            }
+            // skip runs inside a key or a string (`duration_s`, `spl-2008`)
+            spans.retain(|r| {
+                let before = line[..r.start].chars().last();
+                before.is_none_or(|c| c == ' ' || c == '[') && !line[..r.start].ends_with('"')
+            });
+            if !spans.is_empty() {
+                let r = spans[*j % spans.len()].clone();
+                lines[i] = format!("{}{v}{}", &line[..r.start], &line[r.end..]);
+            }
+        }
+    }
+    lines.join("\n") + "\n"
+}
+
+#[test]
+fn the_mutation_base_is_a_valid_scenario_using_every_table() {
+    let s = load_str(VALID, path()).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(s.world.events.len(), 3);
+    assert_eq!(s.world.others.len(), 1);
+    assert!(s.world.ball.is_some());
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+
+    #[test]
+    fn arbitrary_text_loads_or_fails_without_panicking(bytes in proptest::collection::vec(any::<u8>(), 0..512)) {
+        let text = String::from_utf8_lossy(&bytes);
+        let _ = load_str(&text, path());
+    }
+
+    #[test]
+    fn toml_like_text_loads_or_fails_with_a_located_error(
+        text in "([a-z_]{1,12}( = ([0-9.e+-]{1,8}|nan|inf|\"[a-z]{0,6}\"|\\[\\]|\\{ x_m = 1 \\}))?|\\[{1,2}[a-z_.]{1,10}\\]{1,2}|\n){0,40}"
+    ) {
+        located_or_ok(&text)?;
+    }
+
+    #[test]
+    fn a_mutated_valid_scenario_loads_or_fails_with_a_located_error(m in mutation()) {
+        let text = mutate(&m);
+        located_or_ok(&text)?;
+    }
+
+    #[test]
+    fn arbitrary_bytes_in_a_file_load_or_fail_with_the_path(bytes in proptest::collection::vec(any::<u8>(), 0..256)) {
+        let dir = std::env::temp_dir().join(format!("fieldsim-reliability-{}-bytes", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let f = dir.join("bytes.toml");
+        std::fs::write(&f, &bytes).unwrap();
+        if let Err(e) = load(&f) {
+            prop_assert!(e.to_string().starts_with(&f.display().to_string()), "{e}");
+        }
+    }
+
+    #[test]
+    fn rendering_any_in_range_pose_and_head_angle_fills_the_frame_without_panicking(
+        preset in 0usize..3,
+        fx in 0.0f64..=1.0,
+        fy in 0.0f64..=1.0,
+        theta in -std::f64::consts::PI..std::f64::consts::PI,
+        fyaw in 0.0f64..=1.0,
+        fpitch in 0.0f64..=1.0,
+        seed in any::<u64>(),
+    ) {
+        let field = Field::preset(Field::PRESETS[preset]).unwrap();
+        let spec = RobotSpec::preset(fieldsim::scenario::default_robot(&field.name)).unwrap();
+        let cam = CameraPreset::preset(&spec.camera).unwrap();
+        let half = field.carpet_half_extent();
+        let pose = Pose2::new((2.0 * fx - 1.0) * half.x, (2.0 * fy - 1.0) * half.y, theta);
+        let lerp = |r: [f64; 2], t: f64| r[0] + (r[1] - r[0]) * t;
+        let joints = HeadJoints {
+            yaw_rad: lerp(spec.head_yaw_range_rad, fyaw),
+            pitch_rad: lerp(spec.head_pitch_range_rad, fpitch),
+        };
+        let mut model = CameraModel::for_robot(&cam, &spec);
+        model.set_pose(joints, 0.0);
+        let mut renderer = Renderer::new(cam.width, cam.height);
+        let mut frame = Frame::new(cam.width, cam.height, cam.colour_space);
+        frame.data.fill(0);
+        let mut rng = ChaCha8Rng::from_seed(field::seed::stream_seed(seed, "reliability-render"));
+        let scene = Scene {
+            field: &field,
+            robots: &[],
+            ball: None,
+            occluders: &[],
+            lighting: Lighting::default(),
+        };
+        renderer.render(
+            &scene,
+            &model,
+            &pose,
+            &SensorSettings::default(),
+            &FrameEffects::default(),
+            &mut rng,
+            &mut frame,
+        );
+        // the frame starts black: a rendered one has light in it (a frame left untouched
+        // would not)
+        prop_assert!(frame.data.iter().any(|&b| b != 0), "a black frame at {pose:?}, {joints:?}");
+    }
+}
