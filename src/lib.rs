@@ -3,6 +3,7 @@
 //! the robot's estimate (`localization`), and the only place that computes errors.
 #![warn(missing_docs)]
 
+pub mod check;
 pub mod compare;
 pub mod detector;
 pub mod metrics;

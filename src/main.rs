@@ -34,6 +34,21 @@ enum Cmd {
     Render(RenderArgs),
     /// Lists scenarios, localizers, detectors and presets.
     List,
+    /// CI regression gate: reruns the baseline's cases, exit 1 on any regression.
+    Check(CheckArgs),
+}
+
+#[derive(clap::Args)]
+struct CheckArgs {
+    /// Baseline file.
+    #[arg(long, default_value = "baselines/accuracy.toml")]
+    baseline: PathBuf,
+    /// Rewrite the baseline's values from this run instead of judging them.
+    #[arg(long)]
+    update: bool,
+    /// Parallel runs (default: all cores).
+    #[arg(long, short = 'j')]
+    jobs: Option<usize>,
 }
 
 #[derive(clap::Args, Default)]
@@ -220,6 +235,66 @@ fn compare(a: CompareArgs) -> Result<ExitCode> {
     })
 }
 
+fn check(a: CheckArgs) -> Result<ExitCode> {
+    use fieldsim::check;
+    let baseline = check::load(&a.baseline).map_err(input)?;
+    let mut scenarios = Vec::with_capacity(baseline.cases.len());
+    for c in &baseline.cases {
+        // a scenario given as a relative file path is relative to the baseline file
+        let p = std::path::Path::new(&c.scenario);
+        let arg = if (c.scenario.ends_with(".toml") || c.scenario.contains('/')) && p.is_relative()
+        {
+            let base = a.baseline.parent().unwrap_or(std::path::Path::new("."));
+            base.join(p).to_string_lossy().into_owned()
+        } else {
+            c.scenario.clone()
+        };
+        let mut s = suite::load_all(std::slice::from_ref(&arg)).map_err(input)?;
+        scenarios.push(s.remove(0));
+    }
+    let jobs = a
+        .jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let t0 = Instant::now();
+    let result = check::check(&baseline, &scenarios, jobs);
+    print!("{}", check::table(&result));
+    let wall = t0.elapsed().as_secs_f64();
+    if a.update {
+        if !result.failures.is_empty() {
+            eprintln!(
+                "error: {} run(s) failed; {} left unchanged",
+                result.failures.len(),
+                a.baseline.display()
+            );
+            return Ok(ExitCode::from(1));
+        }
+        let (new, dropped) = check::updated(&baseline, &result);
+        for d in dropped {
+            eprintln!("warning: dropped {d} (no finite value: a kidnap never recovered, or none)");
+        }
+        output::write_atomic(&a.baseline, check::render(&new).as_bytes())
+            .with_context(|| format!("writing {}", a.baseline.display()))?;
+        eprintln!(
+            "updated {} ({} cases) in {wall:.1} s",
+            a.baseline.display(),
+            new.cases.len()
+        );
+        return Ok(ExitCode::SUCCESS);
+    }
+    let regressed = result.verdicts.iter().filter(|v| !v.ok).count();
+    eprintln!(
+        "{} metrics of {} cases checked in {wall:.1} s: {regressed} regressed, {} failed runs",
+        result.verdicts.len(),
+        baseline.cases.len(),
+        result.failures.len()
+    );
+    Ok(if result.passed() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}
+
 fn run_one(a: RunArgs) -> Result<ExitCode> {
     let localizers = if a.localizers.is_empty() {
         vec!["odometry".to_string()]
@@ -328,6 +403,7 @@ fn main() -> ExitCode {
         Some(Cmd::Run(a)) => run_one(a),
         Some(Cmd::Render(a)) => render(a),
         Some(Cmd::List) => list(),
+        Some(Cmd::Check(a)) => check(a),
     };
     match result {
         Ok(code) => code,

@@ -1,6 +1,6 @@
 //! Error statistics of one run: what `summary.json` reports.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Position error above which a frame counts as lost, metres.
 pub const LOST_M: f64 = 0.5;
@@ -12,7 +12,7 @@ pub const RECOVERED_THETA_DEG: f64 = 15.0;
 pub const RECOVERED_HOLD_S: f64 = 2.0;
 
 /// Recovery after one kidnap.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct KidnapRecovery {
     /// Time of the kidnap, seconds.
     pub at_s: f64,
@@ -33,7 +33,7 @@ pub struct ErrorSeries {
 }
 
 /// Summary statistics of an [`ErrorSeries`].
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ErrorStats {
     /// Mean absolute position error, metres.
     pub pos_mae_m: f64,

@@ -14,7 +14,7 @@ use crate::scenario::{ControlMode, Scenario};
 use behavior::WaypointController;
 use field::{Landmark, ObjectKind, Params, Percept, Percepts, Pose2, angle_diff};
 use localization::{Context, Estimate, LocalizationError, Localizer};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use sim::{Command, GroundTruth, SimError, World};
 use std::collections::BTreeMap;
@@ -65,7 +65,7 @@ pub struct RunRequest<'a> {
 }
 
 /// `summary.json` of one run.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Summary {
     /// Scenario name.
     pub scenario: String,
@@ -76,7 +76,7 @@ pub struct Summary {
     /// Run seed.
     pub seed: u64,
     /// Control mode.
-    pub control: &'static str,
+    pub control: String,
     /// Camera frames simulated.
     pub frames: u64,
     /// Error statistics.
@@ -97,7 +97,7 @@ pub struct Summary {
     /// parameters, seed, fieldsim version).
     pub config_hash: String,
     /// fieldsim version.
-    pub fieldsim_version: &'static str,
+    pub fieldsim_version: String,
 }
 
 /// One finished run: its logs and summary.
@@ -361,7 +361,7 @@ fn run_shared(
                 localizer: slot.name.clone(),
                 detector: req.detector.to_string(),
                 seed: req.seed,
-                control: sc.control.name(),
+                control: sc.control.name().to_string(),
                 frames,
                 stats: slot.errors.stats(),
                 kidnaps: slot.errors.kidnap_recoveries(&kidnap_frames),
@@ -370,7 +370,7 @@ fn run_shared(
                 real_time_factor: sim_s / wall,
                 digest: sha256_hex(slot.frames_csv.as_bytes()),
                 config_hash: slot.config_hash,
-                fieldsim_version: env!("CARGO_PKG_VERSION"),
+                fieldsim_version: env!("CARGO_PKG_VERSION").to_string(),
             };
             (
                 name,

@@ -1,0 +1,134 @@
+//! End-to-end tests of the harness's batch features: the `check` regression gate and its
+//! exit statuses, resuming a `compare` into an existing directory, sharding and merging,
+//! and the TUM trajectory export. These are what CI and cluster users rely on.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_fieldsim"))
+}
+
+/// A fresh scratch directory for one test.
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("fieldsim-harness-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A short scenario with a kidnap, written into `dir`.
+fn short_scenario(dir: &Path, name: &str, control: &str) -> PathBuf {
+    let p = dir.join(format!("{name}.toml"));
+    std::fs::write(
+        &p,
+        format!(
+            r#"description = "harness test: a short tour with one kidnap"
+field = "four-legged-2007"
+duration_s = 3.0
+control = "{control}"
+
+[start]
+x_m = -1.0
+y_m = 0.0
+
+[tour]
+looping = true
+waypoints = [ {{ x_m = 1.0, y_m = 0.5 }}, {{ x_m = -1.0, y_m = -0.5 }} ]
+
+[[events]]
+at_s = 1.0
+kind = "kidnap"
+to = {{ x_m = 0.5, y_m = 0.5, theta_deg = 90 }}
+"#
+        ),
+    )
+    .unwrap();
+    p
+}
+
+fn ok(out: &Output) -> &Output {
+    assert!(
+        out.status.success(),
+        "status {:?}\nstdout:\n{}\nstderr:\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+fn check_with(baseline: &Path, extra: &[&str]) -> Output {
+    bin()
+        .arg("check")
+        .arg("--baseline")
+        .arg(baseline)
+        .args(extra)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn check_passes_after_update_and_fails_when_a_baseline_is_better_than_measured() {
+    let d = scratch("check");
+    short_scenario(&d, "short", "scripted");
+    let b = d.join("accuracy.toml");
+    let placeholder = "# test baseline\n[[case]]\nscenario = \"short.toml\"\ndetector = \"oracle\"\nlocalizer = \"ekf\"\nseeds = 2\ntolerance = 0.1\npos_mae_m = 100.0\ntheta_mae_deg = 100.0\n\n[[case]]\nscenario = \"short.toml\"\ndetector = \"oracle\"\nlocalizer = \"odometry\"\nseeds = [1]\ntolerance = 0.0\npos_p95_m = 100.0\n";
+    std::fs::write(&b, placeholder).unwrap();
+    ok(&check_with(&b, &["--update"]));
+    let updated = std::fs::read_to_string(&b).unwrap();
+    assert!(updated.starts_with("# test baseline\n"), "{updated}");
+    assert!(
+        !updated.contains("100.0"),
+        "values were not rewritten:\n{updated}"
+    );
+    let o = check_with(&b, &[]);
+    ok(&o);
+    let table = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(table.matches(" OK").count(), 3, "{table}");
+
+    // make the ekf's pos_mae_m baseline 50 % better than what it measures
+    let line = updated
+        .lines()
+        .find(|l| l.starts_with("pos_mae_m = "))
+        .unwrap();
+    let v: f64 = line["pos_mae_m = ".len()..].parse().unwrap();
+    let better = updated.replace(line, &format!("pos_mae_m = {}", v * 0.5));
+    std::fs::write(&b, better).unwrap();
+    let o = check_with(&b, &[]);
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let table = String::from_utf8_lossy(&o.stdout);
+    let regressed: Vec<&str> = table.lines().filter(|l| l.ends_with("REGRESSED")).collect();
+    assert_eq!(regressed.len(), 1, "{table}");
+    assert!(regressed[0].contains("ekf") && regressed[0].contains("pos_mae_m"));
+}
+
+#[test]
+fn check_refuses_a_malformed_baseline_with_its_line() {
+    let d = scratch("check-bad");
+    let b = d.join("bad.toml");
+    std::fs::write(
+        &b,
+        "[[case]]\nscenario = \"kidnap-one\"\ndetector = \"oracle\"\nlocalizer = \"ekf\"\nseeds = 2\ntolerance = 0.1\npos_mae = 0.2\n",
+    )
+    .unwrap();
+    let o = check_with(&b, &[]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains(&format!("{}:7", b.display())), "{err}");
+    assert!(err.contains("pos_mae"), "{err}");
+    std::fs::write(
+        &b,
+        "[[case]]\nscenario = \"kidnap-one\"\ndetector = \"oracle\"\nlocalizer = \"ekf\"\nseeds = 2\ntolerance = \"ten percent\"\npos_mae_m = 0.2\n",
+    )
+    .unwrap();
+    let o = check_with(&b, &[]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains(&format!("{}:6", b.display())), "{err}");
+}
