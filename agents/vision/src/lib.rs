@@ -1,0 +1,22 @@
+//! `vision`: the robot-side detection pipeline (thesis ch. 3–4, methods §2).
+//!
+//! * [`colour`]: colour classes as threshold boxes per channel in the camera's colour
+//!   space, the committed default tables (`data/colour-tables.toml`, derived by
+//!   `cargo run --release --example derive_colour_tables`), and the 3-D look-up table.
+//! * [`segment`]: classification of a whole frame through the look-up table into a reused
+//!   class buffer, the region clean-up that removes isolated pixels, and per-class
+//!   statistics (count, removed count, centroid, σx, σy).
+//! * [`scanlines`]: the scan-line detector for goals, beacons and the ball.
+//!
+//! The robot side sees only the frame, its own camera model and the field map; nothing
+//! here reads ground truth. Nothing allocates per frame once the buffers have the frame's
+//! size.
+#![warn(missing_docs)]
+
+pub mod colour;
+
+pub mod segment;
+
+pub use colour::{ChannelBox, ColourClass, ColourError, ColourTable, ColourTables, Lut};
+
+pub use segment::{ClassStats, Segmenter};
