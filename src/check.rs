@@ -415,6 +415,7 @@ pub fn check(b: &Baseline, scenarios: &[Scenario], jobs: usize) -> CheckResult {
             jobs,
             out: None,
             overrides: &overrides,
+            shard: None,
         }));
     }
     let mut verdicts = Vec::new();

@@ -3,12 +3,12 @@
 
 use crate::metrics::quantile;
 use crate::output::{run_dir, write_atomic};
-use crate::run::{RunError, RunOutput, RunRequest, run};
+use crate::run::{RunError, RunOutput, RunRequest, Summary, run, run_config_hash};
 use crate::scenario::{ControlMode, Scenario};
 use field::Params;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -48,6 +48,38 @@ pub struct Batch<'a> {
     pub out: Option<&'a Path>,
     /// Command-line parameters per component.
     pub overrides: &'a BTreeMap<String, Params>,
+    /// Run only this shard's jobs (`None`: all).
+    pub shard: Option<Shard>,
+}
+
+/// A deterministic share of a batch's jobs: job `k` (in the batch's fixed job order)
+/// belongs to shard `k % count + 1`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    /// 1-based shard index.
+    pub index: usize,
+    /// Number of shards.
+    pub count: usize,
+}
+
+impl std::str::FromStr for Shard {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let bad = || format!("`{s}`: expected i/n with 1 <= i <= n, e.g. 1/4");
+        let (i, n) = s.split_once('/').ok_or_else(bad)?;
+        let index: usize = i.trim().parse().map_err(|_| bad())?;
+        let count: usize = n.trim().parse().map_err(|_| bad())?;
+        if index == 0 || index > count {
+            return Err(bad());
+        }
+        Ok(Shard { index, count })
+    }
+}
+
+impl std::fmt::Display for Shard {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}/{}", self.index, self.count)
+    }
 }
 
 /// One run's outcome in a batch.
@@ -62,7 +94,10 @@ pub struct RunRecord {
     /// Seed.
     pub seed: u64,
     /// The summary, or the error message.
-    pub result: Result<crate::run::Summary, String>,
+    pub result: Result<Summary, String>,
+    /// The summary was loaded from the output directory (same configuration hash), not
+    /// run again.
+    pub reused: bool,
 }
 
 /// A unit of parallel work: one world, feeding one or more localizers.
@@ -73,7 +108,9 @@ struct Job {
     localizers: Vec<String>,
 }
 
-fn write_run(out: &Path, o: &RunOutput) -> std::io::Result<()> {
+/// Writes one run's directory (`summary.json` last: its presence means the run is
+/// complete).
+pub fn write_run(out: &Path, o: &RunOutput) -> std::io::Result<()> {
     let s = &o.summary;
     let dir = run_dir(out, &s.scenario, &s.detector, &s.localizer, s.seed);
     write_atomic(&dir.join("frames.csv"), o.frames_csv.as_bytes())?;
@@ -121,6 +158,14 @@ pub fn run_batch(b: &Batch<'_>) -> Vec<RunRecord> {
             }
         }
     }
+    if let Some(sh) = b.shard {
+        jobs = jobs
+            .into_iter()
+            .enumerate()
+            .filter(|(k, _)| k % sh.count == sh.index - 1)
+            .map(|(_, j)| j)
+            .collect();
+    }
     let next = AtomicUsize::new(0);
     let done: Mutex<Vec<(usize, Vec<RunRecord>)>> = Mutex::new(Vec::new());
     let workers = b.jobs.clamp(1, jobs.len().max(1));
@@ -153,28 +198,73 @@ pub fn run_batch(b: &Batch<'_>) -> Vec<RunRecord> {
     records
 }
 
+/// The summary stored in `out` for this run, if it is complete and of the same
+/// configuration.
+fn stored_summary(
+    out: &Path,
+    sc: &Scenario,
+    detector: &str,
+    localizer: &str,
+    seed: u64,
+    overrides: &BTreeMap<String, Params>,
+) -> Option<Summary> {
+    let p = run_dir(out, &sc.name, detector, localizer, seed).join("summary.json");
+    let s: Summary = serde_json::from_slice(&std::fs::read(p).ok()?).ok()?;
+    (s.config_hash == run_config_hash(sc, detector, localizer, overrides, seed)).then_some(s)
+}
+
 fn run_job(b: &Batch<'_>, job: &Job) -> Vec<RunRecord> {
     let sc = &b.scenarios[job.scenario];
     let det = &b.detectors[job.detector];
-    let req = RunRequest {
-        scenario: sc,
-        detector: det,
-        localizers: &job.localizers,
-        seed: job.seed,
-        overrides: b.overrides,
-    };
-    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| run(&req)));
-    let record = |localizer: &str, result| RunRecord {
+    let record = |localizer: &str, result, reused| RunRecord {
         scenario: sc.name.clone(),
         detector: det.clone(),
         localizer: localizer.to_string(),
         seed: job.seed,
         result,
+        reused,
     };
+    // resume: runs whose summary is stored for the same configuration are not redone
+    let mut records = Vec::new();
+    let mut to_run = Vec::new();
+    for l in &job.localizers {
+        match b
+            .out
+            .and_then(|out| stored_summary(out, sc, det, l, job.seed, b.overrides))
+        {
+            Some(s) => records.push(record(l, Ok(s), true)),
+            None => to_run.push(l.clone()),
+        }
+    }
+    if to_run.is_empty() {
+        return records;
+    }
+    let req = RunRequest {
+        scenario: sc,
+        detector: det,
+        localizers: &to_run,
+        seed: job.seed,
+        overrides: b.overrides,
+    };
+    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| run(&req)));
+    records.extend(run_outcome(b, &to_run, outcome, &|l, r| {
+        record(l, r, false)
+    }));
+    records
+}
+
+type Outcome = std::thread::Result<Vec<(String, Result<RunOutput, RunError>)>>;
+
+fn run_outcome(
+    b: &Batch<'_>,
+    localizers: &[String],
+    outcome: Outcome,
+    record: &dyn Fn(&str, Result<Summary, String>) -> RunRecord,
+) -> Vec<RunRecord> {
     match outcome {
         Err(p) => {
             let msg = format!("panicked: {}", panic_message(p.as_ref()));
-            job.localizers
+            localizers
                 .iter()
                 .map(|l| record(l, Err(msg.clone())))
                 .collect()
@@ -193,6 +283,221 @@ fn run_job(b: &Batch<'_>, job: &Job) -> Vec<RunRecord> {
             })
             .collect(),
     }
+}
+
+/// Name of the batch manifest in a compare output directory.
+pub const MANIFEST: &str = "batch.json";
+
+/// One run as the manifest lists it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ManifestRun {
+    /// Scenario name.
+    pub scenario: String,
+    /// Detector name.
+    pub detector: String,
+    /// Localizer name.
+    pub localizer: String,
+    /// Seed.
+    pub seed: u64,
+    /// The run's digest, when it completed.
+    pub digest: Option<String>,
+    /// The error message, when it failed.
+    pub error: Option<String>,
+}
+
+/// `batch.json`: what one `compare` into a directory ran, in the batch's order: what
+/// `merge` needs to put shards back together in the unsharded order.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Manifest {
+    /// Scenario names, in batch order.
+    pub scenarios: Vec<String>,
+    /// Detectors, in batch order.
+    pub detectors: Vec<String>,
+    /// Localizers, in batch order.
+    pub localizers: Vec<String>,
+    /// Seeds.
+    pub seeds: Vec<u64>,
+    /// The shard (`i/n`) this directory holds, if any.
+    pub shard: Option<String>,
+    /// The runs this directory holds (completed or failed), in record order.
+    pub runs: Vec<ManifestRun>,
+}
+
+impl Manifest {
+    /// The manifest of a finished batch.
+    pub fn new(b: &Batch<'_>, records: &[RunRecord]) -> Manifest {
+        Manifest {
+            scenarios: b.scenarios.iter().map(|s| s.name.clone()).collect(),
+            detectors: b.detectors.to_vec(),
+            localizers: b.localizers.to_vec(),
+            seeds: b.seeds.to_vec(),
+            shard: b.shard.map(|s| s.to_string()),
+            runs: manifest_runs(records),
+        }
+    }
+
+    /// Writes it as `out/batch.json`.
+    pub fn write(&self, out: &Path) -> std::io::Result<()> {
+        let json = serde_json::to_string_pretty(self).expect("manifest serialises");
+        write_atomic(&out.join(MANIFEST), json.as_bytes())
+    }
+}
+
+fn manifest_runs(records: &[RunRecord]) -> Vec<ManifestRun> {
+    records
+        .iter()
+        .map(|r| ManifestRun {
+            scenario: r.scenario.clone(),
+            detector: r.detector.clone(),
+            localizer: r.localizer.clone(),
+            seed: r.seed,
+            digest: r.result.as_ref().ok().map(|s| s.digest.clone()),
+            error: r.result.as_ref().err().cloned(),
+        })
+        .collect()
+}
+
+/// Why shard directories cannot be merged.
+#[derive(Debug, thiserror::Error)]
+pub enum MergeError {
+    /// A file could not be read or parsed.
+    #[error("{path}: {message}")]
+    File {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+    /// The shards are not of one batch, or disagree about a run.
+    #[error("{0}")]
+    Inconsistent(String),
+}
+
+/// Combines the run directories of shard directories (each written by `compare
+/// --shard i/n --out DIR`) into the records of the whole batch, in the order the
+/// unsharded batch has, with the batch's manifest (its `runs` are the merged records;
+/// the run directories stay in the shard directories). Runs no shard holds count as
+/// failed.
+pub fn merge(dirs: &[PathBuf]) -> Result<(Manifest, Vec<RunRecord>), MergeError> {
+    let mut first: Option<Manifest> = None;
+    // (record, digest, shard dir) per run key
+    let mut found: Vec<(RunRecord, Option<String>, PathBuf)> = Vec::new();
+    for d in dirs {
+        let mp = d.join(MANIFEST);
+        let bytes = std::fs::read(&mp).map_err(|e| MergeError::File {
+            path: mp.clone(),
+            message: format!("cannot read ({e}); is this a `compare --out` directory?"),
+        })?;
+        let m: Manifest = serde_json::from_slice(&bytes).map_err(|e| MergeError::File {
+            path: mp.clone(),
+            message: e.to_string(),
+        })?;
+        if let Some(f) = &first
+            && (&f.scenarios, &f.detectors, &f.localizers, &f.seeds)
+                != (&m.scenarios, &m.detectors, &m.localizers, &m.seeds)
+        {
+            return Err(MergeError::Inconsistent(format!(
+                "{} is of another batch than {} (scenarios, detectors, localizers or seeds differ)",
+                d.display(),
+                dirs[0].display()
+            )));
+        }
+        for r in &m.runs {
+            let result = match (&r.digest, &r.error) {
+                (Some(digest), _) => {
+                    let p = run_dir(d, &r.scenario, &r.detector, &r.localizer, r.seed)
+                        .join("summary.json");
+                    let bytes = std::fs::read(&p).map_err(|e| MergeError::File {
+                        path: p.clone(),
+                        message: format!("cannot read: {e}"),
+                    })?;
+                    let s: Summary =
+                        serde_json::from_slice(&bytes).map_err(|e| MergeError::File {
+                            path: p.clone(),
+                            message: e.to_string(),
+                        })?;
+                    if s.digest != *digest {
+                        return Err(MergeError::Inconsistent(format!(
+                            "{}: digest {} differs from {}'s {}",
+                            p.display(),
+                            s.digest,
+                            mp.display(),
+                            digest
+                        )));
+                    }
+                    Ok(s)
+                }
+                (None, Some(e)) => Err(e.clone()),
+                (None, None) => Err("no result".to_string()),
+            };
+            let rec = RunRecord {
+                scenario: r.scenario.clone(),
+                detector: r.detector.clone(),
+                localizer: r.localizer.clone(),
+                seed: r.seed,
+                result,
+                reused: true,
+            };
+            let same = |o: &RunRecord| {
+                (&o.scenario, &o.detector, &o.localizer, o.seed)
+                    == (&rec.scenario, &rec.detector, &rec.localizer, rec.seed)
+            };
+            if let Some((prev, prev_digest, prev_dir)) = found.iter().find(|f| same(&f.0)) {
+                if prev_digest.is_some() && r.digest.is_some() && *prev_digest != r.digest {
+                    return Err(MergeError::Inconsistent(format!(
+                        "run {} / {} / {} / seed {} is in {} and {} with different digests",
+                        prev.scenario,
+                        prev.detector,
+                        prev.localizer,
+                        prev.seed,
+                        prev_dir.display(),
+                        d.display()
+                    )));
+                }
+                continue;
+            }
+            found.push((rec, r.digest.clone(), d.clone()));
+        }
+        first.get_or_insert(m);
+    }
+    let Some(mut m) = first else {
+        return Err(MergeError::Inconsistent("no directories to merge".into()));
+    };
+    // a completed copy wins over a failed one
+    let mut records: Vec<RunRecord> = Vec::new();
+    for sc in &m.scenarios {
+        for det in &m.detectors {
+            for loc in &m.localizers {
+                for &seed in &m.seeds {
+                    let key = |o: &RunRecord| {
+                        o.scenario == *sc
+                            && o.detector == *det
+                            && o.localizer == *loc
+                            && o.seed == seed
+                    };
+                    let mut copies = found.iter().filter(|f| key(&f.0));
+                    let best = copies
+                        .clone()
+                        .find(|f| f.0.result.is_ok())
+                        .or_else(|| copies.next());
+                    records.push(match best {
+                        Some(f) => f.0.clone(),
+                        None => RunRecord {
+                            scenario: sc.clone(),
+                            detector: det.clone(),
+                            localizer: loc.clone(),
+                            seed,
+                            result: Err("missing: no shard directory holds this run".into()),
+                            reused: false,
+                        },
+                    });
+                }
+            }
+        }
+    }
+    m.shard = None;
+    m.runs = manifest_runs(&records);
+    Ok((m, records))
 }
 
 /// A value with its 95 % interval.
@@ -292,7 +597,7 @@ pub fn aggregate(records: &[RunRecord]) -> Vec<Row> {
             .filter_map(|r| r.result.as_ref().ok())
             .collect();
         let failure = group.iter().find_map(|r| r.result.as_ref().err().cloned());
-        let mean = |f: &dyn Fn(&crate::run::Summary) -> f64| {
+        let mean = |f: &dyn Fn(&Summary) -> f64| {
             if ok.is_empty() {
                 f64::NAN
             } else {
@@ -383,7 +688,9 @@ pub fn markdown(rows: &[Row]) -> String {
     s
 }
 
-/// The comparison as CSV.
+/// The comparison as CSV. `frames_per_s` is the only timing column and stays last: every
+/// other column is determined by the inputs, so two batches of the same configuration
+/// (any `--jobs`, resumed, sharded and merged) agree on everything but that column.
 pub fn csv(rows: &[Row]) -> String {
     let mut s = String::from(
         "scenario,detector,localizer,seeds,failed,pos_mae_m,pos_mae_lo_m,pos_mae_hi_m,pos_rmse_m,pos_p95_m,theta_mae_deg,lost_share,kidnaps,recovered,recovery_median_s,frames_per_s\n",

@@ -5,7 +5,8 @@ use anyhow::{Context as _, Result, bail};
 use clap::{Parser, Subcommand, ValueEnum};
 use field::{ParamValue, Params};
 use fieldsim::compare::{
-    Batch, DEFAULT_LOCALIZERS, aggregate, markdown, run_batch, write_comparison,
+    Batch, DEFAULT_LOCALIZERS, Manifest, Shard, aggregate, markdown, merge, run_batch,
+    write_comparison,
 };
 use fieldsim::run::{RunRequest, run};
 use fieldsim::{detector, output, suite};
@@ -36,6 +37,18 @@ enum Cmd {
     List,
     /// CI regression gate: reruns the baseline's cases, exit 1 on any regression.
     Check(CheckArgs),
+    /// Combines `compare --shard i/n` output directories into one comparison.
+    Merge(MergeArgs),
+}
+
+#[derive(clap::Args)]
+struct MergeArgs {
+    /// Shard output directories.
+    #[arg(required = true)]
+    dirs: Vec<PathBuf>,
+    /// Where to write compare.md, compare.csv and compare.json.
+    #[arg(long)]
+    out: PathBuf,
 }
 
 #[derive(clap::Args)]
@@ -74,6 +87,10 @@ struct CompareArgs {
     /// scenario's `[localizer.NAME]` / `[detector.NAME]` tables.
     #[arg(long = "param", short = 'p')]
     params: Vec<String>,
+    /// Run only shard I of N (`I/N`, 1-based): the jobs whose index in the batch's fixed
+    /// order is I-1 modulo N; combine the shards' directories with `fieldsim merge`.
+    #[arg(long)]
+    shard: Option<Shard>,
 }
 
 #[derive(clap::Args)]
@@ -200,7 +217,7 @@ fn compare(a: CompareArgs) -> Result<ExitCode> {
         .jobs
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let t0 = Instant::now();
-    let records = run_batch(&Batch {
+    let batch = Batch {
         scenarios: &scenarios,
         detectors: &detectors,
         localizers: &localizers,
@@ -208,10 +225,23 @@ fn compare(a: CompareArgs) -> Result<ExitCode> {
         jobs,
         out: Some(&a.out),
         overrides: &overrides,
-    });
+        shard: a.shard,
+    };
+    let records = run_batch(&batch);
     let rows = aggregate(&records);
     write_comparison(&a.out, &rows)
         .with_context(|| format!("writing the comparison into {}", a.out.display()))?;
+    Manifest::new(&batch, &records)
+        .write(&a.out)
+        .with_context(|| format!("writing the manifest into {}", a.out.display()))?;
+    let reused = records.iter().filter(|r| r.reused).count();
+    if reused > 0 {
+        eprintln!(
+            "skipped {reused} of {} runs: their summary.json in {} is of the same configuration",
+            records.len(),
+            a.out.display()
+        );
+    }
     print!("{}", markdown(&rows));
     let wall = t0.elapsed().as_secs_f64();
     let frames: u64 = records
@@ -292,6 +322,26 @@ fn check(a: CheckArgs) -> Result<ExitCode> {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(1)
+    })
+}
+
+fn merge_dirs(a: MergeArgs) -> Result<ExitCode> {
+    let (_, records) = merge(&a.dirs).map_err(input)?;
+    let rows = aggregate(&records);
+    write_comparison(&a.out, &rows)
+        .with_context(|| format!("writing the comparison into {}", a.out.display()))?;
+    print!("{}", markdown(&rows));
+    let failed = records.iter().filter(|r| r.result.is_err()).count();
+    eprintln!(
+        "merged {} runs ({failed} failed) from {} directories; tables in {}",
+        records.len(),
+        a.dirs.len(),
+        a.out.join("compare.md").display()
+    );
+    Ok(if failed > 0 {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
     })
 }
 
@@ -404,6 +454,7 @@ fn main() -> ExitCode {
         Some(Cmd::Render(a)) => render(a),
         Some(Cmd::List) => list(),
         Some(Cmd::Check(a)) => check(a),
+        Some(Cmd::Merge(a)) => merge_dirs(a),
     };
     match result {
         Ok(code) => code,

@@ -165,6 +165,19 @@ pub fn config_hash(
     sha256_hex(text.as_bytes())
 }
 
+/// The [`config_hash`] of one localizer's run of a request: with the parameters the run
+/// would give it (the scenario's table, then the command line's).
+pub fn run_config_hash(
+    scenario: &Scenario,
+    detector: &str,
+    localizer: &str,
+    overrides: &BTreeMap<String, Params>,
+    seed: u64,
+) -> String {
+    let params = params_for(localizer, &scenario.localizer_params, overrides);
+    config_hash(scenario, detector, localizer, &params, seed)
+}
+
 /// Runs one request. In scripted mode all localizers share one world; in closed-loop
 /// mode each gets its own. Returns one result per localizer, in request order: a
 /// localizer that fails (NaN, a refused parameter) fails alone.

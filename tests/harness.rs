@@ -132,3 +132,113 @@ fn check_refuses_a_malformed_baseline_with_its_line() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains(&format!("{}:6", b.display())), "{err}");
 }
+
+/// compare.csv without its last column (`frames_per_s`, the only timing column).
+fn csv_without_timing(dir: &Path) -> String {
+    let text = std::fs::read_to_string(dir.join("compare.csv")).unwrap();
+    text.lines()
+        .map(|l| l.rsplit_once(',').unwrap().0)
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+fn compare(scenarios: &Path, out: &Path, extra: &[&str]) -> Output {
+    bin()
+        .arg("compare")
+        .arg(scenarios)
+        .args(["-l", "odometry", "-l", "ekf", "--seeds", "2", "--jobs", "2"])
+        .args(extra)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap()
+}
+
+/// Two short scenarios, one scripted (one job feeds both localizers) and one closed-loop
+/// (a job per localizer): 8 runs with two localizers and two seeds.
+fn two_scenarios(d: &Path) -> PathBuf {
+    let sc = d.join("scenarios");
+    std::fs::create_dir_all(&sc).unwrap();
+    short_scenario(&sc, "one", "scripted");
+    short_scenario(&sc, "two", "closed-loop");
+    sc
+}
+
+#[test]
+fn compare_resumes_redoing_only_the_runs_without_a_summary() {
+    let d = scratch("resume");
+    let sc = two_scenarios(&d);
+    let out = d.join("out");
+    let o = compare(&sc, &out, &[]);
+    ok(&o);
+    assert!(
+        !String::from_utf8_lossy(&o.stderr).contains("skipped"),
+        "nothing to skip in a fresh directory"
+    );
+    let before = csv_without_timing(&out);
+    let kept = out.join("two/oracle/ekf/seed-2/frames.csv");
+    let kept_mtime = std::fs::metadata(&kept).unwrap().modified().unwrap();
+    for run in ["one/oracle/ekf/seed-1", "two/oracle/odometry/seed-2"] {
+        std::fs::remove_file(out.join(run).join("summary.json")).unwrap();
+    }
+    let o = compare(&sc, &out, &[]);
+    ok(&o);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("skipped 6 of 8 runs"), "{err}");
+    for run in ["one/oracle/ekf/seed-1", "two/oracle/odometry/seed-2"] {
+        assert!(out.join(run).join("summary.json").is_file(), "{run} redone");
+    }
+    assert_eq!(
+        std::fs::metadata(&kept).unwrap().modified().unwrap(),
+        kept_mtime,
+        "a stored run is not rewritten"
+    );
+    assert_eq!(csv_without_timing(&out), before);
+    // another parameter is another configuration: those runs are redone
+    let o = compare(&sc, &out, &["-p", "odometry.sigma_per_m=0.3"]);
+    ok(&o);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("skipped 4 of 8 runs"), "{err}");
+}
+
+#[test]
+fn sharded_and_merged_equals_unsharded_and_conflicting_shards_are_refused() {
+    let d = scratch("shard");
+    let sc = two_scenarios(&d);
+    let whole = d.join("whole");
+    ok(&compare(&sc, &whole, &[]));
+    let (s1, s2) = (d.join("s1"), d.join("s2"));
+    ok(&compare(&sc, &s1, &["--shard", "1/2"]));
+    ok(&compare(&sc, &s2, &["--shard", "2/2"]));
+    // each shard ran part of the runs only
+    let rows = |dir: &Path| csv_without_timing(dir).lines().count() - 1;
+    assert!(rows(&s1) > 0 && rows(&s2) > 0);
+    let merged = d.join("merged");
+    let o = bin()
+        .arg("merge")
+        .args([&s1, &s2])
+        .arg("--out")
+        .arg(&merged)
+        .output()
+        .unwrap();
+    ok(&o);
+    assert_eq!(csv_without_timing(&merged), csv_without_timing(&whole));
+    assert!(merged.join("compare.md").is_file() && merged.join("compare.json").is_file());
+
+    // the same runs with other results (another initial EKF uncertainty) cannot be merged
+    let other = d.join("other");
+    ok(&compare(&sc, &other, &["-p", "ekf.init_sigma_xy_m=2.0"]));
+    let o = bin()
+        .arg("merge")
+        .args([&s1, &other])
+        .arg("--out")
+        .arg(d.join("bad"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("different digests"), "{err}");
+    // a bad shard argument is bad input
+    let o = compare(&sc, &d.join("x"), &["--shard", "3/2"]);
+    assert_eq!(o.status.code(), Some(2));
+}
