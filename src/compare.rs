@@ -115,6 +115,8 @@ pub fn write_run(out: &Path, o: &RunOutput) -> std::io::Result<()> {
     let dir = run_dir(out, &s.scenario, &s.detector, &s.localizer, s.seed);
     write_atomic(&dir.join("frames.csv"), o.frames_csv.as_bytes())?;
     write_atomic(&dir.join("detections.csv"), o.detections_csv.as_bytes())?;
+    write_atomic(&dir.join("gt.tum"), o.gt_tum.as_bytes())?;
+    write_atomic(&dir.join("est.tum"), o.est_tum.as_bytes())?;
     let json = serde_json::to_string_pretty(s).expect("summary serialises");
     // the summary last: its presence means the run is complete
     write_atomic(&dir.join("summary.json"), json.as_bytes())

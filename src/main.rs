@@ -369,9 +369,8 @@ fn run_one(a: RunArgs) -> Result<ExitCode> {
             Ok(o) => {
                 let dir = output::run_dir(&a.out, &scenario.name, &a.detector, &name, a.seed);
                 let json = serde_json::to_string_pretty(&o.summary)?;
-                output::write_atomic(&dir.join("frames.csv"), o.frames_csv.as_bytes())?;
-                output::write_atomic(&dir.join("detections.csv"), o.detections_csv.as_bytes())?;
-                output::write_atomic(&dir.join("summary.json"), json.as_bytes())?;
+                fieldsim::compare::write_run(&a.out, &o)
+                    .with_context(|| format!("writing {}", dir.display()))?;
                 println!("{json}");
                 eprintln!("wrote {}", dir.display());
             }

@@ -107,6 +107,10 @@ pub struct RunOutput {
     pub frames_csv: String,
     /// `detections.csv` contents.
     pub detections_csv: String,
+    /// `gt.tum`: the ground-truth trajectory in TUM format (`t x y z qx qy qz qw`).
+    pub gt_tum: String,
+    /// `est.tum`: the estimated trajectory in TUM format, frame by frame beside `gt.tum`.
+    pub est_tum: String,
     /// `summary.json` contents.
     pub summary: Summary,
 }
@@ -116,6 +120,8 @@ struct Slot {
     name: String,
     localizer: Box<dyn Localizer>,
     frames_csv: String,
+    gt_tum: String,
+    est_tum: String,
     errors: ErrorSeries,
     own_time: Duration,
     failed: Option<RunError>,
@@ -217,6 +223,20 @@ fn fmt_f(s: &mut String, v: f64) {
     let _ = write!(s, "{v:.6},");
 }
 
+/// One TUM trajectory line: `t x y z qx qy qz qw`, z = 0, the heading as a rotation about
+/// z (qz = sin(θ/2), qw = cos(θ/2)).
+fn tum_line(out: &mut String, t_s: f64, pose: &Pose2) {
+    let half = 0.5 * pose.theta;
+    let _ = writeln!(
+        out,
+        "{t_s:.6} {:.9} {:.9} 0 0 0 {:.9} {:.9}",
+        pose.x,
+        pose.y,
+        libm::sin(half),
+        libm::cos(half)
+    );
+}
+
 fn run_shared(
     req: &RunRequest<'_>,
     names: &[String],
@@ -253,6 +273,8 @@ fn run_shared(
                     name: name.clone(),
                     localizer,
                     frames_csv,
+                    gt_tum: String::with_capacity(sc.world.frames as usize * 72),
+                    est_tum: String::with_capacity(sc.world.frames as usize * 72),
                     errors: ErrorSeries::default(),
                     own_time: Duration::ZERO,
                     failed: None,
@@ -341,6 +363,8 @@ fn run_shared(
                 .map(|q| q.class.name())
                 .unwrap_or("");
             let _ = writeln!(s, "{quality},{},{event}", percepts.landmarks().count());
+            tum_line(&mut slot.gt_tum, obs.t_s, &gt.pose);
+            tum_line(&mut slot.est_tum, obs.t_s, &est.pose);
             estimates.push(est);
         }
         let view = FrameView {
@@ -389,6 +413,8 @@ fn run_shared(
                 name,
                 Ok(RunOutput {
                     frames_csv: slot.frames_csv,
+                    gt_tum: slot.gt_tum,
+                    est_tum: slot.est_tum,
                     detections_csv: detections_csv.clone(),
                     summary,
                 }),

@@ -242,3 +242,66 @@ fn sharded_and_merged_equals_unsharded_and_conflicting_shards_are_refused() {
     let o = compare(&sc, &d.join("x"), &["--shard", "3/2"]);
     assert_eq!(o.status.code(), Some(2));
 }
+
+fn tum(path: &Path) -> Vec<[f64; 8]> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .map(|l| {
+            let v: Vec<f64> = l.split(' ').map(|x| x.parse().unwrap()).collect();
+            v.try_into().unwrap()
+        })
+        .collect()
+}
+
+#[test]
+fn tum_trajectories_reproduce_the_summary_rmse() {
+    let d = scratch("tum");
+    let sc = short_scenario(&d, "short", "scripted");
+    let out = d.join("out");
+    ok(&bin()
+        .args([
+            "run",
+            sc.to_str().unwrap(),
+            "-l",
+            "ekf",
+            "--seed",
+            "2",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap());
+    let run = out.join("short/oracle/ekf/seed-2");
+    let (gt, est) = (tum(&run.join("gt.tum")), tum(&run.join("est.tum")));
+    let s: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(run.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(gt.len() as u64, s["frames"].as_u64().unwrap());
+    assert_eq!(gt.len(), est.len());
+    let mut sq = 0.0;
+    for (g, e) in gt.iter().zip(&est) {
+        assert_eq!(g[0], e[0], "one timestamp per frame in both files");
+        for q in [g, e] {
+            assert_eq!(
+                (q[3], q[4], q[5]),
+                (0.0, 0.0, 0.0),
+                "planar: z = qx = qy = 0"
+            );
+            assert!(
+                (q[6] * q[6] + q[7] * q[7] - 1.0).abs() < 1e-8,
+                "unit quaternion"
+            );
+        }
+        sq += (g[1] - e[1]).powi(2) + (g[2] - e[2]).powi(2);
+    }
+    let rmse = (sq / gt.len() as f64).sqrt();
+    let want = s["pos_rmse_m"].as_f64().unwrap();
+    assert!(rmse > 0.0 && (rmse - want).abs() < 1e-6, "{rmse} vs {want}");
+    // the heading in the quaternion is the one frames.csv logs
+    let frames = std::fs::read_to_string(run.join("frames.csv")).unwrap();
+    let row: Vec<&str> = frames.lines().nth(10).unwrap().split(',').collect();
+    let yaw_deg = 2.0 * libm::atan2(est[9][6], est[9][7]).to_degrees();
+    let logged: f64 = row[7].parse().unwrap();
+    let diff = (yaw_deg - logged + 540.0).rem_euclid(360.0) - 180.0;
+    assert!(diff.abs() < 1e-4, "{yaw_deg} vs {logged}");
+}
