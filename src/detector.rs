@@ -1,20 +1,41 @@
 //! The detectors the harness can select by name. `oracle` lives in the world (it needs
-//! ground truth); the real detectors of the `vision` crate plug in here as they land.
+//! ground truth); the real detectors of the `vision` crate get only the rendered frame and
+//! the robot's own camera model.
 
 use crate::scenario::Scenario;
-use field::Percepts;
+use field::{ParamError, Params, Percepts};
 use sim::{Oracle, World};
 
 /// Registered detectors: name and one line on what it is.
-pub const DETECTORS: &[(&str, &str)] = &[(
-    "oracle",
-    "ground truth → percepts with noise, dropout, false positives, range, FOV and occlusion",
-)];
+pub const DETECTORS: &[(&str, &str)] = &[
+    (
+        "oracle",
+        "ground truth → percepts with noise, dropout, false positives, range, FOV and occlusion",
+    ),
+    (
+        "scanlines",
+        "colour look-up table, clean-up, vertical scan lines: goals, beacons (band order), ball",
+    ),
+];
 
-/// Error for an unknown detector name.
+/// Why a detector could not be built.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("unknown detector `{0}`; known: {known}", known = names().join(", "))]
-pub struct UnknownDetector(pub String);
+pub enum DetectorError {
+    /// No detector of this name.
+    #[error("unknown detector `{0}`; known: {known}", known = names().join(", "))]
+    Unknown(String),
+    /// The detector refused its parameters (`[detector.<name>]`).
+    #[error("detector `{name}`: {source}")]
+    Params {
+        /// Detector name.
+        name: String,
+        /// What was wrong.
+        source: ParamError,
+    },
+}
+
+/// The error type the run loop names (kept for its `#[from]`): every build error.
+pub type UnknownDetector = DetectorError;
 
 /// Names of every detector.
 pub fn names() -> Vec<&'static str> {
@@ -26,7 +47,7 @@ pub fn check(name: &str) -> Result<(), UnknownDetector> {
     if DETECTORS.iter().any(|d| d.0 == name) {
         Ok(())
     } else {
-        Err(UnknownDetector(name.to_string()))
+        Err(DetectorError::Unknown(name.to_string()))
     }
 }
 
@@ -34,19 +55,35 @@ pub fn check(name: &str) -> Result<(), UnknownDetector> {
 pub enum Detector {
     /// The world's oracle.
     Oracle(Oracle),
+    /// The vision crate's scan-line detector.
+    Scanlines(Box<vision::Scanlines>),
 }
 
 impl Detector {
     /// Builds the detector `name` for a run of `scenario` with `seed`.
     pub fn build(name: &str, scenario: &Scenario, seed: u64) -> Result<Detector, UnknownDetector> {
         check(name)?;
-        Ok(Detector::Oracle(Oracle::new(scenario.oracle, seed)))
+        let empty = Params::new();
+        let params = scenario.detector_params.get(name).unwrap_or(&empty);
+        let err = |source| DetectorError::Params {
+            name: name.to_string(),
+            source,
+        };
+        match name {
+            "scanlines" => {
+                let d = vision::Scanlines::new(&scenario.world.field, params).map_err(err)?;
+                params.finish("detector scanlines").map_err(err)?;
+                Ok(Detector::Scanlines(Box::new(d)))
+            }
+            _ => Ok(Detector::Oracle(Oracle::new(scenario.oracle, seed))),
+        }
     }
 
     /// Whether the detector needs rendered frames.
     pub fn needs_frames(&self) -> bool {
         match self {
             Detector::Oracle(_) => false,
+            Detector::Scanlines(_) => true,
         }
     }
 
@@ -54,6 +91,7 @@ impl Detector {
     pub fn detect(&mut self, world: &World, out: &mut Percepts) {
         match self {
             Detector::Oracle(o) => o.detect(world, out),
+            Detector::Scanlines(d) => d.detect(world.image(), world.camera(), out),
         }
     }
 }

@@ -14,9 +14,9 @@
 #![warn(missing_docs)]
 
 pub mod colour;
-
+pub mod scanlines;
 pub mod segment;
 
 pub use colour::{ChannelBox, ColourClass, ColourError, ColourTable, ColourTables, Lut};
-
+pub use scanlines::{ScanParams, Scanlines};
 pub use segment::{ClassStats, Segmenter};

@@ -1,0 +1,459 @@
+//! The scan-line detector (thesis §3, methods §2.2): vertical scan lines every `step`
+//! columns over the cleaned class image; per object colour the runs of its class.
+//!
+//! * **Beacons**: a run of one band colour directly above a run of the other (gap ≤
+//!   `max_gap` pixels); the vertical order (upper, lower) names the beacon by the field's
+//!   band data. Distance from the two bands' known heights (see [`point_from_run`]).
+//! * **Goals** (yellow, sky-blue; runs not used by a beacon): the leftmost and rightmost
+//!   scan columns with a run of at least `min_run` pixels are the goal's ends (front posts
+//!   / side walls at the goal line); each end's ground point (bottom projected to the
+//!   ground when it is visible above carpet, else from the run's length and the goal's
+//!   height) and their midpoint is the goal centre. A goal cut by the image border is
+//!   reported from its longest run with half the quality. The goal's colour tells own from
+//!   opponent (`field.own_goal_material` / `opp_goal_material`).
+//! * **Ball**: the longest orange run below the horizon; its midpoint is the ball centre's
+//!   image row, projected to the plane at the ball's radius.
+//!
+//! Ranges and bearings are converted from the camera to the robot's centre with the
+//! camera's position in the robot frame. On fields where goals are white (spl-2020) this
+//! detector reports no goals: white is everywhere (lines, posts, robots) and it does not
+//! try to tell posts from lines.
+
+use crate::colour::{ColourClass, ColourTables, Lut};
+use crate::segment::{DEFAULT_CLEANUP_K, Segmenter};
+use camera::{CameraModel, ColourSpace, Frame};
+use field::preset::{Field, LandmarkId, LandmarkKind};
+use field::{Material, ObjectKind, ParamError, Params, Percept, Percepts};
+use glam::{DVec2, DVec3};
+
+/// Scan-line detector parameters (scenario `[detector.scanlines]`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ScanParams {
+    /// Columns between scan lines (`step`, default 4).
+    pub step: usize,
+    /// Shortest run that counts, pixels (`min_run`, default 3).
+    pub min_run: usize,
+    /// Clean-up neighbour count (`cleanup_k`, default 2; see [`crate::segment`]).
+    pub cleanup_k: u8,
+    /// Unclassified pixels tolerated inside a run and between beacon bands (`max_gap`,
+    /// default 2).
+    pub max_gap: usize,
+}
+
+impl ScanParams {
+    /// Reads the parameters (defaults and ranges in the field docs).
+    pub fn from_params(p: &Params) -> Result<ScanParams, ParamError> {
+        Ok(ScanParams {
+            step: p.int("step", 4, 1, 32)? as usize,
+            min_run: p.int("min_run", 3, 1, 100)? as usize,
+            cleanup_k: p.int("cleanup_k", DEFAULT_CLEANUP_K as i64, 0, 8)? as u8,
+            max_gap: p.int("max_gap", 2, 0, 16)? as usize,
+        })
+    }
+}
+
+/// A vertical run of one class in one scan column: rows `top..=bottom`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Run {
+    class: ColourClass,
+    top: usize,
+    bottom: usize,
+}
+
+impl Run {
+    fn len(&self) -> usize {
+        self.bottom + 1 - self.top
+    }
+}
+
+/// A run chosen for an object, with its column.
+#[derive(Debug, Clone, Copy)]
+struct Seen {
+    u: usize,
+    run: Run,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct BeaconPattern {
+    id: Option<LandmarkId>,
+    upper: ColourClass,
+    lower: ColourClass,
+    z_bottom: f64,
+    z_top: f64,
+    material: Material,
+    radius: f64,
+}
+
+#[derive(Debug, Clone, Copy, Default)]
+struct GoalTrack {
+    left: Option<Seen>,
+    right: Option<Seen>,
+    longest: Option<Seen>,
+    columns: usize,
+}
+
+/// The scan-line detector.
+#[derive(Debug, Clone)]
+pub struct Scanlines {
+    params: ScanParams,
+    lut_ycbcr: Lut,
+    lut_yuv: Lut,
+    seg: Segmenter,
+    runs: Vec<Run>,
+    beacons: Vec<BeaconPattern>,
+    own_goal: (Material, Option<LandmarkId>),
+    opp_goal: (Material, Option<LandmarkId>),
+    goal_height_m: f64,
+    ball_radius_m: f64,
+    ball_material: Material,
+}
+
+impl Scanlines {
+    /// Builds the detector for `field` with the committed default colour tables.
+    pub fn new(field: &Field, params: &Params) -> Result<Scanlines, ParamError> {
+        Self::with_tables(field, params, &ColourTables::defaults())
+    }
+
+    /// Builds the detector with explicit colour tables.
+    pub fn with_tables(
+        field: &Field,
+        params: &Params,
+        tables: &ColourTables,
+    ) -> Result<Scanlines, ParamError> {
+        let params = ScanParams::from_params(params)?;
+        let landmarks = field.landmarks();
+        let goal_id = |end| {
+            landmarks
+                .iter()
+                .find(|l| l.kind == LandmarkKind::Goal { end })
+                .map(|l| l.id)
+        };
+        let mut beacons = Vec::new();
+        for b in &field.beacons {
+            let n = b.bands.len();
+            if n < 2 {
+                continue;
+            }
+            let z_bottom: f64 = b.bands[..n - 2].iter().map(|x| x.1).sum();
+            let id = landmarks
+                .iter()
+                .find(|l| {
+                    matches!(l.kind, LandmarkKind::Beacon { .. })
+                        && (l.position - DVec2::new(b.x_m, b.y_m)).length() < 1e-9
+                })
+                .map(|l| l.id);
+            beacons.push(BeaconPattern {
+                id,
+                upper: ColourClass::of_material(b.bands[n - 1].0),
+                lower: ColourClass::of_material(b.bands[n - 2].0),
+                z_bottom,
+                z_top: b.height_m(),
+                material: b.bands[n - 1].0,
+                radius: b.diameter_m / 2.0,
+            });
+        }
+        Ok(Scanlines {
+            params,
+            lut_ycbcr: Lut::build(&tables.ycbcr),
+            lut_yuv: Lut::build(&tables.yuv),
+            seg: Segmenter::new(0, 0, params.cleanup_k),
+            runs: Vec::with_capacity(64),
+            beacons,
+            own_goal: (field.own_goal_material, goal_id(field::preset::End::Own)),
+            opp_goal: (field.opp_goal_material, goal_id(field::preset::End::Opp)),
+            goal_height_m: field.goal.height_m,
+            ball_radius_m: field.ball_diameter_m / 2.0,
+            ball_material: field.ball_material,
+        })
+    }
+
+    /// The parameters in use.
+    pub fn params(&self) -> &ScanParams {
+        &self.params
+    }
+
+    /// The segmentation of the last frame (classes, statistics).
+    pub fn segmenter(&self) -> &Segmenter {
+        &self.seg
+    }
+
+    /// Segments `frame` and replaces `out` with this frame's percepts (cleared first,
+    /// keeping its allocation). Uses only the frame, the robot's own camera model and the
+    /// field map.
+    pub fn detect(&mut self, frame: &Frame, camera: &CameraModel, out: &mut Percepts) {
+        out.clear();
+        let lut = match frame.colour_space {
+            ColourSpace::YCbCr => &self.lut_ycbcr,
+            ColourSpace::Yuv => &self.lut_yuv,
+        };
+        self.seg.segment(frame, lut);
+        let (w, h) = (self.seg.width(), self.seg.height());
+        if w == 0 || h == 0 {
+            return;
+        }
+        let p = self.params;
+        let horizon = camera.horizon();
+        let mut beacon_best: [Option<Seen>; 4] = [None; 4];
+        let mut yellow = GoalTrack::default();
+        let mut blue = GoalTrack::default();
+        let mut ball: Option<Seen> = None;
+        let mut u = p.step / 2;
+        while u < w {
+            self.column_runs(u);
+            let n = self.runs.len();
+            let mut used = [false; 64];
+            // beacons: upper band run directly above a lower band run
+            for i in 0..n.saturating_sub(1) {
+                let (a, b) = (self.runs[i], self.runs[i + 1]);
+                if a.len() < p.min_run || b.len() < p.min_run || b.top > a.bottom + 1 + p.max_gap {
+                    continue;
+                }
+                for (k, pat) in self.beacons.iter().enumerate().take(4) {
+                    if a.class == pat.upper && b.class == pat.lower {
+                        let run = Run {
+                            class: a.class,
+                            top: a.top,
+                            bottom: b.bottom,
+                        };
+                        if beacon_best[k].is_none_or(|s| run.len() > s.run.len()) {
+                            beacon_best[k] = Some(Seen { u, run });
+                        }
+                        if i + 1 < used.len() {
+                            used[i] = true;
+                            used[i + 1] = true;
+                        }
+                    }
+                }
+            }
+            for (i, r) in self.runs.iter().enumerate() {
+                if r.len() < p.min_run || used.get(i).copied().unwrap_or(false) {
+                    continue;
+                }
+                let seen = Seen { u, run: *r };
+                let track = match r.class {
+                    ColourClass::Yellow => &mut yellow,
+                    ColourClass::SkyBlue => &mut blue,
+                    ColourClass::Orange => {
+                        let mid = (r.top + r.bottom) as f64 / 2.0 + 0.5;
+                        let below =
+                            horizon.is_none_or(|hz| mid >= hz.v_at(u as f64 + 0.5, w as f64) - 2.0);
+                        if below && ball.is_none_or(|b| r.len() > b.run.len()) {
+                            ball = Some(seen);
+                        }
+                        continue;
+                    }
+                    _ => continue,
+                };
+                if track.left.is_none() {
+                    track.left = Some(seen);
+                }
+                if track.right.is_none_or(|s| s.u != u) {
+                    track.columns += 1;
+                }
+                // the longest run of this column stands for it at the ends
+                if track
+                    .right
+                    .is_none_or(|s| s.u != u || r.len() > s.run.len())
+                {
+                    track.right = Some(seen);
+                }
+                if track
+                    .left
+                    .is_some_and(|s| s.u == u && r.len() > s.run.len())
+                {
+                    track.left = Some(seen);
+                }
+                if track.longest.is_none_or(|s| r.len() > s.run.len()) {
+                    track.longest = Some(seen);
+                }
+            }
+            u += p.step;
+        }
+        let cam = camera.position_in_robot();
+        // goals
+        for (track, class) in [(yellow, ColourClass::Yellow), (blue, ColourClass::SkyBlue)] {
+            let Some(longest) = track.longest else {
+                continue;
+            };
+            let material = if class == ColourClass::of_material(self.own_goal.0) {
+                self.own_goal
+            } else if class == ColourClass::of_material(self.opp_goal.0) {
+                self.opp_goal
+            } else {
+                continue;
+            };
+            let (l, r) = (
+                track.left.unwrap_or(longest),
+                track.right.unwrap_or(longest),
+            );
+            let cut = l.u < p.step || r.u + p.step >= w;
+            let goal_point = |s: Seen| self.goal_point(camera, cam, s);
+            let point = if cut || track.columns < 2 {
+                goal_point(longest)
+            } else {
+                match (goal_point(l), goal_point(r)) {
+                    (Some(a), Some(b)) => Some((a + b) / 2.0),
+                    _ => goal_point(longest),
+                }
+            };
+            let Some(pt) = point else { continue };
+            let share = self.seg.stats(class).kept_share();
+            let mut q = (longest.run.len() as f64 / (4.0 * p.min_run as f64)).min(1.0) * share;
+            if cut {
+                q *= 0.5;
+            }
+            out.items
+                .push(percept(ObjectKind::Goal, material.0, material.1, pt, q));
+        }
+        // beacons
+        for (k, pat) in self.beacons.iter().enumerate().take(4) {
+            let Some(s) = beacon_best[k] else { continue };
+            let Some(surface) =
+                point_from_run(camera, cam, s, pat.z_top, pat.z_bottom, h).map(|x| x.0)
+            else {
+                continue;
+            };
+            let dir = (surface - cam.truncate()).normalize_or_zero();
+            let centre = surface + dir * pat.radius;
+            let share = self
+                .seg
+                .stats(pat.upper)
+                .kept_share()
+                .min(self.seg.stats(pat.lower).kept_share());
+            let q = (s.run.len() as f64 / (4.0 * p.min_run as f64)).min(1.0) * share;
+            out.items
+                .push(percept(ObjectKind::Beacon, pat.material, pat.id, centre, q));
+        }
+        // ball
+        if let Some(s) = ball {
+            let r = self.ball_radius_m;
+            let mid = DVec2::new(
+                s.u as f64 + 0.5,
+                (s.run.top + s.run.bottom + 1) as f64 / 2.0,
+            );
+            let pt = if cam.z > r + 0.05 {
+                camera.pixel_to_plane(mid, r)
+            } else {
+                point_from_run(camera, cam, s, 2.0 * r, 0.0, h).map(|x| x.0)
+            };
+            if let Some(pt) = pt {
+                let share = self.seg.stats(ColourClass::Orange).kept_share();
+                let q = (s.run.len() as f64 / (2.0 * p.min_run as f64)).min(1.0) * share;
+                out.items
+                    .push(percept(ObjectKind::Ball, self.ball_material, None, pt, q));
+            }
+        }
+    }
+
+    /// Ground point (robot frame) of a goal run: the bottom projected to the ground when
+    /// carpet is visible right below it, else from the run's length and the goal height.
+    fn goal_point(&self, camera: &CameraModel, cam: DVec3, s: Seen) -> Option<DVec2> {
+        let h = self.seg.height();
+        let below = s.run.bottom + 1;
+        if below < h {
+            let c = self.seg.class_at(s.u, below);
+            if matches!(c, ColourClass::Green | ColourClass::White) {
+                let px = DVec2::new(s.u as f64 + 0.5, below as f64);
+                if let Some(g) = camera.pixel_to_ground(px) {
+                    return Some(g);
+                }
+            }
+        }
+        point_from_run(camera, cam, s, self.goal_height_m, 0.0, h).map(|x| x.0)
+    }
+
+    /// Fills the reused run list for column `u` (gaps of up to `max_gap` unclassified
+    /// pixels inside a run are bridged; green and white runs are kept as separators).
+    fn column_runs(&mut self, u: usize) {
+        self.runs.clear();
+        let (w, h) = (self.seg.width(), self.seg.height());
+        let cl = self.seg.cleaned();
+        let gap = self.params.max_gap;
+        let mut cur: Option<Run> = None;
+        for v in 0..h {
+            let c = ColourClass::from_id(cl[v * w + u]);
+            if c == ColourClass::None {
+                continue;
+            }
+            match cur.as_mut() {
+                Some(r) if r.class == c && v <= r.bottom + 1 + gap => r.bottom = v,
+                _ => {
+                    if let Some(r) = cur.take() {
+                        self.runs.push(r);
+                    }
+                    cur = Some(Run {
+                        class: c,
+                        top: v,
+                        bottom: v,
+                    });
+                }
+            }
+        }
+        if let Some(r) = cur {
+            self.runs.push(r);
+        }
+    }
+}
+
+fn percept(
+    kind: ObjectKind,
+    material: Material,
+    id: Option<LandmarkId>,
+    p: DVec2,
+    q: f64,
+) -> Percept {
+    Percept {
+        kind,
+        material,
+        landmark: id,
+        range_m: p.length(),
+        bearing_rad: libm::atan2(p.y, p.x),
+        orientation_rad: None,
+        quality: q.clamp(0.0, 1.0),
+        population: Vec::new(),
+    }
+}
+
+/// Robot-frame ground point below an object whose run spans heights `z_bottom..z_top`
+/// (metres above the ground): the horizontal distance from the camera solves
+/// `tan(elevation_top) − tan(elevation_bottom) = (z_top − z_bottom) / d` with the
+/// elevations of the run's top and bottom pixel edges, along the run's middle ray. A run
+/// touching the image's top or bottom border is cut: then the visible end alone is
+/// intersected with its plane. Returns the point and whether the run was cut.
+fn point_from_run(
+    camera: &CameraModel,
+    cam: DVec3,
+    s: Seen,
+    z_top: f64,
+    z_bottom: f64,
+    height: usize,
+) -> Option<(DVec2, bool)> {
+    let u = s.u as f64 + 0.5;
+    let vt = s.run.top as f64;
+    let vb = (s.run.bottom + 1) as f64;
+    let cut_top = s.run.top == 0;
+    let cut_bottom = s.run.bottom + 1 >= height;
+    match (cut_top, cut_bottom) {
+        (false, false) => {
+            let elev = |v: f64| {
+                let r = camera.pixel_ray(DVec2::new(u, v));
+                r.z / r.truncate().length().max(1e-9)
+            };
+            let dt = elev(vt) - elev(vb);
+            if dt <= 1e-6 {
+                return None;
+            }
+            let d = (z_top - z_bottom) / dt;
+            let mid = camera.pixel_ray(DVec2::new(u, (vt + vb) / 2.0));
+            let dir = mid.truncate().normalize_or_zero();
+            Some((cam.truncate() + dir * d, false))
+        }
+        (true, false) if (cam.z - z_bottom).abs() > 0.05 => camera
+            .pixel_to_plane(DVec2::new(u, vb), z_bottom)
+            .map(|p| (p, true)),
+        (false, true) if (cam.z - z_top).abs() > 0.05 => camera
+            .pixel_to_plane(DVec2::new(u, vt), z_top)
+            .map(|p| (p, true)),
+        _ => None,
+    }
+}
