@@ -590,6 +590,7 @@ mod tests {
                 theta_mae_deg: 0.0,
                 theta_std_deg: 0.0,
                 lost_share: 0.0,
+                mirror_share: 0.0,
             },
             kidnaps: kidnaps
                 .iter()

@@ -569,6 +569,9 @@ pub struct Row {
     pub theta_mae_deg: f64,
     /// Share of frames with position error > 0.5 m (mean over seeds).
     pub lost_share: f64,
+    /// Share of frames nearer the 180°-mirrored ground truth than the truth (mean over
+    /// seeds).
+    pub mirror_share: f64,
     /// Kidnaps across seeds.
     pub kidnaps: usize,
     /// Kidnaps recovered from.
@@ -623,6 +626,7 @@ pub fn aggregate(records: &[RunRecord]) -> Vec<Row> {
             pos_p95_m: mean(&|s| s.stats.pos_p95_m),
             theta_mae_deg: mean(&|s| s.stats.theta_mae_deg),
             lost_share: mean(&|s| s.stats.lost_share),
+            mirror_share: mean(&|s| s.stats.mirror_share),
             kidnaps: ok.iter().map(|s| s.kidnaps.len()).sum(),
             recovered: rec.len(),
             recovery_median_s: (!rec.is_empty()).then(|| quantile(&rec, 0.5)),
@@ -640,8 +644,8 @@ pub fn aggregate(records: &[RunRecord]) -> Vec<Row> {
 /// The comparison as a Markdown table.
 pub fn markdown(rows: &[Row]) -> String {
     let mut s = String::from(
-        "| scenario | detector | localizer | seeds | pos MAE m [95% CI] | RMSE m | p95 m | θ MAE ° | lost % | kidnaps recovered | median recovery s | frames/s | failed |\n\
-         |---|---|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+        "| scenario | detector | localizer | seeds | pos MAE m [95% CI] | RMSE m | p95 m | θ MAE ° | lost % | mirror % | kidnaps recovered | median recovery s | frames/s | failed |\n\
+         |---|---|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     for r in rows {
         let kid = if r.kidnaps == 0 {
@@ -655,7 +659,7 @@ pub fn markdown(rows: &[Row]) -> String {
             .unwrap_or_else(|| "–".into());
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {:.3} [{:.3}, {:.3}] | {:.3} | {:.3} | {:.1} | {:.1} | {} | {} | {:.0} | {} |",
+            "| {} | {} | {} | {} | {:.3} [{:.3}, {:.3}] | {:.3} | {:.3} | {:.1} | {:.1} | {:.1} | {} | {} | {:.0} | {} |",
             r.scenario,
             r.detector,
             r.localizer,
@@ -667,6 +671,7 @@ pub fn markdown(rows: &[Row]) -> String {
             r.pos_p95_m,
             r.theta_mae_deg,
             100.0 * r.lost_share,
+            100.0 * r.mirror_share,
             kid,
             med,
             r.frames_per_s,
@@ -695,12 +700,12 @@ pub fn markdown(rows: &[Row]) -> String {
 /// (any `--jobs`, resumed, sharded and merged) agree on everything but that column.
 pub fn csv(rows: &[Row]) -> String {
     let mut s = String::from(
-        "scenario,detector,localizer,seeds,failed,pos_mae_m,pos_mae_lo_m,pos_mae_hi_m,pos_rmse_m,pos_p95_m,theta_mae_deg,lost_share,kidnaps,recovered,recovery_median_s,frames_per_s\n",
+        "scenario,detector,localizer,seeds,failed,pos_mae_m,pos_mae_lo_m,pos_mae_hi_m,pos_rmse_m,pos_p95_m,theta_mae_deg,lost_share,mirror_share,kidnaps,recovered,recovery_median_s,frames_per_s\n",
     );
     for r in rows {
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{},{},{},{:.1}",
+            "{},{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{},{},{},{:.1}",
             r.scenario,
             r.detector,
             r.localizer,
@@ -713,6 +718,7 @@ pub fn csv(rows: &[Row]) -> String {
             r.pos_p95_m,
             r.theta_mae_deg,
             r.lost_share,
+            r.mirror_share,
             r.kidnaps,
             r.recovered,
             r.recovery_median_s

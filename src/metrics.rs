@@ -30,6 +30,8 @@ pub struct ErrorSeries {
     pub pos_err_m: Vec<f64>,
     /// Absolute heading error, degrees.
     pub theta_err_deg: Vec<f64>,
+    /// Distance from the estimate to the 180°-mirrored ground truth (−x, −y), metres.
+    pub mirror_err_m: Vec<f64>,
 }
 
 /// Summary statistics of an [`ErrorSeries`].
@@ -49,6 +51,9 @@ pub struct ErrorStats {
     pub theta_std_deg: f64,
     /// Share of frames with position error above [`LOST_M`].
     pub lost_share: f64,
+    /// Share of frames where the estimate is nearer the 180°-mirrored ground truth than
+    /// the ground truth (mirror confusion on a symmetric field).
+    pub mirror_share: f64,
 }
 
 fn mean(v: &[f64]) -> f64 {
@@ -81,10 +86,11 @@ pub fn quantile(v: &[f64], q: f64) -> f64 {
 
 impl ErrorSeries {
     /// Appends one frame.
-    pub fn push(&mut self, t_s: f64, pos_err_m: f64, theta_err_deg: f64) {
+    pub fn push(&mut self, t_s: f64, pos_err_m: f64, theta_err_deg: f64, mirror_err_m: f64) {
         self.t_s.push(t_s);
         self.pos_err_m.push(pos_err_m);
         self.theta_err_deg.push(theta_err_deg);
+        self.mirror_err_m.push(mirror_err_m);
     }
 
     /// Summary statistics.
@@ -99,6 +105,12 @@ impl ErrorSeries {
             theta_mae_deg: mean(&self.theta_err_deg),
             theta_std_deg: std_dev(&self.theta_err_deg),
             lost_share: p.iter().filter(|e| **e > LOST_M).count() as f64 / n,
+            mirror_share: p
+                .iter()
+                .zip(&self.mirror_err_m)
+                .filter(|(e, m)| m < e)
+                .count() as f64
+                / n,
         }
     }
 
@@ -145,13 +157,15 @@ mod tests {
     fn stats_of_a_known_series() {
         let mut s = ErrorSeries::default();
         for (i, e) in [0.1, 0.2, 0.3, 1.0].iter().enumerate() {
-            s.push(i as f64, *e, 10.0);
+            // the last frame is nearer the mirrored truth than the truth
+            s.push(i as f64, *e, 10.0, if *e > 0.5 { 0.4 } else { 2.0 });
         }
         let st = s.stats();
         assert!((st.pos_mae_m - 0.4).abs() < 1e-12);
         assert!((st.pos_rmse_m - (1.14f64 / 4.0).sqrt()).abs() < 1e-12);
         assert!((st.lost_share - 0.25).abs() < 1e-12);
         assert!((st.theta_mae_deg - 10.0).abs() < 1e-12);
+        assert!((st.mirror_share - 0.25).abs() < 1e-12);
     }
 
     #[test]
@@ -161,7 +175,7 @@ mod tests {
         for i in 0..60 {
             let t = i as f64 / 10.0;
             let e = if t < 1.0 || i == 15 { 1.0 } else { 0.1 };
-            s.push(t, e, 1.0);
+            s.push(t, e, 1.0, 5.0);
         }
         let r = s.kidnap_recoveries(&[5]);
         assert_eq!(r.len(), 1);

@@ -21,8 +21,9 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::time::{Duration, Instant};
 
-/// Header of `frames.csv` (the contract's columns, in order).
-pub const FRAMES_HEADER: &str = "frame,t_s,gt_x_m,gt_y_m,gt_theta_deg,est_x_m,est_y_m,est_theta_deg,pos_err_m,theta_err_deg,quality,percepts,event";
+/// Header of `frames.csv` (the contract's columns, in order; `mirror_err_m`, the distance
+/// from the estimate to the 180°-mirrored ground truth, is appended after them).
+pub const FRAMES_HEADER: &str = "frame,t_s,gt_x_m,gt_y_m,gt_theta_deg,est_x_m,est_y_m,est_theta_deg,pos_err_m,theta_err_deg,quality,percepts,event,mirror_err_m";
 /// Header of `detections.csv`.
 pub const DETECTIONS_HEADER: &str =
     "frame,object,est_dist_m,true_dist_m,est_bearing_deg,true_bearing_deg,fitness,visible_frac";
@@ -341,7 +342,8 @@ fn run_shared(
             }
             let pos_err = gt.pose.distance(&est.pose);
             let theta_err = angle_diff(est.pose.theta, gt.pose.theta).abs().to_degrees();
-            slot.errors.push(obs.t_s, pos_err, theta_err);
+            let mirror_err = libm::hypot(est.pose.x + gt.pose.x, est.pose.y + gt.pose.y);
+            slot.errors.push(obs.t_s, pos_err, theta_err, mirror_err);
             let s = &mut slot.frames_csv;
             let _ = write!(s, "{frame},");
             for v in [
@@ -362,7 +364,11 @@ fn run_shared(
                 .as_ref()
                 .map(|q| q.class.name())
                 .unwrap_or("");
-            let _ = writeln!(s, "{quality},{},{event}", percepts.landmarks().count());
+            let _ = writeln!(
+                s,
+                "{quality},{},{event},{mirror_err:.6}",
+                percepts.landmarks().count()
+            );
             tum_line(&mut slot.gt_tum, obs.t_s, &gt.pose);
             tum_line(&mut slot.est_tum, obs.t_s, &est.pose);
             estimates.push(est);

@@ -84,12 +84,15 @@ fn run_writes_the_contracted_files_and_columns() {
     let mut lines = frames.lines();
     assert_eq!(
         lines.next().unwrap(),
-        "frame,t_s,gt_x_m,gt_y_m,gt_theta_deg,est_x_m,est_y_m,est_theta_deg,pos_err_m,theta_err_deg,quality,percepts,event"
+        "frame,t_s,gt_x_m,gt_y_m,gt_theta_deg,est_x_m,est_y_m,est_theta_deg,pos_err_m,theta_err_deg,quality,percepts,event,mirror_err_m"
     );
     let rows: Vec<&str> = lines.collect();
     assert_eq!(rows.len(), 90, "3 s at 30 Hz");
     assert!(
-        rows.iter().filter(|r| r.ends_with(",kidnap")).count() == 1,
+        rows.iter()
+            .filter(|r| r.split(',').nth(12) == Some("kidnap"))
+            .count()
+            == 1,
         "the kidnap is logged on exactly one frame"
     );
     let det = std::fs::read_to_string(run.join("detections.csv")).unwrap();
