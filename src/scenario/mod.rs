@@ -346,8 +346,10 @@ fn build(doc: &Doc<'_>, raw: RawScenario) -> Result<Scenario, ScenarioError> {
         frame_rate_hz,
         frames,
     )?;
-    let localizer_params = build_params("localizer", &raw.localizer).at(doc)?;
-    let detector_params = build_params("detector", &raw.detector).at(doc)?;
+    let localizer_params =
+        build_params("localizer", &raw.localizer, &localization::names()).at(doc)?;
+    let detector_params =
+        build_params("detector", &raw.detector, &crate::detector::names()).at(doc)?;
 
     let world = WorldConfig {
         field,
@@ -1090,12 +1092,21 @@ fn build_events(
     Ok(out)
 }
 
+/// Parameter tables by component name; a name that is no registered component (a typo
+/// would otherwise be ignored silently) is refused with the known names.
 fn build_params(
     table: &str,
     raw: &BTreeMap<String, BTreeMap<String, toml::Value>>,
+    known: &[&str],
 ) -> Result<BTreeMap<String, Params>, Issue> {
     let mut out = BTreeMap::new();
     for (name, values) in raw {
+        if !known.contains(&name.as_str()) {
+            return Err(Issue::new(
+                format!("{table}.{name}"),
+                unknown_name(table, name, known),
+            ));
+        }
         let mut p = Params::new();
         for (k, v) in values {
             let key = format!("{table}.{name}.{k}");

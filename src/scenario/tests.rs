@@ -256,15 +256,36 @@ speed_mps = 0.05
 #[test]
 fn component_tables_become_params() {
     let s = ok(&format!(
-        "{MINIMAL}[localizer.mcl]\nparticles = 500\nsigma_m = 0.2\n[detector.ga]\nmode = \"fast\"\nuse_ball = true\n"
+        "{MINIMAL}[localizer.mcl]\nparticles = 500\nsigma_m = 0.2\n[detector.scanlines]\nmode = \"fast\"\nuse_ball = true\n"
     ));
     let mcl: Vec<_> = s.localizer_params["mcl"].iter().collect();
     assert_eq!(mcl.len(), 2);
     assert_eq!(*mcl[0].1, ParamValue::Int(500));
     assert_eq!(*mcl[1].1, ParamValue::Float(0.2));
-    let ga: Vec<_> = s.detector_params["ga"].iter().collect();
+    let ga: Vec<_> = s.detector_params["scanlines"].iter().collect();
     assert_eq!(*ga[0].1, ParamValue::Str("fast".into()));
     assert_eq!(*ga[1].1, ParamValue::Bool(true));
+}
+
+#[test]
+fn a_table_for_an_unknown_component_is_refused_with_the_known_names() {
+    // a typo (`[localizer.mlc]`) was silently ignored: its parameters never reached mcl
+    let text = format!("{MINIMAL}[localizer.mlc]\nparticles = 500\n");
+    let e = err(&text);
+    expect(
+        &e,
+        line_with(&text, "[localizer.mlc]"),
+        "localizer.mlc",
+        &["unknown localizer `mlc`", "known localizers are", "mcl"],
+    );
+    let text = format!("{MINIMAL}[detector.colour]\n");
+    let e = err(&text);
+    expect(
+        &e,
+        line_with(&text, "[detector.colour]"),
+        "detector.colour",
+        &["unknown detector `colour`: known detectors are oracle, scanlines"],
+    );
 }
 
 #[test]
