@@ -416,6 +416,7 @@ pub fn check(b: &Baseline, scenarios: &[Scenario], jobs: usize) -> CheckResult {
             out: None,
             overrides: &overrides,
             shard: None,
+            resume: false,
         }));
     }
     let mut verdicts = Vec::new();

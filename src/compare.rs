@@ -50,6 +50,9 @@ pub struct Batch<'a> {
     pub overrides: &'a BTreeMap<String, Params>,
     /// Run only this shard's jobs (`None`: all).
     pub shard: Option<Shard>,
+    /// Reuse the summaries in `out` that have the same configuration hash instead of
+    /// running them again.
+    pub resume: bool,
 }
 
 /// A deterministic share of a batch's jobs: job `k` (in the batch's fixed job order)
@@ -232,6 +235,7 @@ fn run_job(b: &Batch<'_>, job: &Job) -> Vec<RunRecord> {
     for l in &job.localizers {
         match b
             .out
+            .filter(|_| b.resume)
             .and_then(|out| stored_summary(out, sc, det, l, job.seed, b.overrides))
         {
             Some(s) => records.push(record(l, Ok(s), true)),

@@ -91,6 +91,10 @@ struct CompareArgs {
     /// order is I-1 modulo N; combine the shards' directories with `fieldsim merge`.
     #[arg(long)]
     shard: Option<Shard>,
+    /// Run everything again, even runs whose summary.json in the output directory is of
+    /// the same configuration (by default those are skipped and their summary reused).
+    #[arg(long)]
+    fresh: bool,
 }
 
 #[derive(clap::Args)]
@@ -226,6 +230,7 @@ fn compare(a: CompareArgs) -> Result<ExitCode> {
         out: Some(&a.out),
         overrides: &overrides,
         shard: a.shard,
+        resume: !a.fresh,
     };
     let records = run_batch(&batch);
     let rows = aggregate(&records);
@@ -246,11 +251,12 @@ fn compare(a: CompareArgs) -> Result<ExitCode> {
     let wall = t0.elapsed().as_secs_f64();
     let frames: u64 = records
         .iter()
+        .filter(|r| !r.reused)
         .filter_map(|r| r.result.as_ref().ok().map(|s| s.frames))
         .sum();
     let failed = records.iter().filter(|r| r.result.is_err()).count();
     eprintln!(
-        "{} runs ({} failed) in {:.1} s on {} jobs: {:.0} localizer-frames/s; tables in {}",
+        "{} runs ({} failed, {reused} reused) in {:.1} s on {} jobs: {:.0} localizer-frames/s run; tables in {}",
         records.len(),
         failed,
         wall,

@@ -95,7 +95,7 @@ pub struct Summary {
     /// SHA-256 of `frames.csv`: equal digests mean bit-identical runs.
     pub digest: String,
     /// Hash of everything that determines the run (scenario file, detector, localizer,
-    /// parameters, seed, fieldsim version).
+    /// parameters, seed, fieldsim version, the executable's [`build_id`]).
     pub config_hash: String,
     /// fieldsim version.
     pub fieldsim_version: String,
@@ -152,6 +152,20 @@ fn params_for(
     }
 }
 
+/// Identity of the running executable: the SHA-256 of its bytes, computed once per
+/// process ("unknown" when it cannot be read). Part of [`config_hash`], so that a
+/// resumed `compare` never reuses a summary made by other code (during development the
+/// version does not change with every edit).
+pub fn build_id() -> &'static str {
+    static ID: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    ID.get_or_init(|| {
+        std::env::current_exe()
+            .and_then(std::fs::read)
+            .map(|b| sha256_hex(&b))
+            .unwrap_or_else(|_| "unknown".to_string())
+    })
+}
+
 /// Hash of a run's configuration: what `compare` compares to decide whether a stored
 /// summary is still valid.
 pub fn config_hash(
@@ -162,8 +176,9 @@ pub fn config_hash(
     seed: u64,
 ) -> String {
     let mut text = format!(
-        "fieldsim {}\nscenario {}\ndetector {detector}\nlocalizer {localizer}\nseed {seed}\n",
+        "fieldsim {}\nbuild {}\nscenario {}\ndetector {detector}\nlocalizer {localizer}\nseed {seed}\n",
         env!("CARGO_PKG_VERSION"),
+        build_id(),
         scenario.file_sha256
     );
     for (k, v) in params.iter() {

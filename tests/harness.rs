@@ -199,6 +199,14 @@ fn compare_resumes_redoing_only_the_runs_without_a_summary() {
     ok(&o);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("skipped 4 of 8 runs"), "{err}");
+    // --fresh runs everything again
+    let o = compare(&sc, &out, &["--fresh"]);
+    ok(&o);
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("skipped"));
+    assert_ne!(
+        std::fs::metadata(&kept).unwrap().modified().unwrap(),
+        kept_mtime
+    );
 }
 
 #[test]
