@@ -10,6 +10,7 @@ use camera::{CameraModel, CameraPreset, Frame, HeadJoints};
 use field::{Field, Pose2, RobotSpec};
 use fieldsim::scenario::{load, load_str};
 use proptest::prelude::*;
+use proptest::test_runner::FileFailurePersistence;
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::SeedableRng;
 use std::path::{Path, PathBuf};
@@ -199,6 +200,13 @@ fn located_or_ok(text: &str) -> Result<(), TestCaseError> {
                 e.line.is_some() || e.message.contains("missing required key"),
                 "no line in: {s}\nfor:\n{text}"
             );
+            // in the file's words, not Rust's
+            prop_assert!(
+                !s.contains("struct Raw")
+                    && !s.contains("expected u32")
+                    && !s.contains("expected f64"),
+                "{s}"
+            );
             if let Some(l) = e.line {
                 prop_assert!(s.starts_with(&format!("{p}:{l}: ")), "{s}");
                 prop_assert!(l >= 1 && l <= text.lines().count().max(1) + 1, "{s}");
@@ -338,7 +346,13 @@ fn the_mutation_base_is_a_valid_scenario_using_every_table() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+    // regressions go next to this file (`tests/reliability.proptest-regressions`): the
+    // default looks for a lib.rs or main.rs above integration tests and finds none
+    #![proptest_config(ProptestConfig {
+        cases: 256,
+        failure_persistence: Some(Box::new(FileFailurePersistence::WithSource("proptest-regressions"))),
+        ..ProptestConfig::default()
+    })]
 
     #[test]
     fn arbitrary_text_loads_or_fails_without_panicking(bytes in proptest::collection::vec(any::<u8>(), 0..512)) {

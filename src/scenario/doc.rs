@@ -310,15 +310,35 @@ fn rewrite_serde_message(m: &str, what: &str) -> String {
         return format!("missing required key `{name}`{whatsuffix}");
     }
     if let Some(rest) = m.strip_prefix("invalid type: ") {
-        let rest = rest
-            .replace("expected f64", "expected a number")
-            .replace("expected i64", "expected an integer")
-            .replace("expected u32", "expected a non-negative integer")
-            .replace("expected a boolean", "expected true or false")
-            .replace("expected a map", "expected a table");
-        return format!("wrong type: {rest}");
+        return format!("wrong type: {}", file_terms(rest));
+    }
+    // an array where a table belongs (serde reads structs from sequences too)
+    if m.starts_with("invalid length ") && m.contains("expected struct ") {
+        return "wrong type: array, expected a table".to_string();
+    }
+    if let Some(rest) = m.strip_prefix("invalid value: ") {
+        return format!("invalid value: {}", file_terms(rest));
     }
     m.to_string()
+}
+
+/// Serde's Rust type names (`f64`, `struct RawWaypoint`) in the file format's words.
+fn file_terms(s: &str) -> String {
+    let mut out = s
+        .replace("expected f64", "expected a number")
+        .replace("expected i64", "expected an integer")
+        .replace("expected u32", "expected a non-negative integer")
+        .replace("expected a boolean", "expected true or false")
+        .replace("expected a map", "expected a table")
+        .replace("expected a sequence", "expected an array");
+    // `expected struct RawWaypoint`, `expected struct Goal`: a table
+    if let Some(i) = out.find("expected struct ") {
+        let end = out[i + "expected struct ".len()..]
+            .find(|c: char| !c.is_alphanumeric() && c != '_')
+            .map_or(out.len(), |j| i + "expected struct ".len() + j);
+        out.replace_range(i..end, "expected a table");
+    }
+    out
 }
 
 #[cfg(test)]
