@@ -53,9 +53,10 @@ struct MergeArgs {
 
 #[derive(clap::Args)]
 struct CheckArgs {
-    /// Baseline file.
-    #[arg(long, default_value = "baselines/accuracy.toml")]
-    baseline: PathBuf,
+    /// Baseline file (default: `baselines/accuracy.toml` here, else the one this build was
+    /// made from).
+    #[arg(long)]
+    baseline: Option<PathBuf>,
     /// Rewrite the baseline's values from this run instead of judging them.
     #[arg(long)]
     update: bool,
@@ -273,14 +274,22 @@ fn compare(a: CompareArgs) -> Result<ExitCode> {
 
 fn check(a: CheckArgs) -> Result<ExitCode> {
     use fieldsim::check;
-    let baseline = check::load(&a.baseline).map_err(input)?;
+    let path = a.baseline.unwrap_or_else(|| {
+        let local = PathBuf::from("baselines/accuracy.toml");
+        if local.is_file() {
+            local
+        } else {
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("baselines/accuracy.toml")
+        }
+    });
+    let baseline = check::load(&path).map_err(input)?;
     let mut scenarios = Vec::with_capacity(baseline.cases.len());
     for c in &baseline.cases {
         // a scenario given as a relative file path is relative to the baseline file
         let p = std::path::Path::new(&c.scenario);
         let arg = if (c.scenario.ends_with(".toml") || c.scenario.contains('/')) && p.is_relative()
         {
-            let base = a.baseline.parent().unwrap_or(std::path::Path::new("."));
+            let base = path.parent().unwrap_or(std::path::Path::new("."));
             base.join(p).to_string_lossy().into_owned()
         } else {
             c.scenario.clone()
@@ -300,7 +309,7 @@ fn check(a: CheckArgs) -> Result<ExitCode> {
             eprintln!(
                 "error: {} run(s) failed; {} left unchanged",
                 result.failures.len(),
-                a.baseline.display()
+                path.display()
             );
             return Ok(ExitCode::from(1));
         }
@@ -308,11 +317,11 @@ fn check(a: CheckArgs) -> Result<ExitCode> {
         for d in dropped {
             eprintln!("warning: dropped {d} (no finite value: a kidnap never recovered, or none)");
         }
-        output::write_atomic(&a.baseline, check::render(&new).as_bytes())
-            .with_context(|| format!("writing {}", a.baseline.display()))?;
+        output::write_atomic(&path, check::render(&new).as_bytes())
+            .with_context(|| format!("writing {}", path.display()))?;
         eprintln!(
             "updated {} ({} cases) in {wall:.1} s",
-            a.baseline.display(),
+            path.display(),
             new.cases.len()
         );
         return Ok(ExitCode::SUCCESS);
