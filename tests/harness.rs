@@ -146,7 +146,7 @@ fn compare(scenarios: &Path, out: &Path, extra: &[&str]) -> Output {
     bin()
         .arg("compare")
         .arg(scenarios)
-        .args(["-l", "odometry", "-l", "ekf", "--seeds", "2", "--jobs", "2"])
+        .args(["-l", "odometry", "-l", "ekf", "--seeds", "2"])
         .args(extra)
         .arg("--out")
         .arg(out)
@@ -312,4 +312,14 @@ fn tum_trajectories_reproduce_the_summary_rmse() {
     let logged: f64 = row[7].parse().unwrap();
     let diff = (yaw_deg - logged + 540.0).rem_euclid(360.0) - 180.0;
     assert!(diff.abs() < 1e-4, "{yaw_deg} vs {logged}");
+}
+
+#[test]
+fn compare_csv_does_not_depend_on_the_job_count_apart_from_timing() {
+    let d = scratch("jobs");
+    let sc = two_scenarios(&d);
+    let (a, b) = (d.join("j1"), d.join("j2"));
+    ok(&compare(&sc, &a, &["--jobs", "1"]));
+    ok(&compare(&sc, &b, &["--jobs", "2"]));
+    assert_eq!(csv_without_timing(&a), csv_without_timing(&b));
 }
