@@ -285,7 +285,8 @@ impl Lut {
     /// Class id of a pixel.
     #[inline(always)]
     pub fn id(&self, px: [u8; 3]) -> u8 {
-        self.cells[Self::index(px)]
+        // the index is < LUT_LEN by construction; the mask lets the compiler drop the check
+        self.cells[Self::index(px) & (LUT_LEN - 1)]
     }
 
     /// Class of a pixel.

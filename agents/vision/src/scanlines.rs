@@ -187,6 +187,12 @@ impl Scanlines {
             ColourSpace::Yuv => &self.lut_yuv,
         };
         self.seg.segment(frame, lut);
+        self.scan(camera, out);
+    }
+
+    /// The scan-line part of [`detect`](Self::detect) alone, over the segmentation already
+    /// in [`segmenter`](Self::segmenter) (appends to `out`).
+    pub fn scan(&mut self, camera: &CameraModel, out: &mut Percepts) {
         let (w, h) = (self.seg.width(), self.seg.height());
         if w == 0 || h == 0 {
             return;

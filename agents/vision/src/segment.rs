@@ -102,44 +102,97 @@ impl Segmenter {
     /// The clean-up and the statistics over the raw buffer (see the module docs).
     pub fn clean_and_measure(&mut self) {
         let (w, h) = (self.width, self.height);
-        let mut sums = [[0u64; 5]; N_CLASSES]; // count, Σx, Σy, Σx², Σy²
-        let mut removed = [0u32; N_CLASSES];
         let k = self.k;
+        let n = w * h;
+        let raw = &self.raw[..n];
+        let cleaned = &mut self.cleaned[..n];
+        // clean-up: interior rows through three row slices (no bounds checks in the inner
+        // loop), border pixels the slow way
         for y in 0..h {
-            let y0 = y.saturating_sub(1);
-            let y1 = (y + 1).min(h - 1);
-            for x in 0..w {
-                let i = y * w + x;
-                let c = self.raw[i];
-                if c == 0 {
-                    self.cleaned[i] = 0;
-                    continue;
+            let out = &mut cleaned[y * w..(y + 1) * w];
+            if k == 0 {
+                out.copy_from_slice(&raw[y * w..(y + 1) * w]);
+                continue;
+            }
+            if y == 0 || y + 1 == h || w < 3 {
+                for (x, o) in out.iter_mut().enumerate() {
+                    let c = raw[y * w + x];
+                    *o = if c != 0 && Self::border_same(raw, w, h, x, y, c) >= k {
+                        c
+                    } else {
+                        0
+                    };
                 }
-                let keep = if k == 0 {
-                    true
+                continue;
+            }
+            let r0 = &raw[(y - 1) * w..y * w];
+            let r1 = &raw[y * w..(y + 1) * w];
+            let r2 = &raw[(y + 1) * w..(y + 2) * w];
+            // equal-length slices so the loop vectorises
+            let m = w - 2;
+            let (a0, a1, a2) = (&r0[..m], &r0[1..m + 1], &r0[2..m + 2]);
+            let (b0, cc, b2) = (&r1[..m], &r1[1..m + 1], &r1[2..m + 2]);
+            let (d0, d1, d2) = (&r2[..m], &r2[1..m + 1], &r2[2..m + 2]);
+            let o = &mut out[1..m + 1];
+            for i in 0..m {
+                let c = cc[i];
+                let same = (a0[i] == c) as u8
+                    + (a1[i] == c) as u8
+                    + (a2[i] == c) as u8
+                    + (b0[i] == c) as u8
+                    + (b2[i] == c) as u8
+                    + (d0[i] == c) as u8
+                    + (d1[i] == c) as u8
+                    + (d2[i] == c) as u8;
+                o[i] = if same >= k { c } else { 0 };
+            }
+            for x in [0, w - 1] {
+                let c = r1[x];
+                out[x] = if c != 0 && Self::border_same(raw, w, h, x, y, c) >= k {
+                    c
                 } else {
-                    let x0 = x.saturating_sub(1);
-                    let x1 = (x + 1).min(w - 1);
-                    let mut same = 0u8;
-                    for yy in y0..=y1 {
-                        let row = &self.raw[yy * w + x0..=yy * w + x1];
-                        same += row.iter().filter(|&&v| v == c).count() as u8;
-                    }
-                    same > k
+                    0
                 };
-                if keep {
-                    self.cleaned[i] = c;
-                    let s = &mut sums[c as usize];
-                    let (xx, yy) = (x as u64, y as u64);
-                    s[0] += 1;
-                    s[1] += xx;
-                    s[2] += yy;
-                    s[3] += xx * xx;
-                    s[4] += yy * yy;
-                } else {
-                    self.cleaned[i] = 0;
-                    removed[c as usize] += 1;
+            }
+        }
+        // statistics of the kept pixels; removed = classified − kept
+        let mut raw_count = [0u32; N_CLASSES];
+        let mut start = 0usize;
+        while start < n {
+            let c = raw[start];
+            let len = raw[start..]
+                .iter()
+                .position(|&v| v != c)
+                .unwrap_or(n - start);
+            raw_count[c as usize % N_CLASSES] += len as u32;
+            start += len;
+        }
+        // per row, runs of one class contribute in closed form (few runs per row)
+        let mut sums = [[0u64; 5]; N_CLASSES]; // count, Σx, Σy, Σx², Σy²
+        let s1 = |n: u64| n * n.saturating_sub(1) / 2; // Σ 0..n
+        let s2 = |n: u64| n.saturating_sub(1) * n * (2 * n).saturating_sub(1) / 6; // Σ i², 0..n
+        for y in 0..h {
+            let row = &cleaned[y * w..(y + 1) * w];
+            let yy = y as u64;
+            let mut start = 0usize;
+            while start < w {
+                let c = row[start];
+                let len = row[start..]
+                    .iter()
+                    .position(|&v| v != c)
+                    .unwrap_or(w - start);
+                let end = start + len;
+                if c != 0 {
+                    let (a, b) = (start as u64, end as u64);
+                    let n = b - a;
+                    let s = &mut sums[c as usize % N_CLASSES];
+                    s[0] += n;
+                    s[1] += s1(b) - s1(a);
+                    s[2] += n * yy;
+                    s[3] += s2(b) - s2(a);
+                    s[4] += n * yy * yy;
                 }
+                start = end;
             }
         }
         for (c, st) in self.stats.iter_mut().enumerate() {
@@ -147,9 +200,13 @@ impl Segmenter {
             let n = s[0] as f64;
             *st = ClassStats {
                 count: s[0] as u32,
-                removed: removed[c],
+                removed: raw_count[c].saturating_sub(s[0] as u32),
                 ..ClassStats::default()
             };
+            if c == 0 {
+                // `None` is not a class: no clean-up share, statistics of the rest
+                st.removed = 0;
+            }
             if s[0] > 0 {
                 let mx = s[1] as f64 / n;
                 let my = s[2] as f64 / n;
@@ -159,6 +216,19 @@ impl Segmenter {
                 st.sigma_y = (s[4] as f64 / n - my * my).max(0.0).sqrt();
             }
         }
+    }
+
+    /// Neighbours of class `c` of a pixel on the image border (outside counts as not c).
+    fn border_same(raw: &[u8], w: usize, h: usize, x: usize, y: usize, c: u8) -> u8 {
+        let mut same = 0u8;
+        for yy in y.saturating_sub(1)..=(y + 1).min(h - 1) {
+            for xx in x.saturating_sub(1)..=(x + 1).min(w - 1) {
+                if (xx, yy) != (x, y) && raw[yy * w + xx] == c {
+                    same += 1;
+                }
+            }
+        }
+        same
     }
 
     /// The class ids before the clean-up, row-major.

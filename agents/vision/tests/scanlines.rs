@@ -1,0 +1,152 @@
+//! The scan-line detector on frames from the real renderer (a dev-dependency through
+//! `camera`): from known poses it must measure a fully visible goal's distance within
+//! 15 %, name the goal and the beacons correctly (the band order tells left from right),
+//! and — with the static nominal thresholds — lose the goal under strong darkening, which
+//! is why automatic calibration is needed.
+
+use camera::{
+    CameraModel, CameraPreset, Frame, FrameEffects, HeadJoints, Lighting, Renderer, Scene,
+    SensorSettings,
+};
+use field::preset::{Field, LandmarkKind};
+use field::{ObjectKind, Params, Percept, Percepts, Pose2, RobotSpec};
+use glam::DVec2;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use vision::Scanlines;
+
+/// Stated tolerance on the distance to a fully visible goal.
+const GOAL_TOLERANCE: f64 = 0.15;
+
+fn render(field: &Field, pose: &Pose2, illuminance: f64) -> (Frame, CameraModel) {
+    let robot = RobotSpec::preset("aibo-ers7").unwrap();
+    let preset = CameraPreset::preset("aibo-ers7").unwrap();
+    let mut cam = CameraModel::for_robot(&preset, &robot);
+    cam.set_pose(HeadJoints::default(), 0.0);
+    let mut renderer = Renderer::new(preset.width, preset.height);
+    let mut frame = Frame::new(preset.width, preset.height, preset.colour_space);
+    let scene = Scene {
+        field,
+        robots: &[],
+        ball: None,
+        occluders: &[],
+        lighting: Lighting {
+            illuminance,
+            ..Lighting::default()
+        },
+    };
+    let mut rng = ChaCha8Rng::from_seed(field::seed::stream_seed(7, "vision-test"));
+    renderer.render(
+        &scene,
+        &cam,
+        pose,
+        &SensorSettings::default(),
+        &FrameEffects::default(),
+        &mut rng,
+        &mut frame,
+    );
+    (frame, cam)
+}
+
+fn detect(field: &Field, pose: &Pose2, illuminance: f64) -> Percepts {
+    let (frame, cam) = render(field, pose, illuminance);
+    let mut d = Scanlines::new(field, &Params::new()).unwrap();
+    let mut out = Percepts::default();
+    d.detect(&frame, &cam, &mut out);
+    out
+}
+
+/// Range and bearing of a field point from the robot's centre.
+fn truth(pose: &Pose2, p: DVec2) -> (f64, f64) {
+    let d = p - DVec2::new(pose.x, pose.y);
+    let b = field::angle_diff(libm::atan2(d.y, d.x), pose.theta);
+    (d.length(), b)
+}
+
+fn goals(p: &Percepts) -> Vec<&Percept> {
+    p.items
+        .iter()
+        .filter(|x| x.kind == ObjectKind::Goal)
+        .collect()
+}
+
+#[test]
+fn fully_visible_goal_distance_within_tolerance_and_identified() {
+    let f = Field::four_legged_2007();
+    let lms = f.landmarks();
+    for (pose, name) in [
+        (Pose2::new(0.8, 0.0, 0.0), "goal-opp"),
+        (Pose2::new(0.3, 0.3, 0.1), "goal-opp"),
+        (Pose2::new(-0.9, -0.2, std::f64::consts::PI), "goal-own"),
+    ] {
+        let lm = lms.iter().find(|l| l.name == name).unwrap();
+        let out = detect(&f, &pose, 1.0);
+        let g = goals(&out);
+        assert_eq!(g.len(), 1, "{name} from {pose:?}: {:?}", out.items);
+        assert_eq!(g[0].landmark, Some(lm.id), "{name}");
+        assert_eq!(g[0].material, lm.material);
+        let (r, b) = truth(&pose, lm.position);
+        let rel = (g[0].range_m - r).abs() / r;
+        eprintln!(
+            "{name} from {pose:?}: range {:.3} m vs {r:.3} m ({:.1} %), bearing {:.2}° vs {:.2}°",
+            g[0].range_m,
+            rel * 100.0,
+            g[0].bearing_rad.to_degrees(),
+            b.to_degrees()
+        );
+        assert!(rel < GOAL_TOLERANCE, "{name}: {} vs {r}", g[0].range_m);
+        assert!(field::angle_diff(g[0].bearing_rad, b).abs() < 0.1);
+        assert!(g[0].quality > 0.0 && g[0].quality <= 1.0);
+    }
+}
+
+#[test]
+fn beacon_band_order_tells_left_from_right() {
+    let f = Field::four_legged_2007();
+    let lms = f.landmarks();
+    let id_of = |side| {
+        lms.iter()
+            .find(|l| l.kind == LandmarkKind::Beacon { side })
+            .unwrap()
+    };
+    for (theta, side) in [
+        (std::f64::consts::FRAC_PI_2, field::preset::Side::Left),
+        (-std::f64::consts::FRAC_PI_2, field::preset::Side::Right),
+    ] {
+        let pose = Pose2::new(0.3, 0.0, theta);
+        let lm = id_of(side);
+        let out = detect(&f, &pose, 1.0);
+        let b: Vec<_> = out
+            .items
+            .iter()
+            .filter(|p| p.kind == ObjectKind::Beacon)
+            .collect();
+        assert_eq!(b.len(), 1, "{side:?}: {:?}", out.items);
+        assert_eq!(b[0].landmark, Some(lm.id), "{side:?}");
+        let (r, _) = truth(&pose, lm.position);
+        eprintln!("beacon {side:?}: range {:.3} m vs {r:.3} m", b[0].range_m);
+        assert!((b[0].range_m - r).abs() / r < GOAL_TOLERANCE);
+    }
+}
+
+#[test]
+fn static_thresholds_lose_the_goal_under_strong_darkening() {
+    let f = Field::four_legged_2007();
+    let pose = Pose2::new(0.8, 0.0, 0.0);
+    assert_eq!(
+        goals(&detect(&f, &pose, 1.0)).len(),
+        1,
+        "seen in nominal light"
+    );
+    assert!(
+        goals(&detect(&f, &pose, 0.25)).is_empty(),
+        "lost at illuminance 0.25"
+    );
+}
+
+#[test]
+fn white_goals_of_spl_2020_are_not_reported() {
+    let f = Field::spl_2020();
+    let pose = Pose2::new(2.0, 0.0, 0.0);
+    assert!(goals(&detect(&f, &pose, 1.0)).is_empty());
+}
