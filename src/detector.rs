@@ -56,7 +56,7 @@ pub enum Detector {
     /// The world's oracle.
     Oracle(Oracle),
     /// The vision crate's scan-line detector.
-    Scanlines(Box<vision::Scanlines>),
+    Scanlines(vision::Scanlines),
 }
 
 impl Detector {
@@ -73,7 +73,7 @@ impl Detector {
             "scanlines" => {
                 let d = vision::Scanlines::new(&scenario.world.field, params).map_err(err)?;
                 params.finish("detector scanlines").map_err(err)?;
-                Ok(Detector::Scanlines(Box::new(d)))
+                Ok(Detector::Scanlines(d))
             }
             _ => Ok(Detector::Oracle(Oracle::new(scenario.oracle, seed))),
         }
