@@ -3,7 +3,7 @@
 //!
 //! * **Beacons**: a run of one band colour directly above a run of the other (gap ≤
 //!   `max_gap` pixels); the vertical order (upper, lower) names the beacon by the field's
-//!   band data. Distance from the two bands' known heights (see [`point_from_run`]).
+//!   band data. Distance from the two bands' known heights (see `point_from_run`).
 //! * **Goals** (yellow, sky-blue; runs not used by a beacon): the leftmost and rightmost
 //!   scan columns with a run of at least `min_run` pixels are the goal's ends (front posts
 //!   / side walls at the goal line); each end's ground point (bottom projected to the
