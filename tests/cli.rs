@@ -2,61 +2,10 @@
 //! directory layout and columns, summary keys, digest, determinism across seeds and job
 //! counts, exit statuses and error messages, PNG output).
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_fieldsim"))
-}
-
-/// A fresh scratch directory for one test.
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("fieldsim-e2e-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-/// A short scenario with a kidnap, written into `dir`.
-fn short_scenario(dir: &Path, name: &str, control: &str) -> PathBuf {
-    let p = dir.join(format!("{name}.toml"));
-    std::fs::write(
-        &p,
-        format!(
-            r#"description = "e2e: a short tour with one kidnap"
-field = "four-legged-2007"
-duration_s = 3.0
-control = "{control}"
-
-[start]
-x_m = -1.0
-y_m = 0.0
-
-[tour]
-looping = true
-waypoints = [ {{ x_m = 1.0, y_m = 0.5 }}, {{ x_m = -1.0, y_m = -0.5 }} ]
-
-[[events]]
-at_s = 1.5
-kind = "kidnap"
-to = {{ x_m = 0.5, y_m = 0.5, theta_deg = 90 }}
-"#
-        ),
-    )
-    .unwrap();
-    p
-}
-
-fn ok(out: &Output) -> &Output {
-    assert!(
-        out.status.success(),
-        "status {:?}\nstdout:\n{}\nstderr:\n{}",
-        out.status,
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
-}
+use common::{bin, ok};
+use std::path::Path;
 
 fn summary(dir: &Path, scenario: &str, localizer: &str, seed: u64) -> serde_json::Value {
     let p = dir
@@ -71,8 +20,8 @@ fn summary(dir: &Path, scenario: &str, localizer: &str, seed: u64) -> serde_json
 
 #[test]
 fn run_writes_the_contracted_files_and_columns() {
-    let d = scratch("contract");
-    let sc = short_scenario(&d, "short", "scripted");
+    let d = common::scratch("e2e", "contract");
+    let sc = common::short_scenario(&d, "short", "scripted", 1.5);
     let out = d.join("out");
     ok(&bin()
         .args(["run", sc.to_str().unwrap(), "--seed", "7", "--out"])
@@ -131,8 +80,8 @@ fn run_writes_the_contracted_files_and_columns() {
 
 #[test]
 fn same_seed_same_digest_other_seed_other_digest() {
-    let d = scratch("seeds");
-    let sc = short_scenario(&d, "short", "scripted");
+    let d = common::scratch("e2e", "seeds");
+    let sc = common::short_scenario(&d, "short", "scripted", 1.5);
     let digest = |seed: &str, out: &str| {
         let out = d.join(out);
         ok(&bin()
@@ -157,9 +106,9 @@ fn same_seed_same_digest_other_seed_other_digest() {
 
 #[test]
 fn compare_digests_do_not_depend_on_the_job_count() {
-    let d = scratch("jobs");
-    short_scenario(&d, "one", "scripted");
-    short_scenario(&d, "two", "closed-loop");
+    let d = common::scratch("e2e", "jobs");
+    common::short_scenario(&d, "one", "scripted", 1.5);
+    common::short_scenario(&d, "two", "closed-loop", 1.5);
     let mut digests = Vec::new();
     for jobs in ["1", "2"] {
         let out = d.join(format!("out-{jobs}"));
@@ -211,7 +160,7 @@ fn unknown_localizer_and_detector_list_the_known_names() {
 
 #[test]
 fn a_bad_scenario_is_refused_with_its_path_and_line_and_nothing_is_written() {
-    let d = scratch("bad");
+    let d = common::scratch("e2e", "bad");
     let p = d.join("bad.toml");
     std::fs::write(
         &p,
@@ -236,8 +185,8 @@ fn a_bad_scenario_is_refused_with_its_path_and_line_and_nothing_is_written() {
 
 #[test]
 fn render_writes_camera_and_top_view_pngs() {
-    let d = scratch("render");
-    let sc = short_scenario(&d, "short", "scripted");
+    let d = common::scratch("e2e", "render");
+    let sc = common::short_scenario(&d, "short", "scripted", 1.5);
     for (view, w, h) in [("camera", 208, 160), ("top", 0, 0)] {
         let png = d.join(format!("{view}.png"));
         ok(&bin()

@@ -2,61 +2,11 @@
 //! exit statuses, resuming a `compare` into an existing directory, sharding and merging,
 //! and the TUM trajectory export. These are what CI and cluster users rely on.
 
+mod common;
+
+use common::{bin, ok};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_fieldsim"))
-}
-
-/// A fresh scratch directory for one test.
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("fieldsim-harness-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-/// A short scenario with a kidnap, written into `dir`.
-fn short_scenario(dir: &Path, name: &str, control: &str) -> PathBuf {
-    let p = dir.join(format!("{name}.toml"));
-    std::fs::write(
-        &p,
-        format!(
-            r#"description = "harness test: a short tour with one kidnap"
-field = "four-legged-2007"
-duration_s = 3.0
-control = "{control}"
-
-[start]
-x_m = -1.0
-y_m = 0.0
-
-[tour]
-looping = true
-waypoints = [ {{ x_m = 1.0, y_m = 0.5 }}, {{ x_m = -1.0, y_m = -0.5 }} ]
-
-[[events]]
-at_s = 1.0
-kind = "kidnap"
-to = {{ x_m = 0.5, y_m = 0.5, theta_deg = 90 }}
-"#
-        ),
-    )
-    .unwrap();
-    p
-}
-
-fn ok(out: &Output) -> &Output {
-    assert!(
-        out.status.success(),
-        "status {:?}\nstdout:\n{}\nstderr:\n{}",
-        out.status,
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
-}
+use std::process::Output;
 
 fn check_with(baseline: &Path, extra: &[&str]) -> Output {
     bin()
@@ -70,8 +20,8 @@ fn check_with(baseline: &Path, extra: &[&str]) -> Output {
 
 #[test]
 fn check_passes_after_update_and_fails_when_a_baseline_is_better_than_measured() {
-    let d = scratch("check");
-    short_scenario(&d, "short", "scripted");
+    let d = common::scratch("harness", "check");
+    common::short_scenario(&d, "short", "scripted", 1.0);
     let b = d.join("accuracy.toml");
     let placeholder = "# test baseline\n[[case]]\nscenario = \"short.toml\"\ndetector = \"oracle\"\nlocalizer = \"ekf\"\nseeds = 2\ntolerance = 0.1\npos_mae_m = 100.0\ntheta_mae_deg = 100.0\n\n[[case]]\nscenario = \"short.toml\"\ndetector = \"oracle\"\nlocalizer = \"odometry\"\nseeds = [1]\ntolerance = 0.0\npos_p95_m = 100.0\n";
     std::fs::write(&b, placeholder).unwrap();
@@ -110,7 +60,7 @@ fn check_passes_after_update_and_fails_when_a_baseline_is_better_than_measured()
 
 #[test]
 fn check_refuses_a_malformed_baseline_with_its_line() {
-    let d = scratch("check-bad");
+    let d = common::scratch("harness", "check-bad");
     let b = d.join("bad.toml");
     std::fs::write(
         &b,
@@ -159,14 +109,14 @@ fn compare(scenarios: &Path, out: &Path, extra: &[&str]) -> Output {
 fn two_scenarios(d: &Path) -> PathBuf {
     let sc = d.join("scenarios");
     std::fs::create_dir_all(&sc).unwrap();
-    short_scenario(&sc, "one", "scripted");
-    short_scenario(&sc, "two", "closed-loop");
+    common::short_scenario(&sc, "one", "scripted", 1.0);
+    common::short_scenario(&sc, "two", "closed-loop", 1.0);
     sc
 }
 
 #[test]
 fn compare_resumes_redoing_only_the_runs_without_a_summary() {
-    let d = scratch("resume");
+    let d = common::scratch("harness", "resume");
     let sc = two_scenarios(&d);
     let out = d.join("out");
     let o = compare(&sc, &out, &[]);
@@ -211,7 +161,7 @@ fn compare_resumes_redoing_only_the_runs_without_a_summary() {
 
 #[test]
 fn sharded_and_merged_equals_unsharded_and_conflicting_shards_are_refused() {
-    let d = scratch("shard");
+    let d = common::scratch("harness", "shard");
     let sc = two_scenarios(&d);
     let whole = d.join("whole");
     ok(&compare(&sc, &whole, &[]));
@@ -264,8 +214,8 @@ fn tum(path: &Path) -> Vec<[f64; 8]> {
 
 #[test]
 fn tum_trajectories_reproduce_the_summary_rmse() {
-    let d = scratch("tum");
-    let sc = short_scenario(&d, "short", "scripted");
+    let d = common::scratch("harness", "tum");
+    let sc = common::short_scenario(&d, "short", "scripted", 1.0);
     let out = d.join("out");
     ok(&bin()
         .args([
@@ -316,7 +266,7 @@ fn tum_trajectories_reproduce_the_summary_rmse() {
 
 #[test]
 fn compare_csv_does_not_depend_on_the_job_count_apart_from_timing() {
-    let d = scratch("jobs");
+    let d = common::scratch("harness", "jobs");
     let sc = two_scenarios(&d);
     let (a, b) = (d.join("j1"), d.join("j2"));
     ok(&compare(&sc, &a, &["--jobs", "1"]));
