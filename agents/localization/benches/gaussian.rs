@@ -3,7 +3,7 @@
 //! Target (issue 4): `ukf-mht` ≤ 100 µs median per step on one core.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use field::{Field, ObjectKind, Params, Percept, Percepts, Pose2};
+use field::{Field, Params, Percept, Percepts, Pose2};
 use localization::{Context, build};
 use std::hint::black_box;
 
@@ -17,16 +17,7 @@ fn percepts_at(truth: &Pose2, field: &Field, out: &mut Percepts) {
         .take(3)
     {
         let (r, b) = truth.range_bearing_to(l.position);
-        out.items.push(Percept {
-            kind: ObjectKind::of_landmark(&l.kind),
-            material: l.material,
-            landmark: Some(l.id),
-            range_m: r,
-            bearing_rad: b,
-            orientation_rad: None,
-            quality: 1.0,
-            population: vec![],
-        });
+        out.items.push(Percept::of_landmark(l, r, b, true));
     }
 }
 

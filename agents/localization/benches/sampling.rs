@@ -4,7 +4,7 @@
 //! that has already converged on the tour (the steady state a run spends its time in).
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use field::{Field, ObjectKind, Params, Percept, Percepts, Pose2};
+use field::{Field, Params, Percept, Percepts, Pose2};
 use localization::{Context, build};
 use std::hint::black_box;
 
@@ -13,16 +13,7 @@ fn percepts_at(pose: &Pose2, field: &Field) -> Percepts {
     for l in field.landmarks() {
         let (r, b) = pose.range_bearing_to(l.position);
         if ps.items.len() < 3 && b.abs() < 1.2 {
-            ps.items.push(Percept {
-                kind: ObjectKind::of_landmark(&l.kind),
-                material: l.material,
-                landmark: Some(l.id),
-                range_m: r,
-                bearing_rad: b,
-                orientation_rad: None,
-                quality: 1.0,
-                population: vec![],
-            });
+            ps.items.push(Percept::of_landmark(&l, r, b, true));
         }
     }
     ps

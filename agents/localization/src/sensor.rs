@@ -107,16 +107,7 @@ mod tests {
 
     fn percept_of(pose: &Pose2, l: &Landmark, known: bool) -> Percept {
         let (r, b) = expected(pose, l);
-        Percept {
-            kind: ObjectKind::of_landmark(&l.kind),
-            material: l.material,
-            landmark: known.then_some(l.id),
-            range_m: r,
-            bearing_rad: b,
-            orientation_rad: None,
-            quality: 1.0,
-            population: vec![],
-        }
+        Percept::of_landmark(l, r, b, known)
     }
 
     #[test]

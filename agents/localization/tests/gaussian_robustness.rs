@@ -5,9 +5,7 @@
 
 mod gaussian_driver;
 
-use field::{
-    Field, LandmarkId, ObjectKind, ParamValue, Params, Percept, Percepts, Pose2, angle_diff,
-};
+use field::{Field, ParamValue, Params, Percept, Percepts, Pose2, angle_diff};
 use gaussian_driver::{HZ, is_spd, kidnapped_tour, params, run};
 use localization::{Context, build};
 use proptest::prelude::*;
@@ -18,14 +16,8 @@ fn percept(field: &Field, id: usize, known: bool, range: f64, bearing: f64, q: f
     let lm = field.landmarks();
     let l = &lm[id % lm.len()];
     Percept {
-        kind: ObjectKind::of_landmark(&l.kind),
-        material: l.material,
-        landmark: known.then_some(LandmarkId(l.id.0)),
-        range_m: range,
-        bearing_rad: bearing,
-        orientation_rad: None,
         quality: q,
-        population: vec![],
+        ..Percept::of_landmark(l, range, bearing, known)
     }
 }
 

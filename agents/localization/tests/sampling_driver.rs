@@ -3,7 +3,7 @@
 //! ±30° of the heading and 6 m.
 #![allow(dead_code)]
 
-use field::{Field, ObjectKind, ParamValue, Params, Percept, Percepts, Pose2};
+use field::{Field, ParamValue, Params, Percept, Percepts, Pose2};
 use localization::{Context, Localizer, build};
 
 /// The tour: a rounded rectangle walked at 0.3 m/s and 30 Hz, turning on the spot at
@@ -41,16 +41,7 @@ pub fn percepts(field: &Field, truth: &Pose2) -> Percepts {
     for l in field.landmarks() {
         let (r, b) = truth.range_bearing_to(l.position);
         if b.abs() <= 30f64.to_radians() && r <= 6.0 {
-            ps.items.push(Percept {
-                kind: ObjectKind::of_landmark(&l.kind),
-                material: l.material,
-                landmark: Some(l.id),
-                range_m: r,
-                bearing_rad: b,
-                orientation_rad: None,
-                quality: 1.0,
-                population: vec![],
-            });
+            ps.items.push(Percept::of_landmark(&l, r, b, true));
         }
     }
     ps

@@ -3,7 +3,7 @@
 //! this type, and every localizer consumes it; it carries nothing from ground truth.
 
 use crate::material::Material;
-use crate::preset::{LandmarkId, LandmarkKind};
+use crate::preset::{Landmark, LandmarkId, LandmarkKind};
 use serde::{Deserialize, Serialize};
 
 /// What kind of object a percept is of, as far as the detector can tell.
@@ -68,6 +68,29 @@ pub struct Percept {
     pub quality: f64,
     /// A GA detector's final population (empty for other detectors).
     pub population: Vec<GaIndividual>,
+}
+
+impl Percept {
+    /// A full-quality percept of `landmark` at the given range and bearing, carrying its
+    /// id when `identified` (else only its kind and colour), with no orientation and no GA
+    /// population: what tests, benches and exact drivers feed the localizers.
+    pub fn of_landmark(
+        landmark: &Landmark,
+        range_m: f64,
+        bearing_rad: f64,
+        identified: bool,
+    ) -> Percept {
+        Percept {
+            kind: ObjectKind::of_landmark(&landmark.kind),
+            material: landmark.material,
+            landmark: identified.then_some(landmark.id),
+            range_m,
+            bearing_rad,
+            orientation_rad: None,
+            quality: 1.0,
+            population: Vec::new(),
+        }
+    }
 }
 
 /// Image-quality class of a frame (thesis §4.2.1).

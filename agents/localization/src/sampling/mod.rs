@@ -201,7 +201,7 @@ impl Scan {
 mod tests {
     //! The fast evaluation must be the shared sensor model, not a look-alike.
     use super::*;
-    use field::{Field, ObjectKind, Percept, Pose2};
+    use field::{Field, Percept, Pose2};
 
     #[test]
     fn scan_likelihood_is_the_product_of_the_shared_sensor_model() {
@@ -212,14 +212,8 @@ mod tests {
         for (i, l) in lm.iter().enumerate().take(4) {
             let (r, b) = truth.range_bearing_to(l.position);
             ps.items.push(Percept {
-                kind: ObjectKind::of_landmark(&l.kind),
-                material: l.material,
-                landmark: (i % 2 == 0).then_some(l.id),
-                range_m: r * 1.1,
-                bearing_rad: b + 0.05,
-                orientation_rad: None,
                 quality: 0.8,
-                population: vec![],
+                ..Percept::of_landmark(l, r * 1.1, b + 0.05, i % 2 == 0)
             });
         }
         let m = SensorModel::default();

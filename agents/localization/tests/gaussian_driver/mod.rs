@@ -73,18 +73,8 @@ pub fn exact_percepts(truth: &Pose2, landmarks: &[Landmark], identify: bool, out
         if r > MAX_RANGE || b.abs() > HALF_FOV {
             continue;
         }
-        let kind = ObjectKind::of_landmark(&l.kind);
-        let known = identify || kind != ObjectKind::Post;
-        out.items.push(Percept {
-            kind,
-            material: l.material,
-            landmark: known.then_some(l.id),
-            range_m: r,
-            bearing_rad: b,
-            orientation_rad: None,
-            quality: 1.0,
-            population: vec![],
-        });
+        let known = identify || ObjectKind::of_landmark(&l.kind) != ObjectKind::Post;
+        out.items.push(Percept::of_landmark(l, r, b, known));
     }
 }
 
