@@ -601,6 +601,7 @@ mod tests {
                 })
                 .collect(),
             resets: 0,
+            false_resets: None,
             frames_per_s: 1.0,
             real_time_factor: 1.0,
             digest: String::new(),

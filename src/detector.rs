@@ -1,10 +1,18 @@
 //! The detectors the harness can select by name. `oracle` lives in the world (it needs
-//! ground truth); the real detectors of the `vision` crate get only the rendered frame and
-//! the robot's own camera model.
+//! ground truth); the real detectors of the `vision` crate get only the rendered frame,
+//! the robot's own camera model and its own sensor settings.
+//!
+//! Every real detector reads the parameter `calibration` (`static`, the default, or
+//! `auto`; the command line's `--calibration` sets it for every detector of a batch).
+//! A detector may ask for new camera sensor settings (automatic calibration choosing an
+//! exposure): [`Detector::detect`] returns them and the run loop sends them with the next
+//! command, so the world applies them from the frame after next.
 
 use crate::scenario::Scenario;
+use camera::SensorSettings;
 use field::{ParamError, Params, Percepts};
 use sim::{Oracle, World};
+use std::collections::BTreeMap;
 
 /// Registered detectors: name and one line on what it is.
 pub const DETECTORS: &[(&str, &str)] = &[
@@ -17,6 +25,9 @@ pub const DETECTORS: &[(&str, &str)] = &[
         "colour look-up table, clean-up, vertical scan lines: goals, beacons (band order), ball",
     ),
 ];
+
+/// Filter calibration modes of the real detectors (parameter `calibration`).
+pub const CALIBRATIONS: &[&str] = &["static", "auto"];
 
 /// Why a detector could not be built.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -51,6 +62,20 @@ pub fn check(name: &str) -> Result<(), UnknownDetector> {
     }
 }
 
+/// The parameters detector `name` gets in a run of `scenario`: the scenario's
+/// `[detector.NAME]` table, then the command line's `NAME.KEY=VALUE`.
+pub fn params_for(name: &str, scenario: &Scenario, overrides: &BTreeMap<String, Params>) -> Params {
+    let base = scenario
+        .detector_params
+        .get(name)
+        .cloned()
+        .unwrap_or_default();
+    match overrides.get(name) {
+        Some(o) => base.merged(o),
+        None => base,
+    }
+}
+
 /// A built detector.
 pub enum Detector {
     /// The world's oracle.
@@ -60,22 +85,40 @@ pub enum Detector {
 }
 
 impl Detector {
-    /// Builds the detector `name` for a run of `scenario` with `seed`.
-    pub fn build(name: &str, scenario: &Scenario, seed: u64) -> Result<Detector, UnknownDetector> {
+    /// Builds the detector `name` for a run of `scenario` with `seed`, with the
+    /// parameters of [`params_for`].
+    pub fn build(
+        name: &str,
+        scenario: &Scenario,
+        seed: u64,
+        overrides: &BTreeMap<String, Params>,
+    ) -> Result<Detector, UnknownDetector> {
         check(name)?;
-        let empty = Params::new();
-        let params = scenario.detector_params.get(name).unwrap_or(&empty);
+        let params = params_for(name, scenario, overrides);
         let err = |source| DetectorError::Params {
             name: name.to_string(),
             source,
         };
+        let component = format!("detector {name}");
         match name {
             "scanlines" => {
-                let d = vision::Scanlines::new(&scenario.world.field, params).map_err(err)?;
-                params.finish("detector scanlines").map_err(err)?;
+                // TODO(calibration): `auto` is read here until the vision front end
+                // implements it; refused so that nobody measures static filters as auto.
+                if params.choice("calibration", CALIBRATIONS).map_err(err)? == "auto" {
+                    return Err(err(ParamError::NotOneOf {
+                        key: "calibration".into(),
+                        value: "\"auto\"".into(),
+                        allowed: "static (auto is not implemented yet)".into(),
+                    }));
+                }
+                let d = vision::Scanlines::new(&scenario.world.field, &params).map_err(err)?;
+                params.finish(&component).map_err(err)?;
                 Ok(Detector::Scanlines(d))
             }
-            _ => Ok(Detector::Oracle(Oracle::new(scenario.oracle, seed))),
+            _ => {
+                params.finish(&component).map_err(err)?;
+                Ok(Detector::Oracle(Oracle::new(scenario.oracle, seed)))
+            }
         }
     }
 
@@ -87,11 +130,76 @@ impl Detector {
         }
     }
 
-    /// Detects this frame's objects.
-    pub fn detect(&mut self, world: &World, out: &mut Percepts) {
+    /// Detects this frame's objects into `out`. Returns the sensor settings the detector
+    /// wants from now on, if it wants a change (the run loop sends them with the next
+    /// command). Real detectors see only `world.image()`, `world.camera()` and
+    /// `world.sensor()` — what the robot itself has.
+    pub fn detect(&mut self, world: &World, out: &mut Percepts) -> Option<SensorSettings> {
         match self {
-            Detector::Oracle(o) => o.detect(world, out),
-            Detector::Scanlines(d) => d.detect(world.image(), world.camera(), out),
+            Detector::Oracle(o) => {
+                o.detect(world, out);
+                None
+            }
+            Detector::Scanlines(d) => {
+                d.detect(world.image(), world.camera(), out);
+                None
+            }
         }
+    }
+}
+
+/// Whether every number in `p` is finite (range, bearing, quality, orientation, GA
+/// population, frame-quality features): the run loop's guard against a detector's NaN.
+pub fn percepts_finite(p: &Percepts) -> bool {
+    p.items.iter().all(|x| {
+        x.range_m.is_finite()
+            && x.bearing_rad.is_finite()
+            && x.quality.is_finite()
+            && x.orientation_rad.is_none_or(f64::is_finite)
+            && x.population.iter().all(|g| {
+                g.d_m.is_finite()
+                    && g.alpha_rad.is_finite()
+                    && g.beta_rad.is_finite()
+                    && g.theta_rad.is_finite()
+                    && g.fitness.is_finite()
+            })
+    }) && p
+        .quality
+        .as_ref()
+        .is_none_or(|q| q.features.iter().all(|f| f.is_finite()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use field::{FrameQuality, GaIndividual, Percept, QualityClass, preset::Field};
+
+    #[test]
+    fn percepts_finite_catches_a_nan_anywhere() {
+        let field = Field::preset("four-legged-2007").unwrap();
+        let lm = &field.landmarks()[0];
+        let good = Percepts {
+            items: vec![Percept::of_landmark(lm, 2.0, 0.1, true)],
+            quality: Some(FrameQuality {
+                class: QualityClass::High,
+                features: vec![1.0, 2.0],
+            }),
+        };
+        assert!(percepts_finite(&good));
+        let mut bad = good.clone();
+        bad.items[0].range_m = f64::NAN;
+        assert!(!percepts_finite(&bad));
+        let mut bad = good.clone();
+        bad.items[0].population.push(GaIndividual {
+            d_m: 1.0,
+            alpha_rad: 0.0,
+            beta_rad: 0.0,
+            theta_rad: f64::INFINITY,
+            fitness: 0.5,
+        });
+        assert!(!percepts_finite(&bad));
+        let mut bad = good;
+        bad.quality.as_mut().unwrap().features[1] = f32::NAN;
+        assert!(!percepts_finite(&bad));
     }
 }

@@ -88,6 +88,11 @@ struct CompareArgs {
     /// scenario's `[localizer.NAME]` / `[detector.NAME]` tables.
     #[arg(long = "param", short = 'p')]
     params: Vec<String>,
+    /// Colour-filter calibration of every real detector: `static` (the committed tables)
+    /// or `auto` (luminance-driven recalibration and exposure control); the same as
+    /// `-p DETECTOR.calibration=MODE` for each of them.
+    #[arg(long, value_parser = ["static", "auto"])]
+    calibration: Option<String>,
     /// Run only shard I of N (`I/N`, 1-based): the jobs whose index in the batch's fixed
     /// order is I-1 modulo N; combine the shards' directories with `fieldsim merge`.
     #[arg(long)]
@@ -117,6 +122,11 @@ struct RunArgs {
     /// Component parameter `NAME.KEY=VALUE`.
     #[arg(long = "param", short = 'p')]
     params: Vec<String>,
+    /// Colour-filter calibration of every real detector: `static` (the committed tables)
+    /// or `auto` (luminance-driven recalibration and exposure control); the same as
+    /// `-p DETECTOR.calibration=MODE` for each of them.
+    #[arg(long, value_parser = ["static", "auto"])]
+    calibration: Option<String>,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -177,6 +187,22 @@ fn parse_params(args: &[String]) -> Result<BTreeMap<String, Params>> {
     Ok(out)
 }
 
+/// `--calibration MODE`: `DETECTOR.calibration=MODE` for every real detector (the oracle
+/// has no colour filters).
+fn set_calibration(
+    overrides: &mut BTreeMap<String, Params>,
+    detectors: &[String],
+    mode: Option<&str>,
+) {
+    let Some(mode) = mode else { return };
+    for d in detectors.iter().filter(|d| d.as_str() != "oracle") {
+        overrides
+            .entry(d.clone())
+            .or_default()
+            .set("calibration", ParamValue::Str(mode.to_string()));
+    }
+}
+
 fn check_localizers(names: &[String]) -> Result<()> {
     let known = localization::names();
     for n in names {
@@ -215,7 +241,8 @@ fn compare(a: CompareArgs) -> Result<ExitCode> {
             "--seeds 0: at least one seed is needed"
         )));
     }
-    let overrides = parse_params(&a.params)?;
+    let mut overrides = parse_params(&a.params)?;
+    set_calibration(&mut overrides, &detectors, a.calibration.as_deref());
     let scenarios = suite::load_all(&a.scenarios).map_err(input)?;
     let seeds: Vec<u64> = (1..=a.seeds).collect();
     let jobs = a
@@ -368,7 +395,12 @@ fn run_one(a: RunArgs) -> Result<ExitCode> {
     };
     check_localizers(&localizers)?;
     check_detectors(std::slice::from_ref(&a.detector))?;
-    let overrides = parse_params(&a.params)?;
+    let mut overrides = parse_params(&a.params)?;
+    set_calibration(
+        &mut overrides,
+        std::slice::from_ref(&a.detector),
+        a.calibration.as_deref(),
+    );
     let scenario = suite::load_all(std::slice::from_ref(&a.scenario)).map_err(input)?;
     let scenario = &scenario[0];
     let results = run(&RunRequest {

@@ -87,6 +87,10 @@ pub struct Summary {
     pub kidnaps: Vec<KidnapRecovery>,
     /// Resets or injections the localizer reports.
     pub resets: u64,
+    /// In a run without kidnaps, every reset is a false one: `resets` then, `null` in runs
+    /// with kidnaps (where resets are expected).
+    #[serde(default)]
+    pub false_resets: Option<u64>,
     /// Frames per second of wall time for this run (its share of the shared stream plus
     /// its own localizer time).
     pub frames_per_s: f64,
@@ -171,6 +175,7 @@ pub fn build_id() -> &'static str {
 pub fn config_hash(
     scenario: &Scenario,
     detector: &str,
+    detector_params: &Params,
     localizer: &str,
     params: &Params,
     seed: u64,
@@ -183,6 +188,9 @@ pub fn config_hash(
     );
     for (k, v) in params.iter() {
         let _ = writeln!(text, "param {k}={v}");
+    }
+    for (k, v) in detector_params.iter() {
+        let _ = writeln!(text, "detector-param {k}={v}");
     }
     sha256_hex(text.as_bytes())
 }
@@ -197,7 +205,15 @@ pub fn run_config_hash(
     seed: u64,
 ) -> String {
     let params = params_for(localizer, &scenario.localizer_params, overrides);
-    config_hash(scenario, detector, localizer, &params, seed)
+    let detector_params = crate::detector::params_for(detector, scenario, overrides);
+    config_hash(
+        scenario,
+        detector,
+        &detector_params,
+        localizer,
+        &params,
+        seed,
+    )
 }
 
 /// Runs one request. In scripted mode all localizers share one world; in closed-loop
@@ -260,7 +276,7 @@ fn run_shared(
 ) -> Vec<(String, Result<RunOutput, RunError>)> {
     let fail_all = |e: &dyn Fn() -> RunError| names.iter().map(|n| (n.clone(), Err(e()))).collect();
     let sc = req.scenario;
-    let mut detector = match Detector::build(req.detector, sc, req.seed) {
+    let mut detector = match Detector::build(req.detector, sc, req.seed, req.overrides) {
         Ok(d) => d,
         Err(e) => return fail_all(&|| RunError::Detector(e.clone())),
     };
@@ -269,6 +285,7 @@ fn run_shared(
         Err(e) => return fail_all(&|| RunError::Sim(e.clone())),
     };
     let landmarks = sc.world.field.landmarks();
+    let detector_params = crate::detector::params_for(req.detector, sc, req.overrides);
     let mut slots: Vec<Slot> = Vec::with_capacity(names.len());
     let mut results: Vec<(String, Option<Result<RunOutput, RunError>>)> = Vec::new();
     for name in names {
@@ -294,7 +311,14 @@ fn run_shared(
                     errors: ErrorSeries::default(),
                     own_time: Duration::ZERO,
                     failed: None,
-                    config_hash: config_hash(sc, req.detector, name, &params, req.seed),
+                    config_hash: config_hash(
+                        sc,
+                        req.detector,
+                        &detector_params,
+                        name,
+                        &params,
+                        req.seed,
+                    ),
                 });
                 results.push((name.clone(), None));
             }
@@ -313,6 +337,7 @@ fn run_shared(
     let mut event = String::new();
     let mut estimates: Vec<Estimate> = Vec::with_capacity(names.len());
     let mut frames = 0;
+    let mut sensor_request = None;
 
     for frame in 0..sc.world.frames {
         frames = frame + 1;
@@ -328,10 +353,19 @@ fn run_shared(
         let command = Command {
             walk: controller.command(&drive_pose),
             head: sc.head.joints(t_s),
-            sensor: None,
+            sensor: sensor_request.take(),
         };
         let (obs, gt) = world.step(&command);
-        detector.detect(&world, &mut percepts);
+        sensor_request = detector.detect(&world, &mut percepts);
+        if !crate::detector::percepts_finite(&percepts) {
+            for slot in slots.iter_mut().filter(|s| s.failed.is_none()) {
+                slot.failed = Some(RunError::NonFinite {
+                    component: format!("detector `{}`", req.detector),
+                    frame,
+                });
+            }
+            break;
+        }
         truth_pose = gt.pose;
         t_s = obs.t_s;
         if gt.events.contains(&"kidnap") {
@@ -424,6 +458,9 @@ fn run_shared(
                 stats: slot.errors.stats(),
                 kidnaps: slot.errors.kidnap_recoveries(&kidnap_frames),
                 resets: slot.localizer.stats().resets,
+                false_resets: kidnap_frames
+                    .is_empty()
+                    .then(|| slot.localizer.stats().resets),
                 frames_per_s: frames as f64 / wall,
                 real_time_factor: sim_s / wall,
                 digest: sha256_hex(slot.frames_csv.as_bytes()),

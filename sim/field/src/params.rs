@@ -75,6 +75,16 @@ pub enum ParamError {
         /// Largest allowed value.
         max: String,
     },
+    /// The value is not one of the allowed names.
+    #[error("parameter `{key}` = {value}: expected one of {allowed}")]
+    NotOneOf {
+        /// Parameter name.
+        key: String,
+        /// What was given.
+        value: String,
+        /// The allowed names, comma-separated.
+        allowed: String,
+    },
     /// No component reads this key.
     #[error("unknown parameter `{key}` for {component}; known: {known}")]
     Unknown {
@@ -209,6 +219,29 @@ impl Params {
         }
     }
 
+    /// A parameter that names one of `allowed` (the first is the default when unset);
+    /// returns the allowed name.
+    pub fn choice(&self, key: &str, allowed: &[&'static str]) -> Result<&'static str, ParamError> {
+        self.mark_read(key);
+        let refuse = |value: String| ParamError::NotOneOf {
+            key: key.into(),
+            value,
+            allowed: allowed.join(", "),
+        };
+        match self.values.get(key) {
+            None => allowed
+                .first()
+                .copied()
+                .ok_or_else(|| refuse("(unset)".into())),
+            Some(ParamValue::Str(s)) => allowed
+                .iter()
+                .copied()
+                .find(|a| a == s)
+                .ok_or_else(|| refuse(format!("{s:?}"))),
+            Some(other) => Err(refuse(other.to_string())),
+        }
+    }
+
     fn mark_read(&self, key: &str) {
         self.read
             .lock()
@@ -254,5 +287,30 @@ mod tests {
         p.set("n", ParamValue::Int(0));
         let e = p.int("n", 10, 1, 100).unwrap_err().to_string();
         assert!(e.contains("1 ..= 100"), "{e}");
+    }
+
+    #[test]
+    fn choice_defaults_to_the_first_and_refuses_others_listing_them() {
+        let mut p = Params::new();
+        assert_eq!(
+            p.choice("calibration", &["static", "auto"]).unwrap(),
+            "static"
+        );
+        p.set("calibration", ParamValue::parse("auto"));
+        assert_eq!(
+            p.choice("calibration", &["static", "auto"]).unwrap(),
+            "auto"
+        );
+        p.set("calibration", ParamValue::parse("dynamic"));
+        let e = p
+            .choice("calibration", &["static", "auto"])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("\"dynamic\"") && e.contains("static, auto"),
+            "{e}"
+        );
+        p.set("calibration", ParamValue::Int(3));
+        assert!(p.choice("calibration", &["static", "auto"]).is_err());
     }
 }
