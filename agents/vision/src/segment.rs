@@ -91,108 +91,93 @@ impl Segmenter {
     /// Classifies every pixel into the raw class buffer.
     pub fn classify(&mut self, frame: &Frame, lut: &Lut) {
         let n = self.width * self.height;
-        for (dst, px) in self.raw[..n]
+        let (dst, src) = (&mut self.raw[..n], &frame.data[..n * 3]);
+        // four pixels per iteration: independent look-ups overlap
+        let mut d4 = dst.chunks_exact_mut(4);
+        let mut s4 = src.chunks_exact(12);
+        for (d, s) in (&mut d4).zip(&mut s4) {
+            d[0] = lut.id([s[0], s[1], s[2]]);
+            d[1] = lut.id([s[3], s[4], s[5]]);
+            d[2] = lut.id([s[6], s[7], s[8]]);
+            d[3] = lut.id([s[9], s[10], s[11]]);
+        }
+        for (d, s) in d4
+            .into_remainder()
             .iter_mut()
-            .zip(frame.data[..n * 3].chunks_exact(3))
+            .zip(s4.remainder().chunks_exact(3))
         {
-            *dst = lut.id([px[0], px[1], px[2]]);
+            *d = lut.id([s[0], s[1], s[2]]);
         }
     }
 
     /// The clean-up and the statistics over the raw buffer (see the module docs).
+    ///
+    /// One pass over the rows' runs of equal class: a run's pixels are kept or removed by
+    /// the rule of the module docs, but with `k ≤ 2` only a run's two end pixels (and runs
+    /// shorter than 3) need their neighbours counted, since an interior pixel already has
+    /// its left and right neighbour. The statistics come from the runs in closed form,
+    /// corrected pixel by pixel for the (few) removed pixels.
     pub fn clean_and_measure(&mut self) {
         let (w, h) = (self.width, self.height);
         let k = self.k;
         let n = w * h;
         let raw = &self.raw[..n];
         let cleaned = &mut self.cleaned[..n];
-        // clean-up: interior rows through three row slices (no bounds checks in the inner
-        // loop), border pixels the slow way
-        for y in 0..h {
-            let out = &mut cleaned[y * w..(y + 1) * w];
-            if k == 0 {
-                out.copy_from_slice(&raw[y * w..(y + 1) * w]);
-                continue;
-            }
-            if y == 0 || y + 1 == h || w < 3 {
-                for (x, o) in out.iter_mut().enumerate() {
-                    let c = raw[y * w + x];
-                    *o = if c != 0 && Self::border_same(raw, w, h, x, y, c) >= k {
-                        c
-                    } else {
-                        0
-                    };
-                }
-                continue;
-            }
-            let r0 = &raw[(y - 1) * w..y * w];
-            let r1 = &raw[y * w..(y + 1) * w];
-            let r2 = &raw[(y + 1) * w..(y + 2) * w];
-            // equal-length slices so the loop vectorises
-            let m = w - 2;
-            let (a0, a1, a2) = (&r0[..m], &r0[1..m + 1], &r0[2..m + 2]);
-            let (b0, cc, b2) = (&r1[..m], &r1[1..m + 1], &r1[2..m + 2]);
-            let (d0, d1, d2) = (&r2[..m], &r2[1..m + 1], &r2[2..m + 2]);
-            let o = &mut out[1..m + 1];
-            for i in 0..m {
-                let c = cc[i];
-                let same = (a0[i] == c) as u8
-                    + (a1[i] == c) as u8
-                    + (a2[i] == c) as u8
-                    + (b0[i] == c) as u8
-                    + (b2[i] == c) as u8
-                    + (d0[i] == c) as u8
-                    + (d1[i] == c) as u8
-                    + (d2[i] == c) as u8;
-                o[i] = if same >= k { c } else { 0 };
-            }
-            for x in [0, w - 1] {
-                let c = r1[x];
-                out[x] = if c != 0 && Self::border_same(raw, w, h, x, y, c) >= k {
-                    c
-                } else {
-                    0
-                };
-            }
-        }
-        // statistics of the kept pixels; removed = classified − kept
+        cleaned.copy_from_slice(raw);
         let mut raw_count = [0u32; N_CLASSES];
-        let mut start = 0usize;
-        while start < n {
-            let c = raw[start];
-            let len = raw[start..]
-                .iter()
-                .position(|&v| v != c)
-                .unwrap_or(n - start);
-            raw_count[c as usize % N_CLASSES] += len as u32;
-            start += len;
-        }
-        // per row, runs of one class contribute in closed form (few runs per row)
-        let mut sums = [[0u64; 5]; N_CLASSES]; // count, Σx, Σy, Σx², Σy²
+        let mut sums = [[0u64; 5]; N_CLASSES]; // count, Σx, Σy, Σx², Σy² of kept pixels
         let s1 = |n: u64| n * n.saturating_sub(1) / 2; // Σ 0..n
         let s2 = |n: u64| n.saturating_sub(1) * n * (2 * n).saturating_sub(1) / 6; // Σ i², 0..n
         for y in 0..h {
-            let row = &cleaned[y * w..(y + 1) * w];
+            let row = &raw[y * w..(y + 1) * w];
+            let above = (y > 0).then(|| &raw[(y - 1) * w..y * w]);
+            let below = (y + 1 < h).then(|| &raw[(y + 1) * w..(y + 2) * w]);
+            let out = &mut cleaned[y * w..(y + 1) * w];
             let yy = y as u64;
-            let mut start = 0usize;
-            while start < w {
-                let c = row[start];
-                let len = row[start..]
-                    .iter()
-                    .position(|&v| v != c)
-                    .unwrap_or(w - start);
-                let end = start + len;
+            let mut a = 0usize;
+            while a < w {
+                let c = row[a];
+                let b = run_end(row, a);
+                let len = (b - a) as u64;
+                raw_count[c as usize % N_CLASSES] += len as u32;
                 if c != 0 {
-                    let (a, b) = (start as u64, end as u64);
-                    let n = b - a;
                     let s = &mut sums[c as usize % N_CLASSES];
-                    s[0] += n;
-                    s[1] += s1(b) - s1(a);
-                    s[2] += n * yy;
-                    s[3] += s2(b) - s2(a);
-                    s[4] += n * yy * yy;
+                    let (au, bu) = (a as u64, b as u64);
+                    s[0] += len;
+                    s[1] += s1(bu) - s1(au);
+                    s[2] += len * yy;
+                    s[3] += s2(bu) - s2(au);
+                    s[4] += len * yy * yy;
+                    if k > 0 {
+                        let mut check = |x: usize| {
+                            let horiz = (x > a) as u8 + (x + 1 < b) as u8;
+                            if horiz >= k {
+                                return;
+                            }
+                            let lo = x.saturating_sub(1);
+                            let hi = (x + 1).min(w - 1);
+                            let vert = |r: Option<&[u8]>| {
+                                r.map_or(0u8, |r| r[lo..=hi].iter().map(|&v| (v == c) as u8).sum())
+                            };
+                            if horiz + vert(above) + vert(below) < k {
+                                out[x] = 0;
+                                let xu = x as u64;
+                                s[0] -= 1;
+                                s[1] -= xu;
+                                s[2] -= yy;
+                                s[3] -= xu * xu;
+                                s[4] -= yy * yy;
+                            }
+                        };
+                        if k <= 2 && b - a >= 3 {
+                            check(a);
+                            check(b - 1);
+                        } else {
+                            (a..b).for_each(&mut check);
+                        }
+                    }
                 }
-                start = end;
+                a = b;
             }
         }
         for (c, st) in self.stats.iter_mut().enumerate() {
@@ -206,6 +191,8 @@ impl Segmenter {
             if c == 0 {
                 // `None` is not a class: no clean-up share, statistics of the rest
                 st.removed = 0;
+                st.count = 0;
+                continue;
             }
             if s[0] > 0 {
                 let mx = s[1] as f64 / n;
@@ -216,19 +203,6 @@ impl Segmenter {
                 st.sigma_y = (s[4] as f64 / n - my * my).max(0.0).sqrt();
             }
         }
-    }
-
-    /// Neighbours of class `c` of a pixel on the image border (outside counts as not c).
-    fn border_same(raw: &[u8], w: usize, h: usize, x: usize, y: usize, c: u8) -> u8 {
-        let mut same = 0u8;
-        for yy in y.saturating_sub(1)..=(y + 1).min(h - 1) {
-            for xx in x.saturating_sub(1)..=(x + 1).min(w - 1) {
-                if (xx, yy) != (x, y) && raw[yy * w + xx] == c {
-                    same += 1;
-                }
-            }
-        }
-        same
     }
 
     /// The class ids before the clean-up, row-major.
@@ -256,4 +230,24 @@ impl Segmenter {
     pub fn all_stats(&self) -> &[ClassStats; N_CLASSES] {
         &self.stats
     }
+}
+
+/// End (exclusive) of the run of equal bytes that starts at `a`: eight bytes at a time.
+#[inline]
+fn run_end(row: &[u8], a: usize) -> usize {
+    let c = row[a];
+    let splat = u64::from_ne_bytes([c; 8]);
+    let mut j = a + 1;
+    while j + 8 <= row.len() {
+        let chunk = u64::from_le_bytes(row[j..j + 8].try_into().expect("8 bytes"));
+        let diff = chunk ^ splat;
+        if diff != 0 {
+            return j + (diff.trailing_zeros() / 8) as usize;
+        }
+        j += 8;
+    }
+    while j < row.len() && row[j] == c {
+        j += 1;
+    }
+    j
 }

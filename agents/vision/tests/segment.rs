@@ -84,3 +84,74 @@ fn a_one_pixel_line_survives_the_default_cleanup() {
     assert_eq!(s.stats(ColourClass::White).count, 8);
     assert_eq!(s.stats(ColourClass::White).removed, 2);
 }
+
+/// The naive clean-up of the module docs: count the 8 neighbours of every pixel.
+fn reference_cleanup(raw: &[u8], w: usize, h: usize, k: u8) -> Vec<u8> {
+    let mut out = vec![0u8; w * h];
+    for y in 0..h {
+        for x in 0..w {
+            let c = raw[y * w + x];
+            let mut same = 0u8;
+            for yy in y.saturating_sub(1)..=(y + 1).min(h - 1) {
+                for xx in x.saturating_sub(1)..=(x + 1).min(w - 1) {
+                    if (xx, yy) != (x, y) && raw[yy * w + xx] == c {
+                        same += 1;
+                    }
+                }
+            }
+            out[y * w + x] = if c != 0 && same >= k { c } else { 0 };
+        }
+    }
+    out
+}
+
+#[test]
+fn run_based_cleanup_matches_the_naive_neighbour_count_for_every_k() {
+    use rand::{RngExt, SeedableRng};
+    let (lut, t) = setup();
+    let colours: Vec<[u8; 3]> = ColourClass::PRIORITY
+        .iter()
+        .map(|&c| colour_of(c, &t))
+        .chain([[0, 0, 0]])
+        .collect();
+    let mut rng = rand_chacha::ChaCha8Rng::from_seed([3; 32]);
+    for (w, h) in [(37u32, 23u32), (8, 3), (1, 5), (64, 2)] {
+        let mut f = Frame::new(w, h, ColourSpace::YCbCr);
+        // blobs of a few classes with salt noise: long runs, short runs and isolated pixels
+        for y in 0..h {
+            for x in 0..w {
+                let base = ((x / 7 + y / 5) % colours.len() as u32) as usize;
+                let i = if rng.random_range(0..10) < 2 {
+                    rng.random_range(0..colours.len())
+                } else {
+                    base
+                };
+                f.set_pixel(x, y, colours[i]);
+            }
+        }
+        for k in 0..=9u8 {
+            let mut s = Segmenter::new(w, h, k);
+            s.segment(&f, &lut);
+            let want = reference_cleanup(s.raw(), w as usize, h as usize, k);
+            assert_eq!(s.cleaned(), &want[..], "{w}x{h}, k = {k}");
+            for c in ColourClass::PRIORITY {
+                let id = c as u8;
+                let kept: Vec<(f64, f64)> = (0..(w * h) as usize)
+                    .filter(|&i| want[i] == id)
+                    .map(|i| ((i % w as usize) as f64 + 0.5, (i / w as usize) as f64 + 0.5))
+                    .collect();
+                let raw_n = s.raw().iter().filter(|&&v| v == id).count() as u32;
+                let st = s.stats(c);
+                assert_eq!(st.count as usize, kept.len(), "{w}x{h} k {k} {c:?}");
+                assert_eq!(st.removed, raw_n - kept.len() as u32);
+                if !kept.is_empty() {
+                    let n = kept.len() as f64;
+                    let mx = kept.iter().map(|p| p.0).sum::<f64>() / n;
+                    let sx = (kept.iter().map(|p| (p.0 - mx) * (p.0 - mx)).sum::<f64>() / n).sqrt();
+                    assert!((st.mean_x - mx).abs() < 1e-9);
+                    assert!((st.sigma_x - sx).abs() < 1e-6);
+                }
+            }
+        }
+    }
+}
