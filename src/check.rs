@@ -3,7 +3,7 @@
 //! a relative tolerance; `check` reruns them and compares each seed-mean against
 //! baseline × (1 + tolerance). Lower is better for every guarded metric.
 
-use crate::compare::{Batch, RunRecord, run_batch};
+use crate::compare::{Batch, Progress, RunRecord, run_batch_with};
 use crate::run::Summary;
 use crate::scenario::Scenario;
 use serde::Deserialize;
@@ -400,6 +400,11 @@ pub fn check(b: &Baseline, scenarios: &[Scenario], jobs: usize) -> CheckResult {
     }
     let overrides = BTreeMap::new();
     let mut records: Vec<RunRecord> = Vec::new();
+    let total = groups
+        .iter()
+        .map(|(first, members)| (members.len() * b.cases[*first].seeds.list().len()) as u64)
+        .sum();
+    let progress = Progress::stderr(total);
     for (first, members) in &groups {
         let c = &b.cases[*first];
         let localizers: Vec<String> = members
@@ -407,18 +412,23 @@ pub fn check(b: &Baseline, scenarios: &[Scenario], jobs: usize) -> CheckResult {
             .map(|m| b.cases[*m].localizer.clone())
             .collect();
         let seeds = c.seeds.list();
-        records.extend(run_batch(&Batch {
-            scenarios: std::slice::from_ref(&scenarios[*first]),
-            detectors: std::slice::from_ref(&c.detector),
-            localizers: &localizers,
-            seeds: &seeds,
-            jobs,
-            out: None,
-            overrides: &overrides,
-            shard: None,
-            resume: false,
-        }));
+        records.extend(run_batch_with(
+            &Batch {
+                scenarios: std::slice::from_ref(&scenarios[*first]),
+                detectors: std::slice::from_ref(&c.detector),
+                localizers: &localizers,
+                seeds: &seeds,
+                jobs,
+                out: None,
+                overrides: &overrides,
+                shard: None,
+                resume: false,
+            },
+            &progress,
+            false,
+        ));
     }
+    progress.finish();
     let mut verdicts = Vec::new();
     let mut failures = Vec::new();
     let mut measured_all = Vec::new();

@@ -13,7 +13,8 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
 
 /// The main localizers: what `compare` (and `cargo run --release`) runs when no
 /// `--localizer` is given. One per family, plus the thesis's methods.
@@ -135,9 +136,87 @@ fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
     }
 }
 
+/// A progress bar on stderr for batches of runs: runs done / total, localizer-frames per
+/// second of wall time, time left. Drawn only when stderr is a terminal (indicatif hides
+/// itself otherwise), so it never reaches a log, a pipe or an output file.
+pub struct Progress {
+    bar: indicatif::ProgressBar,
+    frames: AtomicU64,
+    start: Instant,
+}
+
+impl Progress {
+    /// A bar for `total` runs; `0` lets each [`run_batch_with`] add its own runs.
+    pub fn stderr(total: u64) -> Progress {
+        Self::with_bar(indicatif::ProgressBar::new(total))
+    }
+
+    /// A bar that draws nothing (for library callers and tests).
+    pub fn hidden() -> Progress {
+        Self::with_bar(indicatif::ProgressBar::hidden())
+    }
+
+    fn with_bar(bar: indicatif::ProgressBar) -> Progress {
+        if !bar.is_hidden() {
+            bar.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{bar:30} {pos}/{len} runs  {msg}  {elapsed} elapsed, {eta} left",
+                )
+                .expect("a valid template"),
+            );
+            bar.enable_steady_tick(Duration::from_millis(500));
+        }
+        Progress {
+            bar,
+            frames: AtomicU64::new(0),
+            start: Instant::now(),
+        }
+    }
+
+    /// Whether nothing is drawn (stderr is not a terminal).
+    pub fn is_hidden(&self) -> bool {
+        self.bar.is_hidden()
+    }
+
+    /// Runs done so far.
+    pub fn done(&self) -> u64 {
+        self.bar.position()
+    }
+
+    fn add_total(&self, runs: u64) {
+        self.bar.inc_length(runs);
+    }
+
+    /// Counts finished runs and the localizer-frames they simulated.
+    fn record(&self, records: &[RunRecord]) {
+        let frames: u64 = records
+            .iter()
+            .filter(|r| !r.reused)
+            .filter_map(|r| r.result.as_ref().ok().map(|s| s.frames))
+            .sum();
+        let all = self.frames.fetch_add(frames, Ordering::Relaxed) + frames;
+        let wall = self.start.elapsed().as_secs_f64().max(1e-9);
+        self.bar
+            .set_message(format!("{:.0} frames/s", all as f64 / wall));
+        self.bar.inc(records.len() as u64);
+    }
+
+    /// Removes the bar from the terminal.
+    pub fn finish(&self) {
+        self.bar.finish_and_clear();
+    }
+}
+
 /// Runs a batch; every run's record in deterministic order (scenario, detector,
 /// localizer, seed), whatever the number of jobs.
 pub fn run_batch(b: &Batch<'_>) -> Vec<RunRecord> {
+    run_batch_with(b, &Progress::hidden(), true)
+}
+
+/// [`run_batch`], counting finished runs on `progress`; with `add_total`, the batch's
+/// runs are first added to the bar's total (leave it false when the bar was made for the
+/// total of several batches).
+pub fn run_batch_with(b: &Batch<'_>, progress: &Progress, add_total: bool) -> Vec<RunRecord> {
     let mut jobs = Vec::new();
     for (si, sc) in b.scenarios.iter().enumerate() {
         for di in 0..b.detectors.len() {
@@ -171,6 +250,9 @@ pub fn run_batch(b: &Batch<'_>) -> Vec<RunRecord> {
             .map(|(_, j)| j)
             .collect();
     }
+    if add_total {
+        progress.add_total(jobs.iter().map(|j| j.localizers.len() as u64).sum());
+    }
     let next = AtomicUsize::new(0);
     let done: Mutex<Vec<(usize, Vec<RunRecord>)>> = Mutex::new(Vec::new());
     let workers = b.jobs.clamp(1, jobs.len().max(1));
@@ -181,6 +263,7 @@ pub fn run_batch(b: &Batch<'_>) -> Vec<RunRecord> {
                     let i = next.fetch_add(1, Ordering::Relaxed);
                     let Some(job) = jobs.get(i) else { break };
                     let records = run_job(b, job);
+                    progress.record(&records);
                     done.lock()
                         .expect("no worker panics holding the lock")
                         .push((i, records));

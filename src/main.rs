@@ -5,8 +5,8 @@ use anyhow::{Context as _, Result, bail};
 use clap::{Parser, Subcommand, ValueEnum};
 use field::{ParamValue, Params};
 use fieldsim::compare::{
-    Batch, DEFAULT_LOCALIZERS, Manifest, Shard, aggregate, markdown, merge, run_batch,
-    write_comparison,
+    Batch, DEFAULT_LOCALIZERS, Manifest, Progress, Shard, aggregate, markdown, merge,
+    run_batch_with, write_comparison,
 };
 use fieldsim::run::{RunRequest, run};
 use fieldsim::{detector, output, suite};
@@ -260,7 +260,9 @@ fn compare(a: CompareArgs) -> Result<ExitCode> {
         shard: a.shard,
         resume: !a.fresh,
     };
-    let records = run_batch(&batch);
+    let progress = Progress::stderr(0);
+    let records = run_batch_with(&batch, &progress, true);
+    progress.finish();
     let rows = aggregate(&records);
     write_comparison(&a.out, &rows)
         .with_context(|| format!("writing the comparison into {}", a.out.display()))?;
