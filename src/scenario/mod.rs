@@ -3,6 +3,7 @@
 //! `docs/scenarios.md`; every error names the file, the line and the key.
 
 mod check;
+mod components;
 mod doc;
 mod raw;
 #[cfg(test)]
@@ -11,6 +12,7 @@ mod tests;
 use behavior::{ControllerConfig, HeadScan, Tour, Waypoint};
 use camera::{CameraError, CameraPreset, Lighting, SensorSettings};
 use check::{Hi, Lo, fmt_num, num, opt, opt_deg, overlap, placement};
+pub use components::{OverrideError, check_overrides};
 use doc::{Doc, Issue, join};
 use field::{Clutter, Field, FieldError, Material, ParamValue, Params, Pose2, RobotSpec};
 use glam::DVec2;
@@ -368,7 +370,7 @@ fn build(doc: &Doc<'_>, raw: RawScenario) -> Result<Scenario, ScenarioError> {
         render: raw.render,
         events,
     };
-    Ok(Scenario {
+    let scenario = Scenario {
         name: doc
             .path
             .file_stem()
@@ -385,7 +387,10 @@ fn build(doc: &Doc<'_>, raw: RawScenario) -> Result<Scenario, ScenarioError> {
         localizer_params,
         detector_params,
         file_sha256: sha256_hex(doc.text.as_bytes()),
-    })
+    };
+    // every component table is handed to its component now, not when a run starts
+    components::check_tables(doc, &scenario)?;
+    Ok(scenario)
 }
 
 /// Lower-case hex SHA-256.

@@ -256,15 +256,60 @@ speed_mps = 0.05
 #[test]
 fn component_tables_become_params() {
     let s = ok(&format!(
-        "{MINIMAL}[localizer.mcl]\nparticles = 500\nsigma_m = 0.2\n[detector.scanlines]\nmode = \"fast\"\nuse_ball = true\n"
+        "{MINIMAL}[localizer.mcl]\nparticles = 500\nresample_ess = 0.2\nknown_start = true\n[detector.scanlines]\ncalibration = \"static\"\nstep = 8\n"
     ));
     let mcl: Vec<_> = s.localizer_params["mcl"].iter().collect();
-    assert_eq!(mcl.len(), 2);
-    assert_eq!(*mcl[0].1, ParamValue::Int(500));
-    assert_eq!(*mcl[1].1, ParamValue::Float(0.2));
-    let ga: Vec<_> = s.detector_params["scanlines"].iter().collect();
-    assert_eq!(*ga[0].1, ParamValue::Str("fast".into()));
-    assert_eq!(*ga[1].1, ParamValue::Bool(true));
+    assert_eq!(mcl.len(), 3);
+    assert_eq!(*mcl[0].1, ParamValue::Bool(true));
+    assert_eq!(*mcl[1].1, ParamValue::Int(500));
+    assert_eq!(*mcl[2].1, ParamValue::Float(0.2));
+    let sl: Vec<_> = s.detector_params["scanlines"].iter().collect();
+    assert_eq!(*sl[0].1, ParamValue::Str("static".into()));
+    assert_eq!(*sl[1].1, ParamValue::Int(8));
+    // checking them at load time reads copies: the runs' bags report no key as read
+    assert!(s.localizer_params["mcl"].finish("mcl").is_err());
+}
+
+#[test]
+fn component_parameters_are_checked_at_load_time_on_their_line() {
+    // before, these were only refused when a run built the component: exit 1, no line
+    let cases: [(&str, &str, &[&str]); 5] = [
+        (
+            "[localizer.mcl]\nparticles = 0\n",
+            "localizer.mcl.particles",
+            &["parameter `particles` = 0 is out of range: allowed 1 ..= 1000000"],
+        ),
+        (
+            "[localizer.ekf]\ninit_sigma_xy_m = \"wide\"\n",
+            "localizer.ekf.init_sigma_xy_m",
+            &["= \"wide\": expected a number"],
+        ),
+        (
+            "[localizer.odometry]\nsigma_per_mm = 0.2\n",
+            "localizer.odometry.sigma_per_mm",
+            &["unknown parameter `sigma_per_mm`", "sigma_per_m"],
+        ),
+        (
+            "[detector.scanlines]\nstpe = 2\n",
+            "detector.scanlines.stpe",
+            &["unknown parameter `stpe`", "step"],
+        ),
+        (
+            "[detector.oracle]\nnoise = 1\n",
+            "detector.oracle.noise",
+            &["unknown parameter `noise`", "known: none"],
+        ),
+    ];
+    for (table, key, needles) in cases {
+        let text = format!("{MINIMAL}{table}");
+        let leaf = key.rsplit('.').next().unwrap();
+        expect(
+            &err(&text),
+            line_with(&text, &format!("{leaf} =")),
+            key,
+            needles,
+        );
+    }
 }
 
 #[test]
@@ -769,4 +814,53 @@ fn a_file_on_disk_loads_like_its_text() {
     let from_text = load_str(MINIMAL, &path).unwrap();
     assert_eq!(from_file.world, from_text.world);
     assert_eq!(from_file.file_sha256, from_text.file_sha256);
+}
+
+#[test]
+fn command_line_parameters_are_checked_over_each_scenario_before_any_run() {
+    let sc = ok(&format!("{MINIMAL}[localizer.mcl]\nparticles = 500\n"));
+    let p = |s: &str| {
+        let mut out: BTreeMap<String, Params> = BTreeMap::new();
+        for a in s.split_whitespace() {
+            let (lhs, v) = a.split_once('=').unwrap();
+            let (name, key) = lhs.split_once('.').unwrap();
+            out.entry(name.into())
+                .or_default()
+                .set(key, ParamValue::parse(v));
+        }
+        out
+    };
+    let scenarios = std::slice::from_ref(&sc);
+    check_overrides(
+        scenarios,
+        &p("mcl.particles=200 scanlines.step=8 odometry.sigma_per_m=0.2"),
+    )
+    .unwrap();
+    let e = check_overrides(scenarios, &p("mcl.particles=0")).unwrap_err();
+    assert_eq!(e.key.as_deref(), Some("particles"));
+    assert_eq!(
+        e.to_string(),
+        format!(
+            "-p mcl.particles=0: parameter `particles` = 0 is out of range: allowed 1 ..= \
+             1000000 (with {PATH})"
+        )
+    );
+    // merged over the file's table: the file's key is still read, the typo is not
+    let e = check_overrides(scenarios, &p("mcl.partcles=10")).unwrap_err();
+    assert!(
+        e.to_string()
+            .starts_with("-p mcl.partcles=10: unknown parameter `partcles`"),
+        "{e}"
+    );
+    let e = check_overrides(scenarios, &p("scanlines.calibration=dynamic")).unwrap_err();
+    assert!(
+        e.to_string().contains("expected one of static, auto"),
+        "{e}"
+    );
+    let e = check_overrides(scenarios, &p("mlc.particles=10")).unwrap_err();
+    assert!(
+        e.to_string()
+            .starts_with("-p mlc.*: no component is called `mlc`: localizers are odometry"),
+        "{e}"
+    );
 }

@@ -1,0 +1,183 @@
+//! Component parameters checked before anything runs: every `[localizer.NAME]` and
+//! `[detector.NAME]` table of a file is handed to its component once, when the file is
+//! loaded (whether or not a run selects that component), so that an out-of-range, unknown
+//! or wrong-typed parameter is a located input error (`path:line: key
+//! `localizer.mcl.particles`: ...`) and not a failed run. The command line's `-p
+//! NAME.KEY=VALUE` parameters are checked the same way, over each scenario's tables, by
+//! [`check_overrides`].
+
+use super::doc::{Doc, Issue};
+use super::{Scenario, ScenarioError};
+use crate::detector::{Detector, DetectorError};
+use field::{ParamError, Params};
+use localization::{Context, LocalizationError};
+use std::collections::BTreeMap;
+
+/// The parameter a refusal is about, and the refusal in words.
+fn param_key(e: &ParamError) -> &str {
+    match e {
+        ParamError::WrongType { key, .. }
+        | ParamError::OutOfRange { key, .. }
+        | ParamError::NotOneOf { key, .. }
+        | ParamError::Unknown { key, .. } => key,
+    }
+}
+
+/// A component's refusal: the parameter's key (when the refusal names one) and the
+/// message.
+struct Refusal {
+    key: Option<String>,
+    message: String,
+}
+
+impl Refusal {
+    fn of_param(e: &ParamError) -> Refusal {
+        Refusal {
+            key: Some(param_key(e).to_string()),
+            message: e.to_string(),
+        }
+    }
+}
+
+/// Builds localizer `name` once with `params` in `sc`'s world (seed 0) and drops it.
+fn try_localizer(sc: &Scenario, name: &str, params: &Params) -> Result<(), Refusal> {
+    let landmarks = sc.world.field.landmarks();
+    let ctx = Context {
+        field: &sc.world.field,
+        landmarks: &landmarks,
+        start: sc.world.start,
+        seed: 0,
+        params,
+    };
+    match localization::build(name, &ctx) {
+        Ok(_) => Ok(()),
+        Err(LocalizationError::Param { source, .. }) => Err(Refusal::of_param(&source)),
+        Err(e) => Err(Refusal {
+            key: None,
+            message: e.to_string(),
+        }),
+    }
+}
+
+/// Builds detector `name` once for `sc` (seed 0) with the command-line `overrides`.
+fn try_detector(
+    sc: &Scenario,
+    name: &str,
+    overrides: &BTreeMap<String, Params>,
+) -> Result<(), Refusal> {
+    match Detector::build(name, sc, 0, overrides) {
+        Ok(_) => Ok(()),
+        Err(DetectorError::Params { source, .. }) => Err(Refusal::of_param(&source)),
+        Err(e) => Err(Refusal {
+            key: None,
+            message: e.to_string(),
+        }),
+    }
+}
+
+/// Checks every component table of a just-built scenario; the error points at the
+/// refused key's line (the table's line when the refusal names no key).
+pub(crate) fn check_tables(doc: &Doc<'_>, sc: &Scenario) -> Result<(), ScenarioError> {
+    let locate = |table: &str, name: &str, r: Refusal| {
+        let key = match r.key {
+            Some(k) => format!("{table}.{name}.{k}"),
+            None => format!("{table}.{name}"),
+        };
+        doc.error(Issue::new(key, r.message))
+    };
+    for (name, params) in &sc.localizer_params {
+        // a copy: the scenario's own bag stays unread for the runs
+        try_localizer(sc, name, &params.clone()).map_err(|r| locate("localizer", name, r))?;
+    }
+    let none = BTreeMap::new();
+    for name in sc.detector_params.keys() {
+        try_detector(sc, name, &none).map_err(|r| locate("detector", name, r))?;
+    }
+    Ok(())
+}
+
+/// Command-line parameters (`-p NAME.KEY=VALUE`) that a component refuses, or that name no
+/// component. Displays as `-p mcl.particles=0: parameter `particles` = 0 is out of range:
+/// allowed 1 ..= 100000 (with scenarios/kidnap-one.toml)`.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{}", self.render())]
+pub struct OverrideError {
+    /// The component (`mcl`, `scanlines`).
+    pub component: String,
+    /// The refused parameter, when the refusal names one.
+    pub key: Option<String>,
+    /// The value given for it, as parsed.
+    pub value: Option<String>,
+    /// The scenario whose tables the parameters were merged over, when one was.
+    pub scenario: Option<std::path::PathBuf>,
+    /// What is wrong and what is allowed.
+    pub message: String,
+}
+
+impl OverrideError {
+    fn render(&self) -> String {
+        let mut s = match (&self.key, &self.value) {
+            (Some(k), Some(v)) => format!("-p {}.{k}={v}: ", self.component),
+            (Some(k), None) => format!("-p {}.{k}: ", self.component),
+            _ => format!("-p {}.*: ", self.component),
+        };
+        s.push_str(&self.message);
+        if let Some(p) = &self.scenario {
+            s.push_str(&format!(" (with {})", p.display()));
+        }
+        s
+    }
+}
+
+/// Checks the command line's component parameters before any run starts: every name must
+/// be a registered localizer or detector, and each component must accept its parameters
+/// merged over every scenario's table (the bag a run would give it). Returns the first
+/// refusal.
+pub fn check_overrides(
+    scenarios: &[Scenario],
+    overrides: &BTreeMap<String, Params>,
+) -> Result<(), OverrideError> {
+    let localizers = localization::names();
+    let detectors = crate::detector::names();
+    for (name, params) in overrides {
+        let refuse = |r: Refusal, scenario: Option<&Scenario>| {
+            let value = r.key.as_ref().and_then(|k| {
+                params
+                    .iter()
+                    .find(|(pk, _)| *pk == k)
+                    .map(|(_, v)| v.to_string())
+            });
+            OverrideError {
+                component: name.clone(),
+                key: r.key,
+                value,
+                scenario: scenario.map(|s| s.path.clone()),
+                message: r.message,
+            }
+        };
+        let is_localizer = localizers.contains(&name.as_str());
+        if !is_localizer && !detectors.contains(&name.as_str()) {
+            return Err(refuse(
+                Refusal {
+                    key: None,
+                    message: format!(
+                        "no component is called `{name}`: localizers are {}; detectors are {}",
+                        localizers.join(", "),
+                        detectors.join(", ")
+                    ),
+                },
+                None,
+            ));
+        }
+        for sc in scenarios {
+            let r = if is_localizer {
+                let base = sc.localizer_params.get(name).cloned().unwrap_or_default();
+                try_localizer(sc, name, &base.merged(params))
+            } else {
+                try_detector(sc, name, overrides)
+            };
+            r.map_err(|r| refuse(r, Some(sc)))?;
+        }
+    }
+    Ok(())
+}
