@@ -1,0 +1,539 @@
+//! The objects a GA looks for, their 3-D models, and the projection of an individual's
+//! model into image rectangles whose colour-class counts come from the integral images.
+//!
+//! Every model is a set of vertical *panels* (a ground segment A–B extruded from `z0`
+//! to `z1` above the individual's reference point): the posts (panels of the post
+//! diameter facing the camera) and the crossbar of an SPL goal, the back and side walls
+//! of a four-legged box goal, the two coloured bands of a beacon (panels of the beacon's
+//! diameter facing the camera). A panel's four corners go through the camera model; its
+//! image is cut into vertical strips (at most `strip_px` wide, at most `max_strips` of
+//! them) whose top and bottom come from the projected top and bottom edges at the strip's
+//! centre column, so slanted edges (head yaw, tilt, oblique goals) are followed at strip
+//! resolution. Panels of *disjoint* models (posts, crossbar; bands) are counted
+//! separately; the walls of a box goal are one *connected* silhouette (per strip the
+//! union of the walls' intervals, which overlap in the image).
+
+use super::Genes;
+use super::sat::Integral;
+use crate::colour::{ColourClass, N_CLASSES};
+use camera::CameraModel;
+use field::preset::{Field, GoalKind, LandmarkId, LandmarkKind};
+use field::{Material, ObjectKind};
+use glam::{DVec2, DVec3};
+
+/// Geometry of an object model.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Shape {
+    /// SPL goal: two cylindrical posts and a crossbar.
+    Posts {
+        /// Post centres at ±this from the goal's centre, metres.
+        half_width_m: f64,
+        /// Post diameter (and crossbar thickness), metres.
+        post_m: f64,
+        /// Crossbar top height, metres.
+        height_m: f64,
+    },
+    /// Four-legged box goal: back wall and two side walls.
+    Box {
+        /// Side walls at ±this, metres.
+        half_width_m: f64,
+        /// Wall thickness, metres.
+        wall_m: f64,
+        /// Wall height, metres.
+        height_m: f64,
+        /// Depth behind the goal line, metres.
+        depth_m: f64,
+    },
+    /// A beacon's two coloured bands (upper class, lower class from [`GaObject`]).
+    Beacon {
+        /// Cylinder diameter, metres.
+        diameter_m: f64,
+        /// Lower band's bottom, metres.
+        z_lower_m: f64,
+        /// Between the bands, metres.
+        z_mid_m: f64,
+        /// Upper band's top, metres.
+        z_top_m: f64,
+    },
+}
+
+/// One object the detector keeps a population for.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GaObject {
+    /// Name used in logs and tests, e.g. `goal-yellow`, `beacon-left`.
+    pub name: String,
+    /// Percept kind.
+    pub kind: ObjectKind,
+    /// Colour reported in the percept.
+    pub material: Material,
+    /// The landmark, when the colours tell which one (`None` for two goals of one colour).
+    pub landmark: Option<LandmarkId>,
+    /// The model.
+    pub shape: Shape,
+    /// Colour class of the object (goals) or of its upper band (beacons).
+    pub class: ColourClass,
+    /// Colour class of the lower band (beacons; equal to `class` for goals).
+    pub lower_class: ColourClass,
+    /// Coloured area seen face-on, m² (seeds d from the pixel count).
+    pub area_m2: f64,
+    /// Height of the coloured area's centre above the reference point, metres (seeds β
+    /// from the centroid).
+    pub centre_height_m: f64,
+}
+
+impl GaObject {
+    /// Whether the individual has a θ gene.
+    pub fn has_theta(&self) -> bool {
+        matches!(self.shape, Shape::Posts { .. } | Shape::Box { .. })
+    }
+
+    /// The objects of a field: one goal per goal colour (with its landmark when the two
+    /// goals differ in colour), one per beacon.
+    pub fn of_field(field: &Field) -> Vec<GaObject> {
+        let lms = field.landmarks();
+        let mut out = Vec::new();
+        let g = &field.goal;
+        let shape = match g.kind {
+            GoalKind::Posts => Shape::Posts {
+                half_width_m: g.post_centre_y_m,
+                post_m: g.post_diameter_m,
+                height_m: g.height_m,
+            },
+            GoalKind::Box => Shape::Box {
+                half_width_m: g.post_centre_y_m,
+                wall_m: g.post_diameter_m,
+                height_m: g.height_m,
+                depth_m: g.depth_m,
+            },
+        };
+        let (area, centre) = match shape {
+            Shape::Posts {
+                half_width_m,
+                post_m,
+                height_m,
+            } => {
+                let posts = 2.0 * post_m * height_m;
+                let bar = (2.0 * half_width_m - post_m) * post_m;
+                (
+                    posts + bar,
+                    (posts * height_m / 2.0 + bar * (height_m - post_m / 2.0)) / (posts + bar),
+                )
+            }
+            Shape::Box {
+                half_width_m,
+                wall_m,
+                height_m,
+                ..
+            } => ((2.0 * half_width_m + wall_m) * height_m, height_m / 2.0),
+            Shape::Beacon { .. } => unreachable!(),
+        };
+        let same = field.own_goal_material == field.opp_goal_material;
+        let ends = [
+            (field::End::Own, field.own_goal_material),
+            (field::End::Opp, field.opp_goal_material),
+        ];
+        for (i, (end, m)) in ends.into_iter().enumerate() {
+            if same && i == 1 {
+                break;
+            }
+            let lm = lms
+                .iter()
+                .find(|l| l.kind == LandmarkKind::Goal { end })
+                .map(|l| l.id);
+            let class = ColourClass::of_material(m);
+            out.push(GaObject {
+                name: format!("goal-{}", class.name()),
+                kind: ObjectKind::Goal,
+                material: m,
+                landmark: if same { None } else { lm },
+                shape,
+                class,
+                lower_class: class,
+                area_m2: area,
+                centre_height_m: centre,
+            });
+        }
+        for b in &field.beacons {
+            let n = b.bands.len();
+            if n < 2 {
+                continue;
+            }
+            let z_lower: f64 = b.bands[..n - 2].iter().map(|x| x.1).sum();
+            let z_mid = z_lower + b.bands[n - 2].1;
+            let z_top = b.height_m();
+            let lm = lms.iter().find(|l| {
+                matches!(l.kind, LandmarkKind::Beacon { .. })
+                    && (l.position - DVec2::new(b.x_m, b.y_m)).length() < 1e-9
+            });
+            out.push(GaObject {
+                name: lm
+                    .map(|l| l.name.clone())
+                    .unwrap_or_else(|| "beacon".into()),
+                kind: ObjectKind::Beacon,
+                material: b.bands[n - 1].0,
+                landmark: lm.map(|l| l.id),
+                shape: Shape::Beacon {
+                    diameter_m: b.diameter_m,
+                    z_lower_m: z_lower,
+                    z_mid_m: z_mid,
+                    z_top_m: z_top,
+                },
+                class: ColourClass::of_material(b.bands[n - 1].0),
+                lower_class: ColourClass::of_material(b.bands[n - 2].0),
+                area_m2: b.diameter_m * (z_top - z_lower),
+                centre_height_m: (z_lower + z_top) / 2.0,
+            });
+        }
+        out
+    }
+
+    /// The distinct colour classes of the object (F is the union of their pixels).
+    pub fn classes(&self) -> ([ColourClass; 2], usize) {
+        if self.class == self.lower_class {
+            ([self.class, self.class], 1)
+        } else {
+            ([self.class, self.lower_class], 2)
+        }
+    }
+}
+
+/// A projected vertical panel: top and bottom edges in the image.
+#[derive(Debug, Clone, Copy)]
+struct Panel {
+    /// Top edge ends (u, v).
+    ta: DVec2,
+    tb: DVec2,
+    /// Bottom edge ends.
+    ba: DVec2,
+    bb: DVec2,
+    umin: f64,
+    umax: f64,
+    class: u8,
+}
+
+#[inline]
+fn edge_v(a: DVec2, b: DVec2, u: f64, top: bool) -> f64 {
+    let du = b.x - a.x;
+    if du.abs() < 1e-9 {
+        return if top { a.y.min(b.y) } else { a.y.max(b.y) };
+    }
+    let t = ((u - a.x) / du).clamp(0.0, 1.0);
+    a.y + t * (b.y - a.y)
+}
+
+impl Panel {
+    #[inline]
+    fn top(&self, u: f64) -> f64 {
+        edge_v(self.ta, self.tb, u, true)
+    }
+    #[inline]
+    fn bottom(&self, u: f64) -> f64 {
+        edge_v(self.ba, self.bb, u, false)
+    }
+}
+
+/// Where an individual's model lies: reference ground point (robot frame, with its
+/// height), the direction from it towards the camera, and the camera's image size.
+#[derive(Debug, Clone, Copy)]
+pub struct Placement {
+    /// Reference point (robot frame).
+    pub reference: DVec3,
+    /// Goal's outward normal (towards the field), horizontal unit vector.
+    pub normal: DVec2,
+}
+
+impl Placement {
+    /// The placement of `genes` seen by `camera` (β as in the genes).
+    pub fn of(genes: &Genes, camera: &CameraModel) -> Placement {
+        Self::from_view(genes, &View::of(camera))
+    }
+
+    /// The placement of `genes` from a precomputed [`View`].
+    #[inline]
+    pub fn from_view(genes: &Genes, view: &View) -> Placement {
+        let dir = DVec2::new(
+            libm::cos(view.psi + genes.alpha_rad),
+            libm::sin(view.psi + genes.alpha_rad),
+        );
+        let xy = view.cam.truncate() + dir * genes.d_m;
+        let z = view.cam.z - genes.d_m * libm::tan(view.gamma + genes.beta_rad);
+        let to_cam = -dir;
+        let (s, co) = (libm::sin(genes.theta_rad), libm::cos(genes.theta_rad));
+        let normal = DVec2::new(co * to_cam.x - s * to_cam.y, s * to_cam.x + co * to_cam.y);
+        Placement {
+            reference: xy.extend(z),
+            normal,
+        }
+    }
+}
+
+/// What the genes are relative to: the camera's position, heading ψ and tilt γ.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct View {
+    /// Camera centre, robot frame.
+    pub cam: DVec3,
+    /// Heading of the optical axis, robot frame, radians.
+    pub psi: f64,
+    /// Tilt below the horizontal, radians.
+    pub gamma: f64,
+}
+
+impl View {
+    /// The view of a camera.
+    pub fn of(camera: &CameraModel) -> View {
+        let fwd = camera.rotation_in_robot().x_axis;
+        View {
+            cam: camera.position_in_robot(),
+            psi: libm::atan2(fwd.y, fwd.x),
+            gamma: camera.tilt_rad(),
+        }
+    }
+}
+
+/// Pixel counts of one evaluation.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Counts {
+    /// |P|: projected pixels inside the image.
+    pub projected: u64,
+    /// |P ∩ F|.
+    pub hits: u64,
+    /// |F|: pixels of the object's classes in the image.
+    pub filtered: u64,
+}
+
+impl Counts {
+    /// min(|P∩F| / |P|, |P∩F| / |F|), 0 when either is empty.
+    pub fn fitness(&self) -> f64 {
+        if self.projected == 0 || self.filtered == 0 {
+            return 0.0;
+        }
+        let h = self.hits as f64;
+        (h / self.projected as f64)
+            .min(h / self.filtered as f64)
+            .clamp(0.0, 1.0)
+    }
+}
+
+/// Projection settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Raster {
+    /// Widest strip, pixels.
+    pub strip_px: f64,
+    /// Most strips per panel (and per connected silhouette: twice this).
+    pub max_strips: usize,
+}
+
+/// Reusable projection buffer.
+#[derive(Debug, Clone, Default)]
+pub struct Projector {
+    panels: Vec<Panel>,
+}
+
+impl Projector {
+    /// Counts for an individual's placement of `obj` against the integral images.
+    pub fn count(
+        &mut self,
+        obj: &GaObject,
+        place: &Placement,
+        camera: &CameraModel,
+        sats: &[Integral; N_CLASSES],
+        raster: &Raster,
+    ) -> Counts {
+        let (cls, n) = obj.classes();
+        let filtered: u64 = cls[..n]
+            .iter()
+            .map(|c| sats[*c as usize].total() as u64)
+            .sum();
+        let mut out = Counts {
+            filtered,
+            ..Counts::default()
+        };
+        if filtered == 0 {
+            return out;
+        }
+        self.panels.clear();
+        let cam_xy = camera.position_in_robot().truncate();
+        let r = place.reference;
+        let z0 = r.z;
+        // a panel of width `w` centred on `c` facing the camera
+        let facing = |c: DVec2, w: f64| {
+            let v = (c - cam_xy).normalize_or_zero();
+            let p = DVec2::new(-v.y, v.x) * (w / 2.0);
+            (c - p, c + p)
+        };
+        match obj.shape {
+            Shape::Posts {
+                half_width_m,
+                post_m,
+                height_m,
+            } => {
+                let l = DVec2::new(-place.normal.y, place.normal.x);
+                let c = r.truncate();
+                let id = obj.class as u8;
+                for s in [-1.0, 1.0] {
+                    let (a, b) = facing(c + l * (s * half_width_m), post_m);
+                    self.push(camera, a, b, z0, z0 + height_m, id);
+                }
+                let inner = (half_width_m - post_m / 2.0).max(0.0);
+                self.push(
+                    camera,
+                    c - l * inner,
+                    c + l * inner,
+                    z0 + height_m - post_m,
+                    z0 + height_m,
+                    id,
+                );
+                self.count_disjoint(sats, raster, &mut out);
+            }
+            Shape::Box {
+                half_width_m,
+                wall_m,
+                height_m,
+                depth_m,
+            } => {
+                let l = DVec2::new(-place.normal.y, place.normal.x);
+                let c = r.truncate();
+                let back = c - place.normal * depth_m;
+                let id = obj.class as u8;
+                let hw = half_width_m + wall_m / 2.0;
+                self.push(camera, back - l * hw, back + l * hw, z0, z0 + height_m, id);
+                for s in [-1.0, 1.0] {
+                    let side = l * (s * half_width_m);
+                    self.push(camera, c + side, back + side, z0, z0 + height_m, id);
+                }
+                self.count_connected(sats, raster, &mut out);
+            }
+            Shape::Beacon {
+                diameter_m,
+                z_lower_m,
+                z_mid_m,
+                z_top_m,
+            } => {
+                let (a, b) = facing(r.truncate(), diameter_m);
+                self.push(
+                    camera,
+                    a,
+                    b,
+                    z0 + z_lower_m,
+                    z0 + z_mid_m,
+                    obj.lower_class as u8,
+                );
+                self.push(camera, a, b, z0 + z_mid_m, z0 + z_top_m, obj.class as u8);
+                self.count_disjoint(sats, raster, &mut out);
+            }
+        }
+        out
+    }
+
+    /// Projects a panel; skipped when a corner is behind the near plane.
+    fn push(&mut self, camera: &CameraModel, a: DVec2, b: DVec2, z0: f64, z1: f64, class: u8) {
+        let p = |g: DVec2, z: f64| camera.project_robot(g.extend(z));
+        let (Some(ta), Some(tb), Some(ba), Some(bb)) = (p(a, z1), p(b, z1), p(a, z0), p(b, z0))
+        else {
+            return;
+        };
+        let umin = ta.x.min(tb.x).min(ba.x).min(bb.x);
+        let umax = ta.x.max(tb.x).max(ba.x).max(bb.x);
+        self.panels.push(Panel {
+            ta,
+            tb,
+            ba,
+            bb,
+            umin,
+            umax,
+            class,
+        });
+    }
+
+    fn count_disjoint(&self, sats: &[Integral; N_CLASSES], raster: &Raster, out: &mut Counts) {
+        let Some(first) = self.panels.first() else {
+            return;
+        };
+        let sat0 = &sats[first.class as usize];
+        let (w, h) = (sat0.width() as f64, sat0.height() as f64);
+        for p in &self.panels {
+            let (lo, hi) = (p.umin.max(0.0), p.umax.min(w));
+            if hi <= lo || p.umax - p.umin <= 0.0 {
+                continue;
+            }
+            let n = strips(p.umax - p.umin, raster);
+            let du = (p.umax - p.umin) / n as f64;
+            let sat = &sats[p.class as usize];
+            for k in 0..n {
+                let u0 = p.umin + du * k as f64;
+                let u1 = u0 + du;
+                if u1 <= 0.0 || u0 >= w {
+                    continue;
+                }
+                let uc = (u0 + u1) / 2.0;
+                let (vt, vb) = (p.top(uc), p.bottom(uc));
+                rect(sat, u0, vt, u1, vb, w, h, out);
+            }
+        }
+    }
+
+    fn count_connected(&self, sats: &[Integral; N_CLASSES], raster: &Raster, out: &mut Counts) {
+        let Some(first) = self.panels.first() else {
+            return;
+        };
+        let sat = &sats[first.class as usize];
+        let (w, h) = (sat.width() as f64, sat.height() as f64);
+        let umin = self
+            .panels
+            .iter()
+            .map(|p| p.umin)
+            .fold(f64::INFINITY, f64::min);
+        let umax = self
+            .panels
+            .iter()
+            .map(|p| p.umax)
+            .fold(f64::NEG_INFINITY, f64::max);
+        if umax <= umin || umax <= 0.0 || umin >= w {
+            return;
+        }
+        let wide = Raster {
+            max_strips: raster.max_strips * 2,
+            ..*raster
+        };
+        let n = strips(umax - umin, &wide);
+        let du = (umax - umin) / n as f64;
+        for k in 0..n {
+            let u0 = umin + du * k as f64;
+            let u1 = u0 + du;
+            if u1 <= 0.0 || u0 >= w {
+                continue;
+            }
+            let uc = (u0 + u1) / 2.0;
+            let (mut vt, mut vb) = (f64::INFINITY, f64::NEG_INFINITY);
+            for p in &self.panels {
+                if uc >= p.umin && uc <= p.umax {
+                    vt = vt.min(p.top(uc));
+                    vb = vb.max(p.bottom(uc));
+                }
+            }
+            if vb > vt {
+                rect(sat, u0, vt, u1, vb, w, h, out);
+            }
+        }
+    }
+}
+
+#[inline]
+fn strips(width: f64, raster: &Raster) -> usize {
+    ((width / raster.strip_px).ceil() as usize).clamp(1, raster.max_strips.max(1))
+}
+
+/// Adds one image rectangle (rounded to pixel edges, clipped to the image).
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn rect(sat: &Integral, u0: f64, v0: f64, u1: f64, v1: f64, w: f64, h: f64, out: &mut Counts) {
+    let x0 = libm::round(u0.clamp(0.0, w)) as i32;
+    let x1 = libm::round(u1.clamp(0.0, w)) as i32;
+    let y0 = libm::round(v0.clamp(0.0, h)) as i32;
+    let y1 = libm::round(v1.clamp(0.0, h)) as i32;
+    if x1 <= x0 || y1 <= y0 {
+        return;
+    }
+    out.projected += ((x1 - x0) * (y1 - y0)) as u64;
+    out.hits += sat.rect(x0, y0, x1, y1) as u64;
+}

@@ -1,0 +1,320 @@
+//! The genetic-algorithm detectors on frames from the real renderer: from known poses
+//! every variant must measure a fully visible goal's distance within a stated tolerance;
+//! the fitness must lie in [0, 1] and be higher at the true pose than at perturbed ones
+//! (or the GA has nothing to climb); runs must be deterministic per seed; `derived_beta`
+//! must produce the tilt-derived β; and the final population must reach the percept,
+//! where the localization's occupation-grid sensor model reads it.
+
+use camera::{
+    CameraModel, CameraPreset, Frame, FrameEffects, HeadJoints, Lighting, Renderer, Scene,
+    SensorSettings,
+};
+use field::preset::Field;
+use field::{ObjectKind, ParamValue, Params, Percept, Percepts, Pose2, RobotSpec};
+use glam::DVec2;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use vision::{GaDetector, GaVariant, Genes};
+
+/// Stated tolerance on the distance to a fully visible goal (relative).
+const GOAL_TOLERANCE: f64 = 0.15;
+
+fn render(field: &Field, robot: &str, pose: &Pose2, joints: HeadJoints) -> (Frame, CameraModel) {
+    let spec = RobotSpec::preset(robot).unwrap();
+    let preset = CameraPreset::preset(&spec.camera).unwrap();
+    let mut cam = CameraModel::for_robot(&preset, &spec);
+    cam.set_pose(joints, 0.0);
+    let mut renderer = Renderer::new(preset.width, preset.height);
+    let mut frame = Frame::new(preset.width, preset.height, preset.colour_space);
+    let scene = Scene {
+        field,
+        robots: &[],
+        ball: None,
+        occluders: &[],
+        lighting: Lighting::default(),
+    };
+    let mut rng = ChaCha8Rng::from_seed(field::seed::stream_seed(7, "vision-test"));
+    renderer.render(
+        &scene,
+        &cam,
+        pose,
+        &SensorSettings::default(),
+        &FrameEffects::default(),
+        &mut rng,
+        &mut frame,
+    );
+    (frame, cam)
+}
+
+/// Range of a field point from the robot's centre.
+fn true_range(pose: &Pose2, p: DVec2) -> f64 {
+    (p - DVec2::new(pose.x, pose.y)).length()
+}
+
+fn goals(p: &Percepts) -> Vec<&Percept> {
+    p.items
+        .iter()
+        .filter(|x| x.kind == ObjectKind::Goal)
+        .collect()
+}
+
+fn params(kv: &[(&str, &str)]) -> Params {
+    let mut p = Params::new();
+    for (k, v) in kv {
+        p.set(*k, ParamValue::parse(v));
+    }
+    p
+}
+
+/// The cases: field, robot, pose, the goal in view.
+fn cases() -> Vec<(Field, &'static str, Pose2, &'static str)> {
+    vec![
+        (
+            Field::spl_2008(),
+            "nao-v3",
+            Pose2::new(0.5, 0.0, 0.0),
+            "goal-opp",
+        ),
+        (
+            Field::spl_2008(),
+            "nao-v3",
+            Pose2::new(-0.6, 0.3, std::f64::consts::PI),
+            "goal-own",
+        ),
+        (
+            Field::four_legged_2007(),
+            "aibo-ers7",
+            Pose2::new(0.8, 0.0, 0.0),
+            "goal-opp",
+        ),
+    ]
+}
+
+#[test]
+fn fully_visible_goal_distance_within_tolerance_for_every_variant() {
+    for (field, robot, pose, name) in cases() {
+        let lm = field
+            .landmarks()
+            .into_iter()
+            .find(|l| l.name == name)
+            .unwrap();
+        let (frame, cam) = render(&field, robot, &pose, HeadJoints::default());
+        let r = true_range(&pose, lm.position);
+        for v in GaVariant::ALL {
+            // a few frames, as in a run: the clone schedule carries the population on
+            let mut d = GaDetector::new(&field, v, &Params::new(), 3).unwrap();
+            let mut out = Percepts::default();
+            for _ in 0..3 {
+                d.detect(&frame, &cam, &mut out);
+            }
+            let g = goals(&out);
+            assert_eq!(
+                g.len(),
+                1,
+                "{} {name} from {pose:?}: {:?}",
+                v.name(),
+                out.items
+            );
+            assert_eq!(g[0].landmark, Some(lm.id), "{} {name}", v.name());
+            let rel = (g[0].range_m - r).abs() / r;
+            eprintln!(
+                "{} {} {name}: {:.3} m vs {r:.3} m ({:.1} %), fitness {:.3}",
+                field.name,
+                v.name(),
+                g[0].range_m,
+                rel * 100.0,
+                g[0].quality
+            );
+            assert!(
+                rel < GOAL_TOLERANCE,
+                "{} {name}: {} vs {r}",
+                v.name(),
+                g[0].range_m
+            );
+        }
+    }
+}
+
+#[test]
+fn fitness_is_in_unit_interval_and_highest_at_the_true_pose() {
+    for (field, robot, pose, name) in cases() {
+        let lm = field
+            .landmarks()
+            .into_iter()
+            .find(|l| l.name == name)
+            .unwrap();
+        let (frame, cam) = render(&field, robot, &pose, HeadJoints::default());
+        let mut d = GaDetector::new(&field, GaVariant::Cellular, &Params::new(), 1).unwrap();
+        let mut out = Percepts::default();
+        d.detect(&frame, &cam, &mut out);
+        let obj = d
+            .objects()
+            .iter()
+            .position(|o| o.landmark == Some(lm.id))
+            .unwrap();
+        let target = pose.inverse_transform_point(lm.position);
+        // the goal faces the robot head-on in every case
+        let truth = Genes::for_target(&cam, target, 0.0);
+        let f0 = d.fitness_of(&truth, obj, &cam);
+        assert!(f0 > 0.5 && f0 <= 1.0, "{name}: fitness at the truth {f0}");
+        let perturbed = [
+            Genes {
+                d_m: truth.d_m * 1.2,
+                ..truth
+            },
+            Genes {
+                d_m: truth.d_m * 0.8,
+                ..truth
+            },
+            Genes {
+                alpha_rad: truth.alpha_rad + 0.08,
+                ..truth
+            },
+            Genes {
+                beta_rad: truth.beta_rad - 0.06,
+                ..truth
+            },
+            Genes {
+                theta_rad: 0.6,
+                ..truth
+            },
+        ];
+        for g in perturbed {
+            let f = d.fitness_of(&g, obj, &cam);
+            assert!((0.0..=1.0).contains(&f), "{f}");
+            assert!(f < f0, "{name}: {g:?} has {f} ≥ {f0} at the truth");
+        }
+        // far off: nothing in common
+        let away = Genes {
+            alpha_rad: truth.alpha_rad + 1.2,
+            ..truth
+        };
+        assert_eq!(d.fitness_of(&away, obj, &cam), 0.0);
+    }
+}
+
+#[test]
+fn runs_are_deterministic_per_seed() {
+    let field = Field::spl_2008();
+    let pose = Pose2::new(0.2, 0.2, 0.1);
+    let frames: Vec<_> = [0.0, 0.2, 0.4]
+        .iter()
+        .map(|&yaw| {
+            render(
+                &field,
+                "nao-v3",
+                &pose,
+                HeadJoints {
+                    yaw_rad: yaw,
+                    pitch_rad: 0.0,
+                },
+            )
+        })
+        .collect();
+    for v in GaVariant::ALL {
+        let run = |seed| {
+            let mut d = GaDetector::new(&field, v, &Params::new(), seed).unwrap();
+            let mut out = Percepts::default();
+            let mut all = Vec::new();
+            for (f, c) in &frames {
+                d.detect(f, c, &mut out);
+                all.push(out.clone());
+            }
+            all
+        };
+        let a = run(11);
+        assert_eq!(a, run(11), "{}", v.name());
+        assert_ne!(a, run(12), "{}: the seed must matter", v.name());
+    }
+}
+
+#[test]
+fn derived_beta_is_the_tilt_derived_value() {
+    let field = Field::spl_2008();
+    let pose = Pose2::new(0.5, 0.1, 0.05);
+    let joints = HeadJoints {
+        yaw_rad: 0.1,
+        pitch_rad: 0.15,
+    };
+    let (frame, cam) = render(&field, "nao-v3", &pose, joints);
+    let p = params(&[("derived_beta", "true")]);
+    let mut d = GaDetector::new(&field, GaVariant::Cellular, &p, 5).unwrap();
+    let mut out = Percepts::default();
+    d.detect(&frame, &cam, &mut out);
+    let g = goals(&out);
+    assert_eq!(g.len(), 1, "{:?}", out.items);
+    let c = cam.position_in_robot();
+    for ind in &g[0].population {
+        // the individual's ground point, from the camera
+        let q = DVec2::new(libm::cos(ind.alpha_rad), libm::sin(ind.alpha_rad)) * ind.d_m;
+        let d_cam = (q - c.truncate()).length();
+        let expect = libm::atan2(c.z, d_cam) - cam.tilt_rad();
+        assert!(
+            (ind.beta_rad - expect).abs() < 1e-9,
+            "β {} vs derived {expect}",
+            ind.beta_rad
+        );
+        assert_eq!(vision::ga::derived_beta(&cam, d_cam), expect);
+    }
+    // with β evolved it is free: some individual leaves the floor
+    let mut d = GaDetector::new(&field, GaVariant::Cellular, &Params::new(), 5).unwrap();
+    d.detect(&frame, &cam, &mut out);
+    let g = goals(&out);
+    assert!(g[0].population.iter().any(|ind| {
+        let q = DVec2::new(libm::cos(ind.alpha_rad), libm::sin(ind.alpha_rad)) * ind.d_m;
+        let d_cam = (q - c.truncate()).length();
+        (ind.beta_rad - vision::ga::derived_beta(&cam, d_cam)).abs() > 1e-6
+    }));
+}
+
+#[test]
+fn final_population_is_in_the_percept() {
+    let field = Field::four_legged_2007();
+    let pose = Pose2::new(0.8, 0.0, 0.0);
+    let (frame, cam) = render(&field, "aibo-ers7", &pose, HeadJoints::default());
+    for n in [12, 7] {
+        let p = params(&[("population", &n.to_string())]);
+        let mut d = GaDetector::new(&field, GaVariant::Panmictic, &p, 2).unwrap();
+        let mut out = Percepts::default();
+        d.detect(&frame, &cam, &mut out);
+        let g = goals(&out);
+        assert_eq!(g.len(), 1);
+        let pop = &g[0].population;
+        assert_eq!(pop.len(), n);
+        assert!(pop.iter().all(|i| (0.0..=1.0).contains(&i.fitness)));
+        // the detection is the population's first individual, in the percept's frame
+        assert_eq!(pop[0].fitness, g[0].quality);
+        assert!((pop[0].d_m - g[0].range_m).abs() < 1e-12);
+        assert!((pop[0].alpha_rad - g[0].bearing_rad).abs() < 1e-12);
+        assert_eq!(g[0].orientation_rad, Some(pop[0].theta_rad));
+        assert!(pop.iter().all(|i| i.fitness <= pop[0].fitness));
+    }
+}
+
+#[test]
+fn nothing_is_reported_without_the_object_colours() {
+    // facing the side line: no goal colour, no percept; the threshold also refuses
+    let field = Field::spl_2008();
+    let pose = Pose2::new(0.0, 0.0, std::f64::consts::FRAC_PI_2);
+    let (frame, cam) = render(&field, "nao-v3", &pose, HeadJoints::default());
+    let mut d = GaDetector::new(&field, GaVariant::Cellular, &Params::new(), 1).unwrap();
+    let mut out = Percepts::default();
+    d.detect(&frame, &cam, &mut out);
+    assert!(goals(&out).is_empty(), "{:?}", out.items);
+}
+
+#[test]
+fn parameters_are_range_checked() {
+    let field = Field::spl_2008();
+    for (k, v) in [
+        ("population", "1"),
+        ("mutation", "1.5"),
+        ("mw", "-0.1"),
+        ("derived_beta", "3"),
+    ] {
+        assert!(
+            GaDetector::new(&field, GaVariant::Cellular, &params(&[(k, v)]), 1).is_err(),
+            "{k}={v}"
+        );
+    }
+}
