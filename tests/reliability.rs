@@ -3,7 +3,11 @@
 //! binary with exit status 2, a message starting with the path and nothing written; under
 //! proptest (the CI stand-in for the cargo-fuzz targets in `fuzz/`), arbitrary bytes and
 //! mutated valid scenarios load or fail with a located error, never a panic, and the
-//! renderer draws any in-range pose and head angle.
+//! renderer draws any in-range pose and head angle. A batch interrupted with SIGINT leaves
+//! whole files only, and a rerun completes it with the same comparison. Numeric guards:
+//! every registered localizer, driven through its public API, keeps a finite estimate
+//! without percepts, with percepts at range 0 (standing on a landmark), with contradictory
+//! percepts and after huge odometry jumps.
 
 use camera::render::{FrameEffects, Lighting, Renderer, Scene, SensorSettings};
 use camera::{CameraModel, CameraPreset, Frame, HeadJoints};
@@ -430,4 +434,310 @@ proptest! {
         // would not)
         prop_assert!(frame.data.iter().any(|&b| b != 0), "a black frame at {pose:?}, {joints:?}");
     }
+}
+
+/// The files under `dir`, recursively.
+fn files_under(dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let mut todo = vec![dir.to_path_buf()];
+    while let Some(d) = todo.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                todo.push(p);
+            } else {
+                out.push(p);
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+/// compare.csv without its timing column (`frames_per_s`, named by the header).
+fn compare_csv_without_timing(out: &Path) -> Vec<Vec<String>> {
+    let text = std::fs::read_to_string(out.join("compare.csv")).unwrap();
+    let rows: Vec<Vec<String>> = text
+        .lines()
+        .map(|l| l.split(',').map(String::from).collect())
+        .collect();
+    let timing = rows[0].iter().position(|c| c == "frames_per_s").unwrap();
+    rows.into_iter()
+        .map(|mut r| {
+            r.remove(timing);
+            r
+        })
+        .collect()
+}
+
+#[test]
+fn an_interrupted_batch_leaves_whole_files_and_a_rerun_completes_it_as_if_uninterrupted() {
+    let work = scratch("sigint");
+    // closed loop: one job per localizer and seed, 24 runs of 4 s (120 frames) each
+    let scenario = work.join("interrupt.toml");
+    std::fs::write(
+        &scenario,
+        r#"description = "test: a batch to interrupt"
+duration_s = 4.0
+control = "closed-loop"
+[start]
+x_m = -1.0
+y_m = 0.0
+[tour]
+waypoints = [ { x_m = 1.0, y_m = 0.5 }, { x_m = -1.0, y_m = -0.5 } ]
+"#,
+    )
+    .unwrap();
+    let (localizers, seeds) = (["odometry", "ekf", "mcl"], 8);
+    let compare = |out: &Path| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_fieldsim"));
+        c.arg("compare").arg(&scenario);
+        for l in localizers {
+            c.args(["--localizer", l]);
+        }
+        c.args(["--seeds", &seeds.to_string(), "--jobs", "2", "--out"])
+            .arg(out)
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null());
+        c
+    };
+    let summaries = |out: &Path| {
+        files_under(out)
+            .into_iter()
+            .filter(|f| f.ends_with("summary.json"))
+            .count()
+    };
+    let interrupted = work.join("interrupted");
+    let mut child = compare(&interrupted).spawn().unwrap();
+    // interrupt once two runs are complete (summary.json is each run's last file)
+    loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            panic!("the batch ended ({status}) before it could be interrupted: make it longer");
+        }
+        if interrupted.is_dir() && summaries(&interrupted) >= 2 {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(130), "{status}: 128 + SIGINT");
+
+    let total = localizers.len() * seeds;
+    let complete = summaries(&interrupted);
+    assert!(
+        (2..total).contains(&complete),
+        "{complete} of {total} runs complete"
+    );
+    for f in files_under(&interrupted) {
+        let name = f.file_name().unwrap().to_string_lossy().into_owned();
+        assert!(
+            !name.contains(".tmp-"),
+            "a temporary was left: {}",
+            f.display()
+        );
+        let bytes = std::fs::read(&f).unwrap();
+        match name.as_str() {
+            "summary.json" => {
+                serde_json::from_slice::<fieldsim::run::Summary>(&bytes)
+                    .unwrap_or_else(|e| panic!("{}: {e}", f.display()));
+            }
+            "frames.csv" => {
+                let text = String::from_utf8(bytes).unwrap();
+                assert!(
+                    text.starts_with(&format!("{}\n", fieldsim::run::FRAMES_HEADER)),
+                    "{}: no header",
+                    f.display()
+                );
+                assert!(text.ends_with('\n'), "{}: cut short", f.display());
+            }
+            _ => {}
+        }
+    }
+
+    // rerun into the same directory: the complete runs are reused, the rest run
+    let rerun = compare(&interrupted).status().unwrap();
+    assert!(rerun.success(), "{rerun}");
+    assert_eq!(summaries(&interrupted), total);
+    let fresh = work.join("fresh");
+    assert!(compare(&fresh).status().unwrap().success());
+    assert_eq!(
+        compare_csv_without_timing(&interrupted),
+        compare_csv_without_timing(&fresh)
+    );
+    // the reused summaries are the ones an uninterrupted batch writes
+    let digest = |out: &Path, l: &str, seed: usize| {
+        let p = out.join(format!("interrupt/oracle/{l}/seed-{seed}/summary.json"));
+        let s: fieldsim::run::Summary = serde_json::from_slice(&std::fs::read(p).unwrap()).unwrap();
+        s.digest
+    };
+    for l in localizers {
+        for seed in 1..=seeds {
+            assert_eq!(digest(&interrupted, l, seed), digest(&fresh, l, seed));
+        }
+    }
+}
+
+/// What is wrong with an estimate, if anything: a non-finite pose, covariance or
+/// confidence, or a confidence outside [0, 1].
+fn insane(e: &localization::Estimate) -> Option<String> {
+    if !e.pose.is_finite() {
+        return Some(format!("pose {:?}", e.pose));
+    }
+    if e.covariance.iter().flatten().any(|v| !v.is_finite()) {
+        return Some(format!("covariance {:?}", e.covariance));
+    }
+    if !(e.confidence.is_finite() && (0.0..=1.0).contains(&e.confidence)) {
+        return Some(format!("confidence {}", e.confidence));
+    }
+    None
+}
+
+/// Drives every registered localizer, built with default parameters from `start` on
+/// `field`, through `frames` (odometry step, percepts), checking the estimate after every
+/// step. Returns one line per localizer that went wrong: its name, the frame and what.
+fn drive_every_localizer(
+    field: &Field,
+    start: Pose2,
+    frames: &dyn Fn(usize) -> Option<(Pose2, field::Percepts)>,
+) -> Vec<String> {
+    let landmarks = field.landmarks();
+    let params = field::Params::new();
+    let mut failures = Vec::new();
+    for name in localization::names() {
+        let ctx = localization::Context {
+            field,
+            landmarks: &landmarks,
+            start,
+            seed: 7,
+            params: &params,
+        };
+        let mut loc = localization::build(name, &ctx).unwrap_or_else(|e| panic!("{name}: {e}"));
+        if let Some(what) = insane(&loc.estimate()) {
+            failures.push(format!("{name} on {}: before frame 0: {what}", field.name));
+            continue;
+        }
+        let mut k = 0;
+        while let Some((odometry, percepts)) = frames(k) {
+            loc.predict(&odometry);
+            loc.update(&percepts);
+            if let Some(what) = insane(&loc.estimate()) {
+                failures.push(format!("{name} on {}: frame {k}: {what}", field.name));
+                break;
+            }
+            k += 1;
+        }
+    }
+    failures
+}
+
+/// The percepts of every landmark seen from `pose` at their true range and bearing.
+fn true_percepts(field: &Field, pose: &Pose2) -> field::Percepts {
+    field::Percepts {
+        items: field
+            .landmarks()
+            .iter()
+            .map(|l| {
+                let (r, b) = pose.range_bearing_to(l.position);
+                field::Percept::of_landmark(l, r, b, true)
+            })
+            .collect(),
+        quality: None,
+    }
+}
+
+fn fields() -> Vec<Field> {
+    Field::PRESETS
+        .iter()
+        .map(|p| Field::preset(p).unwrap())
+        .collect()
+}
+
+#[test]
+fn every_localizer_stays_finite_through_300_frames_without_percepts() {
+    let start = Pose2::new(-1.0, 0.5, 0.3);
+    let walk = Pose2::new(0.01, 0.002, 0.01);
+    let mut failures = Vec::new();
+    for f in fields() {
+        failures.extend(drive_every_localizer(&f, start, &|k| {
+            (k < 300).then(|| (walk, field::Percepts::default()))
+        }));
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn every_localizer_stays_finite_standing_on_a_landmark_seeing_it_at_range_0() {
+    let mut failures = Vec::new();
+    for f in fields() {
+        for l in f.landmarks() {
+            let on = Pose2::new(l.position.x, l.position.y, 0.0);
+            let mut seen = true_percepts(&f, &on);
+            // the landmark underfoot, also without its identity
+            seen.items
+                .push(field::Percept::of_landmark(&l, 0.0, 0.0, false));
+            failures.extend(drive_every_localizer(&f, on, &|k| {
+                (k < 60).then(|| (Pose2::new(0.0, 0.0, 0.0), seen.clone()))
+            }));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn every_localizer_stays_finite_under_contradictory_percepts() {
+    let mut failures = Vec::new();
+    for f in fields() {
+        let lm = f.landmarks();
+        let (a, b) = (&lm[0], &lm[lm.len() - 1]);
+        // two landmarks metres apart, both 5 cm away in opposite directions; one landmark
+        // at two ranges at once; and one a thousand kilometres away
+        let impossible = field::Percepts {
+            items: vec![
+                field::Percept::of_landmark(a, 0.05, 0.0, true),
+                field::Percept::of_landmark(b, 0.05, std::f64::consts::PI, true),
+                field::Percept::of_landmark(a, 5.0, 1.0, true),
+                field::Percept::of_landmark(b, 1e6, -2.0, true),
+                field::Percept::of_landmark(b, 0.0, 0.0, false),
+            ],
+            quality: None,
+        };
+        let start = Pose2::new(0.0, 0.0, 0.0);
+        failures.extend(drive_every_localizer(&f, start, &|k| {
+            (k < 100).then(|| (Pose2::new(0.01, 0.0, 0.0), impossible.clone()))
+        }));
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn every_localizer_stays_finite_after_huge_odometry_jumps() {
+    let mut failures = Vec::new();
+    for f in fields() {
+        let start = Pose2::new(0.5, -0.5, 1.0);
+        // the percepts of the start pose throughout: after a jump they contradict the
+        // prediction completely
+        let seen = true_percepts(&f, &start);
+        let jumps = [
+            Pose2::new(1e6, -1e6, 1e6),
+            Pose2::new(-1e9, 0.0, 0.0),
+            Pose2::new(100.0, 100.0, -100.0),
+            Pose2::new(0.0, 0.0, 1e12),
+        ];
+        failures.extend(drive_every_localizer(&f, start, &|k| {
+            (k < 80).then(|| {
+                let odometry = if k % 20 == 0 {
+                    jumps[k / 20]
+                } else {
+                    Pose2::new(0.0, 0.0, 0.0)
+                };
+                (odometry, seen.clone())
+            })
+        }));
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
