@@ -24,6 +24,22 @@ pub const DETECTORS: &[(&str, &str)] = &[
         "scanlines",
         "colour look-up table, clean-up, vertical scan lines: goals, beacons (band order), ball",
     ),
+    (
+        "ga-panmictic",
+        "genetic algorithm per plausible goal/beacon (d, α, β, θ), panmictic, no restarts",
+    ),
+    (
+        "ga-panmictic-restarts",
+        "genetic algorithm, panmictic, restart after 25 % non-improving generations",
+    ),
+    (
+        "ga-cellular",
+        "genetic algorithm, cellular (ring ordered by d, neighbours cross), no restarts",
+    ),
+    (
+        "ga-cellular-restarts",
+        "genetic algorithm, cellular, restart after 25 % non-improving generations",
+    ),
 ];
 
 /// Filter calibration modes of the real detectors (parameter `calibration`).
@@ -82,6 +98,8 @@ pub enum Detector {
     Oracle(Oracle),
     /// The vision crate's scan-line detector.
     Scanlines(vision::Scanlines),
+    /// One of the vision crate's genetic-algorithm detectors (`ga-*`).
+    Ga(Box<vision::GaDetector>),
 }
 
 impl Detector {
@@ -115,6 +133,22 @@ impl Detector {
                 params.finish(&component).map_err(err)?;
                 Ok(Detector::Scanlines(d))
             }
+            ga if vision::GaVariant::from_name(ga).is_some() => {
+                let variant = vision::GaVariant::from_name(ga).expect("checked by the guard");
+                // TODO(calibration): as for scanlines, `auto` is refused until the vision
+                // front end implements it (GA will then run through `detect_segmented`).
+                if params.choice("calibration", CALIBRATIONS).map_err(err)? == "auto" {
+                    return Err(err(ParamError::NotOneOf {
+                        key: "calibration".into(),
+                        value: "\"auto\"".into(),
+                        allowed: "static (auto is not implemented yet)".into(),
+                    }));
+                }
+                let d = vision::GaDetector::new(&scenario.world.field, variant, &params, seed)
+                    .map_err(err)?;
+                params.finish(&component).map_err(err)?;
+                Ok(Detector::Ga(Box::new(d)))
+            }
             _ => {
                 params.finish(&component).map_err(err)?;
                 Ok(Detector::Oracle(Oracle::new(scenario.oracle, seed)))
@@ -127,6 +161,7 @@ impl Detector {
         match self {
             Detector::Oracle(_) => false,
             Detector::Scanlines(_) => true,
+            Detector::Ga(_) => true,
         }
     }
 
@@ -141,6 +176,10 @@ impl Detector {
                 None
             }
             Detector::Scanlines(d) => {
+                d.detect(world.image(), world.camera(), out);
+                None
+            }
+            Detector::Ga(d) => {
                 d.detect(world.image(), world.camera(), out);
                 None
             }
