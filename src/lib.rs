@@ -8,6 +8,7 @@ pub mod compare;
 pub mod detector;
 pub mod metrics;
 pub mod output;
+pub mod report;
 pub mod run;
 pub mod scenario;
 pub mod snapshot;

@@ -39,6 +39,18 @@ enum Cmd {
     Check(CheckArgs),
     /// Combines `compare --shard i/n` output directories into one comparison.
     Merge(MergeArgs),
+    /// Writes DIR/report.html: tables, plots, sample frames of a compare directory.
+    Report(ReportArgs),
+}
+
+#[derive(clap::Args)]
+struct ReportArgs {
+    /// A `compare --out` (or `merge --out`) directory.
+    dir: PathBuf,
+    /// Scenario files, directories or names for the sample frames and the field under the
+    /// trajectories (default: the default suite's file of each scenario's name).
+    #[arg(long = "scenario", short = 's')]
+    scenarios: Vec<String>,
 }
 
 #[derive(clap::Args)]
@@ -489,6 +501,34 @@ fn render(a: RenderArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+fn report(a: ReportArgs) -> Result<ExitCode> {
+    use fieldsim::report::{ReportError, write_report};
+    let given = if a.scenarios.is_empty() {
+        Vec::new()
+    } else {
+        suite::load_all(&a.scenarios).map_err(input)?
+    };
+    let t0 = Instant::now();
+    let r = match write_report(&a.dir, &given) {
+        Ok(r) => r,
+        Err(e @ ReportError::NotACompareDir { .. }) => return Err(input(e)),
+        Err(e) => return Err(e.into()),
+    };
+    for n in &r.notes {
+        eprintln!("note: {n}");
+    }
+    eprintln!(
+        "wrote {} ({:.1} MB, {} images) and {} plot files in {} in {:.1} s",
+        r.path.display(),
+        r.bytes as f64 / 1e6,
+        r.images,
+        r.plot_files.len(),
+        a.dir.join(fieldsim::report::PLOTS_DIR).display(),
+        t0.elapsed().as_secs_f64()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
@@ -503,6 +543,7 @@ fn main() -> ExitCode {
         Some(Cmd::List) => list(),
         Some(Cmd::Check(a)) => check(a),
         Some(Cmd::Merge(a)) => merge_dirs(a),
+        Some(Cmd::Report(a)) => report(a),
     };
     match result {
         Ok(code) => code,
