@@ -610,6 +610,7 @@ mod tests {
                     recovered_after_s: *k,
                 })
                 .collect(),
+            detections: Default::default(),
             resets: 0,
             false_resets: None,
             frames_per_s: 1.0,

@@ -1,6 +1,7 @@
 //! `fieldsim compare`: every scenario × detector × localizer × seed, in parallel across
 //! runs (each run single-threaded and deterministic), aggregated serially in input order.
 
+use crate::detections::{CLASSES, DetectionStats};
 use crate::metrics::quantile;
 use crate::output::{run_dir, write_atomic};
 use crate::run::{RunError, RunOutput, RunRequest, Summary, run, run_config_hash};
@@ -335,11 +336,35 @@ fn run_job(b: &Batch<'_>, job: &Job) -> Vec<RunRecord> {
         seed: job.seed,
         overrides: b.overrides,
     };
-    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| run(&req)));
+    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        if let Some(run) = forced_failure(&sc.name, det, &to_run, job.seed) {
+            panic!("{FAIL_RUN_ENV} forced run {run} to fail");
+        }
+        run(&req)
+    }));
     records.extend(run_outcome(b, &to_run, outcome, &|l, r| {
         record(l, r, false)
     }));
     records
+}
+
+/// Test hook: an environment variable naming one run, `scenario/detector/localizer/seed`,
+/// whose job then panics inside the batch (all localizers of that job fail with the
+/// panic's message; in a closed-loop scenario a job is that one run). Lets the end-to-end
+/// tests check that a failed run is reported while the rest of the batch completes.
+pub const FAIL_RUN_ENV: &str = "FIELDSIM_FAIL_RUN";
+
+fn forced_failure(
+    scenario: &str,
+    detector: &str,
+    localizers: &[String],
+    seed: u64,
+) -> Option<String> {
+    let want = std::env::var(FAIL_RUN_ENV).ok()?;
+    localizers
+        .iter()
+        .map(|l| format!("{scenario}/{detector}/{l}/{seed}"))
+        .find(|r| *r == want)
 }
 
 type Outcome = std::thread::Result<Vec<(String, Result<RunOutput, RunError>)>>;
@@ -667,6 +692,103 @@ pub struct Row {
     pub recovery_median_s: Option<f64>,
     /// Median frames per second over seeds.
     pub frames_per_s: f64,
+    /// Paired differences against the `--versus` localizer (`None` without `--versus`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub versus: Option<Versus>,
+}
+
+/// The mean of paired differences `metric(X) − metric(L)` with its bootstrap interval.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Paired {
+    /// Number of pairs (seeds, or kidnaps recovered from in both runs of a seed).
+    pub pairs: usize,
+    /// Mean difference with its 95 % percentile-bootstrap interval ([`bootstrap_mean`],
+    /// fixed seed). Negative: X is better (lower) than L.
+    pub diff: Interval,
+}
+
+/// A row's paired comparison against the reference localizer L of its scenario ×
+/// detector: the same seeds paired (in scripted mode both saw the identical stream).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Versus {
+    /// The reference localizer L.
+    pub localizer: String,
+    /// Δ position MAE, metres, per seed both completed.
+    pub pos_mae_m: Option<Paired>,
+    /// Δ position RMSE, metres, per seed both completed.
+    pub pos_rmse_m: Option<Paired>,
+    /// Δ recovery time, seconds, per kidnap (same seed, same index) both recovered from.
+    pub recovery_s: Option<Paired>,
+}
+
+/// Differences `x − l` of the values with equal keys, in `x`'s order (keys are unique
+/// within each side); `None` when no key is in both.
+pub fn paired<K: PartialEq>(x: &[(K, f64)], l: &[(K, f64)]) -> Option<Paired> {
+    let d: Vec<f64> = x
+        .iter()
+        .filter_map(|(k, vx)| l.iter().find(|(kl, _)| kl == k).map(|(_, vl)| vx - vl))
+        .collect();
+    (!d.is_empty()).then(|| Paired {
+        pairs: d.len(),
+        diff: bootstrap_mean(&d),
+    })
+}
+
+/// Per-seed values of one row's completed runs.
+fn per_seed(records: &[&RunRecord], f: &dyn Fn(&Summary) -> f64) -> Vec<((u64, usize), f64)> {
+    records
+        .iter()
+        .filter_map(|r| r.result.as_ref().ok().map(|s| ((r.seed, 0), f(s))))
+        .collect()
+}
+
+/// Recovery times keyed by (seed, kidnap index), only kidnaps recovered from.
+fn recoveries(records: &[&RunRecord]) -> Vec<((u64, usize), f64)> {
+    records
+        .iter()
+        .filter_map(|r| r.result.as_ref().ok().map(|s| (r.seed, s)))
+        .flat_map(|(seed, s)| {
+            s.kidnaps
+                .iter()
+                .enumerate()
+                .filter_map(move |(k, kid)| kid.recovered_after_s.map(|t| ((seed, k), t)))
+        })
+        .collect()
+}
+
+/// Fills every row's [`Row::versus`] with paired differences against localizer `reference`
+/// of the same scenario × detector (`--versus L`). The reference's own rows, and rows whose
+/// scenario × detector has no run of it, get a [`Versus`] without pairs.
+pub fn add_versus(rows: &mut [Row], records: &[RunRecord], reference: &str) {
+    for row in rows.iter_mut() {
+        let of = |loc: &str| -> Vec<&RunRecord> {
+            records
+                .iter()
+                .filter(|r| {
+                    r.scenario == row.scenario && r.detector == row.detector && r.localizer == loc
+                })
+                .collect()
+        };
+        let (x, l) = (of(&row.localizer), of(reference));
+        let own = row.localizer == reference;
+        let pair = |f: &dyn Fn(&Summary) -> f64| {
+            if own {
+                None
+            } else {
+                paired(&per_seed(&x, f), &per_seed(&l, f))
+            }
+        };
+        row.versus = Some(Versus {
+            localizer: reference.to_string(),
+            pos_mae_m: pair(&|s| s.stats.pos_mae_m),
+            pos_rmse_m: pair(&|s| s.stats.pos_rmse_m),
+            recovery_s: if own {
+                None
+            } else {
+                paired(&recoveries(&x), &recoveries(&l))
+            },
+        });
+    }
 }
 
 /// Aggregates records into rows, in record order.
@@ -722,6 +844,7 @@ pub fn aggregate(records: &[RunRecord]) -> Vec<Row> {
             } else {
                 quantile(&fps, 0.5)
             },
+            versus: None,
         });
         i = j;
     }
@@ -765,6 +888,40 @@ pub fn markdown(rows: &[Row]) -> String {
             r.failed
         );
     }
+    if let Some(reference) = rows
+        .iter()
+        .find_map(|r| r.versus.as_ref().map(|v| &v.localizer))
+    {
+        let _ = write!(
+            s,
+            "\nPaired differences against `{reference}` (X − {reference}, same seeds; negative: X is better), mean [95% CI] (pairs):\n\n\
+             | scenario | detector | localizer | Δ pos MAE m | Δ RMSE m | Δ recovery s |\n\
+             |---|---|---|---|---|---|\n"
+        );
+        let cell = |p: &Option<Paired>| match p {
+            Some(p) => format!(
+                "{:+.3} [{:+.3}, {:+.3}] ({})",
+                p.diff.mean, p.diff.lo, p.diff.hi, p.pairs
+            ),
+            None => "–".to_string(),
+        };
+        for r in rows {
+            let Some(v) = &r.versus else { continue };
+            if r.localizer == v.localizer {
+                continue;
+            }
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} | {} | {} |",
+                r.scenario,
+                r.detector,
+                r.localizer,
+                cell(&v.pos_mae_m),
+                cell(&v.pos_rmse_m),
+                cell(&v.recovery_s)
+            );
+        }
+    }
     let failures: Vec<_> = rows
         .iter()
         .filter_map(|r| r.failure.as_ref().map(|f| (r, f)))
@@ -785,14 +942,25 @@ pub fn markdown(rows: &[Row]) -> String {
 /// The comparison as CSV. `frames_per_s` is the only timing column and stays last: every
 /// other column is determined by the inputs, so two batches of the same configuration
 /// (any `--jobs`, resumed, sharded and merged) agree on everything but that column.
+///
+/// With `--versus L` (any row has [`Row::versus`]), the paired columns [`VERSUS_COLUMNS`]
+/// come between `recovery_median_s` and `frames_per_s`: `versus` (L), then per metric
+/// the number of pairs, the mean difference and its interval (empty for L's own rows and
+/// where nothing pairs).
 pub fn csv(rows: &[Row]) -> String {
+    let with_versus = rows.iter().any(|r| r.versus.is_some());
     let mut s = String::from(
-        "scenario,detector,localizer,seeds,failed,pos_mae_m,pos_mae_lo_m,pos_mae_hi_m,pos_rmse_m,pos_p95_m,theta_mae_deg,lost_share,mirror_share,kidnaps,recovered,recovery_median_s,frames_per_s\n",
+        "scenario,detector,localizer,seeds,failed,pos_mae_m,pos_mae_lo_m,pos_mae_hi_m,pos_rmse_m,pos_p95_m,theta_mae_deg,lost_share,mirror_share,kidnaps,recovered,recovery_median_s,",
     );
+    if with_versus {
+        s.push_str(VERSUS_COLUMNS);
+        s.push(',');
+    }
+    s.push_str("frames_per_s\n");
     for r in rows {
-        let _ = writeln!(
+        let _ = write!(
             s,
-            "{},{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{},{},{},{:.1}",
+            "{},{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{},{},{},",
             r.scenario,
             r.detector,
             r.localizer,
@@ -811,27 +979,409 @@ pub fn csv(rows: &[Row]) -> String {
             r.recovery_median_s
                 .map(|m| format!("{m:.3}"))
                 .unwrap_or_default(),
-            r.frames_per_s
+        );
+        if with_versus {
+            match &r.versus {
+                Some(v) => {
+                    s.push_str(&v.localizer);
+                    for p in [&v.pos_mae_m, &v.pos_rmse_m, &v.recovery_s] {
+                        match p {
+                            Some(p) => {
+                                let _ = write!(
+                                    s,
+                                    ",{},{:.6},{:.6},{:.6}",
+                                    p.pairs, p.diff.mean, p.diff.lo, p.diff.hi
+                                );
+                            }
+                            None => s.push_str(",0,,,"),
+                        }
+                    }
+                }
+                None => s.push_str(",0,,,,0,,,,0,,,"),
+            }
+            s.push(',');
+        }
+        let _ = writeln!(s, "{:.1}", r.frames_per_s);
+    }
+    s
+}
+
+/// The `--versus` columns of `compare.csv`, in order.
+pub const VERSUS_COLUMNS: &str = "versus,d_pos_mae_pairs,d_pos_mae_m,d_pos_mae_lo_m,d_pos_mae_hi_m,d_pos_rmse_pairs,d_pos_rmse_m,d_pos_rmse_lo_m,d_pos_rmse_hi_m,d_recovery_pairs,d_recovery_s,d_recovery_lo_s,d_recovery_hi_s";
+
+/// Writes compare.md, compare.csv and compare.json into `out`.
+pub fn write_comparison(out: &Path, rows: &[Row]) -> std::io::Result<Vec<PathBuf>> {
+    write_comparison_with(out, rows, None)
+}
+
+/// [`write_comparison`], and with detection rows also `compare-detections.csv` and
+/// `compare-detections.json`, and their table in `compare.md` after the localizers'.
+pub fn write_comparison_with(
+    out: &Path,
+    rows: &[Row],
+    detections: Option<&[DetectionRow]>,
+) -> std::io::Result<Vec<PathBuf>> {
+    let md = out.join("compare.md");
+    let c = out.join("compare.csv");
+    let j = out.join("compare.json");
+    write_atomic(&md, full_markdown(rows, detections).as_bytes())?;
+    write_atomic(&c, csv(rows).as_bytes())?;
+    let json = serde_json::to_string_pretty(rows).expect("rows serialise");
+    write_atomic(&j, json.as_bytes())?;
+    let mut files = vec![md, c, j];
+    if let Some(d) = detections {
+        let dc = out.join("compare-detections.csv");
+        let dj = out.join("compare-detections.json");
+        write_atomic(&dc, detections_csv(d).as_bytes())?;
+        let json = serde_json::to_string_pretty(d).expect("rows serialise");
+        write_atomic(&dj, json.as_bytes())?;
+        files.extend([dc, dj]);
+    }
+    Ok(files)
+}
+
+/// `compare.md`: the localizers' table, then (with detection rows) the detections table.
+pub fn full_markdown(rows: &[Row], detections: Option<&[DetectionRow]>) -> String {
+    let mut s = markdown(rows);
+    if let Some(d) = detections {
+        s.push('\n');
+        s.push_str(&detections_markdown(d));
+    }
+    s
+}
+
+/// One row of the detections table: a scenario × detector × object class, pooled over
+/// the batch's detection streams (in scripted mode one per seed, since all localizers of
+/// a seed see the same detections; in closed-loop mode one per run).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DetectionRow {
+    /// Scenario.
+    pub scenario: String,
+    /// Detector.
+    pub detector: String,
+    /// Object class: goal, post, beacon, ball.
+    pub class: String,
+    /// Detection streams pooled.
+    pub streams: usize,
+    /// Detections of the class.
+    pub detections: u64,
+    /// Detections matched to an object of which something was visible.
+    pub hits: u64,
+    /// Detections matched to nothing visible.
+    pub false_positives: u64,
+    /// Mean |estimated − true distance| over the hits, metres.
+    pub dist_mae_m: Option<f64>,
+    /// Share of the hits with distance error under 100, 75, 50 and 30 cm.
+    pub under_share: [Option<f64>; 4],
+    /// Hits with fitness above 0, 0.25, 0.5 and 0.75.
+    pub fit_hits: [u64; 4],
+    /// Distance MAE of those subsets, metres.
+    pub fit_mae_m: [Option<f64>; 4],
+    /// Object-frames with at least [`crate::detections::VISIBLE_MIN`] of the object
+    /// visible.
+    pub visible: u64,
+    /// Of those, the ones detected.
+    pub detected: u64,
+    /// `detected / visible`.
+    pub detection_rate: Option<f64>,
+}
+
+fn ratio(a: f64, b: u64) -> Option<f64> {
+    (b > 0).then(|| a / b as f64)
+}
+
+/// Pools the records' detection statistics per scenario × detector × class, in record
+/// order. Scripted runs of one scenario, detector and seed share one detection stream:
+/// only the first completed one counts. Classes with neither detections nor visible
+/// objects are left out.
+pub fn detection_rows(records: &[RunRecord]) -> Vec<DetectionRow> {
+    let mut groups: Vec<(&str, &str, usize, DetectionStats, Vec<u64>)> = Vec::new();
+    for r in records {
+        let Ok(s) = &r.result else { continue };
+        let g = match groups
+            .iter_mut()
+            .position(|g| g.0 == r.scenario && g.1 == r.detector)
+        {
+            Some(i) => &mut groups[i],
+            None => {
+                groups.push((
+                    &r.scenario,
+                    &r.detector,
+                    0,
+                    DetectionStats::default(),
+                    Vec::new(),
+                ));
+                groups.last_mut().expect("just pushed")
+            }
+        };
+        if s.control == "scripted" {
+            if g.4.contains(&r.seed) {
+                continue;
+            }
+            g.4.push(r.seed);
+        }
+        g.2 += 1;
+        g.3.add(&s.detections);
+    }
+    let mut rows = Vec::new();
+    for (scenario, detector, streams, stats, _) in groups {
+        for class in CLASSES {
+            let c = stats.class(class).expect("a known class");
+            if c.detections == 0 && c.visible == 0 {
+                continue;
+            }
+            rows.push(DetectionRow {
+                scenario: scenario.to_string(),
+                detector: detector.to_string(),
+                class: class.to_string(),
+                streams,
+                detections: c.detections,
+                hits: c.hits,
+                false_positives: c.false_positives,
+                dist_mae_m: ratio(c.abs_err_sum_m, c.hits),
+                under_share: c.under.map(|u| ratio(u as f64, c.hits)),
+                fit_hits: c.fit_hits,
+                fit_mae_m: [0, 1, 2, 3].map(|k| ratio(c.fit_abs_err_sum_m[k], c.fit_hits[k])),
+                visible: c.visible,
+                detected: c.detected,
+                detection_rate: ratio(c.detected as f64, c.visible),
+            });
+        }
+    }
+    rows
+}
+
+/// The detections table in Markdown.
+pub fn detections_markdown(rows: &[DetectionRow]) -> String {
+    let mut s = String::from(
+        "Detections per detector (distance errors of the hits; detection rate against ground-truth visibility ≥ 50 %):\n\n\
+         | scenario | detector | class | detections | dist MAE m | < 100 / 75 / 50 / 30 cm % | MAE m at fitness > 0 / .25 / .5 / .75 | detected / visible | false pos. |\n\
+         |---|---|---|---:|---:|---|---|---:|---:|\n",
+    );
+    let m = |v: Option<f64>| v.map_or("–".to_string(), |v| format!("{v:.3}"));
+    let pct = |v: Option<f64>| v.map_or("–".to_string(), |v| format!("{:.0}", 100.0 * v));
+    for r in rows {
+        let rate = r.detection_rate.map_or("–".to_string(), |v| {
+            format!("{:.0} % ({}/{})", 100.0 * v, r.detected, r.visible)
+        });
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            r.scenario,
+            r.detector,
+            r.class,
+            r.detections,
+            m(r.dist_mae_m),
+            r.under_share.map(pct).join(" / "),
+            r.fit_mae_m.map(m).join(" / "),
+            rate,
+            r.false_positives
         );
     }
     s
 }
 
-/// Writes compare.md, compare.csv and compare.json into `out`.
-pub fn write_comparison(out: &Path, rows: &[Row]) -> std::io::Result<Vec<PathBuf>> {
-    let md = out.join("compare.md");
-    let c = out.join("compare.csv");
-    let j = out.join("compare.json");
-    write_atomic(&md, markdown(rows).as_bytes())?;
-    write_atomic(&c, csv(rows).as_bytes())?;
-    let json = serde_json::to_string_pretty(rows).expect("rows serialise");
-    write_atomic(&j, json.as_bytes())?;
-    Ok(vec![md, c, j])
+/// `compare-detections.csv`: one row per scenario × detector × class; empty cells where a
+/// ratio has no denominator. Every column is determined by the inputs (no timing).
+pub fn detections_csv(rows: &[DetectionRow]) -> String {
+    let mut s = String::from(
+        "scenario,detector,class,streams,detections,hits,false_positives,dist_mae_m,under_100cm,under_75cm,under_50cm,under_30cm,fit_above_0_hits,fit_above_0_mae_m,fit_above_025_hits,fit_above_025_mae_m,fit_above_05_hits,fit_above_05_mae_m,fit_above_075_hits,fit_above_075_mae_m,visible,detected,detection_rate\n",
+    );
+    let f = |v: Option<f64>| v.map(|v| format!("{v:.6}")).unwrap_or_default();
+    for r in rows {
+        let _ = write!(
+            s,
+            "{},{},{},{},{},{},{},{}",
+            r.scenario,
+            r.detector,
+            r.class,
+            r.streams,
+            r.detections,
+            r.hits,
+            r.false_positives,
+            f(r.dist_mae_m)
+        );
+        for u in r.under_share {
+            let _ = write!(s, ",{}", f(u));
+        }
+        for k in 0..4 {
+            let _ = write!(s, ",{},{}", r.fit_hits[k], f(r.fit_mae_m[k]));
+        }
+        let _ = writeln!(s, ",{},{},{}", r.visible, r.detected, f(r.detection_rate));
+    }
+    s
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::metrics::{ErrorStats, KidnapRecovery};
+
+    fn summary(mae: f64, rmse: f64, recovered: &[Option<f64>]) -> Summary {
+        Summary {
+            scenario: "s".into(),
+            localizer: "x".into(),
+            detector: "oracle".into(),
+            seed: 1,
+            control: "scripted".into(),
+            frames: 10,
+            stats: ErrorStats {
+                pos_mae_m: mae,
+                pos_std_m: 0.0,
+                pos_rmse_m: rmse,
+                pos_p95_m: 0.0,
+                theta_mae_deg: 0.0,
+                theta_std_deg: 0.0,
+                lost_share: 0.0,
+                mirror_share: 0.0,
+            },
+            kidnaps: recovered
+                .iter()
+                .map(|r| KidnapRecovery {
+                    at_s: 1.0,
+                    recovered_after_s: *r,
+                })
+                .collect(),
+            detections: Default::default(),
+            resets: 0,
+            false_resets: None,
+            frames_per_s: 100.0,
+            real_time_factor: 1.0,
+            digest: String::new(),
+            config_hash: String::new(),
+            fieldsim_version: String::new(),
+        }
+    }
+
+    fn record(localizer: &str, seed: u64, result: Result<Summary, String>) -> RunRecord {
+        RunRecord {
+            scenario: "s".into(),
+            detector: "oracle".into(),
+            localizer: localizer.into(),
+            seed,
+            result,
+            reused: false,
+        }
+    }
+
+    #[test]
+    fn detection_rows_pool_one_stream_per_scripted_seed() {
+        let mut st = DetectionStats::default();
+        st.goal.detections = 3;
+        st.goal.hits = 2;
+        st.goal.false_positives = 1;
+        st.goal.abs_err_sum_m = 0.6;
+        st.goal.under = [2, 2, 1, 0];
+        st.goal.fit_hits = [2, 1, 1, 0];
+        st.goal.fit_abs_err_sum_m = [0.6, 0.1, 0.1, 0.0];
+        st.goal.visible = 4;
+        st.goal.detected = 2;
+        let with = |loc: &str, seed: u64, control: &str| {
+            let mut s = summary(0.1, 0.1, &[]);
+            s.detections = st;
+            s.control = control.into();
+            record(loc, seed, Ok(s))
+        };
+        // scripted: two localizers of seed 1 share one stream, seed 2 is another
+        let records = vec![
+            with("x", 1, "scripted"),
+            with("x", 2, "scripted"),
+            with("y", 1, "scripted"),
+            with("y", 2, "scripted"),
+            record("z", 3, Err("failed".into())),
+        ];
+        let rows = detection_rows(&records);
+        assert_eq!(
+            rows.len(),
+            1,
+            "only the goal class has detections: {rows:?}"
+        );
+        let r = &rows[0];
+        assert_eq!((r.class.as_str(), r.streams), ("goal", 2));
+        assert_eq!((r.detections, r.hits, r.false_positives), (6, 4, 2));
+        assert!((r.dist_mae_m.unwrap() - 0.3).abs() < 1e-12);
+        assert_eq!(r.under_share, [Some(1.0), Some(1.0), Some(0.5), Some(0.0)]);
+        assert_eq!(r.fit_hits, [4, 2, 2, 0]);
+        assert!((r.fit_mae_m[1].unwrap() - 0.1).abs() < 1e-12);
+        assert_eq!(r.fit_mae_m[3], None);
+        assert_eq!(r.detection_rate, Some(0.5));
+        // closed-loop: every run is its own stream
+        let rows = detection_rows(&[with("x", 1, "closed-loop"), with("y", 1, "closed-loop")]);
+        assert_eq!((rows[0].streams, rows[0].visible), (2, 8));
+        let text = detections_csv(&rows);
+        assert!(
+            text.lines().nth(1).unwrap().starts_with(
+                "s,oracle,goal,2,6,4,2,0.300000,1.000000,1.000000,0.500000,0.000000,4,0.300000,2,0.100000,2,0.100000,0,,8,4,0.500000"
+            ),
+            "{text}"
+        );
+    }
+
+    #[test]
+    fn paired_differences_use_only_the_keys_both_sides_have() {
+        // seeds 1 and 3 pair: 0.5 − 0.3 = 0.2 and 0.2 − 0.4 = −0.2; seeds 2 and 4 do not
+        let x = [(1u64, 0.5), (2, 0.7), (3, 0.2)];
+        let l = [(1u64, 0.3), (3, 0.4), (4, 9.0)];
+        let p = paired(&x, &l).unwrap();
+        assert_eq!(p.pairs, 2);
+        assert!(p.diff.mean.abs() < 1e-12, "{p:?}");
+        // two differences ±0.2: resampled means are −0.2, 0 or +0.2, each extreme with
+        // probability 1/4, so the 2.5 % and 97.5 % quantiles are the extremes
+        assert!((p.diff.lo + 0.2).abs() < 1e-12 && (p.diff.hi - 0.2).abs() < 1e-12);
+        // a constant difference has a zero-width interval at it
+        let p = paired(
+            &[(1u64, 1.0), (2, 2.0), (3, 3.5)],
+            &[(3u64, 3.4), (1, 0.9), (2, 1.9)],
+        )
+        .unwrap();
+        assert_eq!(p.pairs, 3);
+        for v in [p.diff.mean, p.diff.lo, p.diff.hi] {
+            assert!((v - 0.1).abs() < 1e-12, "{p:?}");
+        }
+        assert!(paired(&[(1u64, 1.0)], &[(2u64, 1.0)]).is_none());
+    }
+
+    #[test]
+    fn versus_pairs_seeds_and_recoveries_and_skips_failed_runs() {
+        let records = vec![
+            record("l", 1, Ok(summary(0.30, 0.40, &[Some(2.0), None]))),
+            record("l", 2, Ok(summary(0.50, 0.60, &[Some(1.0), Some(3.0)]))),
+            record("l", 3, Ok(summary(0.10, 0.20, &[Some(1.0), Some(1.0)]))),
+            record("x", 1, Ok(summary(0.20, 0.25, &[Some(1.0), Some(4.0)]))),
+            record("x", 2, Ok(summary(0.30, 0.30, &[None, Some(2.0)]))),
+            record("x", 3, Err("NaN".into())),
+        ];
+        let mut rows = aggregate(&records);
+        add_versus(&mut rows, &records, "l");
+        let own = rows[0].versus.as_ref().unwrap();
+        assert_eq!(own.localizer, "l");
+        assert!(own.pos_mae_m.is_none() && own.recovery_s.is_none());
+        let v = rows[1].versus.as_ref().unwrap();
+        // seeds 1 and 2 pair (seed 3 failed for x): MAE −0.1 and −0.2, RMSE −0.15, −0.3
+        let mae = v.pos_mae_m.unwrap();
+        assert_eq!(mae.pairs, 2);
+        assert!((mae.diff.mean + 0.15).abs() < 1e-12);
+        assert!((mae.diff.lo + 0.2).abs() < 1e-12 && (mae.diff.hi + 0.1).abs() < 1e-12);
+        let rmse = v.pos_rmse_m.unwrap();
+        assert!((rmse.diff.mean + 0.225).abs() < 1e-12);
+        // kidnaps both recovered from: seed 1 #0 (1 − 2) and seed 2 #1 (2 − 3)
+        let rec = v.recovery_s.unwrap();
+        assert_eq!(rec.pairs, 2);
+        assert!((rec.diff.mean + 1.0).abs() < 1e-12);
+        let text = csv(&rows);
+        let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+        assert_eq!(header.last(), Some(&"frames_per_s"), "timing stays last");
+        let x_row: Vec<&str> = text.lines().nth(2).unwrap().split(',').collect();
+        assert_eq!(x_row.len(), header.len());
+        let col = |name: &str| x_row[header.iter().position(|h| *h == name).unwrap()];
+        assert_eq!(col("versus"), "l");
+        assert_eq!(col("d_pos_mae_pairs"), "2");
+        assert_eq!(col("d_pos_mae_m"), "-0.150000");
+        assert_eq!(col("d_recovery_s"), "-1.000000");
+        assert!(markdown(&rows).contains("| s | oracle | x | -0.150 [-0.200, -0.100] (2)"));
+        // without --versus the columns are the plain ones
+        assert!(!csv(&aggregate(&records)).contains("versus"));
+    }
 
     #[test]
     fn bootstrap_interval_brackets_the_mean_and_is_reproducible() {

@@ -5,6 +5,7 @@
 
 pub mod check;
 pub mod compare;
+pub mod detections;
 pub mod detector;
 pub mod metrics;
 pub mod output;

@@ -5,8 +5,8 @@ use anyhow::{Context as _, Result, bail};
 use clap::{Parser, Subcommand, ValueEnum};
 use field::{ParamValue, Params};
 use fieldsim::compare::{
-    Batch, DEFAULT_LOCALIZERS, Manifest, Progress, Shard, aggregate, markdown, merge,
-    run_batch_with, write_comparison,
+    Batch, DEFAULT_LOCALIZERS, Manifest, Progress, Shard, add_versus, aggregate, detection_rows,
+    full_markdown, merge, run_batch_with, write_comparison_with,
 };
 use fieldsim::run::{RunRequest, run};
 use fieldsim::{detector, output, suite};
@@ -61,6 +61,9 @@ struct MergeArgs {
     /// Where to write compare.md, compare.csv and compare.json.
     #[arg(long)]
     out: PathBuf,
+    /// Paired differences against localizer L, as `compare --versus L`.
+    #[arg(long, value_name = "L")]
+    versus: Option<String>,
 }
 
 #[derive(clap::Args)]
@@ -113,6 +116,11 @@ struct CompareArgs {
     /// the same configuration (by default those are skipped and their summary reused).
     #[arg(long)]
     fresh: bool,
+    /// Paired differences of every localizer against localizer L (same seeds), with
+    /// bootstrap intervals: an extra table in compare.md, extra columns in compare.csv.
+    /// L is added to the localizers when it is not among them.
+    #[arg(long, value_name = "L")]
+    versus: Option<String>,
 }
 
 #[derive(clap::Args)]
@@ -236,11 +244,16 @@ fn check_detectors(names: &[String]) -> Result<()> {
 }
 
 fn compare(a: CompareArgs) -> Result<ExitCode> {
-    let localizers = if a.localizers.is_empty() {
+    let mut localizers: Vec<String> = if a.localizers.is_empty() {
         DEFAULT_LOCALIZERS.iter().map(|s| s.to_string()).collect()
     } else {
         a.localizers
     };
+    if let Some(v) = &a.versus
+        && !localizers.contains(v)
+    {
+        localizers.push(v.clone());
+    }
     let detectors = if a.detectors.is_empty() {
         vec!["oracle".to_string()]
     } else {
@@ -275,8 +288,12 @@ fn compare(a: CompareArgs) -> Result<ExitCode> {
     let progress = Progress::stderr(0);
     let records = run_batch_with(&batch, &progress, true);
     progress.finish();
-    let rows = aggregate(&records);
-    write_comparison(&a.out, &rows)
+    let mut rows = aggregate(&records);
+    if let Some(v) = &a.versus {
+        add_versus(&mut rows, &records, v);
+    }
+    let det_rows = detection_rows(&records);
+    write_comparison_with(&a.out, &rows, Some(&det_rows))
         .with_context(|| format!("writing the comparison into {}", a.out.display()))?;
     Manifest::new(&batch, &records)
         .write(&a.out)
@@ -289,7 +306,7 @@ fn compare(a: CompareArgs) -> Result<ExitCode> {
             a.out.display()
         );
     }
-    print!("{}", markdown(&rows));
+    print!("{}", full_markdown(&rows, Some(&det_rows)));
     let wall = t0.elapsed().as_secs_f64();
     let frames: u64 = records
         .iter()
@@ -383,10 +400,14 @@ fn check(a: CheckArgs) -> Result<ExitCode> {
 
 fn merge_dirs(a: MergeArgs) -> Result<ExitCode> {
     let (_, records) = merge(&a.dirs).map_err(input)?;
-    let rows = aggregate(&records);
-    write_comparison(&a.out, &rows)
+    let mut rows = aggregate(&records);
+    if let Some(v) = &a.versus {
+        add_versus(&mut rows, &records, v);
+    }
+    let det_rows = detection_rows(&records);
+    write_comparison_with(&a.out, &rows, Some(&det_rows))
         .with_context(|| format!("writing the comparison into {}", a.out.display()))?;
-    print!("{}", markdown(&rows));
+    print!("{}", full_markdown(&rows, Some(&det_rows)));
     let failed = records.iter().filter(|r| r.result.is_err()).count();
     eprintln!(
         "merged {} runs ({failed} failed) from {} directories; tables in {}",

@@ -8,11 +8,12 @@
 //! (the frame is rendered and detected once); in closed-loop mode each localizer drives
 //! its own world.
 
+use crate::detections::{DetectionLog, DetectionStats};
 use crate::detector::{Detector, UnknownDetector};
 use crate::metrics::{ErrorSeries, ErrorStats, KidnapRecovery};
 use crate::scenario::{ControlMode, Scenario};
 use behavior::WaypointController;
-use field::{Landmark, ObjectKind, Params, Percept, Percepts, Pose2, angle_diff};
+use field::{Params, Percepts, Pose2, angle_diff};
 use localization::{Context, Estimate, LocalizationError, Localizer};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
@@ -24,9 +25,9 @@ use std::time::{Duration, Instant};
 /// Header of `frames.csv` (the contract's columns, in order; `mirror_err_m`, the distance
 /// from the estimate to the 180°-mirrored ground truth, is appended after them).
 pub const FRAMES_HEADER: &str = "frame,t_s,gt_x_m,gt_y_m,gt_theta_deg,est_x_m,est_y_m,est_theta_deg,pos_err_m,theta_err_deg,quality,percepts,event,mirror_err_m";
-/// Header of `detections.csv`.
-pub const DETECTIONS_HEADER: &str =
-    "frame,object,est_dist_m,true_dist_m,est_bearing_deg,true_bearing_deg,fitness,visible_frac";
+/// Header of `detections.csv`: the contract's columns, then `class` (goal, post, beacon,
+/// ball) and `status` (`hit`, `false` or `missed`: see [`crate::detections`]).
+pub const DETECTIONS_HEADER: &str = "frame,object,est_dist_m,true_dist_m,est_bearing_deg,true_bearing_deg,fitness,visible_frac,class,status";
 
 /// Why a run could not complete.
 #[derive(Debug, thiserror::Error)]
@@ -85,6 +86,10 @@ pub struct Summary {
     pub stats: ErrorStats,
     /// Recovery after each kidnap.
     pub kidnaps: Vec<KidnapRecovery>,
+    /// Detection statistics per class (the run's detector against ground truth; in
+    /// scripted mode the same for every localizer of a seed).
+    #[serde(default)]
+    pub detections: DetectionStats,
     /// Resets or injections the localizer reports.
     pub resets: u64,
     /// In a run without kidnaps, every reset is a false one: `resets` then, `null` in runs
@@ -330,6 +335,7 @@ fn run_shared(
     let mut percepts = Percepts::default();
     let mut detections_csv = String::from(DETECTIONS_HEADER);
     detections_csv.push('\n');
+    let mut detection_log = DetectionLog::new(&sc.world.field, &landmarks);
     let mut kidnap_frames: Vec<usize> = Vec::new();
     let mut truth_pose = sc.world.start;
     let mut t_s = 0.0;
@@ -373,7 +379,14 @@ fn run_shared(
         }
         event.clear();
         event.push_str(&gt.events.join("+"));
-        log_detections(&mut detections_csv, frame, &percepts, &gt, &landmarks);
+        detection_log.frame(
+            &mut detections_csv,
+            frame,
+            &world,
+            &percepts,
+            &gt,
+            &landmarks,
+        );
         shared_time += t0.elapsed();
 
         for slot in slots.iter_mut().filter(|s| s.failed.is_none()) {
@@ -457,6 +470,7 @@ fn run_shared(
                 frames,
                 stats: slot.errors.stats(),
                 kidnaps: slot.errors.kidnap_recoveries(&kidnap_frames),
+                detections: detection_log.stats,
                 resets: slot.localizer.stats().resets,
                 false_resets: kidnap_frames
                     .is_empty()
@@ -479,53 +493,4 @@ fn run_shared(
             )
         })
         .collect()
-}
-
-/// The landmark a percept is of, by its identity or, when the detector could not tell,
-/// the candidate of its kind and colour nearest in bearing.
-fn true_landmark<'l>(
-    p: &Percept,
-    truth: &Pose2,
-    landmarks: &'l [Landmark],
-) -> Option<&'l Landmark> {
-    if let Some(id) = p.landmark {
-        return landmarks.get(id.0 as usize);
-    }
-    landmarks
-        .iter()
-        .filter(|l| ObjectKind::of_landmark(&l.kind) == p.kind && l.material == p.material)
-        .min_by(|a, b| {
-            let ba = angle_diff(truth.range_bearing_to(a.position).1, p.bearing_rad).abs();
-            let bb = angle_diff(truth.range_bearing_to(b.position).1, p.bearing_rad).abs();
-            ba.total_cmp(&bb)
-        })
-}
-
-fn log_detections(
-    out: &mut String,
-    frame: u64,
-    percepts: &Percepts,
-    gt: &GroundTruth,
-    landmarks: &[Landmark],
-) {
-    for p in &percepts.items {
-        let (name, truth) = if p.kind == ObjectKind::Ball {
-            ("ball", gt.ball.map(|b| gt.pose.range_bearing_to(b)))
-        } else {
-            match true_landmark(p, &gt.pose, landmarks) {
-                Some(l) => (l.name.as_str(), Some(gt.pose.range_bearing_to(l.position))),
-                None => ("unknown", None),
-            }
-        };
-        let (td, tb) = truth
-            .map(|(r, b)| (format!("{r:.4}"), format!("{:.3}", b.to_degrees())))
-            .unwrap_or_default();
-        let _ = writeln!(
-            out,
-            "{frame},{name},{:.4},{td},{:.3},{tb},{:.4},1",
-            p.range_m,
-            p.bearing_rad.to_degrees(),
-            p.quality
-        );
-    }
 }

@@ -45,9 +45,33 @@ fn run_writes_the_contracted_files_and_columns() {
         "the kidnap is logged on exactly one frame"
     );
     let det = std::fs::read_to_string(run.join("detections.csv")).unwrap();
+    // the contract's columns first, in order; `class` and `status` appended
     assert!(det.starts_with(
-        "frame,object,est_dist_m,true_dist_m,est_bearing_deg,true_bearing_deg,fitness,visible_frac\n"
+        "frame,object,est_dist_m,true_dist_m,est_bearing_deg,true_bearing_deg,fitness,visible_frac,class,status\n"
     ));
+    let mut statuses = Vec::new();
+    for row in det.lines().skip(1) {
+        let v: Vec<&str> = row.split(',').collect();
+        assert_eq!(v.len(), 10, "{row}");
+        let frac: f64 = v[7].parse().unwrap();
+        assert!((0.0..=1.0).contains(&frac), "{row}");
+        match v[9] {
+            // a hit is of an object of which something is in view
+            "hit" => assert!(frac > 0.0 && !v[2].is_empty() && !v[3].is_empty(), "{row}"),
+            // a missed object is partly visible and has no estimate
+            "missed" => assert!(frac > 0.0 && v[2].is_empty() && v[6].is_empty(), "{row}"),
+            "false" => {}
+            other => panic!("status `{other}`: {row}"),
+        }
+        if !statuses.contains(&v[9]) {
+            statuses.push(v[9]);
+        }
+    }
+    // the oracle drops 10 % of visible objects: a 3 s tour has hits and misses
+    assert!(
+        statuses.contains(&"hit") && statuses.contains(&"missed"),
+        "{det}"
+    );
     let s = summary(&out, "short", "odometry", 7);
     for key in [
         "scenario",

@@ -181,6 +181,8 @@ fn sharded_and_merged_equals_unsharded_and_conflicting_shards_are_refused() {
         .unwrap();
     ok(&o);
     assert_eq!(csv_without_timing(&merged), csv_without_timing(&whole));
+    let detections = |dir: &Path| std::fs::read(dir.join("compare-detections.csv")).unwrap();
+    assert_eq!(detections(&merged), detections(&whole));
     assert!(merged.join("compare.md").is_file() && merged.join("compare.json").is_file());
 
     // the same runs with other results (another initial EKF uncertainty) cannot be merged
@@ -272,4 +274,117 @@ fn compare_csv_does_not_depend_on_the_job_count_apart_from_timing() {
     ok(&compare(&sc, &a, &["--jobs", "1"]));
     ok(&compare(&sc, &b, &["--jobs", "2"]));
     assert_eq!(csv_without_timing(&a), csv_without_timing(&b));
+    // the detections table has no timing column: identical bytes
+    let detections = |dir: &Path| std::fs::read(dir.join("compare-detections.csv")).unwrap();
+    assert_eq!(detections(&a), detections(&b));
+    assert!(
+        detections(&a).len() > 300,
+        "the oracle sees goals, posts and beacons"
+    );
+}
+
+/// compare.csv's rows as maps from column name to value.
+fn csv_rows(dir: &Path) -> Vec<Vec<(String, String)>> {
+    let text = std::fs::read_to_string(dir.join("compare.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+    lines
+        .map(|l| {
+            let v: Vec<&str> = l.split(',').collect();
+            assert_eq!(v.len(), header.len(), "{l}");
+            header
+                .iter()
+                .cloned()
+                .zip(v.into_iter().map(String::from))
+                .collect()
+        })
+        .collect()
+}
+
+fn col<'a>(row: &'a [(String, String)], name: &str) -> &'a str {
+    &row.iter().find(|(k, _)| k == name).unwrap().1
+}
+
+#[test]
+fn a_failed_run_is_reported_with_its_message_while_the_rest_complete() {
+    let d = common::scratch("harness", "failed");
+    let sc = two_scenarios(&d);
+    let out = d.join("out");
+    // the closed-loop scenario's ekf run of seed 2 is its own job: only it panics
+    let o = bin()
+        .env(fieldsim::compare::FAIL_RUN_ENV, "two/oracle/ekf/2")
+        .arg("compare")
+        .arg(&sc)
+        .args(["-l", "odometry", "-l", "ekf", "--seeds", "2", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let md = std::fs::read_to_string(out.join("compare.md")).unwrap();
+    assert!(
+        md.contains("Failed runs:\n- two / oracle / ekf: panicked: FIELDSIM_FAIL_RUN forced run two/oracle/ekf/2 to fail"),
+        "{md}"
+    );
+    assert_eq!(md.matches("\n- ").count(), 1, "one failed row: {md}");
+    let rows = csv_rows(&out);
+    assert_eq!(rows.len(), 4);
+    for r in &rows {
+        let failed = col(r, "scenario") == "two" && col(r, "localizer") == "ekf";
+        assert_eq!(col(r, "failed"), if failed { "1" } else { "0" });
+        assert_eq!(col(r, "seeds"), if failed { "1" } else { "2" });
+        assert!(col(r, "pos_mae_m").parse::<f64>().unwrap().is_finite());
+    }
+    // the other seven runs completed and wrote their summaries; the failed one did not
+    for (s, l, seed) in [("one", "ekf", 2), ("two", "odometry", 2), ("two", "ekf", 1)] {
+        assert!(
+            out.join(format!("{s}/oracle/{l}/seed-{seed}/summary.json"))
+                .is_file()
+        );
+    }
+    assert!(!out.join("two/oracle/ekf/seed-2/summary.json").exists());
+    let manifest = std::fs::read_to_string(out.join("batch.json")).unwrap();
+    assert_eq!(manifest.matches("forced run").count(), 1, "{manifest}");
+}
+
+#[test]
+fn versus_adds_paired_columns_before_the_timing_column_and_a_table() {
+    let d = common::scratch("harness", "versus");
+    let sc = common::short_scenario(&d, "short", "scripted", 1.0);
+    let out = d.join("out");
+    // ekf is not among the localizers: --versus adds it
+    let o = bin()
+        .arg("compare")
+        .arg(&sc)
+        .args(["-l", "odometry", "--seeds", "3", "--versus", "ekf", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    ok(&o);
+    let rows = csv_rows(&out);
+    assert_eq!(rows.len(), 2);
+    let header: Vec<&str> = rows[0].iter().map(|(k, _)| k.as_str()).collect();
+    assert_eq!(header.last(), Some(&"frames_per_s"));
+    let (odo, ekf) = (&rows[0], &rows[1]);
+    assert_eq!(col(odo, "localizer"), "odometry");
+    assert_eq!(col(odo, "versus"), "ekf");
+    assert_eq!(col(odo, "d_pos_mae_pairs"), "3");
+    assert_eq!(col(ekf, "d_pos_mae_pairs"), "0", "no pairs against itself");
+    assert_eq!(col(ekf, "d_pos_mae_m"), "");
+    // the mean paired difference is the difference of the seed means (all seeds paired)
+    let num = |r: &[(String, String)], c: &str| col(r, c).parse::<f64>().unwrap();
+    let want = num(odo, "pos_mae_m") - num(ekf, "pos_mae_m");
+    assert!((num(odo, "d_pos_mae_m") - want).abs() < 2e-6, "{want}");
+    assert!(num(odo, "d_pos_mae_lo_m") <= num(odo, "d_pos_mae_m"));
+    assert!(num(odo, "d_pos_mae_m") <= num(odo, "d_pos_mae_hi_m"));
+    let md = std::fs::read_to_string(out.join("compare.md")).unwrap();
+    assert!(md.contains("Paired differences against `ekf`"), "{md}");
+    assert!(md.contains("| short | oracle | odometry | "), "{md}");
+    let json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("compare.json")).unwrap()).unwrap();
+    assert_eq!(json[0]["versus"]["pos_mae_m"]["pairs"], 3);
 }
