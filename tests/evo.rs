@@ -12,15 +12,23 @@ use common::{bin, ok};
 use std::path::Path;
 use std::process::Command;
 
-/// `evo_ape`'s statistic `name` (e.g. `rmse`) from its text output.
-fn evo_stat(gt: &Path, est: &Path, relation: &str, name: &str) -> f64 {
-    let out = Command::new("evo_ape")
-        .args(["tum"])
+/// Starts `evo_ape tum GT EST -r RELATION` (the four runs of the test overlap: evo's
+/// start-up is most of its time).
+fn evo_spawn(gt: &Path, est: &Path, relation: &str) -> std::process::Child {
+    Command::new("evo_ape")
+        .arg("tum")
         .arg(gt)
         .arg(est)
         .args(["-r", relation])
-        .output()
-        .expect("evo_ape runs");
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("evo_ape starts")
+}
+
+/// The statistic `name` (e.g. `rmse`) from a finished `evo_ape`'s text output.
+fn evo_stat(child: std::process::Child, name: &str) -> f64 {
+    let out = child.wait_with_output().unwrap();
     let out = ok(&out);
     let text = String::from_utf8_lossy(&out.stdout);
     text.lines()
@@ -65,8 +73,17 @@ fn evo_ape_reproduces_the_summary_rmse_and_heading_error_from_the_tum_files() {
         .arg(&out)
         .output()
         .unwrap());
-    for localizer in ["odometry", "mcl-restarts"] {
-        let run = out.join("short/oracle").join(localizer).join("seed-3");
+    let runs: Vec<_> = ["odometry", "mcl-restarts"]
+        .into_iter()
+        .map(|localizer| {
+            let run = out.join("short/oracle").join(localizer).join("seed-3");
+            let (gt, est) = (run.join("gt.tum"), run.join("est.tum"));
+            let ape = evo_spawn(&gt, &est, "trans_part");
+            let angle = evo_spawn(&gt, &est, "angle_deg");
+            (localizer, run, ape, angle)
+        })
+        .collect();
+    for (localizer, run, ape, angle) in runs {
         let s: serde_json::Value =
             serde_json::from_slice(&std::fs::read(run.join("summary.json")).unwrap()).unwrap();
         let rmse = s["pos_rmse_m"].as_f64().unwrap();
@@ -75,13 +92,12 @@ fn evo_ape_reproduces_the_summary_rmse_and_heading_error_from_the_tum_files() {
             rmse > 0.01,
             "{localizer}: a trivial RMSE ({rmse}) would prove little"
         );
-        let (gt, est) = (run.join("gt.tum"), run.join("est.tum"));
-        let evo_rmse = evo_stat(&gt, &est, "trans_part", "rmse");
+        let evo_rmse = evo_stat(ape, "rmse");
         assert!(
             (evo_rmse - rmse).abs() <= 1e-3,
             "{localizer}: evo_ape RMSE {evo_rmse} m vs summary.json pos_rmse_m {rmse} m"
         );
-        let evo_angle = evo_stat(&gt, &est, "angle_deg", "mean");
+        let evo_angle = evo_stat(angle, "mean");
         assert!(
             (evo_angle - theta_mae).abs() <= 0.01,
             "{localizer}: evo_ape mean angle error {evo_angle}° vs theta_mae_deg {theta_mae}°"
