@@ -184,7 +184,8 @@ pub struct GaParams {
     /// `beta_margin_rad`: evolved β ranges over ± (half the vertical field of view +
     /// this) (0.3; 0 ..= 1.5).
     pub beta_margin_rad: f64,
-    /// `strip_px`: widest projection strip, pixels (4; 1 ..= 64).
+    /// `strip_px`: largest slope error of one projection strip, pixels (2; 0.5 ..= 64;
+    /// see [`model`]).
     pub strip_px: f64,
     /// `max_strips`: most strips per model panel (16; 1 ..= 256).
     pub max_strips: usize,
@@ -218,7 +219,7 @@ impl GaParams {
             d_max_m: p.f64("d_max_m", diag.max(d_min_m), d_min_m, 50.0)?,
             alpha_margin_rad: p.f64("alpha_margin_rad", 0.5, 0.0, 1.5)?,
             beta_margin_rad: p.f64("beta_margin_rad", 0.3, 0.0, 1.5)?,
-            strip_px: p.f64("strip_px", 4.0, 1.0, 64.0)?,
+            strip_px: p.f64("strip_px", 2.0, 0.5, 64.0)?,
             max_strips: p.int("max_strips", 16, 1, 256)? as usize,
             cleanup_k: p.int("cleanup_k", DEFAULT_CLEANUP_K as i64, 0, 8)? as u8,
         })
@@ -457,14 +458,18 @@ impl GaDetector {
         }
     }
 
-    /// Builds the integral images of the object classes from `seg` (done by
+    /// Builds the integral images of the object classes with at least `min_pixels`
+    /// pixels in `seg` (the others are emptied: no object using them is plausible; done by
     /// [`detect_segmented`](Self::detect_segmented); call it before
     /// [`fitness_of`](Self::fitness_of) on a segmentation of your own).
     pub fn load(&mut self, seg: &Segmenter) {
         let (w, h) = (seg.width(), seg.height());
-        for c in 0..N_CLASSES {
-            if self.used[c] {
-                self.sats[c].build(seg.cleaned(), w, h, c as u8);
+        let stats = seg.all_stats();
+        for (c, sat) in self.sats.iter_mut().enumerate() {
+            if self.used[c] && stats[c].count >= self.params.min_pixels {
+                sat.build(seg.cleaned(), w, h, c as u8);
+            } else {
+                sat.clear();
             }
         }
         self.stats = *seg.all_stats();
@@ -472,7 +477,8 @@ impl GaDetector {
 
     /// The fitness of `genes` for object `object` (index into
     /// [`objects`](Self::objects)) in the last loaded segmentation, seen by `camera`. β is
-    /// taken from the genes as given (also with `derived_beta`). For tests and analysis:
+    /// taken from the genes as given (also with `derived_beta`); 0 for an object that is
+    /// not plausible in that segmentation. For tests and analysis:
     /// it uses a projection buffer of its own (allocates).
     pub fn fitness_of(&self, genes: &Genes, object: usize, camera: &CameraModel) -> f64 {
         let raster = evolve::raster(&self.params);

@@ -6,10 +6,11 @@
 //! diameter facing the camera) and the crossbar of an SPL goal, the back and side walls
 //! of a four-legged box goal, the two coloured bands of a beacon (panels of the beacon's
 //! diameter facing the camera). A panel's four corners go through the camera model; its
-//! image is cut into vertical strips (at most `strip_px` wide, at most `max_strips` of
-//! them) whose top and bottom come from the projected top and bottom edges at the strip's
-//! centre column, so slanted edges (head yaw, tilt, oblique goals) are followed at strip
-//! resolution. Panels of *disjoint* models (posts, crossbar; bands) are counted
+//! image is cut into vertical strips whose top and bottom come from the projected top and
+//! bottom edges at the strip's centre column; there are as many strips as it takes for
+//! neither an edge's v nor a side's u to move more than `strip_px` within one (at most
+//! `max_strips`), so slanted edges (head yaw, tilt, oblique goals) are followed to a few
+//! pixels and a goal seen face-on costs a handful of rectangles. Panels of *disjoint* models (posts, crossbar; bands) are counted
 //! separately; the walls of a box goal are one *connected* silhouette (per strip the
 //! union of the walls' intervals, which overlap in the image).
 
@@ -222,6 +223,19 @@ fn edge_v(a: DVec2, b: DVec2, u: f64, top: bool) -> f64 {
 }
 
 impl Panel {
+    /// Strips for this panel: enough that neither the slope of the top and bottom edges
+    /// nor the slant of the sides moves more than `strip_px` within one strip.
+    #[inline]
+    fn strips(&self, raster: &Raster) -> usize {
+        let dv = (self.tb.y - self.ta.y)
+            .abs()
+            .max((self.bb.y - self.ba.y).abs());
+        let du = (self.ta.x - self.ba.x)
+            .abs()
+            .max((self.tb.x - self.bb.x).abs());
+        ((dv.max(du) / raster.strip_px).ceil() as usize).clamp(1, raster.max_strips.max(1))
+    }
+
     #[inline]
     fn top(&self, u: f64) -> f64 {
         edge_v(self.ta, self.tb, u, true)
@@ -317,7 +331,7 @@ impl Counts {
 /// Projection settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Raster {
-    /// Widest strip, pixels.
+    /// Largest change of an edge's v (or a side's u) within one strip, pixels.
     pub strip_px: f64,
     /// Most strips per panel (and per connected silhouette: twice this).
     pub max_strips: usize,
@@ -456,7 +470,7 @@ impl Projector {
             if hi <= lo || p.umax - p.umin <= 0.0 {
                 continue;
             }
-            let n = strips(p.umax - p.umin, raster);
+            let n = p.strips(raster);
             let du = (p.umax - p.umin) / n as f64;
             let sat = &sats[p.class as usize];
             for k in 0..n {
@@ -491,11 +505,12 @@ impl Projector {
         if umax <= umin || umax <= 0.0 || umin >= w {
             return;
         }
-        let wide = Raster {
-            max_strips: raster.max_strips * 2,
-            ..*raster
-        };
-        let n = strips(umax - umin, &wide);
+        let n = self
+            .panels
+            .iter()
+            .map(|p| p.strips(raster))
+            .sum::<usize>()
+            .clamp(1, 2 * raster.max_strips.max(1));
         let du = (umax - umin) / n as f64;
         for k in 0..n {
             let u0 = umin + du * k as f64;
@@ -518,19 +533,15 @@ impl Projector {
     }
 }
 
-#[inline]
-fn strips(width: f64, raster: &Raster) -> usize {
-    ((width / raster.strip_px).ceil() as usize).clamp(1, raster.max_strips.max(1))
-}
-
 /// Adds one image rectangle (rounded to pixel edges, clipped to the image).
 #[allow(clippy::too_many_arguments)]
 #[inline]
 fn rect(sat: &Integral, u0: f64, v0: f64, u1: f64, v1: f64, w: f64, h: f64, out: &mut Counts) {
-    let x0 = libm::round(u0.clamp(0.0, w)) as i32;
-    let x1 = libm::round(u1.clamp(0.0, w)) as i32;
-    let y0 = libm::round(v0.clamp(0.0, h)) as i32;
-    let y1 = libm::round(v1.clamp(0.0, h)) as i32;
+    // round half up of non-negative values
+    let x0 = (u0.clamp(0.0, w) + 0.5) as i32;
+    let x1 = (u1.clamp(0.0, w) + 0.5) as i32;
+    let y0 = (v0.clamp(0.0, h) + 0.5) as i32;
+    let y1 = (v1.clamp(0.0, h) + 0.5) as i32;
     if x1 <= x0 || y1 <= y0 {
         return;
     }

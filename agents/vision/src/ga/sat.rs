@@ -28,11 +28,18 @@ impl Integral {
             let (above, here) = self.sums[y * stride..(y + 2) * stride].split_at_mut(stride);
             here[0] = 0;
             let mut run = 0u32;
-            for x in 0..w {
-                run += (row[x] == class) as u32;
-                here[x + 1] = above[x + 1] + run;
+            for ((o, a), &c) in here[1..].iter_mut().zip(&above[1..]).zip(row) {
+                run += (c == class) as u32;
+                *o = *a + run;
             }
         }
+    }
+
+    /// Empties the table: every count 0 (an image of size 0 × 0).
+    pub fn clear(&mut self) {
+        self.w = 0;
+        self.h = 0;
+        self.sums.clear();
     }
 
     /// Pixels of the class in `[x0, x1) × [y0, y1)` (bounds clamped to the image; an
