@@ -129,11 +129,15 @@ fn percentile(v: &mut [u8], p: f64) -> i32 {
     v[i] as i32
 }
 
-/// Derives one colour space's table; returns the TOML section and the sample counts.
-fn derive(scenario: &str, seed: u64) -> (String, String) {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let sc = fieldsim::scenario::load(&root.join("scenarios").join(format!("{scenario}.toml")))
-        .unwrap_or_else(|e| panic!("{e}"));
+/// Renders the fixed pose grid of `sc` under `lighting` (every `stride`-th pose) and
+/// returns the pixel samples per class id; `on_frame` sees every rendered frame.
+pub fn collect_samples(
+    sc: &fieldsim::scenario::Scenario,
+    seed: u64,
+    lighting: camera::Lighting,
+    stride: usize,
+    on_frame: &mut dyn FnMut(&Frame),
+) -> Vec<Vec<[u8; 3]>> {
     let f = &sc.world.field;
     let mut cam = CameraModel::for_robot(&sc.world.camera, &sc.world.robot);
     let (w, h) = (sc.world.camera.width, sc.world.camera.height);
@@ -146,10 +150,15 @@ fn derive(scenario: &str, seed: u64) -> (String, String) {
     let mut samples: Vec<Vec<[u8; 3]>> = vec![Vec::new(); 6];
     let hx = f.field_length_m / 2.0 - 0.6;
     let hy = f.field_width_m / 2.0 - 0.6;
+    let mut k = 0usize;
     for xi in -2..=2 {
         for yi in -1..=1 {
             for ti in 0..8 {
                 for pitch in [0.0, 0.3] {
+                    k += 1;
+                    if (k - 1) % stride.max(1) != 0 {
+                        continue;
+                    }
                     let pose = Pose2::new(
                         xi as f64 * hx / 2.0,
                         yi as f64 * hy,
@@ -171,9 +180,10 @@ fn derive(scenario: &str, seed: u64) -> (String, String) {
                         robots: &[],
                         ball: Some(ball.extend(f.ball_diameter_m / 2.0)),
                         occluders: &[],
-                        lighting: sc.world.lighting,
+                        lighting,
                     };
                     renderer.render(&scene, &cam, &pose, &sensor, &effects, &mut rng, &mut frame);
+                    on_frame(&frame);
                     let (_, eye) = cam.world_extrinsics(&pose);
                     for (class, p) in sample_points(f, &pose, ball, eye.truncate()) {
                         let Some(px) = cam.project_world(&pose, p) else {
@@ -192,41 +202,77 @@ fn derive(scenario: &str, seed: u64) -> (String, String) {
             }
         }
     }
+    samples
+}
+
+/// The box of one class from its samples (outliers dropped, percentiles, margin, cells),
+/// with the number of samples kept; `None` with fewer than 20 kept.
+pub fn class_box(all: &[[u8; 3]]) -> (Option<vision::ChannelBox>, usize) {
+    if all.is_empty() {
+        return (None, 0);
+    }
+    // samples whose projected point was occluded (a goal wall in front of the carpet, a
+    // beacon in front of a line) are outliers: keep those within OUTLIER levels of the
+    // per-channel median in every channel
+    let med: Vec<i32> = (0..3)
+        .map(|ch| percentile(&mut all.iter().map(|p| p[ch]).collect::<Vec<_>>(), 0.5))
+        .collect();
+    let s: Vec<[u8; 3]> = all
+        .iter()
+        .copied()
+        .filter(|p| (0..3).all(|ch| (p[ch] as i32 - med[ch]).abs() <= OUTLIER))
+        .collect();
+    if s.len() < 20 {
+        return (None, s.len());
+    }
     let cell = CELL as i32;
+    let bound = |ch: usize| {
+        let mut v: Vec<u8> = s.iter().map(|p| p[ch]).collect();
+        let lo = (percentile(&mut v, P_LO) - MARGIN).clamp(0, 255);
+        let hi = (percentile(&mut v, P_HI) + MARGIN).clamp(0, 255);
+        let lo = lo / cell * cell;
+        let hi = (hi / cell + 1) * cell - 1;
+        [lo as u8, hi.min(255) as u8]
+    };
+    (
+        Some(vision::ChannelBox {
+            y: bound(0),
+            u: bound(1),
+            v: bound(2),
+        }),
+        s.len(),
+    )
+}
+
+/// The classes with boxes, in file order.
+pub const CLASSES: [ColourClass; 5] = [
+    ColourClass::Green,
+    ColourClass::White,
+    ColourClass::Yellow,
+    ColourClass::SkyBlue,
+    ColourClass::Orange,
+];
+
+/// Loads a committed scenario by name.
+pub fn load_scenario(scenario: &str) -> fieldsim::scenario::Scenario {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    fieldsim::scenario::load(&root.join("scenarios").join(format!("{scenario}.toml")))
+        .unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Derives one colour space's table; returns the TOML section and the sample counts.
+fn derive(scenario: &str, seed: u64) -> (String, String) {
+    let sc = load_scenario(scenario);
+    let cs = sc.world.camera.colour_space;
+    let samples = collect_samples(&sc, seed, sc.world.lighting, 1, &mut |_| {});
     let mut toml = String::new();
     let mut counts = String::new();
-    for class in [
-        ColourClass::Green,
-        ColourClass::White,
-        ColourClass::Yellow,
-        ColourClass::SkyBlue,
-        ColourClass::Orange,
-    ] {
-        // samples whose projected point was occluded (a goal wall in front of the carpet, a
-        // beacon in front of a line) are outliers: keep those within OUTLIER levels of the
-        // per-channel median in every channel
+    for class in CLASSES {
         let all = &samples[class as usize];
-        let med: Vec<i32> = (0..3)
-            .map(|ch| percentile(&mut all.iter().map(|p| p[ch]).collect::<Vec<_>>(), 0.5))
-            .collect();
-        let s: Vec<[u8; 3]> = all
-            .iter()
-            .copied()
-            .filter(|p| (0..3).all(|ch| (p[ch] as i32 - med[ch]).abs() <= OUTLIER))
-            .collect();
-        assert!(
-            s.len() >= 20,
-            "{scenario}: only {} samples of {}",
-            s.len(),
-            class.name()
-        );
+        let (b, kept) = class_box(all);
+        let b = b.unwrap_or_else(|| panic!("{scenario}: only {kept} samples of {}", class.name()));
         toml.push_str(&format!("\n[{}.{}]\n", cs.name(), class.name()));
-        for (ch, name) in ["y", "u", "v"].iter().enumerate() {
-            let mut v: Vec<u8> = s.iter().map(|p| p[ch]).collect();
-            let lo = (percentile(&mut v, P_LO) - MARGIN).clamp(0, 255);
-            let hi = (percentile(&mut v, P_HI) + MARGIN).clamp(0, 255);
-            let lo = lo / cell * cell;
-            let hi = (hi / cell + 1) * cell - 1;
+        for (name, [lo, hi]) in ["y", "u", "v"].iter().zip(b.channels()) {
             toml.push_str(&format!("{name} = [{lo}, {hi}]\n"));
         }
         counts.push_str(&format!(
@@ -234,7 +280,7 @@ fn derive(scenario: &str, seed: u64) -> (String, String) {
             cs.name(),
             class.name(),
             all.len(),
-            s.len()
+            kept
         ));
     }
     let _ = Material::ALL;

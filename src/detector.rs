@@ -93,13 +93,26 @@ pub fn params_for(name: &str, scenario: &Scenario, overrides: &BTreeMap<String, 
 }
 
 /// A built detector.
+// one per run: the oracle's size does not matter, the vision detectors are boxed
+#[allow(clippy::large_enum_variant)]
 pub enum Detector {
     /// The world's oracle.
     Oracle(Oracle),
-    /// The vision crate's scan-line detector.
-    Scanlines(vision::Scanlines),
-    /// One of the vision crate's genetic-algorithm detectors (`ga-*`).
-    Ga(Box<vision::GaDetector>),
+    /// The vision crate's scan-line detector on its front end.
+    Scanlines(Box<OnFrontend<vision::Scanlines>>),
+    /// One of the vision crate's genetic-algorithm detectors (`ga-*`) on its front end.
+    Ga(Box<OnFrontend<vision::GaDetector>>),
+}
+
+/// A vision-crate detector with the [`vision::Frontend`] it runs on: the front end
+/// segments the frame with static or automatically calibrated filters (parameter
+/// `calibration`), computes the frame's image quality (`Percepts.quality`) and may request
+/// an exposure; the detector scans the front end's segmentation.
+pub struct OnFrontend<D> {
+    /// Segmentation, calibration, image quality.
+    pub frontend: vision::Frontend,
+    /// The detector proper.
+    pub detector: D,
 }
 
 impl Detector {
@@ -120,34 +133,24 @@ impl Detector {
         let component = format!("detector {name}");
         match name {
             "scanlines" => {
-                // TODO(calibration): `auto` is read here until the vision front end
-                // implements it; refused so that nobody measures static filters as auto.
-                if params.choice("calibration", CALIBRATIONS).map_err(err)? == "auto" {
-                    return Err(err(ParamError::NotOneOf {
-                        key: "calibration".into(),
-                        value: "\"auto\"".into(),
-                        allowed: "static (auto is not implemented yet)".into(),
-                    }));
-                }
+                let frontend = vision::Frontend::new(&params).map_err(err)?;
                 let d = vision::Scanlines::new(&scenario.world.field, &params).map_err(err)?;
                 params.finish(&component).map_err(err)?;
-                Ok(Detector::Scanlines(d))
+                Ok(Detector::Scanlines(Box::new(OnFrontend {
+                    frontend,
+                    detector: d,
+                })))
             }
             ga if vision::GaVariant::from_name(ga).is_some() => {
                 let variant = vision::GaVariant::from_name(ga).expect("checked by the guard");
-                // TODO(calibration): as for scanlines, `auto` is refused until the vision
-                // front end implements it (GA will then run through `detect_segmented`).
-                if params.choice("calibration", CALIBRATIONS).map_err(err)? == "auto" {
-                    return Err(err(ParamError::NotOneOf {
-                        key: "calibration".into(),
-                        value: "\"auto\"".into(),
-                        allowed: "static (auto is not implemented yet)".into(),
-                    }));
-                }
+                let frontend = vision::Frontend::new(&params).map_err(err)?;
                 let d = vision::GaDetector::new(&scenario.world.field, variant, &params, seed)
                     .map_err(err)?;
                 params.finish(&component).map_err(err)?;
-                Ok(Detector::Ga(Box::new(d)))
+                Ok(Detector::Ga(Box::new(OnFrontend {
+                    frontend,
+                    detector: d,
+                })))
             }
             _ => {
                 params.finish(&component).map_err(err)?;
@@ -176,12 +179,19 @@ impl Detector {
                 None
             }
             Detector::Scanlines(d) => {
-                d.detect(world.image(), world.camera(), out);
-                None
+                let OnFrontend { frontend, detector } = &mut **d;
+                let camera = world.camera();
+                frontend.run(world.image(), &world.sensor(), out, |seg, out| {
+                    detector.detect_segmented(seg, camera, out)
+                })
             }
             Detector::Ga(d) => {
-                d.detect(world.image(), world.camera(), out);
-                None
+                let OnFrontend { frontend, detector } = &mut **d;
+                let camera = world.camera();
+                frontend.run(world.image(), &world.sensor(), out, |seg, out| {
+                    detector.recycle(out);
+                    detector.detect_segmented(seg, camera, out)
+                })
             }
         }
     }

@@ -7,6 +7,9 @@
 //!   class buffer, the region clean-up that removes isolated pixels, and per-class
 //!   statistics (count, removed count, centroid, σx, σy).
 //! * [`scanlines`]: the scan-line detector for goals, beacons and the ball.
+//! * [`frontend`]: what every real detector runs on: segmentation with static or
+//!   automatically calibrated filters ([`calibration`]) and the frame's image quality
+//!   ([`quality`], a C4.5 tree committed in `data/quality-tree.json`).
 //! * [`ga`]: the genetic-algorithm detectors (panmictic / cellular, with and without
 //!   restarts) with integral-image fitness.
 //!
@@ -15,12 +18,18 @@
 //! size.
 #![warn(missing_docs)]
 
+pub mod calibration;
 pub mod colour;
+pub mod frontend;
 pub mod ga;
 pub mod scanlines;
+pub mod quality;
 pub mod segment;
 
 pub use ga::{GaDetector, GaObject, GaParams, GaVariant, Genes};
 pub use colour::{ChannelBox, ColourClass, ColourError, ColourTable, ColourTables, Lut};
 pub use scanlines::{ScanParams, Scanlines};
 pub use segment::{ClassStats, Segmenter};
+pub use frontend::Frontend;
+pub use calibration::{CalibrationTable, Calibrator};
+pub use quality::QualityModel;

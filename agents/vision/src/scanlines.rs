@@ -193,7 +193,23 @@ impl Scanlines {
     /// The scan-line part of [`detect`](Self::detect) alone, over the segmentation already
     /// in [`segmenter`](Self::segmenter) (appends to `out`).
     pub fn scan(&mut self, camera: &CameraModel, out: &mut Percepts) {
-        let (w, h) = (self.seg.width(), self.seg.height());
+        // an empty stand-in while the own segmentation is borrowed (no heap allocation)
+        let seg = std::mem::replace(&mut self.seg, Segmenter::new(0, 0, self.params.cleanup_k));
+        self.scan_segmented(&seg, camera, out);
+        self.seg = seg;
+    }
+
+    /// Replaces `out` with the percepts of a frame segmented elsewhere (the
+    /// [`Frontend`](crate::Frontend)'s calibrated look-up tables): `seg` must hold that
+    /// frame's segmentation. This detector's own `cleanup_k` and segmentation are not used.
+    pub fn detect_segmented(&mut self, seg: &Segmenter, camera: &CameraModel, out: &mut Percepts) {
+        out.clear();
+        self.scan_segmented(seg, camera, out);
+    }
+
+    /// The scan over an external segmentation (appends to `out`).
+    fn scan_segmented(&mut self, seg: &Segmenter, camera: &CameraModel, out: &mut Percepts) {
+        let (w, h) = (seg.width(), seg.height());
         if w == 0 || h == 0 {
             return;
         }
@@ -205,7 +221,7 @@ impl Scanlines {
         let mut ball: Option<Seen> = None;
         let mut u = p.step / 2;
         while u < w {
-            self.column_runs(u);
+            self.column_runs(seg, u);
             let n = self.runs.len();
             let mut used = [false; 64];
             // beacons: upper band run directly above a lower band run
@@ -293,7 +309,7 @@ impl Scanlines {
                 track.right.unwrap_or(longest),
             );
             let cut = l.u < p.step || r.u + p.step >= w;
-            let goal_point = |s: Seen| self.goal_point(camera, cam, s);
+            let goal_point = |s: Seen| self.goal_point(seg, camera, cam, s);
             let point = if cut || track.columns < 2 {
                 goal_point(longest)
             } else {
@@ -303,7 +319,7 @@ impl Scanlines {
                 }
             };
             let Some(pt) = point else { continue };
-            let share = self.seg.stats(class).kept_share();
+            let share = seg.stats(class).kept_share();
             let mut q = (longest.run.len() as f64 / (4.0 * p.min_run as f64)).min(1.0) * share;
             if cut {
                 q *= 0.5;
@@ -321,11 +337,10 @@ impl Scanlines {
             };
             let dir = (surface - cam.truncate()).normalize_or_zero();
             let centre = surface + dir * pat.radius;
-            let share = self
-                .seg
+            let share = seg
                 .stats(pat.upper)
                 .kept_share()
-                .min(self.seg.stats(pat.lower).kept_share());
+                .min(seg.stats(pat.lower).kept_share());
             let q = (s.run.len() as f64 / (4.0 * p.min_run as f64)).min(1.0) * share;
             out.items
                 .push(percept(ObjectKind::Beacon, pat.material, pat.id, centre, q));
@@ -343,7 +358,7 @@ impl Scanlines {
                 point_from_run(camera, cam, s, 2.0 * r, 0.0, h).map(|x| x.0)
             };
             if let Some(pt) = pt {
-                let share = self.seg.stats(ColourClass::Orange).kept_share();
+                let share = seg.stats(ColourClass::Orange).kept_share();
                 let q = (s.run.len() as f64 / (2.0 * p.min_run as f64)).min(1.0) * share;
                 out.items
                     .push(percept(ObjectKind::Ball, self.ball_material, None, pt, q));
@@ -353,11 +368,17 @@ impl Scanlines {
 
     /// Ground point (robot frame) of a goal run: the bottom projected to the ground when
     /// carpet is visible right below it, else from the run's length and the goal height.
-    fn goal_point(&self, camera: &CameraModel, cam: DVec3, s: Seen) -> Option<DVec2> {
-        let h = self.seg.height();
+    fn goal_point(
+        &self,
+        seg: &Segmenter,
+        camera: &CameraModel,
+        cam: DVec3,
+        s: Seen,
+    ) -> Option<DVec2> {
+        let h = seg.height();
         let below = s.run.bottom + 1;
         if below < h {
-            let c = self.seg.class_at(s.u, below);
+            let c = seg.class_at(s.u, below);
             if matches!(c, ColourClass::Green | ColourClass::White) {
                 let px = DVec2::new(s.u as f64 + 0.5, below as f64);
                 if let Some(g) = camera.pixel_to_ground(px) {
@@ -370,10 +391,10 @@ impl Scanlines {
 
     /// Fills the reused run list for column `u` (gaps of up to `max_gap` unclassified
     /// pixels inside a run are bridged; green and white runs are kept as separators).
-    fn column_runs(&mut self, u: usize) {
+    fn column_runs(&mut self, seg: &Segmenter, u: usize) {
         self.runs.clear();
-        let (w, h) = (self.seg.width(), self.seg.height());
-        let cl = self.seg.cleaned();
+        let (w, h) = (seg.width(), seg.height());
+        let cl = seg.cleaned();
         let gap = self.params.max_gap;
         let mut cur: Option<Run> = None;
         for v in 0..h {

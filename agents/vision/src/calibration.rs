@@ -1,0 +1,489 @@
+//! Automatic colour-filter calibration with exposure control (thesis §4.3.1, methods §2.6).
+//!
+//! * **Light estimate**: the *carpet key* of a frame ([`carpet_key`]), the per-channel
+//!   median (Y, Cb/U, Cr/V) of the pixels of green hue (both chroma channels at least
+//!   [`GREEN_CHROMA_MARGIN`] below neutral), sampled on a grid of every 2nd row and 4th
+//!   column, smoothed over frames (`key_smoothing`). Green is used because the carpet is in
+//!   almost every frame.
+//! * **Table**: [`CalibrationTable`] (`data/calibration.toml`, derived by
+//!   `cargo run --release --example derive_calibration` from rendered frames across light
+//!   levels and colour temperatures): per entry the carpet key measured under that light
+//!   and the filter boxes derived from known-material samples under it. The entry whose
+//!   key is nearest (Euclidean, levels) to the frame's key gives the bounds. The thesis's
+//!   table is indexed by luminance alone; ours also has the colour temperature, so the
+//!   whole key (luma and chroma) selects the entry.
+//! * **Filter quality**: a value in [0, 1] per colour filter, lowered every frame by the
+//!   thesis's rules on the yellow and sky-blue distributions given what the detector saw
+//!   ([`Calibrator::observe`]): only a goal (its colour must outnumber the other, else
+//!   −20 %; its σx must exceed its σy, else −10 %), only a beacon (counts similar, mean x
+//!   similar: else −20 % both; σx and σy similar: else −10 % both), goal and beacon (goal
+//!   colour outnumbers the other, else −20 % both; goal σx > σy, else −10 %; the two mean
+//!   x separated, else −20 % both), nothing (each distribution compact for its pixel
+//!   count, else −20 %). Added here, because static filters that lose a colour show
+//!   nothing the rules could catch: when the carpet key is more than `drift_levels` from
+//!   the key of the entry a filter was taken from, every such filter loses 20 %.
+//! * **Recalibration**: a filter whose quality is below `recalibrate_below` takes its
+//!   box from the entry nearest to the current key and its quality is reset to 1.
+//! * **Exposure**: the entry's light level divided by the current exposure factor
+//!   estimates the scene illuminance; the exposure that brings it back to the nominal
+//!   signal, snapped to the levels `10 ms · 2^k` within `[exposure_min_ms,
+//!   exposure_max_ms]`, is requested when it is more than 0.75 of a level away from the
+//!   current one and `exposure_hold_frames` frames have passed since the last request.
+//!   (The thesis's AIBO chose among three shutter speeds by the same estimate.) When a
+//!   frame arrives with another exposure, all filters recalibrate.
+//!
+//! Parameters (detector table, all optional):
+//!
+//! | key | default | range | meaning |
+//! |---|---|---|---|
+//! | `recalibrate_below` | 0.5 | 0–1 | filter quality below which it is recalibrated |
+//! | `drift_levels` | 8 | 1–255 | carpet-key distance (levels) that counts as a light change |
+//! | `key_smoothing` | 0.5 | 0.01–1 | weight of the new frame's carpet key |
+//! | `rule_min_pixels` | 30 | 1–100000 | fewest pixels of a colour for the rules to judge it |
+//! | `exposure_control` | true | – | request exposure changes |
+//! | `exposure_min_ms` | 2.5 | 0.1–100 | shortest exposure requested |
+//! | `exposure_max_ms` | 20 | 0.1–100 | longest exposure requested |
+//! | `exposure_hold_frames` | 15 | 1–10000 | frames between two exposure requests |
+
+use crate::colour::{ChannelBox, ColourClass, ColourTable, ColourTables, N_CLASSES};
+use crate::segment::Segmenter;
+use camera::{ColourSpace, Frame, SensorSettings};
+use field::{Material, ObjectKind, ParamError, Params, Percepts};
+use serde::{Deserialize, Serialize};
+
+/// Chroma levels below neutral (128) both chroma channels of a carpet pixel must be.
+pub const GREEN_CHROMA_MARGIN: u8 = 4;
+
+/// Fewest green-hue samples for a carpet key.
+pub const MIN_KEY_SAMPLES: u32 = 64;
+
+/// The committed calibration table.
+pub const DEFAULT_CALIBRATION_TOML: &str = include_str!("../data/calibration.toml");
+
+/// Exposure at which the calibration table's light levels are measured.
+pub const NOMINAL_EXPOSURE_MS: f64 = 10.0;
+
+/// The carpet key of a frame: per-channel medians of the green-hue pixels on the sample
+/// grid (module docs), `None` when fewer than [`MIN_KEY_SAMPLES`] pixels are green.
+pub fn carpet_key(frame: &Frame) -> Option<[u8; 3]> {
+    let mut hist = [[0u32; 256]; 3];
+    let (w, h) = (frame.width as usize, frame.height as usize);
+    let lim = 128 - GREEN_CHROMA_MARGIN;
+    let mut n = 0u32;
+    for y in (0..h).step_by(2) {
+        let row = &frame.data[y * w * 3..(y + 1) * w * 3];
+        for px in row.chunks_exact(12) {
+            let (l, u, v) = (px[0], px[1], px[2]);
+            if u < lim && v < lim {
+                hist[0][l as usize] += 1;
+                hist[1][u as usize] += 1;
+                hist[2][v as usize] += 1;
+                n += 1;
+            }
+        }
+    }
+    if n < MIN_KEY_SAMPLES {
+        return None;
+    }
+    let median = |h: &[u32; 256]| {
+        let half = n.div_ceil(2);
+        let mut acc = 0;
+        for (i, &c) in h.iter().enumerate() {
+            acc += c;
+            if acc >= half {
+                return i as u8;
+            }
+        }
+        255
+    };
+    Some([median(&hist[0]), median(&hist[1]), median(&hist[2])])
+}
+
+/// One light level of the calibration table.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct CalibrationEntry {
+    /// Carpet key measured under this light.
+    pub key: [u8; 3],
+    /// Effective light: illuminance × exposure / nominal exposure (1 = nominal).
+    pub light: f64,
+    /// Colour temperature of the light, kelvin.
+    pub kelvin: f64,
+    /// The filter boxes for this light.
+    pub table: ColourTable,
+}
+
+/// The luminance → filter-bounds table of both colour spaces.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CalibrationTable {
+    /// AIBO entries.
+    pub ycbcr: Vec<CalibrationEntry>,
+    /// NAO entries.
+    pub yuv: Vec<CalibrationEntry>,
+}
+
+impl CalibrationTable {
+    /// Parses and validates a table (every box on cell boundaries, both spaces non-empty).
+    pub fn parse(text: &str) -> Result<CalibrationTable, ParamError> {
+        let bad = |m: String| ParamError::NotOneOf {
+            key: "calibration table".into(),
+            value: m,
+            allowed: "a valid data/calibration.toml".into(),
+        };
+        let t: CalibrationTable = toml::from_str(text).map_err(|e| bad(e.to_string()))?;
+        for (space, es) in [("ycbcr", &t.ycbcr), ("yuv", &t.yuv)] {
+            if es.is_empty() {
+                return Err(bad(format!("no {space} entries")));
+            }
+            for e in es {
+                e.table.validate(space).map_err(|e| bad(e.to_string()))?;
+            }
+        }
+        Ok(t)
+    }
+
+    /// The committed table.
+    pub fn committed() -> CalibrationTable {
+        Self::parse(DEFAULT_CALIBRATION_TOML)
+            .expect("the committed calibration table is valid (tested)")
+    }
+
+    /// The entries of a colour space.
+    pub fn entries(&self, cs: ColourSpace) -> &[CalibrationEntry] {
+        match cs {
+            ColourSpace::YCbCr => &self.ycbcr,
+            ColourSpace::Yuv => &self.yuv,
+        }
+    }
+
+    /// Index of the entry whose key is nearest to `key` (ties: the first).
+    pub fn nearest(&self, cs: ColourSpace, key: [f64; 3]) -> usize {
+        let mut best = (0, f64::INFINITY);
+        for (i, e) in self.entries(cs).iter().enumerate() {
+            let d = key_distance(key, e.key);
+            if d < best.1 {
+                best = (i, d);
+            }
+        }
+        best.0
+    }
+}
+
+fn key_distance(a: [f64; 3], b: [u8; 3]) -> f64 {
+    let d: [f64; 3] = std::array::from_fn(|i| a[i] - f64::from(b[i]));
+    (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
+}
+
+/// Calibration parameters (module docs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CalibrationParams {
+    /// `recalibrate_below`.
+    pub recalibrate_below: f64,
+    /// `drift_levels`.
+    pub drift_levels: f64,
+    /// `key_smoothing`.
+    pub key_smoothing: f64,
+    /// `rule_min_pixels`.
+    pub rule_min_pixels: u32,
+    /// `exposure_control`.
+    pub exposure_control: bool,
+    /// `exposure_min_ms`.
+    pub exposure_min_ms: f64,
+    /// `exposure_max_ms`.
+    pub exposure_max_ms: f64,
+    /// `exposure_hold_frames`.
+    pub exposure_hold_frames: u32,
+}
+
+impl CalibrationParams {
+    /// Reads the parameters (module docs).
+    pub fn from_params(p: &Params) -> Result<CalibrationParams, ParamError> {
+        let out = CalibrationParams {
+            recalibrate_below: p.f64("recalibrate_below", 0.5, 0.0, 1.0)?,
+            drift_levels: p.f64("drift_levels", 8.0, 1.0, 255.0)?,
+            key_smoothing: p.f64("key_smoothing", 0.5, 0.01, 1.0)?,
+            rule_min_pixels: p.int("rule_min_pixels", 30, 1, 100_000)? as u32,
+            exposure_control: p.bool("exposure_control", true)?,
+            exposure_min_ms: p.f64("exposure_min_ms", 2.5, 0.1, 100.0)?,
+            exposure_max_ms: p.f64("exposure_max_ms", 20.0, 0.1, 100.0)?,
+            exposure_hold_frames: p.int("exposure_hold_frames", 15, 1, 10_000)? as u32,
+        };
+        if out.exposure_min_ms > out.exposure_max_ms {
+            return Err(ParamError::OutOfRange {
+                key: "exposure_min_ms".into(),
+                value: out.exposure_min_ms.to_string(),
+                min: "0.1".into(),
+                max: format!("exposure_max_ms ({})", out.exposure_max_ms),
+            });
+        }
+        Ok(out)
+    }
+}
+
+/// Counters of what the calibrator did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct CalibrationCounts {
+    /// Frames with at least one filter recalibrated.
+    pub recalibrations: u32,
+    /// Single filters recalibrated.
+    pub filters_recalibrated: u32,
+    /// Exposure changes requested.
+    pub exposure_requests: u32,
+    /// Frames that arrived with a new exposure (all filters recalibrated).
+    pub exposure_changes: u32,
+}
+
+/// The calibrator's state for one camera.
+#[derive(Debug, Clone)]
+pub struct Calibrator {
+    p: CalibrationParams,
+    table: CalibrationTable,
+    space: ColourSpace,
+    current: ColourTable,
+    quality: [f64; N_CLASSES],
+    source: [Option<usize>; N_CLASSES],
+    key: Option<[f64; 3]>,
+    entry: Option<usize>,
+    last_exposure_ms: Option<f64>,
+    since_request: u32,
+    counts: CalibrationCounts,
+}
+
+/// The colour classes with filters, in id order.
+const FILTERS: [ColourClass; 5] = [
+    ColourClass::Green,
+    ColourClass::White,
+    ColourClass::Yellow,
+    ColourClass::SkyBlue,
+    ColourClass::Orange,
+];
+
+fn box_mut(t: &mut ColourTable, c: ColourClass) -> Option<&mut ChannelBox> {
+    match c {
+        ColourClass::None => None,
+        ColourClass::Green => Some(&mut t.green),
+        ColourClass::White => Some(&mut t.white),
+        ColourClass::Yellow => Some(&mut t.yellow),
+        ColourClass::SkyBlue => Some(&mut t.sky_blue),
+        ColourClass::Orange => Some(&mut t.orange),
+    }
+}
+
+impl Calibrator {
+    /// A calibrator starting from the static `start` tables; the first frame with a
+    /// carpet key calibrates every filter.
+    pub fn new(p: CalibrationParams, table: CalibrationTable, start: &ColourTables) -> Calibrator {
+        Calibrator {
+            p,
+            table,
+            space: ColourSpace::YCbCr,
+            current: start.ycbcr,
+            quality: [0.0; N_CLASSES],
+            source: [None; N_CLASSES],
+            key: None,
+            entry: None,
+            last_exposure_ms: None,
+            since_request: u32::MAX / 2,
+            counts: CalibrationCounts::default(),
+        }
+    }
+
+    /// The filter boxes in use.
+    pub fn current(&self) -> &ColourTable {
+        &self.current
+    }
+
+    /// The quality of a class's filter (1 for `None`).
+    pub fn filter_quality(&self, c: ColourClass) -> f64 {
+        if c == ColourClass::None {
+            1.0
+        } else {
+            self.quality[c as usize]
+        }
+    }
+
+    /// The smoothed carpet key, once seen.
+    pub fn key(&self) -> Option<[f64; 3]> {
+        self.key
+    }
+
+    /// The table entry nearest to the current key.
+    pub fn entry(&self) -> Option<&CalibrationEntry> {
+        self.entry.map(|i| &self.table.entries(self.space)[i])
+    }
+
+    /// What the calibrator did so far.
+    pub fn counts(&self) -> CalibrationCounts {
+        self.counts
+    }
+
+    /// Start of a frame: light estimate, drift rule, recalibration of the filters whose
+    /// quality is below the threshold. Returns true when the boxes changed (the caller
+    /// rebuilds its look-up table).
+    pub fn begin_frame(&mut self, frame: &Frame, sensor: &SensorSettings) -> bool {
+        let mut all = false;
+        if frame.colour_space != self.space {
+            self.space = frame.colour_space;
+            all = true;
+            self.key = None;
+        }
+        if self
+            .last_exposure_ms
+            .is_some_and(|e| e != sensor.exposure_ms)
+        {
+            all = true;
+            self.key = None;
+            self.counts.exposure_changes += 1;
+        }
+        self.last_exposure_ms = Some(sensor.exposure_ms);
+        self.since_request = self.since_request.saturating_add(1);
+        if let Some(k) = carpet_key(frame) {
+            let k = k.map(f64::from);
+            let a = self.p.key_smoothing;
+            self.key = Some(match self.key {
+                None => k,
+                Some(old) => std::array::from_fn(|i| old[i] + a * (k[i] - old[i])),
+            });
+        }
+        let Some(key) = self.key else {
+            return false;
+        };
+        let idx = self.table.nearest(self.space, key);
+        self.entry = Some(idx);
+        let entries = self.table.entries(self.space);
+        // drift: the carpet says the light moved away from the filter's entry
+        for c in FILTERS {
+            let i = c as usize;
+            if let Some(s) = self.source[i]
+                && key_distance(key, entries[s].key) > self.p.drift_levels
+            {
+                self.quality[i] *= 0.8;
+            }
+        }
+        let mut changed = false;
+        let mut n = 0;
+        for c in FILTERS {
+            let i = c as usize;
+            if all || self.source[i].is_none() || self.quality[i] < self.p.recalibrate_below {
+                let new = *entries[idx].table.get(c).expect("filters have boxes");
+                let slot = box_mut(&mut self.current, c).expect("filters have boxes");
+                changed |= *slot != new;
+                *slot = new;
+                self.source[i] = Some(idx);
+                self.quality[i] = 1.0;
+                n += 1;
+            }
+        }
+        if n > 0 {
+            self.counts.recalibrations += 1;
+            self.counts.filters_recalibrated += n;
+        }
+        changed
+    }
+
+    /// End of a frame: the thesis's rules on the yellow and sky-blue distributions given
+    /// what the detector reported in `percepts` (module docs).
+    pub fn observe(&mut self, seg: &Segmenter, percepts: &Percepts) {
+        let (y, b) = (ColourClass::Yellow, ColourClass::SkyBlue);
+        let class_of_material = |m: Material| ColourClass::of_material(m);
+        let goal = percepts
+            .items
+            .iter()
+            .find(|p| {
+                matches!(p.kind, ObjectKind::Goal | ObjectKind::Post)
+                    && matches!(
+                        class_of_material(p.material),
+                        ColourClass::Yellow | ColourClass::SkyBlue
+                    )
+            })
+            .map(|p| class_of_material(p.material));
+        let beacon = percepts.items.iter().any(|p| p.kind == ObjectKind::Beacon);
+        let w = seg.width().max(1) as f64;
+        let (sy, sb) = (*seg.stats(y), *seg.stats(b));
+        let min_px = self.p.rule_min_pixels;
+        let mut cut = |c: ColourClass, f: f64| self.quality[c as usize] *= f;
+        let similar = |a: f64, b: f64| a.min(b) >= 0.5 * a.max(b);
+        match (goal, beacon) {
+            (Some(g), false) => {
+                let (sg, so) = if g == y { (sy, sb) } else { (sb, sy) };
+                if sg.count <= so.count {
+                    cut(g, 0.8);
+                }
+                if sg.sigma_x <= sg.sigma_y {
+                    cut(g, 0.9);
+                }
+            }
+            (None, true) => {
+                if !similar(f64::from(sy.count), f64::from(sb.count)) {
+                    cut(y, 0.8);
+                    cut(b, 0.8);
+                }
+                if (sy.mean_x - sb.mean_x).abs() > 0.1 * w {
+                    cut(y, 0.8);
+                    cut(b, 0.8);
+                }
+                if !similar(sy.sigma_x, sb.sigma_x) || !similar(sy.sigma_y, sb.sigma_y) {
+                    cut(y, 0.9);
+                    cut(b, 0.9);
+                }
+            }
+            (Some(g), true) => {
+                let (sg, so) = if g == y { (sy, sb) } else { (sb, sy) };
+                if sg.count <= so.count {
+                    cut(y, 0.8);
+                    cut(b, 0.8);
+                }
+                if sg.sigma_x <= sg.sigma_y {
+                    cut(g, 0.9);
+                }
+                if (sy.mean_x - sb.mean_x).abs() < 0.1 * w {
+                    cut(y, 0.8);
+                    cut(b, 0.8);
+                }
+            }
+            (None, false) => {
+                for (c, s) in [(y, sy), (b, sb)] {
+                    if s.count >= min_px {
+                        let lim = f64::from(s.count).sqrt();
+                        if s.sigma_x > lim || s.sigma_y > lim {
+                            cut(c, 0.8);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// The exposure to request after this frame, if any (module docs).
+    pub fn exposure_request(&mut self, sensor: &SensorSettings) -> Option<SensorSettings> {
+        if !self.p.exposure_control || self.since_request < self.p.exposure_hold_frames {
+            return None;
+        }
+        let e = self.entry()?;
+        let cur = sensor.exposure_ms.max(0.1);
+        let scene = e.light * NOMINAL_EXPOSURE_MS / cur;
+        let desired = NOMINAL_EXPOSURE_MS / scene.max(1e-3);
+        let (lo, hi) = (self.p.exposure_min_ms, self.p.exposure_max_ms);
+        // levels 10 ms · 2^k inside [lo, hi], nearest to `desired` in log
+        let mut best: Option<f64> = None;
+        for k in -10..=10 {
+            let l = NOMINAL_EXPOSURE_MS * libm::exp2(f64::from(k));
+            if l < lo * (1.0 - 1e-9) || l > hi * (1.0 + 1e-9) {
+                continue;
+            }
+            let d = libm::log2(l / desired).abs();
+            if best.is_none_or(|b| d < libm::log2(b / desired).abs()) {
+                best = Some(l);
+            }
+        }
+        let level = best.unwrap_or_else(|| desired.clamp(lo, hi));
+        if libm::log2(desired / cur).abs() <= 0.75 || (level - cur).abs() < 1e-9 {
+            return None;
+        }
+        self.since_request = 0;
+        self.counts.exposure_requests += 1;
+        Some(SensorSettings {
+            exposure_ms: level,
+            ..*sensor
+        })
+    }
+}
