@@ -382,16 +382,16 @@ impl DetectionLog {
                     "false"
                 }
             };
-            let (td, tb) = truth
-                .map(|(r, b)| (format!("{r:.4}"), format!("{:.3}", b.to_degrees())))
-                .unwrap_or_default();
-            let _ = writeln!(
-                out,
-                "{frame},{name},{:.4},{td},{:.3},{tb},{:.4},{frac:.4},{class},{status}",
-                p.range_m,
-                p.bearing_rad.to_degrees(),
-                p.quality
-            );
+            // written piecewise: no temporary strings per detection
+            let _ = write!(out, "{frame},{name},{:.4},", p.range_m);
+            if let Some((r, _)) = truth {
+                let _ = write!(out, "{r:.4}");
+            }
+            let _ = write!(out, ",{:.3},", p.bearing_rad.to_degrees());
+            if let Some((_, b)) = truth {
+                let _ = write!(out, "{:.3}", b.to_degrees());
+            }
+            let _ = writeln!(out, ",{:.4},{frac:.4},{class},{status}", p.quality);
         }
         for (o, &frac) in self.frac.iter().enumerate() {
             let (kind, name, pos) = if o < n {
