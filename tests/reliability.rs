@@ -741,3 +741,132 @@ fn every_localizer_stays_finite_after_huge_odometry_jumps() {
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
+
+/// How a localizer took one NaN input at frame 10 of 60 normal frames: `None` when every
+/// later estimate stayed sane (rejected), else the first frame whose estimate was not, and
+/// whether that estimate's pose itself was non-finite (what the harness checks).
+fn after_a_nan(field: &Field, name: &str, nan_odometry: bool) -> Option<(usize, bool, String)> {
+    let landmarks = field.landmarks();
+    let params = field::Params::new();
+    let start = Pose2::new(-1.0, 0.5, 0.3);
+    let ctx = localization::Context {
+        field,
+        landmarks: &landmarks,
+        start,
+        seed: 7,
+        params: &params,
+    };
+    let mut loc = localization::build(name, &ctx).unwrap();
+    let seen = true_percepts(field, &start);
+    for k in 0..60 {
+        let mut odometry = Pose2::new(0.0, 0.0, 0.0);
+        let mut percepts = seen.clone();
+        if k == 10 {
+            if nan_odometry {
+                odometry = Pose2::new(f64::NAN, 0.0, f64::NAN);
+            } else {
+                percepts.items[0].range_m = f64::NAN;
+                percepts.items[1].bearing_rad = f64::NAN;
+            }
+        }
+        loc.predict(&odometry);
+        loc.update(&percepts);
+        let e = loc.estimate();
+        if let Some(what) = insane(&e) {
+            return Some((k, !e.pose.is_finite(), what));
+        }
+    }
+    None
+}
+
+#[test]
+fn a_nan_input_is_rejected_or_makes_the_pose_itself_non_finite_for_the_harness() {
+    let f = Field::preset("four-legged-2007").unwrap();
+    let mut report = Vec::new();
+    let mut hidden = Vec::new();
+    for name in localization::names() {
+        for (nan_odometry, what) in [(true, "odometry"), (false, "percept")] {
+            let r = after_a_nan(&f, name, nan_odometry);
+            report.push(format!("{name} / NaN {what}: {r:?}"));
+            if let Some((k, false, e)) = r {
+                hidden.push(format!(
+                    "{name} / NaN {what}: frame {k}: {e} behind a finite pose"
+                ));
+            }
+        }
+    }
+    eprintln!("{}", report.join("\n"));
+    assert!(hidden.is_empty(), "{}", hidden.join("\n"));
+}
+
+/// `VmRSS` of this process, kB (Linux).
+fn rss_kb() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmRSS:"))?;
+    line["VmRSS:".len()..]
+        .trim()
+        .trim_end_matches("kB")
+        .trim()
+        .parse()
+        .ok()
+}
+
+#[test]
+#[ignore = "soak, 2 × 18 000 frames (40 s of CPU): cargo test --test reliability -- --ignored soak"]
+fn soak_ten_simulated_minutes_keep_the_clock_the_digest_and_the_memory() {
+    // the cheap version of `cargo run --release --example soak` (docs/soak.md)
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/soak/one-hour.toml");
+    let mut sc = load(&path).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(sc.world.frames, 108_000, "one hour at 30 Hz");
+    sc.world.frames = 18_000;
+    let substeps = u64::from(sc.world.substeps);
+    let dt = sc.world.dt_s();
+    let overrides = std::collections::BTreeMap::new();
+    let localizers = ["odometry".to_string()];
+    let req = fieldsim::run::RunRequest {
+        scenario: &sc,
+        detector: "oracle",
+        localizers: &localizers,
+        seed: 1,
+        overrides: &overrides,
+    };
+    let mut digests = Vec::new();
+    for _ in 0..2 {
+        let mut rss_at_1_min = None;
+        let mut rss_at_10_min = None;
+        let mut drift = Vec::new();
+        let results = fieldsim::run::run_with_hook(&req, &mut |v| {
+            let tick = v.world.tick();
+            if tick != (v.frame + 1) * substeps
+                || v.world.t_s().to_bits() != (tick as f64 * dt).to_bits()
+            {
+                drift.push(v.frame);
+            }
+            match v.frame {
+                1_799 => rss_at_1_min = rss_kb(),
+                17_999 => rss_at_10_min = rss_kb(),
+                _ => {}
+            }
+            true
+        });
+        assert!(
+            drift.is_empty(),
+            "tick or t_s off at frames {:?}",
+            &drift[..drift.len().min(10)]
+        );
+        let o = results[0].1.as_ref().unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(o.summary.frames, 18_000);
+        // the logs grow with the frames by design; everything else must stay flat
+        let logs_kb =
+            ((o.frames_csv.len() + o.gt_tum.len() + o.est_tum.len() + o.detections_csv.len())
+                / 1024) as u64;
+        if let (Some(a), Some(b)) = (rss_at_1_min, rss_at_10_min) {
+            assert!(
+                b <= a + logs_kb + 16 * 1024,
+                "VmRSS grew from {a} kB to {b} kB over 9 minutes with {logs_kb} kB of logs"
+            );
+        }
+        digests.push(o.summary.digest.clone());
+    }
+    assert_eq!(digests[0], digests[1]);
+}
