@@ -365,6 +365,12 @@ fn versus_adds_paired_columns_before_the_timing_column_and_a_table() {
         .output()
         .unwrap();
     ok(&o);
+    // stderr is a pipe here: the progress bar draws nothing (no cursor movement, no bar)
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !err.contains('\u{1b}') && !err.contains('\r') && !err.contains(" runs  "),
+        "{err:?}"
+    );
     let rows = csv_rows(&out);
     assert_eq!(rows.len(), 2);
     let header: Vec<&str> = rows[0].iter().map(|(k, _)| k.as_str()).collect();
