@@ -7,6 +7,7 @@
 //! crate does not depend on `sim`, so ground truth cannot reach it.
 #![warn(missing_docs)]
 
+mod fastmath;
 mod gaussian;
 mod odometry;
 mod sampling;

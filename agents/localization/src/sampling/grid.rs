@@ -1,10 +1,13 @@
-//! `markov` and `iqe-markov`: grid Markov localization (thesis ch. 5.1.1, eq. 5.1–5.3).
+//! `markov`, `iqe-markov` and `markov-ga-grid`: grid Markov localization (thesis ch.
+//! 5.1.1, eq. 5.1–5.3) and its sensor model built from a GA detector's population (ch.
+//! 5.1.2, Algorithm 2).
 
 use super::Scan;
 use super::particles::Motion;
-use crate::sensor::SensorModel;
+use crate::fastmath::{exp_neg_half, exp_table};
+use crate::sensor::{SensorModel, could_be};
 use crate::{Context, Estimate, Localizer};
-use field::{ParamError, Percepts, Pose2, QualityClass, wrap_angle};
+use field::{Landmark, ObjectKind, ParamError, Percept, Percepts, Pose2, QualityClass, wrap_angle};
 use std::f64::consts::{PI, TAU};
 
 /// Which update.
@@ -14,12 +17,205 @@ pub(crate) enum Variant {
     Standard,
     /// Eq. 5.3.
     Iqe,
+    /// Eq. 5.2 with Algorithm 2's occupation grid for percepts that carry a population.
+    GaGrid,
 }
 
 /// Heading bins.
 const NB: usize = 8;
 const BIN: f64 = TAU / NB as f64;
 const GATE_SQ: f64 = 80.0;
+
+/// How `markov-ga-grid` reads the θ gene of a goal individual.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum ThetaUse {
+    /// Ignored: the individual constrains a ring (range) and the heading (bearing).
+    Off,
+    /// θ is the viewing angle: the direction from the goal to the robot, relative to the
+    /// goal's outward normal (towards the field), counter-clockwise.
+    View,
+    /// θ is the goal's yaw seen from the camera: the direction of the goal's outward normal
+    /// relative to the reversed line of sight of the camera axis, so the viewing angle is
+    /// α − θ (with α the individual's bearing).
+    Yaw,
+}
+
+/// Algorithm 2's parameters.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct GaParams {
+    max_radius_m: f64,
+    min_radius_m: f64,
+    theta: ThetaUse,
+}
+
+/// One GA individual, prepared: the range and bearing it implies (from the robot's
+/// centre), its viewing angle when θ is used, its fitness and 1 / its disc radius.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Ind {
+    r: f64,
+    b: f64,
+    psi: f64,
+    f: f64,
+    inv_rad: f64,
+}
+
+/// One percept with a population, prepared.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct GaObs {
+    /// Individuals `inds[first..end]`.
+    first: usize,
+    end: usize,
+    /// Candidate landmarks `cand[cfirst..cend]` (landmark index, implied-point mode).
+    cfirst: usize,
+    cend: usize,
+}
+
+/// A frame's populations, prepared (buffers reused).
+#[derive(Debug, Clone, Default)]
+struct GaScan {
+    obs: Vec<GaObs>,
+    inds: Vec<Ind>,
+    /// (landmark index, whether θ places the individual at a point).
+    cand: Vec<(usize, bool)>,
+    /// Per individual, for the heading bin being evaluated: wrapped bearing + heading.
+    bb: Vec<f64>,
+    /// Per individual and candidate (point mode): the implied robot position.
+    pts: Vec<[f64; 2]>,
+}
+
+impl GaScan {
+    fn load(&mut self, percepts: &Percepts, landmarks: &[Landmark], ga: &GaParams) {
+        self.obs.clear();
+        self.inds.clear();
+        self.cand.clear();
+        for p in percepts.landmarks().filter(|p| !p.population.is_empty()) {
+            if !(p.range_m.is_finite() && p.bearing_rad.is_finite()) {
+                continue;
+            }
+            // the anchor: the fittest individual is the one the percept reports
+            let mut anchor: Option<&field::GaIndividual> = None;
+            for g in &p.population {
+                let finite = g.d_m.is_finite() && g.alpha_rad.is_finite() && g.fitness.is_finite();
+                if finite && anchor.is_none_or(|a| g.fitness > a.fitness) {
+                    anchor = Some(g);
+                }
+            }
+            let Some(a) = anchor else { continue };
+            let cfirst = self.cand.len();
+            for (i, l) in landmarks.iter().enumerate() {
+                if could_be(p, l) {
+                    let point = ga.theta != ThetaUse::Off
+                        && p.kind == ObjectKind::Goal
+                        && matches!(l.kind, field::LandmarkKind::Goal { .. });
+                    self.cand.push((i, point));
+                }
+            }
+            if self.cand.len() == cfirst {
+                continue;
+            }
+            let first = self.inds.len();
+            for g in &p.population {
+                if !(g.d_m.is_finite() && g.alpha_rad.is_finite() && g.fitness.is_finite()) {
+                    continue;
+                }
+                let f = g.fitness.clamp(0.0, 1.0);
+                if f <= 0.0 {
+                    continue;
+                }
+                let r = (p.range_m + (g.d_m - a.d_m)).max(0.0);
+                let b = p.bearing_rad + (g.alpha_rad - a.alpha_rad);
+                let th = if g.theta_rad.is_finite() {
+                    g.theta_rad
+                } else {
+                    0.0
+                };
+                let psi = match ga.theta {
+                    ThetaUse::Off => 0.0,
+                    ThetaUse::View => th,
+                    ThetaUse::Yaw => b - th,
+                };
+                let rad = (ga.max_radius_m * f).max(ga.min_radius_m);
+                self.inds.push(Ind {
+                    r,
+                    b,
+                    psi,
+                    f,
+                    inv_rad: 1.0 / rad,
+                });
+            }
+            if self.inds.len() == first {
+                self.cand.truncate(cfirst);
+                continue;
+            }
+            self.obs.push(GaObs {
+                first,
+                end: self.inds.len(),
+                cfirst,
+                cend: self.cand.len(),
+            });
+        }
+        self.bb.resize(self.inds.len(), 0.0);
+        self.pts.clear();
+        for o in &self.obs {
+            for ind in &self.inds[o.first..o.end] {
+                for &(li, point) in &self.cand[o.cfirst..o.cend] {
+                    let l = landmarks[li].position;
+                    self.pts.push(if point {
+                        // outward normal of the goal: towards the field centre
+                        let phi = if l.x < 0.0 { 0.0 } else { PI } + ind.psi;
+                        [l.x + ind.r * libm::cos(phi), l.y + ind.r * libm::sin(phi)]
+                    } else {
+                        [f64::NAN, f64::NAN]
+                    });
+                }
+            }
+        }
+    }
+}
+
+/// Wraps an angle known to be within a few turns of `(−π, π]`.
+#[inline(always)]
+fn wrap1(a: f64) -> f64 {
+    let a = if a > PI {
+        a - TAU
+    } else if a <= -PI {
+        a + TAU
+    } else {
+        a
+    };
+    if a > PI || a <= -PI { wrap_angle(a) } else { a }
+}
+
+/// Per cell and landmark: range, cos α, sin α, α (α = world direction to the landmark)
+/// and 1 / range (0 closer than 1 µm).
+type Entry = [f64; 5];
+
+/// The Gaussian range/bearing match of one landmark at one state: `e` the cell's table
+/// entry, `(ddx, ddy)` the state's residual, `bb` the measured bearing plus the state's
+/// heading (wrapped).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn gauss(
+    e: &Entry,
+    range: f64,
+    inv_sr: f64,
+    bb: f64,
+    inv_sb: f64,
+    ddx: f64,
+    ddy: f64,
+    t: &[f64],
+) -> f64 {
+    let [r0, ca, sa, a0, ir0] = *e;
+    let r = r0 - (ca * ddx + sa * ddy);
+    let er = (range - r) * inv_sr;
+    let e2 = er * er;
+    if e2 > GATE_SQ {
+        return 0.0;
+    }
+    let alpha = a0 + (sa * ddx - ca * ddy) * ir0;
+    let eb = wrap1(bb - alpha) * inv_sb;
+    exp_neg_half(t, e2 + eb * eb)
+}
 
 /// Grid Markov localization over the whole carpet.
 ///
@@ -34,21 +230,23 @@ const GATE_SQ: f64 = 80.0;
 /// slow walking (≈ 1 cm per frame) is integrated exactly instead of rounded away. Rotation
 /// accumulates the same way in one heading residual (bins rotate by one when it passes
 /// ±22.5°). The Gaussian motion noise (σ as `mcl`: share of the step plus a per-frame
-/// floor) is applied as 3-tap binomial kernels `[a, 1 − 2a, a]` with `a = σ²/(2·size²)`
-/// along x, y (reflecting at the carpet edge) and θ (circular): repeated small kernels
-/// compose to the Gaussian with the summed variance. Mass leaving the carpet piles up in
-/// the edge cells (the robot cannot leave it), so mass is conserved exactly; approximation:
-/// mass moved between bins by heading noise takes the residual of its new bin.
+/// floor) is applied as separable 3-tap binomial kernels `[a, 1 − 2a, a]` with
+/// `a = σ²/(2·size²)` along x, y (reflecting at the carpet edge) and θ (circular): repeated
+/// small kernels compose to the Gaussian with the summed variance. Mass leaving the carpet
+/// piles up in the edge cells (the robot cannot leave it), so mass is conserved exactly;
+/// approximation: mass moved between bins by heading noise takes the residual of its new
+/// bin.
 ///
 /// **Update** (eq. 5.2, P(l) ∝ p(z|l) P(l)): the shared sensor model at each state
 /// (cell centre + residual, bin centre + heading residual), with range and bearing to each
-/// landmark precomputed per cell and corrected to first order for the residual. The grid
-/// cannot tell poses apart more finely than its spacing, so the model's σ are widened by
-/// the discretisation (σ_r² + cell²/12, σ_b² + 45°²/12); with the unwidened 0.1 rad bearing σ
-/// a true heading 20° from the nearest bin centre would score as an outlier everywhere.
-/// Normalised; then mixed with `uniform_floor` of the uniform distribution so no state
-/// reaches 0 (recovery stays possible after a kidnap). Frames without landmark percepts do
-/// not update (for `iqe-markov` too: a high-quality frame that sees nothing says nothing).
+/// landmark precomputed per cell and corrected to first order for the residual (the
+/// Gaussian through [`crate::fastmath`]). The grid cannot tell poses apart more finely
+/// than its spacing, so the model's σ are widened by the discretisation (σ_r² + cell²/12,
+/// σ_b² + 45°²/12); with the unwidened 0.1 rad bearing σ a true heading 20° from the
+/// nearest bin centre would score as an outlier everywhere. Normalised; then mixed with
+/// `uniform_floor` of the uniform distribution so no state reaches 0 (recovery stays
+/// possible after a kidnap). Frames without landmark percepts do not update (for
+/// `iqe-markov` too: a high-quality frame that sees nothing says nothing).
 ///
 /// **IQE** (`iqe-markov`, eq. 5.3) with the frame's quality class Q and blend B
 /// (`blend`): Q = high: P = (1 − B)·π + B·ν; Q = low: P = (1 − B)·π + B·P⁻; Q = medium or
@@ -56,47 +254,70 @@ const GATE_SQ: f64 = 80.0;
 /// normalised p(z|l) (vision alone) and P⁻ the predicted belief. Each term is normalised
 /// before blending so B is a share of probability mass: the literal formula adds an
 /// unnormalised likelihood to a probability, and its effective blend would depend on the
-/// likelihood's scale. B's default 0.5 is a placeholder until the documented sweep.
+/// likelihood's scale. B's default: see `docs/experiments/localization.md` (the sweep).
+///
+/// **Occupation grid from a GA population** (`markov-ga-grid`, Algorithm 2, methods §3.4).
+/// A percept whose `population` is non-empty is scored by its individuals instead of the
+/// Gaussian: individual j (genes d, α, θ, fitness F_j) implies the range and bearing
+/// `r_j = range + (d_j − d_a)`, `b_j = bearing + (α_j − α_a)` relative to the fittest
+/// individual a, which is the one the percept reports (the genes are camera-relative; the
+/// detector converted a's to the robot's centre, and the others are converted by their
+/// offset from it). Each individual draws a disc of radius `R_j = max(ga_max_radius_m ·
+/// F_j, ga_min_radius_m)` whose value falls linearly from F_j at its centre to 0 at R_j —
+/// the centre is the location the individual implies: with `ga_theta` off, every point at
+/// distance r_j from the landmark (a ring, Algorithm 2 without θ); with θ, the one point
+/// the goal's viewing angle fixes (`view`: θ is that angle; `yaw`: θ is the goal's yaw
+/// seen from the camera, angle = α − θ). A state's heading must agree with b_j: the disc
+/// value is multiplied by the Gaussian of the bearing error (widened σ as above). The
+/// percept's p(z|l) is `floor + (1 − floor)·min(1, m)` with m the mean of the
+/// individuals' values (so a population that agrees at fitness F scores F, like a
+/// Gaussian percept of quality F; a wrong, low-fitness detection weighs little — the
+/// point of fig. 5.4/5.5), maximised over the candidate landmarks. Percepts without a
+/// population use the Gaussian model; the update is eq. 5.2.
 ///
 /// **Estimate.** The best state and its 3 × 3 × 3 neighbourhood (x, y within the bin,
-/// circular in θ). With `peak_fit` (default true) each axis is refined by the vertex of
-/// the parabola through the log-belief of the best state and its two neighbours (the
-/// mean of the Gaussian through them, at most ½ cell from the centre); otherwise the
-/// weighted mean of the neighbourhood (circular for θ). The weighted mean collapses to
-/// the cell centre as soon as the belief is sharper than a cell, which repeated exact
-/// percepts at 30 Hz make it; the parabola does not. Covariance: the weighted covariance
-/// of the neighbourhood plus the discretisation variance (size²/12 per axis); confidence:
-/// the mass of the neighbourhood.
+/// circular in θ). By default the weighted mean of the neighbourhood (circular for θ), as
+/// the issue asks; with `peak_fit` each axis is refined instead by the vertex of the
+/// parabola through the log-belief of the best state and its two neighbours (at most ½
+/// cell from the centre). Covariance: the weighted covariance of the neighbourhood plus
+/// the discretisation variance (size²/12 per axis); confidence: the mass of the
+/// neighbourhood.
 ///
-/// | key | default | unit | meaning |
-/// |---|---|---|---|
-/// | `cell_m` | 0.2 | m | cell size |
-/// | `uniform_floor` | 1e-9 | share | uniform mass mixed in after each update |
-/// | `peak_fit` | true | – | parabolic sub-cell refinement (else weighted mean) |
-/// | `blend` | 0.5 | – | (`iqe-markov`) B of eq. 5.3 |
-/// | `motion_sigma_rel` | 0.1 | m/m | translation noise per metre of step |
-/// | `motion_sigma_m` | 0.01 | m | translation noise floor per frame |
-/// | `motion_sigma_theta_rel` | 0.1 | rad/rad | heading noise per radian turned |
-/// | `motion_sigma_theta_per_m` | 0.2 | rad/m | heading noise per metre walked |
-/// | `motion_sigma_theta_deg` | 1.0 | ° | heading noise floor per frame |
-/// | `sensor_*` | see [`crate::sensor::SensorModel::from_params`] | | sensor model (before widening) |
+/// | key | default | range | unit | meaning |
+/// |---|---|---|---|---|
+/// | `cell_m` | 0.2 | 0.02 – 5 | m | cell size |
+/// | `uniform_floor` | 1e-9 | 0 – 0.5 | share | uniform mass mixed in after each update |
+/// | `peak_fit` | false | – | – | parabolic sub-cell refinement instead of the weighted mean |
+/// | `blend` | 0.5 | 0 – 1 | – | (`iqe-markov`) B of eq. 5.3 |
+/// | `ga_max_radius_m` | 1.0 | 0.01 – 10 | m | (`markov-ga-grid`) MaxR: disc radius at fitness 1 |
+/// | `ga_min_radius_m` | 0.25 | 0.01 – 10 | m | (`markov-ga-grid`) radius floor (the grid must see the disc) |
+/// | `ga_theta` | `off` | `off`, `view`, `yaw` | – | (`markov-ga-grid`) how the θ gene of a goal is read |
+/// | `motion_sigma_rel` | 0.1 | 0 – 5 | m/m | translation noise per metre of step |
+/// | `motion_sigma_m` | 0.01 | 0 – 1 | m | translation noise floor per frame |
+/// | `motion_sigma_theta_rel` | 0.1 | 0 – 5 | rad/rad | heading noise per radian turned |
+/// | `motion_sigma_theta_per_m` | 0.2 | 0 – 10 | rad/m | heading noise per metre walked |
+/// | `motion_sigma_theta_deg` | 1.0 | 0 – 90 | ° | heading noise floor per frame |
+/// | `sensor_*` | see [`crate::sensor::SensorModel::from_params`] | | | sensor model (before widening) |
 pub(crate) struct Markov {
     name: &'static str,
     variant: Variant,
     blend: f64,
     floor: f64,
     peak_fit: bool,
+    ga: GaParams,
     motion: Motion,
     scan: Scan,
+    ga_scan: GaScan,
     nx: usize,
     ny: usize,
     cell: f64,
     x0: f64,
     y0: f64,
-    nl: usize,
-    landmarks: Vec<field::Landmark>,
-    /// Per cell and landmark: range, cos α, sin α, α (α = world direction to it).
-    table: Vec<[f64; 4]>,
+    landmarks: Vec<Landmark>,
+    /// Per landmark, per cell: [`Entry`] (landmark-major, so one percept's loop over the
+    /// cells reads one contiguous run).
+    table: Vec<Entry>,
+    exp: &'static [f64],
     p: Vec<f64>,
     scratch: Vec<f64>,
     lik: Vec<f64>,
@@ -110,15 +331,33 @@ impl Markov {
         let name = match variant {
             Variant::Standard => "markov",
             Variant::Iqe => "iqe-markov",
+            Variant::GaGrid => "markov-ga-grid",
         };
         let pr = ctx.params;
         let cell = pr.f64("cell_m", 0.2, 0.02, 5.0)?;
         let floor = pr.f64("uniform_floor", 1e-9, 0.0, 0.5)?;
-        let peak_fit = pr.bool("peak_fit", true)?;
+        let peak_fit = pr.bool("peak_fit", false)?;
         let blend = if variant == Variant::Iqe {
             pr.f64("blend", 0.5, 0.0, 1.0)?
         } else {
             0.0
+        };
+        let ga = if variant == Variant::GaGrid {
+            GaParams {
+                max_radius_m: pr.f64("ga_max_radius_m", 1.0, 0.01, 10.0)?,
+                min_radius_m: pr.f64("ga_min_radius_m", 0.25, 0.01, 10.0)?,
+                theta: match pr.choice("ga_theta", &["off", "view", "yaw"])? {
+                    "view" => ThetaUse::View,
+                    "yaw" => ThetaUse::Yaw,
+                    _ => ThetaUse::Off,
+                },
+            }
+        } else {
+            GaParams {
+                max_radius_m: 1.0,
+                min_radius_m: 0.25,
+                theta: ThetaUse::Off,
+            }
         };
         let motion = Motion::from_params(ctx)?;
         let base = SensorModel::from_params(pr)?;
@@ -133,17 +372,17 @@ impl Markov {
         let ny = ((2.0 * half.y / cell - 1e-9).ceil() as usize).max(1);
         let x0 = -(nx as f64) * cell / 2.0;
         let y0 = -(ny as f64) * cell / 2.0;
-        let nl = ctx.landmarks.len();
-        let mut table = Vec::with_capacity(nx * ny * nl);
-        for iy in 0..ny {
-            for ix in 0..nx {
-                let cx = x0 + (ix as f64 + 0.5) * cell;
-                let cy = y0 + (iy as f64 + 0.5) * cell;
-                for l in ctx.landmarks {
+        let mut table = Vec::with_capacity(nx * ny * ctx.landmarks.len());
+        for l in ctx.landmarks {
+            for iy in 0..ny {
+                for ix in 0..nx {
+                    let cx = x0 + (ix as f64 + 0.5) * cell;
+                    let cy = y0 + (iy as f64 + 0.5) * cell;
                     let (dx, dy) = (l.position.x - cx, l.position.y - cy);
                     let r = (dx * dx + dy * dy).sqrt();
                     let a = libm::atan2(dy, dx);
-                    table.push([r, libm::cos(a), libm::sin(a), a]);
+                    let ir = if r > 1e-6 { 1.0 / r } else { 0.0 };
+                    table.push([r, libm::cos(a), libm::sin(a), a, ir]);
                 }
             }
         }
@@ -154,16 +393,18 @@ impl Markov {
             blend,
             floor,
             peak_fit,
+            ga,
             motion,
             scan: Scan::new(model),
+            ga_scan: GaScan::default(),
             nx,
             ny,
             cell,
             x0,
             y0,
-            nl,
             landmarks: ctx.landmarks.to_vec(),
             table,
+            exp: exp_table(),
             p: vec![1.0 / n as f64; n],
             scratch: vec![0.0; n],
             lik: vec![0.0; n],
@@ -196,45 +437,64 @@ impl Markov {
         self.p[b * s..(b + 1) * s].copy_from_slice(&self.scratch[b * s..(b + 1) * s]);
     }
 
-    /// One 3-tap pass along x (`stride` 1, `len` nx) or y (`stride` nx, `len` ny) of
-    /// every bin, `p` → `scratch`, reflecting at the edges.
-    fn blur_axis(&mut self, a: f64, along_x: bool) {
-        let (nx, ny) = (self.nx, self.ny);
-        let (len, stride) = if along_x { (nx, 1) } else { (ny, nx) };
+    /// One 3-tap pass along x of every row of every bin, `p` → `scratch` → swapped,
+    /// reflecting at the ends (mass that would leave stays in the edge cell).
+    fn blur_x(&mut self, a: f64) {
+        let nx = self.nx;
+        let k = 1.0 - 2.0 * a;
+        for (src, dst) in self
+            .p
+            .chunks_exact(nx)
+            .zip(self.scratch.chunks_exact_mut(nx))
+        {
+            if nx == 1 {
+                dst[0] = src[0];
+                continue;
+            }
+            dst[0] = k * src[0] + a * (src[0] + src[1]);
+            for i in 1..nx - 1 {
+                dst[i] = k * src[i] + a * (src[i - 1] + src[i + 1]);
+            }
+            dst[nx - 1] = k * src[nx - 1] + a * (src[nx - 2] + src[nx - 1]);
+        }
+        std::mem::swap(&mut self.p, &mut self.scratch);
+    }
+
+    /// One 3-tap pass along y (whole rows at a time), reflecting at the ends.
+    fn blur_y(&mut self, a: f64) {
+        let (nx, ny, s) = (self.nx, self.ny, self.slab());
         let k = 1.0 - 2.0 * a;
         for b in 0..NB {
-            let base = b * nx * ny;
-            let others = if along_x { ny } else { nx };
-            for o in 0..others {
-                let start = base + if along_x { o * nx } else { o };
-                for i in 0..len {
-                    let idx = start + i * stride;
-                    let mut v = k * self.p[idx];
-                    v += if i > 0 {
-                        a * self.p[idx - stride]
-                    } else {
-                        a * self.p[idx]
-                    };
-                    v += if i + 1 < len {
-                        a * self.p[idx + stride]
-                    } else {
-                        a * self.p[idx]
-                    };
-                    self.scratch[idx] = v;
+            let src = &self.p[b * s..(b + 1) * s];
+            let dst = &mut self.scratch[b * s..(b + 1) * s];
+            for iy in 0..ny {
+                let (up, dn) = (iy.saturating_sub(1), (iy + 1).min(ny - 1));
+                let row = &src[iy * nx..(iy + 1) * nx];
+                let rup = &src[up * nx..(up + 1) * nx];
+                let rdn = &src[dn * nx..(dn + 1) * nx];
+                let out = &mut dst[iy * nx..(iy + 1) * nx];
+                for i in 0..nx {
+                    out[i] = k * row[i] + a * (rup[i] + rdn[i]);
                 }
             }
         }
         std::mem::swap(&mut self.p, &mut self.scratch);
     }
 
+    /// One 3-tap pass across the heading bins (circular).
     fn blur_heading(&mut self, a: f64) {
         let s = self.slab();
         let k = 1.0 - 2.0 * a;
         for b in 0..NB {
             let (bl, br) = ((b + NB - 1) % NB, (b + 1) % NB);
+            let (pl, p0, pr) = (
+                &self.p[bl * s..(bl + 1) * s],
+                &self.p[b * s..(b + 1) * s],
+                &self.p[br * s..(br + 1) * s],
+            );
+            let out = &mut self.scratch[b * s..(b + 1) * s];
             for c in 0..s {
-                self.scratch[b * s + c] =
-                    k * self.p[b * s + c] + a * (self.p[bl * s + c] + self.p[br * s + c]);
+                out[c] = k * p0[c] + a * (pl[c] + pr[c]);
             }
         }
         std::mem::swap(&mut self.p, &mut self.scratch);
@@ -265,54 +525,120 @@ impl Markov {
         }
     }
 
+    /// Loads the frame's percepts: for `markov-ga-grid` those with a population into the
+    /// GA scan, the rest into the Gaussian scan. False when neither holds anything.
+    fn load(&mut self, percepts: &Percepts) {
+        if self.variant == Variant::GaGrid {
+            self.scan
+                .load_where(percepts, &self.landmarks, |p: &Percept| {
+                    p.population.is_empty()
+                });
+            self.ga_scan.load(percepts, &self.landmarks, &self.ga);
+        } else {
+            self.scan.load(percepts, &self.landmarks);
+            self.ga_scan.obs.clear();
+        }
+    }
+
     /// Fills `lik` with p(z|state); false without usable percepts.
     fn likelihoods(&mut self) -> bool {
-        if self.scan.is_empty() {
+        if self.scan.is_empty() && self.ga_scan.obs.is_empty() {
             return false;
         }
+        self.lik.fill(1.0);
+        let s = self.slab();
         let floor = self.scan.model.outlier;
         let inv_sb = 1.0 / self.scan.model.bearing_sigma_rad;
-        let s = self.slab();
-        for b in 0..NB {
-            let th = self.heading(b);
-            let [ddx, ddy] = self.res[b];
-            for c in 0..s {
-                let row = &self.table[c * self.nl..(c + 1) * self.nl];
-                let mut lik = 1.0;
-                for o in &self.scan.obs {
+        let t = self.exp;
+        for o in &self.scan.obs {
+            let qf = (1.0 - floor) * o.q;
+            let cands = &self.scan.cand[o.first..o.end];
+            for b in 0..NB {
+                let bb = wrap1(o.bearing + self.heading(b));
+                let [ddx, ddy] = self.res[b];
+                let lik = &mut self.lik[b * s..(b + 1) * s];
+                if let [(_, li)] = cands {
+                    let tab = &self.table[li * s..(li + 1) * s];
+                    for (l, e) in lik.iter_mut().zip(tab) {
+                        let m = gauss(e, o.range, o.inv_sr, bb, inv_sb, ddx, ddy, t);
+                        *l *= floor + qf * m;
+                    }
+                } else {
+                    for (c, l) in lik.iter_mut().enumerate() {
+                        let mut best = 0.0f64;
+                        for &(_, li) in cands {
+                            let e = &self.table[li * s + c];
+                            let m = gauss(e, o.range, o.inv_sr, bb, inv_sb, ddx, ddy, t);
+                            if m > best {
+                                best = m;
+                            }
+                        }
+                        *l *= floor + qf * best;
+                    }
+                }
+            }
+        }
+        if !self.ga_scan.obs.is_empty() {
+            self.ga_likelihoods(floor, inv_sb);
+        }
+        true
+    }
+
+    /// Multiplies `lik` by Algorithm 2's occupation grid of each population (struct docs).
+    fn ga_likelihoods(&mut self, floor: f64, inv_sb: f64) {
+        let (nx, s) = (self.nx, self.slab());
+        let t = self.exp;
+        let ga = &mut self.ga_scan;
+        let mut pt_base = 0;
+        for o in &ga.obs {
+            let n_ind = o.end - o.first;
+            let n_cand = o.cend - o.cfirst;
+            let inv_n = 1.0 / n_ind as f64;
+            let inds = &ga.inds[o.first..o.end];
+            let cands = &ga.cand[o.cfirst..o.cend];
+            let pts = &ga.pts[pt_base..pt_base + n_ind * n_cand];
+            pt_base += n_ind * n_cand;
+            for b in 0..NB {
+                let th = wrap_angle(b as f64 * BIN + self.rho);
+                for (bb, ind) in ga.bb.iter_mut().zip(inds) {
+                    *bb = wrap1(ind.b + th);
+                }
+                let bbs = &ga.bb[..n_ind];
+                let [ddx, ddy] = self.res[b];
+                let lik = &mut self.lik[b * s..(b + 1) * s];
+                for (c, l) in lik.iter_mut().enumerate() {
+                    let x = self.x0 + ((c % nx) as f64 + 0.5) * self.cell + ddx;
+                    let y = self.y0 + ((c / nx) as f64 + 0.5) * self.cell + ddy;
                     let mut best = 0.0f64;
-                    for &(_, li) in &self.scan.cand[o.first..o.end] {
-                        let [r0, ca, sa, a0] = row[li];
+                    for (k, &(li, point)) in cands.iter().enumerate() {
+                        let [r0, ca, sa, a0, ir0] = self.table[li * s + c];
                         let r = r0 - (ca * ddx + sa * ddy);
-                        let er = (o.range - r) * o.inv_sr;
-                        let e2 = er * er;
-                        if e2 > GATE_SQ {
-                            continue;
+                        let alpha = a0 + (sa * ddx - ca * ddy) * ir0;
+                        let mut acc = 0.0;
+                        for (j, ind) in inds.iter().enumerate() {
+                            let dist = if point {
+                                let [px, py] = pts[j * n_cand + k];
+                                let (dx, dy) = (x - px, y - py);
+                                (dx * dx + dy * dy).sqrt()
+                            } else {
+                                (ind.r - r).abs()
+                            };
+                            let cone = 1.0 - dist * ind.inv_rad;
+                            if cone <= 0.0 {
+                                continue;
+                            }
+                            let eb = wrap1(bbs[j] - alpha) * inv_sb;
+                            acc += ind.f * cone * exp_neg_half(t, eb * eb);
                         }
-                        let alpha = if r0 > 1e-6 {
-                            a0 + (sa * ddx - ca * ddy) / r0
-                        } else {
-                            a0
-                        };
-                        let mut eb = o.bearing - alpha + th;
-                        while eb > PI {
-                            eb -= TAU;
-                        }
-                        while eb <= -PI {
-                            eb += TAU;
-                        }
-                        let eb = eb * inv_sb;
-                        let m = libm::exp(-0.5 * (e2 + eb * eb));
+                        let m = acc * inv_n;
                         if m > best {
                             best = m;
                         }
                     }
-                    lik *= floor + (1.0 - floor) * o.q * best;
+                    *l *= floor + (1.0 - floor) * best.min(1.0);
                 }
-                self.lik[b * s + c] = lik;
             }
         }
-        true
     }
 
     /// Position and heading of a state.
@@ -373,23 +699,23 @@ impl Localizer for Markov {
         }
         let (st, sth) = self.motion.sigmas(odo);
         let cell = self.cell;
-        self.blur(st * st, cell, |g, a| g.blur_axis(a, true));
-        self.blur(st * st, cell, |g, a| g.blur_axis(a, false));
-        self.blur(sth * sth, BIN, |g, a| g.blur_heading(a));
+        self.blur(st * st, cell, Markov::blur_x);
+        self.blur(st * st, cell, Markov::blur_y);
+        self.blur(sth * sth, BIN, Markov::blur_heading);
         self.normalise();
     }
 
     fn update(&mut self, percepts: &Percepts) {
-        self.scan.load(percepts, &self.landmarks);
+        self.load(percepts);
         if !self.likelihoods() {
             return;
         }
         let q = percepts.quality.as_ref().map(|q| q.class);
         // π = normalised p·P⁻ (into scratch)
         let mut s_post = 0.0;
-        for i in 0..self.p.len() {
-            let v = self.lik[i] * self.p[i];
-            self.scratch[i] = v;
+        for ((sc, &l), &p) in self.scratch.iter_mut().zip(&self.lik).zip(&self.p) {
+            let v = l * p;
+            *sc = v;
             s_post += v;
         }
         if !(s_post > 0.0 && s_post.is_finite()) {
@@ -401,25 +727,26 @@ impl Localizer for Markov {
             (Variant::Iqe, Some(QualityClass::High)) => {
                 let s_lik: f64 = self.lik.iter().sum();
                 let inv_lik = if s_lik > 0.0 { 1.0 / s_lik } else { 0.0 };
-                for i in 0..self.p.len() {
-                    self.p[i] = (1.0 - b) * self.scratch[i] * inv_post + b * self.lik[i] * inv_lik;
+                for ((p, &sc), &l) in self.p.iter_mut().zip(&self.scratch).zip(&self.lik) {
+                    *p = (1.0 - b) * sc * inv_post + b * l * inv_lik;
                 }
             }
             (Variant::Iqe, Some(QualityClass::Low)) => {
-                for i in 0..self.p.len() {
-                    self.p[i] = (1.0 - b) * self.scratch[i] * inv_post + b * self.p[i];
+                for (p, &sc) in self.p.iter_mut().zip(&self.scratch) {
+                    *p = (1.0 - b) * sc * inv_post + b * *p;
                 }
             }
             _ => {
-                for i in 0..self.p.len() {
-                    self.p[i] = self.scratch[i] * inv_post;
+                for (p, &sc) in self.p.iter_mut().zip(&self.scratch) {
+                    *p = sc * inv_post;
                 }
             }
         }
         if self.floor > 0.0 {
             let u = self.floor / self.p.len() as f64;
+            let keep = 1.0 - self.floor;
             for v in &mut self.p {
-                *v = (1.0 - self.floor) * *v + u;
+                *v = keep * *v + u;
             }
         }
         self.normalise();
@@ -528,9 +855,10 @@ impl Localizer for Markov {
 mod tests {
     //! The grid is a probability distribution: it must sum to 1 after every prediction and
     //! every update, whatever the motion and whatever the percepts (none, contradictory,
-    //! absurd), for both update rules and every quality class.
+    //! absurd, with or without a GA population, with absurd genes), for every update rule,
+    //! every quality class and every reading of the θ gene.
     use super::*;
-    use field::{Field, FrameQuality, Material, ObjectKind, Params, Percept};
+    use field::{Field, FrameQuality, GaIndividual, Material, ObjectKind, ParamValue, Params};
     use proptest::prelude::*;
 
     proptest! {
@@ -538,17 +866,24 @@ mod tests {
         #[test]
         fn grid_mass_stays_one_after_predict_and_update(
             items in proptest::collection::vec(
-                (proptest::option::of(0u16..10), 0u8..3, -1.0f64..20.0, -10.0f64..10.0, 0.0f64..1.0),
+                (proptest::option::of(0u16..10), 0u8..3, -1.0f64..20.0, -10.0f64..10.0, 0.0f64..1.0,
+                 proptest::collection::vec((-1.0f64..8.0, -4.0f64..4.0, -4.0f64..4.0, -0.5f64..1.5), 0..6)),
                 0..5),
             steps in proptest::collection::vec((-0.5f64..0.5, -0.5f64..0.5, -4.0f64..4.0), 1..4),
             quality in proptest::option::of(0u8..3),
-            iqe in any::<bool>(),
+            variant in 0u8..3,
+            theta in 0u8..3,
         ) {
             let f = Field::four_legged_2007();
             let lm = f.landmarks();
-            let params = Params::new();
+            let mut params = Params::new();
+            let variant = [Variant::Standard, Variant::Iqe, Variant::GaGrid][variant as usize];
+            if variant == Variant::GaGrid {
+                let t = ["off", "view", "yaw"][theta as usize];
+                params.set("ga_theta", ParamValue::Str(t.into()));
+            }
             let ctx = Context { field: &f, landmarks: &lm, start: Pose2::IDENTITY, seed: 1, params: &params };
-            let mut g = Markov::new(&ctx, if iqe { Variant::Iqe } else { Variant::Standard }).unwrap();
+            let mut g = Markov::new(&ctx, variant).unwrap();
             let mats = [Material::Yellow, Material::SkyBlue, Material::White];
             let kinds = [ObjectKind::Goal, ObjectKind::Post, ObjectKind::Beacon];
             let classes = [QualityClass::Low, QualityClass::Medium, QualityClass::High];
@@ -556,7 +891,7 @@ mod tests {
                 items: vec![],
                 quality: quality.map(|q| FrameQuality { class: classes[q as usize], features: vec![] }),
             };
-            for (id, k, r, b, q) in items {
+            for (id, k, r, b, q, pop) in items {
                 ps.items.push(Percept {
                     kind: kinds[k as usize],
                     material: mats[k as usize],
@@ -565,7 +900,16 @@ mod tests {
                     bearing_rad: b,
                     orientation_rad: None,
                     quality: q,
-                    population: vec![],
+                    population: pop
+                        .into_iter()
+                        .map(|(d, a, t, fit)| GaIndividual {
+                            d_m: d,
+                            alpha_rad: a,
+                            beta_rad: 0.0,
+                            theta_rad: t,
+                            fitness: fit,
+                        })
+                        .collect(),
                 });
             }
             for (dx, dy, dt) in steps {
@@ -577,5 +921,107 @@ mod tests {
                 prop_assert!(g.estimate().pose.is_finite());
             }
         }
+    }
+
+    /// A population of identical individuals at fitness F scores exactly like the ring
+    /// and bearing it implies: highest where range and bearing match, and the peak value
+    /// is F (so the occupation grid carries the detection's quality).
+    #[test]
+    fn agreeing_population_peaks_at_its_fitness_on_the_true_pose() {
+        let f = Field::four_legged_2007();
+        let lm = f.landmarks();
+        let params = Params::new();
+        let ctx = Context {
+            field: &f,
+            landmarks: &lm,
+            start: Pose2::IDENTITY,
+            seed: 1,
+            params: &params,
+        };
+        let mut g = Markov::new(&ctx, Variant::GaGrid).unwrap();
+        // a cell centre, heading bin 0: the state (ix, iy, 0) is exactly this pose
+        let (ix, iy) = (8usize, 12usize);
+        let (px, py, _) = g.state_pose(0, ix, iy);
+        let truth = Pose2::new(px, py, 0.0);
+        let goal = lm
+            .iter()
+            .find(|l| l.position.x > 0.0 && matches!(l.kind, field::LandmarkKind::Goal { .. }))
+            .unwrap();
+        let (r, b) = truth.range_bearing_to(goal.position);
+        let mut p = Percept::of_landmark(goal, r, b, true);
+        p.population = vec![
+            GaIndividual {
+                d_m: 3.0,
+                alpha_rad: 0.1,
+                beta_rad: 0.0,
+                theta_rad: 0.0,
+                fitness: 0.7
+            };
+            12
+        ];
+        let ps = Percepts {
+            items: vec![p],
+            quality: None,
+        };
+        g.load(&ps);
+        assert!(
+            g.scan.is_empty(),
+            "a percept with a population is not scored by the Gaussian"
+        );
+        assert!(g.likelihoods());
+        let floor = g.scan.model.outlier;
+        let at = g.lik[iy * g.nx + ix];
+        assert!((at - (floor + (1.0 - floor) * 0.7)).abs() < 1e-12, "{at}");
+        let max = g.lik.iter().cloned().fold(0.0, f64::max);
+        assert!(at >= max - 1e-12);
+        // far off the ring: the floor
+        let far = g.lik[0];
+        assert!((far - floor).abs() < 1e-12, "{far}");
+    }
+
+    /// With θ read as the viewing angle a goal individual fixes a point, not a ring: the
+    /// same range on the other side of the goal's axis scores the floor.
+    #[test]
+    fn theta_as_viewing_angle_fixes_the_point_on_the_ring() {
+        let f = Field::four_legged_2007();
+        let lm = f.landmarks();
+        let mut params = Params::new();
+        params.set("ga_theta", ParamValue::Str("view".into()));
+        let ctx = Context {
+            field: &f,
+            landmarks: &lm,
+            start: Pose2::IDENTITY,
+            seed: 1,
+            params: &params,
+        };
+        let mut g = Markov::new(&ctx, Variant::GaGrid).unwrap();
+        let goal = lm
+            .iter()
+            .find(|l| l.position.x > 0.0 && matches!(l.kind, field::LandmarkKind::Goal { .. }))
+            .unwrap();
+        let (ix, iy) = (15usize, 14usize);
+        let (px, py, _) = g.state_pose(0, ix, iy);
+        let truth = Pose2::new(px, py, 0.0);
+        let (r, b) = truth.range_bearing_to(goal.position);
+        // viewing angle: direction goal → robot against the outward normal (−x here)
+        let psi = field::angle_diff(libm::atan2(py - goal.position.y, px - goal.position.x), PI);
+        let mut p = Percept::of_landmark(goal, r, b, true);
+        p.population = vec![GaIndividual {
+            d_m: r,
+            alpha_rad: b,
+            beta_rad: 0.0,
+            theta_rad: psi,
+            fitness: 1.0,
+        }];
+        g.load(&Percepts {
+            items: vec![p],
+            quality: None,
+        });
+        assert!(g.likelihoods());
+        let floor = g.scan.model.outlier;
+        assert!((g.lik[iy * g.nx + ix] - 1.0).abs() < 1e-9);
+        // the mirror cell across the goal's axis (y → −y) is on the same ring
+        let my = g.ny - 1 - iy;
+        assert!((g.lik[my * g.nx + ix] - floor).abs() < 1e-12);
     }
 }

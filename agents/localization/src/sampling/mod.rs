@@ -1,4 +1,5 @@
-//! The grid and sampling family: `markov`, `iqe-markov`, the MCL variants.
+//! The grid and sampling family: `markov`, `iqe-markov`, `markov-ga-grid`, the MCL
+//! variants.
 //!
 //! Shared here: [`Scan`], one frame's landmark percepts prepared once per update for the
 //! fast evaluation of the shared [`SensorModel`] at thousands of poses, and the *fit* of a
@@ -40,6 +41,11 @@ pub(crate) const REGISTRATIONS: &[Registration] = &[
         "iqe-markov",
         "Markov grid with the frame-quality blend of thesis eq. 5.3",
         |ctx| Ok(Box::new(grid::Markov::new(ctx, grid::Variant::Iqe)?)),
+    ),
+    Registration::new(
+        "markov-ga-grid",
+        "Markov grid whose sensor model is the GA population's occupation grid (Algorithm 2)",
+        |ctx| Ok(Box::new(grid::Markov::new(ctx, grid::Variant::GaGrid)?)),
     ),
     Registration::new(
         "mcl",
@@ -100,6 +106,8 @@ pub(crate) struct Scan {
     inv_sb: f64,
     /// True when a bearing error beyond 90° is certainly gated (σ_b small enough).
     skip_back: bool,
+    /// [`crate::fastmath::exp_table`].
+    exp: &'static [f64],
 }
 
 impl Scan {
@@ -112,15 +120,26 @@ impl Scan {
             inv_sb,
             skip_back: std::f64::consts::FRAC_PI_2 * std::f64::consts::FRAC_PI_2 * inv_sb * inv_sb
                 > GATE_SQ,
+            exp: crate::fastmath::exp_table(),
         }
     }
 
     /// Loads the landmark percepts of a frame; percepts with non-finite fields or no
     /// candidate landmark in the map are skipped (they cannot tell poses apart).
     pub fn load(&mut self, percepts: &Percepts, landmarks: &[Landmark]) {
+        self.load_where(percepts, landmarks, |_| true);
+    }
+
+    /// [`Scan::load`] of the landmark percepts for which `keep` holds.
+    pub fn load_where(
+        &mut self,
+        percepts: &Percepts,
+        landmarks: &[Landmark],
+        keep: impl Fn(&field::Percept) -> bool,
+    ) {
         self.obs.clear();
         self.cand.clear();
-        for p in percepts.landmarks() {
+        for p in percepts.landmarks().filter(|p| keep(p)) {
             if !(p.range_m.is_finite() && p.bearing_rad.is_finite() && p.quality.is_finite()) {
                 continue;
             }
@@ -154,7 +173,11 @@ impl Scan {
 
     /// `(likelihood, fit)` at the pose `(x, y)` with heading cosine `c` and sine `s`: the
     /// likelihood is the product over percepts of [`SensorModel::likelihood`], the fit the
-    /// mean of `q·m` (module docs). Matches below 4e-18 are treated as 0.
+    /// mean of `q·m` (module docs). Matches below 4e-18 are treated as 0. The Gaussian and
+    /// the bearing use [`crate::fastmath`] (within 5e-14 relative and 1e-10 rad of libm).
+    /// (The reference form: the particle filters use [`Scan::eval_batch`], which the tests
+    /// pin to this.)
+    #[cfg_attr(not(test), allow(dead_code))]
     #[inline]
     pub fn eval(&self, x: f64, y: f64, c: f64, s: f64) -> (f64, f64) {
         let floor = self.model.outlier;
@@ -179,8 +202,8 @@ impl Scan {
                 if u <= 0.0 && self.skip_back {
                     continue;
                 }
-                let eb = libm::atan2(v, u) * self.inv_sb;
-                let m = libm::exp(-0.5 * (e2 + eb * eb));
+                let eb = crate::fastmath::atan2(v, u) * self.inv_sb;
+                let m = crate::fastmath::exp_neg_half(self.exp, e2 + eb * eb);
                 if m > best {
                     best = m;
                 }
@@ -193,6 +216,121 @@ impl Scan {
             (1.0, 0.0)
         } else {
             (lik, fit / self.obs.len() as f64)
+        }
+    }
+
+    /// One percept's match `m` against one candidate at one pose: [`Scan::eval`]'s inner
+    /// step (0 when gated).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn match_one(&self, o: &Obs, lx: f64, ly: f64, x: f64, y: f64, c: f64, s: f64) -> f64 {
+        let dx = lx - x;
+        let dy = ly - y;
+        let fx = c * dx + s * dy;
+        let fy = c * dy - s * dx;
+        let r = (fx * fx + fy * fy).sqrt();
+        let er = (o.range - r) * o.inv_sr;
+        let e2 = er * er;
+        if e2 > GATE_SQ {
+            return 0.0;
+        }
+        let u = o.cb * fx + o.sb * fy;
+        let v = o.cb * fy - o.sb * fx;
+        if u <= 0.0 && self.skip_back {
+            return 0.0;
+        }
+        let eb = crate::fastmath::atan2(v, u) * self.inv_sb;
+        crate::fastmath::exp_neg_half(self.exp, e2 + eb * eb)
+    }
+
+    /// [`Scan::eval`] at `n` poses given as columns (`xs`, `ys`, heading cosines `cs` and
+    /// sines `ss`), into `lik[..n]` and `fit[..n]`; `sq` is scratch of length ≥ n.
+    ///
+    /// The same model, organised for speed: for a percept with one candidate landmark a
+    /// branch-free pass over all poses computes the squared normalised error, with the
+    /// bearing error from the half-angle form `2·atan(v / (r + u))` (one division; the
+    /// series of [`crate::fastmath`] on `|t| ≤ tan(π/8)`), then a second pass takes the
+    /// Gaussian; poses whose bearing error exceeds 45° (or points backwards) take the
+    /// scalar path. Percepts with several candidates use the scalar path throughout.
+    #[allow(clippy::too_many_arguments)]
+    pub fn eval_batch(
+        &self,
+        xs: &[f64],
+        ys: &[f64],
+        cs: &[f64],
+        ss: &[f64],
+        lik: &mut [f64],
+        fit: &mut [f64],
+        sq: &mut [f64],
+    ) {
+        let n = xs.len();
+        let (ys, cs, ss) = (&ys[..n], &cs[..n], &ss[..n]);
+        let (lik, fit, sq) = (&mut lik[..n], &mut fit[..n], &mut sq[..n]);
+        lik.fill(1.0);
+        fit.fill(0.0);
+        if self.obs.is_empty() {
+            return;
+        }
+        let floor = self.model.outlier;
+        let inv_sb2 = self.inv_sb * self.inv_sb;
+        for o in &self.obs {
+            let qf = (1.0 - floor) * o.q;
+            let cands = &self.cand[o.first..o.end];
+            if let [([lx, ly], _)] = *cands {
+                for i in 0..n {
+                    let (c, s) = (cs[i], ss[i]);
+                    let dx = lx - xs[i];
+                    let dy = ly - ys[i];
+                    let fx = c * dx + s * dy;
+                    let fy = c * dy - s * dx;
+                    let r = (fx * fx + fy * fy).sqrt();
+                    let er = (o.range - r) * o.inv_sr;
+                    let e2 = er * er;
+                    let u = o.cb * fx + o.sb * fy;
+                    let v = o.cb * fy - o.sb * fx;
+                    let t = v / (r + u);
+                    let eb = 2.0 * crate::fastmath::atan_small(t);
+                    let q2 = e2 + eb * eb * inv_sb2;
+                    // NaN marks the scalar path (u ≤ 0, |t| > tan(π/8) or a NaN input)
+                    let fast = u > 0.0 && t.abs() <= crate::fastmath::TAN_PI_8;
+                    sq[i] = if e2 > GATE_SQ {
+                        f64::INFINITY
+                    } else if fast {
+                        q2
+                    } else {
+                        f64::NAN
+                    };
+                }
+                for i in 0..n {
+                    let q2 = sq[i];
+                    let m = if q2 < f64::INFINITY {
+                        crate::fastmath::exp_neg_half(self.exp, q2)
+                    } else if q2.is_nan() {
+                        self.match_one(o, lx, ly, xs[i], ys[i], cs[i], ss[i])
+                    } else {
+                        0.0
+                    };
+                    let qm = o.q * m;
+                    lik[i] *= floor + qf * m;
+                    fit[i] += qm;
+                }
+            } else {
+                for i in 0..n {
+                    let mut best = 0.0f64;
+                    for &([lx, ly], _) in cands {
+                        let m = self.match_one(o, lx, ly, xs[i], ys[i], cs[i], ss[i]);
+                        if m > best {
+                            best = m;
+                        }
+                    }
+                    lik[i] *= floor + qf * best;
+                    fit[i] += o.q * best;
+                }
+            }
+        }
+        let n_obs = self.obs.len() as f64;
+        for f in fit.iter_mut() {
+            *f /= n_obs;
         }
     }
 }
@@ -227,11 +365,52 @@ mod tests {
                 .product();
             let (got, fit) =
                 scan.eval(pose.x, pose.y, libm::cos(pose.theta), libm::sin(pose.theta));
+            // the fast exp and atan2 are within 5e-14 relative and 1e-10 rad of libm's
             assert!(
-                (got - want).abs() <= 1e-12 * want.max(1e-300),
+                (got - want).abs() <= 1e-9 * want.max(1e-300),
                 "{got} vs {want}"
             );
             assert!((0.0..=1.0).contains(&fit));
+        }
+    }
+
+    #[test]
+    fn batch_evaluation_is_the_scalar_evaluation() {
+        let f = Field::four_legged_2007();
+        let lm = f.landmarks();
+        let truth = Pose2::new(0.4, -0.6, 2.5);
+        let mut ps = Percepts::default();
+        for (i, l) in lm.iter().enumerate() {
+            let (r, b) = truth.range_bearing_to(l.position);
+            ps.items.push(Percept {
+                quality: 0.9,
+                ..Percept::of_landmark(l, r * 1.05, b - 0.03, i % 3 != 0)
+            });
+        }
+        let mut scan = Scan::new(SensorModel::default());
+        scan.load(&ps, &lm);
+        // poses around the truth and everywhere: fast path, scalar path and gate
+        let poses: Vec<Pose2> = (0..400)
+            .map(|k| {
+                let a = k as f64 * 0.37;
+                Pose2::new(
+                    truth.x + 2.5 * libm::sin(a),
+                    truth.y + 1.8 * libm::cos(1.3 * a),
+                    a,
+                )
+            })
+            .collect();
+        let xs: Vec<f64> = poses.iter().map(|p| p.x).collect();
+        let ys: Vec<f64> = poses.iter().map(|p| p.y).collect();
+        let cs: Vec<f64> = poses.iter().map(|p| libm::cos(p.theta)).collect();
+        let ss: Vec<f64> = poses.iter().map(|p| libm::sin(p.theta)).collect();
+        let (mut lik, mut fit, mut sq) = (vec![0.0; 400], vec![0.0; 400], vec![0.0; 400]);
+        scan.eval_batch(&xs, &ys, &cs, &ss, &mut lik, &mut fit, &mut sq);
+        for i in 0..400 {
+            let (l, ft) = scan.eval(xs[i], ys[i], cs[i], ss[i]);
+            // the half-angle bearing differs from atan2 by < 1e-10 rad
+            assert!((lik[i] - l).abs() <= 1e-8 * l, "{i}: {} vs {l}", lik[i]);
+            assert!((fit[i] - ft).abs() <= 1e-8, "{i}: {} vs {ft}", fit[i]);
         }
     }
 }

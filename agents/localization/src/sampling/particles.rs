@@ -113,6 +113,20 @@ impl CloudParams {
 #[derive(Debug, Clone)]
 struct EstScratch {
     bins: Vec<f64>,
+    /// Bin (x, y) of each particle.
+    cell: Vec<[u16; 2]>,
+}
+
+/// The particles' positions and heading cosines and sines as columns (filled at each
+/// weighting, so the sensor model's batch evaluation runs over contiguous arrays), and
+/// its scratch.
+#[derive(Debug, Clone, Default)]
+struct Columns {
+    x: Vec<f64>,
+    y: Vec<f64>,
+    c: Vec<f64>,
+    s: Vec<f64>,
+    sq: Vec<f64>,
 }
 
 /// A weighted particle set with its buffers, random stream and motion model.
@@ -135,8 +149,23 @@ pub(crate) struct Cloud {
     start: Pose2,
     params: CloudParams,
     est: RefCell<EstScratch>,
+    cols: Columns,
     nbx: usize,
     nby: usize,
+}
+
+/// Turns below this (rad) rotate a particle's cached heading cosine and sine by
+/// [`small_sincos`]: its Taylor series to x⁹ is within 1e-14 there.
+const SMALL_TURN: f64 = 0.25;
+
+/// `(sin x, cos x)` for `|x| < SMALL_TURN` by their Taylor series (to x⁹ and x¹⁰).
+#[inline]
+fn small_sincos(x: f64) -> (f64, f64) {
+    let z = x * x;
+    let s = x * (1.0 - z / 6.0 * (1.0 - z / 20.0 * (1.0 - z / 42.0 * (1.0 - z / 72.0))));
+    let c =
+        1.0 - z / 2.0 * (1.0 - z / 12.0 * (1.0 - z / 30.0 * (1.0 - z / 56.0 * (1.0 - z / 90.0))));
+    (s, c)
 }
 
 /// Cluster bin size of the estimate, m.
@@ -174,7 +203,15 @@ impl Cloud {
             params,
             est: RefCell::new(EstScratch {
                 bins: vec![0.0; nbx * nby],
+                cell: Vec::with_capacity(cap),
             }),
+            cols: Columns {
+                x: Vec::with_capacity(cap),
+                y: Vec::with_capacity(cap),
+                c: Vec::with_capacity(cap),
+                s: Vec::with_capacity(cap),
+                sq: Vec::with_capacity(cap),
+            },
             nbx,
             nby,
         };
@@ -268,9 +305,18 @@ impl Cloud {
                 th = wrap_angle(th);
             }
             q.th = th;
-            let (s, c) = libm::sincos(th);
-            q.s = s;
-            q.c = c;
+            if nth.abs() < SMALL_TURN {
+                // rotate the cached (cos, sin) by the small turn instead of a sincos of
+                // the new heading (same angle modulo 2π, within 1e-14)
+                let (sn, cn) = small_sincos(nth);
+                let (c, s) = (q.c, q.s);
+                q.c = c * cn - s * sn;
+                q.s = s * cn + c * sn;
+            } else {
+                let (s, c) = libm::sincos(th);
+                q.s = s;
+                q.c = c;
+            }
         }
     }
 
@@ -282,12 +328,33 @@ impl Cloud {
             return None;
         }
         let n = self.p.len();
+        let cols = &mut self.cols;
+        for c in [&mut cols.x, &mut cols.y, &mut cols.c, &mut cols.s] {
+            c.clear();
+        }
+        for q in &self.p {
+            cols.x.push(q.x);
+            cols.y.push(q.y);
+            cols.c.push(q.c);
+            cols.s.push(q.s);
+        }
+        if self.lik.len() < n {
+            self.lik.resize(n, 0.0);
+            self.fit.resize(n, 0.0);
+        }
+        cols.sq.resize(n, 0.0);
+        self.scan.eval_batch(
+            &cols.x,
+            &cols.y,
+            &cols.c,
+            &cols.s,
+            &mut self.lik,
+            &mut self.fit,
+            &mut cols.sq,
+        );
         let (mut best_fit, mut sum_fit, mut exp_fit, mut total) = (0.0f64, 0.0, 0.0, 0.0);
         for i in 0..n {
-            let q = self.p[i];
-            let (l, f) = self.scan.eval(q.x, q.y, q.c, q.s);
-            self.lik[i] = l;
-            self.fit[i] = f;
+            let (l, f) = (self.lik[i], self.fit[i]);
             best_fit = best_fit.max(f);
             sum_fit += f;
             exp_fit += self.w[i] * f;
@@ -375,12 +442,12 @@ impl Cloud {
     }
 
     fn bin_of(&self, x: f64, y: f64) -> (usize, usize) {
-        let bx = ((x + self.hx) / EST_BIN_M)
-            .floor()
-            .clamp(0.0, (self.nbx - 1) as f64) as usize;
-        let by = ((y + self.hy) / EST_BIN_M)
-            .floor()
-            .clamp(0.0, (self.nby - 1) as f64) as usize;
+        // truncation then clamping equals floor then clamping (values below 0 clamp to
+        // 0 either way, NaN casts to 0 as it did), without a `floor` call
+        let bx =
+            (((x + self.hx) * (1.0 / EST_BIN_M)) as i64).clamp(0, self.nbx as i64 - 1) as usize;
+        let by =
+            (((y + self.hy) * (1.0 / EST_BIN_M)) as i64).clamp(0, self.nby as i64 - 1) as usize;
         (bx, by)
     }
 
@@ -390,11 +457,14 @@ impl Cloud {
     /// between modes. Covariance: the weighted covariance of that cluster; confidence: the
     /// share of the weight it holds.
     pub fn estimate(&self) -> Estimate {
-        let mut sc = self.est.borrow_mut();
+        let mut guard = self.est.borrow_mut();
+        let sc = &mut *guard;
         sc.bins.fill(0.0);
+        sc.cell.clear();
         for (q, w) in self.p.iter().zip(&self.w) {
             let (bx, by) = self.bin_of(q.x, q.y);
             sc.bins[by * self.nbx + bx] += w;
+            sc.cell.push([bx as u16, by as u16]);
         }
         let mut best = 0;
         for (i, &m) in sc.bins.iter().enumerate() {
@@ -402,14 +472,11 @@ impl Cloud {
                 best = i;
             }
         }
-        let (cbx, cby) = ((best % self.nbx) as i64, (best / self.nbx) as i64);
-        let inside = |q: &Particle| {
-            let (bx, by) = self.bin_of(q.x, q.y);
-            (bx as i64 - cbx).abs() <= 1 && (by as i64 - cby).abs() <= 1
-        };
+        let (cbx, cby) = ((best % self.nbx) as i32, (best / self.nbx) as i32);
+        let inside = |c: [u16; 2]| (c[0] as i32 - cbx).abs() <= 1 && (c[1] as i32 - cby).abs() <= 1;
         let (mut m, mut x, mut y, mut cs, mut sn) = (0.0, 0.0, 0.0, 0.0, 0.0);
-        for (q, &w) in self.p.iter().zip(&self.w) {
-            if inside(q) {
+        for ((q, &w), &c) in self.p.iter().zip(&self.w).zip(&sc.cell) {
+            if inside(c) {
                 m += w;
                 x += w * q.x;
                 y += w * q.y;
@@ -427,9 +494,9 @@ impl Cloud {
         let (x, y) = (x / m, y / m);
         let th = libm::atan2(sn, cs);
         let mut cov = [[0.0; 3]; 3];
-        for (q, &w) in self.p.iter().zip(&self.w) {
-            if inside(q) {
-                let d = [q.x - x, q.y - y, field::angle_diff(q.th, th)];
+        for ((q, &w), &c) in self.p.iter().zip(&self.w).zip(&sc.cell) {
+            if inside(c) {
+                let d = [q.x - x, q.y - y, angle_diff_small(q.th, th)];
                 for (a, row) in cov.iter_mut().enumerate() {
                     for (b, v) in row.iter_mut().enumerate() {
                         *v += w * d[a] * d[b];
@@ -447,6 +514,19 @@ impl Cloud {
             covariance: cov,
             confidence: m.clamp(0.0, 1.0),
         }
+    }
+}
+
+/// `angle_diff` for two angles already in `(−π, π]` (one conditional wrap, no `fmod`).
+#[inline]
+fn angle_diff_small(a: f64, b: f64) -> f64 {
+    let d = a - b;
+    if d > PI {
+        d - TAU
+    } else if d <= -PI {
+        d + TAU
+    } else {
+        d
     }
 }
 
