@@ -469,6 +469,58 @@ mod tests {
     }
 
     #[test]
+    fn a_frame_logs_hits_false_positives_and_missed_objects() {
+        let w = standing_world("", 1);
+        let gt = w.truth().clone();
+        let landmarks = w.landmarks().to_vec();
+        let by = |name: &str| landmarks.iter().find(|l| l.name == name).unwrap();
+        let (opp, own) = (by("goal-opp"), by("goal-own"));
+        let (r_opp, b_opp) = gt.pose.range_bearing_to(opp.position);
+        let mut percepts = Percepts::default();
+        // the goal ahead, 0.2 m too far, fitness 0.6; the goal behind the robot (a false
+        // positive: nothing of it is in view)
+        let mut hit = Percept::of_landmark(opp, r_opp + 0.2, b_opp, true);
+        hit.quality = 0.6;
+        percepts.items.push(hit);
+        percepts
+            .items
+            .push(Percept::of_landmark(own, 3.0, 0.0, true));
+        let mut log = DetectionLog::new(&w.config().field, &landmarks);
+        let mut out = String::new();
+        log.frame(&mut out, 4, &w, &percepts, &gt, &landmarks);
+        let rows: Vec<Vec<&str>> = out.lines().map(|l| l.split(',').collect()).collect();
+        assert_eq!(rows[0][1], "goal-opp");
+        assert_eq!(
+            (rows[0][7], rows[0][8], rows[0][9]),
+            ("1.0000", "goal", "hit")
+        );
+        assert_eq!(
+            (rows[1][1], rows[1][7], rows[1][9]),
+            ("goal-own", "0.0000", "false")
+        );
+        // both posts of the goal ahead are in view and were not reported: missed
+        let missed: Vec<&str> = rows
+            .iter()
+            .filter(|r| r[9] == "missed")
+            .map(|r| r[1])
+            .collect();
+        assert!(missed.contains(&"post-opp-left") && missed.contains(&"post-opp-right"));
+        assert!(
+            rows.iter()
+                .filter(|r| r[9] == "missed")
+                .all(|r| r[2].is_empty())
+        );
+        let g = log.stats.goal;
+        assert_eq!((g.detections, g.hits, g.false_positives), (2, 1, 1));
+        assert!((g.abs_err_sum_m - 0.2).abs() < 1e-9);
+        assert_eq!(g.under, [1, 1, 1, 1]);
+        assert_eq!(g.fit_hits, [1, 1, 1, 0]);
+        assert_eq!((g.visible, g.detected), (1, 1));
+        let p = log.stats.post;
+        assert_eq!((p.detections, p.visible, p.detected), (0, 2, 0));
+    }
+
+    #[test]
     fn a_panel_over_the_left_half_of_the_sight_lines_hides_half_the_goal() {
         // a 2 m tall panel from the line of sight to the goal's centre leftwards: of the
         // goal's 6 sample columns the 3 left of the centre are behind it
