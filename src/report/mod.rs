@@ -363,7 +363,7 @@ const STYLE: &str = "body{font-family:sans-serif;margin:1.5em auto;max-width:120
 table{border-collapse:collapse;font-size:13px;margin:0.5em 0 1em}\
 th,td{border:1px solid #ccc;padding:3px 6px}th{background:#f0f0f0}td.right{text-align:right}\
 tbody tr:nth-child(even){background:#fafafa}figure{display:inline-block;margin:0.5em 1em 0.5em 0;vertical-align:top}\
-figcaption{font-size:12px;color:#555}img.frame{image-rendering:pixelated}\
+figcaption{font-size:12px;color:#555}img.frame{image-rendering:pixelated;max-width:100%;height:auto}\
 img.plot{max-width:100%}.meta{color:#666}nav a{margin-right:1em}";
 
 /// The scenario of this name: among `given`, else the default suite's file of that name.
@@ -386,6 +386,53 @@ fn find_scenario(name: &str, given: &[Scenario], notes: &mut Vec<String>) -> Opt
             None
         }
     }
+}
+
+/// Seconds into a scenario of its sample frames: the middle of the run.
+fn sample_at_s(s: &Scenario) -> f64 {
+    0.5 * s.world.frames as f64 / s.world.frame_rate_hz
+}
+
+type Snapshot = anyhow::Result<(u32, u32, Vec<u8>)>;
+
+/// The sample frame of each task `(scenario index, top view?)`, rendered on all cores
+/// (each a deterministic run of its own; results in task order).
+fn sample_frames(
+    tasks: &[(usize, bool)],
+    scenarios: &[Option<Scenario>],
+    localizer: &(dyn Fn(usize) -> Option<String> + Sync),
+) -> Vec<Option<Snapshot>> {
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let done: std::sync::Mutex<Vec<(usize, Snapshot)>> = std::sync::Mutex::new(Vec::new());
+    let workers = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .clamp(1, tasks.len().max(1));
+    std::thread::scope(|scope| {
+        for _ in 0..workers {
+            scope.spawn(|| {
+                loop {
+                    let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    let Some(&(si, top)) = tasks.get(k) else {
+                        break;
+                    };
+                    let r = match (&scenarios[si], localizer(si)) {
+                        (Some(s), Some(l)) => {
+                            crate::snapshot::snapshot(s, &l, 1, sample_at_s(s), top)
+                        }
+                        _ => Err(anyhow::anyhow!("no scenario file or no localizer")),
+                    };
+                    done.lock()
+                        .expect("no panics holding the lock")
+                        .push((k, r));
+                }
+            });
+        }
+    });
+    let mut out: Vec<Option<Snapshot>> = (0..tasks.len()).map(|_| None).collect();
+    for (k, r) in done.into_inner().expect("workers finished") {
+        out[k] = Some(r);
+    }
+    out
 }
 
 /// Both formats of one figure: writes `plots/<stem>.png` and `.svg`, returns the PNG.
@@ -429,8 +476,23 @@ pub fn write_report(dir: &Path, given: &[Scenario]) -> Result<ReportSummary, Rep
     // per scenario × detector: error over time, trajectories; detections pooled per detector
     let mut detection_errors: Vec<Vec<(String, f64)>> = vec![Vec::new(); detectors.len()];
     let mut scenario_html = String::new();
-    for sc_name in &scenarios {
-        let sc = find_scenario(sc_name, given, &mut notes);
+    // the sample frames re-simulate half of each scenario: all of them in parallel first
+    let found: Vec<Option<Scenario>> = scenarios
+        .iter()
+        .map(|name| find_scenario(name, given, &mut notes))
+        .collect();
+    let first_localizer = |name: &str| {
+        rows.iter()
+            .find(|r| r.scenario == name)
+            .map(|r| r.localizer.clone())
+    };
+    let tasks: Vec<(usize, bool)> = (0..scenarios.len())
+        .filter(|&i| found[i].is_some())
+        .flat_map(|i| [(i, false), (i, true)])
+        .collect();
+    let mut frames = sample_frames(&tasks, &found, &|i| first_localizer(scenarios[i]));
+    for (si, sc_name) in scenarios.iter().enumerate() {
+        let sc = found[si].clone();
         let id = format!("scenario-{}", slug(sc_name));
         let _ = writeln!(
             scenario_html,
@@ -450,11 +512,16 @@ pub fn write_report(dir: &Path, given: &[Scenario]) -> Result<ReportSummary, Rep
         let sc_rows: Vec<&RowKey> = rows.iter().filter(|r| r.scenario == *sc_name).collect();
         // sample frames: the middle of the run, estimate of the first localizer
         if let (Some(s), Some(first)) = (&sc, sc_rows.first()) {
-            let at_s = 0.5 * s.world.frames as f64 / s.world.frame_rate_hz;
+            let at_s = sample_at_s(s);
             scenario_html.push_str("<div class=\"frames\">\n");
             for (top, kind, what) in [(false, "camera", "camera frame"), (true, "top", "top view")]
             {
-                match crate::snapshot::snapshot(s, &first.localizer, 1, at_s, top) {
+                let snap = tasks
+                    .iter()
+                    .position(|t| *t == (si, top))
+                    .and_then(|k| frames[k].take())
+                    .unwrap_or_else(|| Err(anyhow::anyhow!("not rendered")));
+                match snap {
                     Ok((w, h, px)) => {
                         let png = plot::encode_png(w, h, &px).map_err(|e| {
                             ReportError::Plot(plot::PlotError {
