@@ -166,6 +166,24 @@ fn report_page_shows_tables_plots_and_frames_in_a_headless_browser() {
     let rows: Vec<serde_json::Value> =
         serde_json::from_slice(&std::fs::read(out.join("compare.json")).unwrap()).unwrap();
     assert_eq!(rows.len(), 2);
+
+    // only the tables (a merged directory, whose runs stay in the shard directories) and
+    // no scenario file: still a page, with the table, saying what it could not show
+    let bare = d.join("bare");
+    std::fs::create_dir_all(&bare).unwrap();
+    for f in ["compare.json", "compare.md"] {
+        std::fs::copy(out.join(f), bare.join(f)).unwrap();
+    }
+    let o = bin().arg("report").arg(&bare).output().unwrap();
+    let err = String::from_utf8_lossy(&ok(&o).stderr).into_owned();
+    assert!(err.contains("no scenario file found"), "{err}");
+    assert!(err.contains("no completed run directory"), "{err}");
+    let bare_html = std::fs::read_to_string(bare.join("report.html")).unwrap();
+    assert_eq!(
+        bare_html.matches("<td").count(),
+        html.matches("<td").count()
+    );
+    assert!(bare_html.contains("<h2>Notes</h2>") && !bare_html.contains("<img"));
     if std::env::var_os("FIELDSIM_SKIP_BROWSER").is_some_and(|v| v == "1") {
         eprintln!("FIELDSIM_SKIP_BROWSER=1: browser check skipped");
         return;
