@@ -1,0 +1,57 @@
+#!/bin/sh
+# The GA experiments of docs/experiments/vision-ga.md (thesis Tables 6.1-6.9): every
+# configuration over 10 seeds on scripts/ga_goal_approach.toml, one job at a time (the
+# machine is shared), then the tables by scripts/ga_tables.py. Needs
+# `cargo build --release -p fieldsim`. Output under out/ga-experiments/.
+set -eu
+cd "$(dirname "$0")/.."
+B=./target/release/fieldsim
+SC=scripts/ga_goal_approach.toml
+O=out/ga-experiments
+SEEDS=${SEEDS:-10}
+run() { # out-dir detector params...
+    dir=$1; det=$2; shift 2
+    ps=""
+    for kv in "$@"; do ps="$ps -p $det.$kv"; done
+    # shellcheck disable=SC2086
+    $B compare $SC -d "$det" -l odometry --seeds "$SEEDS" -j 1 --out "$O/$dir" -p "$det.threshold=0" $ps >/dev/null
+}
+# Tables 6.1-6.3: panmictic GA with restarts, beta evolved, MW = 0.5 (thesis experiment 1)
+run exp1 ga-panmictic-restarts
+# Tables 6.4-6.6: the same with beta derived from the camera tilt (experiment 2)
+run exp2 ga-panmictic-restarts derived_beta=true
+# Tables 6.7-6.8: MW sweep (experiment 3; MW = 0.5 is exp1)
+for mw in 0.0 0.25 0.75; do run "mw-$mw" ga-panmictic-restarts "mw=$mw"; done
+# Table 6.9: panmictic / cellular, with and without restarts
+for det in ga-panmictic ga-cellular ga-cellular-restarts; do run "t69-$det" "$det"; done
+# Table 6.9 with beta derived (not in the thesis; shows whether the ordering depends on it)
+for det in ga-panmictic ga-panmictic-restarts ga-cellular ga-cellular-restarts; do
+    run "t69d-$det" "$det" derived_beta=true
+done
+
+D=ga_goal_approach
+T=scripts/ga_tables.py
+echo "## Tables 6.1-6.3 (experiment 1) and 6.4-6.6 (experiment 2)"
+python3 $T "beta evolved (exp. 1)=$O/exp1/$D/ga-panmictic-restarts/odometry" \
+    "beta derived (exp. 2)=$O/exp2/$D/ga-panmictic-restarts/odometry"
+echo
+echo "## Tables 6.7-6.8 (MW sweep), goal at 2.0-2.5 m as in the thesis"
+python3 $T --near 2.0 --far 2.5 \
+    "MW 0.00=$O/mw-0.0/$D/ga-panmictic-restarts/odometry" \
+    "MW 0.25=$O/mw-0.25/$D/ga-panmictic-restarts/odometry" \
+    "MW 0.50=$O/exp1/$D/ga-panmictic-restarts/odometry" \
+    "MW 0.75=$O/mw-0.75/$D/ga-panmictic-restarts/odometry"
+echo
+echo "## Table 6.9, goal at 1.05-2.5 m as in the thesis"
+python3 $T --near 1.05 --far 2.5 \
+    "panmictic=$O/t69-ga-panmictic/$D/ga-panmictic/odometry" \
+    "panmictic + restarts=$O/exp1/$D/ga-panmictic-restarts/odometry" \
+    "cellular=$O/t69-ga-cellular/$D/ga-cellular/odometry" \
+    "cellular + restarts=$O/t69-ga-cellular-restarts/$D/ga-cellular-restarts/odometry"
+echo
+echo "## Table 6.9 with beta derived (not in the thesis)"
+python3 $T --near 1.05 --far 2.5 \
+    "panmictic=$O/t69d-ga-panmictic/$D/ga-panmictic/odometry" \
+    "panmictic + restarts=$O/t69d-ga-panmictic-restarts/$D/ga-panmictic-restarts/odometry" \
+    "cellular=$O/t69d-ga-cellular/$D/ga-cellular/odometry" \
+    "cellular + restarts=$O/t69d-ga-cellular-restarts/$D/ga-cellular-restarts/odometry"
