@@ -1,5 +1,6 @@
 //! Speed of the per-frame vision work on one rendered 208 × 160 AIBO frame under nominal
-//! light (targets: segmentation ≤ 40 µs, scan lines ≤ 30 µs, medians on one core).
+//! light (targets: segmentation ≤ 40 µs, scan lines ≤ 30 µs, medians on one core), and the
+//! front end every real detector runs on, with static and automatic calibration.
 
 use camera::{
     CameraModel, CameraPreset, Frame, FrameEffects, HeadJoints, Lighting, Renderer, Scene,
@@ -71,6 +72,28 @@ fn bench(c: &mut Criterion) {
             seg0.clean_and_measure();
             black_box(seg0.stats(vision::ColourClass::Green).count)
         })
+    });
+    for mode in ["static", "auto"] {
+        let mut p = Params::new();
+        p.set("calibration", field::ParamValue::Str(mode.into()));
+        let mut fe = vision::Frontend::new(&p).unwrap();
+        let sensor = camera::SensorSettings::default();
+        let mut det = Scanlines::new(&field, &Params::new()).unwrap();
+        let mut out = Percepts::default();
+        c.bench_function(
+            &format!("frontend {mode} 208x160 (calibration + segmentation + quality + scan lines)"),
+            |b| {
+                b.iter(|| {
+                    fe.run(black_box(&frame), &sensor, &mut out, |seg, out| {
+                        det.detect_segmented(seg, &cam, out)
+                    });
+                    black_box(out.items.len())
+                })
+            },
+        );
+    }
+    c.bench_function("carpet key 208x160 (light estimate)", |b| {
+        b.iter(|| black_box(vision::calibration::carpet_key(black_box(&frame))))
     });
     let mut det = Scanlines::new(&field, &Params::new()).unwrap();
     let mut out = Percepts::default();
