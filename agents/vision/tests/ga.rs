@@ -318,3 +318,43 @@ fn parameters_are_range_checked() {
         );
     }
 }
+
+#[test]
+fn integral_image_counts_match_a_direct_count() {
+    // random class buffers with the class in a sub-box: every rectangle (also ones
+    // reaching outside the image) must count what a loop counts
+    use rand::RngExt;
+    let mut rng = ChaCha8Rng::from_seed([3; 32]);
+    let (w, h) = (37usize, 23usize);
+    let mut sat = vision::ga::Integral::default();
+    for trial in 0..20 {
+        let mut buf = vec![0u8; w * h];
+        let (bx, by) = (rng.random_range(0..w), rng.random_range(0..h));
+        for y in by..h.min(by + 9) {
+            for x in bx..w.min(bx + 13) {
+                if rng.random::<f64>() < 0.4 {
+                    buf[y * w + x] = 3;
+                }
+            }
+        }
+        if trial % 5 == 0 {
+            buf.fill(0); // an empty class
+        }
+        sat.build(&buf, w, h, 3);
+        let total = buf.iter().filter(|&&c| c == 3).count() as u32;
+        assert_eq!(sat.total(), total);
+        for _ in 0..200 {
+            let x0 = rng.random_range(-5..w as i32 + 5);
+            let x1 = rng.random_range(-5..w as i32 + 5);
+            let y0 = rng.random_range(-5..h as i32 + 5);
+            let y1 = rng.random_range(-5..h as i32 + 5);
+            let mut n = 0;
+            for y in y0.max(0)..y1.min(h as i32) {
+                for x in x0.max(0)..x1.min(w as i32) {
+                    n += (buf[y as usize * w + x as usize] == 3) as u32;
+                }
+            }
+            assert_eq!(sat.rect(x0, y0, x1, y1), n, "[{x0},{x1})×[{y0},{y1})");
+        }
+    }
+}
