@@ -176,29 +176,37 @@ fn read_frames(path: &Path) -> Result<Frames, String> {
     Ok(f)
 }
 
-/// `(object class, est_dist_m − true_dist_m)` of every detection with a ground truth.
+/// `(object class, est_dist_m − true_dist_m)` of every detection with a ground truth: the
+/// `hit` rows when the file has a `status` column (false positives and missed objects
+/// are not distance errors), the class from the `class` column or else the first word of
+/// the object's name (`goal-own`, `post-opp-left`, `beacon-left`, `ball`).
 fn read_detection_errors(path: &Path) -> Result<Vec<(String, f64)>, String> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let mut lines = text.lines();
+    let header = lines.next().unwrap_or("");
     let names = ["object", "est_dist_m", "true_dist_m"];
-    let c = lines
-        .next()
-        .and_then(|h| columns(h, &names))
-        .ok_or_else(|| {
-            format!(
-                "{}: header lacks one of {}",
-                path.display(),
-                names.join(",")
-            )
-        })?;
+    let c = columns(header, &names).ok_or_else(|| {
+        format!(
+            "{}: header lacks one of {}",
+            path.display(),
+            names.join(",")
+        )
+    })?;
+    let class_col = columns(header, &["class"]).map(|v| v[0]);
+    let status_col = columns(header, &["status"]).map(|v| v[0]);
     let mut out = Vec::new();
     for line in lines {
         let v: Vec<&str> = line.split(',').collect();
+        if status_col.is_some_and(|k| v.get(k) != Some(&"hit")) {
+            continue;
+        }
         let (est, truth) = (num(v.get(c[1])), num(v.get(c[2])));
         if est.is_finite() && truth.is_finite() {
             let object = v.get(c[0]).copied().unwrap_or("");
-            // `goal-own`, `post-opp-left`, `beacon-left`, `ball`: the class is the first word
-            let class = object.split('-').next().unwrap_or(object).to_string();
+            let class = match class_col.and_then(|k| v.get(k)).filter(|s| !s.is_empty()) {
+                Some(cl) => cl.to_string(),
+                None => object.split('-').next().unwrap_or(object).to_string(),
+            };
             out.push((class, est - truth));
         }
     }
@@ -712,7 +720,7 @@ pub fn write_report(dir: &Path, given: &[Scenario]) -> Result<ReportSummary, Rep
         "<section id=\"comparison\">\n<h2>Comparison</h2>\n{}</section>",
         markdown_to_html(&md)
     );
-    body.push_str("<section id=\"detections\">\n<h2>Detection errors</h2>\n<p>Distance error (estimated − true) of every detection with a ground truth, first seed of each scenario, by object class; the range spans the 1st–99th percentile, values beyond are counted in the edge bins.</p>\n");
+    body.push_str("<section id=\"detections\">\n<h2>Detection errors</h2>\n<p>Distance error (estimated − true) of every hit (a detection matched to a visible object), first seed and first localizer of each scenario, by object class; the range spans the 1st–99th percentile, values beyond are counted in the edge bins.</p>\n");
     for (di, det) in detectors.iter().enumerate() {
         let d = &detection_errors[di];
         if d.is_empty() {
@@ -806,9 +814,41 @@ mod tests {
     }
 
     #[test]
+    fn detection_errors_are_of_hits_only_when_the_file_has_a_status() {
+        let d = std::env::temp_dir().join(format!("fieldsim-report-det-{}", std::process::id()));
+        std::fs::create_dir_all(&d).unwrap();
+        let p = d.join("detections.csv");
+        std::fs::write(
+            &p,
+            "frame,object,est_dist_m,true_dist_m,est_bearing_deg,true_bearing_deg,fitness,visible_frac,class,status\n\
+             0,goal-opp,3.5,3.25,0,0,1,1,goal,hit\n\
+             0,post-opp-left,2.0,4.0,0,0,1,0,post,false\n\
+             0,beacon-left,,2.0,,0,,1,beacon,missed\n",
+        )
+        .unwrap();
+        assert_eq!(
+            read_detection_errors(&p).unwrap(),
+            vec![("goal".into(), 0.25)]
+        );
+        // the contract's columns only: every row with both distances, class from the name
+        std::fs::write(
+            &p,
+            "frame,object,est_dist_m,true_dist_m,est_bearing_deg,true_bearing_deg,fitness,visible_frac\n\
+             0,post-opp-left,2.0,1.5,0,0,1,1\n0,unknown,2.0,,0,,1,1\n",
+        )
+        .unwrap();
+        assert_eq!(
+            read_detection_errors(&p).unwrap(),
+            vec![("post".into(), 0.5)]
+        );
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+
+    #[test]
     fn markdown_tables_become_html_tables_with_escaped_cells() {
         let md = "| a | b<c |\n|---|---:|\n| 1 | 2 |\n| 3 | 4 |\n\nFailed runs:\n- x / y: <boom>\n";
         let h = markdown_to_html(md);
+        assert!(!h.contains('|'), "{h}");
         assert_eq!(h.matches("<tr>").count(), 3, "{h}");
         assert!(h.contains("<th>b&lt;c</th>"), "{h}");
         assert!(h.contains("<td class=\"right\">2</td>"), "{h}");
