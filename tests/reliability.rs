@@ -168,6 +168,11 @@ max_range_m = 6.0
 wall_distance_m = 0.5
 [camera_overrides]
 fps = 30.0
+[localizer.mcl]
+particles = 200
+known_start = true
+[detector.scanlines]
+step = 4
 [[others]]
 start = { x_m = 2.0, y_m = -1.5, theta_deg = 180.0 }
 speed_mps = 0.1
@@ -347,6 +352,8 @@ fn the_mutation_base_is_a_valid_scenario_using_every_table() {
     assert_eq!(s.world.events.len(), 3);
     assert_eq!(s.world.others.len(), 1);
     assert!(s.world.ball.is_some());
+    assert_eq!(s.localizer_params["mcl"].iter().count(), 2);
+    assert_eq!(s.detector_params["scanlines"].iter().count(), 1);
 }
 
 proptest! {
@@ -605,10 +612,21 @@ fn drive_every_localizer(
     start: Pose2,
     frames: &dyn Fn(usize) -> Option<(Pose2, field::Percepts)>,
 ) -> Vec<String> {
+    drive_every_localizer_with(field, start, &field::Params::new(), frames)
+}
+
+/// [`drive_every_localizer`] with `params` for every localizer that reads all of them (the
+/// others are left out).
+fn drive_every_localizer_with(
+    field: &Field,
+    start: Pose2,
+    params: &field::Params,
+    frames: &dyn Fn(usize) -> Option<(Pose2, field::Percepts)>,
+) -> Vec<String> {
     let landmarks = field.landmarks();
-    let params = field::Params::new();
     let mut failures = Vec::new();
     for name in localization::names() {
+        let params = params.clone();
         let ctx = localization::Context {
             field,
             landmarks: &landmarks,
@@ -616,7 +634,14 @@ fn drive_every_localizer(
             seed: 7,
             params: &params,
         };
-        let mut loc = localization::build(name, &ctx).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let mut loc = match localization::build(name, &ctx) {
+            Ok(l) => l,
+            Err(localization::LocalizationError::Param {
+                source: field::ParamError::Unknown { .. },
+                ..
+            }) => continue,
+            Err(e) => panic!("{name}: {e}"),
+        };
         if let Some(what) = insane(&loc.estimate()) {
             failures.push(format!("{name} on {}: before frame 0: {what}", field.name));
             continue;
@@ -711,6 +736,67 @@ fn every_localizer_stays_finite_under_contradictory_percepts() {
             (k < 100).then(|| (Pose2::new(0.01, 0.0, 0.0), impossible.clone()))
         }));
     }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn every_localizer_with_a_sensor_model_stays_finite_when_every_weight_underflows_to_zero() {
+    // no outlier share and the tightest sigmas: a percept 1000 km off gives likelihood 0
+    // to every particle, cell and hypothesis at once
+    let mut params = field::Params::new();
+    for (k, v) in [
+        ("sensor_outlier", 0.0),
+        ("sensor_range_sigma_rel", 0.0),
+        ("sensor_range_sigma_m", 1e-3),
+    ] {
+        params.set(k, field::ParamValue::Float(v));
+    }
+    let mut failures = Vec::new();
+    let mut driven = 0;
+    for f in fields() {
+        let lm = f.landmarks();
+        let far = field::Percepts {
+            items: vec![
+                field::Percept::of_landmark(&lm[0], 1e6, 0.0, true),
+                field::Percept::of_landmark(&lm[1], 1e6, 3.0, false),
+            ],
+            quality: None,
+        };
+        let start = Pose2::new(0.3, 0.2, 0.0);
+        let seen = true_percepts(&f, &start);
+        failures.extend(drive_every_localizer_with(&f, start, &params, &|k| {
+            (k < 60).then(|| {
+                // impossible for 20 frames, then the truth again: the filters must come
+                // back from a zero-weight state, not stay NaN
+                let p = if (10..30).contains(&k) {
+                    far.clone()
+                } else {
+                    seen.clone()
+                };
+                (Pose2::new(0.0, 0.0, 0.0), p)
+            })
+        }));
+    }
+    // not vacuous: the filters with a sensor model took the parameters
+    let f = Field::preset("four-legged-2007").unwrap();
+    let landmarks = f.landmarks();
+    for name in localization::names() {
+        let params = params.clone();
+        let ctx = localization::Context {
+            field: &f,
+            landmarks: &landmarks,
+            start: Pose2::new(0.0, 0.0, 0.0),
+            seed: 7,
+            params: &params,
+        };
+        if localization::build(name, &ctx).is_ok() {
+            driven += 1;
+        }
+    }
+    assert!(
+        driven >= 8,
+        "only {driven} localizers read the sensor model's parameters"
+    );
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
