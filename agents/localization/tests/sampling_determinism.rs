@@ -8,9 +8,10 @@ mod driver;
 use driver::{estimates, make, params, tour};
 use field::Field;
 
-const ALL: [&str; 7] = [
+const ALL: [&str; 8] = [
     "markov",
     "iqe-markov",
+    "markov-ga-grid",
     "mcl",
     "mcl-reinit",
     "mcl-restarts",
@@ -35,7 +36,7 @@ fn particle_filters_differ_between_seeds() {
     let f = Field::four_legged_2007();
     let truth = tour(&f, 30);
     let p = params(&[]);
-    for name in &ALL[2..] {
+    for name in &ALL[3..] {
         let a = estimates(make(name, &f, truth[0], 3, &p).as_mut(), &f, &truth);
         let b = estimates(make(name, &f, truth[0], 4, &p).as_mut(), &f, &truth);
         assert_ne!(a, b, "{name}");

@@ -16,6 +16,10 @@ const KIDNAP: usize = 300;
 const FRAMES: usize = 900;
 
 fn kidnapped(name: &str, f: &Field) -> (Vec<f64>, u64) {
+    kidnapped_with(name, f, &params(&[("known_start", ParamValue::Bool(true))]))
+}
+
+fn kidnapped_with(name: &str, f: &Field, p: &field::Params) -> (Vec<f64>, u64) {
     let lap = tour(f, FRAMES);
     let truth: Vec<_> = lap[..KIDNAP]
         .iter()
@@ -23,8 +27,7 @@ fn kidnapped(name: &str, f: &Field) -> (Vec<f64>, u64) {
         .copied()
         .collect();
     assert!(truth[KIDNAP - 1].distance(&truth[KIDNAP]) > 2.5);
-    let p = params(&[("known_start", ParamValue::Bool(true))]);
-    let mut loc = make(name, f, truth[0], 5, &p);
+    let mut loc = make(name, f, truth[0], 5, p);
     let err = run(loc.as_mut(), f, &truth, Some(KIDNAP));
     (err, loc.stats().resets)
 }
@@ -54,4 +57,30 @@ fn recovering_localizers_recover_within_10_s_of_a_kidnap() {
 fn mcl_reinit_resets_after_a_kidnap() {
     let (_, resets) = kidnapped("mcl-reinit", &Field::four_legged_2007());
     assert!(resets >= 1, "resets {resets}");
+}
+
+#[test]
+fn grids_recover_within_10_s_of_a_kidnap_and_odometry_does_not() {
+    for f in [Field::four_legged_2007(), Field::spl_2008()] {
+        for name in ["markov", "iqe-markov", "markov-ga-grid"] {
+            let (err, _) = kidnapped_with(name, &f, &params(&[]));
+            assert!(
+                err[KIDNAP + 1] > 0.3,
+                "the kidnap must be felt: {name} on {}",
+                f.name
+            );
+            let from = settled_from(&err, 0.3);
+            assert!(
+                from.is_some_and(|k| k > KIDNAP && k <= KIDNAP + 300),
+                "{name} on {}: below 0.3 m from frame {from:?} (kidnap at {KIDNAP})",
+                f.name
+            );
+        }
+        let (err, _) = kidnapped_with("odometry", &f, &params(&[]));
+        assert!(
+            err[KIDNAP..].iter().all(|&e| e > 0.3),
+            "odometry on {} came within 0.3 m after the kidnap",
+            f.name
+        );
+    }
 }

@@ -31,13 +31,13 @@ const GATE_SQ: f64 = 80.0;
 enum ThetaUse {
     /// Ignored: the individual constrains a ring (range) and the heading (bearing).
     Off,
-    /// θ is the viewing angle: the direction from the goal to the robot, relative to the
-    /// goal's outward normal (towards the field), counter-clockwise.
+    /// θ turns the direction from the goal to the robot (camera) into the goal's outward
+    /// normal (towards the field), counter-clockwise: the vision crate's GA detectors'
+    /// convention (`Placement::from_view`), so the viewing angle is −θ.
+    Normal,
+    /// θ is the viewing angle itself: the direction from the goal to the robot relative to
+    /// the goal's outward normal, counter-clockwise.
     View,
-    /// θ is the goal's yaw seen from the camera: the direction of the goal's outward normal
-    /// relative to the reversed line of sight of the camera axis, so the viewing angle is
-    /// α − θ (with α the individual's bearing).
-    Yaw,
 }
 
 /// Algorithm 2's parameters.
@@ -131,8 +131,8 @@ impl GaScan {
                 };
                 let psi = match ga.theta {
                     ThetaUse::Off => 0.0,
+                    ThetaUse::Normal => -th,
                     ThetaUse::View => th,
-                    ThetaUse::Yaw => b - th,
                 };
                 let rad = (ga.max_radius_m * f).max(ga.min_radius_m);
                 self.inds.push(Ind {
@@ -266,8 +266,9 @@ fn gauss(
 /// F_j, ga_min_radius_m)` whose value falls linearly from F_j at its centre to 0 at R_j —
 /// the centre is the location the individual implies: with `ga_theta` off, every point at
 /// distance r_j from the landmark (a ring, Algorithm 2 without θ); with θ, the one point
-/// the goal's viewing angle fixes (`view`: θ is that angle; `yaw`: θ is the goal's yaw
-/// seen from the camera, angle = α − θ). A state's heading must agree with b_j: the disc
+/// the goal's viewing angle fixes (`normal`: θ turns the goal-to-robot direction into
+/// the goal's outward normal, the convention of the vision crate's GA detectors, so the
+/// angle is −θ; `view`: θ is that angle). A state's heading must agree with b_j: the disc
 /// value is multiplied by the Gaussian of the bearing error (widened σ as above). The
 /// percept's p(z|l) is `floor + (1 − floor)·min(1, m)` with m the mean of the
 /// individuals' values (so a population that agrees at fitness F scores F, like a
@@ -291,7 +292,7 @@ fn gauss(
 /// | `blend` | 0.5 | 0 – 1 | – | (`iqe-markov`) B of eq. 5.3 |
 /// | `ga_max_radius_m` | 1.0 | 0.01 – 10 | m | (`markov-ga-grid`) MaxR: disc radius at fitness 1 |
 /// | `ga_min_radius_m` | 0.25 | 0.01 – 10 | m | (`markov-ga-grid`) radius floor (the grid must see the disc) |
-/// | `ga_theta` | `off` | `off`, `view`, `yaw` | – | (`markov-ga-grid`) how the θ gene of a goal is read |
+/// | `ga_theta` | `off` | `off`, `normal`, `view` | – | (`markov-ga-grid`) how the θ gene of a goal is read |
 /// | `motion_sigma_rel` | 0.1 | 0 – 5 | m/m | translation noise per metre of step |
 /// | `motion_sigma_m` | 0.01 | 0 – 1 | m | translation noise floor per frame |
 /// | `motion_sigma_theta_rel` | 0.1 | 0 – 5 | rad/rad | heading noise per radian turned |
@@ -346,9 +347,9 @@ impl Markov {
             GaParams {
                 max_radius_m: pr.f64("ga_max_radius_m", 1.0, 0.01, 10.0)?,
                 min_radius_m: pr.f64("ga_min_radius_m", 0.25, 0.01, 10.0)?,
-                theta: match pr.choice("ga_theta", &["off", "view", "yaw"])? {
+                theta: match pr.choice("ga_theta", &["off", "normal", "view"])? {
+                    "normal" => ThetaUse::Normal,
                     "view" => ThetaUse::View,
-                    "yaw" => ThetaUse::Yaw,
                     _ => ThetaUse::Off,
                 },
             }
@@ -584,11 +585,14 @@ impl Markov {
         true
     }
 
-    /// Multiplies `lik` by Algorithm 2's occupation grid of each population (struct docs).
+    /// Multiplies `lik` by Algorithm 2's occupation grid of the frame's populations
+    /// (struct docs), accumulated in `scratch`.
     fn ga_likelihoods(&mut self, floor: f64, inv_sb: f64) {
         let (nx, s) = (self.nx, self.slab());
         let t = self.exp;
         let ga = &mut self.ga_scan;
+        let grid = &mut self.scratch;
+        grid.fill(0.0);
         let mut pt_base = 0;
         for o in &ga.obs {
             let n_ind = o.end - o.first;
@@ -605,8 +609,8 @@ impl Markov {
                 }
                 let bbs = &ga.bb[..n_ind];
                 let [ddx, ddy] = self.res[b];
-                let lik = &mut self.lik[b * s..(b + 1) * s];
-                for (c, l) in lik.iter_mut().enumerate() {
+                let out = &mut grid[b * s..(b + 1) * s];
+                for (c, g) in out.iter_mut().enumerate() {
                     let x = self.x0 + ((c % nx) as f64 + 0.5) * self.cell + ddx;
                     let y = self.y0 + ((c / nx) as f64 + 0.5) * self.cell + ddy;
                     let mut best = 0.0f64;
@@ -635,9 +639,14 @@ impl Markov {
                             best = m;
                         }
                     }
-                    *l *= floor + (1.0 - floor) * best.min(1.0);
+                    *g += best;
                 }
             }
+        }
+        // one occupation grid for all the frame's populations: their mean
+        let inv_k = 1.0 / ga.obs.len() as f64;
+        for (l, &g) in self.lik.iter_mut().zip(grid.iter()) {
+            *l *= floor + (1.0 - floor) * (g * inv_k).min(1.0);
         }
     }
 
@@ -879,7 +888,7 @@ mod tests {
             let mut params = Params::new();
             let variant = [Variant::Standard, Variant::Iqe, Variant::GaGrid][variant as usize];
             if variant == Variant::GaGrid {
-                let t = ["off", "view", "yaw"][theta as usize];
+                let t = ["off", "normal", "view"][theta as usize];
                 params.set("ga_theta", ParamValue::Str(t.into()));
             }
             let ctx = Context { field: &f, landmarks: &lm, start: Pose2::IDENTITY, seed: 1, params: &params };
