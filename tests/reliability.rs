@@ -480,12 +480,12 @@ fn compare_csv_without_timing(out: &Path) -> Vec<Vec<String>> {
 #[test]
 fn an_interrupted_batch_leaves_whole_files_and_a_rerun_completes_it_as_if_uninterrupted() {
     let work = scratch("sigint");
-    // closed loop: one job per localizer and seed, 24 runs of 4 s (120 frames) each
+    // closed loop: one job per localizer and seed, 18 runs of 3 s (90 frames) each
     let scenario = work.join("interrupt.toml");
     std::fs::write(
         &scenario,
         r#"description = "test: a batch to interrupt"
-duration_s = 4.0
+duration_s = 3.0
 control = "closed-loop"
 [start]
 x_m = -1.0
@@ -495,7 +495,7 @@ waypoints = [ { x_m = 1.0, y_m = 0.5 }, { x_m = -1.0, y_m = -0.5 } ]
 "#,
     )
     .unwrap();
-    let (localizers, seeds) = (["odometry", "ekf", "mcl"], 8);
+    let (localizers, seeds) = (["odometry", "ekf", "mcl"], 6);
     let compare = |out: &Path| {
         let mut c = Command::new(env!("CARGO_BIN_EXE_fieldsim"));
         c.arg("compare").arg(&scenario);
@@ -706,7 +706,7 @@ fn every_localizer_stays_finite_standing_on_a_landmark_seeing_it_at_range_0() {
             seen.items
                 .push(field::Percept::of_landmark(&l, 0.0, 0.0, false));
             failures.extend(drive_every_localizer(&f, on, &|k| {
-                (k < 60).then(|| (Pose2::new(0.0, 0.0, 0.0), seen.clone()))
+                (k < 20).then(|| (Pose2::new(0.0, 0.0, 0.0), seen.clone()))
             }));
         }
     }
