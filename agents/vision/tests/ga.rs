@@ -358,3 +358,36 @@ fn integral_image_counts_match_a_direct_count() {
         }
     }
 }
+
+#[test]
+fn beacons_are_told_apart_by_their_band_order() {
+    let field = Field::four_legged_2007();
+    let lms = field.landmarks();
+    for (theta, name) in [
+        (std::f64::consts::FRAC_PI_2, "beacon-left"),
+        (-std::f64::consts::FRAC_PI_2, "beacon-right"),
+    ] {
+        let pose = Pose2::new(0.3, 0.0, theta);
+        let lm = lms.iter().find(|l| l.name == name).unwrap();
+        let (frame, cam) = render(&field, "aibo-ers7", &pose, HeadJoints::default());
+        let mut d = GaDetector::new(&field, GaVariant::Cellular, &Params::new(), 4).unwrap();
+        let mut out = Percepts::default();
+        for _ in 0..3 {
+            d.detect(&frame, &cam, &mut out);
+        }
+        let b: Vec<_> = out
+            .items
+            .iter()
+            .filter(|p| p.kind == ObjectKind::Beacon)
+            .collect();
+        assert_eq!(b.len(), 1, "{name}: {:?}", out.items);
+        assert_eq!(b[0].landmark, Some(lm.id), "{name}");
+        assert_eq!(b[0].orientation_rad, None);
+        let r = true_range(&pose, lm.position);
+        eprintln!(
+            "{name}: {:.3} m vs {r:.3} m, fitness {:.3}",
+            b[0].range_m, b[0].quality
+        );
+        assert!((b[0].range_m - r).abs() / r < GOAL_TOLERANCE, "{name}");
+    }
+}

@@ -54,7 +54,9 @@
 //! from its joints) is compensated; the robot's walking (odometry) is not, as in the thesis.
 //!
 //! # Output
-//! One [`Percept`] per object whose best fitness exceeds `threshold` (0.1): the landmark
+//! One [`Percept`] per object whose best fitness exceeds `threshold` (0.1) and whose
+//! projection is not mostly covered by a fitter object's (`overlap`, see [`GaParams`]):
+//! the landmark
 //! when the colour tells which goal / beacon, range and bearing of the best individual's
 //! reference point from the robot's centre, `orientation_rad` = θ for goals, `quality` =
 //! the best fitness, and `population` = the final population, the hill-climbed best in
@@ -174,6 +176,12 @@ pub struct GaParams {
     pub min_pixels: u32,
     /// `threshold`: a percept is emitted when the best fitness exceeds this (0.1; 0 ..= 1).
     pub threshold: f64,
+    /// `overlap`: a detection is dropped when at least this share of its projection's
+    /// bounding box lies inside the box of a detection of another object with a higher
+    /// fitness (0.3; 0 ..= 1; 1 drops only fully covered ones). Not in the thesis (its GA
+    /// ran on the SPL field, without beacons): beacon bands have the goal colours, so on
+    /// the four-legged field a small far goal and the other beacon both fit a beacon.
+    pub overlap: f64,
     /// `d_min_m`: smallest d (0.3 m; 0.05 ..= 5).
     pub d_min_m: f64,
     /// `d_max_m`: largest d (default: the carpet's diagonal; `d_min_m` ..= 50).
@@ -215,6 +223,7 @@ impl GaParams {
             cell_window: p.f64("cell_window", 0.25, 0.0, 1.0)?,
             min_pixels: p.int("min_pixels", 20, 1, 1_000_000)? as u32,
             threshold: p.f64("threshold", 0.1, 0.0, 1.0)?,
+            overlap: p.f64("overlap", 0.3, 0.0, 1.0)?,
             d_min_m,
             d_max_m: p.f64("d_max_m", diag.max(d_min_m), d_min_m, 50.0)?,
             alpha_margin_rad: p.f64("alpha_margin_rad", 0.5, 0.0, 1.5)?,
@@ -277,6 +286,14 @@ struct ObjectState {
     last_seen: Option<u64>,
 }
 
+/// One object's detection before the overlap check.
+#[derive(Debug, Clone)]
+struct Candidate {
+    object: usize,
+    percept: Percept,
+    bbox: [i32; 4],
+}
+
 /// A genetic-algorithm detector (one of the [`GaVariant`]s).
 #[derive(Debug, Clone)]
 pub struct GaDetector {
@@ -293,6 +310,7 @@ pub struct GaDetector {
     rng: ChaCha8Rng,
     work: evolve::Work,
     pool: Vec<Vec<GaIndividual>>,
+    candidates: Vec<Candidate>,
     frame: u64,
 }
 
@@ -337,6 +355,7 @@ impl GaDetector {
             rng: ChaCha8Rng::from_seed(field::seed::stream_seed(seed, variant.name())),
             work: evolve::Work::new(params.population),
             pool: Vec::new(),
+            candidates: Vec::with_capacity(8),
             frame: 0,
         })
     }
@@ -435,26 +454,52 @@ impl GaDetector {
                 .pop()
                 .unwrap_or_else(|| Vec::with_capacity(self.params.population));
             self.work.final_population(&ctx, &best, &mut pop);
+            let bbox = self.work.bbox(&ctx, &best);
             let p = evolve::genes_of(&ctx, &best).ground_point(camera);
-            let state = &mut self.states[i];
+            self.candidates.push(Candidate {
+                object: i,
+                bbox,
+                percept: Percept {
+                    kind: obj.kind,
+                    material: obj.material,
+                    landmark: obj.landmark,
+                    range_m: p.length(),
+                    bearing_rad: libm::atan2(p.y, p.x),
+                    orientation_rad: obj.has_theta().then_some(best.g[3]),
+                    quality: best.fit,
+                    population: pop,
+                },
+            });
+        }
+        // overlap check against every fitter candidate, then percepts in object order
+        let n = self.candidates.len();
+        for k in 0..n {
+            let c = &self.candidates[k];
+            let covered = self.candidates.iter().any(|o| {
+                o.object != c.object
+                    && o.percept.quality > c.percept.quality
+                    && covered_share(&c.bbox, &o.bbox) >= self.params.overlap
+            });
+            if covered {
+                let v = std::mem::take(&mut self.candidates[k].percept.population);
+                self.pool.push(v);
+                self.candidates[k].percept.quality = -1.0;
+            }
+        }
+        for c in self.candidates.drain(..) {
+            if c.percept.quality < 0.0 {
+                continue;
+            }
+            let state = &mut self.states[c.object];
             state.last_seen = Some(self.frame);
             state.last.clear();
-            for g in &pop {
+            for g in &c.percept.population {
                 let q = DVec2::new(libm::cos(g.alpha_rad), libm::sin(g.alpha_rad)) * g.d_m;
                 state
                     .last
                     .push([q.x, q.y, camera.tilt_rad() + g.beta_rad, g.theta_rad]);
             }
-            out.items.push(Percept {
-                kind: obj.kind,
-                material: obj.material,
-                landmark: obj.landmark,
-                range_m: p.length(),
-                bearing_rad: libm::atan2(p.y, p.x),
-                orientation_rad: obj.has_theta().then_some(best.g[3]),
-                quality: best.fit,
-                population: pop,
-            });
+            out.items.push(c.percept);
         }
     }
 
@@ -487,4 +532,20 @@ impl GaDetector {
             .count(&self.objects[object], &place, camera, &self.sats, &raster)
             .fitness()
     }
+}
+
+/// Share of box `a`'s area inside box `b` (`[x0, y0, x1, y1)`; 0 for an empty `a`).
+fn covered_share(a: &[i32; 4], b: &[i32; 4]) -> f64 {
+    let area =
+        |x0: i32, y0: i32, x1: i32, y1: i32| (x1 - x0).max(0) as f64 * (y1 - y0).max(0) as f64;
+    let own = area(a[0], a[1], a[2], a[3]);
+    if own <= 0.0 {
+        return 0.0;
+    }
+    area(
+        a[0].max(b[0]),
+        a[1].max(b[1]),
+        a[2].min(b[2]),
+        a[3].min(b[3]),
+    ) / own
 }

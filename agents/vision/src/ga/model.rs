@@ -313,6 +313,9 @@ pub struct Counts {
     pub hits: u64,
     /// |F|: pixels of the object's classes in the image.
     pub filtered: u64,
+    /// Bounding box `[x0, y0, x1, y1)` of the projection inside the image (empty when
+    /// `x1 <= x0`).
+    pub bbox: [i32; 4],
 }
 
 impl Counts {
@@ -546,5 +549,11 @@ fn rect(sat: &Integral, u0: f64, v0: f64, u1: f64, v1: f64, w: f64, h: f64, out:
         return;
     }
     out.projected += ((x1 - x0) * (y1 - y0)) as u64;
+    let b = &mut out.bbox;
+    if b[2] <= b[0] {
+        *b = [x0, y0, x1, y1];
+    } else {
+        *b = [b[0].min(x0), b[1].min(y0), b[2].max(x1), b[3].max(y1)];
+    }
     out.hits += sat.rect(x0, y0, x1, y1) as u64;
 }
