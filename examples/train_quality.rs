@@ -194,10 +194,17 @@ fn main() {
         100.0 * no_info(&train),
         100.0 * no_info(&test)
     );
-    println!(
-        "equal-frequency cuts on the position error: high ≤ {:.3} m < medium ≤ {:.3} m < low",
-        cuts.0, cuts.1
-    );
+    if cuts.1 == f64::MAX {
+        println!(
+            "cuts on the triangulation error: high ≤ {:.3} m (median of the frames with a landmark percept) < medium; low = no landmark percept",
+            cuts.0
+        );
+    } else {
+        println!(
+            "equal-frequency cuts on the triangulation error: high ≤ {:.3} m < medium ≤ {:.3} m < low",
+            cuts.0, cuts.1
+        );
+    }
     println!(
         "tree: {} nodes, {} leaves; training accuracy {:.2} %",
         tree.nodes.len(),
@@ -219,4 +226,61 @@ fn main() {
         conf[0][2] + conf[2][0]
     );
     println!("wrote {}", path.display());
+    variant_with_percepts_only(&train, &test);
+}
+
+/// Not committed, printed for the write-up: the thesis's setting where every frame can be
+/// triangulated — frames with at least one landmark percept only, thirds by equal
+/// frequency of their triangulation error.
+fn variant_with_percepts_only(train: &[Sample], test: &[Sample]) {
+    let tr: Vec<&Sample> = train.iter().filter(|s| s.error.is_finite()).collect();
+    let te: Vec<&Sample> = test.iter().filter(|s| s.error.is_finite()).collect();
+    let errors: Vec<f64> = tr.iter().map(|s| s.error).collect();
+    let cuts = quality::equal_frequency_cuts(&errors);
+    let label = |s: &Sample| quality::class_index(quality::label(s.error, cuts));
+    let xs: Vec<f32> = tr.iter().flat_map(|s| s.features).collect();
+    let ys: Vec<u8> = tr.iter().map(|s| label(s)).collect();
+    let tree = Tree::train(
+        &quality::tree::Samples {
+            features: &xs,
+            labels: &ys,
+            n_features: N_FEATURES,
+            n_classes: 3,
+        },
+        &TreeParams::default(),
+    );
+    let mut conf = [[0u32; 3]; 3];
+    for s in &te {
+        conf[label(s) as usize][tree.predict(&s.features) as usize] += 1;
+    }
+    let correct: u32 = (0..3).map(|i| conf[i][i]).sum();
+    let total: u32 = conf.iter().flatten().sum();
+    println!();
+    println!(
+        "variant (not committed): frames with a landmark percept only, {} train / {} test",
+        tr.len(),
+        te.len()
+    );
+    println!(
+        "equal-frequency cuts: high ≤ {:.3} m < medium ≤ {:.3} m < low; tree {} leaves",
+        cuts.0,
+        cuts.1,
+        tree.leaves()
+    );
+    println!(
+        "held-out accuracy: {:.2} % ({correct}/{total})",
+        100.0 * f64::from(correct) / f64::from(total.max(1))
+    );
+    println!("| true \\ predicted | low | medium | high |");
+    println!("|---|---:|---:|---:|");
+    for (i, row) in conf.iter().enumerate() {
+        println!(
+            "| {} | {} | {} | {} |",
+            ["low", "medium", "high"][i],
+            row[0],
+            row[1],
+            row[2]
+        );
+    }
+    println!("low↔high confusions: {}", conf[0][2] + conf[2][0]);
 }

@@ -6,8 +6,9 @@ For OUT/{static,auto}/SCENARIO/scanlines/vision/seed-*/:
   (the landmark was visible: the harness's detected / visible);
 * goal distance MAE: mean |est_dist_m - true_dist_m| over the hits;
 * goal false positives: goal rows with status `false`;
-* position MAE / SD: pos_err_m of frames.csv (the `vision` localizer: least-squares
-  triangulation from each frame's percepts, holding its pose between fixes).
+* position MAE / SD: pos_err_m of frames.csv, for the `vision` localizer (least-squares
+  triangulation from each frame's percepts, holding its pose between fixes: the thesis's
+  vision-only estimate) and the `ekf` (odometry + the same percepts).
 Per scenario over all frames (Table 6.13's layout) and per 10 s window A/B/C (Table 6.14's
 routes; the light changes at 10 s, or 15 s for the window gradient). Means over all
 frames of all seeds. Stdlib only.
@@ -20,6 +21,23 @@ import sys
 
 SCENARIOS = ["lighting-up", "lighting-down", "lighting-window-gradient"]
 WINDOWS = [("A", 0.0, 10.0), ("B", 10.0, 20.0), ("C", 20.0, 1e9)]
+
+
+LOCALIZERS = ["vision", "ekf"]
+
+
+def position(out, mode, scen, loc, t_lo, t_hi):
+    perr = []
+    for d in sorted(glob.glob(os.path.join(out, mode, scen, "scanlines", loc, "seed-*"))):
+        with open(os.path.join(d, "frames.csv")) as f:
+            for r in csv.DictReader(f):
+                if t_lo <= float(r["t_s"]) < t_hi:
+                    perr.append(float(r["pos_err_m"]))
+    if not perr:
+        return "–"
+    m = sum(perr) / len(perr)
+    sd = math.sqrt(sum((x - m) ** 2 for x in perr) / len(perr))
+    return f"{100 * m:.1f} ({100 * sd:.1f})"
 
 
 def stats(out, mode, scen, t_lo=0.0, t_hi=1e9):
@@ -59,14 +77,16 @@ def stats(out, mode, scen, t_lo=0.0, t_hi=1e9):
 
 def main():
     out = sys.argv[1] if len(sys.argv) > 1 else "out/calibration"
-    print("| scenario | window | filters | seeds | goal detected / visible | goal dist. MAE cm | goal false pos. | position MAE cm (SD) |")
-    print("|---|---|---|---:|---:|---:|---:|---:|")
+    print("| scenario | window | filters | seeds | goal detected / visible | goal dist. MAE cm | goal false pos. | "
+          + " | ".join(f"{l} position MAE cm (SD)" for l in LOCALIZERS) + " |")
+    print("|---|---|---|---:|---:|---:|---:|" + "---:|" * len(LOCALIZERS))
     for scen in SCENARIOS:
         for name, lo, hi in [("all", 0.0, 1e9)] + WINDOWS:
             for mode in ["static", "auto"]:
                 s = stats(out, mode, scen, lo, hi)
                 print(f"| {scen} | {name} | {mode} | {s['seeds']} | {100 * s['rate']:.1f} % ({s['hits']}/{s['vis']}) "
-                      f"| {100 * s['dmae']:.1f} | {s['false']} | {100 * s['pmae']:.1f} ({100 * s['psd']:.1f}) |")
+                      f"| {100 * s['dmae']:.1f} | {s['false']} | "
+                      + " | ".join(position(out, mode, scen, l, lo, hi) for l in LOCALIZERS) + " |")
 
 
 if __name__ == "__main__":
