@@ -1118,7 +1118,9 @@ fn build_params(
             let value = match v {
                 toml::Value::Boolean(b) => ParamValue::Bool(*b),
                 toml::Value::Integer(i) => ParamValue::Int(*i),
-                toml::Value::Float(f) => ParamValue::Float(num(&key, *f, Lo::Any, Hi::Any)?),
+                // NaN and infinities too: the component refuses them with its range
+                // (`Params::f64` takes finite values only), checked below
+                toml::Value::Float(f) => ParamValue::Float(*f),
                 toml::Value::String(s) => ParamValue::Str(s.clone()),
                 other => {
                     return Err(Issue::new(
