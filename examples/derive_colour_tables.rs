@@ -156,7 +156,7 @@ pub fn collect_samples(
             for ti in 0..8 {
                 for pitch in [0.0, 0.3] {
                     k += 1;
-                    if (k - 1) % stride.max(1) != 0 {
+                    if !(k - 1).is_multiple_of(stride.max(1)) {
                         continue;
                     }
                     let pose = Pose2::new(
