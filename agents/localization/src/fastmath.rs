@@ -51,6 +51,38 @@ pub(crate) fn exp_neg_half(table: &[f64], x: f64) -> f64 {
     }
 }
 
+/// `exp(−x/2)` for `0 ≤ x < 80` without a table (so loops of it vectorise): `2^(−k)`
+/// by exponent bits times the Taylor polynomial of `exp(−z)`, `z ∈ [0, ln 2)`, to z¹⁴
+/// (relative error below 1e-14). Outside `[0, 80)` the value is meaningless: callers mask
+/// it.
+#[inline(always)]
+pub(crate) fn exp_neg_half_bits(x: f64) -> f64 {
+    let t = x * (0.5 * std::f64::consts::LOG2_E);
+    let k = t as i32;
+    let z = (t - k as f64) * std::f64::consts::LN_2;
+    // Σ (−z)ⁿ/n!, n ≤ 14, in Estrin's scheme (short dependency chains)
+    let z2 = z * z;
+    let z4 = z2 * z2;
+    let z8 = z4 * z4;
+    let b0 = 1.0 - z;
+    let b1 = 0.5 - 0.16666666666666666 * z;
+    let b2 = 0.041666666666666664 - 0.008333333333333333 * z;
+    let b3 = 0.001388888888888889 - 0.0001984126984126984 * z;
+    let b4 = 2.48015873015873e-05 - 2.7557319223985893e-06 * z;
+    let b5 = 2.755731922398589e-07 - 2.505210838544172e-08 * z;
+    let b6 = 2.08767569878681e-09 - 1.6059043836821613e-10 * z;
+    let b7 = 1.1470745597729725e-11;
+    let c0 = b0 + b1 * z2;
+    let c1 = b2 + b3 * z2;
+    let c2 = b4 + b5 * z2;
+    let c3 = b6 + b7 * z2;
+    let d0 = c0 + c1 * z4;
+    let d1 = c2 + c3 * z4;
+    let p = d0 + d1 * z8;
+    let scale = f64::from_bits(((1023 - k as i64) as u64) << 52);
+    p * scale
+}
+
 /// tan(π/8): the bound of [`atan_small`].
 pub(crate) const TAN_PI_8: f64 = 0.414_213_562_373_095_03;
 
@@ -69,18 +101,20 @@ fn atan_unit(t: f64) -> f64 {
 #[inline(always)]
 pub(crate) fn atan_small(u: f64) -> f64 {
     let z = u * u;
-    // u − u³/3 + u⁵/5 − … − u²¹/21 (|u| ≤ tan(π/8): next term below 1e-10)
-    let s = 1.0 / 21.0;
-    let s = 1.0 / 19.0 - z * s;
-    let s = 1.0 / 17.0 - z * s;
-    let s = 1.0 / 15.0 - z * s;
-    let s = 1.0 / 13.0 - z * s;
-    let s = 1.0 / 11.0 - z * s;
-    let s = 1.0 / 9.0 - z * s;
-    let s = 1.0 / 7.0 - z * s;
-    let s = 1.0 / 5.0 - z * s;
-    let s = 1.0 / 3.0 - z * s;
-    let s = 1.0 - z * s;
+    // u·Σ (−z)ⁿ/(2n + 1), n ≤ 10 (|u| ≤ tan(π/8): next term below 1e-10), Estrin
+    let z2 = z * z;
+    let z4 = z2 * z2;
+    let z8 = z4 * z4;
+    let b0 = 1.0 - 0.3333333333333333 * z;
+    let b1 = 0.2 - 0.14285714285714285 * z;
+    let b2 = 0.1111111111111111 - 0.09090909090909091 * z;
+    let b3 = 0.07692307692307693 - 0.06666666666666667 * z;
+    let b4 = 0.058823529411764705 - 0.05263157894736842 * z;
+    let b5 = 0.047619047619047616;
+    let c0 = b0 + b1 * z2;
+    let c1 = b2 + b3 * z2;
+    let c2 = b4 + b5 * z2;
+    let s = c0 + c1 * z4 + c2 * z8;
     u * s
 }
 
@@ -123,6 +157,17 @@ mod tests {
         assert_eq!(exp_neg_half(t, f64::INFINITY), 0.0);
         assert_eq!(exp_neg_half(t, 80.0), 0.0);
         assert!(exp_neg_half(t, 79.999) > 4e-18);
+    }
+
+    #[test]
+    fn table_free_exp_agrees_with_libm_to_1e_14_relative_below_80() {
+        let mut worst: f64 = 0.0;
+        for i in 0..200_000 {
+            let x = i as f64 * 80.0 / 200_000.0;
+            let want = libm::exp(-0.5 * x);
+            worst = worst.max(((exp_neg_half_bits(x) - want) / want).abs());
+        }
+        assert!(worst < 1e-14, "worst relative error {worst:e}");
     }
 
     #[test]

@@ -244,14 +244,14 @@ impl Scan {
     }
 
     /// [`Scan::eval`] at `n` poses given as columns (`xs`, `ys`, heading cosines `cs` and
-    /// sines `ss`), into `lik[..n]` and `fit[..n]`; `sq` is scratch of length ≥ n.
+    /// sines `ss`), into `lik[..n]` and `fit[..n]`; `sq` and `mm` are scratch of length ≥ n.
     ///
     /// The same model, organised for speed: for a percept with one candidate landmark a
     /// branch-free pass over all poses computes the squared normalised error, with the
     /// bearing error from the half-angle form `2·atan(v / (r + u))` (one division; the
     /// series of [`crate::fastmath`] on `|t| ≤ tan(π/8)`), then a second pass takes the
-    /// Gaussian; poses whose bearing error exceeds 45° (or points backwards) take the
-    /// scalar path. Percepts with several candidates use the scalar path throughout.
+    /// Gaussian (the table-free exp of [`crate::fastmath`]); poses whose bearing error
+    /// exceeds 45° (or points backwards) take the scalar path. Percepts with several candidates use the scalar path throughout.
     #[allow(clippy::too_many_arguments)]
     pub fn eval_batch(
         &self,
@@ -262,10 +262,11 @@ impl Scan {
         lik: &mut [f64],
         fit: &mut [f64],
         sq: &mut [f64],
+        mm: &mut [f64],
     ) {
         let n = xs.len();
         let (ys, cs, ss) = (&ys[..n], &cs[..n], &ss[..n]);
-        let (lik, fit, sq) = (&mut lik[..n], &mut fit[..n], &mut sq[..n]);
+        let (lik, fit, sq, mm) = (&mut lik[..n], &mut fit[..n], &mut sq[..n], &mut mm[..n]);
         lik.fill(1.0);
         fit.fill(0.0);
         if self.obs.is_empty() {
@@ -301,18 +302,20 @@ impl Scan {
                         f64::NAN
                     };
                 }
+                // the Gaussian, branch-free (0 from 80 on, as the table form; NaN → 0 here)
+                for (m, &q2) in mm.iter_mut().zip(sq.iter()) {
+                    let g = crate::fastmath::exp_neg_half_bits(q2.min(79.0));
+                    *m = if q2 < GATE_SQ { g } else { 0.0 };
+                }
+                // the scalar path for the flagged poses
                 for i in 0..n {
-                    let q2 = sq[i];
-                    let m = if q2 < f64::INFINITY {
-                        crate::fastmath::exp_neg_half(self.exp, q2)
-                    } else if q2.is_nan() {
-                        self.match_one(o, lx, ly, xs[i], ys[i], cs[i], ss[i])
-                    } else {
-                        0.0
-                    };
-                    let qm = o.q * m;
-                    lik[i] *= floor + qf * m;
-                    fit[i] += qm;
+                    if sq[i].is_nan() {
+                        mm[i] = self.match_one(o, lx, ly, xs[i], ys[i], cs[i], ss[i]);
+                    }
+                }
+                for ((l, f), &m) in lik.iter_mut().zip(fit.iter_mut()).zip(mm.iter()) {
+                    *l *= floor + qf * m;
+                    *f += o.q * m;
                 }
             } else {
                 for i in 0..n {
@@ -404,8 +407,9 @@ mod tests {
         let ys: Vec<f64> = poses.iter().map(|p| p.y).collect();
         let cs: Vec<f64> = poses.iter().map(|p| libm::cos(p.theta)).collect();
         let ss: Vec<f64> = poses.iter().map(|p| libm::sin(p.theta)).collect();
-        let (mut lik, mut fit, mut sq) = (vec![0.0; 400], vec![0.0; 400], vec![0.0; 400]);
-        scan.eval_batch(&xs, &ys, &cs, &ss, &mut lik, &mut fit, &mut sq);
+        let (mut lik, mut fit) = (vec![0.0; 400], vec![0.0; 400]);
+        let (mut sq, mut mm) = (vec![0.0; 400], vec![0.0; 400]);
+        scan.eval_batch(&xs, &ys, &cs, &ss, &mut lik, &mut fit, &mut sq, &mut mm);
         for i in 0..400 {
             let (l, ft) = scan.eval(xs[i], ys[i], cs[i], ss[i]);
             // the half-angle bearing differs from atan2 by < 1e-10 rad

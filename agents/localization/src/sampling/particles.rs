@@ -127,6 +127,7 @@ struct Columns {
     c: Vec<f64>,
     s: Vec<f64>,
     sq: Vec<f64>,
+    m: Vec<f64>,
 }
 
 /// A weighted particle set with its buffers, random stream and motion model.
@@ -211,6 +212,7 @@ impl Cloud {
                 c: Vec::with_capacity(cap),
                 s: Vec::with_capacity(cap),
                 sq: Vec::with_capacity(cap),
+                m: Vec::with_capacity(cap),
             },
             nbx,
             nby,
@@ -343,6 +345,7 @@ impl Cloud {
             self.fit.resize(n, 0.0);
         }
         cols.sq.resize(n, 0.0);
+        cols.m.resize(n, 0.0);
         self.scan.eval_batch(
             &cols.x,
             &cols.y,
@@ -351,6 +354,7 @@ impl Cloud {
             &mut self.lik,
             &mut self.fit,
             &mut cols.sq,
+            &mut cols.m,
         );
         let (mut best_fit, mut sum_fit, mut exp_fit, mut total) = (0.0f64, 0.0, 0.0, 0.0);
         for i in 0..n {
