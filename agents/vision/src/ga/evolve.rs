@@ -439,23 +439,31 @@ fn roulette(pop: &[Ind], subset: Option<(&[usize], usize)>, rng: &mut ChaCha8Rng
             pop.len() - 1
         }
         Some((idx, skip)) => {
-            let cands = || idx.iter().copied().filter(move |&j| j != skip);
-            let total: f64 = cands().map(|j| pop[j].fit).sum();
-            let m = cands().count();
+            // a neighbourhood holds at most 1 + 2 · max(1, n / 4) ≤ 129 cells (n ≤ 256)
+            let mut cands = [0usize; 132];
+            let mut m = 0;
+            let mut total = 0.0;
+            for &j in idx {
+                if j != skip && m < cands.len() {
+                    cands[m] = j;
+                    total += pop[j].fit;
+                    m += 1;
+                }
+            }
+            if m == 0 {
+                return idx[0];
+            }
             if total <= 0.0 {
-                let k = rng.random_range(0..m);
-                return cands().nth(k).unwrap_or(idx[0]);
+                return cands[rng.random_range(0..m)];
             }
             let mut r = rng.random::<f64>() * total;
-            let mut last = idx[0];
-            for j in cands() {
-                last = j;
+            for &j in &cands[..m] {
                 r -= pop[j].fit;
                 if r < 0.0 {
                     return j;
                 }
             }
-            last
+            cands[m - 1]
         }
     }
 }

@@ -304,6 +304,44 @@ impl View {
     }
 }
 
+/// [`CameraModel::project_robot`] with the rotation transposed once per evaluation
+/// instead of once per point (the same operations, so the same pixels bit for bit).
+struct Fast {
+    rt: glam::DMat3,
+    pos: DVec3,
+    fx: f64,
+    fy: f64,
+    cx: f64,
+    cy: f64,
+}
+
+impl Fast {
+    fn of(camera: &CameraModel) -> Fast {
+        let k = camera.intrinsics();
+        Fast {
+            rt: camera.rotation_in_robot().transpose(),
+            pos: camera.position_in_robot(),
+            fx: k.fx,
+            fy: k.fy,
+            cx: k.cx,
+            cy: k.cy,
+        }
+    }
+
+    #[inline]
+    fn project(&self, p: DVec3) -> Option<DVec2> {
+        let d = self.rt * (p - self.pos);
+        let c = DVec3::new(-d.y, -d.z, d.x);
+        if c.z < camera::model::NEAR_PLANE_M {
+            return None;
+        }
+        Some(DVec2::new(
+            self.cx + self.fx * c.x / c.z,
+            self.cy + self.fy * c.y / c.z,
+        ))
+    }
+}
+
 /// Pixel counts of one evaluation.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Counts {
@@ -370,6 +408,7 @@ impl Projector {
         }
         self.panels.clear();
         let cam_xy = camera.position_in_robot().truncate();
+        let camera = &Fast::of(camera);
         let r = place.reference;
         let z0 = r.z;
         // a panel of width `w` centred on `c` facing the camera
@@ -443,8 +482,8 @@ impl Projector {
     }
 
     /// Projects a panel; skipped when a corner is behind the near plane.
-    fn push(&mut self, camera: &CameraModel, a: DVec2, b: DVec2, z0: f64, z1: f64, class: u8) {
-        let p = |g: DVec2, z: f64| camera.project_robot(g.extend(z));
+    fn push(&mut self, camera: &Fast, a: DVec2, b: DVec2, z0: f64, z1: f64, class: u8) {
+        let p = |g: DVec2, z: f64| camera.project(g.extend(z));
         let (Some(ta), Some(tb), Some(ba), Some(bb)) = (p(a, z1), p(b, z1), p(a, z0), p(b, z0))
         else {
             return;
