@@ -60,8 +60,11 @@ impl Integral {
         let (bw, bh) = (x1 - x0, y1 - y0);
         let stride = bw + 1;
         let n = stride * (bh + 1);
-        self.sums.clear();
-        self.sums.resize(n, 0);
+        // every cell but the first row is written below: no need to zero the rest
+        if self.sums.len() != n {
+            self.sums.resize(n, 0);
+        }
+        self.sums[..stride].fill(0);
         (self.bx0, self.bx1, self.by0, self.by1) = (x0, x1, y0, y1);
         for yy in 0..bh {
             let y = y0 + yy;
