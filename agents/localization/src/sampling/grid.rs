@@ -254,7 +254,11 @@ fn gauss(
 /// normalised p(z|l) (vision alone) and P⁻ the predicted belief. Each term is normalised
 /// before blending so B is a share of probability mass: the literal formula adds an
 /// unnormalised likelihood to a probability, and its effective blend would depend on the
-/// likelihood's scale. B's default: see `docs/experiments/localization.md` (the sweep).
+/// likelihood's scale. B's default is 0, which makes `iqe-markov` the standard update:
+/// the documented sweep (`docs/experiments/localization.md`, B ∈ {0, 0.05, 0.1, 0.25,
+/// 0.5, 0.75, 1} on the four thesis-like scenarios with `scanlines` and its image-quality
+/// tree, 10 seeds) found every B > 0 worse, the error growing with B; set `blend` to
+/// study the thesis's rule.
 ///
 /// **Occupation grid from a GA population** (`markov-ga-grid`, Algorithm 2, methods §3.4).
 /// A percept whose `population` is non-empty is scored by its individuals instead of the
@@ -289,7 +293,7 @@ fn gauss(
 /// | `cell_m` | 0.2 | 0.02 – 5 | m | cell size |
 /// | `uniform_floor` | 1e-9 | 0 – 0.5 | share | uniform mass mixed in after each update |
 /// | `peak_fit` | false | – | – | parabolic sub-cell refinement instead of the weighted mean |
-/// | `blend` | 0.5 | 0 – 1 | – | (`iqe-markov`) B of eq. 5.3 |
+/// | `blend` | 0 | 0 – 1 | – | (`iqe-markov`) B of eq. 5.3 (0: the sweep's best) |
 /// | `ga_max_radius_m` | 1.0 | 0.01 – 10 | m | (`markov-ga-grid`) MaxR: disc radius at fitness 1 |
 /// | `ga_min_radius_m` | 0.25 | 0.01 – 10 | m | (`markov-ga-grid`) radius floor (the grid must see the disc) |
 /// | `ga_theta` | `off` | `off`, `normal`, `view` | – | (`markov-ga-grid`) how the θ gene of a goal is read |
@@ -339,7 +343,7 @@ impl Markov {
         let floor = pr.f64("uniform_floor", 1e-9, 0.0, 0.5)?;
         let peak_fit = pr.bool("peak_fit", false)?;
         let blend = if variant == Variant::Iqe {
-            pr.f64("blend", 0.5, 0.0, 1.0)?
+            pr.f64("blend", 0.0, 0.0, 1.0)?
         } else {
             0.0
         };
