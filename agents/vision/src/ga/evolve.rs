@@ -144,13 +144,12 @@ impl Work {
         Ind { g, fit }
     }
 
-    /// The image bounding box of an individual's projection.
-    pub fn bbox(&mut self, ctx: &Context, ind: &Ind) -> [i32; 4] {
+    /// The pixel counts (and image bounding box) of an individual's projection.
+    pub fn counts(&mut self, ctx: &Context, ind: &Ind) -> super::model::Counts {
         let s = Setup::new(ctx);
         let place = Placement::from_view(&s.genes(&ind.g), &s.view);
         self.projector
             .count(ctx.obj, &place, ctx.camera, ctx.sats, &s.raster)
-            .bbox
     }
 
     /// One object's GA run; returns the hill-climbed best. The final generation stays in

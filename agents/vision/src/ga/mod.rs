@@ -55,7 +55,8 @@
 //!
 //! # Output
 //! One [`Percept`] per object whose best fitness exceeds `threshold` (0.1) and whose
-//! projection is not mostly covered by a fitter object's (`overlap`, see [`GaParams`]):
+//! projection is not mostly covered by that of an object explaining more pixels
+//! (`overlap`, see [`GaParams`]):
 //! the landmark
 //! when the colour tells which goal / beacon, range and bearing of the best individual's
 //! reference point from the robot's centre, `orientation_rad` = θ for goals, `quality` =
@@ -177,10 +178,12 @@ pub struct GaParams {
     /// `threshold`: a percept is emitted when the best fitness exceeds this (0.1; 0 ..= 1).
     pub threshold: f64,
     /// `overlap`: a detection is dropped when at least this share of its projection's
-    /// bounding box lies inside the box of a detection of another object with a higher
-    /// fitness (0.3; 0 ..= 1; 1 drops only fully covered ones). Not in the thesis (its GA
-    /// ran on the SPL field, without beacons): beacon bands have the goal colours, so on
-    /// the four-legged field a small far goal and the other beacon both fit a beacon.
+    /// bounding box lies inside the box of a detection of another object that explains
+    /// more of the frame's object-coloured pixels (larger |P ∩ F|; ties: higher fitness)
+    /// (0.3; 0 ..= 1; 1 drops only fully covered ones). Not in the thesis (its GA ran on
+    /// the SPL field, without beacons): beacon bands have the goal colours, so on the
+    /// four-legged field a small far goal and the other beacon both fit a beacon, and a
+    /// tiny goal on one band can even be fitter than the beacon on both.
     pub overlap: f64,
     /// `d_min_m`: smallest d (0.3 m; 0.05 ..= 5).
     pub d_min_m: f64,
@@ -292,6 +295,9 @@ struct Candidate {
     object: usize,
     percept: Percept,
     bbox: [i32; 4],
+    /// |P ∩ F| of the best individual: how many of the frame's object-coloured pixels it
+    /// explains.
+    hits: u64,
 }
 
 /// A genetic-algorithm detector (one of the [`GaVariant`]s).
@@ -454,11 +460,12 @@ impl GaDetector {
                 .pop()
                 .unwrap_or_else(|| Vec::with_capacity(self.params.population));
             self.work.final_population(&ctx, &best, &mut pop);
-            let bbox = self.work.bbox(&ctx, &best);
+            let counts = self.work.counts(&ctx, &best);
             let p = evolve::genes_of(&ctx, &best).ground_point(camera);
             self.candidates.push(Candidate {
                 object: i,
-                bbox,
+                bbox: counts.bbox,
+                hits: counts.hits,
                 percept: Percept {
                     kind: obj.kind,
                     material: obj.material,
@@ -471,13 +478,16 @@ impl GaDetector {
                 },
             });
         }
-        // overlap check against every fitter candidate, then percepts in object order
+        // overlap check against every candidate explaining more pixels (ties: the fitter
+        // one), then percepts in object order
         let n = self.candidates.len();
         for k in 0..n {
             let c = &self.candidates[k];
             let covered = self.candidates.iter().any(|o| {
+                let stronger =
+                    o.hits > c.hits || (o.hits == c.hits && o.percept.quality > c.percept.quality);
                 o.object != c.object
-                    && o.percept.quality > c.percept.quality
+                    && stronger
                     && covered_share(&c.bbox, &o.bbox) >= self.params.overlap
             });
             if covered {
