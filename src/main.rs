@@ -269,6 +269,7 @@ fn compare(a: CompareArgs) -> Result<ExitCode> {
     let mut overrides = parse_params(&a.params)?;
     set_calibration(&mut overrides, &detectors, a.calibration.as_deref());
     let scenarios = suite::load_all(&a.scenarios).map_err(input)?;
+    fieldsim::scenario::check_overrides(&scenarios, &overrides).map_err(input)?;
     let seeds: Vec<u64> = (1..=a.seeds).collect();
     let jobs = a
         .jobs
@@ -437,6 +438,7 @@ fn run_one(a: RunArgs) -> Result<ExitCode> {
         a.calibration.as_deref(),
     );
     let scenario = suite::load_all(std::slice::from_ref(&a.scenario)).map_err(input)?;
+    fieldsim::scenario::check_overrides(&scenario, &overrides).map_err(input)?;
     let scenario = &scenario[0];
     let results = run(&RunRequest {
         scenario,

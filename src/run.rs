@@ -168,10 +168,27 @@ fn params_for(
 pub fn build_id() -> &'static str {
     static ID: std::sync::OnceLock<String> = std::sync::OnceLock::new();
     ID.get_or_init(|| {
-        std::env::current_exe()
-            .and_then(std::fs::read)
-            .map(|b| sha256_hex(&b))
-            .unwrap_or_else(|_| "unknown".to_string())
+        // streamed in 64 KiB chunks: reading the whole executable (tens of MB) at once
+        // would set the process's peak memory for the rest of a batch
+        let hash = || -> std::io::Result<String> {
+            use std::io::Read as _;
+            let mut f = std::fs::File::open(std::env::current_exe()?)?;
+            let mut h = Sha256::new();
+            let mut buf = vec![0u8; 1 << 16];
+            loop {
+                let n = f.read(&mut buf)?;
+                if n == 0 {
+                    break;
+                }
+                h.update(&buf[..n]);
+            }
+            let mut s = String::with_capacity(64);
+            for b in h.finalize() {
+                let _ = write!(s, "{b:02x}");
+            }
+            Ok(s)
+        };
+        hash().unwrap_or_else(|_| "unknown".to_string())
     })
 }
 

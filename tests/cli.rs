@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{bin, ok};
+use common::{bin, ok, scratch};
 use std::path::Path;
 
 fn summary(dir: &Path, scenario: &str, localizer: &str, seed: u64) -> serde_json::Value {
@@ -180,6 +180,51 @@ fn unknown_localizer_and_detector_list_the_known_names() {
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("eyes") && err.contains("oracle"), "{err}");
+}
+
+#[test]
+fn a_bad_command_line_parameter_is_refused_before_any_run_and_nothing_is_written() {
+    let dir = scratch("cli", "bad-param");
+    for (args, expect) in [
+        (
+            vec![
+                "run",
+                "nominal-four-legged-2007",
+                "-l",
+                "mcl",
+                "-p",
+                "mcl.particles=0",
+            ],
+            "allowed 1 ..= ",
+        ),
+        (
+            vec![
+                "compare",
+                "nominal-four-legged-2007",
+                "-l",
+                "mcl",
+                "-p",
+                "mlc.particles=10",
+            ],
+            "mlc",
+        ),
+        (
+            vec![
+                "compare",
+                "nominal-four-legged-2007",
+                "-p",
+                "scanlines.calibration=dynamic",
+            ],
+            "static, auto",
+        ),
+    ] {
+        let out = dir.join("out");
+        let o = bin().args(&args).arg("--out").arg(&out).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(expect), "{args:?}: {err}");
+        assert!(!out.exists(), "{args:?} wrote {}", out.display());
+    }
 }
 
 #[test]
