@@ -14,10 +14,28 @@
 //! * **Ball**: the longest orange run below the horizon; its midpoint is the ball centre's
 //!   image row, projected to the plane at the ball's radius.
 //!
+//! * **White posts** (only on fields whose goals are white posts, spl-2020; off
+//!   elsewhere): white is also every field line, so a white run counts only when it
+//!   *crosses the horizon* — its top above the horizon row and its bottom below it. Field
+//!   lines (and the white ball) lie on the ground and stay below the horizon, the crossbar
+//!   (0.7–0.8 m) stays above it while the camera is lower than the posts (the NAO's is at
+//!   ~0.5 m; with the camera at or above the post top the feature is off). Per scan
+//!   column the longest such run of at least `min_run` pixels is a candidate; when carpet
+//!   is right below it and its top is inside the image, the height it implies (its
+//!   bottom projected to the ground, its top edge's elevation at that distance) must be
+//!   within ±25 % of the post height (rejects shorter white-ish things such as robots).
+//!   Candidates in consecutive scan columns form one cluster = one post: its bearing is
+//!   the cluster's middle column, its distance from the longest run's bottom projected to
+//!   the ground when carpet is below it, else from the run's length and the post height;
+//!   the post radius is added along the ray (the landmark is the post's centre). A
+//!   cluster touching the image's left or right border gets half the quality. At most 4
+//!   posts per frame. All four posts are white, so the percepts are
+//!   `ObjectKind::Post`, white, `landmark: None` (the localizers match them against every
+//!   white post, as with the oracle's percepts there). No `Goal` percepts are reported
+//!   on these fields.
+//!
 //! Ranges and bearings are converted from the camera to the robot's centre with the
-//! camera's position in the robot frame. On fields where goals are white (spl-2020) this
-//! detector reports no goals: white is everywhere (lines, posts, robots) and it does not
-//! try to tell posts from lines.
+//! camera's position in the robot frame.
 
 use crate::colour::{ColourClass, ColourTables, Lut};
 use crate::segment::{DEFAULT_CLEANUP_K, Segmenter};
@@ -84,6 +102,20 @@ struct BeaconPattern {
     radius: f64,
 }
 
+/// Scan columns of one white post candidate (consecutive scan columns).
+#[derive(Debug, Clone, Copy)]
+struct PostCluster {
+    first_u: usize,
+    last_u: usize,
+    longest: Seen,
+}
+
+/// Most white posts reported per frame.
+const MAX_POSTS: usize = 4;
+
+/// Accepted ratio of a post candidate's implied height to the post height.
+const POST_HEIGHT_RATIO: (f64, f64) = (0.75, 1.25);
+
 #[derive(Debug, Clone, Copy, Default)]
 struct GoalTrack {
     left: Option<Seen>,
@@ -106,6 +138,9 @@ pub struct Scanlines {
     goal_height_m: f64,
     ball_radius_m: f64,
     ball_material: Material,
+    /// White posts: their material when this field's goals are white posts.
+    white_posts: Option<Material>,
+    post_radius_m: f64,
 }
 
 impl Scanlines {
@@ -164,6 +199,11 @@ impl Scanlines {
             goal_height_m: field.goal.height_m,
             ball_radius_m: field.ball_diameter_m / 2.0,
             ball_material: field.ball_material,
+            white_posts: [field.own_goal_material, field.opp_goal_material]
+                .into_iter()
+                .find(|m| ColourClass::of_material(*m) == ColourClass::White)
+                .filter(|_| field.goal.kind == field::preset::GoalKind::Posts),
+            post_radius_m: field.goal.post_diameter_m / 2.0,
         })
     }
 
@@ -219,10 +259,48 @@ impl Scanlines {
         let mut yellow = GoalTrack::default();
         let mut blue = GoalTrack::default();
         let mut ball: Option<Seen> = None;
+        let cam = camera.position_in_robot();
+        let posts_on = self.white_posts.is_some() && cam.z < self.goal_height_m;
+        let mut posts: [Option<PostCluster>; MAX_POSTS] = [None; MAX_POSTS];
+        let mut n_posts: usize = 0;
         let mut u = p.step / 2;
         while u < w {
             self.column_runs(seg, u);
             let n = self.runs.len();
+            if posts_on && let Some(hz) = horizon.map(|hz| hz.v_at(u as f64 + 0.5, w as f64)) {
+                let cand = self
+                    .runs
+                    .iter()
+                    .filter(|r| {
+                        r.class == ColourClass::White
+                            && r.len() >= p.min_run
+                            && (r.top as f64) < hz
+                            && ((r.bottom + 1) as f64) > hz
+                    })
+                    .filter(|r| self.post_height_plausible(seg, camera, cam, Seen { u, run: **r }))
+                    .max_by_key(|r| r.len());
+                if let Some(r) = cand {
+                    let seen = Seen { u, run: *r };
+                    let last = n_posts.checked_sub(1).and_then(|i| posts[i].as_mut());
+                    match last {
+                        Some(c) if c.last_u + p.step == u => {
+                            c.last_u = u;
+                            if r.len() > c.longest.run.len() {
+                                c.longest = seen;
+                            }
+                        }
+                        _ if n_posts < MAX_POSTS => {
+                            posts[n_posts] = Some(PostCluster {
+                                first_u: u,
+                                last_u: u,
+                                longest: seen,
+                            });
+                            n_posts += 1;
+                        }
+                        _ => {}
+                    }
+                }
+            }
             let mut used = [false; 64];
             // beacons: upper band run directly above a lower band run
             for i in 0..n.saturating_sub(1) {
@@ -291,7 +369,28 @@ impl Scanlines {
             }
             u += p.step;
         }
-        let cam = camera.position_in_robot();
+        // white posts
+        if let Some(material) = self.white_posts {
+            let share = seg.stats(ColourClass::White).kept_share();
+            for c in posts.iter().flatten() {
+                let s = Seen {
+                    u: (c.first_u + c.last_u) / 2,
+                    run: c.longest.run,
+                };
+                let Some(surface) = self.post_point(seg, camera, cam, s) else {
+                    continue;
+                };
+                let dir = (surface - cam.truncate()).normalize_or_zero();
+                let centre = surface + dir * self.post_radius_m;
+                let cut = c.first_u < p.step || c.last_u + p.step >= w;
+                let mut q = (s.run.len() as f64 / (4.0 * p.min_run as f64)).min(1.0) * share;
+                if cut {
+                    q *= 0.5;
+                }
+                out.items
+                    .push(percept(ObjectKind::Post, material, None, centre, q));
+            }
+        }
         // goals
         for (track, class) in [(yellow, ColourClass::Yellow), (blue, ColourClass::SkyBlue)] {
             let Some(longest) = track.longest else {
@@ -387,6 +486,54 @@ impl Scanlines {
             }
         }
         point_from_run(camera, cam, s, self.goal_height_m, 0.0, h).map(|x| x.0)
+    }
+
+    /// Ground point (robot frame) right below a run's bottom when carpet is visible there.
+    fn ground_below(seg: &Segmenter, camera: &CameraModel, s: Seen) -> Option<DVec2> {
+        let below = s.run.bottom + 1;
+        if below < seg.height() && seg.class_at(s.u, below) == ColourClass::Green {
+            camera.pixel_to_ground(DVec2::new(s.u as f64 + 0.5, below as f64))
+        } else {
+            None
+        }
+    }
+
+    /// Ground point (robot frame) of a white post's near surface: the run's bottom
+    /// projected to the ground when carpet is right below it, else from the run's length
+    /// and the post height.
+    fn post_point(
+        &self,
+        seg: &Segmenter,
+        camera: &CameraModel,
+        cam: DVec3,
+        s: Seen,
+    ) -> Option<DVec2> {
+        Self::ground_below(seg, camera, s).or_else(|| {
+            point_from_run(camera, cam, s, self.goal_height_m, 0.0, seg.height()).map(|x| x.0)
+        })
+    }
+
+    /// False when a post candidate standing on visible carpet, with its top inside the
+    /// image, implies a height outside [`POST_HEIGHT_RATIO`] of the post height (true when
+    /// it cannot be checked).
+    fn post_height_plausible(
+        &self,
+        seg: &Segmenter,
+        camera: &CameraModel,
+        cam: DVec3,
+        s: Seen,
+    ) -> bool {
+        if s.run.top == 0 {
+            return true;
+        }
+        let Some(g) = Self::ground_below(seg, camera, s) else {
+            return true;
+        };
+        let d = (g - cam.truncate()).length();
+        let r = camera.pixel_ray(DVec2::new(s.u as f64 + 0.5, s.run.top as f64));
+        let top = cam.z + d * r.z / r.truncate().length().max(1e-9);
+        let ratio = top / self.goal_height_m;
+        (POST_HEIGHT_RATIO.0..=POST_HEIGHT_RATIO.1).contains(&ratio)
     }
 
     /// Fills the reused run list for column `u` (gaps of up to `max_gap` unclassified

@@ -2,7 +2,9 @@
 //! `camera`): from known poses it must measure a fully visible goal's distance within
 //! 15 %, name the goal and the beacons correctly (the band order tells left from right),
 //! and — with the static nominal thresholds — lose the goal under strong darkening, which
-//! is why automatic calibration is needed.
+//! is why automatic calibration is needed. On spl-2020 (white goals) it must find the two
+//! white posts of a goal in view with a NAO camera (ambiguous: `landmark: None`) and take
+//! no field line for a post.
 
 use camera::{
     CameraModel, CameraPreset, Frame, FrameEffects, HeadJoints, Lighting, Renderer, Scene,
@@ -18,9 +20,29 @@ use vision::Scanlines;
 /// Stated tolerance on the distance to a fully visible goal.
 const GOAL_TOLERANCE: f64 = 0.15;
 
+/// Stated tolerances on a white post: relative range, bearing (degrees).
+const POST_RANGE_TOLERANCE: f64 = 0.15;
+const POST_BEARING_TOLERANCE_DEG: f64 = 3.0;
+
 fn render(field: &Field, pose: &Pose2, illuminance: f64) -> (Frame, CameraModel) {
-    let robot = RobotSpec::preset("aibo-ers7").unwrap();
-    let preset = CameraPreset::preset("aibo-ers7").unwrap();
+    render_on(field, pose, illuminance, "aibo-ers7", None)
+}
+
+/// Renders from `robot_name`'s camera (its own preset), at `size` if given (the
+/// spl-2020 scenarios use the NAO V6 camera at 320 × 240).
+fn render_on(
+    field: &Field,
+    pose: &Pose2,
+    illuminance: f64,
+    robot_name: &str,
+    size: Option<(u32, u32)>,
+) -> (Frame, CameraModel) {
+    let robot = RobotSpec::preset(robot_name).unwrap();
+    let mut preset = CameraPreset::preset(robot_name).unwrap();
+    if let Some((w, h)) = size {
+        preset.width = w;
+        preset.height = h;
+    }
     let mut cam = CameraModel::for_robot(&preset, &robot);
     cam.set_pose(HeadJoints::default(), 0.0);
     let mut renderer = Renderer::new(preset.width, preset.height);
@@ -149,4 +171,84 @@ fn white_goals_of_spl_2020_are_not_reported() {
     let f = Field::spl_2020();
     let pose = Pose2::new(2.0, 0.0, 0.0);
     assert!(goals(&detect(&f, &pose, 1.0)).is_empty());
+}
+
+fn detect_nao(field: &Field, pose: &Pose2) -> Percepts {
+    let (frame, cam) = render_on(field, pose, 1.0, "nao-v6", Some((320, 240)));
+    let mut d = Scanlines::new(field, &Params::new()).unwrap();
+    let mut out = Percepts::default();
+    d.detect(&frame, &cam, &mut out);
+    out
+}
+
+fn posts(p: &Percepts) -> Vec<&Percept> {
+    p.items
+        .iter()
+        .filter(|x| x.kind == ObjectKind::Post)
+        .collect()
+}
+
+#[test]
+fn white_posts_of_a_goal_in_view_are_found_within_tolerance() {
+    let f = Field::spl_2020();
+    let lms = f.landmarks();
+    for (pose, end) in [
+        (Pose2::new(2.0, 0.0, 0.0), "opp"),
+        (Pose2::new(1.8, 0.2, 0.05), "opp"),
+        (Pose2::new(-2.2, -0.3, std::f64::consts::PI), "own"),
+    ] {
+        let out = detect_nao(&f, &pose);
+        let ps = posts(&out);
+        assert_eq!(ps.len(), 2, "{end} goal from {pose:?}: {:?}", out.items);
+        for side in ["left", "right"] {
+            let name = format!("post-{end}-{side}");
+            let lm = lms.iter().find(|l| l.name == name).unwrap();
+            let (r, b) = truth(&pose, lm.position);
+            let p = ps
+                .iter()
+                .min_by(|x, y| {
+                    field::angle_diff(x.bearing_rad, b)
+                        .abs()
+                        .total_cmp(&field::angle_diff(y.bearing_rad, b).abs())
+                })
+                .unwrap();
+            let rel = (p.range_m - r).abs() / r;
+            let db = field::angle_diff(p.bearing_rad, b).abs().to_degrees();
+            eprintln!(
+                "{name} from {pose:?}: range {:.3} m vs {r:.3} m ({:.1} %), bearing {:.2}° vs {:.2}°",
+                p.range_m,
+                rel * 100.0,
+                p.bearing_rad.to_degrees(),
+                b.to_degrees()
+            );
+            assert!(rel < POST_RANGE_TOLERANCE, "{name}: {} vs {r}", p.range_m);
+            assert!(db < POST_BEARING_TOLERANCE_DEG, "{name}: {db}°");
+            assert_eq!(p.material, lm.material);
+            assert_eq!(p.landmark, None, "all four posts are white: ambiguous");
+            assert!(p.quality > 0.0 && p.quality <= 1.0);
+        }
+        assert!(goals(&out).is_empty());
+    }
+}
+
+#[test]
+fn field_lines_alone_give_no_white_post() {
+    let f = Field::spl_2020();
+    // looking across the centre circle and the halfway line at the far touch line: no
+    // goal in the field of view
+    for pose in [
+        Pose2::new(0.0, -1.8, std::f64::consts::FRAC_PI_2),
+        Pose2::new(-1.0, 1.5, -std::f64::consts::FRAC_PI_2),
+    ] {
+        let out = detect_nao(&f, &pose);
+        assert!(posts(&out).is_empty(), "{pose:?}: {:?}", out.items);
+    }
+}
+
+#[test]
+fn no_posts_on_fields_with_coloured_goals() {
+    let f = Field::spl_2008();
+    let out = detect_nao(&f, &Pose2::new(1.5, 0.0, 0.0));
+    assert!(posts(&out).is_empty(), "{:?}", out.items);
+    assert_eq!(goals(&out).len(), 1, "the coloured goal is still found");
 }
