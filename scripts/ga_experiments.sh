@@ -1,5 +1,5 @@
 #!/bin/sh
-# The GA experiments of docs/experiments/vision-ga.md (thesis Tables 6.1-6.9): every
+# The GA experiments of docs/experiments.md (section on genetic-algorithm goal detection) (thesis Tables 6.1-6.9): every
 # configuration over 10 seeds on scripts/ga_goal_approach.toml, one job at a time (the
 # machine is shared), then the tables by scripts/ga_tables.py. Needs
 # `cargo build --release -p fieldsim`. Output under out/ga-experiments/.

@@ -255,7 +255,7 @@ fn gauss(
 /// before blending so B is a share of probability mass: the literal formula adds an
 /// unnormalised likelihood to a probability, and its effective blend would depend on the
 /// likelihood's scale. B's default is 0, which makes `iqe-markov` the standard update:
-/// the documented sweep (`docs/experiments/localization.md`, B ∈ {0, 0.05, 0.1, 0.25,
+/// the documented sweep (`docs/experiments.md`, section Localization; B ∈ {0, 0.05, 0.1, 0.25,
 /// 0.5, 0.75, 1} on the four thesis-like scenarios with `scanlines` and its image-quality
 /// tree, 10 seeds) found every B > 0 worse, the error growing with B; set `blend` to
 /// study the thesis's rule.
