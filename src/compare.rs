@@ -29,6 +29,15 @@ pub const DEFAULT_LOCALIZERS: &[&str] = &[
     "augmented-mcl",
 ];
 
+/// The detector `compare` (and `cargo run --release`) uses when no `--detector` is given:
+/// the best real detector over the suite (docs/experiments.md, "Every registered localizer
+/// on the whole suite"), run with [`DEFAULT_CALIBRATION`].
+pub const DEFAULT_DETECTOR: &str = "scanlines";
+/// The filter calibration of [`DEFAULT_DETECTOR`] when neither `--detector` nor
+/// `--calibration` is given: automatic (identical to static filters under the nominal
+/// light, and it keeps the colours when the light changes).
+pub const DEFAULT_CALIBRATION: &str = "auto";
+
 /// Seed of the bootstrap's random stream: fixed, so intervals are reproducible.
 pub const BOOTSTRAP_SEED: u64 = 0x000b_0075_77a9;
 /// Bootstrap resamples.

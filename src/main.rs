@@ -5,8 +5,9 @@ use anyhow::{Context as _, Result, bail};
 use clap::{Parser, Subcommand, ValueEnum};
 use field::{ParamValue, Params};
 use fieldsim::compare::{
-    Batch, DEFAULT_LOCALIZERS, Manifest, Progress, Shard, add_versus, aggregate, detection_rows,
-    full_markdown, merge, run_batch_with, write_comparison_with,
+    Batch, DEFAULT_CALIBRATION, DEFAULT_DETECTOR, DEFAULT_LOCALIZERS, Manifest, Progress, Shard,
+    add_versus, aggregate, detection_rows, full_markdown, merge, run_batch_with,
+    write_comparison_with,
 };
 use fieldsim::run::{RunRequest, run};
 use fieldsim::{detector, output, suite};
@@ -87,7 +88,7 @@ struct CompareArgs {
     /// Localizers to compare (repeatable; default: the main ones, see `fieldsim list`).
     #[arg(long = "localizer", short = 'l')]
     localizers: Vec<String>,
-    /// Detectors (repeatable; default: oracle).
+    /// Detectors (repeatable; default: scanlines with `--calibration auto`, the main job's).
     #[arg(long = "detector", short = 'd')]
     detectors: Vec<String>,
     /// Seeds 1..=N.
@@ -208,7 +209,8 @@ fn parse_params(args: &[String]) -> Result<BTreeMap<String, Params>> {
 }
 
 /// `--calibration MODE`: `DETECTOR.calibration=MODE` for every real detector (the oracle
-/// has no colour filters).
+/// has no colour filters) that `-p` does not already configure. Like `-p`, it overrides
+/// the scenario files' `[detector.D]` tables.
 fn set_calibration(
     overrides: &mut BTreeMap<String, Params>,
     detectors: &[String],
@@ -216,10 +218,11 @@ fn set_calibration(
 ) {
     let Some(mode) = mode else { return };
     for d in detectors.iter().filter(|d| d.as_str() != "oracle") {
-        overrides
-            .entry(d.clone())
-            .or_default()
-            .set("calibration", ParamValue::Str(mode.to_string()));
+        let p = overrides.entry(d.clone()).or_default();
+        // an explicit `-p D.calibration=...` is more specific and wins
+        if !p.iter().any(|(k, _)| k == "calibration") {
+            p.set("calibration", ParamValue::Str(mode.to_string()));
+        }
     }
 }
 
@@ -254,10 +257,16 @@ fn compare(a: CompareArgs) -> Result<ExitCode> {
     {
         localizers.push(v.clone());
     }
-    let detectors = if a.detectors.is_empty() {
-        vec!["oracle".to_string()]
+    // no --detector: the main job's detector, with automatic calibration unless
+    // --calibration says otherwise
+    let (detectors, calibration) = if a.detectors.is_empty() {
+        (
+            vec![DEFAULT_DETECTOR.to_string()],
+            a.calibration
+                .or_else(|| Some(DEFAULT_CALIBRATION.to_string())),
+        )
     } else {
-        a.detectors
+        (a.detectors, a.calibration)
     };
     check_localizers(&localizers)?;
     check_detectors(&detectors)?;
@@ -267,7 +276,7 @@ fn compare(a: CompareArgs) -> Result<ExitCode> {
         )));
     }
     let mut overrides = parse_params(&a.params)?;
-    set_calibration(&mut overrides, &detectors, a.calibration.as_deref());
+    set_calibration(&mut overrides, &detectors, calibration.as_deref());
     let scenarios = suite::load_all(&a.scenarios).map_err(input)?;
     fieldsim::scenario::check_overrides(&scenarios, &overrides).map_err(input)?;
     let seeds: Vec<u64> = (1..=a.seeds).collect();

@@ -140,6 +140,8 @@ fn compare_digests_do_not_depend_on_the_job_count() {
             .args([
                 "compare",
                 d.to_str().unwrap(),
+                "-d",
+                "oracle",
                 "--seeds",
                 "2",
                 "--jobs",

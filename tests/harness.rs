@@ -96,7 +96,9 @@ fn compare(scenarios: &Path, out: &Path, extra: &[&str]) -> Output {
     bin()
         .arg("compare")
         .arg(scenarios)
-        .args(["-l", "odometry", "-l", "ekf", "--seeds", "2"])
+        .args([
+            "-d", "oracle", "-l", "odometry", "-l", "ekf", "--seeds", "2",
+        ])
         .args(extra)
         .arg("--out")
         .arg(out)
@@ -315,7 +317,9 @@ fn a_failed_run_is_reported_with_its_message_while_the_rest_complete() {
         .env(fieldsim::compare::FAIL_RUN_ENV, "two/oracle/ekf/2")
         .arg("compare")
         .arg(&sc)
-        .args(["-l", "odometry", "-l", "ekf", "--seeds", "2", "--out"])
+        .args([
+            "-d", "oracle", "-l", "odometry", "-l", "ekf", "--seeds", "2", "--out",
+        ])
         .arg(&out)
         .output()
         .unwrap();
@@ -360,7 +364,9 @@ fn versus_adds_paired_columns_before_the_timing_column_and_a_table() {
     let o = bin()
         .arg("compare")
         .arg(&sc)
-        .args(["-l", "odometry", "--seeds", "3", "--versus", "ekf", "--out"])
+        .args([
+            "-d", "oracle", "-l", "odometry", "--seeds", "3", "--versus", "ekf", "--out",
+        ])
         .arg(&out)
         .output()
         .unwrap();

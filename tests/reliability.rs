@@ -498,7 +498,7 @@ waypoints = [ { x_m = 1.0, y_m = 0.5 }, { x_m = -1.0, y_m = -0.5 } ]
     let (localizers, seeds) = (["odometry", "ekf", "mcl"], 6);
     let compare = |out: &Path| {
         let mut c = Command::new(env!("CARGO_BIN_EXE_fieldsim"));
-        c.arg("compare").arg(&scenario);
+        c.arg("compare").arg(&scenario).args(["-d", "oracle"]);
         for l in localizers {
             c.args(["--localizer", l]);
         }

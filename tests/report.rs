@@ -111,6 +111,8 @@ fn report_page_shows_tables_plots_and_frames_in_a_headless_browser() {
         .args([
             "compare",
             sc.to_str().unwrap(),
+            "-d",
+            "oracle",
             "-l",
             "odometry",
             "-l",
