@@ -4,7 +4,8 @@
 //! `-r angle_deg` its `theta_mae_deg` (which checks the yaw-as-quaternion encoding).
 //!
 //! Needs `evo_ape` on PATH (Python package `evo`, installed by `.ci/run`). Without it the
-//! test fails; set `FIELDSIM_SKIP_EVO=1` to skip it deliberately.
+//! test fails in CI (`FIELDSIM_REQUIRE_TOOLS=1`, set by `.ci/run`, or `CI`) and is skipped
+//! with a loud message elsewhere; set `FIELDSIM_SKIP_EVO=1` to skip it deliberately.
 
 mod common;
 
@@ -52,10 +53,10 @@ fn evo_ape_reproduces_the_summary_rmse_and_heading_error_from_the_tum_files() {
         eprintln!("FIELDSIM_SKIP_EVO=1: skipped");
         return;
     }
-    assert!(
-        evo_available(),
-        "evo_ape is not on PATH: `python3 -m pip install evo` (or set FIELDSIM_SKIP_EVO=1 to skip)"
-    );
+    if !evo_available() {
+        common::tool_missing("evo_ape", "python3 -m pip install evo==1.38.1");
+        return;
+    }
     let d = common::scratch("evo", "ape");
     // a kidnap makes the errors large and uneven: a wrong pairing of lines would show
     let sc = common::short_scenario(&d, "short", "scripted", 1.5);

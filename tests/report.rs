@@ -5,8 +5,10 @@
 //!
 //! The browser is Debian's `chromium` (installed by `.ci/run`), run headless on the page
 //! with a probe script appended that writes what the DOM holds once the page has loaded.
-//! Without `/usr/bin/chromium` (or `$CHROMIUM`) the browser test fails; set
-//! `FIELDSIM_SKIP_BROWSER=1` to skip that part deliberately.
+//! Without `/usr/bin/chromium` (or `$CHROMIUM`) the browser part fails in CI
+//! (`FIELDSIM_REQUIRE_TOOLS=1`, set by `.ci/run`, or `CI`) and is skipped with a loud
+//! message elsewhere, so that a fresh clone's `cargo test` passes; set
+//! `FIELDSIM_SKIP_BROWSER=1` to skip it deliberately even in CI.
 
 mod common;
 
@@ -190,9 +192,13 @@ fn report_page_shows_tables_plots_and_frames_in_a_headless_browser() {
         eprintln!("FIELDSIM_SKIP_BROWSER=1: browser check skipped");
         return;
     }
-    let browser = chromium().expect(
-        "no /usr/bin/chromium (apt-get install chromium, or set CHROMIUM=path; FIELDSIM_SKIP_BROWSER=1 skips)",
-    );
+    let Some(browser) = chromium() else {
+        common::tool_missing(
+            "/usr/bin/chromium",
+            "apt-get install chromium, or set CHROMIUM=path",
+        );
+        return;
+    };
     let probe_page = d.join("probe.html");
     std::fs::write(
         &probe_page,

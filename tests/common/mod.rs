@@ -58,3 +58,23 @@ pub fn ok(out: &Output) -> &Output {
     );
     out
 }
+
+/// Whether external tools must be present: `FIELDSIM_REQUIRE_TOOLS=1` (set by `.ci/run`)
+/// or a CI environment (`CI` set and not `false`).
+pub fn tools_required() -> bool {
+    std::env::var_os("FIELDSIM_REQUIRE_TOOLS").is_some_and(|v| v == "1")
+        || std::env::var_os("CI").is_some_and(|v| !v.is_empty() && v != "false" && v != "0")
+}
+
+/// Called when an external tool a test needs is missing: in CI (see [`tools_required`])
+/// the test fails with `install`; on a developer's machine it says loudly on stderr that
+/// this check did not run, and the caller returns.
+pub fn tool_missing(tool: &str, install: &str) {
+    if tools_required() {
+        panic!("{tool} is missing: {install} (CI requires it: FIELDSIM_REQUIRE_TOOLS / CI)");
+    }
+    eprintln!(
+        "SKIPPED: {tool} is missing, so this end-to-end check did NOT run ({install}; \
+         `.ci/run` installs it and requires it)"
+    );
+}
