@@ -20,13 +20,16 @@
 //!   lines (and the white ball) lie on the ground and stay below the horizon, the crossbar
 //!   (0.7–0.8 m) stays above it while the camera is lower than the posts (the NAO's is at
 //!   ~0.5 m; with the camera at or above the post top the feature is off). Per scan
-//!   column the longest such run of at least `min_run` pixels is a candidate; when carpet
+//!   column the longest such run of at least `min_run` pixels (white runs separated only
+//!   by unclassified pixels joined) is a candidate; when carpet
 //!   is right below it and its top is inside the image, the height it implies (its
 //!   bottom projected to the ground, its top edge's elevation at that distance) must be
 //!   within ±25 % of the post height (rejects shorter white-ish things such as robots).
 //!   Candidates in consecutive scan columns form one cluster = one post: its bearing is
 //!   the cluster's middle column, its distance from the longest run's bottom projected to
-//!   the ground when carpet is below it, else from the run's length and the post height;
+//!   the ground when carpet is below it (unclassified pixels between the run and the
+//!   carpet — blur, mixed edge pixels, the post's shaded foot — count to the post), else
+//!   from the run's length and the post height;
 //!   the post radius is added along the ray (the landmark is the post's centre). A
 //!   cluster touching the image's left or right border gets half the quality. At most 4
 //!   posts per frame. All four posts are white, so the percepts are
@@ -268,19 +271,9 @@ impl Scanlines {
             self.column_runs(seg, u);
             let n = self.runs.len();
             if posts_on && let Some(hz) = horizon.map(|hz| hz.v_at(u as f64 + 0.5, w as f64)) {
-                let cand = self
-                    .runs
-                    .iter()
-                    .filter(|r| {
-                        r.class == ColourClass::White
-                            && r.len() >= p.min_run
-                            && (r.top as f64) < hz
-                            && ((r.bottom + 1) as f64) > hz
-                    })
-                    .filter(|r| self.post_height_plausible(seg, camera, cam, Seen { u, run: **r }))
-                    .max_by_key(|r| r.len());
+                let cand = self.post_candidate(seg, camera, cam, u, hz);
                 if let Some(r) = cand {
-                    let seen = Seen { u, run: *r };
+                    let seen = Seen { u, run: r };
                     let last = n_posts.checked_sub(1).and_then(|i| posts[i].as_mut());
                     match last {
                         Some(c) if c.last_u + p.step == u => {
@@ -488,14 +481,17 @@ impl Scanlines {
         point_from_run(camera, cam, s, self.goal_height_m, 0.0, h).map(|x| x.0)
     }
 
-    /// Ground point (robot frame) right below a run's bottom when carpet is visible there.
+    /// Ground point (robot frame) where carpet starts below a run: the first classified
+    /// pixel below the run must be green; unclassified pixels between (mixed edge pixels,
+    /// blur, the shaded foot of a post) are counted to the object, so the carpet's first
+    /// row is projected to the ground.
     fn ground_below(seg: &Segmenter, camera: &CameraModel, s: Seen) -> Option<DVec2> {
-        let below = s.run.bottom + 1;
-        if below < seg.height() && seg.class_at(s.u, below) == ColourClass::Green {
-            camera.pixel_to_ground(DVec2::new(s.u as f64 + 0.5, below as f64))
-        } else {
-            None
+        let first = (s.run.bottom + 1..seg.height())
+            .find(|&v| seg.class_at(s.u, v) != ColourClass::None)?;
+        if seg.class_at(s.u, first) != ColourClass::Green {
+            return None;
         }
+        camera.pixel_to_ground(DVec2::new(s.u as f64 + 0.5, first as f64))
     }
 
     /// Ground point (robot frame) of a white post's near surface: the run's bottom
@@ -511,6 +507,42 @@ impl Scanlines {
         Self::ground_below(seg, camera, s).or_else(|| {
             point_from_run(camera, cam, s, self.goal_height_m, 0.0, seg.height()).map(|x| x.0)
         })
+    }
+
+    /// The post candidate of column `u` (runs in [`Self::runs`]), horizon at row `hz`:
+    /// the longest white run, after joining white runs separated only by unclassified
+    /// pixels (blur and noise break a thin post), that is at least `min_run` long, crosses
+    /// the horizon and passes [`Self::post_height_plausible`].
+    fn post_candidate(
+        &self,
+        seg: &Segmenter,
+        camera: &CameraModel,
+        cam: DVec3,
+        u: usize,
+        hz: f64,
+    ) -> Option<Run> {
+        let mut best: Option<Run> = None;
+        let mut i = 0;
+        while i < self.runs.len() {
+            let mut r = self.runs[i];
+            i += 1;
+            if r.class != ColourClass::White {
+                continue;
+            }
+            while i < self.runs.len() && self.runs[i].class == ColourClass::White {
+                r.bottom = self.runs[i].bottom;
+                i += 1;
+            }
+            if r.len() >= self.params.min_run
+                && (r.top as f64) < hz
+                && ((r.bottom + 1) as f64) > hz
+                && best.is_none_or(|b| r.len() > b.len())
+                && self.post_height_plausible(seg, camera, cam, Seen { u, run: r })
+            {
+                best = Some(r);
+            }
+        }
+        best
     }
 
     /// False when a post candidate standing on visible carpet, with its top inside the
