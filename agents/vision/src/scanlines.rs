@@ -35,7 +35,10 @@
 //!   posts per frame. All four posts are white, so the percepts are
 //!   `ObjectKind::Post`, white, `landmark: None` (the localizers match them against every
 //!   white post, as with the oracle's percepts there). No `Goal` percepts are reported
-//!   on these fields.
+//!   on these fields. Not checked: a white run reaching the image's bottom (e.g. a white
+//!   object standing on a line that runs to the robot's feet) is measured from its top as
+//!   if that were a post's top; robots are rendered `robot-body` grey, which the height
+//!   filter would catch only when it stands on visible carpet.
 //!
 //! Ranges and bearings are converted from the camera to the robot's centre with the
 //! camera's position in the robot frame.

@@ -6,12 +6,13 @@
 //! white posts of a goal in view with a NAO camera (ambiguous: `landmark: None`) and take
 //! no field line for a post.
 
+use camera::render::SceneRobot;
 use camera::{
     CameraModel, CameraPreset, Frame, FrameEffects, HeadJoints, Lighting, Renderer, Scene,
     SensorSettings,
 };
 use field::preset::{Field, LandmarkKind};
-use field::{ObjectKind, Params, Percept, Percepts, Pose2, RobotSpec};
+use field::{Footprint, Material, ObjectKind, Params, Percept, Percepts, Pose2, RobotSpec};
 use glam::DVec2;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -37,6 +38,17 @@ fn render_on(
     robot_name: &str,
     size: Option<(u32, u32)>,
 ) -> (Frame, CameraModel) {
+    render_with_robots(field, pose, illuminance, robot_name, size, &[])
+}
+
+fn render_with_robots(
+    field: &Field,
+    pose: &Pose2,
+    illuminance: f64,
+    robot_name: &str,
+    size: Option<(u32, u32)>,
+    robots: &[SceneRobot],
+) -> (Frame, CameraModel) {
     let robot = RobotSpec::preset(robot_name).unwrap();
     let mut preset = CameraPreset::preset(robot_name).unwrap();
     if let Some((w, h)) = size {
@@ -49,7 +61,7 @@ fn render_on(
     let mut frame = Frame::new(preset.width, preset.height, preset.colour_space);
     let scene = Scene {
         field,
-        robots: &[],
+        robots,
         ball: None,
         occluders: &[],
         lighting: Lighting {
@@ -251,4 +263,41 @@ fn no_posts_on_fields_with_coloured_goals() {
     let out = detect_nao(&f, &Pose2::new(1.5, 0.0, 0.0));
     assert!(posts(&out).is_empty(), "{:?}", out.items);
     assert_eq!(goals(&out).len(), 1, "the coloured goal is still found");
+}
+
+#[test]
+fn white_object_shorter_than_a_post_is_not_a_post() {
+    // a white box of a NAO's size (0.57 m, taller than the camera, so it crosses the
+    // horizon) 2 m ahead on carpet (off the halfway line, so carpet is visible below
+    // it), no goal in view: its implied height is ~70 % of the post's
+    let f = Field::spl_2020();
+    let pose = Pose2::new(0.5, -1.8, std::f64::consts::FRAC_PI_2);
+    let body = SceneRobot {
+        pose: Pose2::new(0.5, 0.2, 0.0),
+        footprint: Footprint::Box {
+            length_m: 0.2,
+            width_m: 0.3,
+        },
+        height_m: 0.57,
+        material: Material::White,
+    };
+    let (frame, cam) = render_with_robots(&f, &pose, 1.0, "nao-v6", Some((320, 240)), &[body]);
+    let mut d = Scanlines::new(&f, &Params::new()).unwrap();
+    let mut out = Percepts::default();
+    d.detect(&frame, &cam, &mut out);
+    assert!(posts(&out).is_empty(), "{:?}", out.items);
+    // the same box as tall as a post is taken for one (the filter is the height)
+    let tall = SceneRobot {
+        height_m: f.goal.height_m,
+        ..body
+    };
+    let (frame, cam) = render_with_robots(&f, &pose, 1.0, "nao-v6", Some((320, 240)), &[tall]);
+    d.detect(&frame, &cam, &mut out);
+    let ps = posts(&out);
+    assert_eq!(ps.len(), 1, "{:?}", out.items);
+    assert!(
+        (ps[0].range_m - 2.0).abs() / 2.0 < POST_RANGE_TOLERANCE,
+        "{:?}",
+        ps[0]
+    );
 }
