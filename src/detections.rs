@@ -125,6 +125,32 @@ pub fn visible_fraction(world: &World, s: &Silhouette) -> f64 {
     } else {
         DVec2::Y
     };
+    // Quick exact reject: when the rectangle's four corners all project (are in front of
+    // the camera) and all lie beyond one edge of the image, so does every sample (a
+    // perspective projection maps the convex rectangle into the convex hull of its
+    // corners' images), and nothing is visible. Most landmarks are out of view in most
+    // frames; this skips their 36 projections and occlusion tests.
+    let intr = cam.intrinsics();
+    let (w, h) = (f64::from(intr.width), f64::from(intr.height));
+    let mut corners = [DVec2::ZERO; 4];
+    let mut all_in_front = true;
+    for (k, (u, z)) in [(-1.0, s.z0_m), (1.0, s.z0_m), (-1.0, s.z1_m), (1.0, s.z1_m)]
+        .into_iter()
+        .enumerate()
+    {
+        match cam.project_world(&pose, (s.centre + across * (u * s.half_width_m)).extend(z)) {
+            Some(px) => corners[k] = px,
+            None => all_in_front = false,
+        }
+    }
+    if all_in_front
+        && (corners.iter().all(|c| c.x < 0.0)
+            || corners.iter().all(|c| c.x >= w)
+            || corners.iter().all(|c| c.y < 0.0)
+            || corners.iter().all(|c| c.y >= h))
+    {
+        return 0.0;
+    }
     let clutter = &world.config().field.clutter;
     let mut seen = 0usize;
     for i in 0..SAMPLE_COLS {

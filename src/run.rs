@@ -241,8 +241,12 @@ pub fn run_config_hash(
 /// Runs one request. In scripted mode all localizers share one world; in closed-loop
 /// mode each gets its own. Returns one result per localizer, in request order: a
 /// localizer that fails (NaN, a refused parameter) fails alone.
+///
+/// Frames are rendered only when the detector needs them (a batch of `oracle` runs skips
+/// the renderer, its most expensive stage); the logs are the same either way, because
+/// rendering draws from its own random stream and nothing else reads the image.
 pub fn run(req: &RunRequest<'_>) -> Vec<(String, Result<RunOutput, RunError>)> {
-    run_with_hook(req, &mut |_| true)
+    dispatch(req, false, &mut |_| true)
 }
 
 /// What a hook sees after each frame.
@@ -258,16 +262,26 @@ pub struct FrameView<'a> {
 }
 
 /// [`run`], calling `hook` after every frame; the run stops early when it returns false.
+/// Frames are always rendered (when the scenario renders at all), so the hook can look at
+/// `world.image()` whatever the detector.
 pub fn run_with_hook(
     req: &RunRequest<'_>,
     hook: &mut dyn FnMut(&FrameView<'_>) -> bool,
 ) -> Vec<(String, Result<RunOutput, RunError>)> {
+    dispatch(req, true, hook)
+}
+
+fn dispatch(
+    req: &RunRequest<'_>,
+    render_always: bool,
+    hook: &mut dyn FnMut(&FrameView<'_>) -> bool,
+) -> Vec<(String, Result<RunOutput, RunError>)> {
     match req.scenario.control {
-        ControlMode::Scripted => run_shared(req, req.localizers, hook),
+        ControlMode::Scripted => run_shared(req, req.localizers, render_always, hook),
         ControlMode::ClosedLoop => req
             .localizers
             .iter()
-            .flat_map(|l| run_shared(req, std::slice::from_ref(l), hook))
+            .flat_map(|l| run_shared(req, std::slice::from_ref(l), render_always, hook))
             .collect(),
     }
 }
@@ -294,6 +308,7 @@ fn tum_line(out: &mut String, t_s: f64, pose: &Pose2) {
 fn run_shared(
     req: &RunRequest<'_>,
     names: &[String],
+    render_always: bool,
     hook: &mut dyn FnMut(&FrameView<'_>) -> bool,
 ) -> Vec<(String, Result<RunOutput, RunError>)> {
     let fail_all = |e: &dyn Fn() -> RunError| names.iter().map(|n| (n.clone(), Err(e()))).collect();
@@ -302,7 +317,9 @@ fn run_shared(
         Ok(d) => d,
         Err(e) => return fail_all(&|| RunError::Detector(e.clone())),
     };
-    let mut world = match World::new(sc.world.clone(), req.seed) {
+    let mut config = sc.world.clone();
+    config.render &= render_always || detector.needs_frames();
+    let mut world = match World::new(config, req.seed) {
         Ok(w) => w,
         Err(e) => return fail_all(&|| RunError::Sim(e.clone())),
     };
