@@ -1,4 +1,6 @@
-//! The whole closed loop: world step (physics + render), oracle detector, localizer, logs.
+//! The whole closed loop: world step (physics + render), detector, localizer, logs. With
+//! `scanlines` (the main job's detector) every frame is rendered and segmented; with the
+//! `oracle` the run loop skips the renderer, as batches of oracle runs do.
 //! Reported per frame; frames/s = 1 / (time per frame). Deterministic input: the suite's
 //! nominal four-legged scenario, seed 1, truncated to 300 frames.
 
@@ -19,23 +21,26 @@ fn pipeline(c: &mut Criterion) {
     let mut g = c.benchmark_group("pipeline");
     g.throughput(Throughput::Elements(FRAMES));
     g.sample_size(20);
-    for (label, control, render) in [
-        ("closed-loop/odometry/render", ControlMode::ClosedLoop, true),
+    for (label, control, detector) in [
         (
-            "closed-loop/odometry/no-render",
+            "closed-loop/odometry/scanlines (render + detect)",
             ControlMode::ClosedLoop,
-            false,
+            "scanlines",
+        ),
+        (
+            "closed-loop/odometry/oracle (no render)",
+            ControlMode::ClosedLoop,
+            "oracle",
         ),
     ] {
         let mut sc = scenario.clone();
         sc.control = control;
-        sc.world.render = render;
         let localizers = ["odometry".to_string()];
         g.bench_function(label, |b| {
             b.iter(|| {
                 let r = run(&RunRequest {
                     scenario: &sc,
-                    detector: "oracle",
+                    detector,
                     localizers: &localizers,
                     seed: 1,
                     overrides: &overrides,
