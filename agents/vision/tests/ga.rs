@@ -5,12 +5,12 @@
 //! must produce the tilt-derived β; and the final population must reach the percept,
 //! where the localization's occupation-grid sensor model reads it.
 
-use camera::{
-    CameraModel, CameraPreset, Frame, FrameEffects, HeadJoints, Lighting, Renderer, Scene,
-    SensorSettings,
-};
+mod common;
+
+use camera::{CameraModel, Frame, HeadJoints};
+use common::Shot;
 use field::preset::Field;
-use field::{ObjectKind, ParamValue, Params, Percept, Percepts, Pose2, RobotSpec};
+use field::{ObjectKind, ParamValue, Params, Percept, Percepts, Pose2};
 use glam::DVec2;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -20,30 +20,15 @@ use vision::{GaDetector, GaVariant, Genes};
 const GOAL_TOLERANCE: f64 = 0.15;
 
 fn render(field: &Field, robot: &str, pose: &Pose2, joints: HeadJoints) -> (Frame, CameraModel) {
-    let spec = RobotSpec::preset(robot).unwrap();
-    let preset = CameraPreset::preset(&spec.camera).unwrap();
-    let mut cam = CameraModel::for_robot(&preset, &spec);
-    cam.set_pose(joints, 0.0);
-    let mut renderer = Renderer::new(preset.width, preset.height);
-    let mut frame = Frame::new(preset.width, preset.height, preset.colour_space);
-    let scene = Scene {
+    common::render(
         field,
-        robots: &[],
-        ball: None,
-        occluders: &[],
-        lighting: Lighting::default(),
-    };
-    let mut rng = ChaCha8Rng::from_seed(field::seed::stream_seed(7, "vision-test"));
-    renderer.render(
-        &scene,
-        &cam,
         pose,
-        &SensorSettings::default(),
-        &FrameEffects::default(),
-        &mut rng,
-        &mut frame,
-    );
-    (frame, cam)
+        &Shot {
+            robot,
+            joints,
+            ..Shot::default()
+        },
+    )
 }
 
 /// Range of a field point from the robot's centre.

@@ -6,16 +6,14 @@
 //! white posts of a goal in view with a NAO camera (ambiguous: `landmark: None`) and take
 //! no field line for a post.
 
+mod common;
+
 use camera::render::SceneRobot;
-use camera::{
-    CameraModel, CameraPreset, Frame, FrameEffects, HeadJoints, Lighting, Renderer, Scene,
-    SensorSettings,
-};
+use camera::{CameraModel, Frame};
+use common::Shot;
 use field::preset::{Field, LandmarkKind};
-use field::{Footprint, Material, ObjectKind, Params, Percept, Percepts, Pose2, RobotSpec};
+use field::{Footprint, Material, ObjectKind, Params, Percept, Percepts, Pose2};
 use glam::DVec2;
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
 use vision::Scanlines;
 
 /// Stated tolerance on the distance to a fully visible goal.
@@ -49,37 +47,17 @@ fn render_with_robots(
     size: Option<(u32, u32)>,
     robots: &[SceneRobot],
 ) -> (Frame, CameraModel) {
-    let robot = RobotSpec::preset(robot_name).unwrap();
-    let mut preset = CameraPreset::preset(robot_name).unwrap();
-    if let Some((w, h)) = size {
-        preset.width = w;
-        preset.height = h;
-    }
-    let mut cam = CameraModel::for_robot(&preset, &robot);
-    cam.set_pose(HeadJoints::default(), 0.0);
-    let mut renderer = Renderer::new(preset.width, preset.height);
-    let mut frame = Frame::new(preset.width, preset.height, preset.colour_space);
-    let scene = Scene {
+    common::render(
         field,
-        robots,
-        ball: None,
-        occluders: &[],
-        lighting: Lighting {
-            illuminance,
-            ..Lighting::default()
-        },
-    };
-    let mut rng = ChaCha8Rng::from_seed(field::seed::stream_seed(7, "vision-test"));
-    renderer.render(
-        &scene,
-        &cam,
         pose,
-        &SensorSettings::default(),
-        &FrameEffects::default(),
-        &mut rng,
-        &mut frame,
-    );
-    (frame, cam)
+        &Shot {
+            robot: robot_name,
+            size,
+            illuminance,
+            robots,
+            ..Shot::default()
+        },
+    )
 }
 
 fn detect(field: &Field, pose: &Pose2, illuminance: f64) -> Percepts {

@@ -1,0 +1,75 @@
+//! Frames from the real renderer for the vision tests (`mod common;` in each test file):
+//! one robot's own camera at a pose, on an empty field or with other robots, under a given
+//! light, with the test noise stream (seed 7, purpose "vision-test").
+#![allow(dead_code)] // each test binary uses its own subset
+
+use camera::render::SceneRobot;
+use camera::{
+    CameraModel, CameraPreset, Frame, FrameEffects, HeadJoints, Lighting, Renderer, Scene,
+    SensorSettings,
+};
+use field::preset::Field;
+use field::{Pose2, RobotSpec};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+/// What to render: everything but the field and the pose has a default.
+pub struct Shot<'a> {
+    /// Robot preset whose camera (and mount) takes the frame.
+    pub robot: &'a str,
+    /// Image size instead of the camera preset's (the spl-2020 scenarios use 320 × 240).
+    pub size: Option<(u32, u32)>,
+    /// Head joints.
+    pub joints: HeadJoints,
+    /// Illuminance relative to calibration.
+    pub illuminance: f64,
+    /// Other robots in the scene.
+    pub robots: &'a [SceneRobot],
+}
+
+impl Default for Shot<'_> {
+    fn default() -> Self {
+        Shot {
+            robot: "aibo-ers7",
+            size: None,
+            joints: HeadJoints::default(),
+            illuminance: 1.0,
+            robots: &[],
+        }
+    }
+}
+
+/// Renders `shot` of `field` from `pose`: the frame and the camera model that took it.
+pub fn render(field: &Field, pose: &Pose2, shot: &Shot<'_>) -> (Frame, CameraModel) {
+    let spec = RobotSpec::preset(shot.robot).unwrap();
+    let mut preset = CameraPreset::preset(&spec.camera).unwrap();
+    if let Some((w, h)) = shot.size {
+        preset.width = w;
+        preset.height = h;
+    }
+    let mut cam = CameraModel::for_robot(&preset, &spec);
+    cam.set_pose(shot.joints, 0.0);
+    let mut renderer = Renderer::new(preset.width, preset.height);
+    let mut frame = Frame::new(preset.width, preset.height, preset.colour_space);
+    let scene = Scene {
+        field,
+        robots: shot.robots,
+        ball: None,
+        occluders: &[],
+        lighting: Lighting {
+            illuminance: shot.illuminance,
+            ..Lighting::default()
+        },
+    };
+    let mut rng = ChaCha8Rng::from_seed(field::seed::stream_seed(7, "vision-test"));
+    renderer.render(
+        &scene,
+        &cam,
+        pose,
+        &SensorSettings::default(),
+        &FrameEffects::default(),
+        &mut rng,
+        &mut frame,
+    );
+    (frame, cam)
+}
