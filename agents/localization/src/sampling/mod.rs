@@ -186,24 +186,7 @@ impl Scan {
         for o in &self.obs {
             let mut best = 0.0f64;
             for &([lx, ly], _) in &self.cand[o.first..o.end] {
-                let dx = lx - x;
-                let dy = ly - y;
-                let fx = c * dx + s * dy;
-                let fy = c * dy - s * dx;
-                let r = (fx * fx + fy * fy).sqrt();
-                let er = (o.range - r) * o.inv_sr;
-                let e2 = er * er;
-                if e2 > GATE_SQ {
-                    continue;
-                }
-                // the landmark's direction rotated by minus the measured bearing
-                let u = o.cb * fx + o.sb * fy;
-                let v = o.cb * fy - o.sb * fx;
-                if u <= 0.0 && self.skip_back {
-                    continue;
-                }
-                let eb = crate::fastmath::atan2(v, u) * self.inv_sb;
-                let m = crate::fastmath::exp_neg_half(self.exp, e2 + eb * eb);
+                let m = self.match_one(o, lx, ly, x, y, c, s);
                 if m > best {
                     best = m;
                 }
@@ -234,6 +217,7 @@ impl Scan {
         if e2 > GATE_SQ {
             return 0.0;
         }
+        // the landmark's direction rotated by minus the measured bearing
         let u = o.cb * fx + o.sb * fy;
         let v = o.cb * fy - o.sb * fx;
         if u <= 0.0 && self.skip_back {
