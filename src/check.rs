@@ -12,6 +12,8 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use toml::Spanned;
 
+pub mod digests;
+
 /// The metrics a case may guard, in the order the file and the table list them.
 pub const METRICS: [&str; 6] = [
     "pos_mae_m",
@@ -62,6 +64,14 @@ pub enum Seeds {
 }
 
 impl Seeds {
+    /// Checks that there is at least one seed: `Err` says what is allowed.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.list().is_empty() {
+            return Err("at least one seed is needed (a count N >= 1 or a non-empty list)".into());
+        }
+        Ok(())
+    }
+
     /// The seeds, in order.
     pub fn list(&self) -> Vec<u64> {
         match self {
@@ -124,7 +134,7 @@ pub struct Baseline {
     pub trailer: Vec<String>,
 }
 
-fn line_of(text: &str, offset: usize) -> usize {
+pub(crate) fn line_of(text: &str, offset: usize) -> usize {
     text.as_bytes()[..offset.min(text.len())]
         .iter()
         .filter(|b| **b == b'\n')
@@ -188,13 +198,8 @@ pub fn parse(path: &Path, text: &str) -> Result<Baseline, BaselineError> {
         if let Err(e) = crate::detector::check(c.detector.get_ref()) {
             return Err(err(at(&c.detector.span()), key("detector"), e.to_string()));
         }
-        let seeds = c.seeds.get_ref().list();
-        if seeds.is_empty() {
-            return Err(err(
-                at(&c.seeds.span()),
-                key("seeds"),
-                "at least one seed is needed (a count N >= 1 or a non-empty list)".into(),
-            ));
+        if let Err(message) = c.seeds.get_ref().validate() {
+            return Err(err(at(&c.seeds.span()), key("seeds"), message));
         }
         let tol = *c.tolerance.get_ref();
         if !(tol.is_finite() && tol >= 0.0) {
@@ -249,15 +254,33 @@ pub fn parse(path: &Path, text: &str) -> Result<Baseline, BaselineError> {
     })
 }
 
-/// Reads and parses a baseline file.
-pub fn load(path: &Path) -> Result<Baseline, BaselineError> {
-    let text = std::fs::read_to_string(path).map_err(|e| BaselineError {
+/// Reads a baseline or digest file.
+pub(crate) fn read_text(path: &Path) -> Result<String, BaselineError> {
+    std::fs::read_to_string(path).map_err(|e| BaselineError {
         path: path.to_path_buf(),
         line: None,
         key: None,
         message: format!("cannot read: {e}"),
-    })?;
+    })
+}
+
+/// Reads and parses a baseline file.
+pub fn load(path: &Path) -> Result<Baseline, BaselineError> {
+    let text = read_text(path)?;
     parse(path, &text)
+}
+
+/// A scenario argument of a baseline or digest file as `compare` takes it: a relative
+/// file path (ending in `.toml` or containing `/`) is relative to the file's directory; a
+/// name is looked up in the default suite.
+pub fn relative_to(file: &Path, scenario: &str) -> String {
+    let p = Path::new(scenario);
+    if (scenario.ends_with(".toml") || scenario.contains('/')) && p.is_relative() {
+        let base = file.parent().unwrap_or(Path::new("."));
+        base.join(p).to_string_lossy().into_owned()
+    } else {
+        scenario.to_string()
+    }
 }
 
 /// A value in a baseline file: rounded up to 6 decimals, printed shortest.

@@ -4,6 +4,7 @@
 #![warn(missing_docs)]
 
 pub mod check;
+pub mod cli;
 pub mod compare;
 pub mod detections;
 pub mod detector;

@@ -3,7 +3,8 @@
 
 use anyhow::{Context as _, Result, bail};
 use clap::{Parser, Subcommand, ValueEnum};
-use field::{ParamValue, Params};
+use field::Params;
+use fieldsim::cli::overrides::{parse_params as parse_param_args, set_calibration};
 use fieldsim::compare::{
     Batch, DEFAULT_CALIBRATION, DEFAULT_DETECTOR, DEFAULT_LOCALIZERS, Manifest, Progress, Shard,
     add_versus, aggregate, detection_rows, full_markdown, merge, run_batch_with,
@@ -79,6 +80,11 @@ struct CheckArgs {
     /// Parallel runs (default: all cores).
     #[arg(long, short = 'j')]
     jobs: Option<usize>,
+    /// Check golden digests instead: rerun every run of FILE's sets (default:
+    /// `baselines/digests.toml`) and name each run whose digest changed; with `--update`,
+    /// rewrite FILE's digests.
+    #[arg(long, value_name = "FILE", num_args = 0..=1, conflicts_with = "baseline")]
+    digests: Option<Option<PathBuf>>,
 }
 
 #[derive(clap::Args, Default)]
@@ -189,41 +195,7 @@ fn input<E: Into<anyhow::Error>>(e: E) -> anyhow::Error {
 }
 
 fn parse_params(args: &[String]) -> Result<BTreeMap<String, Params>> {
-    let mut out: BTreeMap<String, Params> = BTreeMap::new();
-    for a in args {
-        let Some((lhs, value)) = a.split_once('=') else {
-            return Err(input(anyhow::anyhow!(
-                "--param `{a}`: expected NAME.KEY=VALUE, e.g. odometry.sigma_per_m=0.2"
-            )));
-        };
-        let Some((name, key)) = lhs.split_once('.') else {
-            return Err(input(anyhow::anyhow!(
-                "--param `{a}`: expected NAME.KEY=VALUE, e.g. odometry.sigma_per_m=0.2"
-            )));
-        };
-        out.entry(name.to_string())
-            .or_default()
-            .set(key, ParamValue::parse(value));
-    }
-    Ok(out)
-}
-
-/// `--calibration MODE`: `DETECTOR.calibration=MODE` for every real detector (the oracle
-/// has no colour filters) that `-p` does not already configure. Like `-p`, it overrides
-/// the scenario files' `[detector.D]` tables.
-fn set_calibration(
-    overrides: &mut BTreeMap<String, Params>,
-    detectors: &[String],
-    mode: Option<&str>,
-) {
-    let Some(mode) = mode else { return };
-    for d in detectors.iter().filter(|d| d.as_str() != "oracle") {
-        let p = overrides.entry(d.clone()).or_default();
-        // an explicit `-p D.calibration=...` is more specific and wins
-        if !p.iter().any(|(k, _)| k == "calibration") {
-            p.set("calibration", ParamValue::Str(mode.to_string()));
-        }
-    }
+    parse_param_args(args).map_err(input)
 }
 
 fn check_localizers(names: &[String]) -> Result<()> {
@@ -340,28 +312,94 @@ fn compare(a: CompareArgs) -> Result<ExitCode> {
     })
 }
 
+/// The file at `rel` here, else the one this build was made from.
+fn default_file(rel: &str) -> PathBuf {
+    let local = PathBuf::from(rel);
+    if local.is_file() {
+        local
+    } else {
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
+    }
+}
+
+fn jobs_or_all(jobs: Option<usize>) -> usize {
+    jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+}
+
+fn check_digests(path: PathBuf, update: bool, jobs: Option<usize>) -> Result<ExitCode> {
+    use fieldsim::check::digests;
+    let file = digests::load(&path).map_err(input)?;
+    let sets = digests::prepare(&file).map_err(|e| input(anyhow::anyhow!(e)))?;
+    let jobs = jobs_or_all(jobs);
+    let t0 = Instant::now();
+    let progress = Progress::stderr(digests::total_runs(&sets));
+    let measured = digests::run(&sets, jobs, &progress);
+    progress.finish();
+    let wall = t0.elapsed().as_secs_f64();
+    let report = digests::judge(&file.digests, &measured);
+    if update {
+        if !report.failed.is_empty() {
+            print!("{}", digests::table(&report, &path));
+            eprintln!(
+                "error: {} run(s) failed; {} left unchanged",
+                report.failed.len(),
+                path.display()
+            );
+            return Ok(ExitCode::from(1));
+        }
+        let new = digests::updated(&measured);
+        output::write_atomic(&path, digests::render(&file, &new).as_bytes())
+            .with_context(|| format!("writing {}", path.display()))?;
+        print!("{}", digests::table(&report, &path));
+        eprintln!(
+            "updated {}: {} digests ({} changed, {} new, {} removed) in {wall:.1} s",
+            path.display(),
+            new.len(),
+            report.changed.len(),
+            report.new.len(),
+            report.missing.len()
+        );
+        return Ok(ExitCode::SUCCESS);
+    }
+    print!("{}", digests::table(&report, &path));
+    eprintln!(
+        "{} of {} runs with their recorded digest in {wall:.1} s: {} changed, {} new, {} missing, {} failed{}",
+        report.unchanged,
+        report.runs(),
+        report.changed.len(),
+        report.new.len(),
+        report.missing.len(),
+        report.failed.len(),
+        if report.passed() {
+            String::new()
+        } else {
+            format!(
+                " (after an intended change: fieldsim check --digests {} --update)",
+                path.display()
+            )
+        }
+    );
+    Ok(if report.passed() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}
+
 fn check(a: CheckArgs) -> Result<ExitCode> {
     use fieldsim::check;
-    let path = a.baseline.unwrap_or_else(|| {
-        let local = PathBuf::from("baselines/accuracy.toml");
-        if local.is_file() {
-            local
-        } else {
-            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("baselines/accuracy.toml")
-        }
-    });
+    if let Some(file) = a.digests {
+        let path = file.unwrap_or_else(|| default_file(check::digests::DEFAULT_FILE));
+        return check_digests(path, a.update, a.jobs);
+    }
+    let path = a
+        .baseline
+        .unwrap_or_else(|| default_file("baselines/accuracy.toml"));
     let baseline = check::load(&path).map_err(input)?;
     let mut scenarios = Vec::with_capacity(baseline.cases.len());
     for c in &baseline.cases {
         // a scenario given as a relative file path is relative to the baseline file
-        let p = std::path::Path::new(&c.scenario);
-        let arg = if (c.scenario.ends_with(".toml") || c.scenario.contains('/')) && p.is_relative()
-        {
-            let base = path.parent().unwrap_or(std::path::Path::new("."));
-            base.join(p).to_string_lossy().into_owned()
-        } else {
-            c.scenario.clone()
-        };
+        let arg = check::relative_to(&path, &c.scenario);
         let mut s = suite::load_all(std::slice::from_ref(&arg)).map_err(input)?;
         scenarios.push(s.remove(0));
     }

@@ -400,3 +400,106 @@ fn versus_adds_paired_columns_before_the_timing_column_and_a_table() {
         serde_json::from_slice(&std::fs::read(out.join("compare.json")).unwrap()).unwrap();
     assert_eq!(json[0]["versus"]["pos_mae_m"]["pairs"], 3);
 }
+
+#[test]
+fn check_digests_names_every_changed_new_and_missing_run_and_update_rewrites_the_table() {
+    let d = common::scratch("harness", "digests");
+    common::short_scenario(&d, "short", "scripted", 1.0);
+    common::short_scenario(&d, "loop", "closed-loop", 1.0);
+    let f = d.join("digests.toml");
+    let head = "# test digests\n[[set]]\ndetector = \"oracle\"\nscenarios = [\"short.toml\", \"loop.toml\"]\nlocalizers = [\"odometry\", \"ekf\"]\nseeds = 2\n";
+    std::fs::write(&f, head).unwrap();
+    let digests = |extra: &[&str]| {
+        bin()
+            .arg("check")
+            .arg("--digests")
+            .arg(&f)
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    // a file without digests: every run is new
+    let o = digests(&[]);
+    assert_eq!(o.status.code(), Some(1));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(out.matches("NEW ").count(), 8, "{out}");
+    ok(&digests(&["--update"]));
+    let text = std::fs::read_to_string(&f).unwrap();
+    assert!(text.starts_with(head), "the sets are kept: {text}");
+    assert_eq!(text.matches("/seed-").count(), 8, "{text}");
+    // the recorded digests are the run directories' digests
+    let run_out = d.join("run");
+    ok(&bin()
+        .args([
+            "run",
+            d.join("short.toml").to_str().unwrap(),
+            "-l",
+            "ekf",
+            "--seed",
+            "2",
+            "--out",
+        ])
+        .arg(&run_out)
+        .output()
+        .unwrap());
+    let s: serde_json::Value = serde_json::from_slice(
+        &std::fs::read(run_out.join("short/oracle/ekf/seed-2/summary.json")).unwrap(),
+    )
+    .unwrap();
+    let digest = s["digest"].as_str().unwrap();
+    assert!(
+        text.contains(&format!("\"short/oracle/ekf/seed-2\" = \"{digest}\"")),
+        "{text}"
+    );
+    let o = digests(&[]);
+    ok(&o);
+    assert!(
+        o.stdout.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+    assert!(String::from_utf8_lossy(&o.stderr).contains("8 of 8 runs with their recorded digest"));
+
+    // one digest changed, one run no longer recorded, one recorded run no longer run
+    let other = "0".repeat(64);
+    let tampered = text
+        .replace(digest, &other)
+        .lines()
+        .filter(|l| !l.starts_with("\"loop/oracle/odometry/seed-1\""))
+        .map(|l| format!("{l}\n"))
+        .collect::<String>()
+        + &format!("\"gone/oracle/ekf/seed-1\" = \"{other}\"\n");
+    std::fs::write(&f, &tampered).unwrap();
+    let o = digests(&[]);
+    assert_eq!(o.status.code(), Some(1));
+    let out = String::from_utf8_lossy(&o.stdout);
+    let lines: Vec<&str> = out.lines().collect();
+    assert_eq!(lines.len(), 3, "{out}");
+    assert!(
+        lines[0].starts_with("CHANGED  short/oracle/ekf/seed-2  000000000000 -> "),
+        "{out}"
+    );
+    assert!(
+        lines[1].starts_with("NEW      loop/oracle/odometry/seed-1 "),
+        "{out}"
+    );
+    assert!(
+        lines[2].starts_with("MISSING  gone/oracle/ekf/seed-1 "),
+        "{out}"
+    );
+    ok(&digests(&["--update"]));
+    assert_eq!(std::fs::read_to_string(&f).unwrap(), text);
+
+    // bad input is exit 2 with the line and key, before anything runs
+    std::fs::write(&f, head.replace("\"ekf\"", "\"kalmann\"")).unwrap();
+    let o = digests(&[]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains(&format!("{}:5: key `set[0].localizers`", f.display())),
+        "{err}"
+    );
+    // --digests and --baseline are two different checks
+    let o = digests(&["--baseline", "x.toml"]);
+    assert_eq!(o.status.code(), Some(2));
+}
