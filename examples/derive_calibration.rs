@@ -18,7 +18,7 @@
 #[allow(dead_code)]
 mod tables;
 
-use camera::Lighting;
+use render::Lighting;
 use std::path::Path;
 use vision::calibration::{CalibrationEntry, CalibrationTable, carpet_key};
 use vision::{ColourTable, ColourTables};

@@ -13,13 +13,14 @@
 //!
 //! `cargo run --release --example derive_colour_tables`
 
-use camera::{CameraModel, Frame, FrameEffects, HeadJoints, Renderer, Scene, SensorSettings};
+use camera::{CameraModel, Frame, HeadJoints, SensorSettings};
 use field::geometry::Pose2;
 use field::material::Material;
 use field::preset::Field;
 use glam::{DVec2, DVec3};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+use render::{FrameEffects, Renderer, Scene};
 use std::path::Path;
 use vision::colour::{CELL, ColourClass};
 
@@ -134,7 +135,7 @@ fn percentile(v: &mut [u8], p: f64) -> i32 {
 pub fn collect_samples(
     sc: &fieldsim::scenario::Scenario,
     seed: u64,
-    lighting: camera::Lighting,
+    lighting: render::Lighting,
     stride: usize,
     on_frame: &mut dyn FnMut(&Frame),
 ) -> Vec<Vec<[u8; 3]>> {

@@ -4,9 +4,9 @@
 use crate::run::{FrameView, RunRequest, run_with_hook};
 use crate::scenario::Scenario;
 use anyhow::{Context as _, Result, anyhow};
-use camera::{Lighting, Scene, SceneRobot, render::render_top_view};
 use field::Material;
 use glam::DVec3;
+use render::{Lighting, Scene, SceneRobot, render_top_view};
 use std::collections::BTreeMap;
 use std::path::Path;
 

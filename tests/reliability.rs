@@ -9,7 +9,7 @@
 //! without percepts, with percepts at range 0 (standing on a landmark), with contradictory
 //! percepts and after huge odometry jumps.
 
-use camera::render::{FrameEffects, Lighting, Renderer, Scene, SensorSettings};
+use camera::SensorSettings;
 use camera::{CameraModel, CameraPreset, Frame, HeadJoints};
 use field::{Field, Pose2, RobotSpec};
 use fieldsim::scenario::{load, load_str};
@@ -17,6 +17,7 @@ use proptest::prelude::*;
 use proptest::test_runner::FileFailurePersistence;
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::SeedableRng;
+use render::{FrameEffects, Lighting, Renderer, Scene};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 

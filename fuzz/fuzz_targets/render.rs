@@ -3,7 +3,8 @@
 //! panic.
 #![no_main]
 
-use camera::render::{FrameEffects, Lighting, Renderer, Scene, SensorSettings};
+use camera::SensorSettings;
+use render::{FrameEffects, Lighting, Renderer, Scene};
 use camera::{CameraModel, CameraPreset, Frame, HeadJoints};
 use field::{Field, Pose2, RobotSpec};
 use libfuzzer_sys::fuzz_target;

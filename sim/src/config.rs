@@ -3,9 +3,10 @@
 use crate::event::{Event, TimedEvent};
 use crate::odometry::OdometryNoise;
 use crate::world::SimError;
-use camera::{CameraPreset, Lighting, SensorSettings};
+use camera::{CameraPreset, SensorSettings};
 use field::{Field, Footprint, Pose2, RobotSpec};
 use glam::DVec2;
+use render::Lighting;
 
 /// Another robot on the field: an obstacle and occluder that walks its own tour.
 #[derive(Debug, Clone, PartialEq)]

@@ -1,8 +1,8 @@
 //! Scripted events on the timeline.
 
-use camera::Lighting;
 use field::{Clutter, Pose2};
 use glam::DVec2;
+use render::Lighting;
 
 /// Something that happens to the world at a given frame.
 #[derive(Debug, Clone, PartialEq)]

@@ -53,10 +53,7 @@
 
 use crate::config::WorldConfig;
 use crate::event::{Event, TimedEvent};
-use camera::{
-    CameraModel, Frame, FrameEffects, HeadJoints, Lighting, Renderer, Scene, SceneRobot,
-    SensorSettings,
-};
+use camera::{CameraModel, Frame, HeadJoints, SensorSettings};
 use field::{
     Clutter, Footprint, GoalKind, Landmark, Material, Pose2, RobotSpec, WalkCommand, angle_diff,
 };
@@ -68,6 +65,7 @@ use rapier2d::dynamics::{CoefficientCombineRule, RigidBodyBuilder, RigidBodyHand
 use rapier2d::geometry::ColliderBuilder;
 use rapier2d::math::{Pose as RPose, Rotation as RRot};
 use rapier2d::pipeline::PhysicsWorld;
+use render::{FrameEffects, Lighting, Renderer, Scene, SceneRobot};
 use std::f64::consts::PI;
 use thiserror::Error;
 

@@ -3,8 +3,9 @@
 //! the exposure event forces the exposure at once.
 
 mod common;
-use camera::{Lighting, SensorSettings};
+use camera::SensorSettings;
 use common::*;
+use render::Lighting;
 use sim::{Command, Event, TimedEvent, World};
 
 #[test]

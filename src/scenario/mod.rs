@@ -10,13 +10,14 @@ mod raw;
 mod tests;
 
 use behavior::{ControllerConfig, HeadScan, Tour, Waypoint};
-use camera::{CameraError, CameraPreset, Lighting, SensorSettings};
+use camera::{CameraError, CameraPreset, SensorSettings};
 use check::{Hi, Lo, fmt_num, num, opt, opt_deg, overlap, placement};
 pub use components::{OverrideError, check_overrides};
 use doc::{Doc, Issue, join};
 use field::{Clutter, Field, FieldError, Material, ParamValue, Params, Pose2, RobotSpec};
 use glam::DVec2;
 use raw::*;
+use render::Lighting;
 use serde::Serialize;
 use serde::de::{Deserialize, DeserializeOwned};
 use sim::{Event, OdometryNoise, OracleConfig, OtherRobot, TimedEvent, WorldConfig};

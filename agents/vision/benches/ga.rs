@@ -7,15 +7,13 @@
 //! (built once per frame for all objects) are measured on their own; the per-object
 //! figures include them.
 
-use camera::{
-    CameraModel, CameraPreset, Frame, FrameEffects, HeadJoints, Lighting, Renderer, Scene,
-    SensorSettings,
-};
+use camera::{CameraModel, CameraPreset, Frame, HeadJoints, SensorSettings};
 use criterion::{Criterion, criterion_group, criterion_main};
 use field::preset::Field;
 use field::{Params, Percepts, Pose2, RobotSpec};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+use render::{FrameEffects, Lighting, Renderer, Scene};
 use std::hint::black_box;
 use vision::{ColourTables, GaDetector, GaVariant, Lut, Segmenter};
 

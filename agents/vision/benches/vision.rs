@@ -2,15 +2,13 @@
 //! light (targets: segmentation ≤ 40 µs, scan lines ≤ 30 µs, medians on one core), and the
 //! front end every real detector runs on, with static and automatic calibration.
 
-use camera::{
-    CameraModel, CameraPreset, Frame, FrameEffects, HeadJoints, Lighting, Renderer, Scene,
-    SensorSettings,
-};
+use camera::{CameraModel, CameraPreset, Frame, HeadJoints, SensorSettings};
 use criterion::{Criterion, criterion_group, criterion_main};
 use field::preset::Field;
 use field::{Params, Percepts, Pose2, RobotSpec};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+use render::{FrameEffects, Lighting, Renderer, Scene};
 use std::hint::black_box;
 use vision::{ColourTables, Lut, Scanlines, Segmenter};
 

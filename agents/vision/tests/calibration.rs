@@ -5,14 +5,12 @@
 //! thesis's −20 % rule, the exposure direction, the front end's quality output, and that
 //! the front end allocates nothing per frame after warm-up.
 
-use camera::{
-    CameraModel, CameraPreset, Frame, FrameEffects, HeadJoints, Lighting, Renderer, Scene,
-    SensorSettings,
-};
+use camera::{CameraModel, CameraPreset, Frame, HeadJoints, SensorSettings};
 use field::preset::Field;
 use field::{Material, ObjectKind, ParamValue, Params, Percept, Percepts, Pose2, RobotSpec};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+use render::{FrameEffects, Lighting, Renderer, Scene};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use vision::{ColourClass, Frontend, Scanlines};

@@ -8,12 +8,12 @@
 
 mod common;
 
-use camera::render::SceneRobot;
 use camera::{CameraModel, Frame};
 use common::Shot;
 use field::preset::{Field, LandmarkKind};
 use field::{Footprint, Material, ObjectKind, Params, Percept, Percepts, Pose2};
 use glam::DVec2;
+use render::SceneRobot;
 use vision::Scanlines;
 
 /// Stated tolerance on the distance to a fully visible goal.

@@ -1,4 +1,4 @@
-//! `camera`: the camera model, the frame type, and the renderer.
+//! `camera`: the camera model and the frame type: what a robot knows about its camera.
 //!
 //! * [`CameraModel`]: intrinsics from the preset's field of view, mounting on the robot,
 //!   head yaw/pitch and body pitch; projection robot/world → pixel, pixel → ground, and the
@@ -6,7 +6,10 @@
 //!   projects 3-D object models with it); the world uses it to render.
 //! * [`Frame`]: an 8-bit, three-channel image in the preset's colour space (BT.601 YCbCr
 //!   studio range for the AIBO, full-range YUV for the NAO).
-//! * [`render`]: the tiny-skia renderer with lighting and sensor effects (world side only).
+//! * [`SensorSettings`]: the sensor's exposure, gain and noise.
+//!
+//! The renderer that makes frames lives in the world-side crate `render`; this crate has no
+//! rendering code, so robot code that depends on it does not link the renderer.
 //!
 //! Frames: robot frame x forward, y left, z up, origin on the ground under the robot's
 //! centre; camera (optical) frame x right, y down, z forward; pixel (u, v) with u to the
@@ -16,9 +19,9 @@
 pub mod frame;
 pub mod model;
 pub mod preset;
-pub mod render;
+pub mod sensor;
 
 pub use frame::{ColourSpace, Frame};
 pub use model::{CameraModel, HeadJoints, Horizon, Intrinsics, Mount};
 pub use preset::{CameraError, CameraPreset};
-pub use render::{FrameEffects, Lighting, Renderer, Scene, SceneRobot, SensorSettings};
+pub use sensor::{NOMINAL_EXPOSURE_MS, SensorSettings};

@@ -3,15 +3,13 @@
 //! light, with the test noise stream (seed 7, purpose "vision-test").
 #![allow(dead_code)] // each test binary uses its own subset
 
-use camera::render::SceneRobot;
-use camera::{
-    CameraModel, CameraPreset, Frame, FrameEffects, HeadJoints, Lighting, Renderer, Scene,
-    SensorSettings,
-};
+use camera::{CameraModel, CameraPreset, Frame, HeadJoints, SensorSettings};
 use field::preset::Field;
 use field::{Pose2, RobotSpec};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+use render::SceneRobot;
+use render::{FrameEffects, Lighting, Renderer, Scene};
 
 /// What to render: everything but the field and the pose has a default.
 pub struct Shot<'a> {

@@ -3,10 +3,10 @@
 
 mod common;
 
-use camera::render::SceneRobot;
 use common::Rig;
 use field::{Footprint, Material, Pose2};
 use glam::DVec3;
+use render::SceneRobot;
 
 fn is_orange(px: [u8; 3]) -> bool {
     px[2] > 160 && px[1] < 110

@@ -1,5 +1,6 @@
 //! The renderer: what the camera sees, in the preset's colour space, with lighting and
-//! sensor effects. World side only: agents use the camera *model*, never this module.
+//! sensor effects. World side only: agents use the camera *model* (crate `camera`) and never
+//! link this crate (tests/boundary.rs).
 //!
 //! # Light model
 //! A surface of linear reflectance ρ (per RGB channel, [`field::Material::albedo`]) at
@@ -31,7 +32,7 @@
 //! `[0, 1]`, with `σ(s) = sqrt(shot_noise · gain · s + (read_noise · gain)²)` (shot noise
 //! from the photo-electrons, amplified by the gain; read noise ∝ gain: relative noise grows
 //! in the dark, absolute noise with the gain) and `n` a standard normal deviate; finally
-//! [`crate::ColourSpace::from_rgb`] (BT.601) into the frame.
+//! [`camera::ColourSpace::from_rgb`] (BT.601) into the frame.
 //!
 //! Implementation: objects are painted as surface *ids* into a tiny-skia pixmap without
 //! anti-aliasing (ground layers first, then upright objects far to near by the distance
@@ -46,8 +47,7 @@ mod top;
 
 pub use top::{TopView, render_top_view};
 
-use crate::frame::Frame;
-use crate::model::CameraModel;
+use camera::{CameraModel, Frame, SensorSettings};
 use field::{Clutter, Field, Footprint, GoalKind, LineSegment, Material, Pose2};
 use glam::{DVec2, DVec3};
 use rand_chacha::ChaCha8Rng;
@@ -55,8 +55,7 @@ use rand_chacha::rand_core::Rng;
 use serde::{Deserialize, Serialize};
 use tiny_skia::{BlendMode, Color, FillRule, Paint, PathBuilder, Pixmap, Transform};
 
-/// Exposure (shutter) time at which nominal illuminance gives the calibrated colours.
-pub const NOMINAL_EXPOSURE_MS: f64 = 10.0;
+pub use camera::NOMINAL_EXPOSURE_MS;
 /// Colour temperature the camera's white balance is set for.
 pub const NOMINAL_COLOUR_TEMPERATURE_K: f64 = 5000.0;
 
@@ -81,30 +80,6 @@ impl Default for Lighting {
             colour_temperature_k: NOMINAL_COLOUR_TEMPERATURE_K,
             gradient: 0.0,
             gradient_direction_rad: 0.0,
-        }
-    }
-}
-
-/// Camera sensor settings the robot can change (closed loop: from the next frame on).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct SensorSettings {
-    /// Exposure (shutter) time, milliseconds, in `[0.1, 100]`.
-    pub exposure_ms: f64,
-    /// Analogue gain, in `[0.25, 16]`.
-    pub gain: f64,
-    /// Read-noise standard deviation at gain 1, in units of full scale (default 0.004).
-    pub read_noise: f64,
-    /// Shot-noise scale: variance grows by this times the signal (default 0.0004).
-    pub shot_noise: f64,
-}
-
-impl Default for SensorSettings {
-    fn default() -> Self {
-        SensorSettings {
-            exposure_ms: NOMINAL_EXPOSURE_MS,
-            gain: 1.0,
-            read_noise: 0.004,
-            shot_noise: 0.0004,
         }
     }
 }
@@ -605,12 +580,12 @@ impl Renderer {
 }
 
 /// BT.601 conversion of one row of gamma-encoded R'G'B' in `[0, 1]` into interleaved
-/// 8-bit channels: the matrix and ranges of [`crate::ColourSpace::from_rgb`], written as
+/// 8-bit channels: the matrix and ranges of [`camera::ColourSpace::from_rgb`], written as
 /// one affine map per channel over structure-of-arrays input (about 2× faster per frame).
-fn convert_row(cs: crate::ColourSpace, r: &[f32], g: &[f32], b: &[f32], out: &mut [u8]) {
+fn convert_row(cs: camera::ColourSpace, r: &[f32], g: &[f32], b: &[f32], out: &mut [u8]) {
     let (ys, cs_, y0) = match cs {
-        crate::ColourSpace::YCbCr => (219.0f32, 224.0f32, 16.0f32),
-        crate::ColourSpace::Yuv => (255.0, 255.0, 0.0),
+        camera::ColourSpace::YCbCr => (219.0f32, 224.0f32, 16.0f32),
+        camera::ColourSpace::Yuv => (255.0, 255.0, 0.0),
     };
     const KR: f32 = 0.299;
     const KG: f32 = 0.587;
@@ -633,7 +608,7 @@ fn convert_row(cs: crate::ColourSpace, r: &[f32], g: &[f32], b: &[f32], out: &mu
 #[cfg(test)]
 mod tests {
     use super::convert_row;
-    use crate::ColourSpace;
+    use camera::ColourSpace;
 
     /// The renderer's row conversion is a rewrite of `ColourSpace::from_rgb` for speed: it
     /// must agree with it to within one code value over the whole (sampled) colour cube.

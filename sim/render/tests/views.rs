@@ -6,11 +6,11 @@
 mod common;
 
 use camera::ColourSpace;
-use camera::render::Scene;
-use camera::render::{Lighting, SceneRobot, render_top_view};
 use common::{Rig, dump_png, dump_rgb};
 use field::{Field, Footprint, Material, Pose2};
 use glam::DVec3;
+use render::Scene;
+use render::{Lighting, SceneRobot, render_top_view};
 
 /// Fraction of pixels in rows `y0..y1` whose RGB is "green" (g dominates clearly).
 fn green_fraction(f: &camera::Frame, y0: u32, y1: u32) -> f64 {

@@ -1,13 +1,14 @@
 //! Render-time benchmarks on deterministic scenes: the design budget is ≤ 150 µs median
 //! for one 208 × 160 frame on one core.
 
-use camera::render::{FrameEffects, Lighting, Renderer, Scene, SceneRobot, SensorSettings};
+use camera::SensorSettings;
 use camera::{CameraModel, CameraPreset, Frame, HeadJoints};
 use criterion::{Criterion, criterion_group, criterion_main};
 use field::{Field, Material, Pose2, RobotSpec};
 use glam::DVec3;
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::SeedableRng;
+use render::{FrameEffects, Lighting, Renderer, Scene, SceneRobot};
 use std::hint::black_box;
 
 struct Case {

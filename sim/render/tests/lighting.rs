@@ -6,9 +6,10 @@
 
 mod common;
 
-use camera::render::{Lighting, SensorSettings};
+use camera::SensorSettings;
 use common::{Rig, stats};
 use field::Pose2;
+use render::Lighting;
 
 /// A clean carpet patch in front of the robot: rows and columns of the patch.
 const PATCH: (u32, u32, u32, u32) = (50, 70, 160, 130);

@@ -5,11 +5,11 @@
 
 mod common;
 
-use camera::render::SceneRobot;
 use common::Rig;
 use field::{Field, Footprint, Material, Pose2};
 use glam::DVec3;
 use proptest::prelude::*;
+use render::SceneRobot;
 
 fn valid_ycbcr(f: &camera::Frame) -> bool {
     f.data.len() == (f.width * f.height * 3) as usize
@@ -74,9 +74,9 @@ fn robot_behind_the_camera_is_not_drawn() {
 fn same_seed_same_frame_other_seed_other_noise() {
     let mut rig = Rig::aibo();
     let pose = Pose2::new(-1.0, 0.3, 0.4);
-    let l = camera::render::Lighting::default();
-    let s = camera::render::SensorSettings::default();
-    let e = camera::render::FrameEffects::default();
+    let l = render::Lighting::default();
+    let s = camera::SensorSettings::default();
+    let e = render::FrameEffects::default();
     let a = rig.render_full(pose, &[], None, &[], l, s, e, 5);
     let b = rig.render_full(pose, &[], None, &[], l, s, e, 5);
     let c = rig.render_full(pose, &[], None, &[], l, s, e, 6);

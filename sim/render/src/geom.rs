@@ -7,7 +7,8 @@
 //! clipped in the image against a rectangle slightly larger than the frame so that the
 //! rasteriser never sees huge or non-finite coordinates.
 
-use crate::model::{CameraModel, NEAR_PLANE_M};
+use camera::CameraModel;
+use camera::model::NEAR_PLANE_M;
 use field::Pose2;
 use glam::{DVec2, DVec3};
 use tiny_skia::PathBuilder;

@@ -3,9 +3,10 @@
 
 mod common;
 
-use camera::render::{FrameEffects, Lighting, SensorSettings};
+use camera::SensorSettings;
 use common::Rig;
 use field::{Field, Pose2};
+use render::{FrameEffects, Lighting};
 
 /// Columns of the post's mid-height row whose Cb lies strictly between background and
 /// post (the smeared edge), in a noise-free frame.

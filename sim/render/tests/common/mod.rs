@@ -3,12 +3,13 @@
 //! (set `FIELDSIM_DUMP_DIR=/tmp/...` to write them).
 #![allow(dead_code)]
 
-use camera::render::{FrameEffects, Lighting, Renderer, Scene, SceneRobot, SensorSettings};
+use camera::SensorSettings;
 use camera::{CameraModel, CameraPreset, Frame, HeadJoints};
 use field::{Clutter, Field, Pose2, RobotSpec};
 use glam::DVec3;
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::SeedableRng;
+use render::{FrameEffects, Lighting, Renderer, Scene, SceneRobot};
 
 /// A camera of a robot preset with its default camera preset.
 pub struct Rig {
