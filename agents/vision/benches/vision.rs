@@ -57,6 +57,18 @@ fn bench(c: &mut Criterion) {
             black_box(seg.raw()[0])
         })
     });
+    // every kernel this machine runs (the line above uses the best)
+    let mut ids = vec![0u8; frame.data.len() / 3];
+    for kernel in vision::colour::Kernel::ALL {
+        if kernel.is_available() {
+            c.bench_function(&format!("classify 208x160 kernel {kernel:?}"), |b| {
+                b.iter(|| {
+                    lut.classify_with(kernel, black_box(&frame.data), &mut ids);
+                    black_box(ids[0])
+                })
+            });
+        }
+    }
     c.bench_function("clean-up + stats 208x160", |b| {
         b.iter(|| {
             seg.clean_and_measure();

@@ -1,22 +1,19 @@
-//! Colour classes, their threshold boxes and the look-up table built from them.
+//! Colour classes, their threshold boxes and the classifier compiled from them.
 //!
 //! A colour class is a box `[lo, hi]` per channel (Y, Cb/U, Cr/V) in the camera's colour
-//! space. The look-up table quantises each channel to [`LUT_BITS`] bits (2^18 cells of one
-//! class id each). Box bounds must lie on cell boundaries (`lo` a multiple of
-//! [`CELL`], `hi` one less than a multiple), so the table classifies every 8-bit colour
-//! exactly as the boxes do. Where boxes overlap, the first class in [`ColourClass::PRIORITY`]
-//! wins.
+//! space. Where boxes overlap, the first class in [`ColourClass::PRIORITY`] wins. Box
+//! bounds lie on [`CELL`]-level cells (`lo` a multiple of [`CELL`], `hi` one less than a
+//! multiple), as the committed and calibration tables are derived; [`Lut`] itself
+//! classifies every 8-bit colour exactly as the boxes do for any bounds.
 
 use camera::ColourSpace;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-/// Bits per channel in the look-up table.
+/// Bits per channel of the cells box bounds lie on.
 pub const LUT_BITS: u32 = 6;
-/// Width of one quantisation cell per channel, in 8-bit levels.
+/// Width of one cell per channel, in 8-bit levels.
 pub const CELL: u8 = 1 << (8 - LUT_BITS);
-/// Number of cells in the look-up table.
-pub const LUT_LEN: usize = 1 << (3 * LUT_BITS);
 
 /// The committed default tables (see the crate docs for the command that derives them).
 pub const DEFAULT_TABLES_TOML: &str = include_str!("../data/colour-tables.toml");
@@ -101,7 +98,7 @@ pub enum ColourError {
     /// The TOML did not parse.
     #[error("colour tables: {0}")]
     Parse(String),
-    /// A bound is not on a look-up-table cell boundary, or `lo > hi`.
+    /// A bound is not on a cell boundary, or `lo > hi`.
     #[error(
         "colour table {space}, class {class}, channel {channel}: bounds [{lo}, {hi}] must have lo ≤ hi, lo a multiple of {cell} and hi + 1 a multiple of {cell}"
     )]
@@ -243,55 +240,246 @@ impl ColourTables {
     }
 }
 
-/// A 3-D look-up table: [`LUT_BITS`] bits per channel → class id.
+/// A colour table compiled for classification (the name is historical: it was a 3-D
+/// table of 2^18 cells).
+///
+/// Two exact forms of the same boxes, so that every 8-bit colour gets the class
+/// [`ColourTable::classify`] gives it:
+///
+/// * per channel value a mask of the classes whose box contains that value in that
+///   channel (bit `i` for `PRIORITY[i]`, 3 × 256 bytes, L1-resident); a pixel's class is
+///   the first set bit of the three masks ANDed ([`id`](Self::id), one pixel at a time);
+/// * per class its box as `lo` and `span = hi - lo` per channel, which
+///   [`classify`](Self::classify) compares lane-wise on chunks of pixels: a pixel is in
+///   the box when `(value - lo)` (wrapping) saturating-minus `span` is 0 in every channel.
 #[derive(Clone, PartialEq, Eq)]
 pub struct Lut {
-    cells: Vec<u8>,
+    masks: [[u8; 256]; 3],
+    first: [u8; 32],
+    boxes: Boxes,
+}
+
+/// The boxes in [`ColourClass::PRIORITY`] order, for the lane-wise kernels.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Boxes {
+    /// Per class and channel, the box's lower bound (0 for an empty box).
+    lo: [[u8; 3]; 5],
+    /// Per class and channel, `hi - lo` (255 for an empty box).
+    span: [[u8; 3]; 5],
+    /// Per class, the channel excess that means "inside": 0, or 1 for an empty box (whose
+    /// excess is always 0, so it matches nothing).
+    inside: [u8; 5],
+    /// Per class, its id.
+    id: [u8; 5],
 }
 
 impl std::fmt::Debug for Lut {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "Lut({} cells)", self.cells.len())
+        f.debug_struct("Lut").field("boxes", &self.boxes).finish()
+    }
+}
+
+/// How [`Lut::classify_with`] runs over a slice of pixels. Every kernel gives the same
+/// ids (`tests/colour.rs` checks each one this machine can run over all 2^24 colours).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kernel {
+    /// One pixel at a time through the per-channel mask tables.
+    Scalar,
+    /// Chunks of [`CHUNK`] pixels, the boxes compared lane-wise, vectorised by the
+    /// compiler for the build's target features (on x86-64 without `-C target-cpu` that is
+    /// SSE2, which has no byte shuffle to split the channels: slower than `Scalar` there).
+    Chunked,
+    /// `Chunked` compiled for AVX2 (x86-64 only, detected at run time).
+    Avx2,
+    /// Chunks of 64 pixels compiled for AVX-512 BW and VBMI (x86-64 only, detected at run
+    /// time).
+    Avx512,
+}
+
+/// Pixels per chunk of the lane-wise kernels (one AVX2 vector of ids).
+pub const CHUNK: usize = 32;
+
+impl Kernel {
+    /// Every kernel.
+    pub const ALL: [Kernel; 4] = [
+        Kernel::Scalar,
+        Kernel::Chunked,
+        Kernel::Avx2,
+        Kernel::Avx512,
+    ];
+
+    /// Whether this machine can run the kernel.
+    pub fn is_available(self) -> bool {
+        match self {
+            Kernel::Scalar | Kernel::Chunked => true,
+            #[cfg(target_arch = "x86_64")]
+            Kernel::Avx2 => std::arch::is_x86_feature_detected!("avx2"),
+            #[cfg(target_arch = "x86_64")]
+            Kernel::Avx512 => {
+                // every feature `x86::chunks_avx512` is compiled with
+                std::arch::is_x86_feature_detected!("avx2")
+                    && std::arch::is_x86_feature_detected!("avx512f")
+                    && std::arch::is_x86_feature_detected!("avx512bw")
+                    && std::arch::is_x86_feature_detected!("avx512vl")
+                    && std::arch::is_x86_feature_detected!("avx512vbmi")
+            }
+            #[cfg(not(target_arch = "x86_64"))]
+            Kernel::Avx2 | Kernel::Avx512 => false,
+        }
+    }
+
+    /// The fastest kernel this machine can run (what [`Lut::classify`] uses).
+    pub fn best() -> Kernel {
+        if cfg!(target_arch = "x86_64") {
+            [Kernel::Avx512, Kernel::Avx2]
+                .into_iter()
+                .find(|k| k.is_available())
+                .unwrap_or(Kernel::Scalar)
+        } else {
+            // elsewhere (e.g. aarch64's NEON, which splits channels in one load) the
+            // compiler's vectorisation of the chunks is the fast path
+            Kernel::Chunked
+        }
     }
 }
 
 impl Lut {
-    /// Builds the table from a colour table's boxes (each cell classified at its lowest
-    /// colour; exact because the bounds lie on cell boundaries).
+    /// Compiles a colour table's boxes (exact for any bounds: a box with `lo > hi` in a
+    /// channel contains nothing, as in [`ColourTable::classify`]).
     pub fn build(table: &ColourTable) -> Lut {
-        let mut cells = vec![0u8; LUT_LEN];
-        let n = 1u32 << LUT_BITS;
-        let s = 8 - LUT_BITS;
-        for y in 0..n {
-            for u in 0..n {
-                for v in 0..n {
-                    let px = [(y << s) as u8, (u << s) as u8, (v << s) as u8];
-                    cells[Self::index(px)] = table.classify(px) as u8;
+        let mut masks = [[0u8; 256]; 3];
+        let mut boxes = Boxes {
+            lo: [[0; 3]; 5],
+            span: [[255; 3]; 5],
+            inside: [1; 5],
+            id: [0; 5],
+        };
+        for (i, c) in ColourClass::PRIORITY.into_iter().enumerate() {
+            let b = table.get(c).expect("classes in PRIORITY have boxes");
+            let channels = b.channels();
+            for (ch, [lo, hi]) in channels.into_iter().enumerate() {
+                for v in lo..=hi {
+                    masks[ch][v as usize] |= 1 << i;
                 }
             }
+            boxes.id[i] = c as u8;
+            if channels.iter().all(|[lo, hi]| lo <= hi) {
+                boxes.lo[i] = channels.map(|[lo, _]| lo);
+                boxes.span[i] = channels.map(|[lo, hi]| hi - lo);
+                boxes.inside[i] = 0;
+            }
         }
-        Lut { cells }
-    }
-
-    /// Cell index of a pixel.
-    #[inline(always)]
-    pub fn index(px: [u8; 3]) -> usize {
-        let s = 8 - LUT_BITS;
-        ((px[0] as usize >> s) << (2 * LUT_BITS))
-            | ((px[1] as usize >> s) << LUT_BITS)
-            | (px[2] as usize >> s)
+        let mut first = [0u8; 32];
+        for (m, f) in first.iter_mut().enumerate().skip(1) {
+            *f = ColourClass::PRIORITY[m.trailing_zeros() as usize] as u8;
+        }
+        Lut {
+            masks,
+            first,
+            boxes,
+        }
     }
 
     /// Class id of a pixel.
     #[inline(always)]
     pub fn id(&self, px: [u8; 3]) -> u8 {
-        // the index is < LUT_LEN by construction; the mask lets the compiler drop the check
-        self.cells[Self::index(px) & (LUT_LEN - 1)]
+        let m = self.masks[0][px[0] as usize]
+            & self.masks[1][px[1] as usize]
+            & self.masks[2][px[2] as usize];
+        self.first[(m & 31) as usize]
     }
 
     /// Class of a pixel.
     #[inline]
     pub fn class(&self, px: [u8; 3]) -> ColourClass {
         ColourClass::from_id(self.id(px))
+    }
+
+    /// Class ids of packed pixels (3 bytes each) into `ids`, with [`Kernel::best`].
+    ///
+    /// # Panics
+    /// When `pixels.len() != 3 * ids.len()`.
+    pub fn classify(&self, pixels: &[u8], ids: &mut [u8]) {
+        self.classify_with(Kernel::best(), pixels, ids);
+    }
+
+    /// [`classify`](Self::classify) with a given kernel.
+    ///
+    /// # Panics
+    /// When `pixels.len() != 3 * ids.len()`, or the kernel is not
+    /// [available](Kernel::is_available) on this machine.
+    pub fn classify_with(&self, kernel: Kernel, pixels: &[u8], ids: &mut [u8]) {
+        assert_eq!(pixels.len(), 3 * ids.len(), "3 bytes per pixel");
+        assert!(kernel.is_available(), "{kernel:?} is not available here");
+        let (px, _) = pixels.as_chunks::<3>();
+        let done = match kernel {
+            Kernel::Scalar => 0,
+            Kernel::Chunked => classify_chunks::<CHUNK>(&self.boxes, px, ids),
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: AVX2 was detected above (`is_available`)
+            Kernel::Avx2 => unsafe { x86::chunks_avx2(&self.boxes, px, ids) },
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: its features were detected above (`is_available`)
+            Kernel::Avx512 => unsafe { x86::chunks_avx512(&self.boxes, px, ids) },
+            #[cfg(not(target_arch = "x86_64"))]
+            Kernel::Avx2 | Kernel::Avx512 => unreachable!("not available off x86-64"),
+        };
+        for (d, p) in ids[done..].iter_mut().zip(&px[done..]) {
+            *d = self.id(*p);
+        }
+    }
+}
+
+/// Ids of the whole chunks of `N` pixels of `px` into `ids`; returns the pixels done.
+#[inline(always)]
+fn classify_chunks<const N: usize>(b: &Boxes, px: &[[u8; 3]], ids: &mut [u8]) -> usize {
+    let (pc, _) = px.as_chunks::<N>();
+    let (ic, _) = ids.as_chunks_mut::<N>();
+    for (p, o) in pc.iter().zip(ic.iter_mut()) {
+        classify_chunk(b, p, o);
+    }
+    pc.len().min(ic.len()) * N
+}
+
+/// One chunk: the channels split into lanes, then each box in reverse priority order
+/// overwrites the ids of the lanes inside it (so the first box in priority wins). Written
+/// without branches so that every step is one vector operation.
+#[inline(always)]
+fn classify_chunk<const N: usize>(b: &Boxes, px: &[[u8; 3]; N], out: &mut [u8; N]) {
+    let mut ch = [[0u8; N]; 3];
+    for (i, p) in px.iter().enumerate() {
+        ch[0][i] = p[0];
+        ch[1][i] = p[1];
+        ch[2][i] = p[2];
+    }
+    let mut ids = [0u8; N];
+    for k in (0..5).rev() {
+        let (lo, span, inside, id) = (b.lo[k], b.span[k], b.inside[k], b.id[k]);
+        for i in 0..N {
+            let excess = ch[0][i].wrapping_sub(lo[0]).saturating_sub(span[0])
+                | ch[1][i].wrapping_sub(lo[1]).saturating_sub(span[1])
+                | ch[2][i].wrapping_sub(lo[2]).saturating_sub(span[2]);
+            ids[i] = if excess == inside { id } else { ids[i] };
+        }
+    }
+    *out = ids;
+}
+
+/// The lane-wise kernel compiled for wider vector units, called only after run-time
+/// detection.
+#[cfg(target_arch = "x86_64")]
+mod x86 {
+    use super::{Boxes, CHUNK, classify_chunks};
+
+    /// [`classify_chunks`] with AVX2.
+    #[target_feature(enable = "avx2")]
+    pub(super) fn chunks_avx2(b: &Boxes, px: &[[u8; 3]], ids: &mut [u8]) -> usize {
+        classify_chunks::<CHUNK>(b, px, ids)
+    }
+
+    /// [`classify_chunks`] with AVX-512 (64 lanes: one zmm vector of ids).
+    #[target_feature(enable = "avx512f,avx512bw,avx512vl,avx512vbmi,avx2")]
+    pub(super) fn chunks_avx512(b: &Boxes, px: &[[u8; 3]], ids: &mut [u8]) -> usize {
+        classify_chunks::<64>(b, px, ids)
     }
 }

@@ -2,7 +2,8 @@
 //!
 //! * [`colour`]: colour classes as threshold boxes per channel in the camera's colour
 //!   space, the committed default tables (`data/colour-tables.toml`, derived by
-//!   `cargo run --release --example derive_colour_tables`), and the 3-D look-up table.
+//!   `cargo run --release --example derive_colour_tables`), and the classifier compiled
+//!   from them ([`Lut`]: per-channel class masks, vectorised box tests).
 //! * [`segment`]: classification of a whole frame through the look-up table into a reused
 //!   class buffer, the region clean-up that removes isolated pixels, and per-class
 //!   statistics (count, removed count, centroid, σx, σy).

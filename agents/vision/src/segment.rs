@@ -88,26 +88,10 @@ impl Segmenter {
         self.clean_and_measure();
     }
 
-    /// Classifies every pixel into the raw class buffer.
+    /// Classifies every pixel into the raw class buffer ([`Lut::classify`]).
     pub fn classify(&mut self, frame: &Frame, lut: &Lut) {
         let n = self.width * self.height;
-        let (dst, src) = (&mut self.raw[..n], &frame.data[..n * 3]);
-        // four pixels per iteration: independent look-ups overlap
-        let mut d4 = dst.chunks_exact_mut(4);
-        let mut s4 = src.chunks_exact(12);
-        for (d, s) in (&mut d4).zip(&mut s4) {
-            d[0] = lut.id([s[0], s[1], s[2]]);
-            d[1] = lut.id([s[3], s[4], s[5]]);
-            d[2] = lut.id([s[6], s[7], s[8]]);
-            d[3] = lut.id([s[9], s[10], s[11]]);
-        }
-        for (d, s) in d4
-            .into_remainder()
-            .iter_mut()
-            .zip(s4.remainder().chunks_exact(3))
-        {
-            *d = lut.id([s[0], s[1], s[2]]);
-        }
+        lut.classify(&frame.data[..n * 3], &mut self.raw[..n]);
     }
 
     /// The clean-up and the statistics over the raw buffer (see the module docs).

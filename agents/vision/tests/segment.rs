@@ -1,8 +1,15 @@
 //! Segmentation statistics and clean-up are the image-quality features and the detectors'
-//! input: they must match values computed by hand on synthetic frames.
+//! input: they must match values computed by hand on synthetic frames, and rendered frames
+//! must segment exactly as they did through the former 3-D look-up table.
+
+mod common;
 
 use camera::{ColourSpace, Frame};
-use vision::colour::{ColourClass, ColourTables, Lut};
+use common::Shot;
+use field::Pose2;
+use field::preset::Field;
+use vision::calibration::CalibrationTable;
+use vision::colour::{ColourClass, ColourTable, ColourTables, Lut};
 use vision::segment::Segmenter;
 
 fn centre(b: [u8; 2]) -> u8 {
@@ -154,4 +161,84 @@ fn run_based_cleanup_matches_the_naive_neighbour_count_for_every_k() {
             }
         }
     }
+}
+
+/// The classification before the per-channel masks (main at a2e71d4): a 3-D table of 6 bits
+/// per channel, each cell classified at its lowest colour (exact for cell-aligned boxes),
+/// looked up pixel by pixel.
+fn former_3d_table_pass(t: &ColourTable, frame: &Frame) -> Vec<u8> {
+    let index = |px: [u8; 3]| {
+        ((px[0] as usize >> 2) << 12) | ((px[1] as usize >> 2) << 6) | (px[2] as usize >> 2)
+    };
+    let mut cells = vec![0u8; 1 << 18];
+    for y in 0..64u8 {
+        for u in 0..64u8 {
+            for v in 0..64u8 {
+                let px = [y << 2, u << 2, v << 2];
+                cells[index(px)] = t.classify(px) as u8;
+            }
+        }
+    }
+    frame
+        .data
+        .chunks_exact(3)
+        .map(|p| cells[index([p[0], p[1], p[2]])])
+        .collect()
+}
+
+#[test]
+fn rendered_frames_of_every_field_segment_as_through_the_former_3d_table() {
+    let cal = CalibrationTable::committed();
+    let defaults = ColourTables::defaults();
+    let fields = [
+        (Field::four_legged_2007(), "aibo-ers7", None),
+        (Field::spl_2008(), "nao-v3", None),
+        (Field::spl_2020(), "nao-v6", Some((320, 240))),
+    ];
+    let mut seen = [0u64; 6];
+    for (field, robot, size) in &fields {
+        // towards the opponent goal, the own goal, and across the field past a corner
+        for pose in [
+            Pose2::new(0.3, 0.4, 0.4),
+            Pose2::new(-0.5, 0.2, std::f64::consts::PI),
+            Pose2::new(0.0, -0.8, 1.2),
+        ] {
+            let ahead = glam::DVec3::new(
+                pose.x + 0.8 * libm::cos(pose.theta),
+                pose.y + 0.8 * libm::sin(pose.theta),
+                field.ball_diameter_m / 2.0,
+            );
+            for illuminance in [0.35, 1.0, 1.8] {
+                let shot = Shot {
+                    robot,
+                    size: *size,
+                    illuminance,
+                    ball: Some(ahead),
+                    ..Shot::default()
+                };
+                let (frame, _) = common::render(field, &pose, &shot);
+                let cs = frame.colour_space;
+                // the static tables and the calibration entries the auto front end uses
+                let entries = cal.entries(cs);
+                let tables = [
+                    *defaults.for_space(cs),
+                    entries[0].table,
+                    entries[entries.len() / 2].table,
+                    entries[entries.len() - 1].table,
+                ];
+                for t in &tables {
+                    let want = former_3d_table_pass(t, &frame);
+                    let mut s = Segmenter::new(frame.width, frame.height, 2);
+                    s.segment(&frame, &Lut::build(t));
+                    let first_bad = s.raw().iter().zip(&want).position(|(a, b)| a != b);
+                    assert_eq!(first_bad, None, "{robot} {pose:?} light {illuminance}");
+                    for id in want {
+                        seen[id as usize] += 1;
+                    }
+                }
+            }
+        }
+    }
+    // the frames exercise every class
+    assert!(seen.iter().all(|&n| n > 0), "pixels per class: {seen:?}");
 }

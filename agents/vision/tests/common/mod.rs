@@ -23,6 +23,8 @@ pub struct Shot<'a> {
     pub illuminance: f64,
     /// Other robots in the scene.
     pub robots: &'a [SceneRobot],
+    /// Ball centre, world metres (none by default).
+    pub ball: Option<glam::DVec3>,
 }
 
 impl Default for Shot<'_> {
@@ -33,6 +35,7 @@ impl Default for Shot<'_> {
             joints: HeadJoints::default(),
             illuminance: 1.0,
             robots: &[],
+            ball: None,
         }
     }
 }
@@ -52,7 +55,7 @@ pub fn render(field: &Field, pose: &Pose2, shot: &Shot<'_>) -> (Frame, CameraMod
     let scene = Scene {
         field,
         robots: shot.robots,
-        ball: None,
+        ball: shot.ball,
         occluders: &[],
         lighting: Lighting {
             illuminance: shot.illuminance,
