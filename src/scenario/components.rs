@@ -13,16 +13,6 @@ use field::{ParamError, Params};
 use localization::{Context, LocalizationError};
 use std::collections::BTreeMap;
 
-/// The parameter a refusal is about, and the refusal in words.
-fn param_key(e: &ParamError) -> &str {
-    match e {
-        ParamError::WrongType { key, .. }
-        | ParamError::OutOfRange { key, .. }
-        | ParamError::NotOneOf { key, .. }
-        | ParamError::Unknown { key, .. } => key,
-    }
-}
-
 /// A component's refusal: the parameter's key (when the refusal names one) and the
 /// message.
 struct Refusal {
@@ -33,7 +23,7 @@ struct Refusal {
 impl Refusal {
     fn of_param(e: &ParamError) -> Refusal {
         Refusal {
-            key: Some(param_key(e).to_string()),
+            key: Some(e.key().to_string()),
             message: e.to_string(),
         }
     }

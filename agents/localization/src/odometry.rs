@@ -1,6 +1,7 @@
 //! `odometry`: dead reckoning from the announced start pose.
 
 use crate::{Context, Estimate, Localizer};
+use field::params::Real;
 use field::{ParamError, Percepts, Pose2};
 
 /// Integrates odometry from the start pose and ignores vision. Its covariance grows with
@@ -23,8 +24,20 @@ impl DeadReckoning {
             pose: ctx.start,
             var_xy: 0.0,
             var_theta: 0.0,
-            sigma_per_m: ctx.params.f64("sigma_per_m", 0.1, 0.0, 10.0)?,
-            sigma_theta_per_rad: ctx.params.f64("sigma_theta_per_rad", 0.1, 0.0, 10.0)?,
+            sigma_per_m: ctx.params.real(Real::new(
+                "sigma_per_m",
+                0.1,
+                0.0..=10.0,
+                "m/m",
+                "reported position σ per metre walked",
+            ))?,
+            sigma_theta_per_rad: ctx.params.real(Real::new(
+                "sigma_theta_per_rad",
+                0.1,
+                0.0..=10.0,
+                "rad/rad",
+                "reported heading σ per radian turned",
+            ))?,
         })
     }
 }

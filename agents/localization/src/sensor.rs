@@ -3,6 +3,7 @@
 //! not tell, and the per-percept likelihood p(z | pose) from range and bearing Gaussians
 //! with an outlier floor.
 
+use field::params::Real;
 use field::{Landmark, ObjectKind, ParamError, Params, Percept, Pose2, angle_diff};
 
 /// Expected (range, bearing) of a landmark seen from `pose` (bearing relative to the
@@ -56,17 +57,36 @@ impl SensorModel {
     pub fn from_params(p: &Params) -> Result<SensorModel, ParamError> {
         let d = SensorModel::default();
         Ok(SensorModel {
-            range_sigma_rel: p.f64("sensor_range_sigma_rel", d.range_sigma_rel, 0.0, 2.0)?,
-            range_sigma_m: p.f64("sensor_range_sigma_m", d.range_sigma_m, 1e-3, 10.0)?,
+            range_sigma_rel: p.real(Real::new(
+                "sensor_range_sigma_rel",
+                d.range_sigma_rel,
+                0.0..=2.0,
+                "m/m",
+                "sensor model: range σ per metre of measured range",
+            ))?,
+            range_sigma_m: p.real(Real::new(
+                "sensor_range_sigma_m",
+                d.range_sigma_m,
+                1e-3..=10.0,
+                "m",
+                "sensor model: range σ added to the proportional part",
+            ))?,
             bearing_sigma_rad: p
-                .f64(
+                .real(Real::new(
                     "sensor_bearing_sigma_deg",
                     d.bearing_sigma_rad.to_degrees(),
-                    0.01,
-                    180.0,
-                )?
+                    0.01..=180.0,
+                    "deg",
+                    "sensor model: bearing σ",
+                ))?
                 .to_radians(),
-            outlier: p.f64("sensor_outlier", d.outlier, 0.0, 0.99)?,
+            outlier: p.real(Real::new(
+                "sensor_outlier",
+                d.outlier,
+                0.0..=0.99,
+                "",
+                "sensor model: likelihood floor of a percept relative to a perfect match",
+            ))?,
         })
     }
 

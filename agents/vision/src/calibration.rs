@@ -48,6 +48,7 @@
 use crate::colour::{ChannelBox, ColourClass, ColourTable, ColourTables, N_CLASSES};
 use crate::segment::Segmenter;
 use camera::{ColourSpace, Frame, SensorSettings};
+use field::params::{Flag, Int, Real};
 use field::{Material, ObjectKind, ParamError, Params, Percepts};
 use serde::{Deserialize, Serialize};
 
@@ -197,24 +198,66 @@ pub struct CalibrationParams {
 impl CalibrationParams {
     /// Reads the parameters (module docs).
     pub fn from_params(p: &Params) -> Result<CalibrationParams, ParamError> {
+        let min_ms = p.real(Real::new(
+            "exposure_min_ms",
+            2.5,
+            0.1..=100.0,
+            "ms",
+            "(auto) shortest exposure requested",
+        ))?;
         let out = CalibrationParams {
-            recalibrate_below: p.f64("recalibrate_below", 0.5, 0.0, 1.0)?,
-            drift_levels: p.f64("drift_levels", 8.0, 1.0, 255.0)?,
-            key_smoothing: p.f64("key_smoothing", 0.5, 0.01, 1.0)?,
-            rule_min_pixels: p.int("rule_min_pixels", 30, 1, 100_000)? as u32,
-            exposure_control: p.bool("exposure_control", true)?,
-            exposure_min_ms: p.f64("exposure_min_ms", 2.5, 0.1, 100.0)?,
-            exposure_max_ms: p.f64("exposure_max_ms", 20.0, 0.1, 100.0)?,
-            exposure_hold_frames: p.int("exposure_hold_frames", 15, 1, 10_000)? as u32,
+            recalibrate_below: p.real(Real::new(
+                "recalibrate_below",
+                0.5,
+                0.0..=1.0,
+                "",
+                "(auto) filter quality below which the filters are recalibrated",
+            ))?,
+            drift_levels: p.real(Real::new(
+                "drift_levels",
+                8.0,
+                1.0..=255.0,
+                "levels",
+                "(auto) carpet-key distance that counts as a change of light",
+            ))?,
+            key_smoothing: p.real(Real::new(
+                "key_smoothing",
+                0.5,
+                0.01..=1.0,
+                "",
+                "(auto) weight of the new frame's carpet key",
+            ))?,
+            rule_min_pixels: p.int(Int::new(
+                "rule_min_pixels",
+                30,
+                1..=100_000,
+                "px",
+                "(auto) fewest pixels of a colour for the rules to judge it",
+            ))? as u32,
+            exposure_control: p.flag(Flag::new(
+                "exposure_control",
+                true,
+                "(auto) request exposure changes",
+            ))?,
+            exposure_min_ms: min_ms,
+            exposure_max_ms: p.real(
+                Real::new(
+                    "exposure_max_ms",
+                    20.0,
+                    0.1..=100.0,
+                    "ms",
+                    "(auto) longest exposure requested",
+                )
+                .at_least("exposure_min_ms", min_ms),
+            )?,
+            exposure_hold_frames: p.int(Int::new(
+                "exposure_hold_frames",
+                15,
+                1..=10_000,
+                "frames",
+                "(auto) frames between two exposure requests",
+            ))? as u32,
         };
-        if out.exposure_min_ms > out.exposure_max_ms {
-            return Err(ParamError::OutOfRange {
-                key: "exposure_min_ms".into(),
-                value: out.exposure_min_ms.to_string(),
-                min: "0.1".into(),
-                max: format!("exposure_max_ms ({})", out.exposure_max_ms),
-            });
-        }
         Ok(out)
     }
 }

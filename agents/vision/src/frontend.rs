@@ -25,8 +25,9 @@
 use crate::calibration::{CalibrationParams, CalibrationTable, Calibrator};
 use crate::colour::{ColourTable, ColourTables, Lut};
 use crate::quality::{self, N_FEATURES, QualityModel};
-use crate::segment::{DEFAULT_CLEANUP_K, Segmenter};
+use crate::segment::{CLEANUP_K, Segmenter};
 use camera::{ColourSpace, Frame, SensorSettings};
+use field::params::Choice;
 use field::{FrameQuality, ParamError, Params, Percepts, QualityClass};
 
 /// Calibration modes (parameter `calibration`), the default first.
@@ -71,8 +72,12 @@ impl Frontend {
         table: CalibrationTable,
         model: QualityModel,
     ) -> Result<Frontend, ParamError> {
-        let mode = params.choice("calibration", CALIBRATION_MODES)?;
-        let k = params.int("cleanup_k", DEFAULT_CLEANUP_K as i64, 0, 8)? as u8;
+        let mode = params.choice(Choice::new(
+            "calibration",
+            CALIBRATION_MODES,
+            "colour filters: the static tables, or calibrated automatically from the carpet",
+        ))?;
+        let k = params.int(CLEANUP_K)? as u8;
         let cp = CalibrationParams::from_params(params)?;
         Ok(Frontend {
             statics: *statics,

@@ -44,8 +44,9 @@
 //! camera's position in the robot frame.
 
 use crate::colour::{ColourClass, ColourTables, Lut};
-use crate::segment::{DEFAULT_CLEANUP_K, Segmenter};
+use crate::segment::{CLEANUP_K, Segmenter};
 use camera::{CameraModel, ColourSpace, Frame};
+use field::params::Int;
 use field::preset::{Field, LandmarkId, LandmarkKind};
 use field::{Material, ObjectKind, ParamError, Params, Percept, Percepts};
 use glam::{DVec2, DVec3};
@@ -68,10 +69,28 @@ impl ScanParams {
     /// Reads the parameters (defaults and ranges in the field docs).
     pub fn from_params(p: &Params) -> Result<ScanParams, ParamError> {
         Ok(ScanParams {
-            step: p.int("step", 4, 1, 32)? as usize,
-            min_run: p.int("min_run", 3, 1, 100)? as usize,
-            cleanup_k: p.int("cleanup_k", DEFAULT_CLEANUP_K as i64, 0, 8)? as u8,
-            max_gap: p.int("max_gap", 2, 0, 16)? as usize,
+            step: p.int(Int::new(
+                "step",
+                4,
+                1..=32,
+                "px",
+                "columns between scan lines",
+            ))? as usize,
+            min_run: p.int(Int::new(
+                "min_run",
+                3,
+                1..=100,
+                "px",
+                "shortest run of one colour that counts",
+            ))? as usize,
+            cleanup_k: p.int(CLEANUP_K)? as u8,
+            max_gap: p.int(Int::new(
+                "max_gap",
+                2,
+                0..=16,
+                "px",
+                "unclassified pixels tolerated inside a run and between beacon bands",
+            ))? as usize,
         })
     }
 }

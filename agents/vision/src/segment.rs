@@ -13,6 +13,15 @@ use camera::Frame;
 /// Default clean-up neighbour count.
 pub const DEFAULT_CLEANUP_K: u8 = 2;
 
+/// The clean-up parameter, read by the front end and by the detectors that segment.
+pub const CLEANUP_K: field::params::Int = field::params::Int::new(
+    "cleanup_k",
+    DEFAULT_CLEANUP_K as i64,
+    0..=8,
+    "",
+    "segmentation clean-up: a pixel needs this many of its 8 neighbours of its colour",
+);
+
 /// Statistics of one class in the cleaned image (pixel centres at `x + 0.5`, `y + 0.5`).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ClassStats {

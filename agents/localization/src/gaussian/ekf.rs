@@ -5,6 +5,7 @@ use super::lsq::{MIN_RANGE_M, measure};
 use super::{MotionNoise, gate_param};
 use crate::sensor::{SensorModel, could_be};
 use crate::{Context, Estimate, Localizer};
+use field::params::Real;
 use field::{Landmark, ParamError, Percepts, Pose2, angle_diff};
 
 /// An association candidate: Mahalanobis², innovation, measurement Jacobian, S⁻¹.
@@ -59,9 +60,21 @@ impl Ekf {
     /// Builds it from the context (parameters in the type docs).
     pub fn new(ctx: &Context<'_>) -> Result<Self, ParamError> {
         let prm = ctx.params;
-        let sxy = prm.f64("init_sigma_xy_m", 0.3, 1e-3, 20.0)?;
+        let sxy = prm.real(Real::new(
+            "init_sigma_xy_m",
+            0.3,
+            1e-3..=20.0,
+            "m",
+            "σ of x and y of the initial belief around the announced start pose",
+        ))?;
         let st = prm
-            .f64("init_sigma_theta_deg", 15.0, 0.01, 360.0)?
+            .real(Real::new(
+                "init_sigma_theta_deg",
+                15.0,
+                0.01..=360.0,
+                "deg",
+                "σ of θ of the initial belief around the announced start pose",
+            ))?
             .to_radians();
         let bounds = super::bounds();
         Ok(Ekf {

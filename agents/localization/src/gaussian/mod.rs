@@ -10,6 +10,7 @@ mod ukf;
 mod vision;
 
 use crate::Registration;
+use field::params::{Int, Real};
 use field::{ParamError, Params, Pose2};
 use linalg::{M3, VarBounds, diag3, sandwich3};
 
@@ -61,12 +62,42 @@ impl MotionNoise {
     /// Reads the keys in the type docs (defaults 0.1, 0.1, 0.05 rad/m, 0.002 m, 0.1°).
     pub fn from_params(p: &Params) -> Result<Self, ParamError> {
         Ok(MotionNoise {
-            per_m: p.f64("odom_sigma_per_m", 0.1, 0.0, 10.0)?,
-            theta_per_rad: p.f64("odom_sigma_theta_per_rad", 0.1, 0.0, 10.0)?,
-            theta_per_m: p.f64("odom_sigma_theta_per_m", 0.05, 0.0, 10.0)?,
-            floor_m: p.f64("process_sigma_m", 0.002, 0.0, 1.0)?,
+            per_m: p.real(Real::new(
+                "odom_sigma_per_m",
+                0.1,
+                0.0..=10.0,
+                "m/m",
+                "process noise: translation σ per metre of step",
+            ))?,
+            theta_per_rad: p.real(Real::new(
+                "odom_sigma_theta_per_rad",
+                0.1,
+                0.0..=10.0,
+                "rad/rad",
+                "process noise: heading σ per radian turned",
+            ))?,
+            theta_per_m: p.real(Real::new(
+                "odom_sigma_theta_per_m",
+                0.05,
+                0.0..=10.0,
+                "rad/m",
+                "process noise: heading σ per metre walked",
+            ))?,
+            floor_m: p.real(Real::new(
+                "process_sigma_m",
+                0.002,
+                0.0..=1.0,
+                "m",
+                "process noise: translation σ added every step",
+            ))?,
             floor_theta: p
-                .f64("process_sigma_theta_deg", 0.1, 0.0, 90.0)?
+                .real(Real::new(
+                    "process_sigma_theta_deg",
+                    0.1,
+                    0.0..=90.0,
+                    "deg",
+                    "process noise: heading σ added every step",
+                ))?
                 .to_radians(),
         })
     }
@@ -83,7 +114,49 @@ impl MotionNoise {
     }
 }
 
+/// Least-squares iterations per start (`vision`'s default; `ukf-mht` uses 6).
+pub(crate) const LSQ_ITERATIONS: Int = Int::new(
+    "lsq_iterations",
+    8,
+    1..=100,
+    "",
+    "least-squares (Levenberg–Marquardt) iterations per start",
+);
+
+/// Triangulation seeds per frame (`vision`'s default; `ukf-mht` uses 8).
+pub(crate) const LSQ_SEEDS: Int = Int::new(
+    "lsq_seeds",
+    24,
+    0..=256,
+    "",
+    "most triangulation seeds tried per frame (2 per landmark pair)",
+);
+
+/// Distinct landmarks needed for a percept-derived pose.
+pub(crate) const MIN_LANDMARKS: Int = Int::new(
+    "min_landmarks",
+    2,
+    2..=16,
+    "",
+    "fewest distinct landmarks for a pose from one frame's percepts",
+);
+
+/// The least-squares outlier gate.
+pub(crate) const OUTLIER_GATE: Real = Real::new(
+    "outlier_gate",
+    9.21,
+    0.1..=1e6,
+    "",
+    "normalised residual² (χ², 2 DOF) above which a percept is dropped from a fix",
+);
+
 /// Reads the measurement gate `gate_chi2` (Mahalanobis² on 2 DOF; default 9.21 = 99 %).
 pub(crate) fn gate_param(p: &Params) -> Result<f64, ParamError> {
-    p.f64("gate_chi2", 9.21, 0.01, 1e9)
+    p.real(Real::new(
+        "gate_chi2",
+        9.21,
+        0.01..=1e9,
+        "",
+        "Mahalanobis² gate of a correction (χ², 2 DOF; 9.21 = 99 %)",
+    ))
 }

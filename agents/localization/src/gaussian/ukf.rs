@@ -5,6 +5,7 @@ use super::lsq::{PoseSolver, SolverConfig, measure};
 use super::{MotionNoise, gate_param};
 use crate::sensor::{SensorModel, could_be};
 use crate::{Context, Estimate, Localizer, LocalizerStats};
+use field::params::{Flag, Int, Real};
 use field::{Landmark, ParamError, Percepts, Pose2, angle_diff};
 
 /// One hypothesis: a UKF state with its validity weight.
@@ -104,21 +105,49 @@ impl UkfMht {
     /// Builds it from the context (parameters in the type docs).
     pub fn new(ctx: &Context<'_>) -> Result<Self, ParamError> {
         let prm = ctx.params;
-        let count = prm.int("hypotheses", 12, 1, 64)? as usize;
-        let known_start = prm.bool("known_start", true)?;
-        let sxy = prm.f64("init_sigma_xy_m", 0.3, 1e-3, 20.0)?;
+        let count = prm.int(Int::new(
+            "hypotheses",
+            12,
+            1..=64,
+            "",
+            "number of UKF hypotheses",
+        ))? as usize;
+        let known_start = prm.flag(Flag::new(
+            "known_start",
+            true,
+            "put one hypothesis at the announced start pose (else all are spread)",
+        ))?;
+        let sxy = prm.real(Real::new(
+            "init_sigma_xy_m",
+            0.3,
+            1e-3..=20.0,
+            "m",
+            "σ of x and y of the start hypothesis",
+        ))?;
         let st = prm
-            .f64("init_sigma_theta_deg", 15.0, 0.01, 360.0)?
+            .real(Real::new(
+                "init_sigma_theta_deg",
+                15.0,
+                0.01..=360.0,
+                "deg",
+                "σ of θ of the start hypothesis",
+            ))?
             .to_radians();
         let spread_st = prm
-            .f64("spread_sigma_theta_deg", 45.0, 0.01, 360.0)?
+            .real(Real::new(
+                "spread_sigma_theta_deg",
+                45.0,
+                0.01..=360.0,
+                "deg",
+                "σ of θ of the hypotheses spread over the carpet",
+            ))?
             .to_radians();
         let sensor = SensorModel::from_params(prm)?;
         let cfg = SolverConfig {
-            iterations: prm.int("lsq_iterations", 6, 1, 100)? as usize,
-            max_seeds: prm.int("lsq_seeds", 8, 0, 256)? as usize,
-            min_landmarks: prm.int("min_landmarks", 2, 2, 16)? as usize,
-            outlier_gate: prm.f64("outlier_gate", 9.21, 0.1, 1e6)?,
+            iterations: prm.int(super::LSQ_ITERATIONS.with_default(6))? as usize,
+            max_seeds: prm.int(super::LSQ_SEEDS.with_default(8))? as usize,
+            min_landmarks: prm.int(super::MIN_LANDMARKS)? as usize,
+            outlier_gate: prm.real(super::OUTLIER_GATE)?,
         };
         let bounds = super::bounds();
         let n_spread = if known_start && count > 1 {
@@ -148,13 +177,57 @@ impl UkfMht {
             noise: MotionNoise::from_params(prm)?,
             bounds,
             gate: gate_param(prm)?,
-            kappa: prm.f64("ukf_kappa", 1.0, 0.0, 10.0)?,
-            weight_floor: prm.f64("weight_floor", 1e-3, 0.0, 0.05)?,
-            reset_distance: prm.f64("reset_distance_m", 1.5, 0.0, 100.0)?,
-            reset_angle: prm.f64("reset_angle_rad", 0.5, 0.0, 4.0)?,
-            inject_weight: prm.f64("inject_weight", 0.5, 1e-6, 10.0)?,
-            merge_distance: prm.f64("merge_distance_m", 0.15, 0.0, 10.0)?,
-            merge_angle: prm.f64("merge_angle_deg", 10.0, 0.0, 180.0)?.to_radians(),
+            kappa: prm.real(Real::new(
+                "ukf_kappa",
+                1.0,
+                0.0..=10.0,
+                "",
+                "sigma-point spread κ",
+            ))?,
+            weight_floor: prm.real(Real::new(
+                "weight_floor",
+                1e-3,
+                0.0..=0.05,
+                "",
+                "smallest normalised hypothesis weight",
+            ))?,
+            reset_distance: prm.real(Real::new(
+                "reset_distance_m",
+                1.5,
+                0.0..=100.0,
+                "m",
+                "a percept-derived pose this far from the estimate replaces a hypothesis",
+            ))?,
+            reset_angle: prm.real(Real::new(
+                "reset_angle_rad",
+                0.5,
+                0.0..=4.0,
+                "rad",
+                "... or this far in heading",
+            ))?,
+            inject_weight: prm.real(Real::new(
+                "inject_weight",
+                0.5,
+                1e-6..=10.0,
+                "",
+                "weight of an injected hypothesis relative to the estimate's",
+            ))?,
+            merge_distance: prm.real(Real::new(
+                "merge_distance_m",
+                0.15,
+                0.0..=10.0,
+                "m",
+                "hypotheses closer than this (and than merge_angle_deg) are merged",
+            ))?,
+            merge_angle: prm
+                .real(Real::new(
+                    "merge_angle_deg",
+                    10.0,
+                    0.0..=180.0,
+                    "deg",
+                    "... and closer than this in heading",
+                ))?
+                .to_radians(),
             min_landmarks: cfg.min_landmarks,
             hyps,
             spread,

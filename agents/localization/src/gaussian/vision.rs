@@ -4,6 +4,7 @@ use super::linalg::{M3, VarBounds, diag3, make_pd3};
 use super::lsq::{PoseSolver, SolverConfig};
 use crate::sensor::SensorModel;
 use crate::{Context, Estimate, Localizer};
+use field::params::Real;
 use field::{Landmark, ParamError, Percepts, Pose2};
 
 /// The thesis's "Vision" row (methods §3.1): each frame, the pose is solved from that
@@ -50,15 +51,33 @@ impl Vision {
         let p = ctx.params;
         let sensor = SensorModel::from_params(p)?;
         let cfg = SolverConfig {
-            iterations: p.int("lsq_iterations", 8, 1, 100)? as usize,
-            max_seeds: p.int("lsq_seeds", 24, 0, 256)? as usize,
-            min_landmarks: p.int("min_landmarks", 2, 2, 16)? as usize,
-            outlier_gate: p.f64("outlier_gate", 9.21, 0.1, 1e6)?,
+            iterations: p.int(super::LSQ_ITERATIONS)? as usize,
+            max_seeds: p.int(super::LSQ_SEEDS)? as usize,
+            min_landmarks: p.int(super::MIN_LANDMARKS)? as usize,
+            outlier_gate: p.real(super::OUTLIER_GATE)?,
         };
-        let hold_decay = p.f64("hold_decay", 0.9, 0.0, 1.0)?;
-        let sxy = p.f64("init_sigma_xy_m", 0.5, 1e-3, 20.0)?;
+        let hold_decay = p.real(Real::new(
+            "hold_decay",
+            0.9,
+            0.0..=1.0,
+            "",
+            "confidence factor for each frame without a fix",
+        ))?;
+        let sxy = p.real(Real::new(
+            "init_sigma_xy_m",
+            0.5,
+            1e-3..=20.0,
+            "m",
+            "σ of x and y reported at the announced start pose before the first fix",
+        ))?;
         let st = p
-            .f64("init_sigma_theta_deg", 30.0, 0.01, 360.0)?
+            .real(Real::new(
+                "init_sigma_theta_deg",
+                30.0,
+                0.01..=360.0,
+                "deg",
+                "σ of θ reported before the first fix",
+            ))?
             .to_radians();
         Ok(Vision {
             landmarks: ctx.landmarks.to_vec(),

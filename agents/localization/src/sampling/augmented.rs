@@ -2,7 +2,9 @@
 //! 8.3) with KLD-adaptive sample counts (Fox 2003), as nav2's AMCL combines them.
 
 use super::particles::{Cloud, CloudParams};
+use super::particles::{KNOWN_START, START_SIGMA_DEG, START_SIGMA_M};
 use crate::{Context, Estimate, Localizer, LocalizerStats};
+use field::params::{Flag, Int, Real};
 use field::{ParamError, Percepts, Pose2};
 use rand::RngExt;
 use std::f64::consts::PI;
@@ -68,17 +70,46 @@ impl AugmentedMcl {
     /// Builds it (parameters in the struct docs).
     pub fn new(ctx: &Context<'_>) -> Result<AugmentedMcl, ParamError> {
         let p = ctx.params;
-        let min_n = p.int("min_particles", 500, 1, 1_000_000)? as usize;
-        let max_n = p.int("max_particles", 2000, min_n as i64, 1_000_000)? as usize;
+        let min_n = p.int(Int::new(
+            "min_particles",
+            500,
+            1..=1_000_000,
+            "",
+            "lower bound of the sample count (nav2's default)",
+        ))? as usize;
+        let max_n = p.int(
+            Int::new(
+                "max_particles",
+                2000,
+                1..=1_000_000,
+                "",
+                "upper bound and initial sample count (nav2's default)",
+            )
+            .at_least("min_particles", min_n as i64),
+        )? as usize;
         let cp = CloudParams {
             n: max_n,
-            known_start: p.bool("known_start", false)?,
-            start_sigma_m: p.f64("start_sigma_m", 0.1, 0.0, 10.0)?,
-            start_sigma_rad: p.f64("start_sigma_deg", 5.0, 0.0, 180.0)?.to_radians(),
+            known_start: p.flag(KNOWN_START)?,
+            start_sigma_m: p.real(START_SIGMA_M)?,
+            start_sigma_rad: p.real(START_SIGMA_DEG)?.to_radians(),
         };
         let cloud = Cloud::new(ctx, "augmented-mcl", cp, max_n)?;
-        let bin_m = p.f64("kld_bin_m", 0.5, 0.01, 10.0)?;
-        let bin_rad = p.f64("kld_bin_deg", 10.0, 0.1, 360.0)?.to_radians();
+        let bin_m = p.real(Real::new(
+            "kld_bin_m",
+            0.5,
+            0.01..=10.0,
+            "m",
+            "KLD bin size in x and y",
+        ))?;
+        let bin_rad = p
+            .real(Real::new(
+                "kld_bin_deg",
+                10.0,
+                0.1..=360.0,
+                "deg",
+                "KLD bin size in θ",
+            ))?
+            .to_radians();
         let nbx = ((2.0 * cloud.hx / bin_m).ceil() as usize).max(1);
         let nby = ((2.0 * cloud.hy / bin_m).ceil() as usize).max(1);
         let nbt = ((2.0 * PI / bin_rad).ceil() as usize).max(1);
@@ -86,10 +117,34 @@ impl AugmentedMcl {
             cloud,
             min_n,
             max_n,
-            alpha_slow: p.f64("alpha_slow", 0.001, 0.0, 1.0)?,
-            alpha_fast: p.f64("alpha_fast", 0.1, 0.0, 1.0)?,
-            kld_err: p.f64("kld_err", 0.05, 1e-4, 1.0)?,
-            kld_z: p.f64("kld_z", 2.326, 0.0, 10.0)?,
+            alpha_slow: p.real(Real::new(
+                "alpha_slow",
+                0.001,
+                0.0..=1.0,
+                "",
+                "rate of the long-term likelihood average",
+            ))?,
+            alpha_fast: p.real(Real::new(
+                "alpha_fast",
+                0.1,
+                0.0..=1.0,
+                "",
+                "rate of the short-term likelihood average",
+            ))?,
+            kld_err: p.real(Real::new(
+                "kld_err",
+                0.05,
+                1e-4..=1.0,
+                "",
+                "ε, the KLD error bound",
+            ))?,
+            kld_z: p.real(Real::new(
+                "kld_z",
+                2.326,
+                0.0..=10.0,
+                "",
+                "z, the upper standard-normal quantile (2.326 = 0.99)",
+            ))?,
             bin_m,
             bin_rad,
             nbx,
@@ -100,7 +155,11 @@ impl AugmentedMcl {
             w_slow: 0.0,
             w_fast: 0.0,
             injected: 0,
-            reset_averages: p.bool("reset_averages", false)?,
+            reset_averages: p.flag(Flag::new(
+                "reset_averages",
+                false,
+                "nav2's reset of w_slow and w_fast after a frame with injections",
+            ))?,
         })
     }
 

@@ -7,6 +7,7 @@ use super::particles::Motion;
 use crate::fastmath::{exp_neg_half, exp_table};
 use crate::sensor::{SensorModel, could_be};
 use crate::{Context, Estimate, Localizer};
+use field::params::{Choice, Flag, Real};
 use field::{Landmark, ObjectKind, ParamError, Percept, Percepts, Pose2, QualityClass, wrap_angle};
 use std::f64::consts::{PI, TAU};
 
@@ -339,19 +340,57 @@ impl Markov {
             Variant::GaGrid => "markov-ga-grid",
         };
         let pr = ctx.params;
-        let cell = pr.f64("cell_m", 0.2, 0.02, 5.0)?;
-        let floor = pr.f64("uniform_floor", 1e-9, 0.0, 0.5)?;
-        let peak_fit = pr.bool("peak_fit", false)?;
+        let cell = pr.real(Real::new(
+            "cell_m",
+            0.2,
+            0.02..=5.0,
+            "m",
+            "edge length of a grid cell",
+        ))?;
+        let floor = pr.real(Real::new(
+            "uniform_floor",
+            1e-9,
+            0.0..=0.5,
+            "",
+            "share of uniform mass mixed in after each update",
+        ))?;
+        let peak_fit = pr.flag(Flag::new(
+            "peak_fit",
+            false,
+            "estimate by parabolic sub-cell refinement instead of the weighted mean",
+        ))?;
         let blend = if variant == Variant::Iqe {
-            pr.f64("blend", 0.0, 0.0, 1.0)?
+            pr.real(Real::new(
+                "blend",
+                0.0,
+                0.0..=1.0,
+                "",
+                "B of eq. 5.3: share of vision alone (high quality) or of the prediction (low)",
+            ))?
         } else {
             0.0
         };
         let ga = if variant == Variant::GaGrid {
             GaParams {
-                max_radius_m: pr.f64("ga_max_radius_m", 1.0, 0.01, 10.0)?,
-                min_radius_m: pr.f64("ga_min_radius_m", 0.25, 0.01, 10.0)?,
-                theta: match pr.choice("ga_theta", &["off", "normal", "view"])? {
+                max_radius_m: pr.real(Real::new(
+                    "ga_max_radius_m",
+                    1.0,
+                    0.01..=10.0,
+                    "m",
+                    "MaxR: radius of an individual's disc at fitness 1",
+                ))?,
+                min_radius_m: pr.real(Real::new(
+                    "ga_min_radius_m",
+                    0.25,
+                    0.01..=10.0,
+                    "m",
+                    "floor of a disc's radius (the grid must see the disc)",
+                ))?,
+                theta: match pr.choice(Choice::new(
+                    "ga_theta",
+                    &["off", "normal", "view"],
+                    "how a goal's θ gene is read: unused, the goal's outward normal, the view angle",
+                ))? {
                     "normal" => ThetaUse::Normal,
                     "view" => ThetaUse::View,
                     _ => ThetaUse::Off,

@@ -3,6 +3,7 @@
 
 use super::particles::{Cloud, CloudParams};
 use crate::{Context, Estimate, Localizer, LocalizerStats};
+use field::params::{Int, Real};
 use field::{ParamError, Percepts, Pose2};
 use std::collections::VecDeque;
 
@@ -117,21 +118,60 @@ impl Mcl {
         let p = ctx.params;
         let cp = CloudParams::from_params(ctx, 1000, 1_000_000)?;
         let cloud = Cloud::new(ctx, name, cp, cp.n)?;
-        let resample_ess = p.f64("resample_ess", 0.5, 0.0, 1.0)?;
+        let resample_ess = p.real(super::RESAMPLE_ESS)?;
         let reinit_fit = if variant == Variant::Plain {
             0.0
         } else {
-            p.f64("reinit_fit", 0.05, 0.0, 1.0)?
+            p.real(Real::new(
+                "reinit_fit",
+                0.05,
+                0.0..=1.0,
+                "",
+                "best particle fit below which the population is re-drawn (also the stability fit)",
+            ))?
         };
         let stab = if variant == Variant::Restarts {
-            let n = p.int("stable_window", 12, 2, 10_000)? as usize;
-            let radius_min_m = p.f64("restart_radius_min_m", 0.2, 0.0, 100.0)?;
+            let n = p.int(Int::new(
+                "stable_window",
+                12,
+                2..=10_000,
+                "frames",
+                "n, the window of estimates that decides stability",
+            ))? as usize;
+            let radius_min_m = p.real(Real::new(
+                "restart_radius_min_m",
+                0.2,
+                0.0..=100.0,
+                "m",
+                "floor of the restart radius r (not in the thesis: r = 0 would be a point)",
+            ))?;
             Some(Stability {
                 n,
-                threshold_m: p.f64("stable_range_m", 3.0, 0.0, 100.0)?,
+                threshold_m: p.real(Real::new(
+                    "stable_range_m",
+                    3.0,
+                    0.0..=100.0,
+                    "m",
+                    "max − min of x and of y over the window below which a frame is stable",
+                ))?,
                 min_best_fit: reinit_fit,
-                radius_per_fit_m: p.f64("restart_radius_per_fit_m", 3.0, 0.0, 100.0)?,
-                radius_max_m: p.f64("restart_radius_max_m", 3.0, radius_min_m, 100.0)?,
+                radius_per_fit_m: p.real(Real::new(
+                    "restart_radius_per_fit_m",
+                    3.0,
+                    0.0..=100.0,
+                    "m",
+                    "restart radius r per unit of mean fit w̄",
+                ))?,
+                radius_max_m: p.real(
+                    Real::new(
+                        "restart_radius_max_m",
+                        3.0,
+                        0.0..=100.0,
+                        "m",
+                        "cap of the restart radius r",
+                    )
+                    .at_least("restart_radius_min_m", radius_min_m),
+                )?,
                 radius_min_m,
                 hist: VecDeque::with_capacity(n + 1),
                 fits: VecDeque::with_capacity(n + 1),

@@ -30,6 +30,15 @@ use crate::Registration;
 use crate::sensor::{SensorModel, could_be};
 use field::{Landmark, Percepts};
 
+/// The resampling threshold of the particle filters.
+pub(crate) const RESAMPLE_ESS: field::params::Real = field::params::Real::new(
+    "resample_ess",
+    0.5,
+    0.0..=1.0,
+    "",
+    "resample when the effective sample size falls below this share of the particles",
+);
+
 /// This family's localizers, in registry order.
 pub(crate) const REGISTRATIONS: &[Registration] = &[
     Registration::new(

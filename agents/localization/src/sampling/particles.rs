@@ -5,6 +5,7 @@
 use super::Scan;
 use crate::sensor::SensorModel;
 use crate::{Context, Estimate};
+use field::params::{Flag, Int, Real};
 use field::{Landmark, ParamError, Percepts, Pose2, wrap_angle};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -53,12 +54,42 @@ impl Motion {
     pub fn from_params(ctx: &Context<'_>) -> Result<Motion, ParamError> {
         let p = ctx.params;
         Ok(Motion {
-            rel: p.f64("motion_sigma_rel", 0.1, 0.0, 5.0)?,
-            floor_m: p.f64("motion_sigma_m", 0.01, 0.0, 1.0)?,
-            rel_th: p.f64("motion_sigma_theta_rel", 0.1, 0.0, 5.0)?,
-            th_per_m: p.f64("motion_sigma_theta_per_m", 0.2, 0.0, 10.0)?,
+            rel: p.real(Real::new(
+                "motion_sigma_rel",
+                0.1,
+                0.0..=5.0,
+                "m/m",
+                "motion noise: translation σ per metre of step",
+            ))?,
+            floor_m: p.real(Real::new(
+                "motion_sigma_m",
+                0.01,
+                0.0..=1.0,
+                "m",
+                "motion noise: translation σ added every frame",
+            ))?,
+            rel_th: p.real(Real::new(
+                "motion_sigma_theta_rel",
+                0.1,
+                0.0..=5.0,
+                "rad/rad",
+                "motion noise: heading σ per radian turned",
+            ))?,
+            th_per_m: p.real(Real::new(
+                "motion_sigma_theta_per_m",
+                0.2,
+                0.0..=10.0,
+                "rad/m",
+                "motion noise: heading σ per metre walked",
+            ))?,
             floor_th: p
-                .f64("motion_sigma_theta_deg", 1.0, 0.0, 90.0)?
+                .real(Real::new(
+                    "motion_sigma_theta_deg",
+                    1.0,
+                    0.0..=90.0,
+                    "deg",
+                    "motion noise: heading σ added every frame",
+                ))?
                 .to_radians(),
         })
     }
@@ -101,13 +132,38 @@ impl CloudParams {
     pub fn from_params(ctx: &Context<'_>, n: i64, max: i64) -> Result<CloudParams, ParamError> {
         let p = ctx.params;
         Ok(CloudParams {
-            n: p.int("particles", n, 1, max)? as usize,
-            known_start: p.bool("known_start", false)?,
-            start_sigma_m: p.f64("start_sigma_m", 0.1, 0.0, 10.0)?,
-            start_sigma_rad: p.f64("start_sigma_deg", 5.0, 0.0, 180.0)?.to_radians(),
+            n: p.int(Int::new("particles", n, 1..=max, "", "number of particles"))? as usize,
+            known_start: p.flag(KNOWN_START)?,
+            start_sigma_m: p.real(START_SIGMA_M)?,
+            start_sigma_rad: p.real(START_SIGMA_DEG)?.to_radians(),
         })
     }
 }
+
+/// `known_start`, shared by the particle filters.
+pub(crate) const KNOWN_START: Flag = Flag::new(
+    "known_start",
+    false,
+    "start around the announced start pose instead of uniformly over the carpet (global)",
+);
+
+/// Position σ of the start spread.
+pub(crate) const START_SIGMA_M: Real = Real::new(
+    "start_sigma_m",
+    0.1,
+    0.0..=10.0,
+    "m",
+    "σ of x and y of the start spread around the announced start pose (with known_start)",
+);
+
+/// Heading σ of the start spread.
+pub(crate) const START_SIGMA_DEG: Real = Real::new(
+    "start_sigma_deg",
+    5.0,
+    0.0..=180.0,
+    "deg",
+    "σ of θ of the start spread (with known_start)",
+);
 
 /// Scratch for the estimate (`estimate(&self)` needs buffers).
 #[derive(Debug, Clone)]

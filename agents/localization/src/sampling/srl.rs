@@ -3,6 +3,7 @@
 use super::particles::{Cloud, CloudParams, Particle};
 use super::{Obs, Scan};
 use crate::{Context, Estimate, Localizer, LocalizerStats};
+use field::params::Real;
 use field::{ParamError, Percepts, Pose2};
 use rand::RngExt;
 use std::f64::consts::{PI, TAU};
@@ -48,8 +49,14 @@ impl SensorResetting {
         let cp = CloudParams::from_params(ctx, 1000, 1_000_000)?;
         Ok(SensorResetting {
             cloud: Cloud::new(ctx, "sensor-resetting", cp, cp.n)?,
-            reset_fit: p.f64("reset_fit", 0.1, 0.0, 1.0)?,
-            resample_ess: p.f64("resample_ess", 0.5, 0.0, 1.0)?,
+            reset_fit: p.real(Real::new(
+                "reset_fit",
+                0.1,
+                0.0..=1.0,
+                "",
+                "expected fit below which the sensor reset replaces particles",
+            ))?,
+            resample_ess: p.real(super::RESAMPLE_ESS)?,
             replaced: 0,
         })
     }

@@ -75,8 +75,9 @@ pub mod model;
 pub mod sat;
 
 use crate::colour::{ColourClass, ColourTables, Lut, N_CLASSES};
-use crate::segment::{DEFAULT_CLEANUP_K, Segmenter};
+use crate::segment::{CLEANUP_K, Segmenter};
 use camera::{CameraModel, ColourSpace, Frame};
+use field::params::{Flag, Int, Real};
 use field::preset::Field;
 use field::{GaIndividual, ParamError, Params, Percept, Percepts};
 use glam::DVec2;
@@ -209,31 +210,41 @@ impl GaParams {
     /// Reads the parameters for `field` (defaults and ranges in the field docs).
     pub fn from_params(p: &Params, field: &Field) -> Result<GaParams, ParamError> {
         let diag = (field.carpet_length_m.powi(2) + field.carpet_width_m.powi(2)).sqrt();
-        let d_min_m = p.f64("d_min_m", 0.3, 0.05, 5.0)?;
+        let d_min_m = p.real(Real::new(
+            "d_min_m",
+            0.3,
+            0.05..=5.0,
+            "m",
+            "smallest distance gene d",
+        ))?;
         Ok(GaParams {
-            population: p.int("population", 12, 2, 256)? as usize,
-            generations: p.int("generations", 24, 1, 1000)? as usize,
-            mutation: p.f64("mutation", 0.05, 0.0, 1.0)?,
-            mutation_scale: p.f64("mutation_scale", 0.1, 0.001, 1.0)?,
-            crossover: p.f64("crossover", 1.0, 0.0, 1.0)?,
-            restart_share: p.f64("restart_share", 0.25, 0.01, 1.0)?,
-            mw: p.f64("mw", 0.5, 0.0, 1.0)?,
-            mnf: p.int("mnf", 10, 1, 10_000)? as u32,
-            seeded_share: p.f64("seeded_share", 0.66, 0.0, 1.0)?,
-            derived_beta: p.bool("derived_beta", false)?,
-            hill_climb_steps: p.int("hill_climb_steps", 8, 0, 100)? as usize,
-            hill_climb_step: p.f64("hill_climb_step", 0.02, 0.0001, 0.5)?,
-            cell_window: p.f64("cell_window", 0.25, 0.0, 1.0)?,
-            min_pixels: p.int("min_pixels", 20, 1, 1_000_000)? as u32,
-            threshold: p.f64("threshold", 0.1, 0.0, 1.0)?,
-            overlap: p.f64("overlap", 0.3, 0.0, 1.0)?,
+            population: p.int(Int::new("population", 12, 2..=256, "", "individuals per object"))? as usize,
+            generations: p.int(Int::new("generations", 24, 1..=1000, "", "generations per frame"))? as usize,
+            mutation: p.real(Real::new("mutation", 0.05, 0.0..=1.0, "", "per-gene mutation probability"))?,
+            mutation_scale: p.real(Real::new("mutation_scale", 0.1, 0.001..=1.0, "", "σ of a mutation as a share of the gene's range"))?,
+            crossover: p.real(Real::new("crossover", 1.0, 0.0..=1.0, "", "probability that a pair is crossed"))?,
+            restart_share: p.real(Real::new("restart_share", 0.25, 0.01..=1.0, "", "(-restarts) generations without improvement, as a share of generations, before a restart"))?,
+            mw: p.real(Real::new("mw", 0.5, 0.0..=1.0, "", "maximum clone probability"))?,
+            mnf: p.int(Int::new("mnf", 10, 1..=10_000, "frames", "frames after which nothing is cloned"))? as u32,
+            seeded_share: p.real(Real::new("seeded_share", 0.66, 0.0..=1.0, "", "share of the non-cloned individuals seeded from the colour filter"))?,
+            derived_beta: p.flag(Flag::new("derived_beta", false, "compute β from d and the camera tilt instead of evolving it"))?,
+            hill_climb_steps: p.int(Int::new("hill_climb_steps", 8, 0..=100, "", "hill-climbing rounds on the best individual"))? as usize,
+            hill_climb_step: p.real(Real::new("hill_climb_step", 0.02, 0.0001..=0.5, "", "first hill-climbing step as a share of the gene's range"))?,
+            cell_window: p.real(Real::new("cell_window", 0.25, 0.0..=1.0, "", "(cellular) neighbourhood window as a share of the population's d spread"))?,
+            min_pixels: p.int(Int::new("min_pixels", 20, 1..=1_000_000, "px", "pixels of each of an object's colours for it to be plausible"))? as u32,
+            threshold: p.real(Real::new("threshold", 0.1, 0.0..=1.0, "", "a percept is emitted when the best fitness exceeds this"))?,
+            overlap: p.real(Real::new("overlap", 0.3, 0.0..=1.0, "", "share of a detection's box inside a better one's that drops it"))?,
             d_min_m,
-            d_max_m: p.f64("d_max_m", diag.max(d_min_m), d_min_m, 50.0)?,
-            alpha_margin_rad: p.f64("alpha_margin_rad", 0.5, 0.0, 1.5)?,
-            beta_margin_rad: p.f64("beta_margin_rad", 0.3, 0.0, 1.5)?,
-            strip_px: p.f64("strip_px", 2.0, 0.5, 64.0)?,
-            max_strips: p.int("max_strips", 16, 1, 256)? as usize,
-            cleanup_k: p.int("cleanup_k", DEFAULT_CLEANUP_K as i64, 0, 8)? as u8,
+            d_max_m: p.real(
+                Real::new("d_max_m", 50.0, 0.05..=50.0, "m", "largest distance gene d (default: the carpet's diagonal)")
+                    .with_default(diag.max(d_min_m))
+                    .at_least("d_min_m", d_min_m),
+            )?,
+            alpha_margin_rad: p.real(Real::new("alpha_margin_rad", 0.5, 0.0..=1.5, "rad", "α ranges over ± (half the horizontal field of view + this)"))?,
+            beta_margin_rad: p.real(Real::new("beta_margin_rad", 0.3, 0.0..=1.5, "rad", "evolved β ranges over ± (half the vertical field of view + this)"))?,
+            strip_px: p.real(Real::new("strip_px", 2.0, 0.5..=64.0, "px", "largest slope error of one projection strip"))?,
+            max_strips: p.int(Int::new("max_strips", 16, 1..=256, "", "most strips per model panel"))? as usize,
+            cleanup_k: p.int(CLEANUP_K)? as u8,
         })
     }
 }
