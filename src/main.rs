@@ -106,7 +106,7 @@ struct CompareArgs {
     /// Output directory.
     #[arg(long, default_value = "out")]
     out: PathBuf,
-    /// Component parameter `NAME.KEY=VALUE` (e.g. `odometry.sigma_per_m=0.2`), over the
+    /// Component parameter `NAME.KEY=VALUE` (e.g. `odometry.sigma_x_per_m=0.2`), over the
     /// scenario's `[localizer.NAME]` / `[detector.NAME]` tables.
     #[arg(long = "param", short = 'p')]
     params: Vec<String>,

@@ -219,6 +219,29 @@ fn a_bad_command_line_parameter_is_refused_before_any_run_and_nothing_is_written
             ],
             "static, auto",
         ),
+        (
+            vec![
+                "run",
+                "nominal-four-legged-2007",
+                "-l",
+                "ekf",
+                "-p",
+                "ekf.odom_sigma_per_m=0.1",
+            ],
+            "-p ekf.odom_sigma_per_m=0.1: parameter `odom_sigma_per_m` of ekf was renamed to \
+             `sigma_x_per_m` and `sigma_y_per_m`",
+        ),
+        (
+            vec![
+                "compare",
+                "nominal-four-legged-2007",
+                "-l",
+                "mcl",
+                "-p",
+                "mcl.motion_sigma_m=0.01",
+            ],
+            "renamed to `sigma_x_floor_m` and `sigma_y_floor_m`",
+        ),
     ] {
         let out = dir.join("out");
         let o = bin().args(&args).arg("--out").arg(&out).output().unwrap();

@@ -147,7 +147,7 @@ fn compare_resumes_redoing_only_the_runs_without_a_summary() {
     );
     assert_eq!(csv_without_timing(&out), before);
     // another parameter is another configuration: those runs are redone
-    let o = compare(&sc, &out, &["-p", "odometry.sigma_per_m=0.3"]);
+    let o = compare(&sc, &out, &["-p", "odometry.sigma_x_per_m=0.3"]);
     ok(&o);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("skipped 4 of 8 runs"), "{err}");
@@ -189,7 +189,7 @@ fn sharded_and_merged_equals_unsharded_and_conflicting_shards_are_refused() {
 
     // the same runs with other results (another initial EKF uncertainty) cannot be merged
     let other = d.join("other");
-    ok(&compare(&sc, &other, &["-p", "ekf.init_sigma_xy_m=2.0"]));
+    ok(&compare(&sc, &other, &["-p", "ekf.start_sigma_xy_m=2.0"]));
     let o = bin()
         .arg("merge")
         .args([&s1, &other])

@@ -149,7 +149,7 @@ yaw_amplitude_deg = 45.0
 period_s = 3.0
 pitch_deg = 10.0
 [odometry]
-k_x = 0.05
+sigma_x_per_m = 0.05
 bias_theta_deg_per_s = 1.0
 [lighting]
 illuminance = 1.0

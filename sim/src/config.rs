@@ -341,32 +341,70 @@ fn validate_sensor(what: &str, s: &SensorSettings) -> Result<(), SimError> {
 }
 
 fn validate_odometry(o: &OdometryNoise) -> Result<(), SimError> {
-    let nonneg = [
-        ("k_x", o.k_x),
-        ("k_y", o.k_y),
-        ("k_theta", o.k_theta),
-        ("k_theta_per_m", o.k_theta_per_m),
-        ("floor_x_m", o.floor_x_m),
-        ("floor_y_m", o.floor_y_m),
-        ("floor_theta_rad", o.floor_theta_rad),
-    ];
-    for (k, v) in nonneg {
-        if !(v.is_finite() && v >= 0.0) {
+    for (d, v) in crate::odometry::keys().iter().zip(o.values()) {
+        if !crate::odometry::in_range(d, v) {
+            let shown = if crate::odometry::is_angle(d) {
+                v.to_degrees()
+            } else {
+                v
+            };
             return Err(SimError::Invalid(format!(
-                "odometry.{k} = {v} must be finite and >= 0"
-            )));
-        }
-    }
-    for (k, v) in [
-        ("bias_x", o.bias_x),
-        ("bias_y", o.bias_y),
-        ("bias_theta_rps", o.bias_theta_rps),
-    ] {
-        if !(v.is_finite() && v.abs() < 1.0) {
-            return Err(SimError::Invalid(format!(
-                "odometry.{k} = {v} must be finite with |{k}| < 1"
+                "odometry.{} = {shown} {}: allowed {} ..= {}",
+                d.key, d.unit, d.min, d.max
             )));
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The configuration with one `[odometry]` value set as the loader sets it (angles
+    /// converted to radians).
+    fn with_odometry(i: usize, file_value: f64) -> WorldConfig {
+        let d = &crate::odometry::keys()[i];
+        let v = if crate::odometry::is_angle(d) {
+            file_value.to_radians()
+        } else {
+            file_value
+        };
+        let mut values = OdometryNoise::default().values();
+        values[i] = v;
+        let [x, y, t, tm, xf, yf, tf, bx, by, bt] = values;
+        let mut cfg = WorldConfig::example("four-legged-2007").unwrap();
+        cfg.odometry = OdometryNoise {
+            noise: field::MotionNoise {
+                x_per_m: x,
+                y_per_m: y,
+                theta_per_rad: t,
+                theta_rad_per_m: tm,
+                x_floor_m: xf,
+                y_floor_m: yf,
+                theta_floor_rad: tf,
+            },
+            bias_x: bx,
+            bias_y: by,
+            bias_theta_rps: bt,
+        };
+        cfg
+    }
+
+    #[test]
+    fn every_declared_odometry_extreme_is_a_valid_world_and_beyond_is_not() {
+        // before the loader and the world shared one table, bias_theta_deg_per_s = 90
+        // (documented) failed every run: the world allowed |bias| < 1 rad/s
+        for (i, d) in crate::odometry::keys().iter().enumerate() {
+            for v in [d.min, d.max] {
+                with_odometry(i, v)
+                    .validate()
+                    .unwrap_or_else(|e| panic!("odometry.{} = {v}: {e}", d.key));
+            }
+            let e = with_odometry(i, d.max * 1.01 + 0.01)
+                .validate()
+                .unwrap_err();
+            assert!(e.to_string().contains(d.key), "{e}");
+        }
+    }
 }

@@ -4,34 +4,29 @@
 //! step is
 //!
 //! ```text
-//! dx' = dx·(1 + bias_x) + N(0, (k_x·|dx| + floor_x)²)   (likewise y)
-//! dθ' = dθ + bias_theta_rps·dt + N(0, (k_θ·|dθ| + k_θx·|(dx,dy)| + floor_θ)²)
+//! dx' = dx·(1 + bias_x) + N(0, σ_x²)   (likewise y)
+//! dθ' = dθ + bias_theta·dt + N(0, σ_θ²)
 //! ```
 //!
-//! The gross cases are not noise: when the robot is blocked its legs keep walking and the
-//! odometry reports the commanded step; when it has fallen or is carried (kidnap) it
-//! reports nothing.
+//! with (σ_x, σ_y, σ_θ) from the one motion-noise model [`field::MotionNoise`] (the
+//! localizers' motion models are the same formula). The gross cases are not noise: when
+//! the robot is blocked its legs keep walking and the odometry reports the commanded
+//! step; when it has fallen or is carried (kidnap) it reports nothing.
+//!
+//! [`KEYS`] declares every `[odometry]` key of a scenario with its range: the scenario
+//! loader checks a file against it and [`WorldConfig::validate`](crate::WorldConfig::validate)
+//! checks a configuration against it, so a value the loader accepts always runs.
 
+use field::MotionNoise;
+use field::params::Real;
 use serde::{Deserialize, Serialize};
 
-/// Odometry noise model (see the module docs). All defaults are documented in
+/// Odometry noise model (see the module docs). The defaults are documented in
 /// `docs/scenarios.md`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct OdometryNoise {
-    /// Proportional noise on forward motion (σ per metre walked), dimensionless.
-    pub k_x: f64,
-    /// Proportional noise on sideways motion, dimensionless.
-    pub k_y: f64,
-    /// Proportional noise on rotation (σ per radian turned), dimensionless.
-    pub k_theta: f64,
-    /// Rotation noise per metre walked, rad/m.
-    pub k_theta_per_m: f64,
-    /// Additive floor on x per frame while walking, metres.
-    pub floor_x_m: f64,
-    /// Additive floor on y per frame while walking, metres.
-    pub floor_y_m: f64,
-    /// Additive floor on θ per frame while walking, radians.
-    pub floor_theta_rad: f64,
+    /// The random part.
+    pub noise: MotionNoise,
     /// Systematic scale error on forward motion (slip: −0.05 = 5 % less than believed).
     pub bias_x: f64,
     /// Systematic scale error on sideways motion.
@@ -40,16 +35,56 @@ pub struct OdometryNoise {
     pub bias_theta_rps: f64,
 }
 
+/// The world's default random part: 5 % forward, 8 % sideways, 5 % of each turn,
+/// 0.05 rad per metre walked, floors of 0.2 mm and 0.0005 rad per frame.
+pub const DEFAULT_NOISE: MotionNoise = MotionNoise {
+    x_per_m: 0.05,
+    y_per_m: 0.08,
+    theta_per_rad: 0.05,
+    theta_rad_per_m: 0.05,
+    x_floor_m: 0.0002,
+    y_floor_m: 0.0002,
+    theta_floor_rad: 0.0005,
+};
+
+/// `bias_x`.
+pub const BIAS_X: Real = Real::new(
+    "bias_x",
+    0.0,
+    -0.5..=0.5,
+    "",
+    "systematic scale error forward (−0.05 = 5 % less than believed)",
+);
+
+/// `bias_y`.
+pub const BIAS_Y: Real = Real::new(
+    "bias_y",
+    0.0,
+    -0.5..=0.5,
+    "",
+    "systematic scale error sideways",
+);
+
+/// `bias_theta_deg_per_s`.
+pub const BIAS_THETA_DEG_PER_S: Real = Real::new(
+    "bias_theta_deg_per_s",
+    0.0,
+    -90.0..=90.0,
+    "deg/s",
+    "systematic rotation drift while walking",
+);
+
+/// Every numeric `[odometry]` key with the default preset's defaults: the motion-noise
+/// keys of [`MotionNoise::keys`], then the biases.
+pub fn keys() -> [Real; 10] {
+    let [a, b, c, d, e, f, g] = MotionNoise::keys(&DEFAULT_NOISE);
+    [a, b, c, d, e, f, g, BIAS_X, BIAS_Y, BIAS_THETA_DEG_PER_S]
+}
+
 impl Default for OdometryNoise {
     fn default() -> Self {
         OdometryNoise {
-            k_x: 0.05,
-            k_y: 0.08,
-            k_theta: 0.05,
-            k_theta_per_m: 0.05,
-            floor_x_m: 0.0002,
-            floor_y_m: 0.0002,
-            floor_theta_rad: 0.0005,
+            noise: DEFAULT_NOISE,
             bias_x: 0.0,
             bias_y: 0.0,
             bias_theta_rps: 0.0,
@@ -61,16 +96,45 @@ impl OdometryNoise {
     /// A noiseless model.
     pub fn none() -> Self {
         OdometryNoise {
-            k_x: 0.0,
-            k_y: 0.0,
-            k_theta: 0.0,
-            k_theta_per_m: 0.0,
-            floor_x_m: 0.0,
-            floor_y_m: 0.0,
-            floor_theta_rad: 0.0,
+            noise: MotionNoise::NONE,
             bias_x: 0.0,
             bias_y: 0.0,
             bias_theta_rps: 0.0,
         }
     }
+
+    /// Every value with its key, in internal units (radians), in the order of [`keys`].
+    pub fn values(&self) -> [f64; 10] {
+        let n = &self.noise;
+        [
+            n.x_per_m,
+            n.y_per_m,
+            n.theta_per_rad,
+            n.theta_rad_per_m,
+            n.x_floor_m,
+            n.y_floor_m,
+            n.theta_floor_rad,
+            self.bias_x,
+            self.bias_y,
+            self.bias_theta_rps,
+        ]
+    }
+}
+
+/// Whether `v` (internal units) is within `d`'s declared range, converted to radians
+/// the same way as a value when the unit is an angle (so an extreme written in the file
+/// passes exactly).
+pub fn in_range(d: &Real, v: f64) -> bool {
+    let (lo, hi) = if is_angle(d) {
+        (d.min.to_radians(), d.max.to_radians())
+    } else {
+        (d.min, d.max)
+    };
+    v.is_finite() && v >= lo && v <= hi
+}
+
+/// Whether `d` is declared in degrees (`deg`, `deg/m`, `deg/s`; not the ratio `deg/deg`)
+/// and so held in radians.
+pub fn is_angle(d: &Real) -> bool {
+    d.unit.starts_with("deg") && d.unit != "deg/deg"
 }

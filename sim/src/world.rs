@@ -816,16 +816,11 @@ impl World {
         ];
         let b = self.believed;
         self.odometry = if walked {
-            let dist = (b.x * b.x + b.y * b.y).sqrt();
+            let [sx, sy, st] = noise.noise.sigmas(&b);
             Pose2::new(
-                b.x * (1.0 + noise.bias_x) + (noise.k_x * b.x.abs() + noise.floor_x_m) * n[0],
-                b.y * (1.0 + noise.bias_y) + (noise.k_y * b.y.abs() + noise.floor_y_m) * n[1],
-                b.theta
-                    + noise.bias_theta_rps * frame_dt
-                    + (noise.k_theta * b.theta.abs()
-                        + noise.k_theta_per_m * dist
-                        + noise.floor_theta_rad)
-                        * n[2],
+                b.x * (1.0 + noise.bias_x) + sx * n[0],
+                b.y * (1.0 + noise.bias_y) + sy * n[1],
+                b.theta + noise.bias_theta_rps * frame_dt + st * n[2],
             )
         } else {
             Pose2::IDENTITY

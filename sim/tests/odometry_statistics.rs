@@ -38,13 +38,15 @@ impl Stats {
 
 fn noise() -> OdometryNoise {
     OdometryNoise {
-        k_x: 0.1,
-        k_y: 0.2,
-        k_theta: 0.1,
-        k_theta_per_m: 0.2,
-        floor_x_m: 0.0005,
-        floor_y_m: 0.0005,
-        floor_theta_rad: 0.001,
+        noise: field::MotionNoise {
+            x_per_m: 0.1,
+            y_per_m: 0.2,
+            theta_per_rad: 0.1,
+            theta_rad_per_m: 0.2,
+            x_floor_m: 0.0005,
+            y_floor_m: 0.0005,
+            theta_floor_rad: 0.001,
+        },
         ..OdometryNoise::none()
     }
 }
@@ -64,11 +66,12 @@ fn standardised(model: OdometryNoise, seed: u64, n: usize) -> ([Stats; 3], Stats
     for _ in 0..n {
         let (o, _) = world.step(&cmd);
         let b = world.believed_odometry();
-        let m = &model;
+        let (m, k) = (&model, &model.noise);
+        // the formula of docs/scenarios.md, written out (not field::MotionNoise::sigmas)
         let dist = (b.x * b.x + b.y * b.y).sqrt();
-        let sx = m.k_x * b.x.abs() + m.floor_x_m;
-        let sy = m.k_y * b.y.abs() + m.floor_y_m;
-        let st = m.k_theta * b.theta.abs() + m.k_theta_per_m * dist + m.floor_theta_rad;
+        let sx = k.x_per_m * b.x.abs() + k.x_floor_m;
+        let sy = k.y_per_m * b.y.abs() + k.y_floor_m;
+        let st = k.theta_per_rad * b.theta.abs() + k.theta_rad_per_m * dist + k.theta_floor_rad;
         z[0].push((o.odometry.x - b.x * (1.0 + m.bias_x)) / sx);
         z[1].push((o.odometry.y - b.y * (1.0 + m.bias_y)) / sy);
         let dth = field::angle_diff(o.odometry.theta, b.theta) - m.bias_theta_rps * frame;
@@ -118,7 +121,7 @@ fn bias_shows_up_as_a_mean_offset() {
     let (z, rel) = standardised(model, 12, n);
     // around the biased mean the errors are still the model's
     assert!(z[0].mean().abs() < 4.0 / (n as f64).sqrt());
-    // relative error per frame: mean −5 %, σ ≈ k_x + floor / |dx| (≤ 0.2 here)
+    // relative error per frame: mean −5 %, σ ≈ sigma_x_per_m + floor / |dx| (≤ 0.2 here)
     let bound = 4.0 * 0.2 / (n as f64).sqrt();
     assert!(
         (rel.mean() + 0.05).abs() < bound,

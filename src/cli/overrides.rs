@@ -8,7 +8,7 @@ use std::collections::BTreeMap;
 
 /// A `-p` argument that is not of the form `NAME.KEY=VALUE`.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("--param `{arg}`: expected NAME.KEY=VALUE, e.g. odometry.sigma_per_m=0.2")]
+#[error("--param `{arg}`: expected NAME.KEY=VALUE, e.g. odometry.sigma_x_per_m=0.2")]
 pub struct ParamArgError {
     /// The argument as given.
     pub arg: String,
@@ -63,7 +63,7 @@ mod tests {
         let p = parse_params(&args(&[
             "mcl.particles=200",
             "mcl.known_start=true",
-            "odometry.sigma_per_m=0.2",
+            "odometry.sigma_x_per_m=0.2",
             "scanlines.calibration=auto",
             "mcl.particles=300",
         ]))

@@ -292,6 +292,17 @@ fn rewrite_serde_message(m: &str, what: &str) -> String {
         } else {
             allowed
         };
+        // a renamed key (`field::params::RENAMED`) of this table: say its new name
+        if let Some(r) = field::params::renamed(name) {
+            let listed: Vec<&str> = allowed.split(", ").collect();
+            if r.new.iter().all(|n| listed.contains(n)) {
+                return format!(
+                    "`{name}`{whatsuffix} was renamed to {}{}",
+                    field::params::new_names(r),
+                    r.note
+                );
+            }
+        }
         return format!("unknown key `{name}`{whatsuffix}; allowed keys: {allowed}");
     }
     if let Some(name) = backticked(m, "unknown variant `") {

@@ -676,50 +676,31 @@ fn build_odometry(o: &RawOdometry) -> Result<OdometryNoise, Issue> {
             ));
         }
     };
-    let k = |name: &str| join("odometry", name);
-    let unit = |key: &str, v, d| opt(&k(key), v, d, Lo::Ge(0.0), Hi::Le(1.0));
-    let bias = |key: &str, v, d| opt(&k(key), v, d, Lo::Ge(-0.5), Hi::Le(0.5));
+    // one declaration per key (`sim::odometry::keys`), which the world checks too
+    let mut v = d.values();
+    for ((decl, raw), out) in sim::odometry::keys().iter().zip(o.values()).zip(&mut v) {
+        let key = join("odometry", decl.key);
+        let (lo, hi) = (Lo::Ge(decl.min), Hi::Le(decl.max));
+        *out = if sim::odometry::is_angle(decl) {
+            opt_deg(&key, raw, *out, lo, hi)?
+        } else {
+            opt(&key, raw, *out, lo, hi)?
+        };
+    }
+    let [x, y, t, tm, xf, yf, tf, bias_x, bias_y, bias_theta_rps] = v;
     Ok(OdometryNoise {
-        k_x: unit("k_x", o.k_x, d.k_x)?,
-        k_y: unit("k_y", o.k_y, d.k_y)?,
-        k_theta: unit("k_theta", o.k_theta, d.k_theta)?,
-        k_theta_per_m: opt_deg(
-            &k("k_theta_deg_per_m"),
-            o.k_theta_deg_per_m,
-            d.k_theta_per_m,
-            Lo::Ge(0.0),
-            Hi::Le(90.0),
-        )?,
-        floor_x_m: opt(
-            &k("floor_x_m"),
-            o.floor_x_m,
-            d.floor_x_m,
-            Lo::Ge(0.0),
-            Hi::Le(0.1),
-        )?,
-        floor_y_m: opt(
-            &k("floor_y_m"),
-            o.floor_y_m,
-            d.floor_y_m,
-            Lo::Ge(0.0),
-            Hi::Le(0.1),
-        )?,
-        floor_theta_rad: opt_deg(
-            &k("floor_theta_deg"),
-            o.floor_theta_deg,
-            d.floor_theta_rad,
-            Lo::Ge(0.0),
-            Hi::Le(10.0),
-        )?,
-        bias_x: bias("bias_x", o.bias_x, d.bias_x)?,
-        bias_y: bias("bias_y", o.bias_y, d.bias_y)?,
-        bias_theta_rps: opt_deg(
-            &k("bias_theta_deg_per_s"),
-            o.bias_theta_deg_per_s,
-            d.bias_theta_rps,
-            Lo::Ge(-90.0),
-            Hi::Le(90.0),
-        )?,
+        noise: field::MotionNoise {
+            x_per_m: x,
+            y_per_m: y,
+            theta_per_rad: t,
+            theta_rad_per_m: tm,
+            x_floor_m: xf,
+            y_floor_m: yf,
+            theta_floor_rad: tf,
+        },
+        bias_x,
+        bias_y,
+        bias_theta_rps,
     })
 }
 

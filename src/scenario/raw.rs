@@ -134,21 +134,40 @@ pub(crate) struct RawHeadSweep {
     pub pitch_deg: Option<f64>,
 }
 
-/// `[odometry]`: every `OdometryNoise` field, angles in degrees.
+/// `[odometry]`: every `OdometryNoise` field, angles in degrees, in the order of
+/// `sim::odometry::keys()`.
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct RawOdometry {
     pub preset: Option<String>,
-    pub k_x: Option<f64>,
-    pub k_y: Option<f64>,
-    pub k_theta: Option<f64>,
-    pub k_theta_deg_per_m: Option<f64>,
-    pub floor_x_m: Option<f64>,
-    pub floor_y_m: Option<f64>,
-    pub floor_theta_deg: Option<f64>,
+    pub sigma_x_per_m: Option<f64>,
+    pub sigma_y_per_m: Option<f64>,
+    pub sigma_theta_per_deg: Option<f64>,
+    pub sigma_theta_deg_per_m: Option<f64>,
+    pub sigma_x_floor_m: Option<f64>,
+    pub sigma_y_floor_m: Option<f64>,
+    pub sigma_theta_floor_deg: Option<f64>,
     pub bias_x: Option<f64>,
     pub bias_y: Option<f64>,
     pub bias_theta_deg_per_s: Option<f64>,
+}
+
+impl RawOdometry {
+    /// The numeric keys' values, in the order of `sim::odometry::keys()`.
+    pub fn values(&self) -> [Option<f64>; 10] {
+        [
+            self.sigma_x_per_m,
+            self.sigma_y_per_m,
+            self.sigma_theta_per_deg,
+            self.sigma_theta_deg_per_m,
+            self.sigma_x_floor_m,
+            self.sigma_y_floor_m,
+            self.sigma_theta_floor_deg,
+            self.bias_x,
+            self.bias_y,
+            self.bias_theta_deg_per_s,
+        ]
+    }
 }
 
 /// `[lighting]`, and the lighting keys of a `lighting` event.

@@ -280,14 +280,14 @@ fn component_parameters_are_checked_at_load_time_on_their_line() {
             &["parameter `particles` = 0 is out of range: allowed 1 ..= 1000000"],
         ),
         (
-            "[localizer.ekf]\ninit_sigma_xy_m = \"wide\"\n",
-            "localizer.ekf.init_sigma_xy_m",
+            "[localizer.ekf]\nstart_sigma_xy_m = \"wide\"\n",
+            "localizer.ekf.start_sigma_xy_m",
             &["= \"wide\": expected a number"],
         ),
         (
-            "[localizer.odometry]\nsigma_per_mm = 0.2\n",
-            "localizer.odometry.sigma_per_mm",
-            &["unknown parameter `sigma_per_mm`", "sigma_per_m"],
+            "[localizer.odometry]\nsigma_x_per_mm = 0.2\n",
+            "localizer.odometry.sigma_x_per_mm",
+            &["unknown parameter `sigma_x_per_mm`", "sigma_x_per_m"],
         ),
         (
             "[detector.scanlines]\nstpe = 2\n",
@@ -457,7 +457,7 @@ fn unknown_keys_are_found_at_every_level() {
         &err(&text),
         8,
         "odometry.k_xx",
-        &["allowed keys: preset, k_x,"],
+        &["allowed keys: preset, sigma_x_per_m,"],
     );
 
     let text = format!("{MINIMAL}[[others]]\nstart = {{ x_m = 1, y_m = 1 }}\nsped_mps = 0.2\n");
@@ -833,7 +833,7 @@ fn command_line_parameters_are_checked_over_each_scenario_before_any_run() {
     let scenarios = std::slice::from_ref(&sc);
     check_overrides(
         scenarios,
-        &p("mcl.particles=200 scanlines.step=8 odometry.sigma_per_m=0.2"),
+        &p("mcl.particles=200 scanlines.step=8 odometry.sigma_x_per_m=0.2"),
     )
     .unwrap();
     let e = check_overrides(scenarios, &p("mcl.particles=0")).unwrap_err();

@@ -1,43 +1,39 @@
 //! `odometry`: dead reckoning from the announced start pose.
 
 use crate::{Context, Estimate, Localizer};
-use field::params::Real;
-use field::{ParamError, Percepts, Pose2};
+use field::{MotionNoise, ParamError, Percepts, Pose2};
+
+/// This localizer's defaults of the shared motion-noise keys ([`field::MotionNoise`]):
+/// 10 % of the step on each axis and of each turn, nothing else.
+pub(crate) const MOTION_DEFAULTS: MotionNoise = MotionNoise {
+    x_per_m: 0.1,
+    y_per_m: 0.1,
+    theta_per_rad: 0.1,
+    ..MotionNoise::NONE
+};
 
 /// Integrates odometry from the start pose and ignores vision. Its covariance grows with
-/// the distance walked at the rate given by `sigma_per_m` (a documented guess, not a
-/// model of the world's noise, which the robot does not know).
+/// the steps by the shared motion-noise keys (a documented guess, not a model of the
+/// world's noise, which the robot does not know): σ_x = `sigma_x_per_m`·|t| +
+/// `sigma_x_floor_m` (likewise y; |t| the step's length), σ_θ as the world's.
 #[derive(Debug, Clone)]
 pub struct DeadReckoning {
     pose: Pose2,
-    var_xy: f64,
+    var_x: f64,
+    var_y: f64,
     var_theta: f64,
-    sigma_per_m: f64,
-    sigma_theta_per_rad: f64,
+    noise: MotionNoise,
 }
 
 impl DeadReckoning {
-    /// Parameters: `sigma_per_m` (default 0.1, position σ² grows by (σ·step)²),
-    /// `sigma_theta_per_rad` (default 0.1).
+    /// Reads the motion-noise keys (defaults [`MOTION_DEFAULTS`]).
     pub fn new(ctx: &Context<'_>) -> Result<Self, ParamError> {
         Ok(DeadReckoning {
             pose: ctx.start,
-            var_xy: 0.0,
+            var_x: 0.0,
+            var_y: 0.0,
             var_theta: 0.0,
-            sigma_per_m: ctx.params.real(Real::new(
-                "sigma_per_m",
-                0.1,
-                0.0..=10.0,
-                "m/m",
-                "reported position σ per metre walked",
-            ))?,
-            sigma_theta_per_rad: ctx.params.real(Real::new(
-                "sigma_theta_per_rad",
-                0.1,
-                0.0..=10.0,
-                "rad/rad",
-                "reported heading σ per radian turned",
-            ))?,
+            noise: MotionNoise::from_params(ctx.params, &MOTION_DEFAULTS)?,
         })
     }
 }
@@ -49,9 +45,13 @@ impl Localizer for DeadReckoning {
 
     fn predict(&mut self, odometry: &Pose2) {
         self.pose = self.pose.compose(odometry);
+        let n = &self.noise;
         let step = (odometry.x * odometry.x + odometry.y * odometry.y).sqrt();
-        self.var_xy += (self.sigma_per_m * step).powi(2);
-        self.var_theta += (self.sigma_theta_per_rad * odometry.theta.abs()).powi(2);
+        self.var_x += (n.x_per_m * step + n.x_floor_m).powi(2);
+        self.var_y += (n.y_per_m * step + n.y_floor_m).powi(2);
+        self.var_theta +=
+            (n.theta_per_rad * odometry.theta.abs() + n.theta_rad_per_m * step + n.theta_floor_rad)
+                .powi(2);
     }
 
     fn update(&mut self, _percepts: &Percepts) {}
@@ -60,11 +60,11 @@ impl Localizer for DeadReckoning {
         Estimate {
             pose: self.pose,
             covariance: [
-                [self.var_xy, 0.0, 0.0],
-                [0.0, self.var_xy, 0.0],
+                [self.var_x, 0.0, 0.0],
+                [0.0, self.var_y, 0.0],
                 [0.0, 0.0, self.var_theta],
             ],
-            confidence: 1.0 / (1.0 + self.var_xy.sqrt()),
+            confidence: 1.0 / (1.0 + self.var_x.max(self.var_y).sqrt()),
         }
     }
 }

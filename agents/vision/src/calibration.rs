@@ -34,16 +34,8 @@
 //!
 //! Parameters (detector table, all optional):
 //!
-//! | key | default | range | meaning |
-//! |---|---|---|---|
-//! | `recalibrate_below` | 0.5 | 0–1 | filter quality below which it is recalibrated |
-//! | `drift_levels` | 8 | 1–255 | carpet-key distance (levels) that counts as a light change |
-//! | `key_smoothing` | 0.5 | 0.01–1 | weight of the new frame's carpet key |
-//! | `rule_min_pixels` | 30 | 1–100000 | fewest pixels of a colour for the rules to judge it |
-//! | `exposure_control` | true | – | request exposure changes |
-//! | `exposure_min_ms` | 2.5 | 0.1–100 | shortest exposure requested |
-//! | `exposure_max_ms` | 20 | 0.1–100 | longest exposure requested |
-//! | `exposure_hold_frames` | 15 | 1–10000 | frames between two exposure requests |
+//! Parameters: `fieldsim params NAME` lists every key with its default, range, unit
+//! and meaning, from the declarations read here.
 
 use crate::colour::{ChannelBox, ColourClass, ColourTable, ColourTables, N_CLASSES};
 use crate::segment::Segmenter;

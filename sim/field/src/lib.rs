@@ -3,7 +3,8 @@
 //! Field presets (`four-legged-2007`, `spl-2008`, `spl-2020`) as data, the landmark map
 //! the localizers use, robot presets, the [`Pose2`] type with angle helpers, the
 //! [`Percept`] type that every detector produces and every localizer consumes, and the
-//! [`Params`] bag through which scenarios and the command line configure components.
+//! [`Params`] bag through which scenarios and the command line configure components, and
+//! the one odometry motion-noise model ([`MotionNoise`]) of the world and the localizers.
 //!
 //! Units: metres, radians, seconds, unless a name says otherwise. Field frame: origin at
 //! the centre spot, x towards the sky-blue (second) goal, y to the left, θ counter-clockwise.
@@ -11,6 +12,7 @@
 
 pub mod geometry;
 pub mod material;
+pub mod motion;
 pub mod params;
 pub mod percept;
 pub mod preset;
@@ -18,6 +20,7 @@ pub mod robot;
 
 pub use geometry::{Pose2, angle_diff, wrap_angle};
 pub use material::Material;
+pub use motion::MotionNoise;
 pub use params::{ParamError, ParamValue, Params};
 pub use percept::{FrameQuality, GaIndividual, ObjectKind, Percept, Percepts, QualityClass};
 pub use preset::{

@@ -405,7 +405,144 @@ pub struct Renamed {
 
 /// Every renamed parameter key, of components and of the scenario's `[odometry]` table.
 /// A bag refuses an old key with its new name when the component reads the new one.
-pub const RENAMED: &[Renamed] = &[];
+pub const RENAMED: &[Renamed] = &[
+    // the world's `[odometry]` table
+    Renamed {
+        old: "k_x",
+        new: &["sigma_x_per_m"],
+        note: "",
+    },
+    Renamed {
+        old: "k_y",
+        new: &["sigma_y_per_m"],
+        note: "",
+    },
+    Renamed {
+        old: "k_theta",
+        new: &["sigma_theta_per_deg"],
+        note: "",
+    },
+    Renamed {
+        old: "k_theta_deg_per_m",
+        new: &["sigma_theta_deg_per_m"],
+        note: "",
+    },
+    Renamed {
+        old: "floor_x_m",
+        new: &["sigma_x_floor_m"],
+        note: "",
+    },
+    Renamed {
+        old: "floor_y_m",
+        new: &["sigma_y_floor_m"],
+        note: "",
+    },
+    Renamed {
+        old: "floor_theta_deg",
+        new: &["sigma_theta_floor_deg"],
+        note: "",
+    },
+    // `odometry` (dead reckoning)
+    Renamed {
+        old: "sigma_per_m",
+        new: &["sigma_x_per_m", "sigma_y_per_m"],
+        note: " (one key per axis now)",
+    },
+    Renamed {
+        old: "sigma_theta_per_rad",
+        new: &["sigma_theta_per_deg"],
+        note: "",
+    },
+    // the Gaussian family (`ekf`, `ukf-mht`)
+    Renamed {
+        old: "odom_sigma_per_m",
+        new: &["sigma_x_per_m", "sigma_y_per_m"],
+        note: " (one key per axis now)",
+    },
+    Renamed {
+        old: "odom_sigma_theta_per_rad",
+        new: &["sigma_theta_per_deg"],
+        note: "",
+    },
+    Renamed {
+        old: "odom_sigma_theta_per_m",
+        new: &["sigma_theta_deg_per_m"],
+        note: " (now in degrees per metre: multiply by 57.2958)",
+    },
+    Renamed {
+        old: "process_sigma_m",
+        new: &["sigma_x_floor_m", "sigma_y_floor_m"],
+        note: " (one key per axis now)",
+    },
+    Renamed {
+        old: "process_sigma_theta_deg",
+        new: &["sigma_theta_floor_deg"],
+        note: "",
+    },
+    // the sampling family (`markov`, the MCL variants)
+    Renamed {
+        old: "motion_sigma_rel",
+        new: &["sigma_x_per_m", "sigma_y_per_m"],
+        note: " (one key per axis now)",
+    },
+    Renamed {
+        old: "motion_sigma_m",
+        new: &["sigma_x_floor_m", "sigma_y_floor_m"],
+        note: " (one key per axis now)",
+    },
+    Renamed {
+        old: "motion_sigma_theta_rel",
+        new: &["sigma_theta_per_deg"],
+        note: "",
+    },
+    Renamed {
+        old: "motion_sigma_theta_per_m",
+        new: &["sigma_theta_deg_per_m"],
+        note: " (now in degrees per metre: multiply by 57.2958)",
+    },
+    Renamed {
+        old: "motion_sigma_theta_deg",
+        new: &["sigma_theta_floor_deg"],
+        note: "",
+    },
+    // the initial spread around the announced start pose
+    Renamed {
+        old: "init_sigma_xy_m",
+        new: &["start_sigma_xy_m"],
+        note: "",
+    },
+    Renamed {
+        old: "init_sigma_theta_deg",
+        new: &["start_sigma_theta_deg"],
+        note: "",
+    },
+    Renamed {
+        old: "start_sigma_m",
+        new: &["start_sigma_xy_m"],
+        note: "",
+    },
+    Renamed {
+        old: "start_sigma_deg",
+        new: &["start_sigma_theta_deg"],
+        note: "",
+    },
+    // angles in degrees, as everywhere in files
+    Renamed {
+        old: "reset_angle_rad",
+        new: &["reset_angle_deg"],
+        note: " (now in degrees)",
+    },
+    Renamed {
+        old: "alpha_margin_rad",
+        new: &["alpha_margin_deg"],
+        note: " (now in degrees)",
+    },
+    Renamed {
+        old: "beta_margin_rad",
+        new: &["beta_margin_deg"],
+        note: " (now in degrees)",
+    },
+];
 
 /// The rename of `old`, if it was renamed.
 pub fn renamed(old: &str) -> Option<&'static Renamed> {

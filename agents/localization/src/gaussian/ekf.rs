@@ -33,17 +33,8 @@ type Candidate = (f64, [f64; 2], [[f64; 3]; 2], M2);
 ///   a ← 0.9·a + 0.1·accepted/seen in frames with percepts, starting at 1) times
 ///   exp(−σ_pos / 0.5 m), σ_pos = √(P_xx + P_yy).
 ///
-/// | key | default | unit | meaning |
-/// |---|---|---|---|
-/// | `init_sigma_xy_m` | 0.3 | m | initial σ of x and y around the start pose |
-/// | `init_sigma_theta_deg` | 15 | ° | initial σ of θ |
-/// | `gate_chi2` | 9.21 | χ² (2 DOF) | Mahalanobis² gate (99 %) |
-/// | `odom_sigma_per_m` | 0.1 | m/m | translation σ per metre of step |
-/// | `odom_sigma_theta_per_rad` | 0.1 | rad/rad | rotation σ per radian turned |
-/// | `odom_sigma_theta_per_m` | 0.05 | rad/m | rotation σ per metre walked |
-/// | `process_sigma_m` | 0.002 | m | translation σ added every step |
-/// | `process_sigma_theta_deg` | 0.1 | ° | rotation σ added every step |
-/// | `sensor_*` | | | the shared sensor model, see [`SensorModel::from_params`] |
+/// Parameters: `fieldsim params NAME` lists every key with its default, range, unit
+/// and meaning, from the declarations read here.
 #[derive(Debug, Clone)]
 pub(crate) struct Ekf {
     landmarks: Vec<Landmark>,
@@ -61,7 +52,7 @@ impl Ekf {
     pub fn new(ctx: &Context<'_>) -> Result<Self, ParamError> {
         let prm = ctx.params;
         let sxy = prm.real(Real::new(
-            "init_sigma_xy_m",
+            "start_sigma_xy_m",
             0.3,
             1e-3..=20.0,
             "m",
@@ -69,7 +60,7 @@ impl Ekf {
         ))?;
         let st = prm
             .real(Real::new(
-                "init_sigma_theta_deg",
+                "start_sigma_theta_deg",
                 15.0,
                 0.01..=360.0,
                 "deg",

@@ -44,73 +44,45 @@ pub(crate) fn bounds() -> VarBounds {
     }
 }
 
-/// Odometry process noise, as σ of the step expressed in the robot frame:
-/// σ_x = σ_y = `odom_sigma_per_m`·|t| + `process_sigma_m` and
-/// σ_θ = `odom_sigma_theta_per_rad`·|Δθ| + `odom_sigma_theta_per_m`·|t| +
-/// `process_sigma_theta_deg`, where |t| is the step's translation. The constant terms
-/// keep a filter that stands still from growing overconfident.
+/// The family's defaults of the shared motion-noise keys ([`field::MotionNoise`]):
+/// 10 % of the step on each axis and of each turn, 0.05 rad per metre walked, and
+/// 2 mm and 0.1° added every step, which keep a filter that stands still from growing
+/// overconfident.
+pub(crate) const MOTION_DEFAULTS: field::MotionNoise = field::MotionNoise {
+    x_per_m: 0.1,
+    y_per_m: 0.1,
+    theta_per_rad: 0.1,
+    theta_rad_per_m: 0.05,
+    x_floor_m: 0.002,
+    y_floor_m: 0.002,
+    theta_floor_rad: 0.1f64.to_radians(),
+};
+
+/// Odometry process noise of the two filters: the shared motion-noise keys
+/// ([`field::MotionNoise`], defaults [`MOTION_DEFAULTS`]), with the translation σ taken
+/// in proportion to the step's length |t| on both axes: σ_x = `sigma_x_per_m`·|t| +
+/// `sigma_x_floor_m` (likewise y) and σ_θ = `sigma_theta_per_deg`·|Δθ| +
+/// `sigma_theta_deg_per_m`·|t| + `sigma_theta_floor_deg`.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct MotionNoise {
-    per_m: f64,
-    theta_per_rad: f64,
-    theta_per_m: f64,
-    floor_m: f64,
-    floor_theta: f64,
-}
+pub(crate) struct MotionNoise(field::MotionNoise);
 
 impl MotionNoise {
-    /// Reads the keys in the type docs (defaults 0.1, 0.1, 0.05 rad/m, 0.002 m, 0.1°).
+    /// Reads the shared motion-noise keys.
     pub fn from_params(p: &Params) -> Result<Self, ParamError> {
-        Ok(MotionNoise {
-            per_m: p.real(Real::new(
-                "odom_sigma_per_m",
-                0.1,
-                0.0..=10.0,
-                "m/m",
-                "process noise: translation σ per metre of step",
-            ))?,
-            theta_per_rad: p.real(Real::new(
-                "odom_sigma_theta_per_rad",
-                0.1,
-                0.0..=10.0,
-                "rad/rad",
-                "process noise: heading σ per radian turned",
-            ))?,
-            theta_per_m: p.real(Real::new(
-                "odom_sigma_theta_per_m",
-                0.05,
-                0.0..=10.0,
-                "rad/m",
-                "process noise: heading σ per metre walked",
-            ))?,
-            floor_m: p.real(Real::new(
-                "process_sigma_m",
-                0.002,
-                0.0..=1.0,
-                "m",
-                "process noise: translation σ added every step",
-            ))?,
-            floor_theta: p
-                .real(Real::new(
-                    "process_sigma_theta_deg",
-                    0.1,
-                    0.0..=90.0,
-                    "deg",
-                    "process noise: heading σ added every step",
-                ))?
-                .to_radians(),
-        })
+        field::MotionNoise::from_params(p, &MOTION_DEFAULTS).map(MotionNoise)
     }
 
     /// Process noise of one step in the field frame for a robot heading `theta`:
     /// G·Σ_u·Gᵀ with G the rotation of the step into the field.
     pub fn field_noise(&self, theta: f64, step: &Pose2) -> M3 {
+        let n = &self.0;
         let t = (step.x * step.x + step.y * step.y).sqrt();
-        let sxy = self.per_m * t + self.floor_m;
-        let st = self.theta_per_rad * step.theta.abs() + self.theta_per_m * t + self.floor_theta;
+        let sx = n.x_per_m * t + n.x_floor_m;
+        let sy = n.y_per_m * t + n.y_floor_m;
+        let st = n.theta_per_rad * step.theta.abs() + n.theta_rad_per_m * t + n.theta_floor_rad;
         let (s, c) = (libm::sin(theta), libm::cos(theta));
         let g = [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]];
-        sandwich3(&g, &diag3(sxy * sxy, sxy * sxy, st * st))
+        sandwich3(&g, &diag3(sx * sx, sy * sy, st * st))
     }
 }
 

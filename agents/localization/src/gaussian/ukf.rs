@@ -23,7 +23,7 @@ struct Hyp {
 ///   renormalised). The estimate is the hypothesis of largest weight (the first on a
 ///   tie); its confidence is that weight.
 /// * **Start**: with `known_start` (default), hypothesis 0 sits at the announced start
-///   (σ `init_sigma_xy_m`, `init_sigma_theta_deg`) with weight 1/2, and the others, with
+///   (σ `start_sigma_xy_m`, `start_sigma_theta_deg`) with weight 1/2, and the others, with
 ///   1/2 shared, are spread deterministically over the carpet; without it all of them are
 ///   spread, with equal weights. Spread hypotheses sit at the centres of an nx × ny grid
 ///   of cells over the carpet (nx·ny ≥ their count, nx:ny near the carpet's aspect),
@@ -48,34 +48,15 @@ struct Hyp {
 /// * **Resets**: each frame with ≥ `min_landmarks` distinct landmarks, the pose is
 ///   solved from that frame's percepts alone by the same least squares as `vision`
 ///   (started from the estimate). When that pose is at least `reset_distance_m` or
-///   `reset_angle_rad` away from the estimate and no hypothesis is within the merge
+///   `reset_angle_deg` away from the estimate and no hypothesis is within the merge
 ///   distance of it, the lightest hypothesis (never the estimate, unless it is the only
 ///   one) is replaced by one at that pose, with the fit's covariance and
 ///   `inject_weight` × the estimate's weight.
 ///   Each replacement counts in [`LocalizerStats::resets`].
 /// * No randomness is used.
 ///
-/// | key | default | unit | meaning |
-/// |---|---|---|---|
-/// | `hypotheses` | 12 | – | number of UKF hypotheses |
-/// | `known_start` | true | – | put one hypothesis at the announced start |
-/// | `init_sigma_xy_m` | 0.3 | m | σ of x and y of the start hypothesis |
-/// | `init_sigma_theta_deg` | 15 | ° | σ of θ of the start hypothesis |
-/// | `spread_sigma_theta_deg` | 45 | ° | σ of θ of spread hypotheses |
-/// | `ukf_kappa` | 1 | – | sigma-point spread κ |
-/// | `gate_chi2` | 9.21 | χ² (2 DOF) | Mahalanobis² gate for corrections (99 %) |
-/// | `weight_floor` | 0.001 | – | smallest normalised weight |
-/// | `reset_distance_m` | 1.5 | m | percept pose this far from the estimate triggers a reset |
-/// | `reset_angle_rad` | 0.5 | rad | … or this far in heading |
-/// | `inject_weight` | 0.5 | – | weight of an injected hypothesis relative to the estimate's |
-/// | `merge_distance_m` | 0.15 | m | hypotheses closer than this (and …) are merged |
-/// | `merge_angle_deg` | 10 | ° | … closer than this in heading |
-/// | `lsq_iterations` | 6 | – | least-squares iterations per start |
-/// | `lsq_seeds` | 8 | – | triangulation seeds per frame |
-/// | `min_landmarks` | 2 | – | distinct landmarks for a percept-derived pose |
-/// | `outlier_gate` | 9.21 | χ² (2 DOF) | least-squares outlier gate |
-/// | `odom_sigma_per_m`, `odom_sigma_theta_per_rad`, `odom_sigma_theta_per_m`, `process_sigma_m`, `process_sigma_theta_deg` | as `ekf` | | process noise |
-/// | `sensor_*` | | | the shared sensor model, see [`SensorModel::from_params`] |
+/// Parameters: `fieldsim params NAME` lists every key with its default, range, unit
+/// and meaning, from the declarations read here.
 #[derive(Debug, Clone)]
 pub(crate) struct UkfMht {
     landmarks: Vec<Landmark>,
@@ -118,7 +99,7 @@ impl UkfMht {
             "put one hypothesis at the announced start pose (else all are spread)",
         ))?;
         let sxy = prm.real(Real::new(
-            "init_sigma_xy_m",
+            "start_sigma_xy_m",
             0.3,
             1e-3..=20.0,
             "m",
@@ -126,7 +107,7 @@ impl UkfMht {
         ))?;
         let st = prm
             .real(Real::new(
-                "init_sigma_theta_deg",
+                "start_sigma_theta_deg",
                 15.0,
                 0.01..=360.0,
                 "deg",
@@ -198,13 +179,16 @@ impl UkfMht {
                 "m",
                 "a percept-derived pose this far from the estimate replaces a hypothesis",
             ))?,
-            reset_angle: prm.real(Real::new(
-                "reset_angle_rad",
-                0.5,
-                0.0..=4.0,
-                "rad",
-                "... or this far in heading",
-            ))?,
+            reset_angle: prm.angle(
+                Real::new(
+                    "reset_angle_deg",
+                    0.0,
+                    0.0..=180.0,
+                    "deg",
+                    "... or this far in heading",
+                )
+                .with_default_rad(0.5),
+            )?,
             inject_weight: prm.real(Real::new(
                 "inject_weight",
                 0.5,

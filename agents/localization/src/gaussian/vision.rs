@@ -21,16 +21,8 @@ use field::{Landmark, ParamError, Percepts, Pose2};
 /// decays by `hold_decay` per held frame. It starts at the announced start pose with
 /// the covariance below and confidence 0 until its first fix.
 ///
-/// | key | default | unit | meaning |
-/// |---|---|---|---|
-/// | `lsq_iterations` | 8 | – | Levenberg–Marquardt iterations per start |
-/// | `lsq_seeds` | 24 | – | most triangulation seeds tried per frame (2 per landmark pair) |
-/// | `min_landmarks` | 2 | – | fewest distinct landmarks for a fix |
-/// | `outlier_gate` | 9.21 | χ² (2 DOF) | normalised residual² above which a percept is dropped |
-/// | `hold_decay` | 0.9 | per frame | confidence factor for each frame without a fix |
-/// | `init_sigma_xy_m` | 0.5 | m | σ of x and y before the first fix |
-/// | `init_sigma_theta_deg` | 30 | ° | σ of θ before the first fix |
-/// | `sensor_*` | | | the shared sensor model, see [`SensorModel::from_params`] |
+/// Parameters: `fieldsim params NAME` lists every key with its default, range, unit
+/// and meaning, from the declarations read here.
 ///
 /// The confidence after a fix is exp(−cost / (2·max(1, m − 3))) with m the number of
 /// scalar measurements used: 1 for an exact fit, smaller the worse the percepts agree.
@@ -64,7 +56,7 @@ impl Vision {
             "confidence factor for each frame without a fix",
         ))?;
         let sxy = p.real(Real::new(
-            "init_sigma_xy_m",
+            "start_sigma_xy_m",
             0.5,
             1e-3..=20.0,
             "m",
@@ -72,7 +64,7 @@ impl Vision {
         ))?;
         let st = p
             .real(Real::new(
-                "init_sigma_theta_deg",
+                "start_sigma_theta_deg",
                 30.0,
                 0.01..=360.0,
                 "deg",

@@ -31,19 +31,8 @@ use std::f64::consts::PI;
 /// `z` is the upper 0.99 quantile of the standard normal, 2.326 (Fox's definition; nav2
 /// plugs its `pf_z = 0.99` into the formula directly, which asks for fewer particles).
 ///
-/// | key | default | unit | meaning |
-/// |---|---|---|---|
-/// | `min_particles` | 500 | – | lower bound of the sample count (nav2 default) |
-/// | `max_particles` | 2000 | – | upper bound and initial count (nav2 default) |
-/// | `alpha_slow` | 0.001 | – | long-term likelihood average rate |
-/// | `alpha_fast` | 0.1 | – | short-term likelihood average rate |
-/// | `kld_err` | 0.05 | – | ε, KLD error bound |
-/// | `kld_z` | 2.326 | – | z, upper standard-normal quantile (0.99) |
-/// | `kld_bin_m` | 0.5 | m | KLD bin size in x and y |
-/// | `kld_bin_deg` | 10 | ° | KLD bin size in θ |
-/// | `reset_averages` | false | – | nav2's reset of `w_slow`, `w_fast` after injecting |
-/// | `known_start`, `start_sigma_m`, `start_sigma_deg` | false, 0.1, 5 | | as `mcl` |
-/// | `motion_*`, `sensor_*` | | | as `mcl` |
+/// Parameters: `fieldsim params NAME` lists every key with its default, range, unit
+/// and meaning, from the declarations read here.
 pub(crate) struct AugmentedMcl {
     cloud: Cloud,
     min_n: usize,

@@ -289,21 +289,8 @@ fn gauss(
 /// the discretisation variance (size²/12 per axis); confidence: the mass of the
 /// neighbourhood.
 ///
-/// | key | default | range | unit | meaning |
-/// |---|---|---|---|---|
-/// | `cell_m` | 0.2 | 0.02 – 5 | m | cell size |
-/// | `uniform_floor` | 1e-9 | 0 – 0.5 | share | uniform mass mixed in after each update |
-/// | `peak_fit` | false | – | – | parabolic sub-cell refinement instead of the weighted mean |
-/// | `blend` | 0 | 0 – 1 | – | (`iqe-markov`) B of eq. 5.3 (0: the sweep's best) |
-/// | `ga_max_radius_m` | 1.0 | 0.01 – 10 | m | (`markov-ga-grid`) MaxR: disc radius at fitness 1 |
-/// | `ga_min_radius_m` | 0.25 | 0.01 – 10 | m | (`markov-ga-grid`) radius floor (the grid must see the disc) |
-/// | `ga_theta` | `off` | `off`, `normal`, `view` | – | (`markov-ga-grid`) how the θ gene of a goal is read |
-/// | `motion_sigma_rel` | 0.1 | 0 – 5 | m/m | translation noise per metre of step |
-/// | `motion_sigma_m` | 0.01 | 0 – 1 | m | translation noise floor per frame |
-/// | `motion_sigma_theta_rel` | 0.1 | 0 – 5 | rad/rad | heading noise per radian turned |
-/// | `motion_sigma_theta_per_m` | 0.2 | 0 – 10 | rad/m | heading noise per metre walked |
-/// | `motion_sigma_theta_deg` | 1.0 | 0 – 90 | ° | heading noise floor per frame |
-/// | `sensor_*` | see [`crate::sensor::SensorModel::from_params`] | | | sensor model (before widening) |
+/// Parameters: `fieldsim params NAME` lists every key with its default, range, unit
+/// and meaning, from the declarations read here.
 pub(crate) struct Markov {
     name: &'static str,
     variant: Variant,
@@ -749,10 +736,12 @@ impl Localizer for Markov {
             self.res.rotate_right(k);
             self.rho -= kb * BIN;
         }
-        let (st, sth) = self.motion.sigmas(odo);
+        let [sx, sy, sth] = self.motion.sigmas(odo);
+        // one isotropic kernel for every heading bin: the mean of the two axes' variances
+        let var_t = (sx * sx + sy * sy) / 2.0;
         let cell = self.cell;
-        self.blur(st * st, cell, Markov::blur_x);
-        self.blur(st * st, cell, Markov::blur_y);
+        self.blur(var_t, cell, Markov::blur_x);
+        self.blur(var_t, cell, Markov::blur_y);
         self.blur(sth * sth, BIN, Markov::blur_heading);
         self.normalise();
     }

@@ -40,9 +40,8 @@ struct Stability {
 /// `mcl-restarts`).
 ///
 /// **Every step.** Predict: each particle moves by the odometry step perturbed by
-/// Gaussian noise of σ = `motion_sigma_rel`·|step| + `motion_sigma_m` (translation, both
-/// axes of the robot frame) and σ = `motion_sigma_theta_rel`·|Δθ| +
-/// `motion_sigma_theta_per_m`·|step| + `motion_sigma_theta_deg` (heading). Update (frames
+/// Gaussian noise of the shared motion-noise model (the `sigma_*` keys of
+/// [`field::MotionNoise`], with this family's defaults). Update (frames
 /// with landmark percepts only): `wᵢ ← wᵢ·p(z|xᵢ)` with the shared sensor model (product
 /// over percepts), normalised (all-zero → uniform); low-variance (systematic) resampling
 /// when the effective sample size `1/Σwᵢ²` falls below `resample_ess`·N. Estimate: the
@@ -74,25 +73,8 @@ struct Stability {
 ///
 /// Each restart clears the estimate window and counts as a reset. Resampling as `mcl`.
 ///
-/// | key | default | unit | meaning |
-/// |---|---|---|---|
-/// | `particles` | 1000 | – | number of particles |
-/// | `known_start` | false | – | start around the announced start pose instead of uniform (global) |
-/// | `start_sigma_m` | 0.1 | m | position σ of the start spread with `known_start` |
-/// | `start_sigma_deg` | 5 | ° | heading σ of the start spread with `known_start` |
-/// | `resample_ess` | 0.5 | share of N | resample when the effective sample size is below it |
-/// | `motion_sigma_rel` | 0.1 | m/m | translation noise per metre of step |
-/// | `motion_sigma_m` | 0.01 | m | translation noise floor per frame |
-/// | `motion_sigma_theta_rel` | 0.1 | rad/rad | heading noise per radian turned |
-/// | `motion_sigma_theta_per_m` | 0.2 | rad/m | heading noise per metre walked |
-/// | `motion_sigma_theta_deg` | 1.0 | ° | heading noise floor per frame |
-/// | `sensor_*` | see [`crate::sensor::SensorModel::from_params`] | | sensor model |
-/// | `reinit_fit` | 0.05 | fit | (`mcl-reinit`, `mcl-restarts`) best-fit threshold |
-/// | `stable_window` | 12 | frames | (`mcl-restarts`) n |
-/// | `stable_range_m` | 3.0 | m | (`mcl-restarts`) max − min of x and y for stability |
-/// | `restart_radius_per_fit_m` | 3.0 | m | (`mcl-restarts`) r = this · w̄ |
-/// | `restart_radius_max_m` | 3.0 | m | (`mcl-restarts`) cap of r |
-/// | `restart_radius_min_m` | 0.2 | m | (`mcl-restarts`) floor of r (not in the thesis: r = 0 would be a point) |
+/// Parameters: `fieldsim params NAME` lists every key with its default, range, unit
+/// and meaning, from the declarations read here.
 ///
 /// The thesis gives the variation threshold twice as 3 m (the empirical choice in ch.
 /// 5.1.3 and the tuned value of ch. 7's submitted runs) and once as 2 m; 3 m is the

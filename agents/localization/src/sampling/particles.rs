@@ -32,75 +32,43 @@ impl Particle {
     }
 }
 
+/// The family's defaults of the shared motion-noise keys ([`field::MotionNoise`]):
+/// 10 % of the step on each axis and of each turn, 0.2 rad per metre walked, and 1 cm
+/// and 1° added every frame (wider than the Gaussian family's: sampled filters need the
+/// spread to keep their particles or cells diverse).
+pub(crate) const MOTION_DEFAULTS: field::MotionNoise = field::MotionNoise {
+    x_per_m: 0.1,
+    y_per_m: 0.1,
+    theta_per_rad: 0.1,
+    theta_rad_per_m: 0.2,
+    x_floor_m: 0.01,
+    y_floor_m: 0.01,
+    theta_floor_rad: 1.0f64.to_radians(),
+};
+
 /// Sampled odometry motion model: the step (in the previous robot frame) is perturbed by
-/// zero-mean Gaussian noise whose σ is proportional to the step plus a per-frame floor.
+/// zero-mean Gaussian noise with the shared motion-noise keys ([`field::MotionNoise`],
+/// defaults [`MOTION_DEFAULTS`]), the translation σ in proportion to the step's length d
+/// on both axes: σ_x = `sigma_x_per_m`·d + `sigma_x_floor_m` (likewise y), σ_θ =
+/// `sigma_theta_per_deg`·|Δθ| + `sigma_theta_deg_per_m`·d + `sigma_theta_floor_deg`.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct Motion {
-    /// Translation σ per metre of translation.
-    pub rel: f64,
-    /// Translation σ floor per frame, m.
-    pub floor_m: f64,
-    /// Heading σ per radian of rotation.
-    pub rel_th: f64,
-    /// Heading σ per metre of translation, rad/m.
-    pub th_per_m: f64,
-    /// Heading σ floor per frame, rad.
-    pub floor_th: f64,
-}
+pub(crate) struct Motion(field::MotionNoise);
 
 impl Motion {
-    /// Reads `motion_sigma_rel` (0.1), `motion_sigma_m` (0.01), `motion_sigma_theta_rel`
-    /// (0.1), `motion_sigma_theta_per_m` (0.2) and `motion_sigma_theta_deg` (1).
+    /// Reads the shared motion-noise keys.
     pub fn from_params(ctx: &Context<'_>) -> Result<Motion, ParamError> {
-        let p = ctx.params;
-        Ok(Motion {
-            rel: p.real(Real::new(
-                "motion_sigma_rel",
-                0.1,
-                0.0..=5.0,
-                "m/m",
-                "motion noise: translation σ per metre of step",
-            ))?,
-            floor_m: p.real(Real::new(
-                "motion_sigma_m",
-                0.01,
-                0.0..=1.0,
-                "m",
-                "motion noise: translation σ added every frame",
-            ))?,
-            rel_th: p.real(Real::new(
-                "motion_sigma_theta_rel",
-                0.1,
-                0.0..=5.0,
-                "rad/rad",
-                "motion noise: heading σ per radian turned",
-            ))?,
-            th_per_m: p.real(Real::new(
-                "motion_sigma_theta_per_m",
-                0.2,
-                0.0..=10.0,
-                "rad/m",
-                "motion noise: heading σ per metre walked",
-            ))?,
-            floor_th: p
-                .real(Real::new(
-                    "motion_sigma_theta_deg",
-                    1.0,
-                    0.0..=90.0,
-                    "deg",
-                    "motion noise: heading σ added every frame",
-                ))?
-                .to_radians(),
-        })
+        field::MotionNoise::from_params(ctx.params, &MOTION_DEFAULTS).map(Motion)
     }
 
-    /// (translation σ, heading σ) for one step.
-    pub fn sigmas(&self, odo: &Pose2) -> (f64, f64) {
+    /// (σ_x, σ_y, σ_θ) for one step.
+    pub fn sigmas(&self, odo: &Pose2) -> [f64; 3] {
+        let n = &self.0;
         let d = (odo.x * odo.x + odo.y * odo.y).sqrt();
-        (
-            self.rel * d + self.floor_m,
-            self.rel_th * odo.theta.abs() + self.th_per_m * d + self.floor_th,
-        )
+        [
+            n.x_per_m * d + n.x_floor_m,
+            n.y_per_m * d + n.y_floor_m,
+            n.theta_per_rad * odo.theta.abs() + n.theta_rad_per_m * d + n.theta_floor_rad,
+        ]
     }
 }
 
@@ -127,8 +95,8 @@ pub(crate) struct CloudParams {
 }
 
 impl CloudParams {
-    /// Reads `particles` (default `n`), `known_start` (false), `start_sigma_m` (0.1),
-    /// `start_sigma_deg` (5).
+    /// Reads `particles` (default `n`), `known_start` (false), `start_sigma_xy_m` (0.1),
+    /// `start_sigma_theta_deg` (5).
     pub fn from_params(ctx: &Context<'_>, n: i64, max: i64) -> Result<CloudParams, ParamError> {
         let p = ctx.params;
         Ok(CloudParams {
@@ -149,7 +117,7 @@ pub(crate) const KNOWN_START: Flag = Flag::new(
 
 /// Position σ of the start spread.
 pub(crate) const START_SIGMA_M: Real = Real::new(
-    "start_sigma_m",
+    "start_sigma_xy_m",
     0.1,
     0.0..=10.0,
     "m",
@@ -158,7 +126,7 @@ pub(crate) const START_SIGMA_M: Real = Real::new(
 
 /// Heading σ of the start spread.
 pub(crate) const START_SIGMA_DEG: Real = Real::new(
-    "start_sigma_deg",
+    "start_sigma_theta_deg",
     5.0,
     0.0..=180.0,
     "deg",
@@ -345,10 +313,10 @@ impl Cloud {
         if !odo.is_finite() {
             return;
         }
-        let (st, sth) = self.motion.sigmas(odo);
+        let [sx, sy, sth] = self.motion.sigmas(odo);
         for i in 0..self.p.len() {
-            let nx = odo.x + st * self.rng.sample::<f64, _>(StandardNormal);
-            let ny = odo.y + st * self.rng.sample::<f64, _>(StandardNormal);
+            let nx = odo.x + sx * self.rng.sample::<f64, _>(StandardNormal);
+            let ny = odo.y + sy * self.rng.sample::<f64, _>(StandardNormal);
             let nth = odo.theta + sth * self.rng.sample::<f64, _>(StandardNormal);
             let q = &mut self.p[i];
             q.x += q.c * nx - q.s * ny;

@@ -28,13 +28,8 @@ use std::f64::consts::{PI, TAU};
 /// point at the landmark. Draws off the carpet are retried up to 4 times. Every replaced
 /// particle counts as a reset (an injection).
 ///
-/// | key | default | unit | meaning |
-/// |---|---|---|---|
-/// | `particles` | 1000 | – | number of particles |
-/// | `reset_fit` | 0.1 | fit | expected fit below which the sensor reset starts |
-/// | `resample_ess` | 0.5 | share of N | as `mcl` |
-/// | `known_start`, `start_sigma_m`, `start_sigma_deg` | false, 0.1, 5 | | as `mcl` |
-/// | `motion_*`, `sensor_*` | | | as `mcl` |
+/// Parameters: `fieldsim params NAME` lists every key with its default, range, unit
+/// and meaning, from the declarations read here.
 pub(crate) struct SensorResetting {
     cloud: Cloud,
     reset_fit: f64,

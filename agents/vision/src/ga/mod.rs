@@ -190,11 +190,12 @@ pub struct GaParams {
     pub d_min_m: f64,
     /// `d_max_m`: largest d (default: the carpet's diagonal; `d_min_m` ..= 50).
     pub d_max_m: f64,
-    /// `alpha_margin_rad`: α ranges over ± (half the horizontal field of view + this)
-    /// (0.5; 0 ..= 1.5), so the reference point of a partly seen goal may lie off-image.
+    /// `alpha_margin_deg` (held in radians): α ranges over ± (half the horizontal field
+    /// of view + this) (28.65° = 0.5 rad; 0 ..= 90°), so the reference point of a partly
+    /// seen goal may lie off-image.
     pub alpha_margin_rad: f64,
-    /// `beta_margin_rad`: evolved β ranges over ± (half the vertical field of view +
-    /// this) (0.3; 0 ..= 1.5).
+    /// `beta_margin_deg` (held in radians): evolved β ranges over ± (half the vertical
+    /// field of view + this) (17.19° = 0.3 rad; 0 ..= 90°).
     pub beta_margin_rad: f64,
     /// `strip_px`: largest slope error of one projection strip, pixels (2; 0.5 ..= 64;
     /// see [`model`]).
@@ -240,8 +241,14 @@ impl GaParams {
                     .with_default(diag.max(d_min_m))
                     .at_least("d_min_m", d_min_m),
             )?,
-            alpha_margin_rad: p.real(Real::new("alpha_margin_rad", 0.5, 0.0..=1.5, "rad", "α ranges over ± (half the horizontal field of view + this)"))?,
-            beta_margin_rad: p.real(Real::new("beta_margin_rad", 0.3, 0.0..=1.5, "rad", "evolved β ranges over ± (half the vertical field of view + this)"))?,
+            alpha_margin_rad: p.angle(
+                Real::new("alpha_margin_deg", 0.0, 0.0..=90.0, "deg", "α ranges over ± (half the horizontal field of view + this)")
+                    .with_default_rad(0.5),
+            )?,
+            beta_margin_rad: p.angle(
+                Real::new("beta_margin_deg", 0.0, 0.0..=90.0, "deg", "evolved β ranges over ± (half the vertical field of view + this)")
+                    .with_default_rad(0.3),
+            )?,
             strip_px: p.real(Real::new("strip_px", 2.0, 0.5..=64.0, "px", "largest slope error of one projection strip"))?,
             max_strips: p.int(Int::new("max_strips", 16, 1..=256, "", "most strips per model panel"))? as usize,
             cleanup_k: p.int(CLEANUP_K)? as u8,
