@@ -124,8 +124,18 @@ impl Detector {
         seed: u64,
         overrides: &BTreeMap<String, Params>,
     ) -> Result<Detector, UnknownDetector> {
+        Self::build_with(name, scenario, seed, &params_for(name, scenario, overrides))
+    }
+
+    /// Builds the detector `name` for a run of `scenario` with `seed` and exactly
+    /// `params` (which then hold the declarations it read: `fieldsim params`).
+    pub fn build_with(
+        name: &str,
+        scenario: &Scenario,
+        seed: u64,
+        params: &Params,
+    ) -> Result<Detector, UnknownDetector> {
         check(name)?;
-        let params = params_for(name, scenario, overrides);
         let err = |source| DetectorError::Params {
             name: name.to_string(),
             source,
@@ -133,8 +143,8 @@ impl Detector {
         let component = format!("detector {name}");
         match name {
             "scanlines" => {
-                let frontend = vision::Frontend::new(&params).map_err(err)?;
-                let d = vision::Scanlines::new(&scenario.world.field, &params).map_err(err)?;
+                let frontend = vision::Frontend::new(params).map_err(err)?;
+                let d = vision::Scanlines::new(&scenario.world.field, params).map_err(err)?;
                 params.finish(&component).map_err(err)?;
                 Ok(Detector::Scanlines(Box::new(OnFrontend {
                     frontend,
@@ -143,8 +153,8 @@ impl Detector {
             }
             ga if vision::GaVariant::from_name(ga).is_some() => {
                 let variant = vision::GaVariant::from_name(ga).expect("checked by the guard");
-                let frontend = vision::Frontend::new(&params).map_err(err)?;
-                let d = vision::GaDetector::new(&scenario.world.field, variant, &params, seed)
+                let frontend = vision::Frontend::new(params).map_err(err)?;
+                let d = vision::GaDetector::new(&scenario.world.field, variant, params, seed)
                     .map_err(err)?;
                 params.finish(&component).map_err(err)?;
                 Ok(Detector::Ga(Box::new(OnFrontend {

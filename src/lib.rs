@@ -10,6 +10,7 @@ pub mod detections;
 pub mod detector;
 pub mod metrics;
 pub mod output;
+pub mod params_doc;
 pub mod report;
 pub mod run;
 pub mod scenario;

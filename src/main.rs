@@ -37,12 +37,20 @@ enum Cmd {
     Render(RenderArgs),
     /// Lists scenarios, localizers, detectors and presets.
     List,
+    /// Every parameter of a localizer or detector: default, range, unit, meaning.
+    Params(ParamsArgs),
     /// CI regression gate: reruns the baseline's cases, exit 1 on any regression.
     Check(CheckArgs),
     /// Combines `compare --shard i/n` output directories into one comparison.
     Merge(MergeArgs),
     /// Writes DIR/report.html: tables, plots, sample frames of a compare directory.
     Report(ReportArgs),
+}
+
+#[derive(clap::Args)]
+struct ParamsArgs {
+    /// A localizer or detector (`fieldsim list` names them); without it, every one.
+    name: Option<String>,
 }
 
 #[derive(clap::Args)]
@@ -544,12 +552,24 @@ fn list() -> Result<ExitCode> {
     for (n, d) in detector::DETECTORS {
         println!("  {n:<28} {d}");
     }
+    println!("parameters of each: fieldsim params NAME");
     println!("field presets:  {}", field::Field::PRESETS.join(", "));
     println!("robot presets:  {}", field::RobotSpec::PRESETS.join(", "));
     println!(
         "camera presets: {}",
         camera::CameraPreset::PRESETS.join(", ")
     );
+    Ok(ExitCode::SUCCESS)
+}
+
+fn params(a: ParamsArgs) -> Result<ExitCode> {
+    use fieldsim::params_doc;
+    let components = match &a.name {
+        Some(n) => vec![params_doc::component(n).map_err(input)?],
+        None => params_doc::all(),
+    };
+    let texts: Vec<String> = components.iter().map(params_doc::text).collect();
+    println!("{}", texts.join("\n").trim_end());
     Ok(ExitCode::SUCCESS)
 }
 
@@ -611,6 +631,7 @@ fn main() -> ExitCode {
         Some(Cmd::Run(a)) => run_one(a),
         Some(Cmd::Render(a)) => render(a),
         Some(Cmd::List) => list(),
+        Some(Cmd::Params(a)) => params(a),
         Some(Cmd::Check(a)) => check(a),
         Some(Cmd::Merge(a)) => merge_dirs(a),
         Some(Cmd::Report(a)) => report(a),

@@ -337,3 +337,33 @@ fn list_names_presets_localizers_detectors_and_the_suite() {
         assert!(s.contains(needle), "`list` lacks {needle}:\n{s}");
     }
 }
+
+#[test]
+fn params_lists_a_components_keys_and_refuses_an_unknown_name() {
+    let o = bin().args(["params", "mcl-restarts"]).output().unwrap();
+    ok(&o);
+    let s = String::from_utf8_lossy(&o.stdout);
+    for needle in [
+        "particles",
+        "integer (default 1000; allowed 1 <= x <= 1000000)",
+        "restart_radius_max_m",
+        "restart_radius_min_m <= x <= 100",
+        "sigma_theta_deg_per_m",
+        "deg/m",
+    ] {
+        assert!(
+            s.contains(needle),
+            "`params mcl-restarts` lacks {needle}:\n{s}"
+        );
+    }
+    let o = bin().args(["params", "oracle"]).output().unwrap();
+    ok(&o);
+    assert!(String::from_utf8_lossy(&o.stdout).contains("[oracle]"));
+    let o = bin().args(["params", "mlc"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("localizers are odometry"));
+    let o = bin().arg("params").output().unwrap();
+    ok(&o);
+    let s = String::from_utf8_lossy(&o.stdout);
+    assert!(s.contains("ukf-mht (localizer)") && s.contains("ga-cellular (detector)"));
+}

@@ -343,11 +343,7 @@ fn validate_sensor(what: &str, s: &SensorSettings) -> Result<(), SimError> {
 fn validate_odometry(o: &OdometryNoise) -> Result<(), SimError> {
     for (d, v) in crate::odometry::keys().iter().zip(o.values()) {
         if !crate::odometry::in_range(d, v) {
-            let shown = if crate::odometry::is_angle(d) {
-                v.to_degrees()
-            } else {
-                v
-            };
+            let shown = if d.is_angle() { v.to_degrees() } else { v };
             return Err(SimError::Invalid(format!(
                 "odometry.{} = {shown} {}: allowed {} ..= {}",
                 d.key, d.unit, d.min, d.max
@@ -365,7 +361,7 @@ mod tests {
     /// converted to radians).
     fn with_odometry(i: usize, file_value: f64) -> WorldConfig {
         let d = &crate::odometry::keys()[i];
-        let v = if crate::odometry::is_angle(d) {
+        let v = if d.is_angle() {
             file_value.to_radians()
         } else {
             file_value

@@ -13,7 +13,7 @@
 //! the robot is blocked its legs keep walking and the odometry reports the commanded
 //! step; when it has fallen or is carried (kidnap) it reports nothing.
 //!
-//! [`KEYS`] declares every `[odometry]` key of a scenario with its range: the scenario
+//! [`keys`] declares every `[odometry]` key of a scenario with its range: the scenario
 //! loader checks a file against it and [`WorldConfig::validate`](crate::WorldConfig::validate)
 //! checks a configuration against it, so a value the loader accepts always runs.
 
@@ -125,16 +125,10 @@ impl OdometryNoise {
 /// the same way as a value when the unit is an angle (so an extreme written in the file
 /// passes exactly).
 pub fn in_range(d: &Real, v: f64) -> bool {
-    let (lo, hi) = if is_angle(d) {
+    let (lo, hi) = if d.is_angle() {
         (d.min.to_radians(), d.max.to_radians())
     } else {
         (d.min, d.max)
     };
     v.is_finite() && v >= lo && v <= hi
-}
-
-/// Whether `d` is declared in degrees (`deg`, `deg/m`, `deg/s`; not the ratio `deg/deg`)
-/// and so held in radians.
-pub fn is_angle(d: &Real) -> bool {
-    d.unit.starts_with("deg") && d.unit != "deg/deg"
 }

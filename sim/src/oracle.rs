@@ -3,6 +3,7 @@
 //! B-Human's oracled percepts). It lives in the world because it needs the truth; its
 //! output is the same [`field::Percepts`] type a real detector produces.
 
+use field::params::{Decl, Flag, Real};
 use field::seed::stream_seed;
 use field::{Landmark, LandmarkId, Material, ObjectKind, Percept, Percepts, wrap_angle};
 use glam::DVec2;
@@ -49,6 +50,67 @@ impl Default for OracleConfig {
             report_ball: true,
         }
     }
+}
+
+/// Every key of a scenario's `[oracle]` table, with its default, range, unit and
+/// meaning: the scenario loader reads the table through these declarations and
+/// `fieldsim params oracle` prints them. Angles are declared in degrees.
+pub fn keys() -> Vec<Decl> {
+    let d = OracleConfig::default();
+    let share = |key, default, doc| Decl::Real(Real::new(key, default, 0.0..=1.0, "", doc));
+    vec![
+        share(
+            "range_sigma_rel",
+            d.range_sigma_rel,
+            "range σ as a share of the true range",
+        ),
+        Decl::Real(Real::new(
+            "range_sigma_m",
+            d.range_sigma_m,
+            0.0..=2.0,
+            "m",
+            "range σ added to the proportional part",
+        )),
+        Decl::Real(
+            Real::new("bearing_sigma_deg", 0.0, 0.0..=45.0, "deg", "bearing σ")
+                .with_default_rad(d.bearing_sigma_rad),
+        ),
+        share(
+            "dropout",
+            d.dropout,
+            "probability that a visible landmark is not reported",
+        ),
+        share(
+            "false_positive",
+            d.false_positive,
+            "probability that a report gets a confusable landmark's identity",
+        ),
+        Decl::Real(
+            Real::new(
+                "max_range_m",
+                d.max_range_m,
+                0.0..=100.0,
+                "m",
+                "farther objects are not seen",
+            )
+            .above_min(),
+        ),
+        Decl::Flag(Flag::new(
+            "use_fov",
+            d.use_fov,
+            "require the object inside the image",
+        )),
+        Decl::Flag(Flag::new(
+            "use_occlusion",
+            d.use_occlusion,
+            "hide objects behind other robots",
+        )),
+        Decl::Flag(Flag::new(
+            "report_ball",
+            d.report_ball,
+            "report the ball too",
+        )),
+    ]
 }
 
 /// The oracle detector with its own random stream (`stream_seed(seed, "oracle")`).

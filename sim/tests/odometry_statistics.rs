@@ -1,7 +1,7 @@
 //! The odometry error has the mean and variance of the documented model (odometry.rs):
 //! per frame, with the believed step (dx, dy, dθ),
-//! `dx' − dx·(1+bias_x) ~ N(0, (k_x|dx| + floor_x)²)`, likewise y, and
-//! `dθ' − dθ − bias_θ·T ~ N(0, (k_θ|dθ| + k_θx·|(dx,dy)| + floor_θ)²)`.
+//! `dx' − dx·(1+bias_x) ~ N(0, (sigma_x_per_m·|dx| + sigma_x_floor_m)²)`, likewise y, and
+//! `dθ' − dθ − bias_θ·T ~ N(0, (sigma_theta_per_deg·|dθ| + sigma_theta_deg_per_m·|(dx,dy)| + floor_θ)²)`.
 //! Checked on standardised errors with a fixed seed: mean within 4σ/√N, variance within
 //! 5·√(2/N) of 1 (the χ² spread), and a bias shows up as the expected mean offset.
 

@@ -681,7 +681,7 @@ fn build_odometry(o: &RawOdometry) -> Result<OdometryNoise, Issue> {
     for ((decl, raw), out) in sim::odometry::keys().iter().zip(o.values()).zip(&mut v) {
         let key = join("odometry", decl.key);
         let (lo, hi) = (Lo::Ge(decl.min), Hi::Le(decl.max));
-        *out = if sim::odometry::is_angle(decl) {
+        *out = if decl.is_angle() {
             opt_deg(&key, raw, *out, lo, hi)?
         } else {
             opt(&key, raw, *out, lo, hi)?
@@ -768,33 +768,35 @@ fn build_sensor(s: &RawSensor) -> Result<SensorSettings, Issue> {
 
 fn build_oracle(o: &RawOracle) -> Result<OracleConfig, Issue> {
     let d = OracleConfig::default();
-    let k = |name: &str| join("oracle", name);
-    let share = |key: &str, v, d| opt(&k(key), v, d, Lo::Ge(0.0), Hi::Le(1.0));
+    // one declaration per key (`sim::oracle::keys`), as `fieldsim params oracle` shows
+    let keys = sim::oracle::keys();
+    let real = |name: &str, v: Option<f64>, default: f64| -> Result<f64, Issue> {
+        let Some(field::params::Decl::Real(decl)) = keys.iter().find(|k| k.key() == name) else {
+            unreachable!("`{name}` is declared in sim::oracle::keys")
+        };
+        let lo = if decl.min_exclusive {
+            Lo::Gt(decl.min)
+        } else {
+            Lo::Ge(decl.min)
+        };
+        let key = join("oracle", name);
+        if decl.is_angle() {
+            opt_deg(&key, v, default, lo, Hi::Le(decl.max))
+        } else {
+            opt(&key, v, default, lo, Hi::Le(decl.max))
+        }
+    };
     Ok(OracleConfig {
-        range_sigma_rel: share("range_sigma_rel", o.range_sigma_rel, d.range_sigma_rel)?,
-        range_sigma_m: opt(
-            &k("range_sigma_m"),
-            o.range_sigma_m,
-            d.range_sigma_m,
-            Lo::Ge(0.0),
-            Hi::Le(2.0),
-        )?,
-        bearing_sigma_rad: opt_deg(
-            &k("bearing_sigma_deg"),
+        range_sigma_rel: real("range_sigma_rel", o.range_sigma_rel, d.range_sigma_rel)?,
+        range_sigma_m: real("range_sigma_m", o.range_sigma_m, d.range_sigma_m)?,
+        bearing_sigma_rad: real(
+            "bearing_sigma_deg",
             o.bearing_sigma_deg,
             d.bearing_sigma_rad,
-            Lo::Ge(0.0),
-            Hi::Le(45.0),
         )?,
-        dropout: share("dropout", o.dropout, d.dropout)?,
-        false_positive: share("false_positive", o.false_positive, d.false_positive)?,
-        max_range_m: opt(
-            &k("max_range_m"),
-            o.max_range_m,
-            d.max_range_m,
-            Lo::Gt(0.0),
-            Hi::Le(100.0),
-        )?,
+        dropout: real("dropout", o.dropout, d.dropout)?,
+        false_positive: real("false_positive", o.false_positive, d.false_positive)?,
+        max_range_m: real("max_range_m", o.max_range_m, d.max_range_m)?,
         use_fov: o.use_fov.unwrap_or(d.use_fov),
         use_occlusion: o.use_occlusion.unwrap_or(d.use_occlusion),
         report_ball: o.report_ball.unwrap_or(d.report_ball),

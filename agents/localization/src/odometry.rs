@@ -26,7 +26,7 @@ pub struct DeadReckoning {
 }
 
 impl DeadReckoning {
-    /// Reads the motion-noise keys (defaults [`MOTION_DEFAULTS`]).
+    /// Reads the motion-noise keys (defaults: 10 % of each step and turn, no floors).
     pub fn new(ctx: &Context<'_>) -> Result<Self, ParamError> {
         Ok(DeadReckoning {
             pose: ctx.start,

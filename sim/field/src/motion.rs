@@ -43,7 +43,7 @@ pub struct MotionNoise {
     pub theta_floor_rad: f64,
 }
 
-/// The keys, in the order of [`MotionNoise::KEYS`].
+/// The keys, in the order of [`MotionNoise::keys`].
 pub const KEY_NAMES: [&str; 7] = [
     "sigma_x_per_m",
     "sigma_y_per_m",

@@ -137,8 +137,10 @@ pub struct Real {
     pub key: &'static str,
     /// Value when the key is unset (in the declared unit).
     pub default: f64,
-    /// Smallest allowed value.
+    /// Smallest allowed value (excluded when `min_exclusive`).
     pub min: f64,
+    /// Whether `min` itself is refused (`min < x`: a length that must be positive).
+    pub min_exclusive: bool,
     /// Largest allowed value.
     pub max: f64,
     /// The key whose value is the lower bound, when the bound is another parameter.
@@ -165,12 +167,37 @@ impl Real {
             key,
             default,
             min: *range.start(),
+            min_exclusive: false,
             max: *range.end(),
             min_key: None,
             unit,
             doc,
             default_rad: None,
         }
+    }
+
+    /// The same declaration with `min` itself refused (`min < x <= max`).
+    pub const fn above_min(self) -> Real {
+        Real {
+            min_exclusive: true,
+            ..self
+        }
+    }
+
+    /// Whether the unit is an angle (`deg`, `deg/m`, `deg/s`; not the ratio `deg/deg`):
+    /// declared in degrees, held in radians.
+    pub fn is_angle(&self) -> bool {
+        self.unit.starts_with("deg") && self.unit != "deg/deg"
+    }
+
+    /// Whether `v` (in the declared unit) is allowed.
+    pub fn allows(&self, v: f64) -> bool {
+        let above = if self.min_exclusive {
+            v > self.min
+        } else {
+            v >= self.min
+        };
+        v.is_finite() && above && v <= self.max
     }
 
     /// The same declaration with another default (one that depends on the context, such
@@ -356,17 +383,18 @@ impl Decl {
         }
     }
 
-    /// The allowed values in words (`0 ..= 10`, `min_particles ..= 1000000`,
-    /// `true, false`, `static, auto`).
+    /// The allowed values in words (`0 <= x <= 10`, `0 < x <= 100`,
+    /// `min_particles <= x <= 1000000`, `true, false`, `static, auto`).
     pub fn allowed_text(&self) -> String {
         match self {
             Decl::Real(d) => format!(
-                "{} ..= {}",
+                "{} {} x <= {}",
                 d.min_key.map_or_else(|| num_text(d.min), str::to_string),
+                if d.min_exclusive { "<" } else { "<=" },
                 num_text(d.max)
             ),
             Decl::Int(d) => format!(
-                "{} ..= {}",
+                "{} <= x <= {}",
                 d.min_key.map_or_else(|| d.min.to_string(), str::to_string),
                 d.max
             ),
@@ -630,13 +658,14 @@ impl Params {
                 });
             }
         };
-        if !(v.is_finite() && v >= d.min && v <= d.max) {
+        if !d.allows(v) {
             return Err(ParamError::OutOfRange {
                 key: d.key.into(),
                 value: v.to_string(),
-                min: match d.min_key {
-                    Some(k) => format!("{k} ({})", d.min),
-                    None => d.min.to_string(),
+                min: match (d.min_key, d.min_exclusive) {
+                    (Some(k), _) => format!("{k} ({})", d.min),
+                    (None, true) => format!("above {}", d.min),
+                    (None, false) => d.min.to_string(),
                 },
                 max: d.max.to_string(),
             });
@@ -826,7 +855,7 @@ mod tests {
         let d = Int::new("max_n", 2000, 1..=1_000_000, "", "most").at_least("min_n", 500);
         let e = p.int(d).unwrap_err().to_string();
         assert!(e.contains("allowed min_n (500) ..= 1000000"), "{e}");
-        assert_eq!(Decl::Int(d).allowed_text(), "min_n ..= 1000000");
+        assert_eq!(Decl::Int(d).allowed_text(), "min_n <= x <= 1000000");
     }
 
     #[test]
