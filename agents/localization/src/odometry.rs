@@ -13,14 +13,14 @@ pub(crate) const MOTION_DEFAULTS: MotionNoise = MotionNoise {
 };
 
 /// Integrates odometry from the start pose and ignores vision. Its covariance grows with
-/// the steps by the shared motion-noise keys (a documented guess, not a model of the
-/// world's noise, which the robot does not know): σ_x = `sigma_x_per_m`·|t| +
-/// `sigma_x_floor_m` (likewise y; |t| the step's length), σ_θ as the world's.
+/// every step by the world's motion-noise model ([`field::MotionNoise::sigmas`], the
+/// step's σ along the robot's axes turned into the field frame) with this localizer's
+/// defaults, a documented guess (the robot does not know the world's values).
 #[derive(Debug, Clone)]
 pub struct DeadReckoning {
     pose: Pose2,
-    var_x: f64,
-    var_y: f64,
+    /// Position covariance in the field frame: xx, xy, yy.
+    cov_xy: [f64; 3],
     var_theta: f64,
     noise: MotionNoise,
 }
@@ -30,8 +30,7 @@ impl DeadReckoning {
     pub fn new(ctx: &Context<'_>) -> Result<Self, ParamError> {
         Ok(DeadReckoning {
             pose: ctx.start,
-            var_x: 0.0,
-            var_y: 0.0,
+            cov_xy: [0.0; 3],
             var_theta: 0.0,
             noise: MotionNoise::from_params(ctx.params, &MOTION_DEFAULTS)?,
         })
@@ -44,14 +43,15 @@ impl Localizer for DeadReckoning {
     }
 
     fn predict(&mut self, odometry: &Pose2) {
+        // the step is in the robot frame at its start: turn its σ by that heading
+        let (s, c) = libm::sincos(self.pose.theta);
+        let [sx, sy, st] = self.noise.sigmas(odometry);
+        let (vx, vy) = (sx * sx, sy * sy);
+        self.cov_xy[0] += c * c * vx + s * s * vy;
+        self.cov_xy[1] += c * s * (vx - vy);
+        self.cov_xy[2] += s * s * vx + c * c * vy;
+        self.var_theta += st * st;
         self.pose = self.pose.compose(odometry);
-        let n = &self.noise;
-        let step = (odometry.x * odometry.x + odometry.y * odometry.y).sqrt();
-        self.var_x += (n.x_per_m * step + n.x_floor_m).powi(2);
-        self.var_y += (n.y_per_m * step + n.y_floor_m).powi(2);
-        self.var_theta +=
-            (n.theta_per_rad * odometry.theta.abs() + n.theta_rad_per_m * step + n.theta_floor_rad)
-                .powi(2);
     }
 
     fn update(&mut self, _percepts: &Percepts) {}
@@ -60,11 +60,11 @@ impl Localizer for DeadReckoning {
         Estimate {
             pose: self.pose,
             covariance: [
-                [self.var_x, 0.0, 0.0],
-                [0.0, self.var_y, 0.0],
+                [self.cov_xy[0], self.cov_xy[1], 0.0],
+                [self.cov_xy[1], self.cov_xy[2], 0.0],
                 [0.0, 0.0, self.var_theta],
             ],
-            confidence: 1.0 / (1.0 + self.var_x.max(self.var_y).sqrt()),
+            confidence: 1.0 / (1.0 + ((self.cov_xy[0] + self.cov_xy[2]) / 2.0).sqrt()),
         }
     }
 }
@@ -91,5 +91,27 @@ mod tests {
         let e = d.estimate();
         assert!((e.pose.x - 1.0).abs() < 1e-12 && (e.pose.y - 1.0).abs() < 1e-12);
         assert!(e.covariance[0][0] > 0.0);
+    }
+
+    #[test]
+    fn walking_forward_grows_the_covariance_along_the_heading() {
+        let f = Field::spl_2008();
+        let lm = f.landmarks();
+        let params = Params::new();
+        let ctx = Context {
+            field: &f,
+            landmarks: &lm,
+            start: Pose2::new(0.0, 0.0, std::f64::consts::FRAC_PI_2),
+            seed: 0,
+            params: &params,
+        };
+        let mut d = DeadReckoning::new(&ctx).unwrap();
+        for _ in 0..10 {
+            d.predict(&Pose2::new(0.1, 0.0, 0.0));
+        }
+        let c = d.estimate().covariance;
+        // facing +y: 10 steps of σ = 0.1 · 0.1 m along y, nothing sideways (no floors)
+        assert!((c[1][1] - 10.0 * 1e-4).abs() < 1e-12, "{c:?}");
+        assert!(c[0][0].abs() < 1e-12 && c[0][1].abs() < 1e-12, "{c:?}");
     }
 }

@@ -58,11 +58,9 @@ pub(crate) const MOTION_DEFAULTS: field::MotionNoise = field::MotionNoise {
     theta_floor_rad: 0.1f64.to_radians(),
 };
 
-/// Odometry process noise of the two filters: the shared motion-noise keys
-/// ([`field::MotionNoise`], defaults [`MOTION_DEFAULTS`]), with the translation σ taken
-/// in proportion to the step's length |t| on both axes: σ_x = `sigma_x_per_m`·|t| +
-/// `sigma_x_floor_m` (likewise y) and σ_θ = `sigma_theta_per_deg`·|Δθ| +
-/// `sigma_theta_deg_per_m`·|t| + `sigma_theta_floor_deg`.
+/// Odometry process noise of the two filters: the world's motion-noise model
+/// ([`field::MotionNoise::sigmas`]: σ_x ∝ |dx|, σ_y ∝ |dy|, σ_θ from the turn and the
+/// distance, plus the floors) with this family's defaults [`MOTION_DEFAULTS`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct MotionNoise(field::MotionNoise);
 
@@ -75,11 +73,7 @@ impl MotionNoise {
     /// Process noise of one step in the field frame for a robot heading `theta`:
     /// G·Σ_u·Gᵀ with G the rotation of the step into the field.
     pub fn field_noise(&self, theta: f64, step: &Pose2) -> M3 {
-        let n = &self.0;
-        let t = (step.x * step.x + step.y * step.y).sqrt();
-        let sx = n.x_per_m * t + n.x_floor_m;
-        let sy = n.y_per_m * t + n.y_floor_m;
-        let st = n.theta_per_rad * step.theta.abs() + n.theta_rad_per_m * t + n.theta_floor_rad;
+        let [sx, sy, st] = self.0.sigmas(step);
         let (s, c) = (libm::sin(theta), libm::cos(theta));
         let g = [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]];
         sandwich3(&g, &diag3(sx * sx, sy * sy, st * st))

@@ -230,8 +230,9 @@ fn gauss(
 /// when the residual passes half a cell, and states represent cell centre + residual, so
 /// slow walking (≈ 1 cm per frame) is integrated exactly instead of rounded away. Rotation
 /// accumulates the same way in one heading residual (bins rotate by one when it passes
-/// ±22.5°). The Gaussian motion noise (σ as `mcl`: share of the step plus a per-frame
-/// floor) is applied as separable 3-tap binomial kernels `[a, 1 − 2a, a]` with
+/// ±22.5°). The Gaussian motion noise (the shared model, as `mcl`; its two translation
+/// axes' variances averaged into one isotropic variance, since one kernel serves every
+/// heading bin) is applied as separable 3-tap binomial kernels `[a, 1 − 2a, a]` with
 /// `a = σ²/(2·size²)` along x, y (reflecting at the carpet edge) and θ (circular): repeated
 /// small kernels compose to the Gaussian with the summed variance. Mass leaving the carpet
 /// piles up in the edge cells (the robot cannot leave it), so mass is conserved exactly;
@@ -737,7 +738,9 @@ impl Localizer for Markov {
             self.rho -= kb * BIN;
         }
         let [sx, sy, sth] = self.motion.sigmas(odo);
-        // one isotropic kernel for every heading bin: the mean of the two axes' variances
+        // one isotropic kernel for every heading bin (the blur is separable in the field's
+        // x and y, the noise is along the robot's axes): the mean of the two axes'
+        // variances, which keeps the step's total variance
         let var_t = (sx * sx + sy * sy) / 2.0;
         let cell = self.cell;
         self.blur(var_t, cell, Markov::blur_x);

@@ -47,10 +47,8 @@ pub(crate) const MOTION_DEFAULTS: field::MotionNoise = field::MotionNoise {
 };
 
 /// Sampled odometry motion model: the step (in the previous robot frame) is perturbed by
-/// zero-mean Gaussian noise with the shared motion-noise keys ([`field::MotionNoise`],
-/// defaults [`MOTION_DEFAULTS`]), the translation σ in proportion to the step's length d
-/// on both axes: σ_x = `sigma_x_per_m`·d + `sigma_x_floor_m` (likewise y), σ_θ =
-/// `sigma_theta_per_deg`·|Δθ| + `sigma_theta_deg_per_m`·d + `sigma_theta_floor_deg`.
+/// zero-mean Gaussian noise of the world's motion-noise model
+/// ([`field::MotionNoise::sigmas`]) with this family's defaults [`MOTION_DEFAULTS`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Motion(field::MotionNoise);
 
@@ -62,13 +60,7 @@ impl Motion {
 
     /// (σ_x, σ_y, σ_θ) for one step.
     pub fn sigmas(&self, odo: &Pose2) -> [f64; 3] {
-        let n = &self.0;
-        let d = (odo.x * odo.x + odo.y * odo.y).sqrt();
-        [
-            n.x_per_m * d + n.x_floor_m,
-            n.y_per_m * d + n.y_floor_m,
-            n.theta_per_rad * odo.theta.abs() + n.theta_rad_per_m * d + n.theta_floor_rad,
-        ]
+        self.0.sigmas(odo)
     }
 }
 
