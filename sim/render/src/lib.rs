@@ -43,6 +43,7 @@
 
 mod geom;
 mod light;
+mod row;
 mod top;
 
 pub use top::{TopView, render_top_view};
@@ -161,16 +162,20 @@ pub struct Renderer {
     /// Per surface: linear signal before the per-pixel illuminance (if `per_pixel`).
     lin: Vec<[f32; 3]>,
     per_pixel: Vec<bool>,
-    row: Vec<[f32; 3]>,
-    /// Gamma-encoded R', G', B' of one row, structure of arrays.
-    gr: Vec<f32>,
-    gg: Vec<f32>,
-    gb: Vec<f32>,
-    row2: Vec<[f32; 3]>,
-    prefix: Vec<[f32; 3]>,
+    /// Surface ids of one row.
+    rid: Vec<u16>,
+    /// Linear signal of one row per channel (R, G, B), before the blur.
+    lrow: [Vec<f32>; 3],
+    /// The same after the blur.
+    brow: [Vec<f32>; 3],
+    /// Gamma-encoded R', G', B' of one row.
+    grow: [Vec<f32>; 3],
+    /// The row's pixels packed for the interleaved store.
+    packed: Vec<u32>,
+    prefix: Vec<f32>,
     gauss: Vec<f32>,
-    tone: Vec<[f32; 2]>,
-    pad: Vec<[f32; 3]>,
+    tone: Box<light::ToneLut>,
+    pad: Vec<f32>,
     tone_key: Option<[f64; 3]>,
     field: Option<Field>,
     lines: Vec<LineSegment>,
@@ -191,15 +196,15 @@ impl Renderer {
             surfaces: Vec::with_capacity(64),
             lin: Vec::with_capacity(64),
             per_pixel: Vec::with_capacity(64),
-            row: vec![[0.0; 3]; w as usize],
-            gr: vec![0.0; w as usize],
-            gg: vec![0.0; w as usize],
-            gb: vec![0.0; w as usize],
-            row2: vec![[0.0; 3]; w as usize],
-            prefix: vec![[0.0; 3]; MAX_BLUR_FACTOR * w as usize + 9],
+            rid: vec![0; w as usize],
+            lrow: std::array::from_fn(|_| vec![0.0; w as usize]),
+            brow: std::array::from_fn(|_| vec![0.0; w as usize]),
+            grow: std::array::from_fn(|_| vec![0.0; w as usize]),
+            packed: vec![0; w as usize],
+            prefix: vec![0.0; MAX_BLUR_FACTOR * w as usize + 9],
             gauss: light::gauss_table(),
-            tone: vec![[0.0; 2]; light::LUT_LEN],
-            pad: vec![[0.0; 3]; MAX_BLUR_FACTOR * w as usize + 8],
+            tone: Box::new([[1.0, 0.0]; light::LUT_SIZE]),
+            pad: vec![0.0; MAX_BLUR_FACTOR * w as usize + 8],
             tone_key: None,
             field: None,
             lines: Vec::new(),
@@ -517,97 +522,72 @@ impl Renderer {
             rot.y_axis.as_vec3(),
             rot.z_axis.as_vec3(),
         );
-        let cz = c.z as f32;
-        let (cx0, cy0) = (c.x as f32, c.y as f32);
-        let (ga, gb, gc, gfloor) = ill.linear();
-        let (hx, hy) = (half.x as f32, half.y as f32);
         let xn0 = ((0.5 - intr.cx) / intr.fx) as f32;
         let dxn = (1.0 / intr.fx) as f32;
         let (w, h) = (self.width as usize, self.height as usize);
         let ids = self.pixmap.data();
         let cs = out.colour_space;
         let nsurf = self.lin.len();
+        let dl = left * dxn;
+        let mut rays = row::GroundRays {
+            d0: [0.0; 3],
+            dl: dl.to_array(),
+            c: [c.x as f32, c.y as f32, c.z as f32],
+            half: [half.x as f32, half.y as f32],
+            lin: ill.linear(),
+        };
         for v in 0..h {
             let yn = ((v as f64 + 0.5 - intr.cy) / intr.fy) as f32;
-            let d0 = fwd - up * yn - left * xn0;
-            let dl = left * dxn;
+            rays.d0 = (fwd - up * yn - left * xn0).to_array();
             let row_ids = &ids[v * w * 4..(v + 1) * w * 4];
-            for (u, (px, dst)) in row_ids.chunks_exact(4).zip(self.row.iter_mut()).enumerate() {
-                let id = usize::from(u16::from_le_bytes([px[0], px[1]]));
-                let id = if id < nsurf { id } else { 0 };
-                let mut s = self.lin[id];
-                if self.per_pixel[id] {
-                    let d = d0 - dl * u as f32;
-                    // far away (or above the horizon): the carpet edge in that direction
-                    let t = if d.z < -1e-6 { -cz / d.z } else { 1e6 };
-                    let gx = (cx0 + d.x * t).clamp(-hx, hx);
-                    let gy = (cy0 + d.y * t).clamp(-hy, hy);
-                    let e = (ga * gx + gb * gy + gc).max(gfloor);
-                    s = [s[0] * e, s[1] * e, s[2] * e];
-                }
-                *dst = s;
+            for (d, px) in self.rid.iter_mut().zip(row_ids.chunks_exact(4)) {
+                *d = u16::from_le_bytes([px[0], px[1]]);
             }
-            let row: &[[f32; 3]] = if blur_px > 1e-3 {
-                light::blur_row(
-                    &self.row,
-                    &mut self.row2,
-                    &mut self.pad,
-                    &mut self.prefix,
-                    blur_px,
-                );
-                &self.row2
+            // runs of one surface: a constant signal, or the surface's signal times the
+            // illuminance at each pixel's ground point
+            let [lr, lg, lb] = &mut self.lrow;
+            let mut u0 = 0;
+            while u0 < w {
+                let id = self.rid[u0];
+                let u1 = u0 + self.rid[u0..].iter().take_while(|&&x| x == id).count();
+                let id = usize::from(id);
+                let id = if id < nsurf { id } else { 0 };
+                let s = self.lin[id];
+                let (r, g, b) = (&mut lr[u0..u1], &mut lg[u0..u1], &mut lb[u0..u1]);
+                if self.per_pixel[id] {
+                    row::ground_light(&rays, u0, s, r, g, b);
+                } else {
+                    r.fill(s[0]);
+                    g.fill(s[1]);
+                    b.fill(s[2]);
+                }
+                u0 = u1;
+            }
+            let row: &[Vec<f32>; 3] = if blur_px > 1e-3 {
+                for (src, dst) in self.lrow.iter().zip(self.brow.iter_mut()) {
+                    light::blur_row(src, dst, &mut self.pad, &mut self.prefix, blur_px);
+                }
+                &self.brow
             } else {
-                &self.row
+                &self.lrow
             };
             // one random offset per row into the noise table; the row's three channels
-            // read three consecutive runs of it (contiguous, so the loops vectorise)
+            // read three consecutive runs of it
             let off = rng.next_u32() as usize % (light::GAUSS_LEN - 3 * w);
-            let tone = &self.tone[..];
-            for (ch, g) in [&mut self.gr, &mut self.gg, &mut self.gb]
-                .into_iter()
-                .enumerate()
-            {
+            for (ch, (s, g)) in row.iter().zip(self.grow.iter_mut()).enumerate() {
                 let noise = &self.gauss[off + ch * w..off + (ch + 1) * w];
-                for ((g, s), n) in g.iter_mut().zip(row).zip(noise) {
-                    let [gv, gs] = tone[light::lut_index(s[ch].clamp(0.0, 1.0))];
-                    *g = (gv + gs * n).clamp(0.0, 1.0);
-                }
+                row::tone_row(s, noise, &self.tone, g);
             }
             let out_row = &mut out.data[v * w * 3..(v + 1) * w * 3];
-            convert_row(cs, &self.gr, &self.gg, &self.gb, out_row);
+            let [gr, gg, gb] = &self.grow;
+            row::convert_row(cs, gr, gg, gb, &mut self.packed, out_row);
         }
-    }
-}
-
-/// BT.601 conversion of one row of gamma-encoded R'G'B' in `[0, 1]` into interleaved
-/// 8-bit channels: the matrix and ranges of [`camera::ColourSpace::from_rgb`], written as
-/// one affine map per channel over structure-of-arrays input (about 2× faster per frame).
-fn convert_row(cs: camera::ColourSpace, r: &[f32], g: &[f32], b: &[f32], out: &mut [u8]) {
-    let (ys, cs_, y0) = match cs {
-        camera::ColourSpace::YCbCr => (219.0f32, 224.0f32, 16.0f32),
-        camera::ColourSpace::Yuv => (255.0, 255.0, 0.0),
-    };
-    const KR: f32 = 0.299;
-    const KG: f32 = 0.587;
-    const KB: f32 = 0.114;
-    const PB: f32 = 0.564_334_1;
-    const PR: f32 = 0.713_266_3;
-    // rows of the affine map, rounding offset (+0.5) folded in
-    let my = [ys * KR, ys * KG, ys * KB, y0 + 0.5];
-    let mb = [-cs_ * PB * KR, -cs_ * PB * KG, cs_ * PB * (1.0 - KB), 128.5];
-    let mr = [cs_ * PR * (1.0 - KR), -cs_ * PR * KG, -cs_ * PR * KB, 128.5];
-    // the clamp keeps the value in 0..=255, so the integer conversion never saturates
-    let q = |v: f32| v.clamp(0.0, 255.0) as i32 as u8;
-    for (((o, &r), &g), &b) in out.chunks_exact_mut(3).zip(r).zip(g).zip(b) {
-        o[0] = q(my[0] * r + my[1] * g + my[2] * b + my[3]);
-        o[1] = q(mb[0] * r + mb[1] * g + mb[2] * b + mb[3]);
-        o[2] = q(mr[0] * r + mr[1] * g + mr[2] * b + mr[3]);
     }
 }
 
 #[cfg(test)]
 mod tests {
-    use super::convert_row;
+    use super::row::convert_row;
     use camera::ColourSpace;
 
     /// The renderer's row conversion is a rewrite of `ColourSpace::from_rgb` for speed: it
@@ -623,7 +603,8 @@ mod tests {
                     let rr = vec![r; b.len()];
                     let gg = vec![g; b.len()];
                     let mut out = vec![0u8; 3 * b.len()];
-                    convert_row(cs, &rr, &gg, &b, &mut out);
+                    let mut packed = vec![0u32; b.len()];
+                    convert_row(cs, &rr, &gg, &b, &mut packed, &mut out);
                     for (i, &bb) in b.iter().enumerate() {
                         let want = cs.from_rgb(r, g, bb);
                         for c in 0..3 {

@@ -90,12 +90,25 @@ const LUT_BASE: i32 = (127 + LUT_MIN_EXP) << MANT_BITS;
 /// Entries: one for "below the minimum", then `(−LUT_MIN_EXP) · 2^MANT_BITS` bins up to 1,
 /// and one for exactly 1.
 pub(super) const LUT_LEN: usize = ((-LUT_MIN_EXP) as usize) * (1 << MANT_BITS) + 2;
+/// Allocated entries: [`LUT_LEN`] rounded up to a power of two, so that a masked index
+/// needs no bounds check (the entries past `LUT_LEN` are never read).
+pub(super) const LUT_SIZE: usize = LUT_LEN.next_power_of_two();
+/// Bits of the largest signal below the LUT's minimum whose index is 0 (the signal is
+/// clamped up to it, which maps everything below the minimum, and NaN, to bin 0).
+const LUT_FLOOR_BITS: u32 = ((LUT_BASE - 1) as u32) << (23 - MANT_BITS);
 
-/// Index into a log-domain LUT for a signal in `[0, 1]` (relative bin width 1/128).
+/// The tone LUT: per signal bin, `[Γ(s), σ_Γ(s)]` (see [`tone_lut`]).
+pub(super) type ToneLut = [[f32; 2]; LUT_SIZE];
+
+/// Index into a log-domain LUT for a signal `s` clamped to `[0, 1]` (relative bin width
+/// 1/128; below 2⁻¹⁶ and NaN: bin 0). Branch-free and without integer clamps, so that it
+/// vectorises.
 #[inline(always)]
 pub(super) fn lut_index(s: f32) -> usize {
-    let i = (s.to_bits() >> (23 - MANT_BITS)) as i32 - LUT_BASE + 1;
-    i.clamp(0, LUT_LEN as i32 - 1) as usize
+    let lo = f32::from_bits(LUT_FLOOR_BITS);
+    let s = if s > lo { s } else { lo };
+    let s = if s < 1.0 { s } else { 1.0 };
+    ((s.to_bits() >> (23 - MANT_BITS)) - (LUT_BASE as u32 - 1)) as usize & (LUT_SIZE - 1)
 }
 
 /// The signal a LUT bin stands for (its geometric middle).
@@ -122,8 +135,8 @@ fn gamma(s: f64) -> f64 {
 /// `σ(s) = sqrt(shot · gain · s + (read · gain)²)` is the linear-domain sensor noise
 /// (shot noise: variance ∝ photo-electrons, amplified by the gain; read noise: ∝ gain).
 /// The secant (not the tangent) of Γ keeps the noise finite at black.
-pub(super) fn tone_lut(out: &mut [[f32; 2]], shot: f64, read: f64, gain: f64) {
-    for (i, v) in out.iter_mut().enumerate() {
+pub(super) fn tone_lut(out: &mut ToneLut, shot: f64, read: f64, gain: f64) {
+    for (i, v) in out.iter_mut().enumerate().take(LUT_LEN) {
         let s = lut_value(i);
         let sigma = (shot.max(0.0) * gain * s + (read * gain) * (read * gain)).sqrt();
         let g = gamma(s);
@@ -151,16 +164,10 @@ pub(super) fn gauss_table() -> Vec<f32> {
 }
 
 /// Horizontal box blur of width `w` pixels (centred; the row's edge pixels extended) of
-/// the RGB row `src` into `dst`. Exact for a piecewise-constant row: each output is the
+/// one channel `src` into `dst`. Exact for a piecewise-constant row: each output is the
 /// mean of the row over `[x + ½ − w/2, x + ½ + w/2]`. `pad` and `prefix` are scratch of
 /// length ≥ `src.len() + 2·(⌈w/2⌉ + 2)` (+1 for `prefix`); `w` must be ≥ 1e-3.
-pub(super) fn blur_row(
-    src: &[[f32; 3]],
-    dst: &mut [[f32; 3]],
-    pad: &mut [[f32; 3]],
-    prefix: &mut [[f32; 3]],
-    w: f64,
-) {
+pub(super) fn blur_row(src: &[f32], dst: &mut [f32], pad: &mut [f32], prefix: &mut [f32], w: f64) {
     let n = src.len();
     if n == 0 {
         return;
@@ -172,13 +179,11 @@ pub(super) fn blur_row(
     pad[..p].fill(src[0]);
     pad[p..p + n].copy_from_slice(src);
     pad[p + n..m].fill(src[n - 1]);
-    prefix[0] = [0.0; 3];
-    let mut acc = [0.0f32; 3];
-    for i in 0..m {
-        for c in 0..3 {
-            acc[c] += pad[i][c];
-        }
-        prefix[i + 1] = acc;
+    prefix[0] = 0.0;
+    let mut acc = 0.0f32;
+    for (q, &v) in prefix[1..=m].iter_mut().zip(&pad[..m]) {
+        acc += v;
+        *q = acc;
     }
     // window of pixel x in padded coordinates: [x + p + ½ − half, x + p + ½ + half]
     let lo = p as f64 + 0.5 - half;
@@ -186,13 +191,14 @@ pub(super) fn blur_row(
     let (kl, kh) = (lo.floor() as usize, hi.floor() as usize);
     let (fl, fh) = ((lo - lo.floor()) as f32, (hi - hi.floor()) as f32);
     let inv = (1.0 / w) as f32;
-    for (x, d) in dst.iter_mut().enumerate().take(n) {
-        let (a, b) = (x + kl, x + kh);
-        for c in 0..3 {
-            let f_lo = prefix[a][c] + fl * pad[a][c];
-            let f_hi = prefix[b][c] + fh * pad[b.min(m - 1)][c];
-            d[c] = (f_hi - f_lo) * inv;
-        }
+    // pixel x reads index a = x + kl and b = x + kh, with b < m − 1 since
+    // kh ≤ p + ½ + half < 2p − 1
+    let lo = prefix[kl..kl + n].iter().zip(&pad[kl..kl + n]);
+    let hi = prefix[kh..kh + n].iter().zip(&pad[kh..kh + n]);
+    for ((d, (&pa, &va)), (&pb, &vb)) in dst[..n].iter_mut().zip(lo).zip(hi) {
+        let f_lo = pa + fl * va;
+        let f_hi = pb + fh * vb;
+        *d = (f_hi - f_lo) * inv;
     }
 }
 

@@ -1,0 +1,253 @@
+//! Row kernels of the light model, written over structure-of-arrays rows (one `f32` slice
+//! per channel) as plain loops without gathers or branches where possible, so that the
+//! compiler vectorises them: the per-pixel ground illuminance, the tone mapping with noise,
+//! and the BT.601 conversion into interleaved 8-bit pixels.
+//!
+//! Every kernel computes, per pixel, exactly the operations of the scalar formulation in
+//! the crate's module doc, in the same order (bit-identical results); only the loop
+//! structure differs.
+
+use crate::light;
+
+/// Per-row geometry of the pixel rays for the ground illuminance: the ray of column `u`
+/// is `d0 − dl·u` (field frame, camera centre `c`), the illuminance at its ground point
+/// `max(floor, a·x + b·y + c)` with `(x, y)` clamped to the carpet `±(hx, hy)`.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct GroundRays {
+    /// Ray of column 0.
+    pub d0: [f32; 3],
+    /// Change of the ray per column (subtracted).
+    pub dl: [f32; 3],
+    /// Camera centre.
+    pub c: [f32; 3],
+    /// Carpet half extents.
+    pub half: [f32; 2],
+    /// Linear illuminance coefficients `(a, b, c)` and the floor.
+    pub lin: (f32, f32, f32, f32),
+}
+
+/// `x` clamped to `[lo, hi]` (as `f32::clamp` for every input, NaN included), written as
+/// two selects so that loops over it vectorise.
+#[inline(always)]
+fn clampf(x: f32, lo: f32, hi: f32) -> f32 {
+    let x = if x < lo { lo } else { x };
+    if x > hi { hi } else { x }
+}
+
+/// `a.max(b)` for a non-NaN `b` (what `f32::max` returns for every `a`, NaN included).
+#[inline(always)]
+fn maxf(a: f32, b: f32) -> f32 {
+    if a > b { a } else { b }
+}
+
+/// `v.clamp(0.0, 255.0) as u8` (truncation; NaN gives 0) without the saturating float to
+/// integer conversion, which does not vectorise: after the clamp, `v + 2²³` holds
+/// `round(v)` (ties to even) exactly in its low mantissa bits, one less where that rounded
+/// up.
+#[inline(always)]
+fn trunc_byte(v: f32) -> u32 {
+    const MAGIC: f32 = 8_388_608.0; // 2^23
+    let v = maxf(v, 0.0); // NaN → 0
+    let v = if v < 255.0 { v } else { 255.0 };
+    let a = v + MAGIC;
+    let up = u32::from(a - MAGIC > v);
+    a.to_bits() - MAGIC.to_bits() - up
+}
+
+/// Fills `r`, `g`, `b` (columns `u0..u0 + r.len()`) with the surface signal `s` times the
+/// illuminance at each pixel's ground point (far along the ray at or above the horizon).
+pub(crate) fn ground_light(
+    rays: &GroundRays,
+    u0: usize,
+    s: [f32; 3],
+    r: &mut [f32],
+    g: &mut [f32],
+    b: &mut [f32],
+) {
+    let [d0x, d0y, d0z] = rays.d0;
+    let [dlx, dly, dlz] = rays.dl;
+    let [cx, cy, cz] = rays.c;
+    let [hx, hy] = rays.half;
+    let (ga, gb, gc, gfloor) = rays.lin;
+    let n = r.len().min(g.len()).min(b.len());
+    let (r, g, b) = (&mut r[..n], &mut g[..n], &mut b[..n]);
+    let base = u0 as u32;
+    for i in 0..n {
+        let u = (base + i as u32) as f32;
+        let dx = d0x - dlx * u;
+        let dy = d0y - dly * u;
+        let dz = d0z - dlz * u;
+        let t = if dz < -1e-6 { -cz / dz } else { 1e6 };
+        let x = clampf(cx + dx * t, -hx, hx);
+        let y = clampf(cy + dy * t, -hy, hy);
+        let e = maxf(ga * x + gb * y + gc, gfloor);
+        r[i] = s[0] * e;
+        g[i] = s[1] * e;
+        b[i] = s[2] * e;
+    }
+}
+
+/// Tone mapping with noise for one channel: `clamp(Γ(s) + σ_Γ(s) · n, 0, 1)` with `Γ`, `σ_Γ`
+/// from the LUT bin of `clamp(s, 0, 1)`. Four pixels at a time: the bin indices and the
+/// arithmetic are vector operations, only the four table reads are scalar.
+pub(crate) fn tone_row(s: &[f32], noise: &[f32], tone: &light::ToneLut, out: &mut [f32]) {
+    let n = s.len().min(noise.len()).min(out.len());
+    let (s, noise, out) = (&s[..n], &noise[..n], &mut out[..n]);
+    let one = |s: f32, n: f32| {
+        let [gv, gs] = tone[light::lut_index(s)];
+        clampf(gv + gs * n, 0.0, 1.0)
+    };
+    let mut sc = s.chunks_exact(4);
+    let mut nc = noise.chunks_exact(4);
+    let mut oc = out.chunks_exact_mut(4);
+    for ((s4, n4), o4) in (&mut sc).zip(&mut nc).zip(&mut oc) {
+        let idx = [
+            light::lut_index(s4[0]),
+            light::lut_index(s4[1]),
+            light::lut_index(s4[2]),
+            light::lut_index(s4[3]),
+        ];
+        let t = [tone[idx[0]], tone[idx[1]], tone[idx[2]], tone[idx[3]]];
+        for j in 0..4 {
+            o4[j] = clampf(t[j][0] + t[j][1] * n4[j], 0.0, 1.0);
+        }
+    }
+    for ((o, &s), &n) in oc
+        .into_remainder()
+        .iter_mut()
+        .zip(sc.remainder())
+        .zip(nc.remainder())
+    {
+        *o = one(s, n);
+    }
+}
+
+/// BT.601 conversion of one row of gamma-encoded R'G'B' in `[0, 1]` into interleaved
+/// 8-bit channels: the matrix and ranges of [`camera::ColourSpace::from_rgb`], written as
+/// one affine map per channel over structure-of-arrays input. `packed` is scratch of the
+/// row's length (the three bytes of each pixel packed into a `u32`).
+pub(crate) fn convert_row(
+    cs: camera::ColourSpace,
+    r: &[f32],
+    g: &[f32],
+    b: &[f32],
+    packed: &mut [u32],
+    out: &mut [u8],
+) {
+    let (ys, cs_, y0) = match cs {
+        camera::ColourSpace::YCbCr => (219.0f32, 224.0f32, 16.0f32),
+        camera::ColourSpace::Yuv => (255.0, 255.0, 0.0),
+    };
+    const KR: f32 = 0.299;
+    const KG: f32 = 0.587;
+    const KB: f32 = 0.114;
+    const PB: f32 = 0.564_334_1;
+    const PR: f32 = 0.713_266_3;
+    // rows of the affine map, rounding offset (+0.5) folded in
+    let my = [ys * KR, ys * KG, ys * KB, y0 + 0.5];
+    let mb = [-cs_ * PB * KR, -cs_ * PB * KG, cs_ * PB * (1.0 - KB), 128.5];
+    let mr = [cs_ * PR * (1.0 - KR), -cs_ * PR * KG, -cs_ * PR * KB, 128.5];
+    let q = |v: f32| trunc_byte(v);
+    let n = r.len().min(g.len()).min(b.len()).min(packed.len());
+    let (r, g, b, packed) = (&r[..n], &g[..n], &b[..n], &mut packed[..n]);
+    for i in 0..n {
+        let (r, g, b) = (r[i], g[i], b[i]);
+        let y = q(my[0] * r + my[1] * g + my[2] * b + my[3]);
+        let cb = q(mb[0] * r + mb[1] * g + mb[2] * b + mb[3]);
+        let cr = q(mr[0] * r + mr[1] * g + mr[2] * b + mr[3]);
+        packed[i] = y | (cb << 8) | (cr << 16);
+    }
+    // four-byte stores at a three-byte stride: each overwrites the next pixel's first
+    // byte, which that pixel's own store then writes; the last pixel stores three bytes
+    let n = n.min(out.len() / 3);
+    if n == 0 {
+        return;
+    }
+    let out = &mut out[..3 * n];
+    for (i, &p) in packed[..n - 1].iter().enumerate() {
+        out[3 * i..3 * i + 4].copy_from_slice(&p.to_le_bytes());
+    }
+    out[3 * (n - 1)..].copy_from_slice(&packed[n - 1].to_le_bytes()[..3]);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Values around every integer and half-integer of the byte range, the clamps' edges,
+    /// NaN and infinities.
+    fn probes() -> Vec<f32> {
+        let mut v = vec![
+            f32::NAN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            -0.0,
+            1e-30,
+            -1e-30,
+        ];
+        for k in -2..260 {
+            for base in [k as f32, k as f32 + 0.5] {
+                v.push(base);
+                v.push(f32::from_bits(base.to_bits().wrapping_add(1)));
+                v.push(f32::from_bits(base.to_bits().wrapping_sub(1)));
+            }
+        }
+        v.extend((0..100_000).map(|i| i as f32 * 0.002_611 - 3.0));
+        v
+    }
+
+    #[test]
+    fn trunc_byte_equals_the_saturating_cast_after_a_clamp() {
+        for v in probes() {
+            assert_eq!(trunc_byte(v), v.clamp(0.0, 255.0) as i32 as u32, "{v:e}");
+        }
+    }
+
+    #[test]
+    fn lut_index_equals_the_clamped_integer_formula() {
+        // the formula the index had before it was made branch-free
+        let reference = |s: f32| {
+            let s = s.clamp(0.0, 1.0);
+            let i = (s.to_bits() >> 16) as i32 - ((127 - 16) << 7) + 1;
+            i.clamp(0, light::LUT_LEN as i32 - 1) as usize
+        };
+        // (−0.0 excepted: the old formula sent it to the white bin, see below)
+        let probes = probes().into_iter().map(|v| v / 256.0);
+        for v in probes.filter(|v| !v.is_nan() && v.to_bits() != (-0.0f32).to_bits()) {
+            assert_eq!(light::lut_index(v), reference(v), "{v:e}");
+        }
+        for e in -30..2 {
+            for m in [1.0f32, 1.3, 1.999] {
+                let v = libm::ldexpf(m, e);
+                assert_eq!(light::lut_index(v), reference(v), "{v:e}");
+            }
+        }
+        assert_eq!(light::lut_index(f32::NAN), 0);
+    }
+
+    /// A signal of −0.0 is black: `f32::clamp` keeps −0.0, whose sign bit made the old
+    /// integer formula read the white bin.
+    #[test]
+    fn negative_zero_signal_is_black() {
+        assert_eq!(light::lut_index(-0.0), 0);
+        assert_eq!(light::lut_index(0.0), 0);
+    }
+
+    #[test]
+    fn vector_tone_row_equals_its_scalar_tail() {
+        let mut tone = Box::new([[0.0f32; 2]; light::LUT_SIZE]);
+        light::tone_lut(&mut tone, 0.01, 0.004, 1.0);
+        let s: Vec<f32> = (0..203)
+            .map(|i| libm::sinf(i as f32 * 0.37).abs() * 1.2 - 0.1)
+            .collect();
+        let noise: Vec<f32> = (0..203).map(|i| libm::cosf(i as f32 * 1.7) * 2.0).collect();
+        let mut whole = vec![0.0; 203];
+        tone_row(&s, &noise, &tone, &mut whole);
+        // one pixel at a time: every call takes the scalar remainder path
+        for i in 0..203 {
+            let mut one = [0.0];
+            tone_row(&s[i..=i], &noise[i..=i], &tone, &mut one);
+            assert_eq!(one[0].to_bits(), whole[i].to_bits(), "pixel {i}");
+        }
+    }
+}
