@@ -4,6 +4,7 @@ use crate::event::{Event, TimedEvent};
 use crate::odometry::OdometryNoise;
 use crate::world::SimError;
 use camera::{CameraPreset, SensorSettings};
+use field::params::Real;
 use field::{Field, Footprint, Pose2, RobotSpec};
 use glam::DVec2;
 use render::Lighting;
@@ -236,7 +237,7 @@ impl WorldConfig {
                     }
                 }
                 Event::Exposure { exposure_ms } => {
-                    if !(exposure_ms.is_finite() && (0.1..=100.0).contains(exposure_ms)) {
+                    if !sensor_keys()[0].allows(*exposure_ms) {
                         return bad(format!(
                             "{key}: exposure_ms = {exposure_ms} must be in [0.1, 100]"
                         ));
@@ -306,12 +307,73 @@ fn validate_robot(what: &str, r: &RobotSpec) -> Result<(), SimError> {
     Ok(())
 }
 
+/// The numeric keys of `[lighting]` (and of a `lighting` event) with their ranges: the
+/// scenario loader checks a file against them and [`WorldConfig::validate`] a
+/// configuration, so a value the loader accepts always runs. The defaults are
+/// [`Lighting::default`]'s; `gradient_direction_deg` is any finite angle (wrapped).
+pub fn lighting_keys() -> [Real; 3] {
+    let d = Lighting::default();
+    [
+        Real::new(
+            "illuminance",
+            d.illuminance,
+            0.0..=20.0,
+            "",
+            "relative to the calibration level",
+        )
+        .above_min(),
+        Real::new(
+            "colour_temperature_k",
+            d.colour_temperature_k,
+            2000.0..=12000.0,
+            "K",
+            "warmer (lower) light looks yellower",
+        ),
+        Real::new(
+            "gradient",
+            d.gradient,
+            -0.9..=0.9,
+            "",
+            "relative illuminance change per half carpet length along the direction",
+        ),
+    ]
+}
+
+/// The keys of `[sensor]` with their ranges (see [`lighting_keys`]); `exposure_ms` is
+/// also the range of an `exposure` event.
+pub fn sensor_keys() -> [Real; 4] {
+    let d = SensorSettings::default();
+    [
+        Real::new(
+            "exposure_ms",
+            d.exposure_ms,
+            0.1..=100.0,
+            "ms",
+            "shutter time",
+        ),
+        Real::new("gain", d.gain, 0.25..=16.0, "", "analogue gain"),
+        Real::new(
+            "read_noise",
+            d.read_noise,
+            0.0..=0.1,
+            "full scale",
+            "read-noise σ at gain 1",
+        ),
+        Real::new(
+            "shot_noise",
+            d.shot_noise,
+            0.0..=0.01,
+            "full scale",
+            "shot-noise variance per unit signal",
+        ),
+    ]
+}
+
 fn validate_lighting(what: &str, l: &Lighting) -> Result<(), SimError> {
-    let ok = l.illuminance.is_finite()
-        && l.illuminance > 0.0
-        && l.illuminance <= 20.0
-        && (2000.0..=12000.0).contains(&l.colour_temperature_k)
-        && (-0.9..=0.9).contains(&l.gradient)
+    let [il, ct, gr] = lighting_keys();
+    let ok = il.allows(l.illuminance)
+        && ct.allows(l.colour_temperature_k)
+        && gr.allows(l.gradient)
         && l.gradient_direction_rad.is_finite();
     if ok {
         Ok(())
@@ -324,18 +386,17 @@ fn validate_lighting(what: &str, l: &Lighting) -> Result<(), SimError> {
 }
 
 fn validate_sensor(what: &str, s: &SensorSettings) -> Result<(), SimError> {
-    let ok = (0.1..=100.0).contains(&s.exposure_ms)
-        && (0.25..=16.0).contains(&s.gain)
-        && s.read_noise.is_finite()
-        && s.read_noise >= 0.0
-        && s.shot_noise.is_finite()
-        && s.shot_noise >= 0.0;
+    let [ex, ga, rn, sn] = sensor_keys();
+    let ok = ex.allows(s.exposure_ms)
+        && ga.allows(s.gain)
+        && rn.allows(s.read_noise)
+        && sn.allows(s.shot_noise);
     if ok {
         Ok(())
     } else {
         Err(SimError::Invalid(format!(
             "{what} = {s:?}: exposure_ms must be in [0.1, 100], gain in [0.25, 16], \
-             read_noise and shot_noise finite and >= 0"
+             read_noise in [0, 0.1], shot_noise in [0, 0.01]"
         )))
     }
 }

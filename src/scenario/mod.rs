@@ -704,32 +704,36 @@ fn build_odometry(o: &RawOdometry) -> Result<OdometryNoise, Issue> {
     })
 }
 
+/// A value checked against its declaration (`sim::config::lighting_keys` and the like:
+/// the world's table), or the default when unset.
+fn declared(
+    table: &str,
+    d: &field::params::Real,
+    v: Option<f64>,
+    default: f64,
+) -> Result<f64, Issue> {
+    let lo = if d.min_exclusive {
+        Lo::Gt(d.min)
+    } else {
+        Lo::Ge(d.min)
+    };
+    opt(&join(table, d.key), v, default, lo, Hi::Le(d.max))
+}
+
 /// Lighting keys over `base` (`[lighting]` over the default; an event's over the lighting
 /// before it).
 fn build_lighting(table: &str, l: &RawLighting, base: &Lighting) -> Result<Lighting, Issue> {
     let k = |name: &str| join(table, name);
+    let [il, ct, gr] = sim::config::lighting_keys();
     Ok(Lighting {
-        illuminance: opt(
-            &k("illuminance"),
-            l.illuminance,
-            base.illuminance,
-            Lo::Gt(0.0),
-            Hi::Le(20.0),
-        )?,
-        colour_temperature_k: opt(
-            &k("colour_temperature_k"),
+        illuminance: declared(table, &il, l.illuminance, base.illuminance)?,
+        colour_temperature_k: declared(
+            table,
+            &ct,
             l.colour_temperature_k,
             base.colour_temperature_k,
-            Lo::Ge(2000.0),
-            Hi::Le(12000.0),
         )?,
-        gradient: opt(
-            &k("gradient"),
-            l.gradient,
-            base.gradient,
-            Lo::Ge(-0.9),
-            Hi::Le(0.9),
-        )?,
+        gradient: declared(table, &gr, l.gradient, base.gradient)?,
         gradient_direction_rad: match l.gradient_direction_deg {
             None => base.gradient_direction_rad,
             Some(v) => field::wrap_angle(deg(&k("gradient_direction_deg"), v)?),
@@ -739,30 +743,12 @@ fn build_lighting(table: &str, l: &RawLighting, base: &Lighting) -> Result<Light
 
 fn build_sensor(s: &RawSensor) -> Result<SensorSettings, Issue> {
     let d = SensorSettings::default();
-    let k = |name: &str| join("sensor", name);
+    let [ex, ga, rn, sn] = sim::config::sensor_keys();
     Ok(SensorSettings {
-        exposure_ms: opt(
-            &k("exposure_ms"),
-            s.exposure_ms,
-            d.exposure_ms,
-            Lo::Ge(0.1),
-            Hi::Le(100.0),
-        )?,
-        gain: opt(&k("gain"), s.gain, d.gain, Lo::Ge(0.25), Hi::Le(16.0))?,
-        read_noise: opt(
-            &k("read_noise"),
-            s.read_noise,
-            d.read_noise,
-            Lo::Ge(0.0),
-            Hi::Le(0.1),
-        )?,
-        shot_noise: opt(
-            &k("shot_noise"),
-            s.shot_noise,
-            d.shot_noise,
-            Lo::Ge(0.0),
-            Hi::Le(0.01),
-        )?,
+        exposure_ms: declared("sensor", &ex, s.exposure_ms, d.exposure_ms)?,
+        gain: declared("sensor", &ga, s.gain, d.gain)?,
+        read_noise: declared("sensor", &rn, s.read_noise, d.read_noise)?,
+        shot_noise: declared("sensor", &sn, s.shot_noise, d.shot_noise)?,
     })
 }
 
@@ -1040,8 +1026,14 @@ fn build_events(
             _ => {
                 // "exposure": `tag` refused every other kind
                 let r = RawExposure::deserialize(de()).map_err(fail)?;
-                let exposure_ms =
-                    num(&k("exposure_ms"), r.exposure_ms, Lo::Ge(0.1), Hi::Le(100.0)).at(doc)?;
+                let ex = sim::config::sensor_keys()[0];
+                let exposure_ms = num(
+                    &k("exposure_ms"),
+                    r.exposure_ms,
+                    Lo::Ge(ex.min),
+                    Hi::Le(ex.max),
+                )
+                .at(doc)?;
                 (r.at_s, Pending::Ready(Event::Exposure { exposure_ms }))
             }
         };
