@@ -1,0 +1,133 @@
+//! `fieldsim check`: the accuracy gate (`baselines/accuracy.toml`) and, with `--digests`,
+//! the golden digests (`baselines/digests.toml`).
+
+use super::args::CheckArgs;
+use super::{default_file, input, jobs_or_all};
+use crate::compare::Progress;
+use crate::{output, suite};
+use anyhow::{Context as _, Result};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+/// `check --digests`: reruns the digest file's sets; exit 1 when any run is not as
+/// recorded (or, with `update`, failed).
+pub fn check_digests(path: PathBuf, update: bool, jobs: Option<usize>) -> Result<ExitCode> {
+    use crate::check::digests;
+    let file = digests::load(&path).map_err(input)?;
+    let sets = digests::prepare(&file).map_err(|e| input(anyhow::anyhow!(e)))?;
+    let jobs = jobs_or_all(jobs);
+    let t0 = Instant::now();
+    let progress = Progress::stderr(digests::total_runs(&sets));
+    let measured = digests::run(&sets, jobs, &progress);
+    progress.finish();
+    let wall = t0.elapsed().as_secs_f64();
+    let report = digests::judge(&file.digests, &measured);
+    if update {
+        if !report.failed.is_empty() {
+            print!("{}", digests::table(&report, &path));
+            eprintln!(
+                "error: {} run(s) failed; {} left unchanged",
+                report.failed.len(),
+                path.display()
+            );
+            return Ok(ExitCode::from(1));
+        }
+        let new = digests::updated(&measured);
+        output::write_atomic(&path, digests::render(&file, &new).as_bytes())
+            .with_context(|| format!("writing {}", path.display()))?;
+        print!("{}", digests::table(&report, &path));
+        eprintln!(
+            "updated {}: {} digests ({} changed, {} new, {} removed) in {wall:.1} s",
+            path.display(),
+            new.len(),
+            report.changed.len(),
+            report.new.len(),
+            report.missing.len()
+        );
+        return Ok(ExitCode::SUCCESS);
+    }
+    print!("{}", digests::table(&report, &path));
+    eprintln!(
+        "{} of {} runs with their recorded digest in {wall:.1} s: {} changed, {} new, {} missing, {} failed{}",
+        report.unchanged,
+        report.runs(),
+        report.changed.len(),
+        report.new.len(),
+        report.missing.len(),
+        report.failed.len(),
+        if report.passed() {
+            String::new()
+        } else {
+            format!(
+                " (after an intended change: fieldsim check --digests {} --update)",
+                path.display()
+            )
+        }
+    );
+    Ok(if report.passed() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}
+
+/// `check`: reruns the baseline's cases; exit 1 on a regression or a failed run. With
+/// `--digests`, [`check_digests`].
+pub fn check(a: CheckArgs) -> Result<ExitCode> {
+    use crate::check;
+    if let Some(file) = a.digests {
+        let path = file.unwrap_or_else(|| default_file(check::digests::DEFAULT_FILE));
+        return check_digests(path, a.update, a.jobs);
+    }
+    let path = a
+        .baseline
+        .unwrap_or_else(|| default_file("baselines/accuracy.toml"));
+    let baseline = check::load(&path).map_err(input)?;
+    let mut scenarios = Vec::with_capacity(baseline.cases.len());
+    for c in &baseline.cases {
+        // a scenario given as a relative file path is relative to the baseline file
+        let arg = check::relative_to(&path, &c.scenario);
+        let mut s = suite::load_all(std::slice::from_ref(&arg)).map_err(input)?;
+        scenarios.push(s.remove(0));
+    }
+    let jobs = jobs_or_all(a.jobs);
+    let t0 = Instant::now();
+    let result = check::check(&baseline, &scenarios, jobs);
+    print!("{}", check::table(&result));
+    let wall = t0.elapsed().as_secs_f64();
+    if a.update {
+        if !result.failures.is_empty() {
+            eprintln!(
+                "error: {} run(s) failed; {} left unchanged",
+                result.failures.len(),
+                path.display()
+            );
+            return Ok(ExitCode::from(1));
+        }
+        let (new, dropped) = check::updated(&baseline, &result);
+        for d in dropped {
+            eprintln!("warning: dropped {d} (no finite value: a kidnap never recovered, or none)");
+        }
+        output::write_atomic(&path, check::render(&new).as_bytes())
+            .with_context(|| format!("writing {}", path.display()))?;
+        eprintln!(
+            "updated {} ({} cases) in {wall:.1} s",
+            path.display(),
+            new.cases.len()
+        );
+        return Ok(ExitCode::SUCCESS);
+    }
+    let regressed = result.verdicts.iter().filter(|v| !v.ok).count();
+    eprintln!(
+        "{} metrics of {} cases checked in {wall:.1} s: {regressed} regressed, {} failed runs",
+        result.verdicts.len(),
+        baseline.cases.len(),
+        result.failures.len()
+    );
+    Ok(if result.passed() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}

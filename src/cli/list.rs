@@ -1,0 +1,40 @@
+//! `fieldsim list`: scenarios, localizers, detectors and presets.
+
+use crate::compare::DEFAULT_LOCALIZERS;
+use crate::{detector, suite};
+use anyhow::Result;
+use std::process::ExitCode;
+
+/// `list`.
+pub fn list() -> Result<ExitCode> {
+    println!("scenarios ({}):", suite::default_dir().display());
+    match suite::load_all(&[]) {
+        Ok(all) => {
+            for s in all {
+                println!("  {:<28} {}", s.name, s.description);
+            }
+        }
+        Err(e) => println!("  (cannot load the suite: {e})"),
+    }
+    println!("localizers (* = in the default comparison):");
+    for r in localization::registry() {
+        let star = if DEFAULT_LOCALIZERS.contains(&r.name) {
+            "*"
+        } else {
+            " "
+        };
+        println!("{star} {:<28} {}", r.name, r.description);
+    }
+    println!("detectors:");
+    for (n, d) in detector::DETECTORS {
+        println!("  {n:<28} {d}");
+    }
+    println!("parameters of each: fieldsim params NAME");
+    println!("field presets:  {}", field::Field::PRESETS.join(", "));
+    println!("robot presets:  {}", field::RobotSpec::PRESETS.join(", "));
+    println!(
+        "camera presets: {}",
+        camera::CameraPreset::PRESETS.join(", ")
+    );
+    Ok(ExitCode::SUCCESS)
+}

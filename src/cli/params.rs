@@ -1,0 +1,19 @@
+//! `fieldsim params [NAME]`: every parameter of a localizer or detector, from the
+//! declarations the loader checks ([`crate::params_doc`]).
+
+use super::args::ParamsArgs;
+use super::input;
+use anyhow::Result;
+use std::process::ExitCode;
+
+/// `params`.
+pub fn params(a: ParamsArgs) -> Result<ExitCode> {
+    use crate::params_doc;
+    let components = match &a.name {
+        Some(n) => vec![params_doc::component(n).map_err(input)?],
+        None => params_doc::all(),
+    };
+    let texts: Vec<String> = components.iter().map(params_doc::text).collect();
+    println!("{}", texts.join("\n").trim_end());
+    Ok(ExitCode::SUCCESS)
+}

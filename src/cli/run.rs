@@ -1,0 +1,62 @@
+//! `fieldsim run`: one scenario, one seed, one or more localizers.
+
+use super::args::RunArgs;
+use super::overrides::{parse_params, set_calibration};
+use super::{check_detectors, check_localizers, input};
+use crate::run::{RunRequest, run as run_scenario};
+use crate::{output, suite};
+use anyhow::{Context as _, Result};
+use std::process::ExitCode;
+
+/// `run`: writes each localizer's run directory and prints its summary; exit 1 when a run
+/// failed.
+pub fn run(a: RunArgs) -> Result<ExitCode> {
+    let localizers = if a.localizers.is_empty() {
+        vec!["odometry".to_string()]
+    } else {
+        a.localizers
+    };
+    check_localizers(&localizers)?;
+    check_detectors(std::slice::from_ref(&a.detector))?;
+    let mut overrides = parse_params(&a.params).map_err(input)?;
+    set_calibration(
+        &mut overrides,
+        std::slice::from_ref(&a.detector),
+        a.calibration.as_deref(),
+    );
+    let scenario = suite::load_all(std::slice::from_ref(&a.scenario)).map_err(input)?;
+    crate::scenario::check_overrides(&scenario, &overrides).map_err(input)?;
+    let scenario = &scenario[0];
+    let results = run_scenario(&RunRequest {
+        scenario,
+        detector: &a.detector,
+        localizers: &localizers,
+        seed: a.seed,
+        overrides: &overrides,
+    });
+    let mut failed = false;
+    for (name, r) in results {
+        match r {
+            Ok(o) => {
+                let dir = output::run_dir(&a.out, &scenario.name, &a.detector, &name, a.seed);
+                let json = serde_json::to_string_pretty(&o.summary)?;
+                crate::compare::write_run(&a.out, &o)
+                    .with_context(|| format!("writing {}", dir.display()))?;
+                println!("{json}");
+                eprintln!("wrote {}", dir.display());
+            }
+            Err(e) => {
+                failed = true;
+                eprintln!(
+                    "error: run {} / {} / {name} failed: {e}",
+                    scenario.name, a.detector
+                );
+            }
+        }
+    }
+    Ok(if failed {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    })
+}
