@@ -3,7 +3,7 @@
 //! a relative tolerance; `check` reruns them and compares each seed-mean against
 //! baseline × (1 + tolerance). Lower is better for every guarded metric.
 
-use crate::compare::{Batch, Progress, RunRecord, run_batch_with};
+use crate::compare::{Batch, Progress, RunRecord, Runner, run_batch_with};
 use crate::run::Summary;
 use crate::scenario::Scenario;
 use serde::Deserialize;
@@ -403,8 +403,14 @@ fn label(c: &Case) -> String {
 
 /// Reruns every case (cases of one scenario, detector and seed set share a batch, so a
 /// scripted scenario's stream is rendered once for all their localizers) and judges
-/// each guarded metric. `scenarios` holds the loaded scenario of each case.
-pub fn check(b: &Baseline, scenarios: &[Scenario], jobs: usize) -> CheckResult {
+/// each guarded metric. `scenarios` holds the loaded scenario of each case; `runner` runs
+/// the jobs ([`crate::compare::Simulator`] but in tests).
+pub fn check(
+    b: &Baseline,
+    scenarios: &[Scenario],
+    jobs: usize,
+    runner: &dyn Runner,
+) -> CheckResult {
     // group cases by (scenario, detector, seeds), keeping first-appearance order
     let mut groups: Vec<(usize, Vec<usize>)> = Vec::new();
     for (i, c) in b.cases.iter().enumerate() {
@@ -446,6 +452,7 @@ pub fn check(b: &Baseline, scenarios: &[Scenario], jobs: usize) -> CheckResult {
                 overrides: &overrides,
                 shard: None,
                 resume: false,
+                runner,
             },
             &progress,
             false,

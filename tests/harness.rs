@@ -307,31 +307,58 @@ fn col<'a>(row: &'a [(String, String)], name: &str) -> &'a str {
     &row.iter().find(|(k, _)| k == name).unwrap().1
 }
 
+/// Runs the simulator, but panics in the job of run `scenario/detector/localizer/seed`.
+struct FailOne(&'static str);
+
+impl fieldsim::compare::Runner for FailOne {
+    fn run(
+        &self,
+        req: &fieldsim::run::RunRequest<'_>,
+    ) -> Vec<(
+        String,
+        Result<fieldsim::run::RunOutput, fieldsim::run::RunError>,
+    )> {
+        for l in req.localizers {
+            let run = format!("{}/{}/{l}/{}", req.scenario.name, req.detector, req.seed);
+            if run == self.0 {
+                panic!("injected failure of run {run}");
+            }
+        }
+        fieldsim::compare::Simulator.run(req)
+    }
+}
+
 #[test]
 fn a_failed_run_is_reported_with_its_message_while_the_rest_complete() {
+    use clap::Parser as _;
     let d = common::scratch("harness", "failed");
     let sc = two_scenarios(&d);
     let out = d.join("out");
     // the closed-loop scenario's ekf run of seed 2 is its own job: only it panics
-    let o = bin()
-        .env(fieldsim::compare::FAIL_RUN_ENV, "two/oracle/ekf/2")
-        .arg("compare")
-        .arg(&sc)
-        .args([
-            "-d", "oracle", "-l", "odometry", "-l", "ekf", "--seeds", "2", "--out",
-        ])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert_eq!(
-        o.status.code(),
-        Some(1),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    let cli = fieldsim::cli::Cli::try_parse_from([
+        "fieldsim",
+        "compare",
+        sc.to_str().unwrap(),
+        "-d",
+        "oracle",
+        "-l",
+        "odometry",
+        "-l",
+        "ekf",
+        "--seeds",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ])
+    .unwrap();
+    let exit = fieldsim::cli::dispatch(cli, &FailOne("two/oracle/ekf/2")).unwrap();
+    assert_eq!(exit, fieldsim::cli::Exit::Failed);
+    assert_eq!(exit.code(), 1);
     let md = std::fs::read_to_string(out.join("compare.md")).unwrap();
     assert!(
-        md.contains("Failed runs:\n- two / oracle / ekf: panicked: FIELDSIM_FAIL_RUN forced run two/oracle/ekf/2 to fail"),
+        md.contains(
+            "Failed runs:\n- two / oracle / ekf: panicked: injected failure of run two/oracle/ekf/2"
+        ),
         "{md}"
     );
     assert_eq!(md.matches("\n- ").count(), 1, "one failed row: {md}");
@@ -352,7 +379,24 @@ fn a_failed_run_is_reported_with_its_message_while_the_rest_complete() {
     }
     assert!(!out.join("two/oracle/ekf/seed-2/summary.json").exists());
     let manifest = std::fs::read_to_string(out.join("batch.json")).unwrap();
-    assert_eq!(manifest.matches("forced run").count(), 1, "{manifest}");
+    assert_eq!(
+        manifest.matches("injected failure").count(),
+        1,
+        "{manifest}"
+    );
+
+    // the shipped binary has no test hook: the old environment variable changes nothing
+    let o = bin()
+        .env("FIELDSIM_FAIL_RUN", "two/oracle/ekf/2")
+        .arg("compare")
+        .arg(&sc)
+        .args([
+            "-d", "oracle", "-l", "odometry", "-l", "ekf", "--seeds", "2", "--fresh", "--out",
+        ])
+        .arg(d.join("binary"))
+        .output()
+        .unwrap();
+    ok(&o);
 }
 
 #[test]

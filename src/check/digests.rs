@@ -22,7 +22,7 @@
 
 use super::{BaselineError, Seeds, line_of};
 use crate::cli::overrides::parse_params;
-use crate::compare::{Batch, Progress, RunRecord, run_batch_with};
+use crate::compare::{Batch, Progress, RunRecord, Runner, run_batch_with};
 use crate::scenario::Scenario;
 use field::Params;
 use serde::Deserialize;
@@ -336,12 +336,13 @@ pub fn total_runs(sets: &[PreparedSet]) -> u64 {
         .sum()
 }
 
-/// Runs every set (nothing is written) and returns each run's digest or error message by
+/// Runs every set with `runner` (nothing is written) and returns each run's digest or error message by
 /// [`run_key`].
 pub fn run(
     sets: &[PreparedSet],
     jobs: usize,
     progress: &Progress,
+    runner: &dyn Runner,
 ) -> BTreeMap<String, Result<String, String>> {
     let mut out = BTreeMap::new();
     for p in sets {
@@ -358,6 +359,7 @@ pub fn run(
                 overrides: &p.overrides,
                 shard: None,
                 resume: false,
+                runner,
             },
             progress,
             false,

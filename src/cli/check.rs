@@ -2,24 +2,28 @@
 //! the golden digests (`baselines/digests.toml`).
 
 use super::args::CheckArgs;
-use super::{default_file, input, jobs_or_all};
-use crate::compare::Progress;
+use super::{Exit, default_file, input, jobs_or_all};
+use crate::compare::{Progress, Runner};
 use crate::{output, suite};
 use anyhow::{Context as _, Result};
 use std::path::PathBuf;
-use std::process::ExitCode;
 use std::time::Instant;
 
 /// `check --digests`: reruns the digest file's sets; exit 1 when any run is not as
 /// recorded (or, with `update`, failed).
-pub fn check_digests(path: PathBuf, update: bool, jobs: Option<usize>) -> Result<ExitCode> {
+pub fn check_digests(
+    path: PathBuf,
+    update: bool,
+    jobs: Option<usize>,
+    runner: &dyn Runner,
+) -> Result<Exit> {
     use crate::check::digests;
     let file = digests::load(&path).map_err(input)?;
     let sets = digests::prepare(&file).map_err(|e| input(anyhow::anyhow!(e)))?;
     let jobs = jobs_or_all(jobs);
     let t0 = Instant::now();
     let progress = Progress::stderr(digests::total_runs(&sets));
-    let measured = digests::run(&sets, jobs, &progress);
+    let measured = digests::run(&sets, jobs, &progress, runner);
     progress.finish();
     let wall = t0.elapsed().as_secs_f64();
     let report = digests::judge(&file.digests, &measured);
@@ -31,7 +35,7 @@ pub fn check_digests(path: PathBuf, update: bool, jobs: Option<usize>) -> Result
                 report.failed.len(),
                 path.display()
             );
-            return Ok(ExitCode::from(1));
+            return Ok(Exit::Failed);
         }
         let new = digests::updated(&measured);
         output::write_atomic(&path, digests::render(&file, &new).as_bytes())
@@ -45,7 +49,7 @@ pub fn check_digests(path: PathBuf, update: bool, jobs: Option<usize>) -> Result
             report.new.len(),
             report.missing.len()
         );
-        return Ok(ExitCode::SUCCESS);
+        return Ok(Exit::Success);
     }
     print!("{}", digests::table(&report, &path));
     eprintln!(
@@ -65,20 +69,16 @@ pub fn check_digests(path: PathBuf, update: bool, jobs: Option<usize>) -> Result
             )
         }
     );
-    Ok(if report.passed() {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::from(1)
-    })
+    Ok(Exit::failed_if(!report.passed()))
 }
 
 /// `check`: reruns the baseline's cases; exit 1 on a regression or a failed run. With
 /// `--digests`, [`check_digests`].
-pub fn check(a: CheckArgs) -> Result<ExitCode> {
+pub fn check(a: CheckArgs, runner: &dyn Runner) -> Result<Exit> {
     use crate::check;
     if let Some(file) = a.digests {
         let path = file.unwrap_or_else(|| default_file(check::digests::DEFAULT_FILE));
-        return check_digests(path, a.update, a.jobs);
+        return check_digests(path, a.update, a.jobs, runner);
     }
     let path = a
         .baseline
@@ -93,7 +93,7 @@ pub fn check(a: CheckArgs) -> Result<ExitCode> {
     }
     let jobs = jobs_or_all(a.jobs);
     let t0 = Instant::now();
-    let result = check::check(&baseline, &scenarios, jobs);
+    let result = check::check(&baseline, &scenarios, jobs, runner);
     print!("{}", check::table(&result));
     let wall = t0.elapsed().as_secs_f64();
     if a.update {
@@ -103,7 +103,7 @@ pub fn check(a: CheckArgs) -> Result<ExitCode> {
                 result.failures.len(),
                 path.display()
             );
-            return Ok(ExitCode::from(1));
+            return Ok(Exit::Failed);
         }
         let (new, dropped) = check::updated(&baseline, &result);
         for d in dropped {
@@ -116,7 +116,7 @@ pub fn check(a: CheckArgs) -> Result<ExitCode> {
             path.display(),
             new.cases.len()
         );
-        return Ok(ExitCode::SUCCESS);
+        return Ok(Exit::Success);
     }
     let regressed = result.verdicts.iter().filter(|v| !v.ok).count();
     eprintln!(
@@ -125,9 +125,5 @@ pub fn check(a: CheckArgs) -> Result<ExitCode> {
         baseline.cases.len(),
         result.failures.len()
     );
-    Ok(if result.passed() {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::from(1)
-    })
+    Ok(Exit::failed_if(!result.passed()))
 }

@@ -3,20 +3,20 @@
 use super::args::{CompareArgs, MergeArgs};
 use super::overrides::{parse_params, set_calibration};
 use super::{
-    check_detectors, check_localizers, compare_detectors, compare_localizers, input, jobs_or_all,
+    Exit, check_detectors, check_localizers, compare_detectors, compare_localizers, input,
+    jobs_or_all,
 };
 use crate::compare::{
-    Batch, Manifest, Progress, add_versus, aggregate, detection_rows, full_markdown,
+    Batch, Manifest, Progress, Runner, add_versus, aggregate, detection_rows, full_markdown,
     merge as merge_shards, run_batch_with, write_comparison_with,
 };
 use crate::suite;
 use anyhow::{Context as _, Result};
-use std::process::ExitCode;
 use std::time::Instant;
 
 /// `compare`: runs the batch, writes the tables and the manifest into `--out`, prints the
 /// tables; exit 1 when a run failed.
-pub fn compare(a: CompareArgs) -> Result<ExitCode> {
+pub fn compare(a: CompareArgs, runner: &dyn Runner) -> Result<Exit> {
     let localizers = compare_localizers(a.localizers, a.versus.as_deref());
     let (detectors, calibration) = compare_detectors(a.detectors, a.calibration);
     check_localizers(&localizers)?;
@@ -43,6 +43,7 @@ pub fn compare(a: CompareArgs) -> Result<ExitCode> {
         overrides: &overrides,
         shard: a.shard,
         resume: !a.fresh,
+        runner,
     };
     let progress = Progress::stderr(0);
     let records = run_batch_with(&batch, &progress, true);
@@ -82,15 +83,11 @@ pub fn compare(a: CompareArgs) -> Result<ExitCode> {
         frames as f64 / wall,
         a.out.join("compare.md").display()
     );
-    Ok(if failed > 0 {
-        ExitCode::from(1)
-    } else {
-        ExitCode::SUCCESS
-    })
+    Ok(Exit::failed_if(failed > 0))
 }
 
 /// `merge`: combines shard directories into one comparison; exit 1 when a run failed.
-pub fn merge(a: MergeArgs) -> Result<ExitCode> {
+pub fn merge(a: MergeArgs) -> Result<Exit> {
     let (_, records) = merge_shards(&a.dirs).map_err(input)?;
     let mut rows = aggregate(&records);
     if let Some(v) = &a.versus {
@@ -107,9 +104,5 @@ pub fn merge(a: MergeArgs) -> Result<ExitCode> {
         a.dirs.len(),
         a.out.join("compare.md").display()
     );
-    Ok(if failed > 0 {
-        ExitCode::from(1)
-    } else {
-        ExitCode::SUCCESS
-    })
+    Ok(Exit::failed_if(failed > 0))
 }

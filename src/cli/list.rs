@@ -1,12 +1,12 @@
 //! `fieldsim list`: scenarios, localizers, detectors and presets.
 
+use super::Exit;
 use crate::compare::DEFAULT_LOCALIZERS;
 use crate::{detector, suite};
 use anyhow::Result;
-use std::process::ExitCode;
 
 /// `list`.
-pub fn list() -> Result<ExitCode> {
+pub fn list() -> Result<Exit> {
     println!("scenarios ({}):", suite::default_dir().display());
     match suite::load_all(&[]) {
         Ok(all) => {
@@ -36,5 +36,5 @@ pub fn list() -> Result<ExitCode> {
         "camera presets: {}",
         camera::CameraPreset::PRESETS.join(", ")
     );
-    Ok(ExitCode::SUCCESS)
+    Ok(Exit::Success)
 }

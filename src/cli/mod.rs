@@ -18,13 +18,39 @@ pub mod params;
 pub mod render;
 pub mod run;
 
-use crate::compare::{DEFAULT_CALIBRATION, DEFAULT_DETECTOR, DEFAULT_LOCALIZERS};
+use crate::compare::{
+    DEFAULT_CALIBRATION, DEFAULT_DETECTOR, DEFAULT_LOCALIZERS, Runner, Simulator,
+};
 use anyhow::Result;
 pub use args::{Cli, Cmd};
 use clap::Parser as _;
 use std::ffi::OsString;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+
+/// How a command ended, when it did not fail with an error.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Exit {
+    /// Everything done: status 0.
+    Success,
+    /// Done, but a run failed or a check did not pass: status 1.
+    Failed,
+}
+
+impl Exit {
+    /// [`Exit::Failed`] when `failed`, else [`Exit::Success`].
+    pub fn failed_if(failed: bool) -> Exit {
+        if failed { Exit::Failed } else { Exit::Success }
+    }
+
+    /// The exit status.
+    pub fn code(self) -> u8 {
+        match self {
+            Exit::Success => 0,
+            Exit::Failed => 1,
+        }
+    }
+}
 
 /// Bad input: exit status 2.
 #[derive(Debug, thiserror::Error)]
@@ -60,8 +86,8 @@ where
             return ExitCode::from(if e.use_stderr() { 2 } else { 0 });
         }
     };
-    match dispatch(cli) {
-        Ok(code) => code,
+    match dispatch(cli, &Simulator) {
+        Ok(exit) => ExitCode::from(exit.code()),
         Err(e) => {
             eprintln!("error: {e:#}");
             ExitCode::from(error_status(&e))
@@ -69,16 +95,17 @@ where
     }
 }
 
-/// Runs a parsed command line.
-pub fn dispatch(cli: Cli) -> Result<ExitCode> {
+/// Runs a parsed command line; `runner` runs the simulations ([`Simulator`] in the
+/// shipped binary; tests inject their own).
+pub fn dispatch(cli: Cli, runner: &dyn Runner) -> Result<Exit> {
     match cli.command {
-        None => compare::compare(default_compare()),
-        Some(Cmd::Compare(a)) => compare::compare(a),
-        Some(Cmd::Run(a)) => run::run(a),
+        None => compare::compare(default_compare(), runner),
+        Some(Cmd::Compare(a)) => compare::compare(a, runner),
+        Some(Cmd::Run(a)) => run::run(a, runner),
         Some(Cmd::Render(a)) => render::render(a),
         Some(Cmd::List) => list::list(),
         Some(Cmd::Params(a)) => params::params(a),
-        Some(Cmd::Check(a)) => check::check(a),
+        Some(Cmd::Check(a)) => check::check(a, runner),
         Some(Cmd::Merge(a)) => compare::merge(a),
         Some(Cmd::Report(a)) => render::report(a),
     }

@@ -2,12 +2,11 @@
 //! declarations the loader checks ([`crate::params_doc`]).
 
 use super::args::ParamsArgs;
-use super::input;
+use super::{Exit, input};
 use anyhow::Result;
-use std::process::ExitCode;
 
 /// `params`.
-pub fn params(a: ParamsArgs) -> Result<ExitCode> {
+pub fn params(a: ParamsArgs) -> Result<Exit> {
     use crate::params_doc;
     let components = match &a.name {
         Some(n) => vec![params_doc::component(n).map_err(input)?],
@@ -15,5 +14,5 @@ pub fn params(a: ParamsArgs) -> Result<ExitCode> {
     };
     let texts: Vec<String> = components.iter().map(params_doc::text).collect();
     println!("{}", texts.join("\n").trim_end());
-    Ok(ExitCode::SUCCESS)
+    Ok(Exit::Success)
 }

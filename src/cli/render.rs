@@ -1,15 +1,15 @@
 //! `fieldsim render` (one frame as a PNG) and `fieldsim report` (the HTML page of a compare
 //! directory).
 
+use super::Exit;
 use super::args::{RenderArgs, ReportArgs, View};
 use super::{check_localizers, input};
 use crate::suite;
 use anyhow::{Result, bail};
-use std::process::ExitCode;
 use std::time::Instant;
 
 /// `render`.
-pub fn render(a: RenderArgs) -> Result<ExitCode> {
+pub fn render(a: RenderArgs) -> Result<Exit> {
     check_localizers(std::slice::from_ref(&a.localizer))?;
     let scenario = suite::load_all(std::slice::from_ref(&a.scenario)).map_err(input)?;
     let sc = &scenario[0];
@@ -24,11 +24,11 @@ pub fn render(a: RenderArgs) -> Result<ExitCode> {
         crate::snapshot::snapshot(sc, &a.localizer, a.seed, a.at, matches!(a.view, View::Top))?;
     crate::snapshot::write_png(&a.out, w, h, &rgb)?;
     eprintln!("wrote {} ({w} × {h})", a.out.display());
-    Ok(ExitCode::SUCCESS)
+    Ok(Exit::Success)
 }
 
 /// `report`.
-pub fn report(a: ReportArgs) -> Result<ExitCode> {
+pub fn report(a: ReportArgs) -> Result<Exit> {
     use crate::report::{ReportError, write_report};
     let given = if a.scenarios.is_empty() {
         Vec::new()
@@ -53,5 +53,5 @@ pub fn report(a: ReportArgs) -> Result<ExitCode> {
         a.dir.join(crate::report::PLOTS_DIR).display(),
         t0.elapsed().as_secs_f64()
     );
-    Ok(ExitCode::SUCCESS)
+    Ok(Exit::Success)
 }

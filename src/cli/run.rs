@@ -2,15 +2,15 @@
 
 use super::args::RunArgs;
 use super::overrides::{parse_params, set_calibration};
-use super::{check_detectors, check_localizers, input};
-use crate::run::{RunRequest, run as run_scenario};
+use super::{Exit, check_detectors, check_localizers, input};
+use crate::compare::Runner;
+use crate::run::RunRequest;
 use crate::{output, suite};
 use anyhow::{Context as _, Result};
-use std::process::ExitCode;
 
 /// `run`: writes each localizer's run directory and prints its summary; exit 1 when a run
 /// failed.
-pub fn run(a: RunArgs) -> Result<ExitCode> {
+pub fn run(a: RunArgs, runner: &dyn Runner) -> Result<Exit> {
     let localizers = if a.localizers.is_empty() {
         vec!["odometry".to_string()]
     } else {
@@ -27,7 +27,7 @@ pub fn run(a: RunArgs) -> Result<ExitCode> {
     let scenario = suite::load_all(std::slice::from_ref(&a.scenario)).map_err(input)?;
     crate::scenario::check_overrides(&scenario, &overrides).map_err(input)?;
     let scenario = &scenario[0];
-    let results = run_scenario(&RunRequest {
+    let results = runner.run(&RunRequest {
         scenario,
         detector: &a.detector,
         localizers: &localizers,
@@ -54,9 +54,5 @@ pub fn run(a: RunArgs) -> Result<ExitCode> {
             }
         }
     }
-    Ok(if failed {
-        ExitCode::from(1)
-    } else {
-        ExitCode::SUCCESS
-    })
+    Ok(Exit::failed_if(failed))
 }

@@ -5,13 +5,32 @@
 
 use super::progress::Progress;
 use crate::output::{run_dir, write_atomic};
-use crate::run::{RunError, RunOutput, RunRequest, Summary, run, run_config_hash};
+use crate::run::{RunError, RunOutput, RunRequest, Summary, run_config_hash};
 use crate::scenario::{ControlMode, Scenario};
 use field::Params;
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// What a batch runs one job with: each localizer of the request's result (or error), in
+/// request order. The shipped binary runs the simulator ([`Simulator`]); tests inject
+/// their own, e.g. one that fails a chosen run, to check how failures are reported.
+pub trait Runner: Sync {
+    /// Runs one job (one world feeding `req.localizers`). A panic fails every localizer of
+    /// the job with the panic's message; the rest of the batch goes on.
+    fn run(&self, req: &RunRequest<'_>) -> Vec<(String, Result<RunOutput, RunError>)>;
+}
+
+/// The simulator: [`crate::run::run`].
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Simulator;
+
+impl Runner for Simulator {
+    fn run(&self, req: &RunRequest<'_>) -> Vec<(String, Result<RunOutput, RunError>)> {
+        crate::run::run(req)
+    }
+}
 
 /// A batch to run.
 pub struct Batch<'a> {
@@ -34,6 +53,8 @@ pub struct Batch<'a> {
     /// Reuse the summaries in `out` that have the same configuration hash instead of
     /// running them again.
     pub resume: bool,
+    /// What runs each job ([`Simulator`] but in tests).
+    pub runner: &'a dyn Runner,
 }
 
 /// A deterministic share of a batch's jobs: job `k` (in the batch's fixed job order)
@@ -244,35 +265,11 @@ fn run_job(b: &Batch<'_>, job: &Job) -> Vec<RunRecord> {
         seed: job.seed,
         overrides: b.overrides,
     };
-    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        if let Some(run) = forced_failure(&sc.name, det, &to_run, job.seed) {
-            panic!("{FAIL_RUN_ENV} forced run {run} to fail");
-        }
-        run(&req)
-    }));
+    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| b.runner.run(&req)));
     records.extend(run_outcome(b, &to_run, outcome, &|l, r| {
         record(l, r, false)
     }));
     records
-}
-
-/// Test hook: an environment variable naming one run, `scenario/detector/localizer/seed`,
-/// whose job then panics inside the batch (all localizers of that job fail with the
-/// panic's message; in a closed-loop scenario a job is that one run). Lets the end-to-end
-/// tests check that a failed run is reported while the rest of the batch completes.
-pub const FAIL_RUN_ENV: &str = "FIELDSIM_FAIL_RUN";
-
-fn forced_failure(
-    scenario: &str,
-    detector: &str,
-    localizers: &[String],
-    seed: u64,
-) -> Option<String> {
-    let want = std::env::var(FAIL_RUN_ENV).ok()?;
-    localizers
-        .iter()
-        .map(|l| format!("{scenario}/{detector}/{l}/{seed}"))
-        .find(|r| *r == want)
 }
 
 type Outcome = std::thread::Result<Vec<(String, Result<RunOutput, RunError>)>>;
