@@ -1,6 +1,7 @@
 //! The `fieldsim` harness: scenario loading, the run loop, logs, metrics, comparison and
 //! the CLI's work. It is the one place that sees both the world's ground truth (`sim`) and
 //! the robot's estimate (`localization`), and the only place that computes errors.
+#![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
 pub mod check;

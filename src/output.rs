@@ -2,10 +2,11 @@
 //! destination (`.NAME.tmp-PID`) and is renamed into place, so an interrupted batch leaves
 //! whole files only.
 //!
-//! Interrupting (Ctrl-C, `kill`): the first [`write_atomic`] installs a handler for SIGINT
-//! and SIGTERM (Unix). With no write in progress, the handler ends the process at once
-//! (status 128 + signal: 130 for SIGINT); otherwise the writes in progress finish (rename
-//! included), no new one starts, and the last one to finish ends the process. A process
+//! Interrupting (Ctrl-C, `kill`): the first [`write_atomic`] starts a thread that receives
+//! SIGINT and SIGTERM (Unix, through `signal-hook`: no signal handler of ours, no unsafe
+//! code). With no write in progress, the process ends at once (status 128 + signal: 130 for
+//! SIGINT, 143 for SIGTERM); otherwise the writes in progress finish (rename included), no
+//! new one starts, and the last one counted ends the process ([`Guard`]). A process
 //! killed outright (SIGKILL) can leave a temporary behind: the next write of the same
 //! destination removes the temporaries of processes that no longer exist.
 
@@ -73,43 +74,112 @@ fn remove_stale_temps(dir: &Path, prefix: &str) {
     }
 }
 
-/// The interrupt protocol's state in one word, so that every transition is one atomic
-/// step: the number of writes in progress, and [`STOP`] once a signal asked to stop.
-static STATE: AtomicUsize = AtomicUsize::new(0);
-/// Set in [`STATE`] by the signal handler; the signal number is kept in [`SIGNAL`].
-const STOP: usize = 1 << (usize::BITS - 1);
-/// The signal that asked to stop.
-static SIGNAL: AtomicUsize = AtomicUsize::new(0);
+/// The interrupt protocol: the number of writes in progress and, once a signal asked to
+/// stop, a stop bit, in one word, so that every transition is one atomic step. Its
+/// methods say when the caller must end the process (with the status they return); they
+/// never end it themselves, so the protocol is unit-tested.
+pub struct Guard {
+    state: AtomicUsize,
+    signal: AtomicUsize,
+}
 
-/// A write in progress: counted in [`STATE`] from [`Writing::begin`] to the drop.
+impl Guard {
+    /// Set in the state once a signal asked to stop.
+    const STOP: usize = 1 << (usize::BITS - 1);
+
+    /// No write in progress, no signal.
+    pub const fn new() -> Guard {
+        Guard {
+            state: AtomicUsize::new(0),
+            signal: AtomicUsize::new(0),
+        }
+    }
+
+    /// A write wants to start. `Ok`: it is counted until [`Guard::end`]. `Err`: a signal
+    /// asked to stop, so no new write starts; `Err(Some(status))` when this refused writer
+    /// was counted last and must end the process.
+    pub fn begin(&self) -> Result<(), Option<i32>> {
+        if self.enter() {
+            Err(self.refuse())
+        } else {
+            Ok(())
+        }
+    }
+
+    /// First half of [`Guard::begin`]: counts the write; true when stopping.
+    fn enter(&self) -> bool {
+        self.state.fetch_add(1, Ordering::SeqCst) & Self::STOP != 0
+    }
+
+    /// Second half of a refused [`Guard::begin`]: uncounts the write. A refused writer
+    /// can be the last one counted (a write in progress at the signal finished between
+    /// its count and its uncount, and so did not see itself last): then it ends the
+    /// process, like the last write to finish.
+    fn refuse(&self) -> Option<i32> {
+        self.leave()
+    }
+
+    /// A counted write is done: `Some(status)` when a signal asked to stop and this was
+    /// the last write in progress (every file is whole): the caller ends the process.
+    pub fn end(&self) -> Option<i32> {
+        self.leave()
+    }
+
+    /// Uncounts one write; the exit status when it was the last one after a signal.
+    fn leave(&self) -> Option<i32> {
+        (self.state.fetch_sub(1, Ordering::SeqCst) == Self::STOP | 1).then(|| self.status())
+    }
+
+    /// Signal `sig` asks to stop: `Some(status)` when no write is in progress (the caller
+    /// ends the process now), else `None` (the last write to finish ends it).
+    pub fn stop(&self, sig: i32) -> Option<i32> {
+        self.signal.store(sig as usize, Ordering::SeqCst);
+        let before = self.state.fetch_or(Self::STOP, Ordering::SeqCst);
+        (before & !Self::STOP == 0).then(|| self.status())
+    }
+
+    /// 128 + the signal that asked to stop.
+    fn status(&self) -> i32 {
+        128 + self.signal.load(Ordering::SeqCst) as i32
+    }
+}
+
+impl Default for Guard {
+    fn default() -> Self {
+        Guard::new()
+    }
+}
+
+/// The process's guard.
+static GUARD: Guard = Guard::new();
+
+/// A write in progress: counted in [`GUARD`] from [`Writing::begin`] to the drop.
 struct Writing;
 
 impl Writing {
     fn begin() -> std::io::Result<Writing> {
-        let before = STATE.fetch_add(1, Ordering::SeqCst);
-        if before & STOP != 0 {
-            // another thread has seen the last write finish and is ending the process
-            STATE.fetch_sub(1, Ordering::SeqCst);
-            return Err(std::io::Error::new(
+        match GUARD.begin() {
+            Ok(()) => Ok(Writing),
+            Err(Some(status)) => std::process::exit(status),
+            Err(None) => Err(std::io::Error::new(
                 std::io::ErrorKind::Interrupted,
                 "interrupted: no new file is started",
-            ));
+            )),
         }
-        Ok(Writing)
     }
 }
 
 impl Drop for Writing {
     fn drop(&mut self) {
-        if STATE.fetch_sub(1, Ordering::SeqCst) == STOP | 1 {
+        if let Some(status) = GUARD.end() {
             // the last write in progress when the signal came: every file is whole
-            std::process::exit(128 + SIGNAL.load(Ordering::SeqCst) as i32);
+            std::process::exit(status);
         }
     }
 }
 
-/// Installs the SIGINT/SIGTERM handler of the module docs (once; [`write_atomic`] calls it,
-/// a program may call it earlier). Does nothing on other platforms than Unix.
+/// Installs the SIGINT/SIGTERM handling of the module docs (once; [`write_atomic`] calls
+/// it, a program may call it earlier). Does nothing on other platforms than Unix.
 pub fn install_interrupt_guard() {
     static ONCE: std::sync::Once = std::sync::Once::new();
     ONCE.call_once(sys::install);
@@ -117,39 +187,35 @@ pub fn install_interrupt_guard() {
 
 #[cfg(unix)]
 mod sys {
-    use super::{Ordering, SIGNAL, STATE, STOP};
-    use std::ffi::c_int;
+    use super::GUARD;
+    use signal_hook::consts::{SIGINT, SIGTERM};
+    use signal_hook::iterator::Signals;
 
-    /// POSIX signal numbers (the same on every Unix).
-    const SIGINT: c_int = 2;
-    const SIGTERM: c_int = 15;
-
-    unsafe extern "C" {
-        /// `signal(2)`: the handler is a function address (`sighandler_t`).
-        fn signal(signum: c_int, handler: usize) -> usize;
-        /// `_exit(2)`: ends the process without running anything (async-signal-safe).
-        fn _exit(status: c_int) -> !;
-    }
-
-    /// Only async-signal-safe operations: atomics and `_exit`.
-    extern "C" fn on_signal(sig: c_int) {
-        SIGNAL.store(sig as usize, Ordering::SeqCst);
-        let before = STATE.fetch_or(STOP, Ordering::SeqCst);
-        if before & !STOP == 0 {
-            // SAFETY: `_exit` is async-signal-safe and takes any status.
-            unsafe { _exit(128 + sig) }
-        }
-        // else the last write in progress ends the process when it is done
-    }
-
+    /// A thread that receives SIGINT and SIGTERM (signal-hook's own handler wakes it) and
+    /// runs the protocol outside signal context.
     pub(super) fn install() {
-        let handler = on_signal as extern "C" fn(c_int) as usize;
-        for sig in [SIGINT, SIGTERM] {
-            // SAFETY: installs a handler that only touches atomics and calls `_exit`; the
-            // previous handler (returned) is the default, which is not needed again.
-            unsafe {
-                signal(sig, handler);
+        let mut signals = match Signals::new([SIGINT, SIGTERM]) {
+            Ok(s) => s,
+            Err(e) => {
+                eprintln!(
+                    "warning: cannot watch for Ctrl-C ({e}): an interrupt may leave a temporary file"
+                );
+                return;
             }
+        };
+        let spawned = std::thread::Builder::new()
+            .name("fieldsim-signals".into())
+            .spawn(move || {
+                for sig in signals.forever() {
+                    if let Some(status) = GUARD.stop(sig) {
+                        std::process::exit(status);
+                    }
+                }
+            });
+        if let Err(e) = spawned {
+            eprintln!(
+                "warning: cannot watch for Ctrl-C ({e}): an interrupt may leave a temporary file"
+            );
         }
     }
 }
@@ -170,6 +236,41 @@ pub fn run_dir(out: &Path, scenario: &str, detector: &str, localizer: &str, seed
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_signal_with_no_write_in_progress_ends_the_process_at_once() {
+        let g = Guard::new();
+        assert_eq!(g.stop(2), Some(130));
+        let g = Guard::new();
+        assert_eq!(g.stop(15), Some(143));
+    }
+
+    #[test]
+    fn after_a_signal_the_last_write_in_progress_ends_the_process() {
+        let g = Guard::new();
+        g.begin().unwrap();
+        g.begin().unwrap();
+        assert_eq!(g.stop(15), None, "two writes are in progress");
+        assert_eq!(g.begin(), Err(None), "no new write starts");
+        assert_eq!(g.end(), None);
+        assert_eq!(g.end(), Some(143));
+    }
+
+    #[test]
+    fn a_write_refused_just_as_the_last_one_finishes_ends_the_process() {
+        // the race: write A is in progress at the signal; write B counts itself (and sees
+        // the stop) before A uncounts itself, so A is not the last; B must then be
+        let g = Guard::new();
+        g.begin().unwrap();
+        assert_eq!(g.stop(2), None);
+        assert!(g.enter(), "B sees the stop");
+        assert_eq!(g.end(), None, "A was not the last: B is counted");
+        assert_eq!(
+            g.refuse(),
+            Some(130),
+            "B was the last: nobody else will end it"
+        );
+    }
 
     #[test]
     fn atomic_write_replaces_and_leaves_no_temporary() {

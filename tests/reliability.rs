@@ -590,6 +590,62 @@ waypoints = [ { x_m = 1.0, y_m = 0.5 }, { x_m = -1.0, y_m = -0.5 } ]
     }
 }
 
+#[test]
+fn sigterm_during_a_batch_ends_it_with_status_143_and_whole_files() {
+    let work = scratch("sigterm");
+    let scenario = work.join("term.toml");
+    std::fs::write(
+        &scenario,
+        "description = \"test: a batch to terminate\"\nduration_s = 3.0\ncontrol = \"closed-loop\"\n[start]\nx_m = -1.0\ny_m = 0.0\n[tour]\nwaypoints = [ { x_m = 1.0, y_m = 0.5 } ]\n",
+    )
+    .unwrap();
+    let out = work.join("out");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_fieldsim"))
+        .arg("compare")
+        .arg(&scenario)
+        .args([
+            "-d", "oracle", "-l", "odometry", "-l", "mcl", "--seeds", "8", "--jobs", "2", "--out",
+        ])
+        .arg(&out)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let summaries = || {
+        if !out.is_dir() {
+            return 0;
+        }
+        files_under(&out)
+            .into_iter()
+            .filter(|f| f.ends_with("summary.json"))
+            .count()
+    };
+    loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            panic!("the batch ended ({status}) before it could be terminated: make it longer");
+        }
+        if summaries() >= 1 {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let kill = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(143), "{status}: 128 + SIGTERM");
+    assert!(summaries() < 16, "the batch stopped early");
+    for f in files_under(&out) {
+        assert!(
+            !f.to_string_lossy().contains(".tmp-"),
+            "a temporary was left: {}",
+            f.display()
+        );
+    }
+}
+
 /// What is wrong with an estimate, if anything: a non-finite pose, covariance or
 /// confidence, or a confidence outside [0, 1].
 fn insane(e: &localization::Estimate) -> Option<String> {

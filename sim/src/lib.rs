@@ -4,6 +4,7 @@
 //! One call to [`World::step`] advances one camera frame: `substeps` fixed physics ticks
 //! (rapier2d with `enhanced-determinism`), the walking engine, odometry with its noise,
 //! scripted events, and the rendering of the frame.
+#![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
 pub mod config;

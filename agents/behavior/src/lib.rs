@@ -1,6 +1,7 @@
 //! `behavior`: what the robot decides to do. A [`Tour`] of waypoints walked by a
 //! [`WaypointController`] on a pose (the estimate in closed loop, ground truth in scripted
 //! mode: the harness chooses which pose to hand in), and a [`HeadScan`] pattern.
+#![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
 use camera::HeadJoints;

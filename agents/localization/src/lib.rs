@@ -5,6 +5,7 @@
 //! [`Estimate`]. It is built from a [`Context`] holding only what a robot may know: the
 //! field map, the scenario's announced start pose, its parameters and its own seed. This
 //! crate does not depend on `sim`, so ground truth cannot reach it.
+#![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
 mod fastmath;

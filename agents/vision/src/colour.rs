@@ -408,6 +408,7 @@ impl Lut {
     /// # Panics
     /// When `pixels.len() != 3 * ids.len()`, or the kernel is not
     /// [available](Kernel::is_available) on this machine.
+    #[allow(unsafe_code)] // the workspace's one exception: see the crate root
     pub fn classify_with(&self, kernel: Kernel, pixels: &[u8], ids: &mut [u8]) {
         assert_eq!(pixels.len(), 3 * ids.len(), "3 bytes per pixel");
         assert!(kernel.is_available(), "{kernel:?} is not available here");

@@ -14,6 +14,7 @@
 //! Frames: robot frame x forward, y left, z up, origin on the ground under the robot's
 //! centre; camera (optical) frame x right, y down, z forward; pixel (u, v) with u to the
 //! right and v down, pixel (i, j) covering `[i, i+1) × [j, j+1)`.
+#![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
 pub mod frame;

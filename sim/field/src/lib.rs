@@ -8,6 +8,7 @@
 //!
 //! Units: metres, radians, seconds, unless a name says otherwise. Field frame: origin at
 //! the centre spot, x towards the sky-blue (second) goal, y to the left, θ counter-clockwise.
+#![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
 pub mod geometry;

@@ -41,6 +41,8 @@
 //! relative width, signals below 2⁻¹⁶ are black); `n` is read from a fixed table of 65 536
 //! normal deviates at an offset drawn from the caller's `rng` once per row.
 
+#![forbid(unsafe_code)]
+
 mod geom;
 mod light;
 mod row;
