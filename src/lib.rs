@@ -15,5 +15,6 @@ pub mod params_doc;
 pub mod report;
 pub mod run;
 pub mod scenario;
+pub mod sha256;
 pub mod snapshot;
 pub mod suite;

@@ -13,6 +13,21 @@ use field::{ParamError, Params};
 use localization::{Context, LocalizationError};
 use std::collections::BTreeMap;
 
+/// The parameters component `name` runs with: its table in the scenario file
+/// (`tables` is the scenario's `localizer_params` or `detector_params`) with the command
+/// line's `-p NAME.KEY=VALUE` values over it. The one place the two are merged.
+pub fn component_params(
+    tables: &BTreeMap<String, Params>,
+    name: &str,
+    overrides: &BTreeMap<String, Params>,
+) -> Params {
+    let base = tables.get(name).cloned().unwrap_or_default();
+    match overrides.get(name) {
+        Some(o) => base.merged(o),
+        None => base,
+    }
+}
+
 /// A component's refusal: the parameter's key (when the refusal names one) and the
 /// message.
 struct Refusal {
@@ -161,8 +176,11 @@ pub fn check_overrides(
         }
         for sc in scenarios {
             let r = if is_localizer {
-                let base = sc.localizer_params.get(name).cloned().unwrap_or_default();
-                try_localizer(sc, name, &base.merged(params))
+                try_localizer(
+                    sc,
+                    name,
+                    &component_params(&sc.localizer_params, name, overrides),
+                )
             } else {
                 try_detector(sc, name, overrides)
             };
@@ -170,4 +188,39 @@ pub fn check_overrides(
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use field::ParamValue;
+
+    #[test]
+    fn the_command_line_wins_over_the_file_key_by_key() {
+        let mut file = Params::new();
+        file.set("particles", ParamValue::Int(100));
+        file.set("known_start", ParamValue::Bool(true));
+        let tables = BTreeMap::from([("mcl".to_string(), file)]);
+        let mut cli = Params::new();
+        cli.set("particles", ParamValue::Int(300));
+        let overrides = BTreeMap::from([("mcl".to_string(), cli)]);
+        let p = component_params(&tables, "mcl", &overrides);
+        let got: Vec<_> = p.iter().map(|(k, v)| (k.clone(), v.clone())).collect();
+        assert!(
+            got.contains(&("particles".into(), ParamValue::Int(300))),
+            "{got:?}"
+        );
+        assert!(
+            got.contains(&("known_start".into(), ParamValue::Bool(true))),
+            "{got:?}"
+        );
+        assert_eq!(got.len(), 2);
+        assert!(component_params(&tables, "ekf", &overrides).is_empty());
+        assert_eq!(
+            component_params(&BTreeMap::new(), "mcl", &overrides)
+                .iter()
+                .count(),
+            1
+        );
+    }
 }

@@ -12,7 +12,7 @@ mod tests;
 use behavior::{ControllerConfig, HeadScan, Tour, Waypoint};
 use camera::{CameraError, CameraPreset, SensorSettings};
 use check::{Hi, Lo, fmt_num, num, opt, opt_deg, overlap, placement};
-pub use components::{OverrideError, check_overrides};
+pub use components::{OverrideError, check_overrides, component_params};
 use doc::{Doc, Issue, join};
 use field::{Clutter, Field, FieldError, Material, ParamValue, Params, Pose2, RobotSpec};
 use glam::DVec2;
@@ -387,18 +387,11 @@ fn build(doc: &Doc<'_>, raw: RawScenario) -> Result<Scenario, ScenarioError> {
         oracle,
         localizer_params,
         detector_params,
-        file_sha256: sha256_hex(doc.text.as_bytes()),
+        file_sha256: crate::sha256::hex(doc.text.as_bytes()),
     };
     // every component table is handed to its component now, not when a run starts
     components::check_tables(doc, &scenario)?;
     Ok(scenario)
-}
-
-/// Lower-case hex SHA-256.
-fn sha256_hex(bytes: &[u8]) -> String {
-    use sha2::Digest;
-    let digest = sha2::Sha256::digest(bytes);
-    digest.iter().map(|b| format!("{b:02x}")).collect()
 }
 
 /// A preset's validation error, blamed on the override key when the file sets it, else on
