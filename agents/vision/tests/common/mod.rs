@@ -1,6 +1,7 @@
 //! Frames from the real renderer for the vision tests (`mod common;` in each test file):
 //! one robot's own camera at a pose, on an empty field or with other robots, under a given
-//! light, with the test noise stream (seed 7, purpose "vision-test").
+//! light, with the test noise stream (seed 7 unless the shot names another, purpose
+//! "vision-test") and, if asked, the motion blur of a turning head.
 #![allow(dead_code)] // each test binary uses its own subset
 
 use camera::{CameraModel, CameraPreset, Frame, HeadJoints, SensorSettings};
@@ -25,6 +26,10 @@ pub struct Shot<'a> {
     pub robots: &'a [SceneRobot],
     /// Ball centre, world metres (none by default).
     pub ball: Option<glam::DVec3>,
+    /// Run seed of the sensor-noise stream (7 by default).
+    pub seed: u64,
+    /// Head yaw rate during the exposure, rad/s (motion blur; 0 by default).
+    pub head_yaw_rate_rps: f64,
 }
 
 impl Default for Shot<'_> {
@@ -36,6 +41,8 @@ impl Default for Shot<'_> {
             illuminance: 1.0,
             robots: &[],
             ball: None,
+            seed: 7,
+            head_yaw_rate_rps: 0.0,
         }
     }
 }
@@ -62,13 +69,16 @@ pub fn render(field: &Field, pose: &Pose2, shot: &Shot<'_>) -> (Frame, CameraMod
             ..Lighting::default()
         },
     };
-    let mut rng = ChaCha8Rng::from_seed(field::seed::stream_seed(7, "vision-test"));
+    let mut rng = ChaCha8Rng::from_seed(field::seed::stream_seed(shot.seed, "vision-test"));
     renderer.render(
         &scene,
         &cam,
         pose,
         &SensorSettings::default(),
-        &FrameEffects::default(),
+        &FrameEffects {
+            head_yaw_rate_rps: shot.head_yaw_rate_rps,
+            ..FrameEffects::default()
+        },
         &mut rng,
         &mut frame,
     );
