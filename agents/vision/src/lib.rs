@@ -7,7 +7,7 @@
 //! * [`segment`]: classification of a whole frame through the look-up table into a reused
 //!   class buffer, the region clean-up that removes isolated pixels, and per-class
 //!   statistics (count, removed count, centroid, σx, σy).
-//! * [`scanlines`]: the scan-line detector for goals, beacons and the ball.
+//! * [`scanlines`]: the scan-line detector for goals, posts, beacons and the ball.
 //! * [`frontend`]: what every real detector runs on: segmentation with static or
 //!   automatically calibrated filters ([`calibration`]) and the frame's image quality
 //!   ([`quality`], a C4.5 tree committed in `data/quality-tree.json`).

@@ -4,41 +4,55 @@
 //! * **Beacons**: a run of one band colour directly above a run of the other (gap ≤
 //!   `max_gap` pixels); the vertical order (upper, lower) names the beacon by the field's
 //!   band data. Distance from the two bands' known heights (see `point_from_run`).
-//! * **Goals** (yellow, sky-blue; runs not used by a beacon): the leftmost and rightmost
-//!   scan columns with a run of at least `min_run` pixels are the goal's ends (front posts
-//!   / side walls at the goal line); each end's ground point (bottom projected to the
-//!   ground when it is visible above carpet, else from the run's length and the goal's
-//!   height) and their midpoint is the goal centre. A goal cut by the image border is
-//!   reported from its longest run with half the quality. The goal's colour tells own from
-//!   opponent (`field.own_goal_material` / `opp_goal_material`).
+//! * **Box goals** (four-legged field: yellow, sky-blue; runs not used by a beacon): the
+//!   leftmost and rightmost scan columns with a run of at least `min_run` pixels are the
+//!   goal's ends (side walls at the goal line); each end's ground point (bottom projected
+//!   to the ground when it is visible above carpet, else from the run's length and the
+//!   goal's height) and their midpoint is the goal centre. A goal cut by the image border
+//!   is reported from its longest run with half the quality. The goal's colour tells own
+//!   from opponent (`field.own_goal_material` / `opp_goal_material`).
 //! * **Ball**: the longest orange run below the horizon; its midpoint is the ball centre's
 //!   image row, projected to the plane at the ball's radius.
-//!
-//! * **White posts** (only on fields whose goals are white posts, spl-2020; off
-//!   elsewhere): white is also every field line, so a white run counts only when it
-//!   *crosses the horizon* — its top above the horizon row and its bottom below it. Field
-//!   lines (and the white ball) lie on the ground and stay below the horizon, the crossbar
-//!   (0.7–0.8 m) stays above it while the camera is lower than the posts (the NAO's is at
-//!   ~0.5 m; with the camera at or above the post top the feature is off). Per scan
-//!   column the longest such run of at least `min_run` pixels (white runs separated only
-//!   by unclassified pixels joined) is a candidate; when carpet
-//!   is right below it and its top is inside the image, the height it implies (its
-//!   bottom projected to the ground, its top edge's elevation at that distance) must be
-//!   within ±25 % of the post height (rejects shorter white-ish things such as robots).
-//!   Candidates in consecutive scan columns form one cluster = one post: its bearing is
-//!   the cluster's middle column, its distance from the longest run's bottom projected to
-//!   the ground when carpet is below it (unclassified pixels between the run and the
-//!   carpet — blur, mixed edge pixels, the post's shaded foot — count to the post), else
-//!   from the run's length and the post height;
-//!   the post radius is added along the ray (the landmark is the post's centre). A
-//!   cluster touching the image's left or right border gets half the quality. At most 4
-//!   posts per frame. All four posts are white, so the percepts are
-//!   `ObjectKind::Post`, white, `landmark: None` (the localizers match them against every
-//!   white post, as with the oracle's percepts there). No `Goal` percepts are reported
-//!   on these fields. Not checked: a white run reaching the image's bottom (e.g. a white
-//!   object standing on a line that runs to the robot's feet) is measured from its top as
-//!   if that were a post's top; robots are rendered `robot-body` grey, which the height
-//!   filter would catch only when it stands on visible carpet.
+//! * **Posts** (SPL fields, whose goals are two posts under a crossbar: coloured on
+//!   spl-2008, white on spl-2020; off while the camera is not below the crossbar). A post
+//!   *crosses the horizon* while the camera is lower than its top; field lines (and a
+//!   white ball) lie on the ground, below the horizon, and the crossbar stays above it.
+//!   So posts are looked for pixel by pixel on the three rows just below the horizon
+//!   (not only on the scan lines: a distant post blurred by the turning head can be
+//!   three pixels wide): each stretch of the goal colour there is a candidate (stretches
+//!   of different rows that overlap are one), its middle the post's axis and bearing.
+//!   In the candidate's column with the most pixels of its colour from there down (the
+//!   middle one on ties), its pixels are followed up and down (unclassified pixels
+//!   bridged: blur breaks a thin post up): the **foot** is the first classified row below
+//!   (the unclassified rows between are the post's blurred or shaded foot) when that is
+//!   carpet, or a line below a coloured post; for a white post whose white goes on into
+//!   a line below it, the first row where the white stretch narrows to a line or widens
+//!   along one is the foot too, and of the two feet the one whose implied height is
+//!   nearer the post's is taken. The **distance** is the foot's pixel projected to the ground through the
+//!   camera model (the top's edge is the less sharp one under motion blur); with the
+//!   foot out of view, the top's elevation at the post height; with both out of view (a
+//!   post close by), the apparent width. The post radius is added along the ray: the
+//!   percept is the post's centre. Cross-checks, each an agreement `1 / (1 + (x/tol)²)`
+//!   multiplied into the quality: the **height** implied by foot and top (`x` = height
+//!   ratio − 1, tolerance 4 %; outside ±25 % the candidate is dropped: shorter objects
+//!   such as robots), or 0.6 when the top or foot is out of view (0.36 when only the
+//!   width ranged it); the **apparent width** against the width the range predicts
+//!   (pixels beyond a slack of 6 narrower / 2 wider — motion blur leaves a post's mixed
+//!   edge pixels unclassified — relative to the prediction, tolerance 0.35). A post
+//!   touching the image's left or right border gets half the quality; a candidate that
+//!   overlaps a better one is dropped; at most 4 posts per colour.
+//!   Posts are reported as `ObjectKind::Post` in their colour with `landmark: None` (the
+//!   two posts of one goal look alike; on spl-2020 all four do), as the oracle does.
+//! * **Goals from posts** (coloured posts only: two white goals cannot be told apart, so
+//!   spl-2020 gets posts only). Two posts of one colour whose distance apart is within
+//!   0.8–1.25 × the goal's post spacing (at least one of them height-checked; the pair
+//!   nearest the spacing) are the goal: its centre is their midpoint, its quality the
+//!   lower post quality times the spacing agreement (tolerance 12 %). One post alone:
+//!   the crossbar leaving its top is followed pixel column by pixel column, a straight
+//!   line fitted to its top edge in the image, and the line's ends projected to the
+//!   plane of the goal's top give the goal line's direction; the centre is half the post
+//!   spacing from the post along it, with quality 0.7 × the post's × the share of half
+//!   the spacing the crossbar showed. The goal's colour names it (own / opponent).
 //!
 //! Ranges and bearings are converted from the camera to the robot's centre with the
 //! camera's position in the robot frame.
@@ -50,6 +64,9 @@ use field::params::Int;
 use field::preset::{Field, LandmarkId, LandmarkKind};
 use field::{Material, ObjectKind, ParamError, Params, Percept, Percepts};
 use glam::{DVec2, DVec3};
+use posts::{PostFix, PostGeometry, Span};
+
+mod posts;
 
 /// Scan-line detector parameters (scenario `[detector.scanlines]`).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -127,19 +144,23 @@ struct BeaconPattern {
     radius: f64,
 }
 
-/// Scan columns of one white post candidate (consecutive scan columns).
-#[derive(Debug, Clone, Copy)]
-struct PostCluster {
-    first_u: usize,
-    last_u: usize,
-    longest: Seen,
-}
-
-/// Most white posts reported per frame.
+/// Most posts of one colour reported per frame.
 const MAX_POSTS: usize = 4;
+/// Quality factor of a goal placed from one post and the crossbar's direction (at most
+/// this share of the post's quality: the direction is the less certain part).
+const CROSSBAR_GOAL: f64 = 0.7;
+/// Most post candidates of one colour measured per frame.
+const MAX_SPANS: usize = 8;
 
-/// Accepted ratio of a post candidate's implied height to the post height.
-const POST_HEIGHT_RATIO: (f64, f64) = (0.75, 1.25);
+/// A colour whose goals are posts: what its posts and goal are reported as.
+#[derive(Debug, Clone, Copy)]
+struct PostColour {
+    class: ColourClass,
+    material: Material,
+    /// The goal of this colour, when two posts of it may be reported as that goal (not
+    /// for white posts: both goals are white).
+    goal: Option<LandmarkId>,
+}
 
 #[derive(Debug, Clone, Copy, Default)]
 struct GoalTrack {
@@ -163,9 +184,10 @@ pub struct Scanlines {
     goal_height_m: f64,
     ball_radius_m: f64,
     ball_material: Material,
-    /// White posts: their material when this field's goals are white posts.
-    white_posts: Option<Material>,
-    post_radius_m: f64,
+    /// Post goals: their geometry (`None` on fields with box goals).
+    post_geo: Option<PostGeometry>,
+    /// The post colours (one for white goals, two for coloured ones).
+    post_colours: [Option<PostColour>; 2],
 }
 
 impl Scanlines {
@@ -212,6 +234,33 @@ impl Scanlines {
                 radius: b.diameter_m / 2.0,
             });
         }
+        let posts_field = field.goal.kind == field::preset::GoalKind::Posts;
+        let mut post_colours = [None; 2];
+        if posts_field {
+            let own = (field.own_goal_material, goal_id(field::preset::End::Own));
+            let opp = (field.opp_goal_material, goal_id(field::preset::End::Opp));
+            let mut n = 0;
+            for (material, id) in [own, opp] {
+                let class = ColourClass::of_material(material);
+                if class == ColourClass::None
+                    || post_colours
+                        .iter()
+                        .flatten()
+                        .any(|p: &PostColour| p.class == class)
+                {
+                    continue;
+                }
+                // two goals alike (white) cannot be told apart: posts only
+                let alike = class == ColourClass::of_material(own.0)
+                    && class == ColourClass::of_material(opp.0);
+                post_colours[n] = Some(PostColour {
+                    class,
+                    material,
+                    goal: if alike { None } else { id },
+                });
+                n += 1;
+            }
+        }
         Ok(Scanlines {
             params,
             lut_ycbcr: Lut::build(&tables.ycbcr),
@@ -224,11 +273,12 @@ impl Scanlines {
             goal_height_m: field.goal.height_m,
             ball_radius_m: field.ball_diameter_m / 2.0,
             ball_material: field.ball_material,
-            white_posts: [field.own_goal_material, field.opp_goal_material]
-                .into_iter()
-                .find(|m| ColourClass::of_material(*m) == ColourClass::White)
-                .filter(|_| field.goal.kind == field::preset::GoalKind::Posts),
-            post_radius_m: field.goal.post_diameter_m / 2.0,
+            post_geo: posts_field.then_some(PostGeometry {
+                height_m: field.goal.height_m,
+                radius_m: field.goal.post_diameter_m / 2.0,
+                spacing_m: 2.0 * field.goal.post_centre_y_m,
+            }),
+            post_colours,
         })
     }
 
@@ -285,37 +335,15 @@ impl Scanlines {
         let mut blue = GoalTrack::default();
         let mut ball: Option<Seen> = None;
         let cam = camera.position_in_robot();
-        let posts_on = self.white_posts.is_some() && cam.z < self.goal_height_m;
-        let mut posts: [Option<PostCluster>; MAX_POSTS] = [None; MAX_POSTS];
-        let mut n_posts: usize = 0;
+        // posts cross the horizon only while the camera is below the crossbar
+        let post_geo = self
+            .post_geo
+            .filter(|g| cam.z < g.height_m - 2.0 * g.radius_m);
+        let box_goals = self.post_geo.is_none();
         let mut u = p.step / 2;
         while u < w {
             self.column_runs(seg, u);
             let n = self.runs.len();
-            if posts_on && let Some(hz) = horizon.map(|hz| hz.v_at(u as f64 + 0.5, w as f64)) {
-                let cand = self.post_candidate(seg, camera, cam, u, hz);
-                if let Some(r) = cand {
-                    let seen = Seen { u, run: r };
-                    let last = n_posts.checked_sub(1).and_then(|i| posts[i].as_mut());
-                    match last {
-                        Some(c) if c.last_u + p.step == u => {
-                            c.last_u = u;
-                            if r.len() > c.longest.run.len() {
-                                c.longest = seen;
-                            }
-                        }
-                        _ if n_posts < MAX_POSTS => {
-                            posts[n_posts] = Some(PostCluster {
-                                first_u: u,
-                                last_u: u,
-                                longest: seen,
-                            });
-                            n_posts += 1;
-                        }
-                        _ => {}
-                    }
-                }
-            }
             let mut used = [false; 64];
             // beacons: upper band run directly above a lower band run
             for i in 0..n.saturating_sub(1) {
@@ -346,8 +374,8 @@ impl Scanlines {
                 }
                 let seen = Seen { u, run: *r };
                 let track = match r.class {
-                    ColourClass::Yellow => &mut yellow,
-                    ColourClass::SkyBlue => &mut blue,
+                    ColourClass::Yellow if box_goals => &mut yellow,
+                    ColourClass::SkyBlue if box_goals => &mut blue,
                     ColourClass::Orange => {
                         let mid = (r.top + r.bottom) as f64 / 2.0 + 0.5;
                         let below =
@@ -384,26 +412,67 @@ impl Scanlines {
             }
             u += p.step;
         }
-        // white posts
-        if let Some(material) = self.white_posts {
-            let share = seg.stats(ColourClass::White).kept_share();
-            for c in posts.iter().flatten() {
-                let s = Seen {
-                    u: (c.first_u + c.last_u) / 2,
-                    run: c.longest.run,
-                };
-                let Some(surface) = self.post_point(seg, camera, cam, s) else {
-                    continue;
-                };
-                let dir = (surface - cam.truncate()).normalize_or_zero();
-                let centre = surface + dir * self.post_radius_m;
-                let cut = c.first_u < p.step || c.last_u + p.step >= w;
-                let mut q = (s.run.len() as f64 / (4.0 * p.min_run as f64)).min(1.0) * share;
-                if cut {
-                    q *= 0.5;
+        // posts, and goals from two posts
+        if let Some(geo) = post_geo {
+            for pc in self.post_colours.iter().flatten() {
+                let Some(hz) = horizon else { break };
+                let share = seg.stats(pc.class).kept_share();
+                let mut spans = [Span::default(); MAX_SPANS];
+                let n_spans = posts::find(seg, pc.class, &hz, &mut spans);
+                let mut fixes: [Option<(PostFix, f64)>; MAX_POSTS] = [None; MAX_POSTS];
+                let mut n_fix = 0;
+                for sp in &spans[..n_spans] {
+                    let Some(fix) = posts::measure(seg, camera, cam, &geo, pc.class, sp, p.min_run)
+                    else {
+                        continue;
+                    };
+                    let mut q = share * fix.agreement;
+                    if fix.cut {
+                        q *= 0.5;
+                    }
+                    if n_fix < MAX_POSTS {
+                        fixes[n_fix] = Some((fix, q));
+                        n_fix += 1;
+                    }
                 }
-                out.items
-                    .push(percept(ObjectKind::Post, material, None, centre, q));
+                let mut list = [PostFix::default(); MAX_POSTS];
+                for (i, f) in fixes.iter().flatten().enumerate() {
+                    list[i] = f.0;
+                }
+                let pair = posts::best_pair(&list[..n_fix], &geo);
+                for (fix, q) in fixes.iter().flatten() {
+                    out.items
+                        .push(percept(ObjectKind::Post, pc.material, None, fix.centre, *q));
+                }
+                let Some(goal) = pc.goal else { continue };
+                if let Some((i, j, kk)) = pair {
+                    let (a, b) = (fixes[i].expect("listed"), fixes[j].expect("listed"));
+                    let q = a.1.min(b.1) * posts::agreement(kk - 1.0, posts::SPACING_TOLERANCE);
+                    let centre = (a.0.centre + b.0.centre) / 2.0;
+                    out.items.push(percept(
+                        ObjectKind::Goal,
+                        pc.material,
+                        Some(goal),
+                        centre,
+                        q,
+                    ));
+                } else if n_fix == 1 {
+                    // one post: the crossbar leaving it points at the goal's centre
+                    let (fix, q) = fixes[0].expect("listed");
+                    let hz = horizon.map_or(h as f64, |hz| hz.v_at(fix.u, w as f64));
+                    if let Some((centre, share)) =
+                        posts::centre_from_crossbar(seg, camera, &geo, pc.class, &fix, hz)
+                    {
+                        let q = q * CROSSBAR_GOAL * share;
+                        out.items.push(percept(
+                            ObjectKind::Goal,
+                            pc.material,
+                            Some(goal),
+                            centre,
+                            q,
+                        ));
+                    }
+                }
             }
         }
         // goals
@@ -501,93 +570,6 @@ impl Scanlines {
             }
         }
         point_from_run(camera, cam, s, self.goal_height_m, 0.0, h).map(|x| x.0)
-    }
-
-    /// Ground point (robot frame) where carpet starts below a run: the first classified
-    /// pixel below the run must be green; unclassified pixels between (mixed edge pixels,
-    /// blur, the shaded foot of a post) are counted to the object, so the carpet's first
-    /// row is projected to the ground.
-    fn ground_below(seg: &Segmenter, camera: &CameraModel, s: Seen) -> Option<DVec2> {
-        let first = (s.run.bottom + 1..seg.height())
-            .find(|&v| seg.class_at(s.u, v) != ColourClass::None)?;
-        if seg.class_at(s.u, first) != ColourClass::Green {
-            return None;
-        }
-        camera.pixel_to_ground(DVec2::new(s.u as f64 + 0.5, first as f64))
-    }
-
-    /// Ground point (robot frame) of a white post's near surface: the run's bottom
-    /// projected to the ground when carpet is right below it, else from the run's length
-    /// and the post height.
-    fn post_point(
-        &self,
-        seg: &Segmenter,
-        camera: &CameraModel,
-        cam: DVec3,
-        s: Seen,
-    ) -> Option<DVec2> {
-        Self::ground_below(seg, camera, s).or_else(|| {
-            point_from_run(camera, cam, s, self.goal_height_m, 0.0, seg.height()).map(|x| x.0)
-        })
-    }
-
-    /// The post candidate of column `u` (runs in [`Self::runs`]), horizon at row `hz`:
-    /// the longest white run, after joining white runs separated only by unclassified
-    /// pixels (blur and noise break a thin post), that is at least `min_run` long, crosses
-    /// the horizon and passes [`Self::post_height_plausible`].
-    fn post_candidate(
-        &self,
-        seg: &Segmenter,
-        camera: &CameraModel,
-        cam: DVec3,
-        u: usize,
-        hz: f64,
-    ) -> Option<Run> {
-        let mut best: Option<Run> = None;
-        let mut i = 0;
-        while i < self.runs.len() {
-            let mut r = self.runs[i];
-            i += 1;
-            if r.class != ColourClass::White {
-                continue;
-            }
-            while i < self.runs.len() && self.runs[i].class == ColourClass::White {
-                r.bottom = self.runs[i].bottom;
-                i += 1;
-            }
-            if r.len() >= self.params.min_run
-                && (r.top as f64) < hz
-                && ((r.bottom + 1) as f64) > hz
-                && best.is_none_or(|b| r.len() > b.len())
-                && self.post_height_plausible(seg, camera, cam, Seen { u, run: r })
-            {
-                best = Some(r);
-            }
-        }
-        best
-    }
-
-    /// False when a post candidate standing on visible carpet, with its top inside the
-    /// image, implies a height outside [`POST_HEIGHT_RATIO`] of the post height (true when
-    /// it cannot be checked).
-    fn post_height_plausible(
-        &self,
-        seg: &Segmenter,
-        camera: &CameraModel,
-        cam: DVec3,
-        s: Seen,
-    ) -> bool {
-        if s.run.top == 0 {
-            return true;
-        }
-        let Some(g) = Self::ground_below(seg, camera, s) else {
-            return true;
-        };
-        let d = (g - cam.truncate()).length();
-        let r = camera.pixel_ray(DVec2::new(s.u as f64 + 0.5, s.run.top as f64));
-        let top = cam.z + d * r.z / r.truncate().length().max(1e-9);
-        let ratio = top / self.goal_height_m;
-        (POST_HEIGHT_RATIO.0..=POST_HEIGHT_RATIO.1).contains(&ratio)
     }
 
     /// Fills the reused run list for column `u` (gaps of up to `max_gap` unclassified

@@ -1,10 +1,14 @@
 //! The scan-line detector on frames from the real renderer (a dev-dependency through
-//! `camera`): from known poses it must measure a fully visible goal's distance within
+//! `render`): from known poses it must measure a fully visible goal's distance within
 //! 15 %, name the goal and the beacons correctly (the band order tells left from right),
 //! and — with the static nominal thresholds — lose the goal under strong darkening, which
 //! is why automatic calibration is needed. On spl-2020 (white goals) it must find the two
-//! white posts of a goal in view with a NAO camera (ambiguous: `landmark: None`) and take
-//! no field line for a post.
+//! white posts of a goal in view with a NAO camera (ambiguous: `landmark: None`), take
+//! no field line for a post, and judge a white object standing on a line by its foot. On
+//! spl-2008 (coloured post goals) it must range goals and posts from the posts' feet
+//! within the issue's 0.25 m MAE, whole or cut by the image border, still or blurred,
+//! no worse above quality 0.5, and lower a post's quality when its width or height
+//! disagrees with its range.
 
 mod common;
 
@@ -236,11 +240,23 @@ fn field_lines_alone_give_no_white_post() {
 }
 
 #[test]
-fn no_posts_on_fields_with_coloured_goals() {
+fn coloured_post_goal_gives_its_posts_in_its_colour_and_the_goal() {
     let f = Field::spl_2008();
     let out = detect_nao(&f, &Pose2::new(1.5, 0.0, 0.0));
-    assert!(posts(&out).is_empty(), "{:?}", out.items);
-    assert_eq!(goals(&out).len(), 1, "the coloured goal is still found");
+    let ps = posts(&out);
+    assert_eq!(ps.len(), 2, "{:?}", out.items);
+    for p in &ps {
+        assert_eq!(p.material, Material::SkyBlue);
+        assert_eq!(p.landmark, None, "the two posts of a goal look alike");
+    }
+    let g = goals(&out);
+    assert_eq!(g.len(), 1, "{:?}", out.items);
+    let opp = f
+        .landmarks()
+        .into_iter()
+        .find(|l| l.name == "goal-opp")
+        .unwrap();
+    assert_eq!(g[0].landmark, Some(opp.id));
 }
 
 #[test]
@@ -278,4 +294,228 @@ fn white_object_shorter_than_a_post_is_not_a_post() {
         "{:?}",
         ps[0]
     );
+}
+
+/// Stated bound on the mean absolute distance error of spl-2008 goals and posts (issue
+/// 13: ≤ 0.25 m on the nominal tour), overall and above quality 0.5.
+const SPL_2008_MAE_M: f64 = 0.25;
+
+/// One frame's goal and post detections on spl-2008 against the truth: (distance error,
+/// quality) per detection of a goal or post, and whether the goal was reported.
+struct Scored {
+    errors: Vec<(f64, f64)>,
+    goal: bool,
+}
+
+fn score_spl_2008(f: &Field, pose: &Pose2, out: &Percepts) -> Scored {
+    let lms = f.landmarks();
+    let mut errors = Vec::new();
+    let mut goal = false;
+    for p in &out.items {
+        let lm = match (p.kind, p.landmark) {
+            (ObjectKind::Goal, Some(id)) => {
+                goal = true;
+                &lms[id.0 as usize]
+            }
+            (ObjectKind::Post, None) => lms
+                .iter()
+                .filter(|l| matches!(l.kind, LandmarkKind::Post { .. }) && l.material == p.material)
+                .min_by(|a, b| {
+                    let da = field::angle_diff(truth(pose, a.position).1, p.bearing_rad).abs();
+                    let db = field::angle_diff(truth(pose, b.position).1, p.bearing_rad).abs();
+                    da.total_cmp(&db)
+                })
+                .unwrap(),
+            _ => continue,
+        };
+        assert_eq!(p.material, lm.material, "{p:?}");
+        let (r, b) = truth(pose, lm.position);
+        assert!(
+            field::angle_diff(p.bearing_rad, b).abs() < 3f64.to_radians(),
+            "{} from {pose:?}: bearing {:.2}° vs {:.2}°",
+            lm.name,
+            p.bearing_rad.to_degrees(),
+            b.to_degrees()
+        );
+        errors.push(((p.range_m - r).abs(), p.quality));
+    }
+    Scored { errors, goal }
+}
+
+/// Whether both posts of the goal at `end_x` project inside the image, foot and top.
+fn both_posts_in_view(f: &Field, pose: &Pose2, cam: &CameraModel, end_x: f64) -> bool {
+    let (w, h) = (
+        cam.intrinsics().width as f64,
+        cam.intrinsics().height as f64,
+    );
+    [f.goal.post_centre_y_m, -f.goal.post_centre_y_m]
+        .into_iter()
+        .all(|y| {
+            [0.0, f.goal.height_m].into_iter().all(|z| {
+                cam.project_world(pose, glam::DVec3::new(end_x, y, z))
+                    .is_some_and(|px| px.x > 2.0 && px.x < w - 2.0 && px.y > 2.0 && px.y < h - 2.0)
+            })
+        })
+}
+
+#[test]
+fn spl_2008_goals_and_posts_are_ranged_from_the_posts_feet_within_the_stated_mae() {
+    // the NAO V3 on the 2008 field, looking at the sky-blue goal from across the half
+    // and at the yellow one from the other side; head turned so the goal is whole or cut
+    // by the image border; still and with the motion blur of a head sweeping at 1.9 rad/s
+    // (the nominal tour's fastest); three noise seeds
+    let f = Field::spl_2008();
+    let gx = -f.own_goal_line_x();
+    let mut all = Vec::new();
+    let (mut whole, mut whole_found) = (0, 0);
+    for (x, y, theta) in [
+        (-1.0, 0.0, 0.0),
+        (0.5, 1.0, -0.3),
+        (1.2, -0.8, 0.25),
+        (1.8, 0.3, 0.0),
+        (-1.5, -0.6, std::f64::consts::PI),
+    ] {
+        let pose = Pose2::new(x, y, theta);
+        for yaw in [0.0f64, 0.35, -0.35] {
+            for (seed, rate) in [(1, 0.0), (2, 1.9), (3, 1.9)] {
+                let (frame, cam) = common::render(
+                    &f,
+                    &pose,
+                    &Shot {
+                        robot: "nao-v3",
+                        joints: camera::HeadJoints {
+                            yaw_rad: yaw,
+                            pitch_rad: 0.0,
+                        },
+                        seed,
+                        head_yaw_rate_rps: rate,
+                        ..Shot::default()
+                    },
+                );
+                let mut d = Scanlines::new(&f, &Params::new()).unwrap();
+                let mut out = Percepts::default();
+                d.detect(&frame, &cam, &mut out);
+                let s = score_spl_2008(&f, &pose, &out);
+                let end_x = if theta.abs() > 1.0 { -gx } else { gx };
+                if both_posts_in_view(&f, &pose, &cam, end_x) {
+                    whole += 1;
+                    whole_found += s.goal as usize;
+                }
+                all.extend(s.errors);
+            }
+        }
+    }
+    let mae = |min_q: f64| {
+        let sel: Vec<f64> = all.iter().filter(|e| e.1 > min_q).map(|e| e.0).collect();
+        (sel.iter().sum::<f64>() / sel.len().max(1) as f64, sel.len())
+    };
+    let (all_mae, n) = mae(-1.0);
+    let (hi_mae, n_hi) = mae(0.5);
+    eprintln!(
+        "{n} goal/post detections: MAE {all_mae:.4} m; {n_hi} above quality 0.5: MAE {hi_mae:.4} m; \
+         goal whole in view {whole}, reported {whole_found}"
+    );
+    assert!(n >= 60, "too few detections: {n}");
+    assert!(all_mae <= SPL_2008_MAE_M, "MAE {all_mae} m");
+    // no worse at higher quality (within a centimetre: pixel quantisation)
+    assert!(
+        n_hi > 0 && hi_mae <= all_mae + 0.01,
+        "above quality 0.5: MAE {hi_mae} m vs {all_mae} m"
+    );
+    assert_eq!(
+        whole_found, whole,
+        "a goal with both posts in view is reported"
+    );
+}
+
+/// The quality of the one post seen with `object` standing 2 m ahead of a NAO V3 on
+/// spl-2008, no goal in view (`None` when no post is reported).
+fn lone_post_quality(f: &Field, object: SceneRobot) -> Option<(f64, f64)> {
+    let pose = Pose2::new(0.0, -1.5, std::f64::consts::FRAC_PI_2);
+    let (frame, cam) = common::render(
+        f,
+        &pose,
+        &Shot {
+            robot: "nao-v3",
+            robots: &[object],
+            ..Shot::default()
+        },
+    );
+    let mut d = Scanlines::new(f, &Params::new()).unwrap();
+    let mut out = Percepts::default();
+    d.detect(&frame, &cam, &mut out);
+    assert!(goals(&out).is_empty(), "{:?}", out.items);
+    let ps = posts(&out);
+    assert!(ps.len() <= 1, "{:?}", out.items);
+    ps.first().map(|p| (p.range_m, p.quality))
+}
+
+#[test]
+fn post_quality_falls_when_width_or_height_disagree_with_the_range() {
+    let f = Field::spl_2008();
+    let post = |diameter_m: f64, height_m: f64| SceneRobot {
+        pose: Pose2::new(0.0, 0.5, 0.0),
+        footprint: Footprint::Circle { diameter_m },
+        height_m,
+        material: Material::SkyBlue,
+    };
+    let (range, q_post) = lone_post_quality(&f, post(f.goal.post_diameter_m, f.goal.height_m))
+        .expect("a post-sized sky-blue column is a post");
+    eprintln!("post-sized: range {range:.3} m, quality {q_post:.3}");
+    assert!((range - 2.0).abs() < 0.05, "range {range}");
+    assert!(q_post > 0.8, "quality {q_post}");
+    // three times as wide: the range from its foot predicts a third of its width
+    let wide = lone_post_quality(&f, post(3.0 * f.goal.post_diameter_m, f.goal.height_m));
+    // 80 % of the height: its top is where a post's would be 20 % nearer
+    let short = lone_post_quality(&f, post(f.goal.post_diameter_m, 0.8 * f.goal.height_m));
+    eprintln!("wide: {wide:?}, short: {short:?}");
+    for (name, q) in [("wide", wide), ("short", short)] {
+        let q = q.map_or(0.0, |x| x.1);
+        assert!(q < 0.5 * q_post, "{name}: quality {q} vs a post's {q_post}");
+    }
+}
+
+#[test]
+fn white_object_standing_on_a_line_to_the_image_bottom_is_judged_by_its_foot() {
+    // a NAO V6 standing on the halfway line, looking along it: the line runs from the
+    // image bottom to a white column standing on it 1.6 m ahead, so the column's white
+    // run goes on to the image bottom; its foot is where the white narrows to the line
+    let f = Field::spl_2020();
+    let pose = Pose2::new(0.0, -2.8, std::f64::consts::FRAC_PI_2);
+    let column = |height_m: f64| SceneRobot {
+        pose: Pose2::new(0.0, -1.2, 0.0),
+        footprint: Footprint::Circle {
+            diameter_m: f.goal.post_diameter_m,
+        },
+        height_m,
+        material: Material::White,
+    };
+    let see = |height_m: f64| {
+        let (frame, cam) = render_with_robots(
+            &f,
+            &pose,
+            1.0,
+            "nao-v6",
+            Some((320, 240)),
+            &[column(height_m)],
+        );
+        let mut d = Scanlines::new(&f, &Params::new()).unwrap();
+        let mut out = Percepts::default();
+        d.detect(&frame, &cam, &mut out);
+        out
+    };
+    // as tall as a post: a post, ranged within the stated tolerance
+    let out = see(f.goal.height_m);
+    let ps = posts(&out);
+    assert_eq!(ps.len(), 1, "{:?}", out.items);
+    let r = 1.6;
+    eprintln!("post-height column: range {:.3} m vs {r} m", ps[0].range_m);
+    assert!(
+        (ps[0].range_m - r).abs() / r < POST_RANGE_TOLERANCE,
+        "{:?}",
+        ps[0]
+    );
+    // as tall as a NAO (taller than the camera, so it crosses the horizon): not a post
+    let out = see(0.57);
+    assert!(posts(&out).is_empty(), "{:?}", out.items);
 }
