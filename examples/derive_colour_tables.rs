@@ -13,7 +13,7 @@
 //!
 //! `cargo run --release --example derive_colour_tables`
 
-use camera::{CameraModel, Frame, HeadJoints, SensorSettings};
+use camera::{CameraModel, Frame, HeadJoints, SensorControls};
 use field::geometry::Pose2;
 use field::material::Material;
 use field::preset::Field;
@@ -146,7 +146,7 @@ pub fn collect_samples(
     let mut renderer = Renderer::new(w, h);
     let mut frame = Frame::new(w, h, cs);
     let mut rng = ChaCha8Rng::from_seed(field::seed::stream_seed(seed, "derive-colour-tables"));
-    let sensor = SensorSettings::default();
+    let sensor = SensorControls::default();
     let effects = FrameEffects::default();
     let mut samples: Vec<Vec<[u8; 3]>> = vec![Vec::new(); 6];
     let hx = f.field_length_m / 2.0 - 0.6;

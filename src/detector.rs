@@ -9,7 +9,7 @@
 //! command, so the world applies them from the frame after next.
 
 use crate::scenario::Scenario;
-use camera::SensorSettings;
+use camera::SensorControls;
 use field::{ParamError, Params, Percepts};
 use sim::{Oracle, World};
 use std::collections::BTreeMap;
@@ -182,7 +182,7 @@ impl Detector {
     /// wants from now on, if it wants a change (the run loop sends them with the next
     /// command). Real detectors see only `world.image()`, `world.camera()` and
     /// `world.sensor()` — what the robot itself has.
-    pub fn detect(&mut self, world: &World, out: &mut Percepts) -> Option<SensorSettings> {
+    pub fn detect(&mut self, world: &World, out: &mut Percepts) -> Option<SensorControls> {
         match self {
             Detector::Oracle(o) => {
                 o.detect(world, out);

@@ -9,7 +9,7 @@
 //! without percepts, with percepts at range 0 (standing on a landmark), with contradictory
 //! percepts and after huge odometry jumps.
 
-use camera::SensorSettings;
+use camera::SensorControls;
 use camera::{CameraModel, CameraPreset, Frame, HeadJoints};
 use field::{Field, Pose2, RobotSpec};
 use fieldsim::scenario::{load, load_str};
@@ -433,7 +433,7 @@ proptest! {
             &scene,
             &model,
             &pose,
-            &SensorSettings::default(),
+            &SensorControls::default(),
             &FrameEffects::default(),
             &mut rng,
             &mut frame,

@@ -3,7 +3,7 @@
 //! panic.
 #![no_main]
 
-use camera::SensorSettings;
+use camera::SensorControls;
 use render::{FrameEffects, Lighting, Renderer, Scene};
 use camera::{CameraModel, CameraPreset, Frame, HeadJoints};
 use field::{Field, Pose2, RobotSpec};
@@ -38,6 +38,7 @@ fuzz_target!(|data: &[u8]| {
     let effects = FrameEffects {
         head_yaw_rate_rps: (2.0 * f(5) - 1.0) * 10.0,
         extra_blur_px: f(6) * 100.0,
+        ..FrameEffects::default()
     };
     assert!(pose.x.is_finite() && pose.y.is_finite() && pose.theta.is_finite());
     let mut model = CameraModel::for_robot(&cam, &spec);
@@ -57,7 +58,7 @@ fuzz_target!(|data: &[u8]| {
         &scene,
         &model,
         &pose,
-        &SensorSettings::default(),
+        &SensorControls::default(),
         &effects,
         &mut rng,
         &mut frame,

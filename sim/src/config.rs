@@ -3,11 +3,11 @@
 use crate::event::{Event, TimedEvent};
 use crate::odometry::OdometryNoise;
 use crate::world::SimError;
-use camera::{CameraPreset, SensorSettings};
+use camera::{CameraPreset, SensorControls};
 use field::params::Real;
 use field::{Field, Footprint, Pose2, RobotSpec};
 use glam::DVec2;
-use render::Lighting;
+use render::{Lighting, SensorNoise};
 
 /// Another robot on the field: an obstacle and occluder that walks its own tour.
 #[derive(Debug, Clone, PartialEq)]
@@ -51,8 +51,11 @@ pub struct WorldConfig {
     pub ball_rolling_decel_mps2: f64,
     /// Lighting at the start.
     pub lighting: Lighting,
-    /// Camera sensor settings at the start.
-    pub sensor: SensorSettings,
+    /// Camera sensor controls (exposure, gain) at the start; the robot may change them.
+    pub sensor: SensorControls,
+    /// The camera sensor's noise: the world's, fixed for the run (the robot cannot ask
+    /// for other noise).
+    pub sensor_noise: SensorNoise,
     /// Whether frames are rendered (off only for oracle-only sweeps).
     pub render: bool,
     /// Scripted events, sorted by frame.
@@ -104,7 +107,8 @@ impl WorldConfig {
             ball: None,
             ball_rolling_decel_mps2: 0.4,
             lighting: Lighting::default(),
-            sensor: SensorSettings::default(),
+            sensor: SensorControls::default(),
+            sensor_noise: SensorNoise::default(),
             render: false,
             events: vec![],
         })
@@ -179,7 +183,7 @@ impl WorldConfig {
             ));
         }
         validate_lighting("lighting", &self.lighting)?;
-        validate_sensor("sensor", &self.sensor)?;
+        validate_sensor("sensor", &self.sensor, &self.sensor_noise)?;
         validate_odometry(&self.odometry)?;
         let duration = |key: String, v: f64| {
             if v.is_finite() && v >= 0.0 {
@@ -342,26 +346,27 @@ pub fn lighting_keys() -> [Real; 3] {
 /// The keys of `[sensor]` with their ranges (see [`lighting_keys`]); `exposure_ms` is
 /// also the range of an `exposure` event.
 pub fn sensor_keys() -> [Real; 4] {
-    let d = SensorSettings::default();
+    let d = SensorControls::default();
+    let n = SensorNoise::default();
     [
         Real::new(
             "exposure_ms",
             d.exposure_ms,
-            0.1..=100.0,
+            camera::EXPOSURE_MS_RANGE,
             "ms",
             "shutter time",
         ),
         Real::new("gain", d.gain, 0.25..=16.0, "", "analogue gain"),
         Real::new(
             "read_noise",
-            d.read_noise,
+            n.read_noise,
             0.0..=0.1,
             "full scale",
             "read-noise σ at gain 1",
         ),
         Real::new(
             "shot_noise",
-            d.shot_noise,
+            n.shot_noise,
             0.0..=0.01,
             "full scale",
             "shot-noise variance per unit signal",
@@ -385,17 +390,17 @@ fn validate_lighting(what: &str, l: &Lighting) -> Result<(), SimError> {
     }
 }
 
-fn validate_sensor(what: &str, s: &SensorSettings) -> Result<(), SimError> {
+fn validate_sensor(what: &str, s: &SensorControls, n: &SensorNoise) -> Result<(), SimError> {
     let [ex, ga, rn, sn] = sensor_keys();
     let ok = ex.allows(s.exposure_ms)
         && ga.allows(s.gain)
-        && rn.allows(s.read_noise)
-        && sn.allows(s.shot_noise);
+        && rn.allows(n.read_noise)
+        && sn.allows(n.shot_noise);
     if ok {
         Ok(())
     } else {
         Err(SimError::Invalid(format!(
-            "{what} = {s:?}: exposure_ms must be in [0.1, 100], gain in [0.25, 16], \
+            "{what} = {s:?}, {n:?}: exposure_ms must be in [0.1, 100], gain in [0.25, 16], \
              read_noise in [0, 0.1], shot_noise in [0, 0.01]"
         )))
     }

@@ -15,7 +15,7 @@
 //! One camera frame is `substeps` fixed ticks of `dt = 1 / (frame_rate · substeps)`. The
 //! tick counter is a `u64`; time is always derived as `tick as f64 · dt`, never summed.
 //! Per step, in order:
-//! 1. sensor settings requested by the *previous* command take effect;
+//! 1. sensor controls (exposure, gain) requested by the *previous* command take effect;
 //! 2. the scripted events of this frame fire (stable order of `config.events` by frame);
 //! 3. `substeps` ticks: the walking engine moves its velocity towards the clamped command
 //!    within the acceleration limits and sets the body's velocity (rotated into the field
@@ -53,7 +53,7 @@
 
 use crate::config::WorldConfig;
 use crate::event::{Event, TimedEvent};
-use camera::{CameraModel, Frame, HeadJoints, SensorSettings};
+use camera::{CameraModel, Frame, HeadJoints, SensorControls};
 use field::{
     Clutter, Footprint, GoalKind, Landmark, Material, Pose2, RobotSpec, WalkCommand, angle_diff,
 };
@@ -107,8 +107,9 @@ pub struct Command {
     pub walk: WalkCommand,
     /// Head joint targets (clamped to the preset's ranges; the head moves at a finite speed).
     pub head: HeadJoints,
-    /// New sensor settings, applied from the next frame on.
-    pub sensor: Option<SensorSettings>,
+    /// New sensor controls (exposure, gain), applied from the next frame on. The robot
+    /// cannot ask for other noise: that is the scenario's (`WorldConfig::sensor_noise`).
+    pub sensor: Option<SensorControls>,
 }
 
 /// What the robot receives for one frame: nothing here comes from ground truth except
@@ -126,8 +127,8 @@ pub struct Observation {
     pub odometry: Pose2,
     /// The robot's own camera model at the capture, with measured head joints.
     pub camera: CameraModel,
-    /// Sensor settings the frame was captured with.
-    pub sensor: SensorSettings,
+    /// Sensor controls the frame was captured with.
+    pub sensor: SensorControls,
     /// The robot knows when it lies on the ground (its IMU tells it).
     pub fallen: bool,
 }
@@ -191,8 +192,8 @@ pub struct World {
     head: HeadJoints,
     head_yaw_rate_rps: f64,
     camera: CameraModel,
-    sensor: SensorSettings,
-    pending_sensor: Option<SensorSettings>,
+    sensor: SensorControls,
+    pending_sensor: Option<SensorControls>,
     lighting: Lighting,
     ramp: Option<Ramp>,
     blurs: Vec<(u64, f64)>,
@@ -447,8 +448,8 @@ impl World {
         self.lighting
     }
 
-    /// The sensor settings of the last capture (or the start settings).
-    pub fn sensor(&self) -> SensorSettings {
+    /// The sensor controls of the last capture (or the start controls).
+    pub fn sensor(&self) -> SensorControls {
         self.sensor
     }
 
@@ -762,7 +763,7 @@ impl World {
             self.sensor = s;
         }
         if let Some(s) = command.sensor {
-            self.pending_sensor = Some(sanitize_sensor(s, self.sensor));
+            self.pending_sensor = Some(s.clamped(self.sensor));
         }
 
         // 2. events of this frame
@@ -891,6 +892,7 @@ impl World {
             let effects = FrameEffects {
                 head_yaw_rate_rps: self.head_yaw_rate_rps,
                 extra_blur_px: self.blurs.iter().map(|b| b.1).sum(),
+                noise: self.config.sensor_noise,
             };
             renderer.render(
                 &scene,
@@ -919,15 +921,5 @@ impl World {
     /// The spec of the robot under test.
     pub fn robot(&self) -> &RobotSpec {
         &self.config.robot
-    }
-}
-
-/// Sensor settings clamped into their documented ranges (non-finite values keep `old`).
-fn sanitize_sensor(s: SensorSettings, old: SensorSettings) -> SensorSettings {
-    SensorSettings {
-        exposure_ms: finite_or(s.exposure_ms, old.exposure_ms).clamp(0.1, 100.0),
-        gain: finite_or(s.gain, old.gain).clamp(0.25, 16.0),
-        read_noise: finite_or(s.read_noise, old.read_noise).max(0.0),
-        shot_noise: finite_or(s.shot_noise, old.shot_noise).max(0.0),
     }
 }

@@ -3,7 +3,7 @@
 //! the exposure event forces the exposure at once.
 
 mod common;
-use camera::SensorSettings;
+use camera::SensorControls;
 use common::*;
 use render::Lighting;
 use sim::{Command, Event, TimedEvent, World};
@@ -68,10 +68,9 @@ fn lighting_change_without_ramp_is_immediate() {
 #[test]
 fn sensor_command_applies_from_the_next_frame() {
     let mut world = World::new(aibo(), 1).unwrap();
-    let new = SensorSettings {
+    let new = SensorControls {
         exposure_ms: 20.0,
         gain: 2.0,
-        ..SensorSettings::default()
     };
     let (o0, _) = world.step(&Command::default());
     let (o1, _) = world.step(&Command {
@@ -79,8 +78,8 @@ fn sensor_command_applies_from_the_next_frame() {
         ..Command::default()
     });
     let (o2, _) = world.step(&Command::default());
-    assert_eq!(o0.sensor, SensorSettings::default());
-    assert_eq!(o1.sensor, SensorSettings::default());
+    assert_eq!(o0.sensor, SensorControls::default());
+    assert_eq!(o1.sensor, SensorControls::default());
     assert_eq!(o2.sensor, new);
 }
 

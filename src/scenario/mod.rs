@@ -10,14 +10,14 @@ mod raw;
 mod tests;
 
 use behavior::{ControllerConfig, HeadScan, Tour, Waypoint};
-use camera::{CameraError, CameraPreset, SensorSettings};
+use camera::{CameraError, CameraPreset, SensorControls};
 use check::{Hi, Lo, fmt_num, num, opt, opt_deg, overlap, placement};
 pub use components::{OverrideError, check_overrides, component_params};
 use doc::{Doc, Issue, join};
 use field::{Clutter, Field, FieldError, Material, ParamValue, Params, Pose2, RobotSpec};
 use glam::DVec2;
 use raw::*;
-use render::Lighting;
+use render::{Lighting, SensorNoise};
 use serde::Serialize;
 use serde::de::{Deserialize, DeserializeOwned};
 use sim::{Event, OdometryNoise, OracleConfig, OtherRobot, TimedEvent, WorldConfig};
@@ -321,7 +321,7 @@ fn build(doc: &Doc<'_>, raw: RawScenario) -> Result<Scenario, ScenarioError> {
     let head = build_head(doc, &robot)?;
     let odometry = build_odometry(&raw.odometry).at(doc)?;
     let lighting = build_lighting("lighting", &raw.lighting, &Lighting::default()).at(doc)?;
-    let sensor = build_sensor(&raw.sensor).at(doc)?;
+    let (sensor, sensor_noise) = build_sensor(&raw.sensor).at(doc)?;
     let (ball, ball_rolling_decel_mps2) = match &raw.ball {
         None => (None, DEFAULT_BALL_ROLLING_DECEL_MPS2),
         Some(b) => {
@@ -368,6 +368,7 @@ fn build(doc: &Doc<'_>, raw: RawScenario) -> Result<Scenario, ScenarioError> {
         ball_rolling_decel_mps2,
         lighting,
         sensor,
+        sensor_noise,
         render: raw.render,
         events,
     };
@@ -734,15 +735,21 @@ fn build_lighting(table: &str, l: &RawLighting, base: &Lighting) -> Result<Light
     })
 }
 
-fn build_sensor(s: &RawSensor) -> Result<SensorSettings, Issue> {
-    let d = SensorSettings::default();
+/// `[sensor]`: the start controls the robot may change later (exposure, gain) and the
+/// world's noise (read, shot), which only the scenario sets.
+fn build_sensor(s: &RawSensor) -> Result<(SensorControls, SensorNoise), Issue> {
+    let d = SensorControls::default();
+    let n = SensorNoise::default();
     let [ex, ga, rn, sn] = sim::config::sensor_keys();
-    Ok(SensorSettings {
+    let controls = SensorControls {
         exposure_ms: declared("sensor", &ex, s.exposure_ms, d.exposure_ms)?,
         gain: declared("sensor", &ga, s.gain, d.gain)?,
-        read_noise: declared("sensor", &rn, s.read_noise, d.read_noise)?,
-        shot_noise: declared("sensor", &sn, s.shot_noise, d.shot_noise)?,
-    })
+    };
+    let noise = SensorNoise {
+        read_noise: declared("sensor", &rn, s.read_noise, n.read_noise)?,
+        shot_noise: declared("sensor", &sn, s.shot_noise, n.shot_noise)?,
+    };
+    Ok((controls, noise))
 }
 
 fn build_oracle(o: &RawOracle) -> Result<OracleConfig, Issue> {

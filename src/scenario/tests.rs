@@ -70,7 +70,8 @@ fn minimal_file_gets_the_documented_defaults() {
     assert_eq!(s.world.odometry, OdometryNoise::default());
     assert_eq!(s.oracle, OracleConfig::default());
     assert_eq!(s.world.lighting, Lighting::default());
-    assert_eq!(s.world.sensor, SensorSettings::default());
+    assert_eq!(s.world.sensor, SensorControls::default());
+    assert_eq!(s.world.sensor_noise, render::SensorNoise::default());
     assert!(s.world.ball.is_none() && s.world.others.is_empty() && s.world.events.is_empty());
     assert!(matches!(s.head, HeadScan::Sweep { .. }));
     assert_eq!(s.file_sha256.len(), 64);

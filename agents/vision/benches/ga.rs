@@ -7,7 +7,7 @@
 //! (built once per frame for all objects) are measured on their own; the per-object
 //! figures include them.
 
-use camera::{CameraModel, CameraPreset, Frame, HeadJoints, SensorSettings};
+use camera::{CameraModel, CameraPreset, Frame, HeadJoints, SensorControls};
 use criterion::{Criterion, criterion_group, criterion_main};
 use field::preset::Field;
 use field::{Params, Percepts, Pose2, RobotSpec};
@@ -46,7 +46,7 @@ fn frame(
         &scene,
         &cam,
         &pose,
-        &SensorSettings::default(),
+        &SensorControls::default(),
         &FrameEffects::default(),
         &mut rng,
         &mut frame,

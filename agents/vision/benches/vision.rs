@@ -2,7 +2,7 @@
 //! light (targets: segmentation ≤ 40 µs, scan lines ≤ 30 µs, medians on one core), and the
 //! front end every real detector runs on, with static and automatic calibration.
 
-use camera::{CameraModel, CameraPreset, Frame, HeadJoints, SensorSettings};
+use camera::{CameraModel, CameraPreset, Frame, HeadJoints, SensorControls};
 use criterion::{Criterion, criterion_group, criterion_main};
 use field::preset::Field;
 use field::{Params, Percepts, Pose2, RobotSpec};
@@ -33,7 +33,7 @@ fn frame() -> (Field, Frame, CameraModel) {
         &scene,
         &cam,
         &pose,
-        &SensorSettings::default(),
+        &SensorControls::default(),
         &FrameEffects::default(),
         &mut rng,
         &mut frame,
@@ -87,7 +87,7 @@ fn bench(c: &mut Criterion) {
         let mut p = Params::new();
         p.set("calibration", field::ParamValue::Str(mode.into()));
         let mut fe = vision::Frontend::new(&p).unwrap();
-        let sensor = camera::SensorSettings::default();
+        let sensor = camera::SensorControls::default();
         let mut det = Scanlines::new(&field, &Params::new()).unwrap();
         let mut out = Percepts::default();
         c.bench_function(

@@ -39,7 +39,7 @@
 
 use crate::colour::{ChannelBox, ColourClass, ColourTable, ColourTables, N_CLASSES};
 use crate::segment::Segmenter;
-use camera::{ColourSpace, Frame, SensorSettings};
+use camera::{ColourSpace, Frame, SensorControls};
 use field::params::{Flag, Int, Real};
 use field::{Material, ObjectKind, ParamError, Params, Percepts};
 use serde::{Deserialize, Serialize};
@@ -354,7 +354,7 @@ impl Calibrator {
     /// Start of a frame: light estimate, drift rule, recalibration of the filters whose
     /// quality is below the threshold. Returns true when the boxes changed (the caller
     /// rebuilds its look-up table).
-    pub fn begin_frame(&mut self, frame: &Frame, sensor: &SensorSettings) -> bool {
+    pub fn begin_frame(&mut self, frame: &Frame, sensor: &SensorControls) -> bool {
         let mut all = false;
         if frame.colour_space != self.space {
             self.space = frame.colour_space;
@@ -489,7 +489,7 @@ impl Calibrator {
     }
 
     /// The exposure to request after this frame, if any (module docs).
-    pub fn exposure_request(&mut self, sensor: &SensorSettings) -> Option<SensorSettings> {
+    pub fn exposure_request(&mut self, sensor: &SensorControls) -> Option<SensorControls> {
         if !self.p.exposure_control || self.since_request < self.p.exposure_hold_frames {
             return None;
         }
@@ -516,7 +516,7 @@ impl Calibrator {
         }
         self.since_request = 0;
         self.counts.exposure_requests += 1;
-        Some(SensorSettings {
+        Some(SensorControls {
             exposure_ms: level,
             ..*sensor
         })

@@ -26,7 +26,7 @@ use crate::calibration::{CalibrationParams, CalibrationTable, Calibrator};
 use crate::colour::{ColourTable, ColourTables, Lut};
 use crate::quality::{self, N_FEATURES, QualityModel};
 use crate::segment::{CLEANUP_K, Segmenter};
-use camera::{ColourSpace, Frame, SensorSettings};
+use camera::{ColourSpace, Frame, SensorControls};
 use field::params::Choice;
 use field::{FrameQuality, ParamError, Params, Percepts, QualityClass};
 
@@ -112,7 +112,7 @@ impl Frontend {
 
     /// Steps 1–3 of the module docs for `frame`, captured with `sensor`; returns the
     /// exposure request (auto mode). Call [`finish`](Self::finish) after the detector.
-    pub fn process(&mut self, frame: &Frame, sensor: &SensorSettings) -> Option<SensorSettings> {
+    pub fn process(&mut self, frame: &Frame, sensor: &SensorControls) -> Option<SensorControls> {
         let lut = match self.calibrator.as_mut() {
             Some(c) => {
                 if c.begin_frame(frame, sensor) || self.auto_lut.is_none() {
@@ -150,10 +150,10 @@ impl Frontend {
     pub fn run(
         &mut self,
         frame: &Frame,
-        sensor: &SensorSettings,
+        sensor: &SensorControls,
         out: &mut Percepts,
         detect: impl FnOnce(&Segmenter, &mut Percepts),
-    ) -> Option<SensorSettings> {
+    ) -> Option<SensorControls> {
         if let Some(q) = out.quality.take()
             && q.features.capacity() >= N_FEATURES
         {

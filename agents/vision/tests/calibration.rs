@@ -5,7 +5,7 @@
 //! thesis's −20 % rule, the exposure direction, the front end's quality output, and that
 //! the front end allocates nothing per frame after warm-up.
 
-use camera::{CameraModel, CameraPreset, Frame, HeadJoints, SensorSettings};
+use camera::{CameraModel, CameraPreset, Frame, HeadJoints, SensorControls};
 use field::preset::Field;
 use field::{Material, ObjectKind, ParamValue, Params, Percept, Percepts, Pose2, RobotSpec};
 use rand::SeedableRng;
@@ -67,7 +67,7 @@ impl Rig {
         }
     }
 
-    fn render(&mut self, pose: &Pose2, illuminance: f64, sensor: &SensorSettings) {
+    fn render(&mut self, pose: &Pose2, illuminance: f64, sensor: &SensorControls) {
         let scene = Scene {
             field: &self.field,
             robots: &[],
@@ -110,8 +110,8 @@ fn goal_rate(mode: &str, illuminance: f64) -> (f64, Vec<f64>) {
         let pose = Pose2::new(x, y, t);
         let mut fe = Frontend::new(&params(mode)).unwrap();
         let mut det = Scanlines::new(&rig.field, &Params::new()).unwrap();
-        let mut sensor = SensorSettings::default();
-        let mut pending: Option<SensorSettings> = None;
+        let mut sensor = SensorControls::default();
+        let mut pending: Option<SensorControls> = None;
         let mut out = Percepts::default();
         for _ in 0..12 {
             // like the world: a request applies from the frame after the next
@@ -193,7 +193,7 @@ fn synthetic_frame() -> Frame {
 fn a_goal_outnumbered_by_the_other_colour_costs_its_filter_twenty_percent() {
     let f = synthetic_frame();
     let mut fe = Frontend::new(&params("auto")).unwrap();
-    fe.process(&f, &SensorSettings::default());
+    fe.process(&f, &SensorControls::default());
     let cal = fe.calibrator().unwrap();
     assert_eq!(cal.filter_quality(ColourClass::Yellow), 1.0);
     let field = Field::four_legged_2007();
@@ -228,13 +228,13 @@ fn the_front_end_allocates_nothing_per_frame_after_warm_up() {
     for mode in ["static", "auto"] {
         let mut rig = Rig::new();
         let pose = Pose2::new(0.8, 0.0, 0.0);
-        rig.render(&pose, 1.0, &SensorSettings::default());
+        rig.render(&pose, 1.0, &SensorControls::default());
         let frame = rig.frame.clone();
         let cam = rig.cam;
         let mut fe = Frontend::new(&params(mode)).unwrap();
         let mut det = Scanlines::new(&rig.field, &Params::new()).unwrap();
         let mut out = Percepts::default();
-        let sensor = SensorSettings::default();
+        let sensor = SensorControls::default();
         let mut step = |fe: &mut Frontend, out: &mut Percepts| {
             fe.run(&frame, &sensor, out, |seg, out| {
                 det.detect_segmented(seg, &cam, out)

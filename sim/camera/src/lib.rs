@@ -6,7 +6,7 @@
 //!   projects 3-D object models with it); the world uses it to render.
 //! * [`Frame`]: an 8-bit, three-channel image in the preset's colour space (BT.601 YCbCr
 //!   studio range for the AIBO, full-range YUV for the NAO).
-//! * [`SensorSettings`]: the sensor's exposure, gain and noise.
+//! * [`SensorControls`]: what the robot may set of its sensor (exposure, gain).
 //!
 //! The renderer that makes frames lives in the world-side crate `render`; this crate has no
 //! rendering code, so robot code that depends on it does not link the renderer.
@@ -25,4 +25,4 @@ pub mod sensor;
 pub use frame::{ColourSpace, Frame};
 pub use model::{CameraModel, HeadJoints, Horizon, Intrinsics, Mount};
 pub use preset::{CameraError, CameraPreset};
-pub use sensor::{NOMINAL_EXPOSURE_MS, SensorSettings};
+pub use sensor::{EXPOSURE_MS_RANGE, GAIN_RANGE, NOMINAL_EXPOSURE_MS, SensorControls};

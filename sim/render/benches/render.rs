@@ -1,7 +1,7 @@
 //! Render-time benchmarks on deterministic scenes: the design budget is ≤ 150 µs median
 //! for one 208 × 160 frame on one core.
 
-use camera::SensorSettings;
+use camera::SensorControls;
 use camera::{CameraModel, CameraPreset, Frame, HeadJoints};
 use criterion::{Criterion, criterion_group, criterion_main};
 use field::{Field, Material, Pose2, RobotSpec};
@@ -64,7 +64,7 @@ impl Case {
             &scene,
             &self.camera,
             &self.pose,
-            &SensorSettings::default(),
+            &SensorControls::default(),
             &self.effects,
             rng,
             &mut self.frame,
@@ -92,6 +92,7 @@ fn bench(c: &mut Criterion) {
     aibo.effects = FrameEffects {
         head_yaw_rate_rps: 2.0,
         extra_blur_px: 0.0,
+        ..FrameEffects::default()
     };
     c.bench_function("render four-legged-2007 aibo 208x160 blurred", |b| {
         b.iter(|| aibo.run(&mut rng))

@@ -4,7 +4,7 @@
 //! 2 rad/s), `nao` (320 × 240 on spl-2020). Prints a checksum of the last frame so that
 //! two builds can be compared for identical output.
 
-use camera::SensorSettings;
+use camera::SensorControls;
 use camera::{CameraModel, CameraPreset, Frame, HeadJoints};
 use field::{Field, Material, Pose2, RobotSpec};
 use glam::DVec3;
@@ -68,6 +68,7 @@ fn main() {
     let effects = FrameEffects {
         head_yaw_rate_rps: yaw_rate,
         extra_blur_px: 0.0,
+        ..FrameEffects::default()
     };
     let mut renderer = Renderer::new(preset.width, preset.height);
     let mut frame = Frame::new(preset.width, preset.height, preset.colour_space);
@@ -77,7 +78,7 @@ fn main() {
             &scene,
             &camera,
             &pose,
-            &SensorSettings::default(),
+            &SensorControls::default(),
             &effects,
             &mut rng,
             &mut frame,

@@ -50,7 +50,7 @@ mod top;
 
 pub use top::{TopView, render_top_view};
 
-use camera::{CameraModel, Frame, SensorSettings};
+use camera::{CameraModel, Frame, SensorControls};
 use field::{Clutter, Field, Footprint, GoalKind, LineSegment, Material, Pose2};
 use glam::{DVec2, DVec3};
 use rand_chacha::ChaCha8Rng;
@@ -87,13 +87,43 @@ impl Default for Lighting {
     }
 }
 
-/// Per-frame effects that do not belong to the scene.
+/// The camera sensor's noise: the world's, set only by the scenario (the robot controls
+/// exposure and gain, [`camera::SensorControls`], never the noise).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SensorNoise {
+    /// Read-noise standard deviation at gain 1, in units of full scale (default 0.004).
+    pub read_noise: f64,
+    /// Shot-noise scale: variance grows by this times the signal (default 0.0004).
+    pub shot_noise: f64,
+}
+
+impl Default for SensorNoise {
+    fn default() -> Self {
+        SensorNoise {
+            read_noise: 0.004,
+            shot_noise: 0.0004,
+        }
+    }
+}
+
+impl SensorNoise {
+    /// No noise at all (tests that compare pixels exactly).
+    pub const NONE: SensorNoise = SensorNoise {
+        read_noise: 0.0,
+        shot_noise: 0.0,
+    };
+}
+
+/// Per-frame effects that do not belong to the scene and that the robot does not
+/// control: the world's side of the sensor.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct FrameEffects {
     /// Head yaw rate during the exposure, rad/s (drives motion blur).
     pub head_yaw_rate_rps: f64,
     /// Additional horizontal blur, pixels (the `blur` event).
     pub extra_blur_px: f64,
+    /// Sensor noise.
+    pub noise: SensorNoise,
 }
 
 /// A robot as the renderer draws it: a box or cylinder of its footprint and height.
@@ -226,7 +256,7 @@ impl Renderer {
         scene: &Scene<'_>,
         camera: &CameraModel,
         robot: &Pose2,
-        sensor: &SensorSettings,
+        sensor: &SensorControls,
         effects: &FrameEffects,
         rng: &mut ChaCha8Rng,
         out: &mut Frame,
@@ -474,7 +504,7 @@ impl Renderer {
         scene: &Scene<'_>,
         camera: &CameraModel,
         robot: &Pose2,
-        sensor: &SensorSettings,
+        sensor: &SensorControls,
         effects: &FrameEffects,
         rng: &mut ChaCha8Rng,
         out: &mut Frame,
@@ -502,9 +532,10 @@ impl Renderer {
             ]);
             self.per_pixel.push(e.is_none());
         }
-        let key = [sensor.shot_noise, sensor.read_noise, gain];
+        let noise = effects.noise;
+        let key = [noise.shot_noise, noise.read_noise, gain];
         if self.tone_key != Some(key) {
-            light::tone_lut(&mut self.tone, sensor.shot_noise, sensor.read_noise, gain);
+            light::tone_lut(&mut self.tone, noise.shot_noise, noise.read_noise, gain);
             self.tone_key = Some(key);
         }
         let intr = *camera.intrinsics();

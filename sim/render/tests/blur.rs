@@ -3,21 +3,17 @@
 
 mod common;
 
-use camera::SensorSettings;
+use camera::SensorControls;
 use common::Rig;
 use field::{Field, Pose2};
-use render::{FrameEffects, Lighting};
+use render::{FrameEffects, Lighting, SensorNoise};
 
 /// Columns of the post's mid-height row whose Cb lies strictly between background and
 /// post (the smeared edge), in a noise-free frame.
 fn edge_columns(yaw_rate: f64, extra: f64) -> usize {
     let mut rig = Rig::new(Field::spl_2008(), "nao-v3");
     rig.head(0.0, 0.0);
-    let sensor = SensorSettings {
-        read_noise: 0.0,
-        shot_noise: 0.0,
-        ..SensorSettings::default()
-    };
+    let sensor = SensorControls::default();
     let f = rig.render_full(
         Pose2::new(1.0, 0.7, 0.0),
         &[],
@@ -28,6 +24,7 @@ fn edge_columns(yaw_rate: f64, extra: f64) -> usize {
         FrameEffects {
             head_yaw_rate_rps: yaw_rate,
             extra_blur_px: extra,
+            noise: SensorNoise::NONE,
         },
         3,
     );

@@ -6,7 +6,7 @@
 
 mod common;
 
-use camera::SensorSettings;
+use camera::SensorControls;
 use common::{Rig, stats};
 use field::Pose2;
 use render::Lighting;
@@ -41,7 +41,7 @@ fn relative_noise(f: &camera::Frame) -> f64 {
 #[test]
 fn patch_is_carpet_green() {
     let (mut rig, pose) = carpet_rig();
-    let f = rig.render_lit(pose, lit(1.0), SensorSettings::default());
+    let f = rig.render_lit(pose, lit(1.0), SensorControls::default());
     let rgb = f.to_rgb8();
     let i = ((100 * f.width + 100) * 3) as usize;
     assert!(
@@ -54,8 +54,8 @@ fn patch_is_carpet_green() {
 #[test]
 fn darker_scene_lowers_luma_and_raises_relative_noise() {
     let (mut rig, pose) = carpet_rig();
-    let bright = rig.render_lit(pose, lit(1.0), SensorSettings::default());
-    let dark = rig.render_lit(pose, lit(0.15), SensorSettings::default());
+    let bright = rig.render_lit(pose, lit(1.0), SensorControls::default());
+    let dark = rig.render_lit(pose, lit(0.15), SensorControls::default());
     assert!(patch(&dark, 0).0 < patch(&bright, 0).0 - 20.0);
     assert!(
         relative_noise(&dark) > 1.5 * relative_noise(&bright),
@@ -68,14 +68,14 @@ fn darker_scene_lowers_luma_and_raises_relative_noise() {
 #[test]
 fn raising_gain_raises_absolute_noise() {
     let (mut rig, pose) = carpet_rig();
-    let base = rig.render_lit(pose, lit(1.0), SensorSettings::default());
+    let base = rig.render_lit(pose, lit(1.0), SensorControls::default());
     // same signal: a quarter of the light, four times the gain
     let gained = rig.render_lit(
         pose,
         lit(0.25),
-        SensorSettings {
+        SensorControls {
             gain: 4.0,
-            ..SensorSettings::default()
+            ..SensorControls::default()
         },
     );
     assert!((patch(&gained, 0).0 - patch(&base, 0).0).abs() < 1.0);
@@ -92,7 +92,7 @@ fn warm_light_raises_cr_and_lowers_cb_cold_light_the_reverse() {
                 colour_temperature_k: k,
                 ..Lighting::default()
             },
-            SensorSettings::default(),
+            SensorControls::default(),
         );
         (patch(&f, 1).0, patch(&f, 2).0)
     };
@@ -121,7 +121,7 @@ fn gradient_brightens_the_window_side_of_the_carpet() {
         gradient_direction_rad: 0.0,
         ..Lighting::default()
     };
-    let s = SensorSettings::default();
+    let s = SensorControls::default();
     let (ye, yw) = (
         patch(&rig.render_lit(east, grad, s), 0).0,
         patch(&rig.render_lit(west, grad, s), 0).0,
@@ -139,7 +139,7 @@ fn gradient_brightens_the_window_side_of_the_carpet() {
 #[test]
 fn nominal_colour_box_fails_under_strong_light_changes() {
     let (mut rig, pose) = carpet_rig();
-    let nominal = rig.render_lit(pose, lit(1.0), SensorSettings::default());
+    let nominal = rig.render_lit(pose, lit(1.0), SensorControls::default());
     // calibrate a fixed YCbCr box at nominal light: mean ± 3σ + 4 per channel
     let bx: Vec<(f64, f64)> = (0..3)
         .map(|c| {
@@ -163,7 +163,7 @@ fn nominal_colour_box_fails_under_strong_light_changes() {
     };
     assert!(inside(&nominal) > 0.95, "{}", inside(&nominal));
     for level in [0.25, 4.0] {
-        let f = rig.render_lit(pose, lit(level), SensorSettings::default());
+        let f = rig.render_lit(pose, lit(level), SensorControls::default());
         assert!(inside(&f) < 0.05, "illuminance {level}: {}", inside(&f));
     }
 }
@@ -171,16 +171,16 @@ fn nominal_colour_box_fails_under_strong_light_changes() {
 #[test]
 fn doubling_exposure_brightens_like_doubling_illuminance() {
     let (mut rig, pose) = carpet_rig();
-    let base = rig.render_lit(pose, lit(1.0), SensorSettings::default());
+    let base = rig.render_lit(pose, lit(1.0), SensorControls::default());
     let long = rig.render_lit(
         pose,
         lit(1.0),
-        SensorSettings {
+        SensorControls {
             exposure_ms: 20.0,
-            ..SensorSettings::default()
+            ..SensorControls::default()
         },
     );
-    let bright = rig.render_lit(pose, lit(2.0), SensorSettings::default());
+    let bright = rig.render_lit(pose, lit(2.0), SensorControls::default());
     for c in 0..3 {
         assert!(
             (patch(&long, c).0 - patch(&bright, c).0).abs() < 0.5,

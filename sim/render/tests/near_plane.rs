@@ -75,7 +75,7 @@ fn same_seed_same_frame_other_seed_other_noise() {
     let mut rig = Rig::aibo();
     let pose = Pose2::new(-1.0, 0.3, 0.4);
     let l = render::Lighting::default();
-    let s = camera::SensorSettings::default();
+    let s = camera::SensorControls::default();
     let e = render::FrameEffects::default();
     let a = rig.render_full(pose, &[], None, &[], l, s, e, 5);
     let b = rig.render_full(pose, &[], None, &[], l, s, e, 5);

@@ -4,7 +4,7 @@
 //! "vision-test") and, if asked, the motion blur of a turning head.
 #![allow(dead_code)] // each test binary uses its own subset
 
-use camera::{CameraModel, CameraPreset, Frame, HeadJoints, SensorSettings};
+use camera::{CameraModel, CameraPreset, Frame, HeadJoints, SensorControls};
 use field::preset::Field;
 use field::{Pose2, RobotSpec};
 use rand::SeedableRng;
@@ -74,7 +74,7 @@ pub fn render(field: &Field, pose: &Pose2, shot: &Shot<'_>) -> (Frame, CameraMod
         &scene,
         &cam,
         pose,
-        &SensorSettings::default(),
+        &SensorControls::default(),
         &FrameEffects {
             head_yaw_rate_rps: shot.head_yaw_rate_rps,
             ..FrameEffects::default()

@@ -3,7 +3,7 @@
 //! (set `FIELDSIM_DUMP_DIR=/tmp/...` to write them).
 #![allow(dead_code)]
 
-use camera::SensorSettings;
+use camera::SensorControls;
 use camera::{CameraModel, CameraPreset, Frame, HeadJoints};
 use field::{Clutter, Field, Pose2, RobotSpec};
 use glam::DVec3;
@@ -64,7 +64,7 @@ impl Rig {
         ball: Option<DVec3>,
         occluders: &[Clutter],
         lighting: Lighting,
-        sensor: SensorSettings,
+        sensor: SensorControls,
         effects: FrameEffects,
         seed: u64,
     ) -> Frame {
@@ -97,13 +97,13 @@ impl Rig {
             ball,
             &[],
             Lighting::default(),
-            SensorSettings::default(),
+            SensorControls::default(),
             FrameEffects::default(),
             1,
         )
     }
 
-    pub fn render_lit(&mut self, pose: Pose2, lighting: Lighting, sensor: SensorSettings) -> Frame {
+    pub fn render_lit(&mut self, pose: Pose2, lighting: Lighting, sensor: SensorControls) -> Frame {
         self.render_full(
             pose,
             &[],
