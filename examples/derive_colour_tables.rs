@@ -16,7 +16,7 @@
 use camera::{CameraModel, Frame, HeadJoints, SensorControls};
 use field::geometry::Pose2;
 use field::material::Material;
-use field::preset::Field;
+use field::preset::FieldMap;
 use glam::{DVec2, DVec3};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -38,7 +38,7 @@ fn seg_dist(p: DVec2, a: DVec2, b: DVec2) -> f64 {
     (a + ab * t - p).length()
 }
 
-fn near_marking(f: &Field, p: DVec2) -> bool {
+fn near_marking(f: &FieldMap, p: DVec2) -> bool {
     let lines = f.lines();
     let (cc, r) = f.centre_circle();
     lines.iter().any(|l| seg_dist(p, l.from, l.to) < 0.1)
@@ -47,7 +47,12 @@ fn near_marking(f: &Field, p: DVec2) -> bool {
 }
 
 /// Samples (class, world point) for a robot pose with the ball at `ball`.
-fn sample_points(f: &Field, pose: &Pose2, ball: DVec2, cam_xy: DVec2) -> Vec<(ColourClass, DVec3)> {
+fn sample_points(
+    f: &FieldMap,
+    pose: &Pose2,
+    ball: DVec2,
+    cam_xy: DVec2,
+) -> Vec<(ColourClass, DVec3)> {
     let mut out = Vec::new();
     let (s, c) = (libm::sin(pose.theta), libm::cos(pose.theta));
     // carpet: a fan of ground points ahead
@@ -178,6 +183,7 @@ pub fn collect_samples(
                     );
                     let scene = Scene {
                         field: f,
+                        clutter: &[],
                         robots: &[],
                         ball: Some(ball.extend(f.ball_diameter_m / 2.0)),
                         occluders: &[],

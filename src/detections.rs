@@ -4,7 +4,7 @@
 //! evaluation: distance MAE, shares under 100 / 75 / 50 / 30 cm, MAE of the subsets above
 //! a fitness, detection rate against visibility, false positives).
 
-use field::{Field, Landmark, LandmarkKind, ObjectKind, Percept, Percepts, Pose2, angle_diff};
+use field::{FieldMap, Landmark, LandmarkKind, ObjectKind, Percept, Percepts, Pose2, angle_diff};
 use glam::{DVec2, DVec3};
 use serde::{Deserialize, Serialize};
 use sim::{GroundTruth, World};
@@ -40,7 +40,7 @@ pub struct Silhouette {
 
 /// The silhouette of a landmark on a field: a goal's front (post to post, full height), a
 /// post, a beacon's column.
-pub fn landmark_silhouette(field: &Field, l: &Landmark) -> Silhouette {
+pub fn landmark_silhouette(field: &FieldMap, l: &Landmark) -> Silhouette {
     let g = &field.goal;
     let half_width_m = match l.kind {
         LandmarkKind::Goal { .. } => g.post_centre_y_m + g.post_diameter_m / 2.0,
@@ -151,7 +151,7 @@ pub fn visible_fraction(world: &World, s: &Silhouette) -> f64 {
     {
         return 0.0;
     }
-    let clutter = &world.config().field.clutter;
+    let clutter = &world.config().clutter;
     let mut seen = 0usize;
     for i in 0..SAMPLE_COLS {
         let u = ((i as f64 + 0.5) / SAMPLE_COLS as f64) * 2.0 - 1.0;
@@ -332,7 +332,7 @@ pub struct DetectionLog {
 
 impl DetectionLog {
     /// A log for the landmarks of `field` (in map order).
-    pub fn new(field: &Field, landmarks: &[Landmark]) -> DetectionLog {
+    pub fn new(field: &FieldMap, landmarks: &[Landmark]) -> DetectionLog {
         DetectionLog {
             silhouettes: landmarks
                 .iter()

@@ -231,11 +231,11 @@ pub fn percepts_finite(p: &Percepts) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use field::{FrameQuality, GaIndividual, Percept, QualityClass, preset::Field};
+    use field::{FrameQuality, GaIndividual, Percept, QualityClass, preset::FieldMap};
 
     #[test]
     fn percepts_finite_catches_a_nan_anywhere() {
-        let field = Field::preset("four-legged-2007").unwrap();
+        let field = FieldMap::preset("four-legged-2007").unwrap();
         let lm = &field.landmarks()[0];
         let good = Percepts {
             items: vec![Percept::of_landmark(lm, 2.0, 0.1, true)],

@@ -68,6 +68,7 @@ fn top_view(scenario: &Scenario, v: &FrameView<'_>) -> (u32, u32, Vec<u8>) {
     let r = scenario.world.field.ball_diameter_m / 2.0;
     let scene = Scene {
         field: &scenario.world.field,
+        clutter: &scenario.world.clutter,
         robots: &robots,
         ball: v.truth.ball.map(|b| DVec3::new(b.x, b.y, r)),
         occluders: &[],

@@ -11,7 +11,7 @@
 
 use camera::SensorControls;
 use camera::{CameraModel, CameraPreset, Frame, HeadJoints};
-use field::{Field, Pose2, RobotSpec};
+use field::{FieldMap, Pose2, RobotSpec};
 use fieldsim::scenario::{load, load_str};
 use proptest::prelude::*;
 use proptest::test_runner::FileFailurePersistence;
@@ -406,7 +406,7 @@ proptest! {
         fpitch in 0.0f64..=1.0,
         seed in any::<u64>(),
     ) {
-        let field = Field::preset(Field::PRESETS[preset]).unwrap();
+        let field = FieldMap::preset(FieldMap::PRESETS[preset]).unwrap();
         let spec = RobotSpec::preset(fieldsim::scenario::default_robot(&field.name)).unwrap();
         let cam = CameraPreset::preset(&spec.camera).unwrap();
         let half = field.carpet_half_extent();
@@ -424,6 +424,7 @@ proptest! {
         let mut rng = ChaCha8Rng::from_seed(field::seed::stream_seed(seed, "reliability-render"));
         let scene = Scene {
             field: &field,
+            clutter: &[],
             robots: &[],
             ball: None,
             occluders: &[],
@@ -665,7 +666,7 @@ fn insane(e: &localization::Estimate) -> Option<String> {
 /// `field`, through `frames` (odometry step, percepts), checking the estimate after every
 /// step. Returns one line per localizer that went wrong: its name, the frame and what.
 fn drive_every_localizer(
-    field: &Field,
+    field: &FieldMap,
     start: Pose2,
     frames: &dyn Fn(usize) -> Option<(Pose2, field::Percepts)>,
 ) -> Vec<String> {
@@ -675,7 +676,7 @@ fn drive_every_localizer(
 /// [`drive_every_localizer`] with `params` for every localizer that reads all of them (the
 /// others are left out).
 fn drive_every_localizer_with(
-    field: &Field,
+    field: &FieldMap,
     start: Pose2,
     params: &field::Params,
     frames: &dyn Fn(usize) -> Option<(Pose2, field::Percepts)>,
@@ -718,7 +719,7 @@ fn drive_every_localizer_with(
 }
 
 /// The percepts of every landmark seen from `pose` at their true range and bearing.
-fn true_percepts(field: &Field, pose: &Pose2) -> field::Percepts {
+fn true_percepts(field: &FieldMap, pose: &Pose2) -> field::Percepts {
     field::Percepts {
         items: field
             .landmarks()
@@ -732,10 +733,10 @@ fn true_percepts(field: &Field, pose: &Pose2) -> field::Percepts {
     }
 }
 
-fn fields() -> Vec<Field> {
-    Field::PRESETS
+fn fields() -> Vec<FieldMap> {
+    FieldMap::PRESETS
         .iter()
-        .map(|p| Field::preset(p).unwrap())
+        .map(|p| FieldMap::preset(p).unwrap())
         .collect()
 }
 
@@ -835,7 +836,7 @@ fn every_localizer_with_a_sensor_model_stays_finite_when_every_weight_underflows
         }));
     }
     // not vacuous: the filters with a sensor model took the parameters
-    let f = Field::preset("four-legged-2007").unwrap();
+    let f = FieldMap::preset("four-legged-2007").unwrap();
     let landmarks = f.landmarks();
     for name in localization::names() {
         let params = params.clone();
@@ -888,7 +889,7 @@ fn every_localizer_stays_finite_after_huge_odometry_jumps() {
 /// How a localizer took one NaN input at frame 10 of 60 normal frames: `None` when every
 /// later estimate stayed sane (rejected), else the first frame whose estimate was not, and
 /// whether that estimate's pose itself was non-finite (what the harness checks).
-fn after_a_nan(field: &Field, name: &str, nan_odometry: bool) -> Option<(usize, bool, String)> {
+fn after_a_nan(field: &FieldMap, name: &str, nan_odometry: bool) -> Option<(usize, bool, String)> {
     let landmarks = field.landmarks();
     let params = field::Params::new();
     let start = Pose2::new(-1.0, 0.5, 0.3);
@@ -924,7 +925,7 @@ fn after_a_nan(field: &Field, name: &str, nan_odometry: bool) -> Option<(usize, 
 
 #[test]
 fn a_nan_input_is_rejected_or_makes_the_pose_itself_non_finite_for_the_harness() {
-    let f = Field::preset("four-legged-2007").unwrap();
+    let f = FieldMap::preset("four-legged-2007").unwrap();
     let mut report = Vec::new();
     let mut hidden = Vec::new();
     for name in localization::names() {

@@ -6,7 +6,7 @@
 use camera::SensorControls;
 use render::{FrameEffects, Lighting, Renderer, Scene};
 use camera::{CameraModel, CameraPreset, Frame, HeadJoints};
-use field::{Field, Pose2, RobotSpec};
+use field::{FieldMap, Pose2, RobotSpec};
 use libfuzzer_sys::fuzz_target;
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::SeedableRng;
@@ -20,7 +20,7 @@ fuzz_target!(|data: &[u8]| {
     if data.len() < 29 {
         return;
     }
-    let field = Field::preset(Field::PRESETS[data[0] as usize % 3]).unwrap();
+    let field = FieldMap::preset(FieldMap::PRESETS[data[0] as usize % 3]).unwrap();
     let spec = RobotSpec::preset(fieldsim::scenario::default_robot(&field.name)).unwrap();
     let cam = CameraPreset::preset(&spec.camera).unwrap();
     let half = field.carpet_half_extent();
@@ -49,6 +49,7 @@ fuzz_target!(|data: &[u8]| {
     let mut rng = ChaCha8Rng::from_seed(field::seed::stream_seed(seed, "fuzz-render"));
     let scene = Scene {
         field: &field,
+        clutter: &[],
         robots: &[],
         ball: None,
         occluders: &[],

@@ -5,9 +5,9 @@ use crate::odometry::OdometryNoise;
 use crate::world::SimError;
 use camera::{CameraPreset, SensorControls};
 use field::params::Real;
-use field::{Field, Footprint, Pose2, RobotSpec};
+use field::{FieldMap, Footprint, Pose2, RobotSpec};
 use glam::DVec2;
-use render::{Lighting, SensorNoise};
+use render::{Clutter, Lighting, SensorNoise};
 
 /// Another robot on the field: an obstacle and occluder that walks its own tour.
 #[derive(Debug, Clone, PartialEq)]
@@ -27,8 +27,12 @@ pub struct OtherRobot {
 /// A complete world description.
 #[derive(Debug, Clone, PartialEq)]
 pub struct WorldConfig {
-    /// The field.
-    pub field: Field,
+    /// The field map (what a team knows of the field).
+    pub field: FieldMap,
+    /// Clutter beyond the carpet: panels that can fool colour filters. The world's, not the
+    /// map's: the renderer draws it and the detection evaluation counts it as an occluder,
+    /// robot code never receives it.
+    pub clutter: Vec<Clutter>,
     /// The robot under test.
     pub robot: RobotSpec,
     /// Its camera.
@@ -85,7 +89,7 @@ impl WorldConfig {
     /// (rolling deceleration 0.4 m/s² if one is added), nominal light and sensor,
     /// rendering off, no events.
     pub fn example(field_preset: &str) -> Result<WorldConfig, SimError> {
-        let field = Field::preset(field_preset).map_err(|e| SimError::Invalid(e.to_string()))?;
+        let field = FieldMap::preset(field_preset).map_err(|e| SimError::Invalid(e.to_string()))?;
         let robot_name = match field_preset {
             "four-legged-2007" => "aibo-ers7",
             "spl-2008" => "nao-v3",
@@ -96,6 +100,7 @@ impl WorldConfig {
             CameraPreset::preset(&robot.camera).map_err(|e| SimError::Invalid(e.to_string()))?;
         Ok(WorldConfig {
             field,
+            clutter: vec![],
             robot,
             camera,
             frame_rate_hz: 30.0,

@@ -1,7 +1,8 @@
 //! Scripted events on the timeline.
 
-use field::{Clutter, Pose2};
+use field::Pose2;
 use glam::DVec2;
+use render::Clutter;
 use render::Lighting;
 
 /// Something that happens to the world at a given frame.

@@ -54,9 +54,7 @@
 use crate::config::WorldConfig;
 use crate::event::{Event, TimedEvent};
 use camera::{CameraModel, Frame, HeadJoints, SensorControls};
-use field::{
-    Clutter, Footprint, GoalKind, Landmark, Material, Pose2, RobotSpec, WalkCommand, angle_diff,
-};
+use field::{Footprint, GoalKind, Landmark, Material, Pose2, RobotSpec, WalkCommand, angle_diff};
 use glam::{DVec2, DVec3, Vec2};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -65,7 +63,7 @@ use rapier2d::dynamics::{CoefficientCombineRule, RigidBodyBuilder, RigidBodyHand
 use rapier2d::geometry::ColliderBuilder;
 use rapier2d::math::{Pose as RPose, Rotation as RRot};
 use rapier2d::pipeline::PhysicsWorld;
-use render::{FrameEffects, Lighting, Renderer, Scene, SceneRobot};
+use render::{Clutter, FrameEffects, Lighting, Renderer, Scene, SceneRobot};
 use std::f64::consts::PI;
 use thiserror::Error;
 
@@ -518,6 +516,7 @@ impl World {
     pub fn scene(&self) -> Scene<'_> {
         Scene {
             field: &self.config.field,
+            clutter: &self.config.clutter,
             robots: &self.scene_robots,
             ball: self.ball_scene_position(),
             occluders: &self.occluders,
@@ -884,6 +883,7 @@ impl World {
                 .map(|b| b.extend(self.config.field.ball_diameter_m / 2.0));
             let scene = Scene {
                 field: &self.config.field,
+                clutter: &self.config.clutter,
                 robots: &self.scene_robots,
                 ball,
                 occluders: &self.occluders,

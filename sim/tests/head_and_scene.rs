@@ -5,8 +5,9 @@
 mod common;
 use camera::HeadJoints;
 use common::*;
-use field::{Clutter, Material, Pose2};
+use field::{Material, Pose2};
 use glam::DVec2;
+use render::Clutter;
 use sim::world::{HEAD_PITCH_SPEED_RPS, HEAD_YAW_SPEED_RPS};
 use sim::{Command, Event, OtherRobot, TimedEvent, World};
 

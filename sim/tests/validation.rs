@@ -50,7 +50,7 @@ fn impossible_configurations_are_refused_by_name() {
 
 #[test]
 fn the_examples_of_every_field_are_valid() {
-    for name in field::Field::PRESETS {
+    for name in field::FieldMap::PRESETS {
         World::new(WorldConfig::example(name).unwrap(), 0).unwrap();
     }
 }

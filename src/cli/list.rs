@@ -30,7 +30,7 @@ pub fn list() -> Result<Exit> {
         println!("  {n:<28} {d}");
     }
     println!("parameters of each: fieldsim params NAME");
-    println!("field presets:  {}", field::Field::PRESETS.join(", "));
+    println!("field presets:  {}", field::FieldMap::PRESETS.join(", "));
     println!("robot presets:  {}", field::RobotSpec::PRESETS.join(", "));
     println!(
         "camera presets: {}",

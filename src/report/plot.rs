@@ -6,7 +6,7 @@
 //! plotting needs no system fonts and gives the same pixels on every machine; in SVG the
 //! text stays text (`font-family="sans-serif"`).
 
-use field::{Field, Material};
+use field::{FieldMap, Material};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -238,7 +238,7 @@ pub struct Trajectories {
     /// Title.
     pub title: String,
     /// The field (lines, goals, beacons); `None`: plain axes.
-    pub field: Option<Field>,
+    pub field: Option<FieldMap>,
     /// Ground truth: one series, or one per localizer when they differ (closed loop).
     pub truth: Vec<Series>,
     /// Estimates, one per localizer, `(x_m, y_m)`.
@@ -400,7 +400,7 @@ type Chart2<'a, DB> = ChartContext<
 >;
 
 /// The carpet, lines, centre circle, goals and beacons of `f`.
-fn draw_field<DB: DrawingBackend>(chart: &mut Chart2<'_, DB>, f: &Field) -> Result<(), String> {
+fn draw_field<DB: DrawingBackend>(chart: &mut Chart2<'_, DB>, f: &FieldMap) -> Result<(), String> {
     let h = f.carpet_half_extent();
     chart
         .draw_series(std::iter::once(Rectangle::new(
@@ -654,7 +654,7 @@ mod tests {
         assert!(dark > 50, "{dark} dark pixels in the caption row");
         let t = Trajectories {
             title: "t".into(),
-            field: Some(Field::four_legged_2007()),
+            field: Some(FieldMap::four_legged_2007()),
             truth: vec![series("truth", 50, |i| i / 100.0)],
             estimates: vec![series("ekf", 50, |i| -i / 100.0)],
         };

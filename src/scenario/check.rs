@@ -2,7 +2,7 @@
 //! footprints clear of goal posts, goal walls and beacons.
 
 use super::doc::Issue;
-use field::{Field, Footprint, GoalKind, Pose2, RobotSpec};
+use field::{FieldMap, Footprint, GoalKind, Pose2, RobotSpec};
 use glam::DVec2;
 
 /// Lower bound of a range.
@@ -115,7 +115,7 @@ pub(crate) fn opt_deg(
 }
 
 /// Checks that a point lies on the carpet; `key` is the table holding `x_m` and `y_m`.
-pub(crate) fn on_carpet(field: &Field, key: &str, what: &str, p: DVec2) -> Result<(), Issue> {
+pub(crate) fn on_carpet(field: &FieldMap, key: &str, what: &str, p: DVec2) -> Result<(), Issue> {
     let h = field.carpet_half_extent();
     if field.on_carpet(p) {
         return Ok(());
@@ -211,7 +211,7 @@ pub(crate) fn overlap(a: &Shape, b: &Shape) -> bool {
 
 /// The field's fixed obstacles a robot may not be placed on: goal posts (and a box goal's
 /// side and back walls) and beacons, with names for messages.
-pub(crate) fn obstacles(field: &Field) -> Vec<(String, Shape)> {
+pub(crate) fn obstacles(field: &FieldMap) -> Vec<(String, Shape)> {
     let mut out = Vec::new();
     let g = &field.goal;
     let t = g.post_diameter_m;
@@ -284,7 +284,7 @@ pub(crate) fn obstacles(field: &Field) -> Vec<(String, Shape)> {
 /// Checks that a robot placed at `pose` stands on the carpet and clear of posts, goal walls
 /// and beacons. `key` is the pose's table (`events[1].to`).
 pub(crate) fn placement(
-    field: &Field,
+    field: &FieldMap,
     spec: &RobotSpec,
     key: &str,
     what: &str,
@@ -372,7 +372,7 @@ mod tests {
 
     #[test]
     fn box_goal_walls_block_placement_inside_the_wall_but_not_in_the_mouth() {
-        let f = Field::four_legged_2007();
+        let f = FieldMap::four_legged_2007();
         let spec = RobotSpec::aibo_ers7();
         let in_mouth = Pose2::new(2.5, 0.0, 0.0);
         assert!(placement(&f, &spec, "start", "start", &in_mouth).is_ok());

@@ -14,9 +14,10 @@ use camera::{CameraError, CameraPreset, SensorControls};
 use check::{Hi, Lo, fmt_num, num, opt, opt_deg, overlap, placement};
 pub use components::{OverrideError, check_overrides, component_params};
 use doc::{Doc, Issue, join};
-use field::{Clutter, Field, FieldError, Material, ParamValue, Params, Pose2, RobotSpec};
+use field::{FieldError, FieldMap, Material, ParamValue, Params, Pose2, RobotSpec};
 use glam::DVec2;
 use raw::*;
+use render::Clutter;
 use render::{Lighting, SensorNoise};
 use serde::Serialize;
 use serde::de::{Deserialize, DeserializeOwned};
@@ -212,15 +213,18 @@ fn unknown_name(kind: &str, name: &str, known: &[&str]) -> String {
 fn build(doc: &Doc<'_>, raw: RawScenario) -> Result<Scenario, ScenarioError> {
     // presets and their overrides
     let field_name = raw.field.as_deref().unwrap_or(DEFAULT_FIELD);
-    let field = Field::preset(field_name)
+    let field = FieldMap::preset(field_name)
         .map_err(|_| {
             Issue::new(
                 "field",
-                unknown_name("field preset", field_name, &Field::PRESETS),
+                unknown_name("field preset", field_name, &FieldMap::PRESETS),
             )
         })
         .at(doc)?;
-    let field: Field = with_overrides(doc, "field_overrides", &field)?;
+    // `clutter` is written among the field overrides (the file format predates the split)
+    // but belongs to the world, not to the map a robot gets
+    let field: FieldMap = with_overrides(doc, "field_overrides", &field, &["clutter"])?;
+    let clutter = build_clutter(doc)?;
     field
         .validate()
         .map_err(|e| match e {
@@ -254,7 +258,7 @@ fn build(doc: &Doc<'_>, raw: RawScenario) -> Result<Scenario, ScenarioError> {
             )
         })
         .at(doc)?;
-    let camera: CameraPreset = with_overrides(doc, "camera_overrides", &camera)?;
+    let camera: CameraPreset = with_overrides(doc, "camera_overrides", &camera, &[])?;
     camera
         .validate()
         .map_err(|e| match e {
@@ -356,6 +360,7 @@ fn build(doc: &Doc<'_>, raw: RawScenario) -> Result<Scenario, ScenarioError> {
 
     let world = WorldConfig {
         field,
+        clutter,
         robot,
         camera,
         frame_rate_hz,
@@ -415,10 +420,23 @@ fn override_issue(doc: &Doc<'_>, table: &str, key: &str, value: f64, allowed: &s
 
 /// Merges `[table]` over the preset (tables merge key by key, other values replace) and
 /// deserialises the result, refusing unknown keys; errors point into the file.
+/// `[field_overrides] clutter`: the world's clutter panels (empty when absent).
+fn build_clutter(doc: &Doc<'_>) -> Result<Vec<Clutter>, ScenarioError> {
+    const KEY: &str = "field_overrides.clutter";
+    match doc.value(KEY) {
+        None => Ok(Vec::new()),
+        Some(v) => Vec::<Clutter>::deserialize(ValueDeserializer::from(v.clone()))
+            .map_err(|e| doc.de_error(&e, KEY, &format!("`{KEY}`"))),
+    }
+}
+
+/// `preset` with the scenario's `[table]` merged over it; keys in `skip` are left out
+/// (read elsewhere).
 fn with_overrides<T: Serialize + DeserializeOwned + Clone>(
     doc: &Doc<'_>,
     table: &str,
     preset: &T,
+    skip: &[&str],
 ) -> Result<T, ScenarioError> {
     let Some(over) = doc.value(table) else {
         return Ok(preset.clone());
@@ -438,7 +456,11 @@ fn with_overrides<T: Serialize + DeserializeOwned + Clone>(
     let preset_text = toml::to_string(preset).expect("presets serialise to TOML");
     let base = DeTable::parse(&preset_text).expect("serialised presets parse");
     let mut merged = base.into_inner();
-    merge(&mut merged, over_table);
+    let mut over_table = over_table.clone();
+    for k in skip {
+        over_table.remove(*k);
+    }
+    merge(&mut merged, &over_table);
     let value = Spanned::new(over.span(), DeValue::Table(merged));
     T::deserialize(ValueDeserializer::from(value))
         .map_err(|e| doc.de_error(&e, table, &format!("`{table}`")))
@@ -460,7 +482,7 @@ fn merge<'i>(base: &mut DeTable<'i>, over: &DeTable<'i>) {
     }
 }
 
-fn build_tour(field: &Field, t: &RawTour) -> Result<Tour, Issue> {
+fn build_tour(field: &FieldMap, t: &RawTour) -> Result<Tour, Issue> {
     if t.waypoints.is_empty() {
         return Err(Issue::new(
             "tour.waypoints",
@@ -790,7 +812,7 @@ fn build_oracle(o: &RawOracle) -> Result<OracleConfig, Issue> {
 }
 
 fn build_others(
-    field: &Field,
+    field: &FieldMap,
     robot: &RobotSpec,
     start: &Pose2,
     raw: &[RawOther],
@@ -879,7 +901,7 @@ enum Pending {
 
 fn build_events(
     doc: &Doc<'_>,
-    field: &Field,
+    field: &FieldMap,
     robot: &RobotSpec,
     start_lighting: &Lighting,
     duration_s: f64,

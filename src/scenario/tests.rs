@@ -366,7 +366,7 @@ fn field_overrides_merge_over_the_preset() {
     let s = ok(&format!(
         "{MINIMAL}[field_overrides]\ncarpet_length_m = 6.4\ngoal = {{ depth_m = 0.4 }}\n[camera_overrides]\nwidth = 416\nheight = 320\n"
     ));
-    let preset = Field::four_legged_2007();
+    let preset = FieldMap::four_legged_2007();
     assert_eq!(s.world.field.carpet_length_m, 6.4);
     assert_eq!(s.world.field.goal.depth_m, 0.4);
     assert_eq!(
@@ -375,6 +375,28 @@ fn field_overrides_merge_over_the_preset() {
     );
     assert_eq!(s.world.field.beacons, preset.beacons);
     assert_eq!((s.world.camera.width, s.world.camera.height), (416, 320));
+}
+
+#[test]
+fn clutter_written_among_field_overrides_goes_to_the_world_not_the_field_map() {
+    let s = ok(&format!(
+        "{MINIMAL}[field_overrides]\ncarpet_length_m = 6.4\nclutter = [ {{ from_m = [-3.4, -0.8], to_m = [-3.4, 0.8], bottom_m = 0.1, top_m = 0.6, material = \"clutter-orange\" }} ]\n"
+    ));
+    assert_eq!(s.world.clutter.len(), 1);
+    assert_eq!(s.world.clutter[0].material, Material::ClutterOrange);
+    assert_eq!(s.world.clutter[0].from_m, [-3.4, -0.8]);
+    // the other overrides still apply, and the map is the preset's otherwise
+    assert_eq!(s.world.field.carpet_length_m, 6.4);
+    let mut preset = FieldMap::four_legged_2007();
+    preset.carpet_length_m = 6.4;
+    assert_eq!(s.world.field, preset);
+    assert!(ok(MINIMAL).world.clutter.is_empty());
+    // a bad clutter entry is still an input error naming its key and line
+    let e = err(&format!(
+        "{MINIMAL}[field_overrides]\nclutter = [ {{ from_m = [0, 0], to_m = [1, 0], bottom_m = 0, top_m = 1, material = \"plaid\" }} ]\n"
+    ));
+    assert_eq!(e.line, Some(8), "{e}");
+    assert!(e.to_string().contains("field_overrides.clutter"), "{e}");
 }
 
 // ---- bad input, one class per test ----

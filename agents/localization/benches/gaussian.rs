@@ -3,11 +3,11 @@
 //! Target (issue 4): `ukf-mht` ≤ 100 µs median per step on one core.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use field::{Field, Params, Percept, Percepts, Pose2};
+use field::{FieldMap, Params, Percept, Percepts, Pose2};
 use localization::{Context, build};
 use std::hint::black_box;
 
-fn percepts_at(truth: &Pose2, field: &Field, out: &mut Percepts) {
+fn percepts_at(truth: &Pose2, field: &FieldMap, out: &mut Percepts) {
     out.clear();
     // the opponent goal and its two posts, wherever the robot looks
     for l in field
@@ -22,7 +22,7 @@ fn percepts_at(truth: &Pose2, field: &Field, out: &mut Percepts) {
 }
 
 fn step(c: &mut Criterion) {
-    let field = Field::four_legged_2007();
+    let field = FieldMap::four_legged_2007();
     let landmarks = field.landmarks();
     let params = Params::new();
     let start = Pose2::new(0.5, 0.3, 0.2);

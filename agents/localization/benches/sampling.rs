@@ -4,11 +4,11 @@
 //! that has already converged on the tour (the steady state a run spends its time in).
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use field::{Field, Params, Percept, Percepts, Pose2};
+use field::{FieldMap, Params, Percept, Percepts, Pose2};
 use localization::{Context, build};
 use std::hint::black_box;
 
-fn percepts_at(pose: &Pose2, field: &Field) -> Percepts {
+fn percepts_at(pose: &Pose2, field: &FieldMap) -> Percepts {
     let mut ps = Percepts::default();
     for l in field.landmarks() {
         let (r, b) = pose.range_bearing_to(l.position);
@@ -20,7 +20,7 @@ fn percepts_at(pose: &Pose2, field: &Field) -> Percepts {
 }
 
 fn bench_step(c: &mut Criterion, name: &str, known_start: bool) {
-    let f = Field::four_legged_2007();
+    let f = FieldMap::four_legged_2007();
     let lm = f.landmarks();
     let mut params = Params::new();
     if known_start {

@@ -6,11 +6,11 @@
 //! `cargo build --release -p localization --example profile_step`, then
 //! `valgrind --tool=callgrind target/release/examples/profile_step markov 200`.
 
-use field::{Field, ParamValue, Params, Percept, Percepts, Pose2};
+use field::{FieldMap, ParamValue, Params, Percept, Percepts, Pose2};
 use localization::{Context, build};
 use std::hint::black_box;
 
-fn percepts_at(pose: &Pose2, field: &Field) -> Percepts {
+fn percepts_at(pose: &Pose2, field: &FieldMap) -> Percepts {
     let mut ps = Percepts::default();
     for l in field.landmarks() {
         let (r, b) = pose.range_bearing_to(l.position);
@@ -25,7 +25,7 @@ fn main() {
     let mut args = std::env::args().skip(1);
     let name = args.next().unwrap_or_else(|| "markov".to_string());
     let steps: usize = args.next().and_then(|s| s.parse().ok()).unwrap_or(200);
-    let f = Field::four_legged_2007();
+    let f = FieldMap::four_legged_2007();
     let lm = f.landmarks();
     let mut params = Params::new();
     if !name.contains("markov") {

@@ -16,7 +16,7 @@ pub mod sensor;
 
 pub use odometry::DeadReckoning;
 
-use field::{Field, Landmark, ParamError, Params, Percepts, Pose2};
+use field::{FieldMap, Landmark, ParamError, Params, Percepts, Pose2};
 use serde::Serialize;
 use thiserror::Error;
 
@@ -80,7 +80,7 @@ pub enum LocalizationError {
 #[derive(Debug, Clone)]
 pub struct Context<'a> {
     /// The field.
-    pub field: &'a Field,
+    pub field: &'a FieldMap,
     /// The field's landmark map (`field.landmarks()`).
     pub landmarks: &'a [Landmark],
     /// The start pose the scenario announces (the robot is placed there by hand; a

@@ -72,11 +72,11 @@ impl Localizer for DeadReckoning {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use field::{Field, Params};
+    use field::{FieldMap, Params};
 
     #[test]
     fn integrates_steps_in_the_robot_frame() {
-        let f = Field::spl_2008();
+        let f = FieldMap::spl_2008();
         let lm = f.landmarks();
         let params = Params::new();
         let ctx = Context {
@@ -95,7 +95,7 @@ mod tests {
 
     #[test]
     fn walking_forward_grows_the_covariance_along_the_heading() {
-        let f = Field::spl_2008();
+        let f = FieldMap::spl_2008();
         let lm = f.landmarks();
         let params = Params::new();
         let ctx = Context {

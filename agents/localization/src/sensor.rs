@@ -123,7 +123,7 @@ impl SensorModel {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use field::{Field, Material};
+    use field::{FieldMap, Material};
 
     fn percept_of(pose: &Pose2, l: &Landmark, known: bool) -> Percept {
         let (r, b) = expected(pose, l);
@@ -132,7 +132,7 @@ mod tests {
 
     #[test]
     fn exact_percept_is_most_likely_at_the_true_pose() {
-        let f = Field::four_legged_2007();
+        let f = FieldMap::four_legged_2007();
         let lm = f.landmarks();
         let truth = Pose2::new(0.5, -0.3, 0.4);
         let p = percept_of(&truth, &lm[1], true);
@@ -145,7 +145,7 @@ mod tests {
 
     #[test]
     fn ambiguous_percept_matches_either_candidate() {
-        let f = Field::spl_2020();
+        let f = FieldMap::spl_2020();
         let lm = f.landmarks();
         let truth = Pose2::new(2.0, 0.0, 0.0);
         let p = percept_of(&truth, &lm[1], false);

@@ -12,7 +12,7 @@
 mod driver;
 
 use driver::{estimates, make, params, percepts, settled_from, tour};
-use field::{Field, GaIndividual, LandmarkKind, ObjectKind, ParamValue, Percepts, Pose2};
+use field::{FieldMap, GaIndividual, LandmarkKind, ObjectKind, ParamValue, Percepts, Pose2};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
@@ -22,7 +22,12 @@ const FRAMES: usize = 600;
 /// The exact percepts of `truth`, goals carrying a population of 12 individuals around
 /// the truth: range × (1 + 5 % noise), bearing + 0.02 rad, θ + 0.1 rad, fitness 0.5–0.9;
 /// the fittest first, and the percept reporting it (as the GA detectors do).
-fn with_populations(field: &Field, truth: &Pose2, rng: &mut ChaCha8Rng, theta: bool) -> Percepts {
+fn with_populations(
+    field: &FieldMap,
+    truth: &Pose2,
+    rng: &mut ChaCha8Rng,
+    theta: bool,
+) -> Percepts {
     let mut ps = percepts(field, truth);
     let lm = field.landmarks();
     for p in &mut ps.items {
@@ -83,7 +88,7 @@ fn run_with(
 
 #[test]
 fn without_populations_it_is_markov_bit_for_bit() {
-    let f = Field::four_legged_2007();
+    let f = FieldMap::four_legged_2007();
     let truth = tour(&f, 200);
     let p = params(&[]);
     let a = estimates(make("markov", &f, truth[0], 3, &p).as_mut(), &f, &truth);
@@ -97,7 +102,7 @@ fn without_populations_it_is_markov_bit_for_bit() {
 
 #[test]
 fn noisy_populations_find_the_robot_from_a_uniform_start_within_12_cm_by_frame_150() {
-    for f in [Field::four_legged_2007(), Field::spl_2008()] {
+    for f in [FieldMap::four_legged_2007(), FieldMap::spl_2008()] {
         for theta in ["off", "normal"] {
             let truth = tour(&f, FRAMES);
             let mut rng = ChaCha8Rng::seed_from_u64(7);
@@ -128,7 +133,7 @@ fn noisy_populations_find_the_robot_from_a_uniform_start_within_12_cm_by_frame_1
 /// goal wrongly, 1.5 m nearer than it is (with fitness `wrong_fitness`); the mean position
 /// error after frame 150.
 fn with_a_wrong_detection(wrong_fitness: f64) -> f64 {
-    let f = Field::four_legged_2007();
+    let f = FieldMap::four_legged_2007();
     let lm = f.landmarks();
     let truth = tour(&f, FRAMES);
     let mut rng = ChaCha8Rng::seed_from_u64(9);

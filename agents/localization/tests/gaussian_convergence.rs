@@ -5,14 +5,14 @@
 
 mod gaussian_driver;
 
-use field::{Field, ParamValue, Params, Pose2};
+use field::{FieldMap, ParamValue, Params, Pose2};
 use gaussian_driver::{HZ, params, run, tour};
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
 
 #[test]
 fn vision_with_two_or_more_percepts_is_within_5cm_every_frame() {
-    for field in [Field::four_legged_2007(), Field::spl_2008()] {
+    for field in [FieldMap::four_legged_2007(), FieldMap::spl_2008()] {
         for identify in [true, false] {
             let t = tour(&field, 40 * HZ);
             let r = run(
@@ -44,7 +44,7 @@ fn vision_with_two_or_more_percepts_is_within_5cm_every_frame() {
 
 #[test]
 fn vision_holds_its_estimate_without_percepts_and_ignores_odometry() {
-    let field = Field::four_legged_2007();
+    let field = FieldMap::four_legged_2007();
     let mut t = tour(&field, 5 * HZ);
     let r0 = run("vision", &field, &Params::new(), t.truth[0], &t, true, 1);
     // the same tour but odometry that claims to walk far: vision must not care
@@ -65,7 +65,7 @@ const SETTLE: usize = 30;
 
 #[test]
 fn ekf_and_ukf_from_the_right_start_stay_within_5cm() {
-    for field in [Field::four_legged_2007(), Field::spl_2008()] {
+    for field in [FieldMap::four_legged_2007(), FieldMap::spl_2008()] {
         for name in ["ekf", "ukf-mht"] {
             for identify in [true, false] {
                 let t = tour(&field, 40 * HZ);
@@ -90,7 +90,7 @@ const CONVERGE_OFF_START: usize = 10 * HZ;
 
 #[test]
 fn ekf_and_ukf_from_a_slightly_wrong_start_converge_within_5cm() {
-    for field in [Field::four_legged_2007(), Field::spl_2008()] {
+    for field in [FieldMap::four_legged_2007(), FieldMap::spl_2008()] {
         for name in ["ekf", "ukf-mht"] {
             let t = tour(&field, 40 * HZ);
             let s = t.truth[0];
@@ -113,7 +113,7 @@ const CONVERGE_UNIFORM: usize = 5 * HZ;
 #[test]
 fn ukf_from_a_uniform_start_converges_on_a_tour() {
     let uniform = params(&[("known_start", ParamValue::Bool(false))]);
-    for field in [Field::four_legged_2007(), Field::spl_2008()] {
+    for field in [FieldMap::four_legged_2007(), FieldMap::spl_2008()] {
         for identify in [true, false] {
             let t = tour(&field, 40 * HZ);
             // the announced start is far off and must be ignored

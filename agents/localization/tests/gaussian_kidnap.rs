@@ -9,7 +9,7 @@
 
 mod gaussian_driver;
 
-use field::{Field, Params};
+use field::{FieldMap, Params};
 use gaussian_driver::{HZ, kidnapped_tour, run};
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
@@ -19,7 +19,7 @@ const HOLD: usize = 2 * HZ;
 
 #[test]
 fn ukf_recovers_from_a_kidnap_within_10s_and_ekf_does_not() {
-    for field in [Field::four_legged_2007(), Field::spl_2008()] {
+    for field in [FieldMap::four_legged_2007(), FieldMap::spl_2008()] {
         for identify in [true, false] {
             let t = kidnapped_tour(&field, KIDNAP + WINDOW + HOLD, KIDNAP);
             assert!(t.truth[KIDNAP].distance(&t.truth[KIDNAP - 1]) > 2.0);
@@ -58,7 +58,7 @@ fn ukf_recovers_from_a_kidnap_within_10s_and_ekf_does_not() {
 
 #[test]
 fn ukf_makes_no_resets_on_a_tour_without_kidnaps() {
-    for field in [Field::four_legged_2007(), Field::spl_2008()] {
+    for field in [FieldMap::four_legged_2007(), FieldMap::spl_2008()] {
         let t = gaussian_driver::tour(&field, 40 * HZ);
         let r = run("ukf-mht", &field, &Params::new(), t.truth[0], &t, false, 1);
         assert_eq!(r.stats.resets, 0, "{}", field.name);
@@ -69,7 +69,7 @@ fn ukf_makes_no_resets_on_a_tour_without_kidnaps() {
 fn a_percept_pose_far_from_the_estimate_replaces_a_hypothesis_and_counts_a_reset() {
     use field::{ParamValue, Percepts, Pose2};
     use localization::{Context, build};
-    let field = Field::spl_2008();
+    let field = FieldMap::spl_2008();
     let lm = field.landmarks();
     // the robot actually stands 2.7 m from the announced start, facing the opponent goal
     let truth = Pose2::new(1.0, -0.5, 0.1);

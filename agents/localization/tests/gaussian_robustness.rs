@@ -5,14 +5,14 @@
 
 mod gaussian_driver;
 
-use field::{Field, ParamValue, Params, Percept, Percepts, Pose2, angle_diff};
+use field::{FieldMap, ParamValue, Params, Percept, Percepts, Pose2, angle_diff};
 use gaussian_driver::{HZ, is_spd, kidnapped_tour, params, run};
 use localization::{Context, build};
 use proptest::prelude::*;
 
 const NAMES: [&str; 3] = ["vision", "ekf", "ukf-mht"];
 
-fn percept(field: &Field, id: usize, known: bool, range: f64, bearing: f64, q: f64) -> Percept {
+fn percept(field: &FieldMap, id: usize, known: bool, range: f64, bearing: f64, q: f64) -> Percept {
     let lm = field.landmarks();
     let l = &lm[id % lm.len()];
     Percept {
@@ -23,7 +23,7 @@ fn percept(field: &Field, id: usize, known: bool, range: f64, bearing: f64, q: f
 
 /// Feeds `frames` to every Gaussian localizer; asserts finite poses, SPD covariances
 /// and confidences in [0, 1] after every step.
-fn check_sane(field: &Field, p: &Params, start: Pose2, frames: &[(Pose2, Percepts)]) {
+fn check_sane(field: &FieldMap, p: &Params, start: Pose2, frames: &[(Pose2, Percepts)]) {
     let lm = field.landmarks();
     for name in NAMES {
         let ctx = Context {
@@ -70,7 +70,7 @@ proptest! {
         x in -3.0f64..3.0, y in -2.0f64..2.0, t in -3.2f64..3.2,
         spl in any::<bool>(),
     ) {
-        let field = if spl { Field::spl_2020() } else { Field::four_legged_2007() };
+        let field = if spl { FieldMap::spl_2020() } else { FieldMap::four_legged_2007() };
         let frames: Vec<(Pose2, Percepts)> = frames
             .into_iter()
             .map(|((dx, dy, dt), ps)| {
@@ -96,7 +96,7 @@ proptest! {
 
 #[test]
 fn no_percepts_at_all_keep_everything_finite() {
-    let field = Field::four_legged_2007();
+    let field = FieldMap::four_legged_2007();
     let frames: Vec<_> = (0..600)
         .map(|k| {
             (
@@ -110,7 +110,7 @@ fn no_percepts_at_all_keep_everything_finite() {
 
 #[test]
 fn a_percept_at_range_zero_on_a_landmark_keeps_everything_finite() {
-    let field = Field::four_legged_2007();
+    let field = FieldMap::four_legged_2007();
     let lm = field.landmarks();
     // standing on the left beacon, looking at the opponent goal
     let beacon = lm.iter().position(|l| l.name == "beacon-left").unwrap();
@@ -137,7 +137,7 @@ fn a_percept_at_range_zero_on_a_landmark_keeps_everything_finite() {
 
 #[test]
 fn all_contradictory_percepts_keep_everything_finite() {
-    let field = Field::spl_2008();
+    let field = FieldMap::spl_2008();
     // every landmark reported twice, at incompatible ranges and bearings, full quality
     let mut items = vec![];
     for id in 0..6 {
@@ -170,7 +170,7 @@ fn all_contradictory_percepts_keep_everything_finite() {
 
 #[test]
 fn estimates_are_bit_identical_on_two_runs() {
-    let field = Field::spl_2008();
+    let field = FieldMap::spl_2008();
     let t = kidnapped_tour(&field, 30 * HZ, 15 * HZ);
     let uniform = params(&[("known_start", ParamValue::Bool(false))]);
     for name in NAMES {
@@ -208,7 +208,7 @@ fn estimates_are_bit_identical_on_two_runs() {
 
 #[test]
 fn parameters_are_read_and_checked() {
-    let field = Field::four_legged_2007();
+    let field = FieldMap::four_legged_2007();
     let lm = field.landmarks();
     for (name, key) in [
         ("vision", "lsq_iterations"),

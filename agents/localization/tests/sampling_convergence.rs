@@ -11,7 +11,7 @@
 mod driver;
 
 use driver::{make, params, run, settled_from, tour};
-use field::{Field, ParamValue};
+use field::{FieldMap, ParamValue};
 
 const FRAMES: usize = 600; // 20 s at 30 Hz
 const MCL_FAMILY: [&str; 5] = [
@@ -22,8 +22,8 @@ const MCL_FAMILY: [&str; 5] = [
     "sensor-resetting",
 ];
 
-fn fields() -> [Field; 2] {
-    [Field::four_legged_2007(), Field::spl_2008()]
+fn fields() -> [FieldMap; 2] {
+    [FieldMap::four_legged_2007(), FieldMap::spl_2008()]
 }
 
 #[test]

@@ -6,7 +6,7 @@
 mod driver;
 
 use driver::{estimates, make, params, tour};
-use field::Field;
+use field::FieldMap;
 
 const ALL: [&str; 8] = [
     "markov",
@@ -21,7 +21,7 @@ const ALL: [&str; 8] = [
 
 #[test]
 fn same_seed_gives_bit_identical_estimates() {
-    let f = Field::four_legged_2007();
+    let f = FieldMap::four_legged_2007();
     let truth = tour(&f, 120);
     let p = params(&[]);
     for name in ALL {
@@ -33,7 +33,7 @@ fn same_seed_gives_bit_identical_estimates() {
 
 #[test]
 fn particle_filters_differ_between_seeds() {
-    let f = Field::four_legged_2007();
+    let f = FieldMap::four_legged_2007();
     let truth = tour(&f, 30);
     let p = params(&[]);
     for name in &ALL[3..] {

@@ -3,12 +3,12 @@
 //! ±30° of the heading and 6 m.
 #![allow(dead_code)]
 
-use field::{Field, ParamValue, Params, Percept, Percepts, Pose2};
+use field::{FieldMap, ParamValue, Params, Percept, Percepts, Pose2};
 use localization::{Context, Localizer, build};
 
 /// The tour: a rounded rectangle walked at 0.3 m/s and 30 Hz, turning on the spot at
 /// the corners, so every landmark comes into view in turn.
-pub fn tour(field: &Field, frames: usize) -> Vec<Pose2> {
+pub fn tour(field: &FieldMap, frames: usize) -> Vec<Pose2> {
     let h = field.carpet_half_extent();
     let (ax, ay) = (h.x * 0.5, h.y * 0.45);
     let corners = [(-ax, -ay), (ax, -ay), (ax, ay), (-ax, ay)];
@@ -36,7 +36,7 @@ pub fn tour(field: &Field, frames: usize) -> Vec<Pose2> {
 }
 
 /// Exact percepts of the landmarks within ±30° of the heading and 6 m.
-pub fn percepts(field: &Field, truth: &Pose2) -> Percepts {
+pub fn percepts(field: &FieldMap, truth: &Pose2) -> Percepts {
     let mut ps = Percepts::default();
     for l in field.landmarks() {
         let (r, b) = truth.range_bearing_to(l.position);
@@ -57,7 +57,13 @@ pub fn params(kv: &[(&str, ParamValue)]) -> Params {
 }
 
 /// Builds `name` on `field` with `start`, `seed` and `params`.
-pub fn make(name: &str, field: &Field, start: Pose2, seed: u64, p: &Params) -> Box<dyn Localizer> {
+pub fn make(
+    name: &str,
+    field: &FieldMap,
+    start: Pose2,
+    seed: u64,
+    p: &Params,
+) -> Box<dyn Localizer> {
     let lm = field.landmarks();
     let ctx = Context {
         field,
@@ -74,7 +80,7 @@ pub fn make(name: &str, field: &Field, start: Pose2, seed: u64, p: &Params) -> B
 /// carried to wherever `truth` says).
 pub fn run(
     loc: &mut dyn Localizer,
-    field: &Field,
+    field: &FieldMap,
     truth: &[Pose2],
     kidnap: Option<usize>,
 ) -> Vec<f64> {
@@ -95,7 +101,7 @@ pub fn run(
 }
 
 /// Estimates of a run, for determinism checks.
-pub fn estimates(loc: &mut dyn Localizer, field: &Field, truth: &[Pose2]) -> Vec<[u64; 3]> {
+pub fn estimates(loc: &mut dyn Localizer, field: &FieldMap, truth: &[Pose2]) -> Vec<[u64; 3]> {
     let mut out = Vec::new();
     for i in 0..truth.len() {
         if i > 0 {

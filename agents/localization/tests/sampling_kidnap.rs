@@ -10,16 +10,16 @@
 mod driver;
 
 use driver::{make, params, run, settled_from, tour};
-use field::{Field, ParamValue};
+use field::{FieldMap, ParamValue};
 
 const KIDNAP: usize = 300;
 const FRAMES: usize = 900;
 
-fn kidnapped(name: &str, f: &Field) -> (Vec<f64>, u64) {
+fn kidnapped(name: &str, f: &FieldMap) -> (Vec<f64>, u64) {
     kidnapped_with(name, f, &params(&[("known_start", ParamValue::Bool(true))]))
 }
 
-fn kidnapped_with(name: &str, f: &Field, p: &field::Params) -> (Vec<f64>, u64) {
+fn kidnapped_with(name: &str, f: &FieldMap, p: &field::Params) -> (Vec<f64>, u64) {
     let lap = tour(f, FRAMES);
     let truth: Vec<_> = lap[..KIDNAP]
         .iter()
@@ -34,7 +34,7 @@ fn kidnapped_with(name: &str, f: &Field, p: &field::Params) -> (Vec<f64>, u64) {
 
 #[test]
 fn recovering_localizers_recover_within_10_s_of_a_kidnap() {
-    for f in [Field::four_legged_2007(), Field::spl_2008()] {
+    for f in [FieldMap::four_legged_2007(), FieldMap::spl_2008()] {
         for name in ["mcl-restarts", "augmented-mcl", "sensor-resetting"] {
             let (err, resets) = kidnapped(name, &f);
             assert!(
@@ -59,13 +59,13 @@ fn recovering_localizers_recover_within_10_s_of_a_kidnap() {
 
 #[test]
 fn mcl_reinit_resets_after_a_kidnap() {
-    let (_, resets) = kidnapped("mcl-reinit", &Field::four_legged_2007());
+    let (_, resets) = kidnapped("mcl-reinit", &FieldMap::four_legged_2007());
     assert!(resets >= 1, "resets {resets}");
 }
 
 #[test]
 fn grids_recover_within_10_s_of_a_kidnap_and_odometry_does_not() {
-    for f in [Field::four_legged_2007(), Field::spl_2008()] {
+    for f in [FieldMap::four_legged_2007(), FieldMap::spl_2008()] {
         for name in ["markov", "iqe-markov", "markov-ga-grid"] {
             let (err, _) = kidnapped_with(name, &f, &params(&[]));
             assert!(

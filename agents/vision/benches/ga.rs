@@ -9,7 +9,7 @@
 
 use camera::{CameraModel, CameraPreset, Frame, HeadJoints, SensorControls};
 use criterion::{Criterion, criterion_group, criterion_main};
-use field::preset::Field;
+use field::preset::FieldMap;
 use field::{Params, Percepts, Pose2, RobotSpec};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -18,7 +18,7 @@ use std::hint::black_box;
 use vision::{ColourTables, GaDetector, GaVariant, Lut, Segmenter};
 
 fn frame(
-    field: &Field,
+    field: &FieldMap,
     robot: &str,
     camera: &str,
     size: Option<(u32, u32)>,
@@ -36,6 +36,7 @@ fn frame(
     let mut frame = Frame::new(preset.width, preset.height, preset.colour_space);
     let scene = Scene {
         field,
+        clutter: &[],
         robots: &[],
         ball: None,
         occluders: &[],
@@ -58,9 +59,9 @@ fn bench(c: &mut Criterion) {
     let cases = [
         (
             "nao 320x240 spl-2020",
-            Field::spl_2020(),
+            FieldMap::spl_2020(),
             frame(
-                &Field::spl_2020(),
+                &FieldMap::spl_2020(),
                 "nao-v6",
                 "nao-v6",
                 Some((320, 240)),
@@ -69,9 +70,9 @@ fn bench(c: &mut Criterion) {
         ),
         (
             "nao 320x240 spl-2008",
-            Field::spl_2008(),
+            FieldMap::spl_2008(),
             frame(
-                &Field::spl_2008(),
+                &FieldMap::spl_2008(),
                 "nao-v3",
                 "nao-v3",
                 None,
@@ -80,9 +81,9 @@ fn bench(c: &mut Criterion) {
         ),
         (
             "aibo 208x160 four-legged-2007",
-            Field::four_legged_2007(),
+            FieldMap::four_legged_2007(),
             frame(
-                &Field::four_legged_2007(),
+                &FieldMap::four_legged_2007(),
                 "aibo-ers7",
                 "aibo-ers7",
                 None,

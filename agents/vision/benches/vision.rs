@@ -4,7 +4,7 @@
 
 use camera::{CameraModel, CameraPreset, Frame, HeadJoints, SensorControls};
 use criterion::{Criterion, criterion_group, criterion_main};
-use field::preset::Field;
+use field::preset::FieldMap;
 use field::{Params, Percepts, Pose2, RobotSpec};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -12,8 +12,8 @@ use render::{FrameEffects, Lighting, Renderer, Scene};
 use std::hint::black_box;
 use vision::{ColourTables, Lut, Scanlines, Segmenter};
 
-fn frame() -> (Field, Frame, CameraModel) {
-    let field = Field::four_legged_2007();
+fn frame() -> (FieldMap, Frame, CameraModel) {
+    let field = FieldMap::four_legged_2007();
     let robot = RobotSpec::preset("aibo-ers7").unwrap();
     let preset = CameraPreset::preset("aibo-ers7").unwrap();
     let mut cam = CameraModel::for_robot(&preset, &robot);
@@ -23,6 +23,7 @@ fn frame() -> (Field, Frame, CameraModel) {
     let pose = Pose2::new(0.3, 0.4, 0.4);
     let scene = Scene {
         field: &field,
+        clutter: &[],
         robots: &[],
         ball: Some(glam::DVec3::new(1.2, 0.6, field.ball_diameter_m / 2.0)),
         occluders: &[],

@@ -61,7 +61,7 @@ use crate::colour::{ColourClass, ColourTables, Lut};
 use crate::segment::{CLEANUP_K, Segmenter};
 use camera::{CameraModel, ColourSpace, Frame};
 use field::params::Int;
-use field::preset::{Field, LandmarkId, LandmarkKind};
+use field::preset::{FieldMap, LandmarkId, LandmarkKind};
 use field::{Material, ObjectKind, ParamError, Params, Percept, Percepts};
 use glam::{DVec2, DVec3};
 use posts::{PostFix, PostGeometry, Span};
@@ -192,13 +192,13 @@ pub struct Scanlines {
 
 impl Scanlines {
     /// Builds the detector for `field` with the committed default colour tables.
-    pub fn new(field: &Field, params: &Params) -> Result<Scanlines, ParamError> {
+    pub fn new(field: &FieldMap, params: &Params) -> Result<Scanlines, ParamError> {
         Self::with_tables(field, params, &ColourTables::defaults())
     }
 
     /// Builds the detector with explicit colour tables.
     pub fn with_tables(
-        field: &Field,
+        field: &FieldMap,
         params: &Params,
         tables: &ColourTables,
     ) -> Result<Scanlines, ParamError> {

@@ -6,7 +6,7 @@
 //! the front end allocates nothing per frame after warm-up.
 
 use camera::{CameraModel, CameraPreset, Frame, HeadJoints, SensorControls};
-use field::preset::Field;
+use field::preset::FieldMap;
 use field::{Material, ObjectKind, ParamValue, Params, Percept, Percepts, Pose2, RobotSpec};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -44,7 +44,7 @@ fn allocations() -> u64 {
 }
 
 struct Rig {
-    field: Field,
+    field: FieldMap,
     cam: CameraModel,
     renderer: Renderer,
     frame: Frame,
@@ -53,7 +53,7 @@ struct Rig {
 
 impl Rig {
     fn new() -> Rig {
-        let field = Field::four_legged_2007();
+        let field = FieldMap::four_legged_2007();
         let robot = RobotSpec::preset("aibo-ers7").unwrap();
         let preset = CameraPreset::preset("aibo-ers7").unwrap();
         let mut cam = CameraModel::for_robot(&preset, &robot);
@@ -70,6 +70,7 @@ impl Rig {
     fn render(&mut self, pose: &Pose2, illuminance: f64, sensor: &SensorControls) {
         let scene = Scene {
             field: &self.field,
+            clutter: &[],
             robots: &[],
             ball: None,
             occluders: &[],
@@ -196,7 +197,7 @@ fn a_goal_outnumbered_by_the_other_colour_costs_its_filter_twenty_percent() {
     fe.process(&f, &SensorControls::default());
     let cal = fe.calibrator().unwrap();
     assert_eq!(cal.filter_quality(ColourClass::Yellow), 1.0);
-    let field = Field::four_legged_2007();
+    let field = FieldMap::four_legged_2007();
     let lm = field
         .landmarks()
         .into_iter()

@@ -9,7 +9,7 @@ mod common;
 
 use camera::{CameraModel, Frame, HeadJoints};
 use common::Shot;
-use field::preset::Field;
+use field::preset::FieldMap;
 use field::{ObjectKind, ParamValue, Params, Percept, Percepts, Pose2};
 use glam::DVec2;
 use rand::SeedableRng;
@@ -19,7 +19,7 @@ use vision::{GaDetector, GaVariant, Genes};
 /// Stated tolerance on the distance to a fully visible goal (relative).
 const GOAL_TOLERANCE: f64 = 0.15;
 
-fn render(field: &Field, robot: &str, pose: &Pose2, joints: HeadJoints) -> (Frame, CameraModel) {
+fn render(field: &FieldMap, robot: &str, pose: &Pose2, joints: HeadJoints) -> (Frame, CameraModel) {
     common::render(
         field,
         pose,
@@ -52,22 +52,22 @@ fn params(kv: &[(&str, &str)]) -> Params {
 }
 
 /// The cases: field, robot, pose, the goal in view.
-fn cases() -> Vec<(Field, &'static str, Pose2, &'static str)> {
+fn cases() -> Vec<(FieldMap, &'static str, Pose2, &'static str)> {
     vec![
         (
-            Field::spl_2008(),
+            FieldMap::spl_2008(),
             "nao-v3",
             Pose2::new(0.5, 0.0, 0.0),
             "goal-opp",
         ),
         (
-            Field::spl_2008(),
+            FieldMap::spl_2008(),
             "nao-v3",
             Pose2::new(-0.6, 0.3, std::f64::consts::PI),
             "goal-own",
         ),
         (
-            Field::four_legged_2007(),
+            FieldMap::four_legged_2007(),
             "aibo-ers7",
             Pose2::new(0.8, 0.0, 0.0),
             "goal-opp",
@@ -180,7 +180,7 @@ fn fitness_is_in_unit_interval_and_highest_at_the_true_pose() {
 
 #[test]
 fn runs_are_deterministic_per_seed() {
-    let field = Field::spl_2008();
+    let field = FieldMap::spl_2008();
     let pose = Pose2::new(0.2, 0.2, 0.1);
     let frames: Vec<_> = [0.0, 0.2, 0.4]
         .iter()
@@ -215,7 +215,7 @@ fn runs_are_deterministic_per_seed() {
 
 #[test]
 fn derived_beta_is_the_tilt_derived_value() {
-    let field = Field::spl_2008();
+    let field = FieldMap::spl_2008();
     let pose = Pose2::new(0.5, 0.1, 0.05);
     let joints = HeadJoints {
         yaw_rad: 0.1,
@@ -254,7 +254,7 @@ fn derived_beta_is_the_tilt_derived_value() {
 
 #[test]
 fn final_population_is_in_the_percept() {
-    let field = Field::four_legged_2007();
+    let field = FieldMap::four_legged_2007();
     let pose = Pose2::new(0.8, 0.0, 0.0);
     let (frame, cam) = render(&field, "aibo-ers7", &pose, HeadJoints::default());
     for n in [12, 7] {
@@ -279,7 +279,7 @@ fn final_population_is_in_the_percept() {
 #[test]
 fn nothing_is_reported_without_the_object_colours() {
     // facing the side line: no goal colour, no percept; the threshold also refuses
-    let field = Field::spl_2008();
+    let field = FieldMap::spl_2008();
     let pose = Pose2::new(0.0, 0.0, std::f64::consts::FRAC_PI_2);
     let (frame, cam) = render(&field, "nao-v3", &pose, HeadJoints::default());
     let mut d = GaDetector::new(&field, GaVariant::Cellular, &Params::new(), 1).unwrap();
@@ -290,7 +290,7 @@ fn nothing_is_reported_without_the_object_colours() {
 
 #[test]
 fn parameters_are_range_checked() {
-    let field = Field::spl_2008();
+    let field = FieldMap::spl_2008();
     for (k, v) in [
         ("population", "1"),
         ("mutation", "1.5"),
@@ -346,7 +346,7 @@ fn integral_image_counts_match_a_direct_count() {
 
 #[test]
 fn beacons_are_told_apart_by_their_band_order() {
-    let field = Field::four_legged_2007();
+    let field = FieldMap::four_legged_2007();
     let lms = field.landmarks();
     for (theta, name) in [
         (std::f64::consts::FRAC_PI_2, "beacon-left"),

@@ -14,7 +14,7 @@ mod common;
 
 use camera::{CameraModel, Frame};
 use common::Shot;
-use field::preset::{Field, LandmarkKind};
+use field::preset::{FieldMap, LandmarkKind};
 use field::{Footprint, Material, ObjectKind, Params, Percept, Percepts, Pose2};
 use glam::DVec2;
 use render::SceneRobot;
@@ -27,14 +27,14 @@ const GOAL_TOLERANCE: f64 = 0.15;
 const POST_RANGE_TOLERANCE: f64 = 0.15;
 const POST_BEARING_TOLERANCE_DEG: f64 = 3.0;
 
-fn render(field: &Field, pose: &Pose2, illuminance: f64) -> (Frame, CameraModel) {
+fn render(field: &FieldMap, pose: &Pose2, illuminance: f64) -> (Frame, CameraModel) {
     render_on(field, pose, illuminance, "aibo-ers7", None)
 }
 
 /// Renders from `robot_name`'s camera (its own preset), at `size` if given (the
 /// spl-2020 scenarios use the NAO V6 camera at 320 × 240).
 fn render_on(
-    field: &Field,
+    field: &FieldMap,
     pose: &Pose2,
     illuminance: f64,
     robot_name: &str,
@@ -44,7 +44,7 @@ fn render_on(
 }
 
 fn render_with_robots(
-    field: &Field,
+    field: &FieldMap,
     pose: &Pose2,
     illuminance: f64,
     robot_name: &str,
@@ -64,7 +64,7 @@ fn render_with_robots(
     )
 }
 
-fn detect(field: &Field, pose: &Pose2, illuminance: f64) -> Percepts {
+fn detect(field: &FieldMap, pose: &Pose2, illuminance: f64) -> Percepts {
     let (frame, cam) = render(field, pose, illuminance);
     let mut d = Scanlines::new(field, &Params::new()).unwrap();
     let mut out = Percepts::default();
@@ -88,7 +88,7 @@ fn goals(p: &Percepts) -> Vec<&Percept> {
 
 #[test]
 fn fully_visible_goal_distance_within_tolerance_and_identified() {
-    let f = Field::four_legged_2007();
+    let f = FieldMap::four_legged_2007();
     let lms = f.landmarks();
     for (pose, name) in [
         (Pose2::new(0.8, 0.0, 0.0), "goal-opp"),
@@ -118,7 +118,7 @@ fn fully_visible_goal_distance_within_tolerance_and_identified() {
 
 #[test]
 fn beacon_band_order_tells_left_from_right() {
-    let f = Field::four_legged_2007();
+    let f = FieldMap::four_legged_2007();
     let lms = f.landmarks();
     let id_of = |side| {
         lms.iter()
@@ -147,7 +147,7 @@ fn beacon_band_order_tells_left_from_right() {
 
 #[test]
 fn static_thresholds_lose_the_goal_under_strong_darkening() {
-    let f = Field::four_legged_2007();
+    let f = FieldMap::four_legged_2007();
     let pose = Pose2::new(0.8, 0.0, 0.0);
     assert_eq!(
         goals(&detect(&f, &pose, 1.0)).len(),
@@ -162,12 +162,12 @@ fn static_thresholds_lose_the_goal_under_strong_darkening() {
 
 #[test]
 fn white_goals_of_spl_2020_are_not_reported() {
-    let f = Field::spl_2020();
+    let f = FieldMap::spl_2020();
     let pose = Pose2::new(2.0, 0.0, 0.0);
     assert!(goals(&detect(&f, &pose, 1.0)).is_empty());
 }
 
-fn detect_nao(field: &Field, pose: &Pose2) -> Percepts {
+fn detect_nao(field: &FieldMap, pose: &Pose2) -> Percepts {
     let (frame, cam) = render_on(field, pose, 1.0, "nao-v6", Some((320, 240)));
     let mut d = Scanlines::new(field, &Params::new()).unwrap();
     let mut out = Percepts::default();
@@ -184,7 +184,7 @@ fn posts(p: &Percepts) -> Vec<&Percept> {
 
 #[test]
 fn white_posts_of_a_goal_in_view_are_found_within_tolerance() {
-    let f = Field::spl_2020();
+    let f = FieldMap::spl_2020();
     let lms = f.landmarks();
     for (pose, end) in [
         (Pose2::new(2.0, 0.0, 0.0), "opp"),
@@ -227,7 +227,7 @@ fn white_posts_of_a_goal_in_view_are_found_within_tolerance() {
 
 #[test]
 fn field_lines_alone_give_no_white_post() {
-    let f = Field::spl_2020();
+    let f = FieldMap::spl_2020();
     // looking across the centre circle and the halfway line at the far touch line: no
     // goal in the field of view
     for pose in [
@@ -241,7 +241,7 @@ fn field_lines_alone_give_no_white_post() {
 
 #[test]
 fn coloured_post_goal_gives_its_posts_in_its_colour_and_the_goal() {
-    let f = Field::spl_2008();
+    let f = FieldMap::spl_2008();
     let out = detect_nao(&f, &Pose2::new(1.5, 0.0, 0.0));
     let ps = posts(&out);
     assert_eq!(ps.len(), 2, "{:?}", out.items);
@@ -264,7 +264,7 @@ fn white_object_shorter_than_a_post_is_not_a_post() {
     // a white box of a NAO's size (0.57 m, taller than the camera, so it crosses the
     // horizon) 2 m ahead on carpet (off the halfway line, so carpet is visible below
     // it), no goal in view: its implied height is ~70 % of the post's
-    let f = Field::spl_2020();
+    let f = FieldMap::spl_2020();
     let pose = Pose2::new(0.5, -1.8, std::f64::consts::FRAC_PI_2);
     let body = SceneRobot {
         pose: Pose2::new(0.5, 0.2, 0.0),
@@ -307,7 +307,7 @@ struct Scored {
     goal: bool,
 }
 
-fn score_spl_2008(f: &Field, pose: &Pose2, out: &Percepts) -> Scored {
+fn score_spl_2008(f: &FieldMap, pose: &Pose2, out: &Percepts) -> Scored {
     let lms = f.landmarks();
     let mut errors = Vec::new();
     let mut goal = false;
@@ -343,7 +343,7 @@ fn score_spl_2008(f: &Field, pose: &Pose2, out: &Percepts) -> Scored {
 }
 
 /// Whether both posts of the goal at `end_x` project inside the image, foot and top.
-fn both_posts_in_view(f: &Field, pose: &Pose2, cam: &CameraModel, end_x: f64) -> bool {
+fn both_posts_in_view(f: &FieldMap, pose: &Pose2, cam: &CameraModel, end_x: f64) -> bool {
     let (w, h) = (
         cam.intrinsics().width as f64,
         cam.intrinsics().height as f64,
@@ -364,7 +364,7 @@ fn spl_2008_goals_and_posts_are_ranged_from_the_posts_feet_within_the_stated_mae
     // and at the yellow one from the other side; head turned so the goal is whole or cut
     // by the image border; still and with the motion blur of a head sweeping at 1.9 rad/s
     // (the nominal tour's fastest); three noise seeds
-    let f = Field::spl_2008();
+    let f = FieldMap::spl_2008();
     let gx = -f.own_goal_line_x();
     let mut all = Vec::new();
     let (mut whole, mut whole_found) = (0, 0);
@@ -430,7 +430,7 @@ fn spl_2008_goals_and_posts_are_ranged_from_the_posts_feet_within_the_stated_mae
 
 /// The quality of the one post seen with `object` standing 2 m ahead of a NAO V3 on
 /// spl-2008, no goal in view (`None` when no post is reported).
-fn lone_post_quality(f: &Field, object: SceneRobot) -> Option<(f64, f64)> {
+fn lone_post_quality(f: &FieldMap, object: SceneRobot) -> Option<(f64, f64)> {
     let pose = Pose2::new(0.0, -1.5, std::f64::consts::FRAC_PI_2);
     let (frame, cam) = common::render(
         f,
@@ -452,7 +452,7 @@ fn lone_post_quality(f: &Field, object: SceneRobot) -> Option<(f64, f64)> {
 
 #[test]
 fn post_quality_falls_when_width_or_height_disagree_with_the_range() {
-    let f = Field::spl_2008();
+    let f = FieldMap::spl_2008();
     let post = |diameter_m: f64, height_m: f64| SceneRobot {
         pose: Pose2::new(0.0, 0.5, 0.0),
         footprint: Footprint::Circle { diameter_m },
@@ -480,7 +480,7 @@ fn white_object_standing_on_a_line_to_the_image_bottom_is_judged_by_its_foot() {
     // a NAO V6 standing on the halfway line, looking along it: the line runs from the
     // image bottom to a white column standing on it 1.6 m ahead, so the column's white
     // run goes on to the image bottom; its foot is where the white narrows to the line
-    let f = Field::spl_2020();
+    let f = FieldMap::spl_2020();
     let pose = Pose2::new(0.0, -2.8, std::f64::consts::FRAC_PI_2);
     let column = |height_m: f64| SceneRobot {
         pose: Pose2::new(0.0, -1.2, 0.0),

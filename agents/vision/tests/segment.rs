@@ -7,7 +7,7 @@ mod common;
 use camera::{ColourSpace, Frame};
 use common::Shot;
 use field::Pose2;
-use field::preset::Field;
+use field::preset::FieldMap;
 use vision::calibration::CalibrationTable;
 use vision::colour::{ColourClass, ColourTable, ColourTables, Lut};
 use vision::segment::Segmenter;
@@ -191,9 +191,9 @@ fn rendered_frames_of_every_field_segment_as_through_the_former_3d_table() {
     let cal = CalibrationTable::committed();
     let defaults = ColourTables::defaults();
     let fields = [
-        (Field::four_legged_2007(), "aibo-ers7", None),
-        (Field::spl_2008(), "nao-v3", None),
-        (Field::spl_2020(), "nao-v6", Some((320, 240))),
+        (FieldMap::four_legged_2007(), "aibo-ers7", None),
+        (FieldMap::spl_2008(), "nao-v3", None),
+        (FieldMap::spl_2020(), "nao-v6", Some((320, 240))),
     ];
     let mut seen = [0u64; 6];
     for (field, robot, size) in &fields {

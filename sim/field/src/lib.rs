@@ -25,7 +25,7 @@ pub use motion::MotionNoise;
 pub use params::{ParamError, ParamValue, Params};
 pub use percept::{FrameQuality, GaIndividual, ObjectKind, Percept, Percepts, QualityClass};
 pub use preset::{
-    Beacon, Clutter, End, Field, FieldError, Goal, GoalKind, Landmark, LandmarkId, LandmarkKind,
+    Beacon, End, FieldError, FieldMap, Goal, GoalKind, Landmark, LandmarkId, LandmarkKind,
     LineSegment, Side,
 };
 pub use robot::{Footprint, RobotError, RobotSpec};

@@ -76,26 +76,12 @@ impl Beacon {
     }
 }
 
-/// A coloured panel standing beyond the carpet that can fool colour filters.
+/// The field map: what a team would know of the field before the match (dimensions, lines,
+/// goals, beacons, materials, the landmark map). World and robot both know it; what only
+/// the world knows (clutter beyond the carpet, other robots) is not in it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Clutter {
-    /// One end of the panel's base, metres.
-    pub from_m: [f64; 2],
-    /// The other end, metres.
-    pub to_m: [f64; 2],
-    /// Bottom edge above the floor, metres.
-    pub bottom_m: f64,
-    /// Top edge above the floor, metres.
-    pub top_m: f64,
-    /// Colour.
-    pub material: Material,
-}
-
-/// A field: everything static that world and robot both know.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Field {
+pub struct FieldMap {
     /// Preset name.
     pub name: String,
     /// Carpet length along x, metres.
@@ -138,8 +124,6 @@ pub struct Field {
     pub wall_distance_m: f64,
     /// Height of the surrounding walls, metres.
     pub wall_height_m: f64,
-    /// Coloured clutter beyond the carpet.
-    pub clutter: Vec<Clutter>,
 }
 
 /// Which end of the field.
@@ -162,7 +146,7 @@ pub enum Side {
     Right,
 }
 
-/// Stable landmark identifier: index into [`Field::landmarks`].
+/// Stable landmark identifier: index into [`FieldMap::landmarks`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 pub struct LandmarkId(pub u16);
 
@@ -215,9 +199,9 @@ pub struct LineSegment {
     pub to: DVec2,
 }
 
-impl Field {
+impl FieldMap {
     /// Looks a preset up by name.
-    pub fn preset(name: &str) -> Result<Field, FieldError> {
+    pub fn preset(name: &str) -> Result<FieldMap, FieldError> {
         match name {
             "four-legged-2007" => Ok(Self::four_legged_2007()),
             "spl-2008" => Ok(Self::spl_2008()),
@@ -234,14 +218,14 @@ impl Field {
     /// *Unverified*: beacon band layout (white base 200 mm, then two 100 mm colour bands;
     /// left beacon yellow over sky-blue, right beacon sky-blue over yellow) and the ball
     /// diameter (85 mm).
-    pub fn four_legged_2007() -> Field {
+    pub fn four_legged_2007() -> FieldMap {
         let beacon = |y: f64, lower: Material, upper: Material| Beacon {
             x_m: 0.0,
             y_m: y,
             diameter_m: 0.10,
             bands: vec![(Material::White, 0.20), (lower, 0.10), (upper, 0.10)],
         };
-        Field {
+        FieldMap {
             name: "four-legged-2007".into(),
             carpet_length_m: 6.0,
             carpet_width_m: 4.0,
@@ -272,14 +256,13 @@ impl Field {
             border_material: Material::Border,
             wall_distance_m: 1.0,
             wall_height_m: 1.0,
-            clutter: vec![],
         }
     }
 
     /// The 2008 Standard Platform League field (NAO; also 2009): 7.4 × 5.4 m carpet,
     /// yellow and sky-blue goals with posts and crossbar.
-    pub fn spl_2008() -> Field {
-        Field {
+    pub fn spl_2008() -> FieldMap {
+        FieldMap {
             name: "spl-2008".into(),
             carpet_length_m: 7.4,
             carpet_width_m: 5.4,
@@ -307,13 +290,12 @@ impl Field {
             border_material: Material::Border,
             wall_distance_m: 1.5,
             wall_height_m: 1.0,
-            clutter: vec![],
         }
     }
 
     /// Today's SPL field: 10.4 × 7.4 m carpet, white goals on a symmetric field.
-    pub fn spl_2020() -> Field {
-        Field {
+    pub fn spl_2020() -> FieldMap {
+        FieldMap {
             name: "spl-2020".into(),
             carpet_length_m: 10.4,
             carpet_width_m: 7.4,
@@ -341,7 +323,6 @@ impl Field {
             border_material: Material::Border,
             wall_distance_m: 1.5,
             wall_height_m: 1.0,
-            clutter: vec![],
         }
     }
 
@@ -554,8 +535,8 @@ mod tests {
 
     #[test]
     fn presets_validate_and_have_their_landmarks() {
-        for name in Field::PRESETS {
-            let f = Field::preset(name).unwrap();
+        for name in FieldMap::PRESETS {
+            let f = FieldMap::preset(name).unwrap();
             f.validate().unwrap();
             let lm = f.landmarks();
             let beacons = lm
@@ -572,7 +553,7 @@ mod tests {
 
     #[test]
     fn spl_2008_posts_at_plus_minus_700() {
-        let f = Field::spl_2008();
+        let f = FieldMap::spl_2008();
         let post = f
             .landmarks()
             .into_iter()
@@ -584,7 +565,7 @@ mod tests {
 
     #[test]
     fn unknown_preset_lists_known() {
-        let e = Field::preset("spl-2030").unwrap_err().to_string();
+        let e = FieldMap::preset("spl-2030").unwrap_err().to_string();
         assert!(e.contains("spl-2020"));
     }
 }

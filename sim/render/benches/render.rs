@@ -4,7 +4,7 @@
 use camera::SensorControls;
 use camera::{CameraModel, CameraPreset, Frame, HeadJoints};
 use criterion::{Criterion, criterion_group, criterion_main};
-use field::{Field, Material, Pose2, RobotSpec};
+use field::{FieldMap, Material, Pose2, RobotSpec};
 use glam::DVec3;
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::SeedableRng;
@@ -12,7 +12,7 @@ use render::{FrameEffects, Lighting, Renderer, Scene, SceneRobot};
 use std::hint::black_box;
 
 struct Case {
-    field: Field,
+    field: FieldMap,
     camera: CameraModel,
     renderer: Renderer,
     frame: Frame,
@@ -24,7 +24,7 @@ struct Case {
 }
 
 impl Case {
-    fn new(field: Field, robot: &str, pose: Pose2, head: HeadJoints, ball: DVec3) -> Case {
+    fn new(field: FieldMap, robot: &str, pose: Pose2, head: HeadJoints, ball: DVec3) -> Case {
         let spec = RobotSpec::preset(robot).unwrap();
         let preset = CameraPreset::preset(&spec.camera).unwrap();
         let mut camera = CameraModel::for_robot(&preset, &spec);
@@ -55,6 +55,7 @@ impl Case {
     fn run(&mut self, rng: &mut ChaCha8Rng) {
         let scene = Scene {
             field: &self.field,
+            clutter: &[],
             robots: &self.robots,
             ball: Some(self.ball),
             occluders: &[],
@@ -77,7 +78,7 @@ fn bench(c: &mut Criterion) {
     let mut rng = ChaCha8Rng::from_seed(field::seed::stream_seed(7, "bench-render"));
     // AIBO on the 2007 field: the sky-blue goal and the left beacon in view
     let mut aibo = Case::new(
-        Field::four_legged_2007(),
+        FieldMap::four_legged_2007(),
         "aibo-ers7",
         Pose2::new(-2.0, 0.8, 0.17),
         HeadJoints {
@@ -99,7 +100,7 @@ fn bench(c: &mut Criterion) {
     });
     // NAO on today's field at 320 × 240
     let mut nao = Case::new(
-        Field::spl_2020(),
+        FieldMap::spl_2020(),
         "nao-v3",
         Pose2::new(1.5, -1.0, 0.3),
         HeadJoints {

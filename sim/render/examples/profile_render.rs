@@ -6,7 +6,7 @@
 
 use camera::SensorControls;
 use camera::{CameraModel, CameraPreset, Frame, HeadJoints};
-use field::{Field, Material, Pose2, RobotSpec};
+use field::{FieldMap, Material, Pose2, RobotSpec};
 use glam::DVec3;
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::SeedableRng;
@@ -18,7 +18,7 @@ fn main() {
     let n: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(200);
     let (field, robot, pose, head, ball, yaw_rate) = match case {
         "aibo" | "aibo-blur" => (
-            Field::four_legged_2007(),
+            FieldMap::four_legged_2007(),
             "aibo-ers7",
             Pose2::new(-2.0, 0.8, 0.17),
             (0.0, 0.15),
@@ -26,7 +26,7 @@ fn main() {
             if case == "aibo" { 0.0 } else { 2.0 },
         ),
         "nao" => (
-            Field::spl_2020(),
+            FieldMap::spl_2020(),
             "nao-v3",
             Pose2::new(1.5, -1.0, 0.3),
             (0.2, 0.25),
@@ -56,6 +56,7 @@ fn main() {
     }];
     let scene = Scene {
         field: &field,
+        clutter: &[],
         robots: &robots,
         ball: Some(ball),
         occluders: &[],

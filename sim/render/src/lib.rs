@@ -51,7 +51,7 @@ mod top;
 pub use top::{TopView, render_top_view};
 
 use camera::{CameraModel, Frame, SensorControls};
-use field::{Clutter, Field, Footprint, GoalKind, LineSegment, Material, Pose2};
+use field::{FieldMap, Footprint, GoalKind, LineSegment, Material, Pose2};
 use glam::{DVec2, DVec3};
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::Rng;
@@ -61,6 +61,24 @@ use tiny_skia::{BlendMode, Color, FillRule, Paint, PathBuilder, Pixmap, Transfor
 pub use camera::NOMINAL_EXPOSURE_MS;
 /// Colour temperature the camera's white balance is set for.
 pub const NOMINAL_COLOUR_TEMPERATURE_K: f64 = 5000.0;
+
+/// A vertical coloured panel: clutter standing beyond the carpet that can fool colour
+/// filters (`sim::WorldConfig::clutter`), or a scripted occluder. World side only: not
+/// part of the [`FieldMap`] a team knows, and not nameable by robot code.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Clutter {
+    /// One end of the panel's base, metres.
+    pub from_m: [f64; 2],
+    /// The other end, metres.
+    pub to_m: [f64; 2],
+    /// Bottom edge above the floor, metres.
+    pub bottom_m: f64,
+    /// Top edge above the floor, metres.
+    pub top_m: f64,
+    /// Colour.
+    pub material: Material,
+}
 
 /// Scene lighting.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -139,11 +157,13 @@ pub struct SceneRobot {
     pub material: Material,
 }
 
-/// Everything dynamic the renderer needs besides the field.
+/// What the renderer draws: the field map, the world's clutter, and everything dynamic.
 #[derive(Debug, Clone, Copy)]
 pub struct Scene<'a> {
     /// The field.
-    pub field: &'a Field,
+    pub field: &'a FieldMap,
+    /// Clutter beyond the carpet (the world's, drawn before the occluders).
+    pub clutter: &'a [Clutter],
     /// Robots other than the one whose camera renders (occluders).
     pub robots: &'a [SceneRobot],
     /// The ball's centre, if on the field.
@@ -209,7 +229,7 @@ pub struct Renderer {
     tone: Box<light::ToneLut>,
     pad: Vec<f32>,
     tone_key: Option<[f64; 3]>,
-    field: Option<Field>,
+    field: Option<FieldMap>,
     lines: Vec<LineSegment>,
     marks: Vec<DVec2>,
 }
@@ -449,7 +469,7 @@ impl Renderer {
             self.geom.end();
         }
         // clutter and scripted occluders: vertical panels
-        for p in f.clutter.iter().chain(scene.occluders.iter()) {
+        for p in scene.clutter.iter().chain(scene.occluders.iter()) {
             let (a, b) = (DVec2::from(p.from_m), DVec2::from(p.to_m));
             let mid = (a + b) / 2.0;
             let id = self.surface(p.material.albedo(), LightAt::Point(mid));

@@ -178,7 +178,7 @@ pub fn render_top_view(
             fill_poly(&mut pm, &disc(c0, rad), colour(mat.albedo()));
         }
     }
-    for p in f.clutter.iter().chain(scene.occluders.iter()) {
+    for p in scene.clutter.iter().chain(scene.occluders.iter()) {
         let (a, b) = (DVec2::from(p.from_m), DVec2::from(p.to_m));
         fill_poly(&mut pm, &strip(a, b, 0.03), colour(p.material.albedo()));
     }

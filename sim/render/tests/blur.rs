@@ -5,13 +5,13 @@ mod common;
 
 use camera::SensorControls;
 use common::Rig;
-use field::{Field, Pose2};
+use field::{FieldMap, Pose2};
 use render::{FrameEffects, Lighting, SensorNoise};
 
 /// Columns of the post's mid-height row whose Cb lies strictly between background and
 /// post (the smeared edge), in a noise-free frame.
 fn edge_columns(yaw_rate: f64, extra: f64) -> usize {
-    let mut rig = Rig::new(Field::spl_2008(), "nao-v3");
+    let mut rig = Rig::new(FieldMap::spl_2008(), "nao-v3");
     rig.head(0.0, 0.0);
     let sensor = SensorControls::default();
     let f = rig.render_full(

@@ -6,7 +6,7 @@
 mod common;
 
 use common::Rig;
-use field::{Field, Pose2};
+use field::{FieldMap, Pose2};
 use glam::DVec3;
 
 /// Sky-blue in YCbCr / YUV: Cb far above neutral.
@@ -16,7 +16,7 @@ fn is_sky_blue(px: [u8; 3]) -> bool {
 
 #[test]
 fn spl_2008_posts_appear_in_the_projected_columns() {
-    let mut rig = Rig::new(Field::spl_2008(), "nao-v3");
+    let mut rig = Rig::new(FieldMap::spl_2008(), "nao-v3");
     rig.head(0.0, 0.0);
     let pose = Pose2::new(0.6, 0.0, 0.0);
     let f = rig.render(pose, &[], None);

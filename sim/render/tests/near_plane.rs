@@ -6,7 +6,7 @@
 mod common;
 
 use common::Rig;
-use field::{Field, Footprint, Material, Pose2};
+use field::{FieldMap, Footprint, Material, Pose2};
 use glam::DVec3;
 use proptest::prelude::*;
 use render::SceneRobot;
@@ -20,7 +20,7 @@ fn valid_ycbcr(f: &camera::Frame) -> bool {
 
 #[test]
 fn camera_touching_a_post_sees_the_post_in_the_middle() {
-    let mut rig = Rig::new(Field::spl_2008(), "nao-v3");
+    let mut rig = Rig::new(FieldMap::spl_2008(), "nao-v3");
     rig.head(0.0, 0.0);
     let post = DVec3::new(-rig.field.own_goal_line_x(), 0.7, 0.0);
     // camera centre ~2 cm in front of the post's surface
@@ -91,7 +91,7 @@ proptest! {
         fi in 0usize..3, x in -1.0f64..1.0, y in -1.0f64..1.0, t in -3.2f64..3.2,
         yaw in -2.0f64..2.0, pitch in -0.6f64..1.3, bx in -1.0f64..1.0, by in -1.0f64..1.0,
     ) {
-        let field = Field::preset(Field::PRESETS[fi]).unwrap();
+        let field = FieldMap::preset(FieldMap::PRESETS[fi]).unwrap();
         let robot = if fi == 0 { "aibo-ers7" } else { "nao-v3" };
         let half = field.carpet_half_extent();
         let mut rig = Rig::new(field, robot);

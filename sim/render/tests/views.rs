@@ -7,7 +7,7 @@ mod common;
 
 use camera::ColourSpace;
 use common::{Rig, dump_png, dump_rgb};
-use field::{Field, Footprint, Material, Pose2};
+use field::{FieldMap, Footprint, Material, Pose2};
 use glam::DVec3;
 use render::Scene;
 use render::{Lighting, SceneRobot, render_top_view};
@@ -57,8 +57,8 @@ fn aibo_view_of_goal_and_beacon_is_mostly_carpet_below_the_horizon() {
 #[test]
 fn nao_views_show_carpet_and_dark_ceiling() {
     for (name, field) in [
-        ("spl2008", Field::spl_2008()),
-        ("spl2020", Field::spl_2020()),
+        ("spl2008", FieldMap::spl_2008()),
+        ("spl2020", FieldMap::spl_2020()),
     ] {
         let mut rig = Rig::new(field, "nao-v3");
         rig.head(0.2, 0.25);
@@ -79,9 +79,10 @@ fn nao_views_show_carpet_and_dark_ceiling() {
 
 #[test]
 fn top_view_shows_green_carpet_and_both_markers() {
-    let field = Field::four_legged_2007();
+    let field = FieldMap::four_legged_2007();
     let scene = Scene {
         field: &field,
+        clutter: &[],
         robots: &[],
         ball: Some(DVec3::new(0.5, 0.5, 0.04)),
         occluders: &[],

@@ -902,7 +902,7 @@ mod tests {
     //! absurd, with or without a GA population, with absurd genes), for every update rule,
     //! every quality class and every reading of the θ gene.
     use super::*;
-    use field::{Field, FrameQuality, GaIndividual, Material, ObjectKind, ParamValue, Params};
+    use field::{FieldMap, FrameQuality, GaIndividual, Material, ObjectKind, ParamValue, Params};
     use proptest::prelude::*;
 
     proptest! {
@@ -918,7 +918,7 @@ mod tests {
             variant in 0u8..3,
             theta in 0u8..3,
         ) {
-            let f = Field::four_legged_2007();
+            let f = FieldMap::four_legged_2007();
             let lm = f.landmarks();
             let mut params = Params::new();
             let variant = [Variant::Standard, Variant::Iqe, Variant::GaGrid][variant as usize];
@@ -972,7 +972,7 @@ mod tests {
     /// is F (so the occupation grid carries the detection's quality).
     #[test]
     fn agreeing_population_peaks_at_its_fitness_on_the_true_pose() {
-        let f = Field::four_legged_2007();
+        let f = FieldMap::four_legged_2007();
         let lm = f.landmarks();
         let params = Params::new();
         let ctx = Context {
@@ -1027,7 +1027,7 @@ mod tests {
     /// same range on the other side of the goal's axis scores the floor.
     #[test]
     fn theta_as_viewing_angle_fixes_the_point_on_the_ring() {
-        let f = Field::four_legged_2007();
+        let f = FieldMap::four_legged_2007();
         let lm = f.landmarks();
         let mut params = Params::new();
         params.set("ga_theta", ParamValue::Str("view".into()));

@@ -335,11 +335,11 @@ impl Scan {
 mod tests {
     //! The fast evaluation must be the shared sensor model, not a look-alike.
     use super::*;
-    use field::{Field, Percept, Pose2};
+    use field::{FieldMap, Percept, Pose2};
 
     #[test]
     fn scan_likelihood_is_the_product_of_the_shared_sensor_model() {
-        let f = Field::spl_2020();
+        let f = FieldMap::spl_2020();
         let lm = f.landmarks();
         let truth = Pose2::new(1.0, 0.5, 0.3);
         let mut ps = Percepts::default();
@@ -372,7 +372,7 @@ mod tests {
 
     #[test]
     fn batch_evaluation_is_the_scalar_evaluation() {
-        let f = Field::four_legged_2007();
+        let f = FieldMap::four_legged_2007();
         let lm = f.landmarks();
         let truth = Pose2::new(0.4, -0.6, 2.5);
         let mut ps = Percepts::default();

@@ -555,7 +555,7 @@ mod tests {
     //! Particle weights must stay finite and normalised whatever the percepts say: none,
     //! contradictory ones, absurd ranges, zero quality.
     use super::*;
-    use field::{Field, Material, ObjectKind, Params, Percept};
+    use field::{FieldMap, Material, ObjectKind, Params, Percept};
     use proptest::prelude::*;
 
     fn percept(id: Option<u16>, kind: ObjectKind, m: Material, r: f64, b: f64, q: f64) -> Percept {
@@ -579,7 +579,7 @@ mod tests {
                 0..6),
             steps in proptest::collection::vec((-0.5f64..0.5, -0.5f64..0.5, -1.0f64..1.0), 1..4),
         ) {
-            let f = Field::four_legged_2007();
+            let f = FieldMap::four_legged_2007();
             let lm = f.landmarks();
             let params = Params::new();
             let ctx = Context { field: &f, landmarks: &lm, start: Pose2::IDENTITY, seed: 3, params: &params };

@@ -4,7 +4,7 @@
 //! landmarks within ±30° of the heading and 6 m of the robot, filled from the truth.
 #![allow(dead_code, clippy::needless_range_loop)]
 
-use field::{Field, Landmark, ObjectKind, Params, Percept, Percepts, Pose2, angle_diff};
+use field::{FieldMap, Landmark, ObjectKind, Params, Percept, Percepts, Pose2, angle_diff};
 use localization::{Context, Estimate, LocalizerStats, build};
 
 /// Frames per second.
@@ -24,7 +24,7 @@ pub struct Trajectory {
 /// A tour: an ellipse around the centre spot (semi-axes 30 % of the carpet's extent,
 /// one lap in 40 s) while the heading turns steadily at 0.7 rad/s, so the robot looks
 /// at every landmark in turn.
-pub fn tour(field: &Field, frames: usize) -> Trajectory {
+pub fn tour(field: &FieldMap, frames: usize) -> Trajectory {
     let (a, b) = (0.3 * field.carpet_length_m, 0.3 * field.carpet_width_m);
     let w = std::f64::consts::TAU / 40.0;
     let truth: Vec<Pose2> = (0..frames)
@@ -54,7 +54,7 @@ pub fn odometry_of(truth: &[Pose2], kidnaps: &[usize]) -> Vec<Pose2> {
 /// The tour with a kidnap at frame `at`: from then on the truth is the tour rotated by
 /// π about the centre spot (the same ellipse, the robot carried to the opposite point,
 /// ≥ 2·min semi-axis away), and the odometry says nothing of the carry.
-pub fn kidnapped_tour(field: &Field, frames: usize, at: usize) -> Trajectory {
+pub fn kidnapped_tour(field: &FieldMap, frames: usize, at: usize) -> Trajectory {
     let mut t = tour(field, frames);
     for p in &mut t.truth[at..] {
         *p = Pose2::new(-p.x, -p.y, p.theta + std::f64::consts::PI);
@@ -129,7 +129,7 @@ impl Run {
 /// Runs localizer `name` over a trajectory with exact percepts.
 pub fn run(
     name: &str,
-    field: &Field,
+    field: &FieldMap,
     params: &Params,
     start: Pose2,
     traj: &Trajectory,

@@ -78,7 +78,7 @@ use crate::colour::{ColourClass, ColourTables, Lut, N_CLASSES};
 use crate::segment::{CLEANUP_K, Segmenter};
 use camera::{CameraModel, ColourSpace, Frame};
 use field::params::{Flag, Int, Real};
-use field::preset::Field;
+use field::preset::FieldMap;
 use field::{GaIndividual, ParamError, Params, Percept, Percepts};
 use glam::DVec2;
 use rand::SeedableRng;
@@ -209,7 +209,7 @@ pub struct GaParams {
 
 impl GaParams {
     /// Reads the parameters for `field` (defaults and ranges in the field docs).
-    pub fn from_params(p: &Params, field: &Field) -> Result<GaParams, ParamError> {
+    pub fn from_params(p: &Params, field: &FieldMap) -> Result<GaParams, ParamError> {
         let diag = (field.carpet_length_m.powi(2) + field.carpet_width_m.powi(2)).sqrt();
         let d_min_m = p.real(Real::new(
             "d_min_m",
@@ -341,7 +341,7 @@ pub struct GaDetector {
 impl GaDetector {
     /// Builds the detector for `field` with the committed default colour tables.
     pub fn new(
-        field: &Field,
+        field: &FieldMap,
         variant: GaVariant,
         params: &Params,
         seed: u64,
@@ -351,7 +351,7 @@ impl GaDetector {
 
     /// Builds the detector with explicit colour tables (used by [`detect`](Self::detect)).
     pub fn with_tables(
-        field: &Field,
+        field: &FieldMap,
         variant: GaVariant,
         params: &Params,
         seed: u64,

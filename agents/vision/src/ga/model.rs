@@ -18,7 +18,7 @@ use super::Genes;
 use super::sat::Integral;
 use crate::colour::{ColourClass, N_CLASSES};
 use camera::CameraModel;
-use field::preset::{Field, GoalKind, LandmarkId, LandmarkKind};
+use field::preset::{FieldMap, GoalKind, LandmarkId, LandmarkKind};
 use field::{Material, ObjectKind};
 use glam::{DVec2, DVec3};
 
@@ -90,7 +90,7 @@ impl GaObject {
 
     /// The objects of a field: one goal per goal colour (with its landmark when the two
     /// goals differ in colour), one per beacon.
-    pub fn of_field(field: &Field) -> Vec<GaObject> {
+    pub fn of_field(field: &FieldMap) -> Vec<GaObject> {
         let lms = field.landmarks();
         let mut out = Vec::new();
         let g = &field.goal;

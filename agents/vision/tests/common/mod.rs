@@ -5,7 +5,7 @@
 #![allow(dead_code)] // each test binary uses its own subset
 
 use camera::{CameraModel, CameraPreset, Frame, HeadJoints, SensorControls};
-use field::preset::Field;
+use field::preset::FieldMap;
 use field::{Pose2, RobotSpec};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -48,7 +48,7 @@ impl Default for Shot<'_> {
 }
 
 /// Renders `shot` of `field` from `pose`: the frame and the camera model that took it.
-pub fn render(field: &Field, pose: &Pose2, shot: &Shot<'_>) -> (Frame, CameraModel) {
+pub fn render(field: &FieldMap, pose: &Pose2, shot: &Shot<'_>) -> (Frame, CameraModel) {
     let spec = RobotSpec::preset(shot.robot).unwrap();
     let mut preset = CameraPreset::preset(&spec.camera).unwrap();
     if let Some((w, h)) = shot.size {
@@ -61,6 +61,7 @@ pub fn render(field: &Field, pose: &Pose2, shot: &Shot<'_>) -> (Frame, CameraMod
     let mut frame = Frame::new(preset.width, preset.height, preset.colour_space);
     let scene = Scene {
         field,
+        clutter: &[],
         robots: shot.robots,
         ball: shot.ball,
         occluders: &[],

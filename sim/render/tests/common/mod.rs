@@ -5,22 +5,23 @@
 
 use camera::SensorControls;
 use camera::{CameraModel, CameraPreset, Frame, HeadJoints};
-use field::{Clutter, Field, Pose2, RobotSpec};
+use field::{FieldMap, Pose2, RobotSpec};
 use glam::DVec3;
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::SeedableRng;
+use render::Clutter;
 use render::{FrameEffects, Lighting, Renderer, Scene, SceneRobot};
 
 /// A camera of a robot preset with its default camera preset.
 pub struct Rig {
-    pub field: Field,
+    pub field: FieldMap,
     pub camera: CameraModel,
     pub preset: CameraPreset,
     pub renderer: Renderer,
 }
 
 impl Rig {
-    pub fn new(field: Field, robot: &str) -> Rig {
+    pub fn new(field: FieldMap, robot: &str) -> Rig {
         let spec = RobotSpec::preset(robot).unwrap();
         let preset = CameraPreset::preset(&spec.camera).unwrap();
         let camera = CameraModel::for_robot(&preset, &spec);
@@ -34,7 +35,7 @@ impl Rig {
     }
 
     pub fn aibo() -> Rig {
-        Rig::new(Field::four_legged_2007(), "aibo-ers7")
+        Rig::new(FieldMap::four_legged_2007(), "aibo-ers7")
     }
 
     pub fn head(&mut self, yaw: f64, pitch: f64) {
@@ -70,6 +71,7 @@ impl Rig {
     ) -> Frame {
         let scene = Scene {
             field: &self.field,
+            clutter: &[],
             robots,
             ball,
             occluders,
