@@ -49,17 +49,17 @@ fn run(sc: &fieldsim::scenario::Scenario, seed: u64, out: &mut Vec<Sample>) {
     p.set("calibration", ParamValue::Str("static".into()));
     overrides.insert("scanlines".to_string(), p);
     let mut det = Detector::build("scanlines", sc, seed, &overrides).expect("scanlines builds");
-    let mut world = World::new(sc.world.clone(), seed).expect("world");
+    let mut world =
+        World::new(sc.world.clone(), fieldsim::boundary::world_root(seed)).expect("world");
     let landmarks = sc.world.field.landmarks();
     let params = Params::new();
-    let ctx = localization::Context {
-        field: &sc.world.field,
-        landmarks: &landmarks,
-        start: sc.world.start,
-        seed,
-        params: &params,
-    };
-    let mut loc = localization::build("vision", &ctx).expect("vision localizer");
+    let setup = fieldsim::boundary::setup(
+        sc,
+        &landmarks,
+        fieldsim::boundary::robot_seed(seed),
+        &params,
+    );
+    let mut loc = localization::build("vision", &setup).expect("vision localizer");
     let mut controller = WaypointController::new(sc.tour.clone(), sc.controller);
     let mut percepts = Percepts::default();
     let mut truth = sc.world.start;
@@ -72,8 +72,9 @@ fn run(sc: &fieldsim::scenario::Scenario, seed: u64, out: &mut Vec<Sample>) {
             sensor: request.take(),
         };
         let (obs, gt) = world.step(&command);
-        request = det.detect(&world, &mut percepts);
-        loc.predict(&obs.odometry);
+        let view = fieldsim::boundary::view(&world, &obs, &sc.world.field);
+        request = det.detect(&world, &view, &mut percepts);
+        loc.predict(&view.odometry);
         let before = loc.estimate();
         loc.update(&percepts);
         let est = loc.estimate();

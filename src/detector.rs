@@ -1,49 +1,34 @@
-//! The detectors the harness can select by name. `oracle` lives in the world (it needs
-//! ground truth); the real detectors of the `vision` crate get only the rendered frame,
-//! the robot's own camera model and its own sensor settings.
+//! The detectors the harness can select by name, and how a run feeds them.
+//!
+//! Two kinds, in one table ([`detectors`]): the simulated sensor `oracle`, which lives in
+//! the world because it reads ground truth (`sim::oracle`), and the robot-side detectors
+//! of `vision::registry()` (`scanlines`, `ga-*`), which are built from a
+//! `robot::RobotSetup` and each frame get only a `robot::RobotView` (the frame, the
+//! robot's own camera model, its sensor controls): [`Detector`] composes the two.
 //!
 //! Every real detector reads the parameter `calibration` (`static`, the default, or
 //! `auto`; the command line's `--calibration` sets it for every detector of a batch).
-//! A detector may ask for new camera sensor settings (automatic calibration choosing an
+//! A detector may ask for new sensor controls (automatic calibration choosing an
 //! exposure): [`Detector::detect`] returns them and the run loop sends them with the next
 //! command, so the world applies them from the frame after next.
 
 use crate::scenario::Scenario;
 use camera::SensorControls;
 use field::{ParamError, Params, Percepts};
+use robot::RobotView;
 use sim::{Oracle, World};
 use std::collections::BTreeMap;
 
-/// Registered detectors: name and one line on what it is.
-pub const DETECTORS: &[(&str, &str)] = &[
-    (
-        "oracle",
-        "ground truth → percepts with noise, dropout, false positives, range, FOV and occlusion",
-    ),
-    (
-        "scanlines",
-        "colour look-up table, clean-up, vertical scan lines: goals, beacons (band order), ball",
-    ),
-    (
-        "ga-panmictic",
-        "genetic algorithm per plausible goal/beacon (d, α, β, θ), panmictic, no restarts",
-    ),
-    (
-        "ga-panmictic-restarts",
-        "genetic algorithm, panmictic, restart after 25 % non-improving generations",
-    ),
-    (
-        "ga-cellular",
-        "genetic algorithm, cellular (ring ordered by d, neighbours cross), no restarts",
-    ),
-    (
-        "ga-cellular-restarts",
-        "genetic algorithm, cellular, restart after 25 % non-improving generations",
-    ),
-];
+/// Every detector: name and one line on what it is (the simulated sensor first, then the
+/// robot-side registry in its order).
+pub fn detectors() -> impl Iterator<Item = (&'static str, &'static str)> {
+    let oracle = sim::oracle::REGISTRATION;
+    std::iter::once((oracle.name, oracle.description))
+        .chain(vision::registry().map(|r| (r.name, r.description)))
+}
 
 /// Filter calibration modes of the real detectors (parameter `calibration`).
-pub const CALIBRATIONS: &[&str] = &["static", "auto"];
+pub const CALIBRATIONS: &[&str] = vision::frontend::CALIBRATION_MODES;
 
 /// Why a detector could not be built.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -66,12 +51,12 @@ pub type UnknownDetector = DetectorError;
 
 /// Names of every detector.
 pub fn names() -> Vec<&'static str> {
-    DETECTORS.iter().map(|d| d.0).collect()
+    detectors().map(|d| d.0).collect()
 }
 
 /// Checks a detector name.
 pub fn check(name: &str) -> Result<(), UnknownDetector> {
-    if DETECTORS.iter().any(|d| d.0 == name) {
+    if detectors().any(|d| d.0 == name) {
         Ok(())
     } else {
         Err(DetectorError::Unknown(name.to_string()))
@@ -92,32 +77,18 @@ pub fn params_for(name: &str, scenario: &Scenario, overrides: &BTreeMap<String, 
     }
 }
 
-/// A built detector.
-// one per run: the oracle's size does not matter, the vision detectors are boxed
-#[allow(clippy::large_enum_variant)]
+/// A built detector: the world's simulated sensor, or a robot-side detector.
 pub enum Detector {
-    /// The world's oracle.
-    Oracle(Oracle),
-    /// The vision crate's scan-line detector on its front end.
-    Scanlines(Box<OnFrontend<vision::Scanlines>>),
-    /// One of the vision crate's genetic-algorithm detectors (`ga-*`) on its front end.
-    Ga(Box<OnFrontend<vision::GaDetector>>),
-}
-
-/// A vision-crate detector with the [`vision::Frontend`] it runs on: the front end
-/// segments the frame with static or automatically calibrated filters (parameter
-/// `calibration`), computes the frame's image quality (`Percepts.quality`) and may request
-/// an exposure; the detector scans the front end's segmentation.
-pub struct OnFrontend<D> {
-    /// Segmentation, calibration, image quality.
-    pub frontend: vision::Frontend,
-    /// The detector proper.
-    pub detector: D,
+    /// The world's oracle: reads ground truth from the world.
+    Simulated(Box<Oracle>),
+    /// A robot-side detector (`vision`): sees only the robot's view.
+    Robot(Box<dyn vision::Detector>),
 }
 
 impl Detector {
-    /// Builds the detector `name` for a run of `scenario` with `seed`, with the
-    /// parameters of [`params_for`].
+    /// Builds the detector `name` for a run of `scenario` with run seed `seed`, with the
+    /// parameters of [`params_for`]. The oracle's stream comes from the world root, a
+    /// robot-side detector's from the robot seed ([`crate::boundary`]).
     pub fn build(
         name: &str,
         scenario: &Scenario,
@@ -136,73 +107,60 @@ impl Detector {
         params: &Params,
     ) -> Result<Detector, UnknownDetector> {
         check(name)?;
-        let err = |source| DetectorError::Params {
-            name: name.to_string(),
-            source,
-        };
-        let component = format!("detector {name}");
-        match name {
-            "scanlines" => {
-                let frontend = vision::Frontend::new(params).map_err(err)?;
-                let d = vision::Scanlines::new(&scenario.world.field, params).map_err(err)?;
-                params.finish(&component).map_err(err)?;
-                Ok(Detector::Scanlines(Box::new(OnFrontend {
-                    frontend,
-                    detector: d,
-                })))
-            }
-            ga if vision::GaVariant::from_name(ga).is_some() => {
-                let variant = vision::GaVariant::from_name(ga).expect("checked by the guard");
-                let frontend = vision::Frontend::new(params).map_err(err)?;
-                let d = vision::GaDetector::new(&scenario.world.field, variant, params, seed)
-                    .map_err(err)?;
-                params.finish(&component).map_err(err)?;
-                Ok(Detector::Ga(Box::new(OnFrontend {
-                    frontend,
-                    detector: d,
-                })))
-            }
-            _ => {
-                params.finish(&component).map_err(err)?;
-                Ok(Detector::Oracle(Oracle::new(scenario.oracle, seed)))
-            }
+        if name == sim::oracle::REGISTRATION.name {
+            params
+                .finish(&format!("detector {name}"))
+                .map_err(|source| DetectorError::Params {
+                    name: name.to_string(),
+                    source,
+                })?;
+            let root = crate::boundary::world_root(seed);
+            return Ok(Detector::Simulated(Box::new(Oracle::new(
+                scenario.oracle,
+                root,
+            ))));
+        }
+        let landmarks = scenario.world.field.landmarks();
+        let setup = crate::boundary::setup(
+            scenario,
+            &landmarks,
+            crate::boundary::robot_seed(seed),
+            params,
+        );
+        match vision::build(name, &setup) {
+            Ok(d) => Ok(Detector::Robot(d)),
+            Err(vision::DetectorError::Param { source, .. }) => Err(DetectorError::Params {
+                name: name.to_string(),
+                source,
+            }),
+            Err(vision::DetectorError::Unknown { name, .. }) => Err(DetectorError::Unknown(name)),
         }
     }
 
     /// Whether the detector needs rendered frames.
     pub fn needs_frames(&self) -> bool {
         match self {
-            Detector::Oracle(_) => false,
-            Detector::Scanlines(_) => true,
-            Detector::Ga(_) => true,
+            Detector::Simulated(_) => false,
+            Detector::Robot(d) => d.needs_frames(),
         }
     }
 
-    /// Detects this frame's objects into `out`. Returns the sensor settings the detector
+    /// Detects this frame's objects into `out`. Returns the sensor controls the detector
     /// wants from now on, if it wants a change (the run loop sends them with the next
-    /// command). Real detectors see only `world.image()`, `world.camera()` and
-    /// `world.sensor()` — what the robot itself has.
-    pub fn detect(&mut self, world: &World, out: &mut Percepts) -> Option<SensorControls> {
+    /// command). The simulated sensor reads `world`; a robot-side detector sees only
+    /// `view`, what the robot itself has ([`crate::boundary::view`]).
+    pub fn detect(
+        &mut self,
+        world: &World,
+        view: &RobotView<'_>,
+        out: &mut Percepts,
+    ) -> Option<SensorControls> {
         match self {
-            Detector::Oracle(o) => {
+            Detector::Simulated(o) => {
                 o.detect(world, out);
                 None
             }
-            Detector::Scanlines(d) => {
-                let OnFrontend { frontend, detector } = &mut **d;
-                let camera = world.camera();
-                frontend.run(world.image(), &world.sensor(), out, |seg, out| {
-                    detector.detect_segmented(seg, camera, out)
-                })
-            }
-            Detector::Ga(d) => {
-                let OnFrontend { frontend, detector } = &mut **d;
-                let camera = world.camera();
-                frontend.run(world.image(), &world.sensor(), out, |seg, out| {
-                    detector.recycle(out);
-                    detector.detect_segmented(seg, camera, out)
-                })
-            }
+            Detector::Robot(d) => d.detect(view, out),
         }
     }
 }

@@ -13,7 +13,7 @@
 //! [`markdown`] renders the same listing as the tables of `docs/scenarios.md`, whose
 //! component section is generated from it (and tested against it).
 
-use crate::detector::{DETECTORS, Detector};
+use crate::detector::{Detector, detectors};
 use crate::scenario::{Scenario, load_str};
 use field::Params;
 use field::params::Decl;
@@ -74,14 +74,8 @@ pub fn reference_scenario() -> Scenario {
 pub fn try_build(sc: &Scenario, name: &str, params: &Params) -> Result<(), Refused> {
     if localization::names().contains(&name) {
         let landmarks = sc.world.field.landmarks();
-        let ctx = localization::Context {
-            field: &sc.world.field,
-            landmarks: &landmarks,
-            start: sc.world.start,
-            seed: 0,
-            params,
-        };
-        localization::build(name, &ctx)
+        let setup = crate::boundary::setup(sc, &landmarks, crate::boundary::robot_seed(0), params);
+        localization::build(name, &setup)
             .map(drop)
             .map_err(|e| Refused(e.to_string()))
     } else {
@@ -94,7 +88,7 @@ pub fn try_build(sc: &Scenario, name: &str, params: &Params) -> Result<(), Refus
 /// Every localizer and detector name, localizers first, in registry order.
 pub fn names() -> Vec<&'static str> {
     let mut out = localization::names();
-    out.extend(DETECTORS.iter().map(|d| d.0));
+    out.extend(detectors().map(|d| d.0));
     out
 }
 
@@ -121,7 +115,7 @@ fn component_on(sc: &Scenario, name: &str) -> Result<ComponentParams, UnknownCom
     let (name, kind, description) =
         if let Some(r) = localization::registry().find(|r| r.name == name) {
             (r.name, Kind::Localizer, r.description)
-        } else if let Some(d) = DETECTORS.iter().find(|d| d.0 == name) {
+        } else if let Some(d) = detectors().find(|d| d.0 == name) {
             (d.0, Kind::Detector, d.1)
         } else {
             return Err(unknown());

@@ -14,7 +14,7 @@ use crate::metrics::{ErrorSeries, ErrorStats, KidnapRecovery};
 use crate::scenario::{ControlMode, Scenario};
 use behavior::WaypointController;
 use field::{Params, Percepts, Pose2, angle_diff};
-use localization::{Context, Estimate, LocalizationError, Localizer};
+use localization::{Estimate, LocalizationError, Localizer};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use sim::{Command, GroundTruth, SimError, World};
@@ -319,7 +319,7 @@ fn run_shared(
     };
     let mut config = sc.world.clone();
     config.render &= render_always || detector.needs_frames();
-    let mut world = match World::new(config, req.seed) {
+    let mut world = match World::new(config, crate::boundary::world_root(req.seed)) {
         Ok(w) => w,
         Err(e) => return fail_all(&|| RunError::Sim(e.clone())),
     };
@@ -329,14 +329,13 @@ fn run_shared(
     let mut results: Vec<(String, Option<Result<RunOutput, RunError>>)> = Vec::new();
     for name in names {
         let params = params_for(name, &sc.localizer_params, req.overrides);
-        let ctx = Context {
-            field: &sc.world.field,
-            landmarks: &landmarks,
-            start: sc.world.start,
-            seed: req.seed,
-            params: &params,
-        };
-        match localization::build(name, &ctx) {
+        let setup = crate::boundary::setup(
+            sc,
+            &landmarks,
+            crate::boundary::robot_seed(req.seed),
+            &params,
+        );
+        match localization::build(name, &setup) {
             Ok(localizer) => {
                 let mut frames_csv = String::with_capacity(sc.world.frames as usize * 110 + 200);
                 frames_csv.push_str(FRAMES_HEADER);
@@ -396,7 +395,8 @@ fn run_shared(
             sensor: sensor_request.take(),
         };
         let (obs, gt) = world.step(&command);
-        sensor_request = detector.detect(&world, &mut percepts);
+        let robot_view = crate::boundary::view(&world, &obs, &sc.world.field);
+        sensor_request = detector.detect(&world, &robot_view, &mut percepts);
         if !crate::detector::percepts_finite(&percepts) {
             for slot in slots.iter_mut().filter(|s| s.failed.is_none()) {
                 slot.failed = Some(RunError::NonFinite {
@@ -425,7 +425,7 @@ fn run_shared(
 
         for slot in slots.iter_mut().filter(|s| s.failed.is_none()) {
             let t1 = Instant::now();
-            slot.localizer.predict(&obs.odometry);
+            slot.localizer.predict(&robot_view.odometry);
             slot.localizer.update(&percepts);
             let est = slot.localizer.estimate();
             slot.own_time += t1.elapsed();

@@ -685,11 +685,13 @@ fn drive_every_localizer_with(
     let mut failures = Vec::new();
     for name in localization::names() {
         let params = params.clone();
-        let ctx = localization::Context {
+        let ctx = localization::RobotSetup {
             field,
             landmarks: &landmarks,
-            start,
-            seed: 7,
+            camera: robot::example_camera(),
+            frame_rate_hz: 30.0,
+            start: Some(start),
+            seed: localization::RobotSeed::from_root(7),
             params: &params,
         };
         let mut loc = match localization::build(name, &ctx) {
@@ -840,11 +842,13 @@ fn every_localizer_with_a_sensor_model_stays_finite_when_every_weight_underflows
     let landmarks = f.landmarks();
     for name in localization::names() {
         let params = params.clone();
-        let ctx = localization::Context {
+        let ctx = localization::RobotSetup {
             field: &f,
             landmarks: &landmarks,
-            start: Pose2::new(0.0, 0.0, 0.0),
-            seed: 7,
+            camera: robot::example_camera(),
+            frame_rate_hz: 30.0,
+            start: Some(Pose2::new(0.0, 0.0, 0.0)),
+            seed: localization::RobotSeed::from_root(7),
             params: &params,
         };
         if localization::build(name, &ctx).is_ok() {
@@ -893,11 +897,13 @@ fn after_a_nan(field: &FieldMap, name: &str, nan_odometry: bool) -> Option<(usiz
     let landmarks = field.landmarks();
     let params = field::Params::new();
     let start = Pose2::new(-1.0, 0.5, 0.3);
-    let ctx = localization::Context {
+    let ctx = localization::RobotSetup {
         field,
         landmarks: &landmarks,
-        start,
-        seed: 7,
+        camera: robot::example_camera(),
+        frame_rate_hz: 30.0,
+        start: Some(start),
+        seed: localization::RobotSeed::from_root(7),
         params: &params,
     };
     let mut loc = localization::build(name, &ctx).unwrap();

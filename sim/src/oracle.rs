@@ -12,6 +12,22 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 
+/// A simulated sensor's registration: the name the harness selects it by and one line on
+/// what it is, listed beside the robot-side detectors (`vision::registry()`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SensorRegistration {
+    /// Name to select it by.
+    pub name: &'static str,
+    /// One line on what it is.
+    pub description: &'static str,
+}
+
+/// The oracle's registration.
+pub const REGISTRATION: SensorRegistration = SensorRegistration {
+    name: "oracle",
+    description: "ground truth → percepts with noise, dropout, false positives, range, FOV and occlusion",
+};
+
 /// Oracle detector parameters (defaults documented in `docs/scenarios.md`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct OracleConfig {

@@ -26,7 +26,7 @@ pub fn list() -> Result<Exit> {
         println!("{star} {:<28} {}", r.name, r.description);
     }
     println!("detectors:");
-    for (n, d) in detector::DETECTORS {
+    for (n, d) in detector::detectors() {
         println!("  {n:<28} {d}");
     }
     println!("parameters of each: fieldsim params NAME");

@@ -10,7 +10,7 @@ use super::doc::{Doc, Issue};
 use super::{Scenario, ScenarioError};
 use crate::detector::{Detector, DetectorError};
 use field::{ParamError, Params};
-use localization::{Context, LocalizationError};
+use localization::LocalizationError;
 use std::collections::BTreeMap;
 
 /// The parameters component `name` runs with: its table in the scenario file
@@ -47,14 +47,8 @@ impl Refusal {
 /// Builds localizer `name` once with `params` in `sc`'s world (seed 0) and drops it.
 fn try_localizer(sc: &Scenario, name: &str, params: &Params) -> Result<(), Refusal> {
     let landmarks = sc.world.field.landmarks();
-    let ctx = Context {
-        field: &sc.world.field,
-        landmarks: &landmarks,
-        start: sc.world.start,
-        seed: 0,
-        params,
-    };
-    match localization::build(name, &ctx) {
+    let setup = crate::boundary::setup(sc, &landmarks, crate::boundary::robot_seed(0), params);
+    match localization::build(name, &setup) {
         Ok(_) => Ok(()),
         Err(LocalizationError::Param { source, .. }) => Err(Refusal::of_param(&source)),
         Err(e) => Err(Refusal {

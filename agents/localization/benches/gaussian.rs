@@ -4,7 +4,7 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use field::{FieldMap, Params, Percept, Percepts, Pose2};
-use localization::{Context, build};
+use localization::{RobotSetup, build};
 use std::hint::black_box;
 
 fn percepts_at(truth: &Pose2, field: &FieldMap, out: &mut Percepts) {
@@ -26,11 +26,13 @@ fn step(c: &mut Criterion) {
     let landmarks = field.landmarks();
     let params = Params::new();
     let start = Pose2::new(0.5, 0.3, 0.2);
-    let ctx = Context {
+    let ctx = RobotSetup {
         field: &field,
         landmarks: &landmarks,
-        start,
-        seed: 1,
+        camera: robot::example_camera(),
+        frame_rate_hz: 30.0,
+        start: Some(start),
+        seed: localization::RobotSeed::from_root(1),
         params: &params,
     };
     let u = Pose2::new(0.01, 0.0, 0.01);

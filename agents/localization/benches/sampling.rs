@@ -5,7 +5,7 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use field::{FieldMap, Params, Percept, Percepts, Pose2};
-use localization::{Context, build};
+use localization::{RobotSetup, build};
 use std::hint::black_box;
 
 fn percepts_at(pose: &Pose2, field: &FieldMap) -> Percepts {
@@ -28,11 +28,13 @@ fn bench_step(c: &mut Criterion, name: &str, known_start: bool) {
     }
     // facing the own (yellow) goal with both beacons in view: three percepts
     let start = Pose2::new(0.5, 0.0, std::f64::consts::PI);
-    let ctx = Context {
+    let ctx = RobotSetup {
         field: &f,
         landmarks: &lm,
-        start,
-        seed: 1,
+        camera: robot::example_camera(),
+        frame_rate_hz: 30.0,
+        start: Some(start),
+        seed: localization::RobotSeed::from_root(1),
         params: &params,
     };
     let mut loc = build(name, &ctx).unwrap();

@@ -7,7 +7,7 @@
 //! `valgrind --tool=callgrind target/release/examples/profile_step markov 200`.
 
 use field::{FieldMap, ParamValue, Params, Percept, Percepts, Pose2};
-use localization::{Context, build};
+use localization::{RobotSetup, build};
 use std::hint::black_box;
 
 fn percepts_at(pose: &Pose2, field: &FieldMap) -> Percepts {
@@ -32,11 +32,13 @@ fn main() {
         params.set("known_start", ParamValue::Bool(true));
     }
     let start = Pose2::new(0.5, 0.0, std::f64::consts::PI);
-    let ctx = Context {
+    let ctx = RobotSetup {
         field: &f,
         landmarks: &lm,
-        start,
-        seed: 1,
+        camera: robot::example_camera(),
+        frame_rate_hz: 30.0,
+        start: Some(start),
+        seed: localization::RobotSeed::from_root(1),
         params: &params,
     };
     let mut loc = build(&name, &ctx).expect("registered localizer");

@@ -2,9 +2,11 @@
 //!
 //! A localizer predicts with odometry (the motion the walking engine believes it made),
 //! updates with the frame's [`Percepts`] (which carry the frame's quality), and reports an
-//! [`Estimate`]. It is built from a [`Context`] holding only what a robot may know: the
-//! field map, the scenario's announced start pose, its parameters and its own seed. This
-//! crate does not depend on `sim`, so ground truth cannot reach it.
+//! [`Estimate`]. It is built from a [`RobotSetup`] (crate `robot`) holding only what a
+//! robot may know: the field map, its camera, the scenario's announced start pose, its
+//! parameters and the robot's own seed. Per frame it gets the odometry of the
+//! [`robot::RobotView`] and the detector's percepts. This crate does not depend on `sim`,
+//! so ground truth cannot reach it.
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
@@ -16,7 +18,8 @@ pub mod sensor;
 
 pub use odometry::DeadReckoning;
 
-use field::{FieldMap, Landmark, ParamError, Params, Percepts, Pose2};
+use field::{ParamError, Percepts, Pose2};
+pub use robot::{RobotSeed, RobotSetup};
 use serde::Serialize;
 use thiserror::Error;
 
@@ -76,29 +79,13 @@ pub enum LocalizationError {
     },
 }
 
-/// What a localizer may know when it is built.
-#[derive(Debug, Clone)]
-pub struct Context<'a> {
-    /// The field.
-    pub field: &'a FieldMap,
-    /// The field's landmark map (`field.landmarks()`).
-    pub landmarks: &'a [Landmark],
-    /// The start pose the scenario announces (the robot is placed there by hand; a
-    /// localizer doing global localization ignores it).
-    pub start: Pose2,
-    /// The run seed (derive streams with `field::seed::stream_seed(seed, name)`).
-    pub seed: u64,
-    /// Parameters from the scenario and the command line.
-    pub params: &'a Params,
-}
-
 /// One registered localizer.
 pub struct Registration {
     /// Name to select it by.
     pub name: &'static str,
     /// One line on what it is.
     pub description: &'static str,
-    build: fn(&Context<'_>) -> Result<Box<dyn Localizer>, ParamError>,
+    build: fn(&RobotSetup<'_>) -> Result<Box<dyn Localizer>, ParamError>,
 }
 
 impl Registration {
@@ -106,7 +93,7 @@ impl Registration {
     pub const fn new(
         name: &'static str,
         description: &'static str,
-        build: fn(&Context<'_>) -> Result<Box<dyn Localizer>, ParamError>,
+        build: fn(&RobotSetup<'_>) -> Result<Box<dyn Localizer>, ParamError>,
     ) -> Registration {
         Registration {
             name,
@@ -136,7 +123,7 @@ pub fn names() -> Vec<&'static str> {
 }
 
 /// Builds a localizer by name; fails on an unknown name or a refused parameter.
-pub fn build(name: &str, ctx: &Context<'_>) -> Result<Box<dyn Localizer>, LocalizationError> {
+pub fn build(name: &str, ctx: &RobotSetup<'_>) -> Result<Box<dyn Localizer>, LocalizationError> {
     let reg = registry()
         .find(|r| r.name == name)
         .ok_or_else(|| LocalizationError::Unknown {

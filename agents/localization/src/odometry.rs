@@ -1,6 +1,6 @@
 //! `odometry`: dead reckoning from the announced start pose.
 
-use crate::{Context, Estimate, Localizer};
+use crate::{Estimate, Localizer, RobotSetup};
 use field::{MotionNoise, ParamError, Percepts, Pose2};
 
 /// This localizer's defaults of the shared motion-noise keys ([`field::MotionNoise`]):
@@ -27,9 +27,9 @@ pub struct DeadReckoning {
 
 impl DeadReckoning {
     /// Reads the motion-noise keys (defaults: 10 % of each step and turn, no floors).
-    pub fn new(ctx: &Context<'_>) -> Result<Self, ParamError> {
+    pub fn new(ctx: &RobotSetup<'_>) -> Result<Self, ParamError> {
         Ok(DeadReckoning {
-            pose: ctx.start,
+            pose: ctx.start_or_centre(),
             cov_xy: [0.0; 3],
             var_theta: 0.0,
             noise: MotionNoise::from_params(ctx.params, &MOTION_DEFAULTS)?,
@@ -79,11 +79,13 @@ mod tests {
         let f = FieldMap::spl_2008();
         let lm = f.landmarks();
         let params = Params::new();
-        let ctx = Context {
+        let ctx = robot::RobotSetup {
             field: &f,
             landmarks: &lm,
-            start: Pose2::new(1.0, 0.0, std::f64::consts::FRAC_PI_2),
-            seed: 0,
+            camera: robot::example_camera(),
+            frame_rate_hz: 30.0,
+            start: Some(Pose2::new(1.0, 0.0, std::f64::consts::FRAC_PI_2)),
+            seed: robot::RobotSeed::from_root(0),
             params: &params,
         };
         let mut d = DeadReckoning::new(&ctx).unwrap();
@@ -98,13 +100,12 @@ mod tests {
         let f = FieldMap::spl_2008();
         let lm = f.landmarks();
         let params = Params::new();
-        let ctx = Context {
-            field: &f,
-            landmarks: &lm,
-            start: Pose2::new(0.0, 0.0, std::f64::consts::FRAC_PI_2),
-            seed: 0,
-            params: &params,
-        };
+        let ctx = RobotSetup::example(
+            &f,
+            &lm,
+            Pose2::new(0.0, 0.0, std::f64::consts::FRAC_PI_2),
+            &params,
+        );
         let mut d = DeadReckoning::new(&ctx).unwrap();
         for _ in 0..10 {
             d.predict(&Pose2::new(0.1, 0.0, 0.0));

@@ -68,7 +68,7 @@ fn ukf_makes_no_resets_on_a_tour_without_kidnaps() {
 #[test]
 fn a_percept_pose_far_from_the_estimate_replaces_a_hypothesis_and_counts_a_reset() {
     use field::{ParamValue, Percepts, Pose2};
-    use localization::{Context, build};
+    use localization::{RobotSetup, build};
     let field = FieldMap::spl_2008();
     let lm = field.landmarks();
     // the robot actually stands 2.7 m from the announced start, facing the opponent goal
@@ -80,11 +80,13 @@ fn a_percept_pose_far_from_the_estimate_replaces_a_hypothesis_and_counts_a_reset
     // be pulled in first, which makes the reset unnecessary; both must end right)
     for (n, resets_after_first) in [(1, Some(1)), (12, None)] {
         let params = gaussian_driver::params(&[("hypotheses", ParamValue::Int(n))]);
-        let ctx = Context {
+        let ctx = RobotSetup {
             field: &field,
             landmarks: &lm,
-            start: Pose2::new(-1.5, 1.0, 0.0),
-            seed: 1,
+            camera: robot::example_camera(),
+            frame_rate_hz: 30.0,
+            start: Some(Pose2::new(-1.5, 1.0, 0.0)),
+            seed: localization::RobotSeed::from_root(1),
             params: &params,
         };
         let mut loc = build("ukf-mht", &ctx).unwrap();

@@ -7,7 +7,7 @@ mod gaussian_driver;
 
 use field::{FieldMap, ParamValue, Params, Percept, Percepts, Pose2, angle_diff};
 use gaussian_driver::{HZ, is_spd, kidnapped_tour, params, run};
-use localization::{Context, build};
+use localization::{RobotSetup, build};
 use proptest::prelude::*;
 
 const NAMES: [&str; 3] = ["vision", "ekf", "ukf-mht"];
@@ -26,11 +26,13 @@ fn percept(field: &FieldMap, id: usize, known: bool, range: f64, bearing: f64, q
 fn check_sane(field: &FieldMap, p: &Params, start: Pose2, frames: &[(Pose2, Percepts)]) {
     let lm = field.landmarks();
     for name in NAMES {
-        let ctx = Context {
+        let ctx = RobotSetup {
             field,
             landmarks: &lm,
-            start,
-            seed: 3,
+            camera: robot::example_camera(),
+            frame_rate_hz: 30.0,
+            start: Some(start),
+            seed: localization::RobotSeed::from_root(3),
             params: p,
         };
         let mut loc = build(name, &ctx).unwrap();
@@ -84,7 +86,7 @@ proptest! {
         check_sane(&field, &Params::new(), Pose2::new(x, y, t), &frames);
         let uniform = params(&[("known_start", ParamValue::Bool(false))]);
         let lm = field.landmarks();
-        let ctx = Context { field: &field, landmarks: &lm, start: Pose2::IDENTITY, seed: 1, params: &uniform };
+        let ctx = RobotSetup { field: &field, landmarks: &lm, camera: robot::example_camera(), frame_rate_hz: 30.0, start: Some(Pose2::IDENTITY), seed: localization::RobotSeed::from_root(1), params: &uniform };
         let mut loc = build("ukf-mht", &ctx).unwrap();
         for (u, z) in &frames {
             loc.predict(u);
@@ -216,11 +218,13 @@ fn parameters_are_read_and_checked() {
         ("ukf-mht", "hypotheses"),
     ] {
         let p = params(&[(key, ParamValue::Int(0))]);
-        let ctx = Context {
+        let ctx = RobotSetup {
             field: &field,
             landmarks: &lm,
-            start: Pose2::IDENTITY,
-            seed: 1,
+            camera: robot::example_camera(),
+            frame_rate_hz: 30.0,
+            start: Some(Pose2::IDENTITY),
+            seed: localization::RobotSeed::from_root(1),
             params: &p,
         };
         let e = build(name, &ctx).err().expect("0 is out of range");
@@ -230,11 +234,13 @@ fn parameters_are_read_and_checked() {
         ("hypotheses", ParamValue::Int(4)),
         ("ukf_kappa", ParamValue::Float(0.5)),
     ]);
-    let ctx = Context {
+    let ctx = RobotSetup {
         field: &field,
         landmarks: &lm,
-        start: Pose2::IDENTITY,
-        seed: 1,
+        camera: robot::example_camera(),
+        frame_rate_hz: 30.0,
+        start: Some(Pose2::IDENTITY),
+        seed: localization::RobotSeed::from_root(1),
         params: &p,
     };
     assert!(build("ukf-mht", &ctx).is_ok());

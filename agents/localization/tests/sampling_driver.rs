@@ -4,7 +4,7 @@
 #![allow(dead_code)]
 
 use field::{FieldMap, ParamValue, Params, Percept, Percepts, Pose2};
-use localization::{Context, Localizer, build};
+use localization::{Localizer, RobotSetup, build};
 
 /// The tour: a rounded rectangle walked at 0.3 m/s and 30 Hz, turning on the spot at
 /// the corners, so every landmark comes into view in turn.
@@ -65,11 +65,13 @@ pub fn make(
     p: &Params,
 ) -> Box<dyn Localizer> {
     let lm = field.landmarks();
-    let ctx = Context {
+    let ctx = RobotSetup {
         field,
         landmarks: &lm,
-        start,
-        seed,
+        camera: robot::example_camera(),
+        frame_rate_hz: 30.0,
+        start: Some(start),
+        seed: localization::RobotSeed::from_root(seed),
         params: p,
     };
     build(name, &ctx).unwrap()

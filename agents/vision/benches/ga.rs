@@ -96,7 +96,13 @@ fn bench(c: &mut Criterion) {
         let lut = Lut::build(tables.for_space(img.colour_space));
         let mut seg = Segmenter::new(img.width, img.height, 2);
         seg.segment(img, &lut);
-        let mut probe = GaDetector::new(field, GaVariant::Cellular, &Params::new(), 1).unwrap();
+        let mut probe = GaDetector::new(
+            field,
+            GaVariant::Cellular,
+            &Params::new(),
+            robot::RobotSeed::from_root(1),
+        )
+        .unwrap();
         let mut out = Percepts::default();
         probe.detect_segmented(&seg, cam, &mut out);
         assert_eq!(
@@ -109,7 +115,8 @@ fn bench(c: &mut Criterion) {
             b.iter(|| probe.load(black_box(&seg)))
         });
         for v in GaVariant::ALL {
-            let mut d = GaDetector::new(field, v, &Params::new(), 1).unwrap();
+            let mut d =
+                GaDetector::new(field, v, &Params::new(), robot::RobotSeed::from_root(1)).unwrap();
             c.bench_function(&format!("{} per object {name}", v.name()), |b| {
                 b.iter(|| {
                     d.recycle(&mut out);

@@ -11,11 +11,14 @@
 //! * [`frontend`]: what every real detector runs on: segmentation with static or
 //!   automatically calibrated filters ([`calibration`]) and the frame's image quality
 //!   ([`quality`], a C4.5 tree committed in `data/quality-tree.json`).
+//! * [`detector`]: the [`Detector`] trait and the registry every detector is built from
+//!   (by name, from a `robot::RobotSetup`; per frame a `robot::RobotView`).
 //! * [`ga`]: the genetic-algorithm detectors (panmictic / cellular, with and without
 //!   restarts) with integral-image fitness.
 //!
-//! The robot side sees only the frame, its own camera model and the field map; nothing
-//! here reads ground truth. Nothing allocates per frame once the buffers have the frame's
+//! The robot side sees only what crosses the robot boundary (crate `robot`): the frame,
+//! its own camera model, its sensor controls and the field map; nothing here reads
+//! ground truth. Nothing allocates per frame once the buffers have the frame's
 //! size.
 // deny, not forbid: the one exception in the workspace is `Lut::classify_with`, which
 // calls its AVX2 / AVX-512 kernels after run-time feature detection (calling a
@@ -25,6 +28,7 @@
 
 pub mod calibration;
 pub mod colour;
+pub mod detector;
 pub mod frontend;
 pub mod ga;
 pub mod quality;
@@ -33,6 +37,7 @@ pub mod segment;
 
 pub use calibration::{CalibrationTable, Calibrator};
 pub use colour::{ChannelBox, ColourClass, ColourError, ColourTable, ColourTables, Lut};
+pub use detector::{Detector, DetectorError, OnFrontend, Registration, build, names, registry};
 pub use frontend::Frontend;
 pub use ga::{GaDetector, GaObject, GaParams, GaVariant, Genes};
 pub use quality::QualityModel;

@@ -87,7 +87,8 @@ fn fully_visible_goal_distance_within_tolerance_for_every_variant() {
         let r = true_range(&pose, lm.position);
         for v in GaVariant::ALL {
             // a few frames, as in a run: the clone schedule carries the population on
-            let mut d = GaDetector::new(&field, v, &Params::new(), 3).unwrap();
+            let mut d =
+                GaDetector::new(&field, v, &Params::new(), robot::RobotSeed::from_root(3)).unwrap();
             let mut out = Percepts::default();
             for _ in 0..3 {
                 d.detect(&frame, &cam, &mut out);
@@ -129,7 +130,13 @@ fn fitness_is_in_unit_interval_and_highest_at_the_true_pose() {
             .find(|l| l.name == name)
             .unwrap();
         let (frame, cam) = render(&field, robot, &pose, HeadJoints::default());
-        let mut d = GaDetector::new(&field, GaVariant::Cellular, &Params::new(), 1).unwrap();
+        let mut d = GaDetector::new(
+            &field,
+            GaVariant::Cellular,
+            &Params::new(),
+            robot::RobotSeed::from_root(1),
+        )
+        .unwrap();
         let mut out = Percepts::default();
         d.detect(&frame, &cam, &mut out);
         let obj = d
@@ -198,7 +205,9 @@ fn runs_are_deterministic_per_seed() {
         .collect();
     for v in GaVariant::ALL {
         let run = |seed| {
-            let mut d = GaDetector::new(&field, v, &Params::new(), seed).unwrap();
+            let mut d =
+                GaDetector::new(&field, v, &Params::new(), robot::RobotSeed::from_root(seed))
+                    .unwrap();
             let mut out = Percepts::default();
             let mut all = Vec::new();
             for (f, c) in &frames {
@@ -223,7 +232,13 @@ fn derived_beta_is_the_tilt_derived_value() {
     };
     let (frame, cam) = render(&field, "nao-v3", &pose, joints);
     let p = params(&[("derived_beta", "true")]);
-    let mut d = GaDetector::new(&field, GaVariant::Cellular, &p, 5).unwrap();
+    let mut d = GaDetector::new(
+        &field,
+        GaVariant::Cellular,
+        &p,
+        robot::RobotSeed::from_root(5),
+    )
+    .unwrap();
     let mut out = Percepts::default();
     d.detect(&frame, &cam, &mut out);
     let g = goals(&out);
@@ -242,7 +257,13 @@ fn derived_beta_is_the_tilt_derived_value() {
         assert_eq!(vision::ga::derived_beta(&cam, d_cam), expect);
     }
     // with β evolved it is free: some individual leaves the floor
-    let mut d = GaDetector::new(&field, GaVariant::Cellular, &Params::new(), 5).unwrap();
+    let mut d = GaDetector::new(
+        &field,
+        GaVariant::Cellular,
+        &Params::new(),
+        robot::RobotSeed::from_root(5),
+    )
+    .unwrap();
     d.detect(&frame, &cam, &mut out);
     let g = goals(&out);
     assert!(g[0].population.iter().any(|ind| {
@@ -259,7 +280,13 @@ fn final_population_is_in_the_percept() {
     let (frame, cam) = render(&field, "aibo-ers7", &pose, HeadJoints::default());
     for n in [12, 7] {
         let p = params(&[("population", &n.to_string())]);
-        let mut d = GaDetector::new(&field, GaVariant::Panmictic, &p, 2).unwrap();
+        let mut d = GaDetector::new(
+            &field,
+            GaVariant::Panmictic,
+            &p,
+            robot::RobotSeed::from_root(2),
+        )
+        .unwrap();
         let mut out = Percepts::default();
         d.detect(&frame, &cam, &mut out);
         let g = goals(&out);
@@ -282,7 +309,13 @@ fn nothing_is_reported_without_the_object_colours() {
     let field = FieldMap::spl_2008();
     let pose = Pose2::new(0.0, 0.0, std::f64::consts::FRAC_PI_2);
     let (frame, cam) = render(&field, "nao-v3", &pose, HeadJoints::default());
-    let mut d = GaDetector::new(&field, GaVariant::Cellular, &Params::new(), 1).unwrap();
+    let mut d = GaDetector::new(
+        &field,
+        GaVariant::Cellular,
+        &Params::new(),
+        robot::RobotSeed::from_root(1),
+    )
+    .unwrap();
     let mut out = Percepts::default();
     d.detect(&frame, &cam, &mut out);
     assert!(goals(&out).is_empty(), "{:?}", out.items);
@@ -298,7 +331,13 @@ fn parameters_are_range_checked() {
         ("derived_beta", "3"),
     ] {
         assert!(
-            GaDetector::new(&field, GaVariant::Cellular, &params(&[(k, v)]), 1).is_err(),
+            GaDetector::new(
+                &field,
+                GaVariant::Cellular,
+                &params(&[(k, v)]),
+                robot::RobotSeed::from_root(1)
+            )
+            .is_err(),
             "{k}={v}"
         );
     }
@@ -355,7 +394,13 @@ fn beacons_are_told_apart_by_their_band_order() {
         let pose = Pose2::new(0.3, 0.0, theta);
         let lm = lms.iter().find(|l| l.name == name).unwrap();
         let (frame, cam) = render(&field, "aibo-ers7", &pose, HeadJoints::default());
-        let mut d = GaDetector::new(&field, GaVariant::Cellular, &Params::new(), 4).unwrap();
+        let mut d = GaDetector::new(
+            &field,
+            GaVariant::Cellular,
+            &Params::new(),
+            robot::RobotSeed::from_root(4),
+        )
+        .unwrap();
         let mut out = Percepts::default();
         for _ in 0..3 {
             d.detect(&frame, &cam, &mut out);

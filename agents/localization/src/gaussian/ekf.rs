@@ -4,7 +4,7 @@ use super::linalg::{M2, M3, VarBounds, add3, diag3, inverse2, make_pd3, quad2, s
 use super::lsq::{MIN_RANGE_M, measure};
 use super::{MotionNoise, gate_param};
 use crate::sensor::{SensorModel, could_be};
-use crate::{Context, Estimate, Localizer};
+use crate::{Estimate, Localizer, RobotSetup};
 use field::params::Real;
 use field::{Landmark, ParamError, Percepts, Pose2, angle_diff};
 
@@ -49,7 +49,7 @@ pub(crate) struct Ekf {
 
 impl Ekf {
     /// Builds it from the context (parameters in the type docs).
-    pub fn new(ctx: &Context<'_>) -> Result<Self, ParamError> {
+    pub fn new(ctx: &RobotSetup<'_>) -> Result<Self, ParamError> {
         let prm = ctx.params;
         let sxy = prm.real(Real::new(
             "start_sigma_xy_m",
@@ -74,7 +74,7 @@ impl Ekf {
             noise: MotionNoise::from_params(prm)?,
             gate: gate_param(prm)?,
             bounds,
-            x: ctx.start,
+            x: ctx.start_or_centre(),
             p: make_pd3(&diag3(sxy * sxy, sxy * sxy, st * st), &bounds),
             accept: 1.0,
         })

@@ -4,7 +4,7 @@ use super::linalg::{M2, M3, VarBounds, add3, cholesky3, diag3, inverse2, make_pd
 use super::lsq::{PoseSolver, SolverConfig, measure};
 use super::{MotionNoise, gate_param};
 use crate::sensor::{SensorModel, could_be};
-use crate::{Context, Estimate, Localizer, LocalizerStats};
+use crate::{Estimate, Localizer, LocalizerStats, RobotSetup};
 use field::params::{Flag, Int, Real};
 use field::{Landmark, ParamError, Percepts, Pose2, angle_diff};
 
@@ -84,7 +84,7 @@ const N: f64 = 3.0;
 
 impl UkfMht {
     /// Builds it from the context (parameters in the type docs).
-    pub fn new(ctx: &Context<'_>) -> Result<Self, ParamError> {
+    pub fn new(ctx: &RobotSetup<'_>) -> Result<Self, ParamError> {
         let prm = ctx.params;
         let count = prm.int(Int::new(
             "hypotheses",
@@ -142,7 +142,7 @@ impl UkfMht {
         let mut hyps = Vec::with_capacity(count);
         if known_start {
             hyps.push(Hyp {
-                x: ctx.start,
+                x: ctx.start_or_centre(),
                 p: make_pd3(&diag3(sxy * sxy, sxy * sxy, st * st), &bounds),
                 w: if count > 1 { 0.5 } else { 1.0 },
             });
@@ -439,7 +439,7 @@ impl UkfMht {
 }
 
 /// The deterministic spread of hypotheses over the carpet (see the type docs).
-fn spread_poses(ctx: &Context<'_>, n: usize, sigma_theta: f64, b: &VarBounds) -> Vec<Hyp> {
+fn spread_poses(ctx: &RobotSetup<'_>, n: usize, sigma_theta: f64, b: &VarBounds) -> Vec<Hyp> {
     let (len, wid) = (ctx.field.carpet_length_m, ctx.field.carpet_width_m);
     let mut nx = ((n as f64 * len / wid).sqrt().ceil() as usize).max(1);
     let ny = n.div_ceil(nx).max(1);

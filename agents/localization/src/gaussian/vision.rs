@@ -3,7 +3,7 @@
 use super::linalg::{M3, VarBounds, diag3, make_pd3};
 use super::lsq::{PoseSolver, SolverConfig};
 use crate::sensor::SensorModel;
-use crate::{Context, Estimate, Localizer};
+use crate::{Estimate, Localizer, RobotSetup};
 use field::params::Real;
 use field::{Landmark, ParamError, Percepts, Pose2};
 
@@ -39,7 +39,7 @@ pub(crate) struct Vision {
 
 impl Vision {
     /// Builds it from the context (parameters in the type docs).
-    pub fn new(ctx: &Context<'_>) -> Result<Self, ParamError> {
+    pub fn new(ctx: &RobotSetup<'_>) -> Result<Self, ParamError> {
         let p = ctx.params;
         let sensor = SensorModel::from_params(p)?;
         let cfg = SolverConfig {
@@ -76,7 +76,7 @@ impl Vision {
             solver: PoseSolver::new(ctx.landmarks, ctx.field.carpet_half_extent(), sensor, cfg),
             bounds: super::bounds(),
             hold_decay,
-            pose: ctx.start,
+            pose: ctx.start_or_centre(),
             cov: diag3(sxy * sxy, sxy * sxy, st * st),
             confidence: 0.0,
         })

@@ -3,7 +3,7 @@
 
 use super::particles::{Cloud, CloudParams};
 use super::particles::{KNOWN_START, START_SIGMA_DEG, START_SIGMA_M};
-use crate::{Context, Estimate, Localizer, LocalizerStats};
+use crate::{Estimate, Localizer, LocalizerStats, RobotSetup};
 use field::params::{Flag, Int, Real};
 use field::{ParamError, Percepts, Pose2};
 use rand::RngExt;
@@ -57,7 +57,7 @@ pub(crate) struct AugmentedMcl {
 
 impl AugmentedMcl {
     /// Builds it (parameters in the struct docs).
-    pub fn new(ctx: &Context<'_>) -> Result<AugmentedMcl, ParamError> {
+    pub fn new(ctx: &RobotSetup<'_>) -> Result<AugmentedMcl, ParamError> {
         let p = ctx.params;
         let min_n = p.int(Int::new(
             "min_particles",

@@ -6,7 +6,7 @@ use super::Scan;
 use super::particles::Motion;
 use crate::fastmath::{exp_neg_half, exp_table};
 use crate::sensor::{SensorModel, could_be};
-use crate::{Context, Estimate, Localizer};
+use crate::{Estimate, Localizer, RobotSetup};
 use field::params::{Choice, Flag, Real};
 use field::{Landmark, ObjectKind, ParamError, Percept, Percepts, Pose2, QualityClass, wrap_angle};
 use std::f64::consts::{PI, TAU};
@@ -321,7 +321,7 @@ pub(crate) struct Markov {
 
 impl Markov {
     /// Builds the grid (parameters in the struct docs).
-    pub fn new(ctx: &Context<'_>, variant: Variant) -> Result<Markov, ParamError> {
+    pub fn new(ctx: &RobotSetup<'_>, variant: Variant) -> Result<Markov, ParamError> {
         let name = match variant {
             Variant::Standard => "markov",
             Variant::Iqe => "iqe-markov",
@@ -926,7 +926,7 @@ mod tests {
                 let t = ["off", "normal", "view"][theta as usize];
                 params.set("ga_theta", ParamValue::Str(t.into()));
             }
-            let ctx = Context { field: &f, landmarks: &lm, start: Pose2::IDENTITY, seed: 1, params: &params };
+            let ctx = robot::RobotSetup { field: &f, landmarks: &lm, camera: robot::example_camera(), frame_rate_hz: 30.0, start: Some(Pose2::IDENTITY), seed: robot::RobotSeed::from_root(1), params: &params };
             let mut g = Markov::new(&ctx, variant).unwrap();
             let mats = [Material::Yellow, Material::SkyBlue, Material::White];
             let kinds = [ObjectKind::Goal, ObjectKind::Post, ObjectKind::Beacon];
@@ -975,11 +975,13 @@ mod tests {
         let f = FieldMap::four_legged_2007();
         let lm = f.landmarks();
         let params = Params::new();
-        let ctx = Context {
+        let ctx = robot::RobotSetup {
             field: &f,
             landmarks: &lm,
-            start: Pose2::IDENTITY,
-            seed: 1,
+            camera: robot::example_camera(),
+            frame_rate_hz: 30.0,
+            start: Some(Pose2::IDENTITY),
+            seed: robot::RobotSeed::from_root(1),
             params: &params,
         };
         let mut g = Markov::new(&ctx, Variant::GaGrid).unwrap();
@@ -1031,11 +1033,13 @@ mod tests {
         let lm = f.landmarks();
         let mut params = Params::new();
         params.set("ga_theta", ParamValue::Str("view".into()));
-        let ctx = Context {
+        let ctx = robot::RobotSetup {
             field: &f,
             landmarks: &lm,
-            start: Pose2::IDENTITY,
-            seed: 1,
+            camera: robot::example_camera(),
+            frame_rate_hz: 30.0,
+            start: Some(Pose2::IDENTITY),
+            seed: robot::RobotSeed::from_root(1),
             params: &params,
         };
         let mut g = Markov::new(&ctx, Variant::GaGrid).unwrap();

@@ -2,7 +2,7 @@
 //! answers to wrong convergence (ch. 5.1.3).
 
 use super::particles::{Cloud, CloudParams};
-use crate::{Context, Estimate, Localizer, LocalizerStats};
+use crate::{Estimate, Localizer, LocalizerStats, RobotSetup};
 use field::params::{Int, Real};
 use field::{ParamError, Percepts, Pose2};
 use std::collections::VecDeque;
@@ -91,7 +91,7 @@ pub(crate) struct Mcl {
 
 impl Mcl {
     /// Builds the variant from the context (parameters in the struct docs).
-    pub fn new(ctx: &Context<'_>, variant: Variant) -> Result<Mcl, ParamError> {
+    pub fn new(ctx: &RobotSetup<'_>, variant: Variant) -> Result<Mcl, ParamError> {
         let name = match variant {
             Variant::Plain => "mcl",
             Variant::Reinit => "mcl-reinit",

@@ -4,7 +4,7 @@
 
 use super::Scan;
 use crate::sensor::SensorModel;
-use crate::{Context, Estimate};
+use crate::{Estimate, RobotSetup};
 use field::params::{Flag, Int, Real};
 use field::{Landmark, ParamError, Percepts, Pose2, wrap_angle};
 use rand::{RngExt, SeedableRng};
@@ -54,7 +54,7 @@ pub(crate) struct Motion(field::MotionNoise);
 
 impl Motion {
     /// Reads the shared motion-noise keys.
-    pub fn from_params(ctx: &Context<'_>) -> Result<Motion, ParamError> {
+    pub fn from_params(ctx: &RobotSetup<'_>) -> Result<Motion, ParamError> {
         field::MotionNoise::from_params(ctx.params, &MOTION_DEFAULTS).map(Motion)
     }
 
@@ -89,7 +89,7 @@ pub(crate) struct CloudParams {
 impl CloudParams {
     /// Reads `particles` (default `n`), `known_start` (false), `start_sigma_xy_m` (0.1),
     /// `start_sigma_theta_deg` (5).
-    pub fn from_params(ctx: &Context<'_>, n: i64, max: i64) -> Result<CloudParams, ParamError> {
+    pub fn from_params(ctx: &RobotSetup<'_>, n: i64, max: i64) -> Result<CloudParams, ParamError> {
         let p = ctx.params;
         Ok(CloudParams {
             n: p.int(Int::new("particles", n, 1..=max, "", "number of particles"))? as usize,
@@ -192,7 +192,7 @@ impl Cloud {
     /// A cloud of `params.n` particles (room for `capacity`), initialised uniformly over the
     /// carpet or around the start pose (`known_start`).
     pub fn new(
-        ctx: &Context<'_>,
+        ctx: &RobotSetup<'_>,
         name: &str,
         params: CloudParams,
         capacity: usize,
@@ -210,13 +210,13 @@ impl Cloud {
             lik: vec![0.0; cap],
             fit: vec![0.0; cap],
             cum: vec![0.0; cap],
-            rng: ChaCha8Rng::from_seed(field::seed::stream_seed(ctx.seed, name)),
+            rng: ChaCha8Rng::from_seed(ctx.seed.stream(name)),
             motion,
             scan: Scan::new(model),
             landmarks: ctx.landmarks.to_vec(),
             hx: half.x,
             hy: half.y,
-            start: ctx.start,
+            start: ctx.start_or_centre(),
             params,
             est: RefCell::new(EstScratch {
                 bins: vec![0.0; nbx * nby],
@@ -582,7 +582,7 @@ mod tests {
             let f = FieldMap::four_legged_2007();
             let lm = f.landmarks();
             let params = Params::new();
-            let ctx = Context { field: &f, landmarks: &lm, start: Pose2::IDENTITY, seed: 3, params: &params };
+            let ctx = robot::RobotSetup { field: &f, landmarks: &lm, camera: robot::example_camera(), frame_rate_hz: 30.0, start: Some(Pose2::IDENTITY), seed: robot::RobotSeed::from_root(3), params: &params };
             let cp = CloudParams { n: 200, known_start: false, start_sigma_m: 0.1, start_sigma_rad: 0.1 };
             let mut c = Cloud::new(&ctx, "test", cp, 200).unwrap();
             let mats = [Material::Yellow, Material::SkyBlue, Material::White];

@@ -2,7 +2,7 @@
 
 use super::particles::{Cloud, CloudParams, Particle};
 use super::{Obs, Scan};
-use crate::{Context, Estimate, Localizer, LocalizerStats};
+use crate::{Estimate, Localizer, LocalizerStats, RobotSetup};
 use field::params::Real;
 use field::{ParamError, Percepts, Pose2};
 use rand::RngExt;
@@ -39,7 +39,7 @@ pub(crate) struct SensorResetting {
 
 impl SensorResetting {
     /// Builds it (parameters in the struct docs).
-    pub fn new(ctx: &Context<'_>) -> Result<SensorResetting, ParamError> {
+    pub fn new(ctx: &RobotSetup<'_>) -> Result<SensorResetting, ParamError> {
         let p = ctx.params;
         let cp = CloudParams::from_params(ctx, 1000, 1_000_000)?;
         Ok(SensorResetting {

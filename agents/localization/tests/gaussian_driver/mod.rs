@@ -5,7 +5,7 @@
 #![allow(dead_code, clippy::needless_range_loop)]
 
 use field::{FieldMap, Landmark, ObjectKind, Params, Percept, Percepts, Pose2, angle_diff};
-use localization::{Context, Estimate, LocalizerStats, build};
+use localization::{Estimate, LocalizerStats, RobotSetup, build};
 
 /// Frames per second.
 pub const HZ: usize = 30;
@@ -137,11 +137,13 @@ pub fn run(
     seed: u64,
 ) -> Run {
     let landmarks = field.landmarks();
-    let ctx = Context {
+    let ctx = RobotSetup {
         field,
         landmarks: &landmarks,
-        start,
-        seed,
+        camera: robot::example_camera(),
+        frame_rate_hz: 30.0,
+        start: Some(start),
+        seed: localization::RobotSeed::from_root(seed),
         params,
     };
     let mut loc = build(name, &ctx).expect("builds");

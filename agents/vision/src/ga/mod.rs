@@ -66,7 +66,7 @@
 //! robot's heading (like `range_m` / `bearing_rad`), `beta_rad` and `theta_rad` are the
 //! genes (β derived when `derived_beta`).
 //!
-//! Randomness: one `ChaCha8Rng` per detector, seeded `stream_seed(seed, "ga-<variant>")`.
+//! Randomness: one `ChaCha8Rng` per detector, on the robot seed's stream `"ga-<variant>"`.
 //! Nothing allocates per frame once the buffers have the frame's size and the percepts'
 //! populations are recycled (see [`GaDetector::recycle`]).
 
@@ -83,6 +83,7 @@ use field::{GaIndividual, ParamError, Params, Percept, Percepts};
 use glam::DVec2;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+use robot::RobotSeed;
 
 pub use model::{GaObject, Shape};
 pub use sat::Integral;
@@ -344,7 +345,7 @@ impl GaDetector {
         field: &FieldMap,
         variant: GaVariant,
         params: &Params,
-        seed: u64,
+        seed: RobotSeed,
     ) -> Result<GaDetector, ParamError> {
         Self::with_tables(field, variant, params, seed, &ColourTables::defaults())
     }
@@ -354,7 +355,7 @@ impl GaDetector {
         field: &FieldMap,
         variant: GaVariant,
         params: &Params,
-        seed: u64,
+        seed: RobotSeed,
         tables: &ColourTables,
     ) -> Result<GaDetector, ParamError> {
         let params = GaParams::from_params(params, field)?;
@@ -376,7 +377,7 @@ impl GaDetector {
             sats: Default::default(),
             used,
             stats: Default::default(),
-            rng: ChaCha8Rng::from_seed(field::seed::stream_seed(seed, variant.name())),
+            rng: ChaCha8Rng::from_seed(seed.stream(variant.name())),
             work: evolve::Work::new(params.population),
             pool: Vec::new(),
             candidates: Vec::with_capacity(8),
