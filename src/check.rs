@@ -1,7 +1,10 @@
 //! `fieldsim check`: the CI regression gate. A baseline file (`baselines/accuracy.toml`)
 //! lists cases (scenario × detector × localizer × seeds) with the metrics they guard and
 //! a relative tolerance; `check` reruns them and compares each seed-mean against
-//! baseline × (1 + tolerance). Lower is better for every guarded metric.
+//! baseline × (1 ± tolerance). Lower is better for every guarded metric; the gate is
+//! two-sided: a metric better than its baseline by more than the tolerance fails too
+//! (an unexplained improvement is as suspicious as a regression, and ratcheting the
+//! baseline with `--update` keeps later regressions visible).
 
 use crate::compare::{Batch, Progress, RunRecord, Runner, run_batch_with};
 use crate::run::Summary;
@@ -283,6 +286,9 @@ pub fn relative_to(file: &Path, scenario: &str) -> String {
     }
 }
 
+/// The rounding step of the values in a baseline file (values are printed to six decimals).
+pub const VALUE_STEP: f64 = 1e-6;
+
 /// A value in a baseline file: rounded up to 6 decimals, printed shortest.
 fn fmt_value(v: f64) -> String {
     let r = libm::ceil(v * 1e6) / 1e6;
@@ -331,6 +337,39 @@ pub fn render(b: &Baseline) -> String {
     s
 }
 
+/// How a measured value compares with its baseline.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Judgement {
+    /// Within the tolerance on both sides.
+    Ok,
+    /// Worse than baseline × (1 + tolerance), or no value.
+    Regressed,
+    /// Better than baseline × (1 − tolerance): ratchet the baseline with `--update`.
+    Better,
+}
+
+impl Judgement {
+    /// The judgement of `measured` against `[lowest, allowed]` (NaN: regressed).
+    pub fn of(measured: f64, lowest: f64, allowed: f64) -> Judgement {
+        if measured.is_nan() || measured > allowed {
+            Judgement::Regressed
+        } else if measured < lowest {
+            Judgement::Better
+        } else {
+            Judgement::Ok
+        }
+    }
+
+    /// The word in the table.
+    pub fn word(self) -> &'static str {
+        match self {
+            Judgement::Ok => "OK",
+            Judgement::Regressed => "REGRESSED",
+            Judgement::Better => "BETTER",
+        }
+    }
+}
+
 /// Outcome of one guarded metric.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Verdict {
@@ -340,13 +379,22 @@ pub struct Verdict {
     pub metric: &'static str,
     /// Baseline value.
     pub baseline: f64,
-    /// baseline × (1 + tolerance).
+    /// baseline × (1 + tolerance): the most a measurement may be.
     pub allowed: f64,
+    /// baseline × (1 − tolerance) − [`VALUE_STEP`]: the least a measurement may be.
+    pub lowest: f64,
     /// Seed-mean of the fresh run (infinite: a kidnap never recovered; NaN: no value,
     /// e.g. a failed run or a scenario without kidnaps).
     pub measured: f64,
-    /// `measured <= allowed`.
-    pub ok: bool,
+    /// `lowest <= measured <= allowed`: OK, else regressed or better.
+    pub judgement: Judgement,
+}
+
+impl Verdict {
+    /// Within the tolerance on both sides.
+    pub fn ok(&self) -> bool {
+        self.judgement == Judgement::Ok
+    }
 }
 
 /// The seed-mean of `metric` over the summaries (see [`Verdict::measured`]).
@@ -391,9 +439,14 @@ pub struct CheckResult {
 }
 
 impl CheckResult {
-    /// True when nothing regressed and no run failed.
+    /// True when no metric regressed or improved beyond its tolerance and no run failed.
     pub fn passed(&self) -> bool {
-        self.failures.is_empty() && self.verdicts.iter().all(|v| v.ok)
+        self.failures.is_empty() && self.verdicts.iter().all(Verdict::ok)
+    }
+
+    /// Verdicts with this judgement.
+    pub fn count(&self, j: Judgement) -> usize {
+        self.verdicts.iter().filter(|v| v.judgement == j).count()
     }
 }
 
@@ -489,13 +542,17 @@ pub fn check(
         for &(metric, baseline) in &c.metrics {
             let m = measure(metric, &ok);
             let allowed = baseline * (1.0 + c.tolerance);
+            // values are written rounded up to 6 decimals (`fmt_value`): a measurement
+            // equal to the one recorded may be up to one step below the written value
+            let lowest = baseline * (1.0 - c.tolerance) - VALUE_STEP;
             verdicts.push(Verdict {
                 case: label(c),
                 metric,
                 baseline,
                 allowed,
+                lowest,
                 measured: m,
-                ok: m <= allowed,
+                judgement: Judgement::of(m, lowest, allowed),
             });
             measured.push((metric, m));
         }
@@ -527,19 +584,20 @@ pub fn table(r: &CheckResult) -> String {
         .unwrap_or(4)
         .max(4);
     let mut s = format!(
-        "{:<w$}  {:<17}  {:>10}  {:>10}  {:>10}  result\n",
+        "{:<w$}  {:<17}  {:>10}  {:>21}  {:>10}  result\n",
         "case", "metric", "baseline", "allowed", "measured"
     );
     for v in &r.verdicts {
+        let range = format!("{} – {}", fmt(v.lowest.max(0.0)), fmt(v.allowed));
         let _ = writeln!(
             s,
-            "{:<w$}  {:<17}  {:>10}  {:>10}  {:>10}  {}",
+            "{:<w$}  {:<17}  {:>10}  {:>21}  {:>10}  {}",
             v.case,
             v.metric,
             fmt(v.baseline),
-            fmt(v.allowed),
+            range,
             fmt(v.measured),
-            if v.ok { "OK" } else { "REGRESSED" }
+            v.judgement.word()
         );
     }
     for f in &r.failures {
@@ -649,6 +707,21 @@ mod tests {
             config_hash: String::new(),
             fieldsim_version: String::new(),
         }
+    }
+
+    #[test]
+    fn the_gate_is_two_sided() {
+        let (lo, hi) = (0.9, 1.1);
+        assert_eq!(Judgement::of(1.0, lo, hi), Judgement::Ok);
+        assert_eq!(Judgement::of(1.1, lo, hi), Judgement::Ok);
+        assert_eq!(Judgement::of(0.9, lo, hi), Judgement::Ok);
+        assert_eq!(Judgement::of(1.2, lo, hi), Judgement::Regressed);
+        assert_eq!(Judgement::of(0.5, lo, hi), Judgement::Better);
+        assert_eq!(Judgement::of(f64::NAN, lo, hi), Judgement::Regressed);
+        assert_eq!(Judgement::of(f64::INFINITY, lo, hi), Judgement::Regressed);
+        // a baseline of 0 allows exactly 0
+        assert_eq!(Judgement::of(0.0, 0.0, 0.0), Judgement::Ok);
+        assert_eq!(Judgement::of(1e-9, 0.0, 0.0), Judgement::Regressed);
     }
 
     #[test]

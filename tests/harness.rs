@@ -59,6 +59,51 @@ fn check_passes_after_update_and_fails_when_a_baseline_is_better_than_measured()
 }
 
 #[test]
+fn check_fails_when_a_metric_is_better_than_its_baseline_by_more_than_the_tolerance() {
+    let d = common::scratch("harness", "check-better");
+    common::short_scenario(&d, "short", "scripted", 1.0);
+    let b = d.join("accuracy.toml");
+    std::fs::write(
+        &b,
+        "[[case]]\nscenario = \"short.toml\"\ndetector = \"oracle\"\nlocalizer = \"ekf\"\nseeds = 2\ntolerance = 0.1\npos_mae_m = 1.0\ntheta_mae_deg = 1.0\n",
+    )
+    .unwrap();
+    ok(&check_with(&b, &["--update"]));
+    let updated = std::fs::read_to_string(&b).unwrap();
+    ok(&check_with(&b, &[]));
+    // a baseline twice what the ekf measures: the measured value is "better" by 50 %
+    let line = updated
+        .lines()
+        .find(|l| l.starts_with("pos_mae_m = "))
+        .unwrap();
+    let v: f64 = line["pos_mae_m = ".len()..].parse().unwrap();
+    std::fs::write(
+        &b,
+        updated.replace(line, &format!("pos_mae_m = {}", v * 2.0)),
+    )
+    .unwrap();
+    let o = check_with(&b, &[]);
+    assert_eq!(o.status.code(), Some(1), "an unexplained improvement fails");
+    let table = String::from_utf8_lossy(&o.stdout);
+    let better: Vec<&str> = table.lines().filter(|l| l.contains("BETTER")).collect();
+    assert_eq!(better.len(), 1, "{table}");
+    assert!(better[0].contains("pos_mae_m"), "{table}");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("better than baseline")
+            && err.contains("run fieldsim check --update to ratchet"),
+        "{err}"
+    );
+    // within the tolerance on the better side still passes (0.95 of the baseline)
+    std::fs::write(
+        &b,
+        updated.replace(line, &format!("pos_mae_m = {}", v / 0.95)),
+    )
+    .unwrap();
+    ok(&check_with(&b, &[]));
+}
+
+#[test]
 fn check_refuses_a_malformed_baseline_with_its_line() {
     let d = common::scratch("harness", "check-bad");
     let b = d.join("bad.toml");

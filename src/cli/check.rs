@@ -118,12 +118,23 @@ pub fn check(a: CheckArgs, runner: &dyn Runner) -> Result<Exit> {
         );
         return Ok(Exit::Success);
     }
-    let regressed = result.verdicts.iter().filter(|v| !v.ok).count();
+    let regressed = result.count(check::Judgement::Regressed);
+    let better = result.count(check::Judgement::Better);
     eprintln!(
-        "{} metrics of {} cases checked in {wall:.1} s: {regressed} regressed, {} failed runs",
+        "{} metrics of {} cases checked in {wall:.1} s: {regressed} regressed, {better} better, {} failed runs",
         result.verdicts.len(),
         baseline.cases.len(),
         result.failures.len()
     );
+    for v in result
+        .verdicts
+        .iter()
+        .filter(|v| v.judgement == check::Judgement::Better)
+    {
+        eprintln!(
+            "error: {} {}: {:.4} is better than baseline {} by more than the tolerance (at least {:.4} expected): if that is intended, run fieldsim check --update to ratchet",
+            v.case, v.metric, v.measured, v.baseline, v.lowest
+        );
+    }
     Ok(Exit::failed_if(!result.passed()))
 }
