@@ -104,6 +104,43 @@ fn check_fails_when_a_metric_is_better_than_its_baseline_by_more_than_the_tolera
 }
 
 #[test]
+fn check_update_refuses_to_drop_a_metric_that_stopped_being_finite_unless_asked() {
+    let d = common::scratch("harness", "check-drop");
+    common::short_scenario(&d, "short", "scripted", 1.0);
+    let b = d.join("accuracy.toml");
+    // odometry never recovers from the kidnap: its recovery time has no finite value
+    let both = "[[case]]\nscenario = \"short.toml\"\ndetector = \"oracle\"\nlocalizer = \"odometry\"\nseeds = 1\ntolerance = 0.1\npos_mae_m = 1.0\nrecovered_after_s = 1.0\n";
+    std::fs::write(&b, both).unwrap();
+    let o = check_with(&b, &["--update"]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("recovered_after_s") && err.contains("--drop-non-finite"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read_to_string(&b).unwrap(), both, "left unchanged");
+    // asked explicitly: dropped, with a warning
+    let o = check_with(&b, &["--update", "--drop-non-finite"]);
+    ok(&o);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("dropped"));
+    let text = std::fs::read_to_string(&b).unwrap();
+    assert!(
+        text.contains("pos_mae_m") && !text.contains("recovered_after_s"),
+        "{text}"
+    );
+    ok(&check_with(&b, &[]));
+
+    // a case whose only metric would be dropped: the result would be refused by check
+    let only = "[[case]]\nscenario = \"short.toml\"\ndetector = \"oracle\"\nlocalizer = \"odometry\"\nseeds = 1\ntolerance = 0.1\nrecovered_after_s = 1.0\n";
+    std::fs::write(&b, only).unwrap();
+    let o = check_with(&b, &["--update", "--drop-non-finite"]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("guards no metric"), "{err}");
+    assert_eq!(std::fs::read_to_string(&b).unwrap(), only, "left unchanged");
+}
+
+#[test]
 fn check_refuses_a_malformed_baseline_with_its_line() {
     let d = common::scratch("harness", "check-bad");
     let b = d.join("bad.toml");

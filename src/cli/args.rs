@@ -79,6 +79,10 @@ pub struct CheckArgs {
     /// Rewrite the baseline's values from this run instead of judging them.
     #[arg(long)]
     pub update: bool,
+    /// With --update: drop a guarded metric that has no finite value any more (a kidnap
+    /// never recovered) instead of refusing to update.
+    #[arg(long, requires = "update")]
+    pub drop_non_finite: bool,
     /// Parallel runs (default: all cores).
     #[arg(long, short = 'j')]
     pub jobs: Option<usize>,

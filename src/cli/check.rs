@@ -94,23 +94,50 @@ pub fn check(a: CheckArgs, runner: &dyn Runner) -> Result<Exit> {
     let jobs = jobs_or_all(a.jobs);
     let t0 = Instant::now();
     let result = check::check(&baseline, &scenarios, jobs, runner);
-    print!("{}", check::table(&result));
     let wall = t0.elapsed().as_secs_f64();
     if a.update {
+        let unchanged = || format!("{} left unchanged", path.display());
         if !result.failures.is_empty() {
+            print!("{}", check::table(&result));
             eprintln!(
-                "error: {} run(s) failed; {} left unchanged",
+                "error: {} run(s) failed; {}",
                 result.failures.len(),
-                path.display()
+                unchanged()
             );
             return Ok(Exit::Failed);
         }
         let (new, dropped) = check::updated(&baseline, &result);
-        for d in dropped {
+        if !dropped.is_empty() && !a.drop_non_finite {
+            print!("{}", check::table(&result));
+            for d in &dropped {
+                eprintln!(
+                    "error: {d} has no finite value (a kidnap never recovered, or none): dropping it would remove its guard"
+                );
+            }
+            eprintln!(
+                "error: {}; if the guard is to go, rerun with --update --drop-non-finite",
+                unchanged()
+            );
+            return Ok(Exit::Failed);
+        }
+        for d in &dropped {
             eprintln!("warning: dropped {d} (no finite value: a kidnap never recovered, or none)");
         }
-        output::write_atomic(&path, check::render(&new).as_bytes())
+        // never write a baseline that `check` would then refuse
+        let text = check::render(&new);
+        if let Err(e) = check::parse(&path, &text) {
+            print!("{}", check::table(&result));
+            eprintln!(
+                "error: the updated baseline would be refused by check ({}); {}",
+                e.message,
+                unchanged()
+            );
+            return Ok(Exit::Failed);
+        }
+        output::write_atomic(&path, text.as_bytes())
             .with_context(|| format!("writing {}", path.display()))?;
+        // the file is written before anything is printed
+        print!("{}", check::table(&result));
         eprintln!(
             "updated {} ({} cases) in {wall:.1} s",
             path.display(),
@@ -118,6 +145,7 @@ pub fn check(a: CheckArgs, runner: &dyn Runner) -> Result<Exit> {
         );
         return Ok(Exit::Success);
     }
+    print!("{}", check::table(&result));
     let regressed = result.count(check::Judgement::Regressed);
     let better = result.count(check::Judgement::Better);
     eprintln!(
