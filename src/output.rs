@@ -191,15 +191,21 @@ mod sys {
     use signal_hook::consts::{SIGINT, SIGTERM};
     use signal_hook::iterator::Signals;
 
+    fn warn(e: &std::io::Error) {
+        use std::io::Write as _;
+        let _ = writeln!(
+            std::io::stderr(),
+            "warning: cannot watch for Ctrl-C ({e}): an interrupt may leave a temporary file"
+        );
+    }
+
     /// A thread that receives SIGINT and SIGTERM (signal-hook's own handler wakes it) and
     /// runs the protocol outside signal context.
     pub(super) fn install() {
         let mut signals = match Signals::new([SIGINT, SIGTERM]) {
             Ok(s) => s,
             Err(e) => {
-                eprintln!(
-                    "warning: cannot watch for Ctrl-C ({e}): an interrupt may leave a temporary file"
-                );
+                warn(&e);
                 return;
             }
         };
@@ -213,9 +219,7 @@ mod sys {
                 }
             });
         if let Err(e) = spawned {
-            eprintln!(
-                "warning: cannot watch for Ctrl-C ({e}): an interrupt may leave a temporary file"
-            );
+            warn(&e);
         }
     }
 }

@@ -367,3 +367,134 @@ fn params_lists_a_components_keys_and_refuses_an_unknown_name() {
     let s = String::from_utf8_lossy(&o.stdout);
     assert!(s.contains("ukf-mht (localizer)") && s.contains("ga-cellular (detector)"));
 }
+
+/// A command whose stdout is a pipe nobody reads (closed before the command starts), as
+/// `fieldsim ... | head -0` or `| :` after the reader has gone.
+fn with_closed_stdout(mut c: std::process::Command) -> std::process::Output {
+    let (reader, writer) = std::io::pipe().unwrap();
+    drop(reader);
+    c.stdout(writer).stderr(std::process::Stdio::piped());
+    c.output().unwrap()
+}
+
+#[test]
+fn a_closed_stdout_ends_printing_quietly_with_every_file_written() {
+    let d = scratch("cli", "closed-stdout");
+    let sc = common::short_scenario(&d, "short", "scripted", 1.5);
+    let quiet = |o: &std::process::Output, what: &str| {
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(0), "{what}: {err}");
+        assert!(
+            !err.contains("panicked") && !err.contains("error"),
+            "{what}: {err}"
+        );
+    };
+    // run: every localizer's directory is written, though the first print already fails
+    let out = d.join("run");
+    let mut c = bin();
+    c.args([
+        "run",
+        sc.to_str().unwrap(),
+        "-l",
+        "odometry",
+        "-l",
+        "ekf",
+        "-l",
+        "markov",
+        "--out",
+    ])
+    .arg(&out);
+    quiet(&with_closed_stdout(c), "run");
+    for l in ["odometry", "ekf", "markov"] {
+        assert!(
+            out.join(format!("short/oracle/{l}/seed-1/summary.json"))
+                .is_file(),
+            "{l} not written"
+        );
+    }
+    let mut c = bin();
+    c.arg("list");
+    let o = with_closed_stdout(c);
+    quiet(&o, "list");
+    assert!(
+        o.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let mut c = bin();
+    c.args(["params", "mcl"]);
+    quiet(&with_closed_stdout(c), "params");
+    let out = d.join("compare");
+    let mut c = bin();
+    c.args([
+        "compare",
+        sc.to_str().unwrap(),
+        "-d",
+        "oracle",
+        "-l",
+        "ekf",
+        "--seeds",
+        "1",
+        "--out",
+    ])
+    .arg(&out);
+    quiet(&with_closed_stdout(c), "compare");
+    assert!(out.join("compare.md").is_file() && out.join("batch.json").is_file());
+    // check --update: the baseline is written although the table cannot be printed
+    let b = d.join("accuracy.toml");
+    std::fs::write(
+        &b,
+        "[[case]]\nscenario = \"short.toml\"\ndetector = \"oracle\"\nlocalizer = \"ekf\"\nseeds = 1\ntolerance = 0.1\npos_mae_m = 100.0\n",
+    )
+    .unwrap();
+    let mut c = bin();
+    c.args(["check", "--update", "--baseline"]).arg(&b);
+    quiet(&with_closed_stdout(c), "check --update");
+    assert!(
+        !std::fs::read_to_string(&b).unwrap().contains("100.0"),
+        "not updated"
+    );
+    // usage text to a closed pipe
+    let mut c = bin();
+    c.arg("--help");
+    quiet(&with_closed_stdout(c), "--help");
+}
+
+#[test]
+fn a_full_stdout_is_an_error_on_stderr_after_every_file_is_written() {
+    let full = Path::new("/dev/full");
+    if !full.exists() {
+        eprintln!("SKIPPED: no /dev/full on this machine");
+        return;
+    }
+    let d = scratch("cli", "full-stdout");
+    let sc = common::short_scenario(&d, "short", "scripted", 1.5);
+    let out = d.join("run");
+    let o = bin()
+        .args([
+            "run",
+            sc.to_str().unwrap(),
+            "-l",
+            "odometry",
+            "-l",
+            "ekf",
+            "--out",
+        ])
+        .arg(&out)
+        .stdout(std::fs::OpenOptions::new().write(true).open(full).unwrap())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(
+        err.contains("writing to stdout") && err.contains("No space left"),
+        "{err}"
+    );
+    for l in ["odometry", "ekf"] {
+        assert!(
+            out.join(format!("short/oracle/{l}/seed-1/summary.json"))
+                .is_file()
+        );
+    }
+}

@@ -29,8 +29,8 @@ pub fn check_digests(
     let report = digests::judge(&file.digests, &measured);
     if update {
         if !report.failed.is_empty() {
-            print!("{}", digests::table(&report, &path));
-            eprintln!(
+            out!("{}", digests::table(&report, &path))?;
+            say!(
                 "error: {} run(s) failed; {} left unchanged",
                 report.failed.len(),
                 path.display()
@@ -40,8 +40,8 @@ pub fn check_digests(
         let new = digests::updated(&measured);
         output::write_atomic(&path, digests::render(&file, &new).as_bytes())
             .with_context(|| format!("writing {}", path.display()))?;
-        print!("{}", digests::table(&report, &path));
-        eprintln!(
+        out!("{}", digests::table(&report, &path))?;
+        say!(
             "updated {}: {} digests ({} changed, {} new, {} removed) in {wall:.1} s",
             path.display(),
             new.len(),
@@ -51,8 +51,8 @@ pub fn check_digests(
         );
         return Ok(Exit::Success);
     }
-    print!("{}", digests::table(&report, &path));
-    eprintln!(
+    out!("{}", digests::table(&report, &path))?;
+    say!(
         "{} of {} runs with their recorded digest in {wall:.1} s: {} changed, {} new, {} missing, {} failed{}",
         report.unchanged,
         report.runs(),
@@ -98,8 +98,8 @@ pub fn check(a: CheckArgs, runner: &dyn Runner) -> Result<Exit> {
     if a.update {
         let unchanged = || format!("{} left unchanged", path.display());
         if !result.failures.is_empty() {
-            print!("{}", check::table(&result));
-            eprintln!(
+            out!("{}", check::table(&result))?;
+            say!(
                 "error: {} run(s) failed; {}",
                 result.failures.len(),
                 unchanged()
@@ -108,26 +108,26 @@ pub fn check(a: CheckArgs, runner: &dyn Runner) -> Result<Exit> {
         }
         let (new, dropped) = check::updated(&baseline, &result);
         if !dropped.is_empty() && !a.drop_non_finite {
-            print!("{}", check::table(&result));
+            out!("{}", check::table(&result))?;
             for d in &dropped {
-                eprintln!(
+                say!(
                     "error: {d} has no finite value (a kidnap never recovered, or none): dropping it would remove its guard"
                 );
             }
-            eprintln!(
+            say!(
                 "error: {}; if the guard is to go, rerun with --update --drop-non-finite",
                 unchanged()
             );
             return Ok(Exit::Failed);
         }
         for d in &dropped {
-            eprintln!("warning: dropped {d} (no finite value: a kidnap never recovered, or none)");
+            say!("warning: dropped {d} (no finite value: a kidnap never recovered, or none)");
         }
         // never write a baseline that `check` would then refuse
         let text = check::render(&new);
         if let Err(e) = check::parse(&path, &text) {
-            print!("{}", check::table(&result));
-            eprintln!(
+            out!("{}", check::table(&result))?;
+            say!(
                 "error: the updated baseline would be refused by check ({}); {}",
                 e.message,
                 unchanged()
@@ -137,18 +137,18 @@ pub fn check(a: CheckArgs, runner: &dyn Runner) -> Result<Exit> {
         output::write_atomic(&path, text.as_bytes())
             .with_context(|| format!("writing {}", path.display()))?;
         // the file is written before anything is printed
-        print!("{}", check::table(&result));
-        eprintln!(
+        out!("{}", check::table(&result))?;
+        say!(
             "updated {} ({} cases) in {wall:.1} s",
             path.display(),
             new.cases.len()
         );
         return Ok(Exit::Success);
     }
-    print!("{}", check::table(&result));
+    out!("{}", check::table(&result))?;
     let regressed = result.count(check::Judgement::Regressed);
     let better = result.count(check::Judgement::Better);
-    eprintln!(
+    say!(
         "{} metrics of {} cases checked in {wall:.1} s: {regressed} regressed, {better} better, {} failed runs",
         result.verdicts.len(),
         baseline.cases.len(),
@@ -159,9 +159,13 @@ pub fn check(a: CheckArgs, runner: &dyn Runner) -> Result<Exit> {
         .iter()
         .filter(|v| v.judgement == check::Judgement::Better)
     {
-        eprintln!(
+        say!(
             "error: {} {}: {:.4} is better than baseline {} by more than the tolerance (at least {:.4} expected): if that is intended, run fieldsim check --update to ratchet",
-            v.case, v.metric, v.measured, v.baseline, v.lowest
+            v.case,
+            v.metric,
+            v.measured,
+            v.baseline,
+            v.lowest
         );
     }
     Ok(Exit::failed_if(!result.passed()))

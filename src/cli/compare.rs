@@ -60,13 +60,13 @@ pub fn compare(a: CompareArgs, runner: &dyn Runner) -> Result<Exit> {
         .with_context(|| format!("writing the manifest into {}", a.out.display()))?;
     let reused = records.iter().filter(|r| r.reused).count();
     if reused > 0 {
-        eprintln!(
+        say!(
             "skipped {reused} of {} runs: their summary.json in {} is of the same configuration",
             records.len(),
             a.out.display()
         );
     }
-    print!("{}", full_markdown(&rows, Some(&det_rows)));
+    out!("{}", full_markdown(&rows, Some(&det_rows)))?;
     let wall = t0.elapsed().as_secs_f64();
     let frames: u64 = records
         .iter()
@@ -74,7 +74,7 @@ pub fn compare(a: CompareArgs, runner: &dyn Runner) -> Result<Exit> {
         .filter_map(|r| r.result.as_ref().ok().map(|s| s.frames))
         .sum();
     let failed = records.iter().filter(|r| r.result.is_err()).count();
-    eprintln!(
+    say!(
         "{} runs ({} failed, {reused} reused) in {:.1} s on {} jobs: {:.0} localizer-frames/s run; tables in {}",
         records.len(),
         failed,
@@ -96,9 +96,9 @@ pub fn merge(a: MergeArgs) -> Result<Exit> {
     let det_rows = detection_rows(&records);
     write_comparison_with(&a.out, &rows, Some(&det_rows))
         .with_context(|| format!("writing the comparison into {}", a.out.display()))?;
-    print!("{}", full_markdown(&rows, Some(&det_rows)));
+    out!("{}", full_markdown(&rows, Some(&det_rows)))?;
     let failed = records.iter().filter(|r| r.result.is_err()).count();
-    eprintln!(
+    say!(
         "merged {} runs ({failed} failed) from {} directories; tables in {}",
         records.len(),
         a.dirs.len(),

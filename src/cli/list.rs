@@ -4,37 +4,47 @@ use super::Exit;
 use crate::compare::DEFAULT_LOCALIZERS;
 use crate::{detector, suite};
 use anyhow::Result;
+use std::fmt::Write as _;
 
 /// `list`.
 pub fn list() -> Result<Exit> {
-    println!("scenarios ({}):", suite::default_dir().display());
+    let mut t = String::new();
+    let _ = writeln!(t, "scenarios ({}):", suite::default_dir().display());
     match suite::load_all(&[]) {
         Ok(all) => {
             for s in all {
-                println!("  {:<28} {}", s.name, s.description);
+                let _ = writeln!(t, "  {:<28} {}", s.name, s.description);
             }
         }
-        Err(e) => println!("  (cannot load the suite: {e})"),
+        Err(e) => {
+            let _ = writeln!(t, "  (cannot load the suite: {e})");
+        }
     }
-    println!("localizers (* = in the default comparison):");
+    let _ = writeln!(t, "localizers (* = in the default comparison):");
     for r in localization::registry() {
         let star = if DEFAULT_LOCALIZERS.contains(&r.name) {
             "*"
         } else {
             " "
         };
-        println!("{star} {:<28} {}", r.name, r.description);
+        let _ = writeln!(t, "{star} {:<28} {}", r.name, r.description);
     }
-    println!("detectors:");
+    let _ = writeln!(t, "detectors:");
     for (n, d) in detector::detectors() {
-        println!("  {n:<28} {d}");
+        let _ = writeln!(t, "  {n:<28} {d}");
     }
-    println!("parameters of each: fieldsim params NAME");
-    println!("field presets:  {}", field::FieldMap::PRESETS.join(", "));
-    println!("robot presets:  {}", field::RobotSpec::PRESETS.join(", "));
-    println!(
+    let _ = writeln!(t, "parameters of each: fieldsim params NAME");
+    let _ = writeln!(t, "field presets:  {}", field::FieldMap::PRESETS.join(", "));
+    let _ = writeln!(
+        t,
+        "robot presets:  {}",
+        field::RobotSpec::PRESETS.join(", ")
+    );
+    let _ = writeln!(
+        t,
         "camera presets: {}",
         camera::CameraPreset::PRESETS.join(", ")
     );
+    out!("{t}")?;
     Ok(Exit::Success)
 }

@@ -9,6 +9,20 @@
 //!
 //! A new command is an args struct in [`args`], a module here and one arm in [`dispatch`].
 
+/// Prints a result on stdout ([`stdio::print`]): `out!(...)?`.
+macro_rules! out {
+    ($($t:tt)*) => {
+        $crate::cli::stdio::print(&format!($($t)*))
+    };
+}
+
+/// A line on stderr that never fails ([`stdio::say`]).
+macro_rules! say {
+    ($($t:tt)*) => {
+        $crate::cli::stdio::say(&format!($($t)*))
+    };
+}
+
 pub mod args;
 pub mod check;
 pub mod compare;
@@ -17,6 +31,7 @@ pub mod overrides;
 pub mod params;
 pub mod render;
 pub mod run;
+pub mod stdio;
 
 use crate::compare::{
     DEFAULT_CALIBRATION, DEFAULT_DETECTOR, DEFAULT_LOCALIZERS, Runner, Simulator,
@@ -89,7 +104,7 @@ where
     match dispatch(cli, &Simulator) {
         Ok(exit) => ExitCode::from(exit.code()),
         Err(e) => {
-            eprintln!("error: {e:#}");
+            say!("error: {e:#}");
             ExitCode::from(error_status(&e))
         }
     }

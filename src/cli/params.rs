@@ -13,6 +13,6 @@ pub fn params(a: ParamsArgs) -> Result<Exit> {
         None => params_doc::all(),
     };
     let texts: Vec<String> = components.iter().map(params_doc::text).collect();
-    println!("{}", texts.join("\n").trim_end());
+    out!("{}\n", texts.join("\n").trim_end())?;
     Ok(Exit::Success)
 }

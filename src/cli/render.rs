@@ -23,7 +23,7 @@ pub fn render(a: RenderArgs) -> Result<Exit> {
     let (w, h, rgb) =
         crate::snapshot::snapshot(sc, &a.localizer, a.seed, a.at, matches!(a.view, View::Top))?;
     crate::snapshot::write_png(&a.out, w, h, &rgb)?;
-    eprintln!("wrote {} ({w} × {h})", a.out.display());
+    say!("wrote {} ({w} × {h})", a.out.display());
     Ok(Exit::Success)
 }
 
@@ -42,9 +42,9 @@ pub fn report(a: ReportArgs) -> Result<Exit> {
         Err(e) => return Err(e.into()),
     };
     for n in &r.notes {
-        eprintln!("note: {n}");
+        say!("note: {n}");
     }
-    eprintln!(
+    say!(
         "wrote {} ({:.1} MB, {} images) and {} plot files in {} in {:.1} s",
         r.path.display(),
         r.bytes as f64 / 1e6,

@@ -6,7 +6,7 @@ use super::{Exit, check_detectors, check_localizers, input};
 use crate::compare::Runner;
 use crate::run::RunRequest;
 use crate::{output, suite};
-use anyhow::{Context as _, Result};
+use anyhow::Result;
 
 /// `run`: writes each localizer's run directory and prints its summary; exit 1 when a run
 /// failed.
@@ -34,25 +34,32 @@ pub fn run(a: RunArgs, runner: &dyn Runner) -> Result<Exit> {
         seed: a.seed,
         overrides: &overrides,
     });
+    // every run directory is written before anything is printed
     let mut failed = false;
+    let mut written = Vec::new();
     for (name, r) in results {
+        let dir = output::run_dir(&a.out, &scenario.name, &a.detector, &name, a.seed);
         match r {
-            Ok(o) => {
-                let dir = output::run_dir(&a.out, &scenario.name, &a.detector, &name, a.seed);
-                let json = serde_json::to_string_pretty(&o.summary)?;
-                crate::compare::write_run(&a.out, &o)
-                    .with_context(|| format!("writing {}", dir.display()))?;
-                println!("{json}");
-                eprintln!("wrote {}", dir.display());
-            }
+            Ok(o) => match crate::compare::write_run(&a.out, &o) {
+                Ok(()) => written.push((serde_json::to_string_pretty(&o.summary)?, dir)),
+                Err(e) => {
+                    failed = true;
+                    say!("error: writing {}: {e}", dir.display());
+                }
+            },
             Err(e) => {
                 failed = true;
-                eprintln!(
+                say!(
                     "error: run {} / {} / {name} failed: {e}",
-                    scenario.name, a.detector
+                    scenario.name,
+                    a.detector
                 );
             }
         }
+    }
+    for (json, dir) in &written {
+        out!("{json}\n")?;
+        say!("wrote {}", dir.display());
     }
     Ok(Exit::failed_if(failed))
 }
