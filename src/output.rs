@@ -1,6 +1,7 @@
 //! Files that are never half-written: everything goes to a temporary name beside its
 //! destination (`.NAME.tmp-PID`) and is renamed into place, so an interrupted batch leaves
-//! whole files only.
+//! whole files only. Only regular files are ever replaced: a device, FIFO, symlink or
+//! directory at an output path is refused ([`NotRegularFile`]).
 //!
 //! Interrupting (Ctrl-C, `kill`): the first [`write_atomic`] starts a thread that receives
 //! SIGINT and SIGTERM (Unix, through `signal-hook`: no signal handler of ours, no unsafe
@@ -15,11 +16,83 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+/// An output path that holds something other than a regular file (a device, a FIFO, a
+/// symlink, a directory, a socket): fieldsim never replaces it. Carried inside the
+/// [`std::io::Error`] that [`write_atomic`] returns ([`not_regular`] finds it).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{} is {kind}, not a regular file: fieldsim replaces only regular files (remove it, or write elsewhere)", path.display())]
+pub struct NotRegularFile {
+    /// The output path.
+    pub path: PathBuf,
+    /// What is there: "a symlink", "a FIFO", "a character device", ...
+    pub kind: &'static str,
+}
+
+/// What a non-regular file type is, in words.
+fn kind_of(t: &fs::FileType) -> &'static str {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt as _;
+        if t.is_fifo() {
+            return "a FIFO";
+        }
+        if t.is_char_device() {
+            return "a character device";
+        }
+        if t.is_block_device() {
+            return "a block device";
+        }
+        if t.is_socket() {
+            return "a socket";
+        }
+    }
+    if t.is_symlink() {
+        "a symlink"
+    } else if t.is_dir() {
+        "a directory"
+    } else {
+        "not a file"
+    }
+}
+
+/// Refuses an output path that exists and is not a regular file (a symlink is refused
+/// too, not followed): the error carries a [`NotRegularFile`].
+pub fn check_replaceable(path: &Path) -> std::io::Result<()> {
+    match fs::symlink_metadata(path) {
+        Ok(m) if !m.file_type().is_file() => Err(std::io::Error::other(NotRegularFile {
+            path: path.to_path_buf(),
+            kind: kind_of(&m.file_type()),
+        })),
+        _ => Ok(()),
+    }
+}
+
+/// The [`NotRegularFile`] inside an error's chain, if any.
+pub fn not_regular<'a>(e: &'a (dyn std::error::Error + 'static)) -> Option<&'a NotRegularFile> {
+    let mut cur: Option<&(dyn std::error::Error + 'static)> = Some(e);
+    while let Some(err) = cur {
+        if let Some(n) = err.downcast_ref::<NotRegularFile>() {
+            return Some(n);
+        }
+        if let Some(io) = err.downcast_ref::<std::io::Error>()
+            && let Some(n) = io
+                .get_ref()
+                .and_then(|i| i.downcast_ref::<NotRegularFile>())
+        {
+            return Some(n);
+        }
+        cur = err.source();
+    }
+    None
+}
+
 /// Writes `bytes` to `path` atomically (temporary file in the same directory, fsync,
-/// rename). Creates the parent directory. Fails with [`std::io::ErrorKind::Interrupted`]
+/// rename). Creates the parent directory. Refuses a `path` that exists and is not a
+/// regular file ([`check_replaceable`]). Fails with [`std::io::ErrorKind::Interrupted`]
 /// once the process has been asked to stop (see the module docs).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     install_interrupt_guard();
+    check_replaceable(path)?;
     let _writing = Writing::begin()?;
     let dir = path.parent().unwrap_or(Path::new("."));
     fs::create_dir_all(dir)?;
@@ -31,7 +104,12 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     remove_stale_temps(dir, &prefix);
     let tmp = dir.join(format!("{prefix}{}", std::process::id()));
     let written = (|| {
-        let mut f = fs::File::create(&tmp)?;
+        // a new file: never through whatever (a symlink, say) might already have the name
+        let _ = fs::remove_file(&tmp);
+        let mut f = fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&tmp)?;
         f.write_all(bytes)?;
         f.sync_all()?;
         fs::rename(&tmp, path)

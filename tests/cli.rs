@@ -498,3 +498,106 @@ fn a_full_stdout_is_an_error_on_stderr_after_every_file_is_written() {
         );
     }
 }
+
+/// Special files at an output path: a FIFO, a symlink to a file elsewhere, and (when this
+/// user may make one) the character device /dev/full's numbers. Returns each with its name.
+fn special_files(dir: &Path) -> Vec<(std::path::PathBuf, &'static str)> {
+    let mut out = Vec::new();
+    let fifo = dir.join("fifo.png");
+    if std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .is_ok_and(|s| s.success())
+    {
+        out.push((fifo, "fifo"));
+    }
+    let target = dir.join("elsewhere.png");
+    std::fs::write(&target, b"precious").unwrap();
+    let link = dir.join("link.png");
+    std::os::unix::fs::symlink(&target, &link).unwrap();
+    out.push((link, "symlink"));
+    let dev = dir.join("device.png");
+    if std::process::Command::new("mknod")
+        .arg(&dev)
+        .args(["c", "1", "7"])
+        .stderr(std::process::Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success())
+    {
+        out.push((dev, "device"));
+    }
+    out
+}
+
+#[test]
+fn an_output_path_that_is_not_a_regular_file_is_never_replaced() {
+    use std::os::unix::fs::FileTypeExt as _;
+    let d = scratch("cli", "special-out");
+    let sc = common::short_scenario(&d, "short", "scripted", 1.5);
+    let kind = |p: &Path| {
+        let t = std::fs::symlink_metadata(p).unwrap().file_type();
+        (t.is_fifo(), t.is_symlink(), t.is_char_device(), t.is_file())
+    };
+    let specials = special_files(&d);
+    assert!(!specials.is_empty());
+    for (p, what) in &specials {
+        let before = kind(p);
+        let o = bin()
+            .args(["render", sc.to_str().unwrap(), "--at", "1", "--out"])
+            .arg(p)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{what}: {err}");
+        assert!(err.contains("not a regular file"), "{what}: {err}");
+        assert_eq!(kind(p), before, "{what} was replaced");
+    }
+    assert_eq!(std::fs::read(d.join("elsewhere.png")).unwrap(), b"precious");
+    // a comparison's table, and a run's log
+    let out = d.join("compare");
+    std::fs::create_dir_all(&out).unwrap();
+    std::os::unix::fs::symlink(d.join("elsewhere.png"), out.join("compare.md")).unwrap();
+    let o = bin()
+        .args([
+            "compare",
+            sc.to_str().unwrap(),
+            "-d",
+            "oracle",
+            "-l",
+            "ekf",
+            "--seeds",
+            "1",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("compare.md") && err.contains("not a regular file"),
+        "{err}"
+    );
+    assert!(
+        std::fs::symlink_metadata(out.join("compare.md"))
+            .unwrap()
+            .file_type()
+            .is_symlink()
+    );
+    let out = d.join("run");
+    let run_dir = out.join("short/oracle/odometry/seed-1");
+    std::fs::create_dir_all(&run_dir).unwrap();
+    std::os::unix::fs::symlink(d.join("elsewhere.png"), run_dir.join("gt.tum")).unwrap();
+    let o = bin()
+        .args(["run", sc.to_str().unwrap(), "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("gt.tum") && err.contains("not a regular file"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read(d.join("elsewhere.png")).unwrap(), b"precious");
+}

@@ -36,6 +36,7 @@ pub fn run(a: RunArgs, runner: &dyn Runner) -> Result<Exit> {
     });
     // every run directory is written before anything is printed
     let mut failed = false;
+    let mut refused = None;
     let mut written = Vec::new();
     for (name, r) in results {
         let dir = output::run_dir(&a.out, &scenario.name, &a.detector, &name, a.seed);
@@ -44,7 +45,10 @@ pub fn run(a: RunArgs, runner: &dyn Runner) -> Result<Exit> {
                 Ok(()) => written.push((serde_json::to_string_pretty(&o.summary)?, dir)),
                 Err(e) => {
                     failed = true;
-                    say!("error: writing {}: {e}", dir.display());
+                    match crate::output::not_regular(&e) {
+                        Some(n) => refused = Some(n.clone()),
+                        None => say!("error: writing {}: {e}", dir.display()),
+                    }
                 }
             },
             Err(e) => {
@@ -60,6 +64,9 @@ pub fn run(a: RunArgs, runner: &dyn Runner) -> Result<Exit> {
     for (json, dir) in &written {
         out!("{json}\n")?;
         say!("wrote {}", dir.display());
+    }
+    if let Some(n) = refused {
+        return Err(n.into());
     }
     Ok(Exit::failed_if(failed))
 }
