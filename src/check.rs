@@ -259,12 +259,15 @@ pub fn parse(path: &Path, text: &str) -> Result<Baseline, BaselineError> {
 
 /// Reads a baseline or digest file.
 pub(crate) fn read_text(path: &Path) -> Result<String, BaselineError> {
-    std::fs::read_to_string(path).map_err(|e| BaselineError {
+    let err = |message: String| BaselineError {
         path: path.to_path_buf(),
         line: None,
         key: None,
-        message: format!("cannot read: {e}"),
-    })
+        message,
+    };
+    let bytes = crate::input::read_regular(path, crate::input::MAX_INPUT_BYTES)
+        .map_err(|e| err(e.to_string()))?;
+    String::from_utf8(bytes).map_err(|_| err("is not UTF-8 text".into()))
 }
 
 /// Reads and parses a baseline file.

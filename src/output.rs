@@ -29,7 +29,7 @@ pub struct NotRegularFile {
 }
 
 /// What a non-regular file type is, in words.
-fn kind_of(t: &fs::FileType) -> &'static str {
+pub(crate) fn kind_of(t: &fs::FileType) -> &'static str {
     #[cfg(unix)]
     {
         use std::os::unix::fs::FileTypeExt as _;

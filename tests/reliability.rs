@@ -124,6 +124,76 @@ fn a_missing_scenario_file_is_refused_with_status_2() {
     assert!(message.contains("no such file"), "{message}");
 }
 
+/// Runs the binary with `args`, killing it after 60 s (a read that blocks forever fails
+/// the test instead of hanging it).
+fn run_with_deadline(args: &[&std::ffi::OsStr]) -> std::process::Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_fieldsim"))
+        .args(args)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let t0 = std::time::Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if t0.elapsed() > std::time::Duration::from_secs(60) {
+            let _ = child.kill();
+            panic!("{args:?} still running after 60 s");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.wait_with_output().unwrap()
+}
+
+#[test]
+fn scenario_paths_that_are_not_regular_files_or_too_large_are_refused_with_status_2() {
+    let work = scratch("special-in");
+    let fifo = work.join("fifo.toml");
+    let mut specials: Vec<(PathBuf, &str)> = Vec::new();
+    if Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .is_ok_and(|s| s.success())
+    {
+        specials.push((fifo, "FIFO"));
+    }
+    if Path::new("/dev/zero").exists() {
+        specials.push((PathBuf::from("/dev/zero"), "character device"));
+    }
+    // one byte over the documented limit (1 MiB), made here rather than committed
+    let big = work.join("big.toml");
+    let mut text = VALID.to_string();
+    text.push_str(&"#".repeat(fieldsim::input::MAX_INPUT_BYTES as usize + 1 - text.len()));
+    std::fs::write(&big, text).unwrap();
+    specials.push((big, "larger than 1048576 bytes"));
+    for (p, what) in &specials {
+        let out = work.join("out");
+        for cmd in [
+            vec![
+                "run".as_ref(),
+                p.as_os_str(),
+                "--out".as_ref(),
+                out.as_os_str(),
+            ],
+            vec![
+                "report".as_ref(),
+                work.as_os_str(),
+                "--scenario".as_ref(),
+                p.as_os_str(),
+            ],
+            vec!["check".as_ref(), "--baseline".as_ref(), p.as_os_str()],
+        ] {
+            let o = run_with_deadline(&cmd);
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert_eq!(o.status.code(), Some(2), "{cmd:?}: {err}");
+            assert!(
+                err.starts_with(&format!("error: {}: ", p.display())) && err.contains(what),
+                "{cmd:?}: {err}"
+            );
+            assert!(!out.exists(), "{cmd:?} wrote {}", out.display());
+        }
+    }
+}
+
 /// A valid scenario touching every table, one `key = value` per line, so a mutation can
 /// replace any single value or key. `load_str` accepts it unchanged (pinned below).
 const VALID: &str = r#"description = "reliability: every table"

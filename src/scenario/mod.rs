@@ -133,7 +133,8 @@ pub fn default_robot(field: &str) -> &'static str {
     }
 }
 
-/// Loads and validates a scenario file.
+/// Loads and validates a scenario file: a regular file of at most
+/// [`crate::input::MAX_INPUT_BYTES`] (1 MiB), UTF-8.
 pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
     let fail = |line: Option<usize>, message: String| ScenarioError {
         path: path.to_path_buf(),
@@ -141,18 +142,18 @@ pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
         key: None,
         message,
     };
-    let meta = std::fs::metadata(path).map_err(|e| match e.kind() {
-        std::io::ErrorKind::NotFound => fail(None, "no such file".to_string()),
-        _ => fail(None, format!("cannot read the file: {e}")),
-    })?;
-    if meta.is_dir() {
-        return Err(fail(
+    use crate::input::{MAX_INPUT_BYTES, ReadError, read_regular};
+    let bytes = read_regular(path, MAX_INPUT_BYTES).map_err(|e| match e {
+        ReadError::Directory => fail(
             None,
             "is a directory: expected a scenario file (`.toml`)".to_string(),
-        ));
-    }
-    let bytes =
-        std::fs::read(path).map_err(|e| fail(None, format!("cannot read the file: {e}")))?;
+        ),
+        ReadError::NotRegular(kind) => fail(
+            None,
+            format!("is {kind}, not a regular file: scenario files are regular files"),
+        ),
+        e => fail(None, e.to_string()),
+    })?;
     let text = std::str::from_utf8(&bytes).map_err(|e| {
         let at = e.valid_up_to();
         let line = doc::line_of_bytes(&bytes, at);
