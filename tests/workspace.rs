@@ -1,12 +1,8 @@
 //! Workspace-wide rules that no single crate's tests can see: every crate of the workspace
 //! forbids unsafe code at its root (`#![forbid(unsafe_code)]` in its `lib.rs` and
-//! `main.rs`), so a new crate cannot quietly opt out. One exception, pinned here: `vision`
-//! denies it and allows it on one function only, `Lut::classify_with`, whose AVX2 /
-//! AVX-512 kernels are called after run-time feature detection (calling a
-//! `#[target_feature]` function is unsafe in Rust). One exception, pinned here: `vision`
-//! denies it and allows it on one function only, `Lut::classify_with`, whose AVX2 /
-//! AVX-512 kernels are called after run-time feature detection (calling a
-//! `#[target_feature]` function is unsafe in Rust).
+//! `main.rs`), so a new crate cannot quietly opt out, and no source file allows it back
+//! (`forbid` already refuses an inner `allow`; the scan says where someone tried). Run-time
+//! SIMD dispatch (vision's colour kernels) goes through `pulp`'s feature tokens instead.
 
 use std::path::Path;
 
@@ -36,12 +32,6 @@ fn crate_roots() -> Vec<std::path::PathBuf> {
     roots
 }
 
-/// The exception: the crate root that only denies unsafe code, and the one file and
-/// function that allow it.
-const DENY_ONLY: &str = "agents/vision/src/lib.rs";
-const ALLOWED_IN: &str = "agents/vision/src/colour.rs";
-const ALLOWED_FN: &str = "pub fn classify_with(";
-
 fn has_line(p: &Path, line: &str) -> bool {
     std::fs::read_to_string(p)
         .unwrap()
@@ -62,39 +52,32 @@ fn rust_files(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
 }
 
 #[test]
-fn every_crate_of_the_workspace_forbids_unsafe_code_but_one_detected_simd_call() {
+fn every_crate_of_the_workspace_forbids_unsafe_code_without_exception() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let roots = crate_roots();
     assert!(roots.len() >= 8, "{roots:?}");
     let lacking: Vec<String> = roots
         .iter()
-        .filter(|p| {
-            if p.ends_with(DENY_ONLY) {
-                !has_line(p, "#![deny(unsafe_code)]")
-            } else {
-                !has_line(p, "#![forbid(unsafe_code)]")
-            }
-        })
+        .filter(|p| !has_line(p, "#![forbid(unsafe_code)]"))
         .map(|p| p.display().to_string())
         .collect();
     assert!(
         lacking.is_empty(),
         "no #![forbid(unsafe_code)] in {lacking:?}"
     );
-    // the exception stays one function: no other `allow(unsafe_code)` in any crate's src/
+    // no `allow(unsafe_code)` in any crate's src/ (outside comments)
     let mut allows = Vec::new();
     for r in &roots {
         let mut files = Vec::new();
         rust_files(r.parent().unwrap(), &mut files);
         for f in files {
             let text = std::fs::read_to_string(&f).unwrap();
-            let lines: Vec<&str> = text.lines().collect();
-            for (i, l) in lines.iter().enumerate() {
+            for (i, l) in text.lines().enumerate() {
                 if l.contains("allow(unsafe_code)") && !l.trim_start().starts_with("//") {
-                    let next = lines.get(i + 1).map_or("", |n| n.trim());
-                    allows.push((
-                        f.strip_prefix(root).unwrap().to_path_buf(),
-                        next.to_string(),
+                    allows.push(format!(
+                        "{}:{}",
+                        f.strip_prefix(root).unwrap().display(),
+                        i + 1
                     ));
                 }
             }
@@ -102,9 +85,5 @@ fn every_crate_of_the_workspace_forbids_unsafe_code_but_one_detected_simd_call()
     }
     allows.sort();
     allows.dedup();
-    assert_eq!(allows.len(), 1, "{allows:?}");
-    assert!(
-        allows[0].0 == Path::new(ALLOWED_IN) && allows[0].1.starts_with(ALLOWED_FN),
-        "{allows:?}"
-    );
+    assert!(allows.is_empty(), "allow(unsafe_code) at {allows:?}");
 }

@@ -289,10 +289,11 @@ pub enum Kernel {
     /// compiler for the build's target features (on x86-64 without `-C target-cpu` that is
     /// SSE2, which has no byte shuffle to split the channels: slower than `Scalar` there).
     Chunked,
-    /// `Chunked` compiled for AVX2 (x86-64 only, detected at run time).
+    /// `Chunked` compiled for AVX2, with the rest of the x86-64-v3 level (FMA, BMI1/2,
+    /// LZCNT, which every AVX2 CPU has; x86-64 only, detected at run time).
     Avx2,
-    /// Chunks of 64 pixels compiled for AVX-512 BW and VBMI (x86-64 only, detected at run
-    /// time).
+    /// Chunks of 64 pixels compiled for AVX-512 F, BW, CD, DQ and VL (x86-64-v4: x86-64
+    /// only, detected at run time).
     Avx512,
 }
 
@@ -313,16 +314,9 @@ impl Kernel {
         match self {
             Kernel::Scalar | Kernel::Chunked => true,
             #[cfg(target_arch = "x86_64")]
-            Kernel::Avx2 => std::arch::is_x86_feature_detected!("avx2"),
+            Kernel::Avx2 => pulp::x86::V3::is_available(),
             #[cfg(target_arch = "x86_64")]
-            Kernel::Avx512 => {
-                // every feature `x86::chunks_avx512` is compiled with
-                std::arch::is_x86_feature_detected!("avx2")
-                    && std::arch::is_x86_feature_detected!("avx512f")
-                    && std::arch::is_x86_feature_detected!("avx512bw")
-                    && std::arch::is_x86_feature_detected!("avx512vl")
-                    && std::arch::is_x86_feature_detected!("avx512vbmi")
-            }
+            Kernel::Avx512 => pulp::x86::V4::is_available(),
             #[cfg(not(target_arch = "x86_64"))]
             Kernel::Avx2 | Kernel::Avx512 => false,
         }
@@ -408,22 +402,19 @@ impl Lut {
     /// # Panics
     /// When `pixels.len() != 3 * ids.len()`, or the kernel is not
     /// [available](Kernel::is_available) on this machine.
-    #[allow(unsafe_code)] // the workspace's one exception: see the crate root
     pub fn classify_with(&self, kernel: Kernel, pixels: &[u8], ids: &mut [u8]) {
         assert_eq!(pixels.len(), 3 * ids.len(), "3 bytes per pixel");
-        assert!(kernel.is_available(), "{kernel:?} is not available here");
         let (px, _) = pixels.as_chunks::<3>();
+        let unavailable = || panic!("{kernel:?} is not available here");
         let done = match kernel {
             Kernel::Scalar => 0,
             Kernel::Chunked => classify_chunks::<CHUNK>(&self.boxes, px, ids),
             #[cfg(target_arch = "x86_64")]
-            // SAFETY: AVX2 was detected above (`is_available`)
-            Kernel::Avx2 => unsafe { x86::chunks_avx2(&self.boxes, px, ids) },
+            Kernel::Avx2 => x86::chunks_avx2(&self.boxes, px, ids).unwrap_or_else(unavailable),
             #[cfg(target_arch = "x86_64")]
-            // SAFETY: its features were detected above (`is_available`)
-            Kernel::Avx512 => unsafe { x86::chunks_avx512(&self.boxes, px, ids) },
+            Kernel::Avx512 => x86::chunks_avx512(&self.boxes, px, ids).unwrap_or_else(unavailable),
             #[cfg(not(target_arch = "x86_64"))]
-            Kernel::Avx2 | Kernel::Avx512 => unreachable!("not available off x86-64"),
+            Kernel::Avx2 | Kernel::Avx512 => unavailable(),
         };
         for (d, p) in ids[done..].iter_mut().zip(&px[done..]) {
             *d = self.id(*p);
@@ -466,21 +457,24 @@ fn classify_chunk<const N: usize>(b: &Boxes, px: &[[u8; 3]; N], out: &mut [u8; N
     *out = ids;
 }
 
-/// The lane-wise kernel compiled for wider vector units, called only after run-time
-/// detection.
+/// The lane-wise kernel compiled for wider vector units, without `unsafe` of ours: a
+/// `pulp` token exists only once run-time detection found its CPU features, and its
+/// `vectorize` runs the closure (inlined) in a function compiled with those features.
 #[cfg(target_arch = "x86_64")]
 mod x86 {
     use super::{Boxes, CHUNK, classify_chunks};
+    use pulp::x86::{V3, V4};
 
-    /// [`classify_chunks`] with AVX2.
-    #[target_feature(enable = "avx2")]
-    pub(super) fn chunks_avx2(b: &Boxes, px: &[[u8; 3]], ids: &mut [u8]) -> usize {
-        classify_chunks::<CHUNK>(b, px, ids)
+    /// [`classify_chunks`] with AVX2 (x86-64-v3); `None` when the CPU lacks it.
+    pub(super) fn chunks_avx2(b: &Boxes, px: &[[u8; 3]], ids: &mut [u8]) -> Option<usize> {
+        let simd = V3::try_new()?;
+        Some(simd.vectorize(|| classify_chunks::<CHUNK>(b, px, ids)))
     }
 
-    /// [`classify_chunks`] with AVX-512 (64 lanes: one zmm vector of ids).
-    #[target_feature(enable = "avx512f,avx512bw,avx512vl,avx512vbmi,avx2")]
-    pub(super) fn chunks_avx512(b: &Boxes, px: &[[u8; 3]], ids: &mut [u8]) -> usize {
-        classify_chunks::<64>(b, px, ids)
+    /// [`classify_chunks`] with AVX-512 F/BW/CD/DQ/VL (x86-64-v4; 64 lanes: one zmm
+    /// vector of ids); `None` when the CPU lacks them.
+    pub(super) fn chunks_avx512(b: &Boxes, px: &[[u8; 3]], ids: &mut [u8]) -> Option<usize> {
+        let simd = V4::try_new()?;
+        Some(simd.vectorize(|| classify_chunks::<64>(b, px, ids)))
     }
 }

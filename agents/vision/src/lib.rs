@@ -20,10 +20,7 @@
 //! its own camera model, its sensor controls and the field map; nothing here reads
 //! ground truth. Nothing allocates per frame once the buffers have the frame's
 //! size.
-// deny, not forbid: the one exception in the workspace is `Lut::classify_with`, which
-// calls its AVX2 / AVX-512 kernels after run-time feature detection (calling a
-// `#[target_feature]` function is unsafe); tests/workspace.rs pins that it stays the only one
-#![deny(unsafe_code)]
+#![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
 pub mod calibration;

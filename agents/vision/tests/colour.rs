@@ -60,6 +60,45 @@ fn check_against_boxes(table: &ColourTable, pixels: &[u8], what: &str) -> usize 
 }
 
 #[test]
+fn the_vector_kernels_run_wherever_the_cpu_has_their_level_and_classify_takes_the_widest() {
+    // the exhaustive checks cover only available kernels: a detection that wrongly said
+    // "unavailable" would leave the fast kernels untested and the classifier slow
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::is_x86_feature_detected as has;
+        let v3 = has!("sse4.2")
+            && has!("popcnt")
+            && has!("avx")
+            && has!("avx2")
+            && has!("bmi1")
+            && has!("bmi2")
+            && has!("fma")
+            && has!("lzcnt");
+        let v4 = v3
+            && has!("avx512f")
+            && has!("avx512bw")
+            && has!("avx512cd")
+            && has!("avx512dq")
+            && has!("avx512vl");
+        assert_eq!(Kernel::Avx2.is_available(), v3, "AVX2 (x86-64-v3)");
+        assert_eq!(Kernel::Avx512.is_available(), v4, "AVX-512 (x86-64-v4)");
+        let widest = if v4 {
+            Kernel::Avx512
+        } else if v3 {
+            Kernel::Avx2
+        } else {
+            Kernel::Scalar
+        };
+        assert_eq!(Kernel::best(), widest);
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        assert!(!Kernel::Avx2.is_available() && !Kernel::Avx512.is_available());
+        assert_eq!(Kernel::best(), Kernel::Chunked);
+    }
+}
+
+#[test]
 fn lut_agrees_with_the_boxes_over_every_8_bit_colour() {
     let all = every_colour();
     let tables = ColourTables::defaults();
