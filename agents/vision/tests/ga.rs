@@ -3,7 +3,10 @@
 //! the fitness must lie in [0, 1] and be higher at the true pose than at perturbed ones
 //! (or the GA has nothing to climb); runs must be deterministic per seed; `derived_beta`
 //! must produce the tilt-derived β; and the final population must reach the percept,
-//! where the localization's occupation-grid sensor model reads it.
+//! where the localization's occupation-grid sensor model reads it. On spl-2020, whose
+//! goals are white like the field lines, no variant may find a goal in the lines alone,
+//! and a white goal in view must be ranged within the stated tolerances (several noise
+//! seeds).
 
 mod common;
 
@@ -420,4 +423,113 @@ fn beacons_are_told_apart_by_their_band_order() {
         );
         assert!((b[0].range_m - r).abs() / r < GOAL_TOLERANCE, "{name}");
     }
+}
+
+/// Stated tolerances on the distance to a fully visible white goal over several noise
+/// seeds and every variant (relative): the mean, and each detection (one GA run of 12 ×
+/// 24 settles on a partial fit now and then; over 36 runs the largest error was 16 %).
+const WHITE_GOAL_TOLERANCE: (f64, f64) = (0.10, 0.20);
+
+/// A NAO V6 frame of spl-2020 at the suite's 320 × 240, noise seed `seed`.
+fn render_spl_2020(field: &FieldMap, pose: &Pose2, seed: u64) -> (Frame, CameraModel) {
+    common::render(
+        field,
+        pose,
+        &Shot {
+            robot: "nao-v6",
+            size: Some((320, 240)),
+            seed,
+            ..Shot::default()
+        },
+    )
+}
+
+#[test]
+fn white_goals_are_not_found_in_field_lines() {
+    // spl-2020: the goals are white like every line; looking across the centre circle,
+    // along the halfway line and at a penalty area from the side, no goal in view
+    let field = FieldMap::spl_2020();
+    for pose in [
+        Pose2::new(0.0, -1.8, std::f64::consts::FRAC_PI_2),
+        Pose2::new(-1.0, 1.5, -std::f64::consts::FRAC_PI_2),
+        Pose2::new(0.0, -2.8, std::f64::consts::FRAC_PI_2),
+        Pose2::new(2.5, 2.5, -std::f64::consts::FRAC_PI_2),
+    ] {
+        for seed in [1, 2, 3] {
+            let (frame, cam) = render_spl_2020(&field, &pose, seed);
+            for v in GaVariant::ALL {
+                let mut d =
+                    GaDetector::new(&field, v, &Params::new(), robot::RobotSeed::from_root(seed))
+                        .unwrap();
+                let mut out = Percepts::default();
+                for _ in 0..3 {
+                    d.detect(&frame, &cam, &mut out);
+                }
+                assert!(
+                    goals(&out).is_empty(),
+                    "{} from {pose:?}, seed {seed}: {:?}",
+                    v.name(),
+                    out.items
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn white_goal_above_field_lines_is_found_within_tolerance() {
+    let field = FieldMap::spl_2020();
+    let lms = field.landmarks();
+    let mut rels = Vec::new();
+    for (pose, name) in [
+        (Pose2::new(1.5, 0.0, 0.0), "goal-opp"),
+        (Pose2::new(2.0, 0.2, 0.05), "goal-opp"),
+        (Pose2::new(-1.8, -0.3, std::f64::consts::PI), "goal-own"),
+    ] {
+        let lm = lms.iter().find(|l| l.name == name).unwrap();
+        let r = true_range(&pose, lm.position);
+        for seed in [1, 2, 3] {
+            let (frame, cam) = render_spl_2020(&field, &pose, seed);
+            for v in GaVariant::ALL {
+                let mut d =
+                    GaDetector::new(&field, v, &Params::new(), robot::RobotSeed::from_root(seed))
+                        .unwrap();
+                let mut out = Percepts::default();
+                for _ in 0..3 {
+                    d.detect(&frame, &cam, &mut out);
+                }
+                let g = goals(&out);
+                assert_eq!(
+                    g.len(),
+                    1,
+                    "{} {name} from {pose:?}: {:?}",
+                    v.name(),
+                    out.items
+                );
+                assert_eq!(g[0].landmark, None, "the two white goals look alike");
+                let rel = (g[0].range_m - r).abs() / r;
+                eprintln!(
+                    "spl-2020 {} {name} seed {seed}: {:.3} m vs {r:.3} m ({:.1} %), fitness {:.3}",
+                    v.name(),
+                    g[0].range_m,
+                    rel * 100.0,
+                    g[0].quality
+                );
+                assert!(
+                    rel < WHITE_GOAL_TOLERANCE.1,
+                    "{} {name}: {} vs {r}",
+                    v.name(),
+                    g[0].range_m
+                );
+                rels.push(rel);
+            }
+        }
+    }
+    let mean = rels.iter().sum::<f64>() / rels.len() as f64;
+    eprintln!(
+        "mean relative error {:.1} % over {}",
+        mean * 100.0,
+        rels.len()
+    );
+    assert!(mean < WHITE_GOAL_TOLERANCE.0, "mean relative error {mean}");
 }

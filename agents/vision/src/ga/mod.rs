@@ -22,7 +22,13 @@
 //! (see [`model`]; clipped to the image) and F the cleaned pixels of the object's colour
 //! classes (a beacon: its two band colours, each band counted against its own class).
 //! Both counts come from per-class integral images built once per frame, so one
-//! evaluation costs a few projections and a few O(1) rectangle look-ups.
+//! evaluation costs a few projections and a few O(1) rectangle look-ups. **White goals**
+//! (spl-2020) share their class with every field line and the ball, so there F is only
+//! the white that can be a goal seen from below its top ([`white_goal_mask`]): the white
+//! above the horizon, and below it the white of column runs that cross the horizon (the
+//! posts); lines and ball lie on the ground, wholly below the horizon. The seeding
+//! statistics (count, centroid) are those of that mask too. With the camera at or above
+//! the goal's top, or no horizon, F is all white.
 //!
 //! # Evolution
 //! Population `population` (12), `generations` (24), roulette-wheel selection with
@@ -337,6 +343,12 @@ pub struct GaDetector {
     pool: Vec<Vec<GaIndividual>>,
     candidates: Vec<Candidate>,
     frame: u64,
+    /// The goal material is white (spl-2020): F of the goals is [`white_goal_mask`]'s.
+    white_goals: bool,
+    /// Goal height, metres (the white-goal mask is used while the camera is lower).
+    goal_height_m: f64,
+    /// Reused class buffer of the white-goal mask.
+    mask: Vec<u8>,
 }
 
 impl GaDetector {
@@ -360,6 +372,7 @@ impl GaDetector {
     ) -> Result<GaDetector, ParamError> {
         let params = GaParams::from_params(params, field)?;
         let objects = GaObject::of_field(field);
+        let white_goals = objects_white_goals(&objects);
         let mut used = [false; N_CLASSES];
         for o in &objects {
             used[o.class as usize] = true;
@@ -382,6 +395,9 @@ impl GaDetector {
             pool: Vec::new(),
             candidates: Vec::with_capacity(8),
             frame: 0,
+            white_goals,
+            goal_height_m: field.goal.height_m,
+            mask: Vec::new(),
         })
     }
 
@@ -441,6 +457,7 @@ impl GaDetector {
         if seg.width() == 0 || seg.height() == 0 {
             return;
         }
+        self.mask_white_goals(seg, camera);
         for i in 0..self.objects.len() {
             let obj = &self.objects[i];
             let (cls, n) = obj.classes();
@@ -549,6 +566,28 @@ impl GaDetector {
         self.stats = *seg.all_stats();
     }
 
+    /// On a field with white goals, replaces the white class's integral image and
+    /// statistics (F of the goals) by those of [`white_goal_mask`], while the camera is
+    /// lower than the goals (then they cross the horizon); the segmentation must have
+    /// been [`load`](Self::load)ed. Done by [`detect_segmented`](Self::detect_segmented).
+    pub fn mask_white_goals(&mut self, seg: &Segmenter, camera: &CameraModel) {
+        let c = ColourClass::White as usize;
+        if !self.white_goals
+            || camera.position_in_robot().z >= self.goal_height_m
+            || self.stats[c].count < self.params.min_pixels
+        {
+            return;
+        }
+        let Some(hz) = camera.horizon() else { return };
+        let (w, h) = (seg.width(), seg.height());
+        self.stats[c] = white_goal_mask(seg, &hz, &mut self.mask);
+        if self.stats[c].count >= self.params.min_pixels {
+            self.sats[c].build(&self.mask, w, h, c as u8);
+        } else {
+            self.sats[c].clear();
+        }
+    }
+
     /// The fitness of `genes` for object `object` (index into
     /// [`objects`](Self::objects)) in the last loaded segmentation, seen by `camera`. β is
     /// taken from the genes as given (also with `derived_beta`); 0 for an object that is
@@ -561,6 +600,88 @@ impl GaDetector {
             .count(&self.objects[object], &place, camera, &self.sats, &raster)
             .fitness()
     }
+}
+
+/// Whether some goal object is white (its pixels share a class with the field lines).
+fn objects_white_goals(objects: &[GaObject]) -> bool {
+    objects
+        .iter()
+        .any(|o| o.kind == field::ObjectKind::Goal && o.class == ColourClass::White)
+}
+
+/// The white pixels that can belong to a goal seen from below its top, into `mask` (a
+/// class buffer of the segmentation's size: white's id where kept, 0 elsewhere), and
+/// their statistics: every white pixel above the horizon `hz` (the crossbar, the upper
+/// posts), and below it only the white of a column's run (white runs separated by
+/// unclassified pixels only, joined) that crosses the horizon: a post. Field lines and
+/// the ball lie on the ground, wholly below the horizon, and are left out.
+pub fn white_goal_mask(
+    seg: &Segmenter,
+    hz: &camera::Horizon,
+    mask: &mut Vec<u8>,
+) -> crate::segment::ClassStats {
+    let (w, h) = (seg.width(), seg.height());
+    let white = ColourClass::White as u8;
+    let cl = seg.cleaned();
+    mask.clear();
+    mask.resize(w * h, 0);
+    let (mut n, mut sx, mut sy, mut sxx, mut syy) = (0u64, 0u64, 0u64, 0u64, 0u64);
+    for u in 0..w {
+        let v_hz = hz.v_at(u as f64 + 0.5, w as f64);
+        // rows above the horizon: v + 0.5 < v_hz
+        let above = if v_hz <= 0.5 {
+            0
+        } else {
+            ((libm::ceil(v_hz - 0.5)) as usize).min(h)
+        };
+        let mut keep = |v: usize| {
+            mask[v * w + u] = white;
+            n += 1;
+            sx += u as u64;
+            sy += v as u64;
+            sxx += (u * u) as u64;
+            syy += (v * v) as u64;
+        };
+        for v in 0..above {
+            if cl[v * w + u] == white {
+                keep(v);
+            }
+        }
+        // the run through the horizon, if white: down from the last row above it
+        let mut v = above;
+        let start_white = above > 0 && {
+            // the nearest classified pixel above the horizon is white
+            (0..above)
+                .rev()
+                .map(|y| cl[y * w + u])
+                .find(|&c| c != 0)
+                .is_some_and(|c| c == white)
+        };
+        if !start_white {
+            continue;
+        }
+        while v < h {
+            match cl[v * w + u] {
+                c if c == white => keep(v),
+                0 => {}
+                _ => break,
+            }
+            v += 1;
+        }
+    }
+    let mut st = crate::segment::ClassStats {
+        count: n as u32,
+        ..Default::default()
+    };
+    if n > 0 {
+        let k = n as f64;
+        let (mx, my) = (sx as f64 / k, sy as f64 / k);
+        st.mean_x = mx + 0.5;
+        st.mean_y = my + 0.5;
+        st.sigma_x = (sxx as f64 / k - mx * mx).max(0.0).sqrt();
+        st.sigma_y = (syy as f64 / k - my * my).max(0.0).sqrt();
+    }
+    st
 }
 
 /// Share of box `a`'s area inside box `b` (`[x0, y0, x1, y1)`; 0 for an empty `a`).
