@@ -67,12 +67,26 @@ pub enum Seeds {
 }
 
 impl Seeds {
-    /// Checks that there is at least one seed: `Err` says what is allowed.
+    /// Checks that there is at least one seed and at most
+    /// [`crate::compare::MAX_SEEDS`], without listing them: `Err` says what is allowed.
     pub fn validate(&self) -> Result<(), String> {
-        if self.list().is_empty() {
+        if self.is_empty() {
             return Err("at least one seed is needed (a count N >= 1 or a non-empty list)".into());
         }
-        Ok(())
+        crate::compare::check_seed_count(self.len()).map_err(|e| e.to_string())
+    }
+
+    /// How many seeds (without listing them).
+    pub fn len(&self) -> u64 {
+        match self {
+            Seeds::Count(n) => *n,
+            Seeds::List(v) => v.len() as u64,
+        }
+    }
+
+    /// No seed at all.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
     }
 
     /// The seeds, in order.
@@ -487,7 +501,7 @@ pub fn check(
     let mut records: Vec<RunRecord> = Vec::new();
     let total = groups
         .iter()
-        .map(|(first, members)| (members.len() * b.cases[*first].seeds.list().len()) as u64)
+        .map(|(first, members)| members.len() as u64 * b.cases[*first].seeds.len())
         .sum();
     let progress = Progress::stderr(total);
     for (first, members) in &groups {

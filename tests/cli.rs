@@ -601,3 +601,90 @@ fn an_output_path_that_is_not_a_regular_file_is_never_replaced() {
     );
     assert_eq!(std::fs::read(d.join("elsewhere.png")).unwrap(), b"precious");
 }
+
+/// Runs the binary under a 1 GiB address-space limit (`ulimit -v`), so a command that
+/// would allocate for an absurd size fails instead of taking the machine's memory.
+fn bin_limited(args: &[&str]) -> std::process::Output {
+    let mut c = std::process::Command::new("sh");
+    c.arg("-c")
+        .arg("ulimit -v 1048576 && exec \"$0\" \"$@\"")
+        .arg(env!("CARGO_BIN_EXE_fieldsim"))
+        .args(args);
+    c.output().unwrap()
+}
+
+#[test]
+fn absurd_seed_job_and_run_counts_are_refused_before_anything_runs() {
+    let d = scratch("cli", "sizes");
+    let out = d.join("out");
+    let o = out.to_str().unwrap();
+    let cases: &[(&[&str], &str)] = &[
+        (
+            &["compare", "--seeds", "1000000000", "--out", o],
+            "error: --seeds 1000000000: allowed 1 ..= 100000 seeds in one batch",
+        ),
+        (
+            &["compare", "--seeds", "0", "--out", o],
+            "error: --seeds 0: allowed 1 ..= 100000 seeds in one batch",
+        ),
+        (
+            &["compare", "--jobs", "0", "--out", o],
+            "error: --jobs 0: allowed 1 ..= 1024 parallel runs",
+        ),
+        (
+            &["compare", "-j", "5000", "--out", o],
+            "error: --jobs 5000: allowed 1 ..= 1024 parallel runs",
+        ),
+        (
+            // 16 scenarios × 7 localizers × 100 000 seeds
+            &["compare", "-d", "oracle", "--seeds", "100000", "--out", o],
+            "= 11200000 runs: allowed at most 100000 in one batch; split it with --shard I/N (N >= 112)",
+        ),
+        (&["check", "--jobs", "0"], "error: --jobs 0: allowed"),
+        (
+            &["check", "--digests", "--jobs", "0"],
+            "error: --jobs 0: allowed",
+        ),
+    ];
+    for (args, says) in cases {
+        let r = bin_limited(args);
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(says), "{args:?}: {err}");
+        assert!(!out.exists(), "{args:?} wrote {}", out.display());
+    }
+    // a baseline and a digest file with a huge seed count: path, line and key
+    let baseline = d.join("b.toml");
+    std::fs::write(
+        &baseline,
+        "[[case]]\nscenario = \"kidnap-one\"\ndetector = \"oracle\"\nlocalizer = \"ekf\"\nseeds = 1000000000\ntolerance = 0.1\npos_mae_m = 0.2\n",
+    )
+    .unwrap();
+    let digests = d.join("d.toml");
+    std::fs::write(
+        &digests,
+        "[[set]]\ndetector = \"oracle\"\nscenarios = \"suite\"\nlocalizers = \"all\"\nseeds = 1000000000\n\n[digests]\n",
+    )
+    .unwrap();
+    for (args, says) in [
+        (
+            vec!["check", "--baseline", baseline.to_str().unwrap()],
+            format!(
+                "{}:5: key `case[0].seeds`: 1000000000 seeds: allowed 1 ..= 100000",
+                baseline.display()
+            ),
+        ),
+        (
+            vec!["check", "--digests", digests.to_str().unwrap()],
+            format!(
+                "{}:5: key `set[0].seeds`: 1000000000 seeds: allowed 1 ..= 100000",
+                digests.display()
+            ),
+        ),
+    ] {
+        let r = bin_limited(&args);
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(&says), "{args:?}: {err}");
+    }
+}

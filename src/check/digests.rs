@@ -330,9 +330,7 @@ pub fn prepare(f: &DigestFile) -> Result<Vec<PreparedSet>, String> {
 /// Runs in all sets.
 pub fn total_runs(sets: &[PreparedSet]) -> u64 {
     sets.iter()
-        .map(|p| {
-            (p.scenarios.len() * p.set.localizers.names().len() * p.set.seeds.list().len()) as u64
-        })
+        .map(|p| (p.scenarios.len() * p.set.localizers.names().len()) as u64 * p.set.seeds.len())
         .sum()
 }
 

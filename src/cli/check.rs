@@ -20,7 +20,9 @@ pub fn check_digests(
     use crate::check::digests;
     let file = digests::load(&path).map_err(input)?;
     let sets = digests::prepare(&file).map_err(|e| input(anyhow::anyhow!(e)))?;
-    let jobs = jobs_or_all(jobs);
+    let jobs = jobs_or_all(jobs)?;
+    crate::compare::check_run_count(digests::total_runs(&sets))
+        .map_err(|e| input(anyhow::anyhow!("{}: {e}", path.display())))?;
     let t0 = Instant::now();
     let progress = Progress::stderr(digests::total_runs(&sets));
     let measured = digests::run(&sets, jobs, &progress, runner);
@@ -91,7 +93,9 @@ pub fn check(a: CheckArgs, runner: &dyn Runner) -> Result<Exit> {
         let mut s = suite::load_all(std::slice::from_ref(&arg)).map_err(input)?;
         scenarios.push(s.remove(0));
     }
-    let jobs = jobs_or_all(a.jobs);
+    let jobs = jobs_or_all(a.jobs)?;
+    crate::compare::check_run_count(baseline.cases.iter().map(|c| c.seeds.len()).sum())
+        .map_err(|e| input(anyhow::anyhow!("{}: {e}", path.display())))?;
     let t0 = Instant::now();
     let result = check::check(&baseline, &scenarios, jobs, runner);
     let wall = t0.elapsed().as_secs_f64();

@@ -21,17 +21,20 @@ pub fn compare(a: CompareArgs, runner: &dyn Runner) -> Result<Exit> {
     let (detectors, calibration) = compare_detectors(a.detectors, a.calibration);
     check_localizers(&localizers)?;
     check_detectors(&detectors)?;
-    if a.seeds == 0 {
+    // sizes first: nothing is listed, loaded or run for a batch that is refused
+    if crate::compare::check_seed_count(a.seeds).is_err() {
         return Err(input(anyhow::anyhow!(
-            "--seeds 0: at least one seed is needed"
+            "--seeds {}: allowed 1 ..= {} seeds in one batch",
+            a.seeds,
+            crate::compare::MAX_SEEDS
         )));
     }
+    let jobs = jobs_or_all(a.jobs)?;
     let mut overrides = parse_params(&a.params).map_err(input)?;
     set_calibration(&mut overrides, &detectors, calibration.as_deref());
     let scenarios = suite::load_all(&a.scenarios).map_err(input)?;
     crate::scenario::check_overrides(&scenarios, &overrides).map_err(input)?;
     let seeds: Vec<u64> = (1..=a.seeds).collect();
-    let jobs = jobs_or_all(a.jobs);
     let t0 = Instant::now();
     let batch = Batch {
         scenarios: &scenarios,
@@ -45,6 +48,7 @@ pub fn compare(a: CompareArgs, runner: &dyn Runner) -> Result<Exit> {
         resume: !a.fresh,
         runner,
     };
+    batch.validate().map_err(input)?;
     let progress = Progress::stderr(0);
     let records = run_batch_with(&batch, &progress, true);
     progress.finish();

@@ -193,9 +193,18 @@ pub fn compare_detectors(
     }
 }
 
-/// `--jobs`, or every core.
-pub fn jobs_or_all(jobs: Option<usize>) -> usize {
-    jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+/// `--jobs` (refused outside `1 ..= MAX_JOBS`: bad input), or every core (at most
+/// [`crate::compare::MAX_JOBS`]).
+pub fn jobs_or_all(jobs: Option<usize>) -> Result<usize> {
+    match jobs {
+        Some(j) => {
+            crate::compare::check_jobs(j).map_err(input)?;
+            Ok(j)
+        }
+        None => Ok(std::thread::available_parallelism()
+            .map_or(1, |n| n.get())
+            .min(crate::compare::MAX_JOBS)),
+    }
 }
 
 /// The file at `rel` in the working directory when it exists, else the one in the source

@@ -11,7 +11,7 @@ use field::Params;
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::sync::Mutex;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicU64, Ordering};
 
 /// What a batch runs one job with: each localizer of the request's result (or error), in
 /// request order. The shipped binary runs the simulator ([`Simulator`]); tests inject
@@ -105,12 +105,212 @@ pub struct RunRecord {
     pub reused: bool,
 }
 
+/// The most seeds of one batch (`--seeds N`, a baseline case's or digest set's `seeds`).
+pub const MAX_SEEDS: u64 = 100_000;
+/// The most parallel workers (`--jobs N`).
+pub const MAX_JOBS: usize = 1024;
+/// The most runs of one batch (after `--shard`): every run's record is kept until the
+/// batch is aggregated (measured: about 6 kB of peak memory per run with the tables and
+/// files, so at most about 600 MB), so this bounds a batch's memory. A larger batch is
+/// split with `--shard I/N` and put together with `fieldsim merge`.
+pub const MAX_RUNS: u64 = 100_000;
+
+/// A batch that is too large or has no workers: what is wrong and what is allowed.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum BatchError {
+    /// `--jobs` out of range.
+    #[error("--jobs {0}: allowed 1 ..= {MAX_JOBS} parallel runs")]
+    Jobs(usize),
+    /// Too many seeds.
+    #[error("{0} seeds: allowed 1 ..= {MAX_SEEDS} seeds in one batch")]
+    Seeds(u64),
+    /// Too many runs in all (a `check` of many cases or digest sets).
+    #[error("{0} runs: allowed at most {MAX_RUNS} in one check")]
+    Total(u64),
+    /// Too many runs.
+    #[error(
+        "{scenarios} scenarios × {detectors} detectors × {localizers} localizers × {seeds} seeds{shard} = {runs} runs: allowed at most {MAX_RUNS} in one batch; split it with --shard I/N (N >= {min_shards}) and combine the shards with fieldsim merge"
+    )]
+    Runs {
+        /// Scenarios.
+        scenarios: usize,
+        /// Detectors.
+        detectors: usize,
+        /// Localizers.
+        localizers: usize,
+        /// Seeds.
+        seeds: usize,
+        /// ` in shard i/n`, or empty.
+        shard: String,
+        /// Runs of the batch (of its shard).
+        runs: u64,
+        /// The fewest shards that would do.
+        min_shards: u64,
+    },
+}
+
+/// Checks a seed count against [`MAX_SEEDS`] (and that there is one).
+pub fn check_seed_count(n: u64) -> Result<(), BatchError> {
+    if (1..=MAX_SEEDS).contains(&n) {
+        Ok(())
+    } else {
+        Err(BatchError::Seeds(n))
+    }
+}
+
+/// Checks the runs of a whole check (all its batches) against [`MAX_RUNS`].
+pub fn check_run_count(runs: u64) -> Result<(), BatchError> {
+    if runs <= MAX_RUNS {
+        Ok(())
+    } else {
+        Err(BatchError::Total(runs))
+    }
+}
+
+/// Checks `--jobs` against `1 ..= MAX_JOBS`.
+pub fn check_jobs(jobs: usize) -> Result<(), BatchError> {
+    if (1..=MAX_JOBS).contains(&jobs) {
+        Ok(())
+    } else {
+        Err(BatchError::Jobs(jobs))
+    }
+}
+
+impl Batch<'_> {
+    /// Checks the batch's size before anything runs: workers, seeds, and the runs of its
+    /// shard against [`MAX_RUNS`].
+    pub fn validate(&self) -> Result<(), BatchError> {
+        check_jobs(self.jobs)?;
+        check_seed_count(self.seeds.len() as u64)?;
+        let runs = self.job_list().runs();
+        if runs > MAX_RUNS {
+            let whole = JobList::new(self, None).runs();
+            return Err(BatchError::Runs {
+                scenarios: self.scenarios.len(),
+                detectors: self.detectors.len(),
+                localizers: self.localizers.len(),
+                seeds: self.seeds.len(),
+                shard: self
+                    .shard
+                    .map(|s| format!(" in shard {s}"))
+                    .unwrap_or_default(),
+                runs,
+                min_shards: whole.div_ceil(MAX_RUNS),
+            });
+        }
+        Ok(())
+    }
+
+    /// The runs this batch (its shard) does.
+    pub fn runs(&self) -> u64 {
+        self.job_list().runs()
+    }
+
+    fn job_list(&self) -> JobList<'_> {
+        JobList::new(self, self.shard)
+    }
+}
+
 /// A unit of parallel work: one world, feeding one or more localizers.
-struct Job {
+struct Job<'a> {
     scenario: usize,
     detector: usize,
     seed: u64,
-    localizers: Vec<String>,
+    localizers: &'a [String],
+}
+
+/// The batch's jobs in their fixed order, computed from an index rather than listed, so
+/// a batch takes memory for the jobs in progress only, whatever its size: per scenario,
+/// detector-major, then seed, then (closed loop: one job per localizer) localizer. With a
+/// shard, only the jobs whose global index is `index − 1` modulo `count`.
+struct JobList<'a> {
+    batch: &'a Batch<'a>,
+    /// Global index of each scenario's first job, and the total at the end.
+    starts: Vec<u64>,
+    shard: Option<Shard>,
+}
+
+impl<'a> JobList<'a> {
+    fn new(batch: &'a Batch<'a>, shard: Option<Shard>) -> JobList<'a> {
+        let mut starts = Vec::with_capacity(batch.scenarios.len() + 1);
+        let mut k = 0u64;
+        for sc in batch.scenarios {
+            starts.push(k);
+            k += (batch.detectors.len() * batch.seeds.len() * Self::per_world(batch, sc)) as u64;
+        }
+        starts.push(k);
+        JobList {
+            batch,
+            starts,
+            shard,
+        }
+    }
+
+    /// Jobs per scenario, detector and seed: one world for all localizers (scripted), or
+    /// one per localizer (closed loop).
+    fn per_world(b: &Batch<'_>, sc: &Scenario) -> usize {
+        match sc.control {
+            ControlMode::Scripted => 1,
+            ControlMode::ClosedLoop => b.localizers.len(),
+        }
+    }
+
+    /// Jobs of the whole batch (all shards).
+    fn all(&self) -> u64 {
+        *self.starts.last().expect("one entry at least")
+    }
+
+    /// Jobs of this shard.
+    fn len(&self) -> u64 {
+        match self.shard {
+            None => self.all(),
+            Some(sh) => {
+                let first = (sh.index - 1) as u64;
+                let step = sh.count as u64;
+                if self.all() > first {
+                    (self.all() - first).div_ceil(step)
+                } else {
+                    0
+                }
+            }
+        }
+    }
+
+    /// The `i`-th job of this shard.
+    fn get(&self, i: u64) -> Option<Job<'a>> {
+        if i >= self.len() {
+            return None;
+        }
+        let k = match self.shard {
+            None => i,
+            Some(sh) => (sh.index - 1) as u64 + i * sh.count as u64,
+        };
+        let si = self.starts.partition_point(|&s| s <= k) - 1;
+        let sc = &self.batch.scenarios[si];
+        let m = Self::per_world(self.batch, sc) as u64;
+        let local = k - self.starts[si];
+        let (world, li) = (local / m, (local % m) as usize);
+        let seeds = self.batch.seeds.len() as u64;
+        let (di, seed_i) = ((world / seeds) as usize, (world % seeds) as usize);
+        let localizers = match sc.control {
+            ControlMode::Scripted => self.batch.localizers,
+            ControlMode::ClosedLoop => std::slice::from_ref(&self.batch.localizers[li]),
+        };
+        Some(Job {
+            scenario: si,
+            detector: di,
+            seed: self.batch.seeds[seed_i],
+            localizers,
+        })
+    }
+
+    /// Runs of this shard: one per localizer of each of its jobs.
+    fn runs(&self) -> u64 {
+        (0..self.len())
+            .filter_map(|i| self.get(i))
+            .map(|j| j.localizers.len() as u64)
+            .sum()
+    }
 }
 
 /// Writes one run's directory (`summary.json` last: its presence means the run is
@@ -146,53 +346,26 @@ pub fn run_batch(b: &Batch<'_>) -> Vec<RunRecord> {
 /// [`run_batch`], counting finished runs on `progress`; with `add_total`, the batch's
 /// runs are first added to the bar's total (leave it false when the bar was made for the
 /// total of several batches).
+///
+/// The jobs are computed from their index as workers take them (memory for the jobs in
+/// progress, not for the whole batch); call [`Batch::validate`] first to bound the batch.
 pub fn run_batch_with(b: &Batch<'_>, progress: &Progress, add_total: bool) -> Vec<RunRecord> {
-    let mut jobs = Vec::new();
-    for (si, sc) in b.scenarios.iter().enumerate() {
-        for di in 0..b.detectors.len() {
-            for &seed in b.seeds {
-                match sc.control {
-                    ControlMode::Scripted => jobs.push(Job {
-                        scenario: si,
-                        detector: di,
-                        seed,
-                        localizers: b.localizers.to_vec(),
-                    }),
-                    ControlMode::ClosedLoop => {
-                        for l in b.localizers {
-                            jobs.push(Job {
-                                scenario: si,
-                                detector: di,
-                                seed,
-                                localizers: vec![l.clone()],
-                            });
-                        }
-                    }
-                }
-            }
-        }
-    }
-    if let Some(sh) = b.shard {
-        jobs = jobs
-            .into_iter()
-            .enumerate()
-            .filter(|(k, _)| k % sh.count == sh.index - 1)
-            .map(|(_, j)| j)
-            .collect();
-    }
+    let jobs = b.job_list();
     if add_total {
-        progress.add_total(jobs.iter().map(|j| j.localizers.len() as u64).sum());
+        progress.add_total(jobs.runs());
     }
-    let next = AtomicUsize::new(0);
-    let done: Mutex<Vec<(usize, Vec<RunRecord>)>> = Mutex::new(Vec::new());
-    let workers = b.jobs.clamp(1, jobs.len().max(1));
+    let next = AtomicU64::new(0);
+    let done: Mutex<Vec<(u64, Vec<RunRecord>)>> = Mutex::new(Vec::new());
+    let workers = b
+        .jobs
+        .clamp(1, jobs.len().clamp(1, MAX_JOBS as u64) as usize);
     std::thread::scope(|scope| {
         for _ in 0..workers {
             scope.spawn(|| {
                 loop {
                     let i = next.fetch_add(1, Ordering::Relaxed);
                     let Some(job) = jobs.get(i) else { break };
-                    let records = run_job(b, job);
+                    let records = run_job(b, &job);
                     progress.record(&records);
                     done.lock()
                         .expect("no worker panics holding the lock")
@@ -231,7 +404,7 @@ fn stored_summary(
     (s.config_hash == run_config_hash(sc, detector, localizer, overrides, seed)).then_some(s)
 }
 
-fn run_job(b: &Batch<'_>, job: &Job) -> Vec<RunRecord> {
+fn run_job(b: &Batch<'_>, job: &Job<'_>) -> Vec<RunRecord> {
     let sc = &b.scenarios[job.scenario];
     let det = &b.detectors[job.detector];
     let record = |localizer: &str, result, reused| RunRecord {
@@ -245,7 +418,7 @@ fn run_job(b: &Batch<'_>, job: &Job) -> Vec<RunRecord> {
     // resume: runs whose summary is stored for the same configuration are not redone
     let mut records = Vec::new();
     let mut to_run = Vec::new();
-    for l in &job.localizers {
+    for l in job.localizers {
         match b
             .out
             .filter(|_| b.resume)
@@ -301,5 +474,164 @@ fn run_outcome(
                 record(&l, r)
             })
             .collect(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    fn scenario(name: &str, control: &str) -> Scenario {
+        let text = format!(
+            "duration_s = 1.0\ncontrol = \"{control}\"\n[start]\nx_m = 0.0\ny_m = 0.5\n[tour]\nwaypoints = [ {{ x_m = 1.0, y_m = 0.0 }} ]\n"
+        );
+        crate::scenario::load_str(&text, Path::new(&format!("{name}.toml")))
+            .unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    struct Never;
+    impl Runner for Never {
+        fn run(&self, _: &RunRequest<'_>) -> Vec<(String, Result<RunOutput, RunError>)> {
+            unreachable!("nothing runs in these tests")
+        }
+    }
+
+    fn strings(v: &[&str]) -> Vec<String> {
+        v.iter().map(|s| s.to_string()).collect()
+    }
+
+    /// The job list as it was built before it was computed from an index: every job, in
+    /// order, then the shard's share.
+    fn listed(b: &Batch<'_>) -> Vec<(usize, usize, u64, Vec<String>)> {
+        let mut jobs = Vec::new();
+        for (si, sc) in b.scenarios.iter().enumerate() {
+            for di in 0..b.detectors.len() {
+                for &seed in b.seeds {
+                    match sc.control {
+                        ControlMode::Scripted => jobs.push((si, di, seed, b.localizers.to_vec())),
+                        ControlMode::ClosedLoop => {
+                            for l in b.localizers {
+                                jobs.push((si, di, seed, vec![l.clone()]));
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        match b.shard {
+            None => jobs,
+            Some(sh) => jobs
+                .into_iter()
+                .enumerate()
+                .filter(|(k, _)| k % sh.count == sh.index - 1)
+                .map(|(_, j)| j)
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn jobs_computed_from_their_index_are_the_listed_jobs_in_the_same_order_for_every_shard() {
+        let scenarios = vec![
+            scenario("a", "scripted"),
+            scenario("b", "closed-loop"),
+            scenario("c", "scripted"),
+            scenario("d", "closed-loop"),
+        ];
+        let detectors = strings(&["oracle", "scanlines"]);
+        let localizers = strings(&["odometry", "ekf", "mcl"]);
+        let seeds = vec![1, 2, 5];
+        let overrides = BTreeMap::new();
+        let mut shards = vec![None];
+        for count in 1..=7 {
+            for index in 1..=count {
+                shards.push(Some(Shard { index, count }));
+            }
+        }
+        // 2 × 3 × (1 + 3 + 1 + 3) = 48 jobs: shards of up to 7 include empty tails
+        for shard in shards {
+            let b = Batch {
+                scenarios: &scenarios,
+                detectors: &detectors,
+                localizers: &localizers,
+                seeds: &seeds,
+                jobs: 2,
+                out: None,
+                overrides: &overrides,
+                shard,
+                resume: false,
+                runner: &Never,
+            };
+            let computed: Vec<_> = {
+                let list = b.job_list();
+                (0..list.len())
+                    .map(|i| {
+                        let j = list.get(i).unwrap();
+                        (j.scenario, j.detector, j.seed, j.localizers.to_vec())
+                    })
+                    .collect()
+            };
+            let want = listed(&b);
+            assert_eq!(computed, want, "shard {shard:?}");
+            assert!(b.job_list().get(want.len() as u64).is_none());
+            let runs: u64 = want.iter().map(|j| j.3.len() as u64).sum();
+            assert_eq!(b.runs(), runs, "shard {shard:?}");
+            assert_eq!(b.validate(), Ok(()));
+        }
+    }
+
+    #[test]
+    fn a_batch_of_more_runs_than_allowed_is_refused_naming_the_shards_that_would_do() {
+        let scenarios = vec![scenario("a", "scripted"), scenario("b", "closed-loop")];
+        let detectors = strings(&["oracle"]);
+        let localizers = strings(&["odometry", "ekf", "mcl", "markov", "vision"]);
+        let seeds: Vec<u64> = (1..=10_000).collect();
+        let overrides = BTreeMap::new();
+        let mut b = Batch {
+            scenarios: &scenarios,
+            detectors: &detectors,
+            localizers: &localizers,
+            seeds: &seeds,
+            jobs: 2,
+            out: None,
+            overrides: &overrides,
+            shard: None,
+            resume: false,
+            runner: &Never,
+        };
+        // 2 scenarios × 5 localizers × 10 000 seeds = 100 000 runs: the most allowed
+        assert_eq!(b.runs(), 100_000);
+        assert_eq!(b.validate(), Ok(()));
+        let more = strings(&["odometry", "ekf", "mcl", "markov", "vision", "ukf-mht"]);
+        b.localizers = &more;
+        let e = b.validate().unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "2 scenarios × 1 detectors × 6 localizers × 10000 seeds = 120000 runs: allowed at most 100000 in one batch; split it with --shard I/N (N >= 2) and combine the shards with fieldsim merge"
+        );
+        b.shard = Some(Shard { index: 1, count: 2 });
+        assert_eq!(b.validate(), Ok(()));
+        b.jobs = 0;
+        assert_eq!(b.validate(), Err(BatchError::Jobs(0)));
+        b.jobs = MAX_JOBS + 1;
+        assert_eq!(b.validate(), Err(BatchError::Jobs(MAX_JOBS + 1)));
+    }
+
+    #[test]
+    fn seed_and_job_counts_are_bounded_with_what_is_allowed() {
+        assert_eq!(check_seed_count(1), Ok(()));
+        assert_eq!(check_seed_count(MAX_SEEDS), Ok(()));
+        for n in [0, MAX_SEEDS + 1, 1_000_000_000, u64::MAX] {
+            let e = check_seed_count(n).unwrap_err();
+            assert!(e.to_string().contains("allowed 1 ..= 100000 seeds"), "{e}");
+        }
+        assert_eq!(check_jobs(1), Ok(()));
+        assert_eq!(check_jobs(MAX_JOBS), Ok(()));
+        assert_eq!(
+            check_jobs(0).unwrap_err().to_string(),
+            "--jobs 0: allowed 1 ..= 1024 parallel runs"
+        );
+        assert_eq!(check_run_count(MAX_RUNS), Ok(()));
+        assert!(check_run_count(MAX_RUNS + 1).is_err());
     }
 }
