@@ -10,6 +10,12 @@
 //! new one starts, and the last one counted ends the process ([`Guard`]). A process
 //! killed outright (SIGKILL) can leave a temporary behind: the next write of the same
 //! destination removes the temporaries of processes that no longer exist.
+//!
+//! An output directory is written by one fieldsim at a time: [`lock_dir`] takes an
+//! exclusive lock on `DIR/.fieldsim.lock` (an advisory `flock`, released when the process
+//! ends however it ends, so a lock file left behind never blocks) and records the holder
+//! in it; a second batch into the same directory is refused ([`Locked`], exit 2) with
+//! the holder's process id and command line.
 
 use std::fs;
 use std::io::Write;
@@ -393,4 +399,80 @@ mod tests {
         assert_eq!(fs::read(dir.join("b.txt")).unwrap(), b"whole");
         fs::remove_dir_all(dir).unwrap();
     }
+}
+
+/// The name of the lock file in an output directory ([`lock_dir`]).
+pub const LOCK_FILE: &str = ".fieldsim.lock";
+
+/// Another fieldsim holds the output directory's lock ([`lock_dir`]).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{} is being written by another fieldsim ({holder}); wait for it to finish, or choose another --out", dir.display())]
+pub struct Locked {
+    /// The output directory.
+    pub dir: PathBuf,
+    /// Who holds it, as the holder recorded it: `pid N: fieldsim ARGS...`.
+    pub holder: String,
+}
+
+/// An output directory's lock, held until dropped (see [`lock_dir`]).
+#[derive(Debug)]
+pub struct DirLock {
+    _file: fs::File,
+}
+
+/// Takes the exclusive lock of output directory `dir` (created if missing) for this
+/// process, or fails at once: with [`Locked`] (inside the [`std::io::Error`], found by
+/// [`locked`]) naming the holder when another fieldsim holds it, with a
+/// [`NotRegularFile`] when the lock file's name is taken by something else, or with the
+/// I/O error when `dir` cannot be written (so a read-only `--out` is noticed before
+/// anything runs).
+pub fn lock_dir(dir: &Path) -> std::io::Result<DirLock> {
+    fs::create_dir_all(dir)?;
+    let path = dir.join(LOCK_FILE);
+    check_replaceable(&path)?;
+    let mut file = fs::OpenOptions::new()
+        .read(true)
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .open(&path)?;
+    match file.try_lock() {
+        Ok(()) => {}
+        Err(fs::TryLockError::WouldBlock) => {
+            let mut holder = String::new();
+            let _ = std::io::Read::read_to_string(&mut file, &mut holder);
+            let holder = holder.trim();
+            return Err(std::io::Error::other(Locked {
+                dir: dir.to_path_buf(),
+                holder: if holder.is_empty() {
+                    "its holder has not said who it is yet".to_string()
+                } else {
+                    holder.to_string()
+                },
+            }));
+        }
+        Err(fs::TryLockError::Error(e)) => return Err(e),
+    }
+    let args: Vec<String> = std::env::args().collect();
+    file.set_len(0)?;
+    writeln!(file, "pid {}: {}", std::process::id(), args.join(" "))?;
+    file.sync_all()?;
+    Ok(DirLock { _file: file })
+}
+
+/// The [`Locked`] inside an error's chain, if any.
+pub fn locked<'a>(e: &'a (dyn std::error::Error + 'static)) -> Option<&'a Locked> {
+    let mut cur: Option<&(dyn std::error::Error + 'static)> = Some(e);
+    while let Some(err) = cur {
+        if let Some(n) = err.downcast_ref::<Locked>() {
+            return Some(n);
+        }
+        if let Some(io) = err.downcast_ref::<std::io::Error>()
+            && let Some(n) = io.get_ref().and_then(|i| i.downcast_ref::<Locked>())
+        {
+            return Some(n);
+        }
+        cur = err.source();
+    }
+    None
 }

@@ -15,7 +15,8 @@ pub fn default_dir() -> PathBuf {
 }
 
 /// The scenario files an argument names: a file, every `*.toml` in a directory (sorted by
-/// name), or a bare name looked up in the default suite (`kidnap-one`).
+/// name; dot-files such as an editor's `.#name.toml` lock link are skipped), or a bare
+/// name looked up in the default suite (`kidnap-one`).
 pub fn resolve(arg: &str) -> Vec<PathBuf> {
     let p = PathBuf::from(arg);
     if p.is_dir() {
@@ -23,6 +24,10 @@ pub fn resolve(arg: &str) -> Vec<PathBuf> {
             .map(|rd| {
                 rd.filter_map(|e| e.ok().map(|e| e.path()))
                     .filter(|f| f.extension().is_some_and(|x| x == "toml"))
+                    .filter(|f| {
+                        !f.file_name()
+                            .is_some_and(|n| n.to_string_lossy().starts_with('.'))
+                    })
                     .collect()
             })
             .unwrap_or_default();
@@ -47,15 +52,24 @@ pub fn load_all(args: &[String]) -> Result<Vec<Scenario>, ScenarioError> {
     for f in &files {
         let s = load(f)?;
         if let Some(prev) = out.iter().find(|o| o.name == s.name) {
+            let same = |p: &Path| std::fs::canonicalize(p).ok();
+            let message = if same(f).is_some() && same(f) == same(&prev.path) {
+                format!(
+                    "named twice (also as {}); name each scenario once",
+                    prev.path.display()
+                )
+            } else {
+                format!(
+                    "scenario name `{}` is also used by {}; names must be unique",
+                    s.name,
+                    prev.path.display()
+                )
+            };
             return Err(ScenarioError {
                 path: f.clone(),
                 line: None,
                 key: None,
-                message: format!(
-                    "scenario name `{}` is also used by {}; names must be unique",
-                    s.name,
-                    prev.path.display()
-                ),
+                message,
             });
         }
         out.push(s);

@@ -688,3 +688,221 @@ fn absurd_seed_job_and_run_counts_are_refused_before_anything_runs() {
         assert!(err.contains(&says), "{args:?}: {err}");
     }
 }
+
+#[test]
+fn a_second_fieldsim_into_a_locked_output_directory_exits_2_naming_the_holder() {
+    let d = scratch("cli", "lock");
+    let sc = common::short_scenario(&d, "short", "scripted", 1.0);
+    let out = d.join("out");
+    let shard = d.join("shard");
+    let o = out.to_str().unwrap();
+    let compare = |dir: &str| {
+        bin()
+            .args([
+                "compare",
+                sc.to_str().unwrap(),
+                "-d",
+                "oracle",
+                "-l",
+                "odometry",
+            ])
+            .args(["--seeds", "1", "--out", dir])
+            .output()
+            .unwrap()
+    };
+    ok(&compare(shard.to_str().unwrap()));
+    let held = fieldsim::output::lock_dir(&out).unwrap();
+    let holder = format!("pid {}: ", std::process::id());
+    let run = bin()
+        .args(["run", sc.to_str().unwrap(), "-l", "odometry", "--out", o])
+        .output()
+        .unwrap();
+    let merge = bin()
+        .args(["merge", shard.to_str().unwrap(), "--out", o])
+        .output()
+        .unwrap();
+    for (what, r) in [("compare", compare(o)), ("run", run), ("merge", merge)] {
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(2), "{what}: {err}");
+        assert!(
+            err.contains(&format!(
+                "{o} is being written by another fieldsim ({holder}"
+            )) && err.contains("wait for it to finish, or choose another --out"),
+            "{what}: {err}"
+        );
+        let written: Vec<_> = std::fs::read_dir(&out)
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(
+            written,
+            [".fieldsim.lock"],
+            "{what} wrote into the locked directory"
+        );
+    }
+    drop(held);
+    // the lock file stays behind, and blocks no one
+    ok(&compare(o));
+    assert!(out.join("compare.md").is_file() && out.join(".fieldsim.lock").is_file());
+}
+
+#[test]
+fn an_output_directory_that_cannot_be_created_is_refused_before_anything_runs() {
+    let d = scratch("cli", "unwritable");
+    let sc = common::short_scenario(&d, "short", "scripted", 1.0);
+    std::fs::write(d.join("file"), "").unwrap();
+    let out = d.join("file").join("out");
+    let r = bin()
+        .args([
+            "compare",
+            sc.to_str().unwrap(),
+            "-d",
+            "oracle",
+            "-l",
+            "odometry",
+        ])
+        .args(["--seeds", "1", "--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains(&format!(
+            "error: locking the output directory {}",
+            out.display()
+        )),
+        "{err}"
+    );
+    // refused before the batch: no run was simulated or summarised
+    assert!(!err.contains("runs ("), "{err}");
+}
+
+#[test]
+fn resume_reruns_a_stored_run_whose_files_are_missing_or_whose_frames_are_not_of_its_digest() {
+    let d = scratch("cli", "resume-damaged");
+    let sc = common::short_scenario(&d, "short", "scripted", 1.0);
+    let out = d.join("out");
+    let compare = || {
+        bin()
+            .args([
+                "compare",
+                sc.to_str().unwrap(),
+                "-d",
+                "oracle",
+                "-l",
+                "odometry",
+            ])
+            .args(["-l", "ekf", "--seeds", "2", "--out", out.to_str().unwrap()])
+            .output()
+            .unwrap()
+    };
+    ok(&compare());
+    let run = |l: &str, seed: u64| fieldsim::output::run_dir(&out, "short", "oracle", l, seed);
+    let frames = run("odometry", 1).join("frames.csv");
+    let est = run("ekf", 2).join("est.tum");
+    let frames_before = std::fs::read(&frames).unwrap();
+    let est_before = std::fs::read(&est).unwrap();
+    // frames.csv truncated to 0 bytes (summary.json intact), est.tum gone
+    std::fs::write(&frames, "").unwrap();
+    std::fs::remove_file(&est).unwrap();
+    let r = compare();
+    ok(&r);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        err.contains(&format!(
+            "ran {} again: its frames.csv has digest e3b0c44298fc…, not the",
+            run("odometry", 1).display()
+        )),
+        "{err}"
+    );
+    assert!(
+        err.contains(&format!(
+            "ran {} again: its est.tum is missing",
+            run("ekf", 2).display()
+        )),
+        "{err}"
+    );
+    assert!(err.contains("skipped 2 of 4 runs"), "{err}");
+    assert_eq!(std::fs::read(&frames).unwrap(), frames_before);
+    assert_eq!(std::fs::read(&est).unwrap(), est_before);
+    // whole again: everything reused, nothing said
+    let r = compare();
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        err.contains("skipped 4 of 4 runs") && !err.contains("again"),
+        "{err}"
+    );
+}
+
+#[test]
+fn render_refuses_an_output_name_whose_extension_is_not_png() {
+    let d = scratch("cli", "render-ext");
+    for name in ["x.jpg", "x", "x.png.gif"] {
+        let out = d.join(name);
+        let r = bin()
+            .args([
+                "render",
+                "kidnap-one",
+                "--at",
+                "1",
+                "--out",
+                out.to_str().unwrap(),
+            ])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(2), "{name}: {err}");
+        assert!(
+            err.contains("render writes PNG only; name the file *.png"),
+            "{err}"
+        );
+        assert!(!out.exists(), "{name} written");
+    }
+    ok(&bin()
+        .args(["render", "kidnap-one", "--at", "1", "--out"])
+        .arg(d.join("x.PNG"))
+        .output()
+        .unwrap());
+}
+
+#[test]
+fn directory_scans_skip_dot_files_and_a_file_named_twice_is_said_to_be() {
+    let d = scratch("cli", "scan");
+    let sc = common::short_scenario(&d, "short", "scripted", 1.0);
+    // an editor's lock link to nowhere, and a hidden file that is no scenario
+    std::os::unix::fs::symlink("nobody@host.1234", d.join(".#short.toml")).unwrap();
+    std::fs::write(d.join(".hidden.toml"), "not toml at all [").unwrap();
+    let out = d.join("out");
+    ok(&bin()
+        .args([
+            "compare",
+            d.to_str().unwrap(),
+            "-d",
+            "oracle",
+            "-l",
+            "odometry",
+        ])
+        .args(["--seeds", "1", "--out", out.to_str().unwrap()])
+        .output()
+        .unwrap());
+    let r = bin()
+        .args([
+            "compare",
+            sc.to_str().unwrap(),
+            d.to_str().unwrap(),
+            "-d",
+            "oracle",
+        ])
+        .args(["--seeds", "1", "--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains(&format!(
+            "named twice (also as {}); name each scenario once",
+            sc.display()
+        )),
+        "{err}"
+    );
+}

@@ -49,6 +49,9 @@ pub fn compare(a: CompareArgs, runner: &dyn Runner) -> Result<Exit> {
         runner,
     };
     batch.validate().map_err(input)?;
+    // one batch at a time in a directory; a read-only one is noticed before anything runs
+    let _lock = crate::output::lock_dir(&a.out)
+        .with_context(|| format!("locking the output directory {}", a.out.display()))?;
     let progress = Progress::stderr(0);
     let records = run_batch_with(&batch, &progress, true);
     progress.finish();
@@ -62,6 +65,15 @@ pub fn compare(a: CompareArgs, runner: &dyn Runner) -> Result<Exit> {
     Manifest::new(&batch, &records)
         .write(&a.out)
         .with_context(|| format!("writing the manifest into {}", a.out.display()))?;
+    for r in &records {
+        if let Some(why) = &r.rerun {
+            say!(
+                "ran {} again: {why}",
+                crate::output::run_dir(&a.out, &r.scenario, &r.detector, &r.localizer, r.seed)
+                    .display()
+            );
+        }
+    }
     let reused = records.iter().filter(|r| r.reused).count();
     if reused > 0 {
         say!(
@@ -78,6 +90,25 @@ pub fn compare(a: CompareArgs, runner: &dyn Runner) -> Result<Exit> {
         .filter_map(|r| r.result.as_ref().ok().map(|s| s.frames))
         .sum();
     let failed = records.iter().filter(|r| r.result.is_err()).count();
+    // why runs failed (a full disk, say) is said here too, not only in compare.md
+    const SHOWN: usize = 10;
+    for r in records.iter().filter(|r| r.result.is_err()).take(SHOWN) {
+        if let Err(e) = &r.result {
+            say!(
+                "error: {} / {} / {} / seed {}: {e}",
+                r.scenario,
+                r.detector,
+                r.localizer,
+                r.seed
+            );
+        }
+    }
+    if failed > SHOWN {
+        say!(
+            "error: ... and {} more failed runs (all in compare.md)",
+            failed - SHOWN
+        );
+    }
     say!(
         "{} runs ({} failed, {reused} reused) in {:.1} s on {} jobs: {:.0} localizer-frames/s run; tables in {}",
         records.len(),
@@ -92,6 +123,8 @@ pub fn compare(a: CompareArgs, runner: &dyn Runner) -> Result<Exit> {
 
 /// `merge`: combines shard directories into one comparison; exit 1 when a run failed.
 pub fn merge(a: MergeArgs) -> Result<Exit> {
+    let _lock = crate::output::lock_dir(&a.out)
+        .with_context(|| format!("locking the output directory {}", a.out.display()))?;
     let (_, records) = merge_shards(&a.dirs).map_err(input)?;
     let mut rows = aggregate(&records);
     if let Some(v) = &a.versus {

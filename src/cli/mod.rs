@@ -77,10 +77,13 @@ pub fn input<E: Into<anyhow::Error>>(e: E) -> anyhow::Error {
     InputError(e.into()).into()
 }
 
-/// The exit status of a command's error: 2 for bad input ([`InputError`], or an output
-/// path that is not a regular file: [`crate::output::NotRegularFile`]), else 1.
+/// The exit status of a command's error: 2 for bad input ([`InputError`], an output
+/// path that is not a regular file: [`crate::output::NotRegularFile`], or an output
+/// directory another fieldsim is writing: [`crate::output::Locked`]), else 1.
 pub fn error_status(e: &anyhow::Error) -> u8 {
-    let refused_output = e.chain().any(|c| crate::output::not_regular(c).is_some());
+    let refused_output = e
+        .chain()
+        .any(|c| crate::output::not_regular(c).is_some() || crate::output::locked(c).is_some());
     if e.downcast_ref::<InputError>().is_some() || refused_output {
         2
     } else {

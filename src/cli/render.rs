@@ -11,6 +11,17 @@ use std::time::Instant;
 /// `render`.
 pub fn render(a: RenderArgs) -> Result<Exit> {
     check_localizers(std::slice::from_ref(&a.localizer))?;
+    // the bytes written are PNG: a name that says otherwise is refused
+    if !a
+        .out
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("png"))
+    {
+        bail!(input(anyhow::anyhow!(
+            "--out {}: render writes PNG only; name the file *.png",
+            a.out.display()
+        )));
+    }
     let scenario = suite::load_all(std::slice::from_ref(&a.scenario)).map_err(input)?;
     let sc = &scenario[0];
     let max_s = sc.world.frames as f64 / sc.world.frame_rate_hz;

@@ -6,7 +6,7 @@ use super::{Exit, check_detectors, check_localizers, input};
 use crate::compare::Runner;
 use crate::run::RunRequest;
 use crate::{output, suite};
-use anyhow::Result;
+use anyhow::{Context as _, Result};
 
 /// `run`: writes each localizer's run directory and prints its summary; exit 1 when a run
 /// failed.
@@ -27,6 +27,9 @@ pub fn run(a: RunArgs, runner: &dyn Runner) -> Result<Exit> {
     let scenario = suite::load_all(std::slice::from_ref(&a.scenario)).map_err(input)?;
     crate::scenario::check_overrides(&scenario, &overrides).map_err(input)?;
     let scenario = &scenario[0];
+    // one fieldsim at a time in a directory; a read-only one is noticed before running
+    let _lock = output::lock_dir(&a.out)
+        .with_context(|| format!("locking the output directory {}", a.out.display()))?;
     let results = runner.run(&RunRequest {
         scenario,
         detector: &a.detector,

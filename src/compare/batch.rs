@@ -103,6 +103,9 @@ pub struct RunRecord {
     /// The summary was loaded from the output directory (same configuration hash), not
     /// run again.
     pub reused: bool,
+    /// Why a stored run of the same configuration was run again instead of reused (a
+    /// file of it missing, `frames.csv` not of the recorded digest); `None` otherwise.
+    pub rerun: Option<String>,
 }
 
 /// The most seeds of one batch (`--seeds N`, a baseline case's or digest set's `seeds`).
@@ -389,19 +392,56 @@ pub fn run_batch_with(b: &Batch<'_>, progress: &Progress, add_total: bool) -> Ve
     records
 }
 
-/// The summary stored in `out` for this run, if it is complete and of the same
-/// configuration.
-fn stored_summary(
+/// The files of a run directory besides `summary.json` (which is written last).
+pub const RUN_FILES: [&str; 4] = ["frames.csv", "detections.csv", "gt.tum", "est.tum"];
+
+/// What resuming finds of one run in the output directory.
+#[derive(Debug)]
+enum Stored {
+    /// Of the same configuration, every file there and `frames.csv` of the recorded
+    /// digest: reused.
+    Whole(Box<Summary>),
+    /// No summary of this configuration: run.
+    Absent,
+    /// A summary of this configuration, but the run is damaged: run again, for this reason.
+    Damaged(String),
+}
+
+/// What is stored in `out` for this run: reused only when its summary is of the same
+/// configuration, every file of the run exists and `frames.csv` has the summary's digest.
+fn stored_run(
     out: &Path,
     sc: &Scenario,
     detector: &str,
     localizer: &str,
     seed: u64,
     overrides: &BTreeMap<String, Params>,
-) -> Option<Summary> {
-    let p = run_dir(out, &sc.name, detector, localizer, seed).join("summary.json");
-    let s: Summary = serde_json::from_slice(&std::fs::read(p).ok()?).ok()?;
-    (s.config_hash == run_config_hash(sc, detector, localizer, overrides, seed)).then_some(s)
+) -> Stored {
+    let dir = run_dir(out, &sc.name, detector, localizer, seed);
+    let Ok(bytes) = std::fs::read(dir.join("summary.json")) else {
+        return Stored::Absent;
+    };
+    let Ok(s) = serde_json::from_slice::<Summary>(&bytes) else {
+        return Stored::Damaged("its summary.json is not a summary".into());
+    };
+    if s.config_hash != run_config_hash(sc, detector, localizer, overrides, seed) {
+        return Stored::Absent;
+    }
+    for f in RUN_FILES {
+        if !dir.join(f).is_file() {
+            return Stored::Damaged(format!("its {f} is missing"));
+        }
+    }
+    let digest = std::fs::File::open(dir.join("frames.csv")).and_then(crate::sha256::hex_of_reader);
+    match digest {
+        Ok(d) if d == s.digest => Stored::Whole(Box::new(s)),
+        Ok(d) => Stored::Damaged(format!(
+            "its frames.csv has digest {}…, not the {}… its summary.json records",
+            &d[..12],
+            s.digest.get(..12).unwrap_or(&s.digest)
+        )),
+        Err(e) => Stored::Damaged(format!("its frames.csv cannot be read: {e}")),
+    }
 }
 
 fn run_job(b: &Batch<'_>, job: &Job<'_>) -> Vec<RunRecord> {
@@ -414,18 +454,24 @@ fn run_job(b: &Batch<'_>, job: &Job<'_>) -> Vec<RunRecord> {
         seed: job.seed,
         result,
         reused,
+        rerun: None,
     };
-    // resume: runs whose summary is stored for the same configuration are not redone
+    // resume: whole runs stored for the same configuration are not redone
     let mut records = Vec::new();
     let mut to_run = Vec::new();
+    let mut damaged: BTreeMap<String, String> = BTreeMap::new();
     for l in job.localizers {
-        match b
-            .out
-            .filter(|_| b.resume)
-            .and_then(|out| stored_summary(out, sc, det, l, job.seed, b.overrides))
-        {
-            Some(s) => records.push(record(l, Ok(s), true)),
-            None => to_run.push(l.clone()),
+        let stored = match b.out.filter(|_| b.resume) {
+            Some(out) => stored_run(out, sc, det, l, job.seed, b.overrides),
+            None => Stored::Absent,
+        };
+        match stored {
+            Stored::Whole(s) => records.push(record(l, Ok(*s), true)),
+            Stored::Absent => to_run.push(l.clone()),
+            Stored::Damaged(why) => {
+                damaged.insert(l.clone(), why);
+                to_run.push(l.clone());
+            }
         }
     }
     if to_run.is_empty() {
@@ -439,8 +485,9 @@ fn run_job(b: &Batch<'_>, job: &Job<'_>) -> Vec<RunRecord> {
         overrides: b.overrides,
     };
     let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| b.runner.run(&req)));
-    records.extend(run_outcome(b, &to_run, outcome, &|l, r| {
-        record(l, r, false)
+    records.extend(run_outcome(b, &to_run, outcome, &|l, r| RunRecord {
+        rerun: damaged.get(l).cloned(),
+        ..record(l, r, false)
     }));
     records
 }

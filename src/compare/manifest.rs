@@ -159,6 +159,7 @@ pub fn merge(dirs: &[PathBuf]) -> Result<(Manifest, Vec<RunRecord>), MergeError>
                 seed: r.seed,
                 result,
                 reused: true,
+                rerun: None,
             };
             let same = |o: &RunRecord| {
                 (&o.scenario, &o.detector, &o.localizer, o.seed)
@@ -211,6 +212,7 @@ pub fn merge(dirs: &[PathBuf]) -> Result<(Manifest, Vec<RunRecord>), MergeError>
                             seed,
                             result: Err("missing: no shard directory holds this run".into()),
                             reused: false,
+                            rerun: None,
                         },
                     });
                 }

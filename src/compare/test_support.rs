@@ -48,5 +48,6 @@ pub(crate) fn record(localizer: &str, seed: u64, result: Result<Summary, String>
         seed,
         result,
         reused: false,
+        rerun: None,
     }
 }
