@@ -66,15 +66,7 @@ pub fn check(name: &str) -> Result<(), UnknownDetector> {
 /// The parameters detector `name` gets in a run of `scenario`: the scenario's
 /// `[detector.NAME]` table, then the command line's `NAME.KEY=VALUE`.
 pub fn params_for(name: &str, scenario: &Scenario, overrides: &BTreeMap<String, Params>) -> Params {
-    let base = scenario
-        .detector_params
-        .get(name)
-        .cloned()
-        .unwrap_or_default();
-    match overrides.get(name) {
-        Some(o) => base.merged(o),
-        None => base,
-    }
+    crate::scenario::component_params(&scenario.detector_params, name, overrides)
 }
 
 /// A built detector: the world's simulated sensor, or a robot-side detector.

@@ -97,7 +97,7 @@ fn run_writes_the_contracted_files_and_columns() {
     // odometry cannot know about the kidnap: it never recovers
     assert!(s["kidnaps"][0]["recovered_after_s"].is_null());
     // the digest is the SHA-256 of frames.csv
-    let digest = fieldsim::run::sha256_hex(frames.as_bytes());
+    let digest = fieldsim::sha256::hex(frames.as_bytes());
     assert_eq!(s["digest"], digest.as_str());
     assert!(s["frames_per_s"].as_f64().unwrap() > 0.0);
 }

@@ -1,0 +1,71 @@
+//! Building a job's components: the detector, the world (rendering only when someone
+//! looks at the frames) and one [`Slot`] per localizer that could be built. A detector or
+//! world that cannot be built fails the whole job; a localizer that cannot be built fails
+//! alone.
+
+use super::slot::Slot;
+use super::{RunError, RunOutput, RunRequest, config_hash};
+use crate::detector::Detector;
+use crate::scenario::component_params;
+use field::Landmark;
+use sim::World;
+
+/// Everything a job runs.
+pub(super) struct Components {
+    /// The detector.
+    pub detector: Detector,
+    /// The world.
+    pub world: World,
+    /// The scenario's landmarks, in map order.
+    pub landmarks: Vec<Landmark>,
+    /// The localizers that were built, in request order.
+    pub slots: Vec<Slot>,
+    /// One entry per requested localizer, in request order: `None` for a built one
+    /// (its slot has the result), the build error otherwise.
+    pub results: Vec<(String, Option<Result<RunOutput, RunError>>)>,
+}
+
+impl Components {
+    /// Builds the components of a job feeding `names`. Frames are rendered when the
+    /// scenario renders and either `render_always` or the detector needs them.
+    pub fn build(
+        req: &RunRequest<'_>,
+        names: &[String],
+        render_always: bool,
+    ) -> Result<Components, RunError> {
+        let sc = req.scenario;
+        let detector = Detector::build(req.detector, sc, req.seed, req.overrides)?;
+        let mut config = sc.world.clone();
+        config.render &= render_always || detector.needs_frames();
+        let world = World::new(config, crate::boundary::world_root(req.seed))?;
+        let landmarks = sc.world.field.landmarks();
+        let detector_params = crate::detector::params_for(req.detector, sc, req.overrides);
+        let mut slots: Vec<Slot> = Vec::with_capacity(names.len());
+        let mut results = Vec::with_capacity(names.len());
+        for name in names {
+            let params = component_params(&sc.localizer_params, name, req.overrides);
+            let setup = crate::boundary::setup(
+                sc,
+                &landmarks,
+                crate::boundary::robot_seed(req.seed),
+                &params,
+            );
+            match localization::build(name, &setup) {
+                Ok(localizer) => {
+                    let hash =
+                        config_hash(sc, req.detector, &detector_params, name, &params, req.seed);
+                    slots.push(Slot::new(name, localizer, hash, sc.world.frames));
+                    results.push((name.clone(), None));
+                }
+                Err(e) => results.push((name.clone(), Some(Err(RunError::Localizer(e))))),
+            }
+        }
+        Ok(Components {
+            detector,
+            world,
+            landmarks,
+            slots,
+            results,
+        })
+    }
+}

@@ -1,0 +1,136 @@
+//! The shared stream of a job, once per frame whatever the number of localizers: the
+//! pose the controller walks on, the walk and head command, stepping the world, the
+//! detector's percepts (with the guard against a non-finite one) and their evaluation
+//! against ground truth (`detections.csv`, the detection statistics), the frame's events.
+
+use super::slot::Slot;
+use super::{DETECTIONS_HEADER, RunError};
+use crate::detections::DetectionLog;
+use crate::detector::Detector;
+use crate::scenario::{ControlMode, Scenario};
+use behavior::WaypointController;
+use camera::SensorControls;
+use field::{Landmark, Percepts, Pose2};
+use robot::RobotView;
+use sim::{Command, GroundTruth, Observation, World};
+use std::time::Duration;
+
+/// The state of the shared stream between frames.
+pub(super) struct Stream {
+    controller: WaypointController,
+    /// This frame's percepts.
+    pub percepts: Percepts,
+    /// `detections.csv` so far.
+    pub detections_csv: String,
+    /// The detection evaluation (its statistics go into every summary).
+    pub detection_log: DetectionLog,
+    /// Frames at which a kidnap fired.
+    pub kidnap_frames: Vec<usize>,
+    truth_pose: Pose2,
+    /// Time of the last capture, seconds.
+    pub t_s: f64,
+    /// Wall time spent in the shared stream.
+    pub shared_time: Duration,
+    /// This frame's events, joined by `+`.
+    pub event: String,
+    /// Frames simulated so far (including the one in progress).
+    pub frames: u64,
+    sensor_request: Option<SensorControls>,
+}
+
+impl Stream {
+    /// The stream at the start of a run of `sc`.
+    pub fn new(sc: &Scenario, landmarks: &[Landmark]) -> Stream {
+        let mut detections_csv = String::from(DETECTIONS_HEADER);
+        detections_csv.push('\n');
+        Stream {
+            controller: WaypointController::new(sc.tour.clone(), sc.controller),
+            percepts: Percepts::default(),
+            detections_csv,
+            detection_log: DetectionLog::new(&sc.world.field, landmarks),
+            kidnap_frames: Vec::new(),
+            truth_pose: sc.world.start,
+            t_s: 0.0,
+            shared_time: Duration::ZERO,
+            event: String::new(),
+            frames: 0,
+            sensor_request: None,
+        }
+    }
+
+    /// The pose the controller walks on: ground truth in scripted mode; in closed loop
+    /// the estimate of `first` (the job's one localizer) while it runs.
+    pub fn drive_pose(&self, control: ControlMode, first: Option<&Slot>) -> Pose2 {
+        match control {
+            ControlMode::Scripted => self.truth_pose,
+            ControlMode::ClosedLoop => match first {
+                Some(s) if s.failed.is_none() => s.localizer.estimate().pose,
+                _ => self.truth_pose,
+            },
+        }
+    }
+
+    /// The walk command towards the tour from `drive`, the head pattern at the last
+    /// capture's time and the sensor controls the detector asked for; one world step.
+    pub fn step(
+        &mut self,
+        world: &mut World,
+        sc: &Scenario,
+        drive: &Pose2,
+    ) -> (Observation, GroundTruth) {
+        let command = Command {
+            walk: self.controller.command(drive),
+            head: sc.head.joints(self.t_s),
+            sensor: self.sensor_request.take(),
+        };
+        world.step(&command)
+    }
+
+    /// Runs the detector on the robot's `view` into [`Stream::percepts`]; a non-finite
+    /// percept is an error that fails the job (every localizer was fed it).
+    pub fn detect(
+        &mut self,
+        detector: &mut Detector,
+        world: &World,
+        view: &RobotView<'_>,
+        name: &str,
+        frame: u64,
+    ) -> Result<(), RunError> {
+        self.sensor_request = detector.detect(world, view, &mut self.percepts);
+        if crate::detector::percepts_finite(&self.percepts) {
+            Ok(())
+        } else {
+            Err(RunError::NonFinite {
+                component: format!("detector `{name}`"),
+                frame,
+            })
+        }
+    }
+
+    /// Takes in the frame's ground truth (pose, time, events) and evaluates the percepts
+    /// against it: `detections.csv`'s rows and the detection statistics.
+    pub fn evaluate(
+        &mut self,
+        frame: u64,
+        obs: &Observation,
+        gt: &GroundTruth,
+        world: &World,
+        landmarks: &[Landmark],
+    ) {
+        self.truth_pose = gt.pose;
+        self.t_s = obs.t_s;
+        if gt.events.contains(&"kidnap") {
+            self.kidnap_frames.push(frame as usize);
+        }
+        self.event.clear();
+        self.event.push_str(&gt.events.join("+"));
+        self.detection_log.frame(
+            &mut self.detections_csv,
+            frame,
+            world,
+            &self.percepts,
+            gt,
+            landmarks,
+        );
+    }
+}
