@@ -182,12 +182,9 @@ pub fn collect_samples(
                         pose.y + 0.9 * libm::sin(pose.theta),
                     );
                     let scene = Scene {
-                        field: f,
-                        clutter: &[],
-                        robots: &[],
                         ball: Some(ball.extend(f.ball_diameter_m / 2.0)),
-                        occluders: &[],
                         lighting,
+                        ..Scene::of_field(f)
                     };
                     renderer.render(&scene, &cam, &pose, &sensor, &effects, &mut rng, &mut frame);
                     on_frame(&frame);

@@ -17,7 +17,7 @@ use proptest::prelude::*;
 use proptest::test_runner::FileFailurePersistence;
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::SeedableRng;
-use render::{FrameEffects, Lighting, Renderer, Scene};
+use render::{FrameEffects, Renderer, Scene};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -492,14 +492,7 @@ proptest! {
         let mut frame = Frame::new(cam.width, cam.height, cam.colour_space);
         frame.data.fill(0);
         let mut rng = ChaCha8Rng::from_seed(field::seed::stream_seed(seed, "reliability-render"));
-        let scene = Scene {
-            field: &field,
-            clutter: &[],
-            robots: &[],
-            ball: None,
-            occluders: &[],
-            lighting: Lighting::default(),
-        };
+        let scene = Scene::of_field(&field);
         renderer.render(
             &scene,
             &model,

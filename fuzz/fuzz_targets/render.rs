@@ -4,7 +4,7 @@
 #![no_main]
 
 use camera::SensorControls;
-use render::{FrameEffects, Lighting, Renderer, Scene};
+use render::{FrameEffects, Renderer, Scene};
 use camera::{CameraModel, CameraPreset, Frame, HeadJoints};
 use field::{FieldMap, Pose2, RobotSpec};
 use libfuzzer_sys::fuzz_target;
@@ -47,14 +47,7 @@ fuzz_target!(|data: &[u8]| {
     let mut frame = Frame::new(cam.width, cam.height, cam.colour_space);
     let seed = u64::from(data[0]);
     let mut rng = ChaCha8Rng::from_seed(field::seed::stream_seed(seed, "fuzz-render"));
-    let scene = Scene {
-        field: &field,
-        clutter: &[],
-        robots: &[],
-        ball: None,
-        occluders: &[],
-        lighting: Lighting::default(),
-    };
+    let scene = Scene::of_field(&field);
     renderer.render(
         &scene,
         &model,

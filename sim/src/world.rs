@@ -55,7 +55,7 @@ use crate::config::WorldConfig;
 use crate::event::{Event, TimedEvent};
 use camera::{CameraModel, Frame, HeadJoints, SensorControls};
 use field::{Footprint, GoalKind, Landmark, Material, Pose2, RobotSpec, WalkCommand, angle_diff};
-use glam::{DVec2, DVec3, Vec2};
+use glam::{DVec2, Vec2};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
@@ -246,6 +246,27 @@ fn approach(v: f64, target: f64, step: f64) -> f64 {
 
 fn finite_or(v: f64, fallback: f64) -> f64 {
     if v.is_finite() { v } else { fallback }
+}
+
+/// The scene of a world with configuration `config`: its field and clutter, the other
+/// robots, the ball (its centre a radius above the ground), the active occluders and the
+/// light ([`World::scene`]; a free function so that `step` can render while it borrows
+/// the renderer).
+fn scene_of<'a>(
+    config: &'a WorldConfig,
+    robots: &'a [SceneRobot],
+    ball: Option<DVec2>,
+    occluders: &'a [Clutter],
+    lighting: Lighting,
+) -> Scene<'a> {
+    Scene {
+        field: &config.field,
+        clutter: &config.clutter,
+        robots,
+        ball: ball.map(|b| b.extend(config.field.ball_diameter_m / 2.0)),
+        occluders,
+        lighting,
+    }
 }
 
 impl World {
@@ -513,19 +534,16 @@ impl World {
     }
 
     /// The scene at the last capture (for the top view and for rendering elsewhere).
+    /// The one place a world's scene is assembled: `step` renders it, snapshots draw it
+    /// from above.
     pub fn scene(&self) -> Scene<'_> {
-        Scene {
-            field: &self.config.field,
-            clutter: &self.config.clutter,
-            robots: &self.scene_robots,
-            ball: self.ball_scene_position(),
-            occluders: &self.occluders,
-            lighting: self.lighting,
-        }
-    }
-
-    fn ball_scene_position(&self) -> Option<DVec3> {
-        self.truth.ball.map(|b| b.extend(self.ball_radius_m()))
+        scene_of(
+            &self.config,
+            &self.scene_robots,
+            self.truth.ball,
+            &self.occluders,
+            self.lighting,
+        )
     }
 
     fn body_pose(&self, h: RigidBodyHandle) -> Pose2 {
@@ -877,18 +895,14 @@ impl World {
 
         // 6. render
         if let Some(renderer) = self.renderer.as_mut() {
-            let ball = self
-                .truth
-                .ball
-                .map(|b| b.extend(self.config.field.ball_diameter_m / 2.0));
-            let scene = Scene {
-                field: &self.config.field,
-                clutter: &self.config.clutter,
-                robots: &self.scene_robots,
-                ball,
-                occluders: &self.occluders,
-                lighting: self.lighting,
-            };
+            // [`World::scene`], borrowing only the fields the renderer does not write
+            let scene = scene_of(
+                &self.config,
+                &self.scene_robots,
+                self.truth.ball,
+                &self.occluders,
+                self.lighting,
+            );
             let effects = FrameEffects {
                 head_yaw_rate_rps: self.head_yaw_rate_rps,
                 extra_blur_px: self.blurs.iter().map(|b| b.1).sum(),

@@ -13,7 +13,7 @@ use field::preset::FieldMap;
 use field::{Params, Percepts, Pose2, RobotSpec};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use render::{FrameEffects, Lighting, Renderer, Scene};
+use render::{FrameEffects, Renderer, Scene};
 use std::hint::black_box;
 use vision::{ColourTables, GaDetector, GaVariant, Lut, Segmenter};
 
@@ -34,14 +34,7 @@ fn frame(
     cam.set_pose(HeadJoints::default(), 0.0);
     let mut renderer = Renderer::new(preset.width, preset.height);
     let mut frame = Frame::new(preset.width, preset.height, preset.colour_space);
-    let scene = Scene {
-        field,
-        clutter: &[],
-        robots: &[],
-        ball: None,
-        occluders: &[],
-        lighting: Lighting::default(),
-    };
+    let scene = Scene::of_field(field);
     let mut rng = ChaCha8Rng::from_seed(field::seed::stream_seed(1, "vision-bench"));
     renderer.render(
         &scene,

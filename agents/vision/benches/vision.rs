@@ -8,7 +8,7 @@ use field::preset::FieldMap;
 use field::{Params, Percepts, Pose2, RobotSpec};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use render::{FrameEffects, Lighting, Renderer, Scene};
+use render::{FrameEffects, Renderer, Scene};
 use std::hint::black_box;
 use vision::{ColourTables, Lut, Scanlines, Segmenter};
 
@@ -22,12 +22,8 @@ fn frame() -> (FieldMap, Frame, CameraModel) {
     let mut frame = Frame::new(preset.width, preset.height, preset.colour_space);
     let pose = Pose2::new(0.3, 0.4, 0.4);
     let scene = Scene {
-        field: &field,
-        clutter: &[],
-        robots: &[],
         ball: Some(glam::DVec3::new(1.2, 0.6, field.ball_diameter_m / 2.0)),
-        occluders: &[],
-        lighting: Lighting::default(),
+        ..Scene::of_field(&field)
     };
     let mut rng = ChaCha8Rng::from_seed(field::seed::stream_seed(1, "vision-bench"));
     renderer.render(

@@ -69,15 +69,11 @@ impl Rig {
 
     fn render(&mut self, pose: &Pose2, illuminance: f64, sensor: &SensorControls) {
         let scene = Scene {
-            field: &self.field,
-            clutter: &[],
-            robots: &[],
-            ball: None,
-            occluders: &[],
             lighting: Lighting {
                 illuminance,
                 ..Lighting::default()
             },
+            ..Scene::of_field(&self.field)
         };
         self.renderer.render(
             &scene,

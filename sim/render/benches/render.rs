@@ -54,12 +54,10 @@ impl Case {
 
     fn run(&mut self, rng: &mut ChaCha8Rng) {
         let scene = Scene {
-            field: &self.field,
-            clutter: &[],
             robots: &self.robots,
             ball: Some(self.ball),
-            occluders: &[],
             lighting: self.lighting,
+            ..Scene::of_field(&self.field)
         };
         self.renderer.render(
             &scene,

@@ -55,16 +55,14 @@ fn main() {
         material: Material::RobotBody,
     }];
     let scene = Scene {
-        field: &field,
-        clutter: &[],
         robots: &robots,
         ball: Some(ball),
-        occluders: &[],
         lighting: Lighting {
             gradient: 0.3,
             gradient_direction_rad: 0.7,
             ..Lighting::default()
         },
+        ..Scene::of_field(&field)
     };
     let effects = FrameEffects {
         head_yaw_rate_rps: yaw_rate,

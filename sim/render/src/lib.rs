@@ -174,6 +174,23 @@ pub struct Scene<'a> {
     pub lighting: Lighting,
 }
 
+impl<'a> Scene<'a> {
+    /// The bare field under nominal light: no clutter, robots, ball or occluders. The one
+    /// way to start a scene outside the world (tests, benches, examples), with the parts
+    /// they need set over it: `Scene { ball, ..Scene::of_field(&field) }`. The world's own
+    /// scene, with everything dynamic, is `sim::World::scene()`.
+    pub fn of_field(field: &'a FieldMap) -> Scene<'a> {
+        Scene {
+            field,
+            clutter: &[],
+            robots: &[],
+            ball: None,
+            occluders: &[],
+            lighting: Lighting::default(),
+        }
+    }
+}
+
 /// Linear reflectance of the dark, neutral ceiling / background above the walls.
 const CEILING_ALBEDO: [f32; 3] = [0.04, 0.04, 0.045];
 /// Side length of the penalty-mark cross, metres.

@@ -10,7 +10,7 @@ use common::{Rig, dump_png, dump_rgb};
 use field::{FieldMap, Footprint, Material, Pose2};
 use glam::DVec3;
 use render::Scene;
-use render::{Lighting, SceneRobot, render_top_view};
+use render::{SceneRobot, render_top_view};
 
 /// Fraction of pixels in rows `y0..y1` whose RGB is "green" (g dominates clearly).
 fn green_fraction(f: &camera::Frame, y0: u32, y1: u32) -> f64 {
@@ -81,12 +81,8 @@ fn nao_views_show_carpet_and_dark_ceiling() {
 fn top_view_shows_green_carpet_and_both_markers() {
     let field = FieldMap::four_legged_2007();
     let scene = Scene {
-        field: &field,
-        clutter: &[],
-        robots: &[],
         ball: Some(DVec3::new(0.5, 0.5, 0.04)),
-        occluders: &[],
-        lighting: Lighting::default(),
+        ..Scene::of_field(&field)
     };
     let truth = Pose2::new(-1.0, 0.5, 0.3);
     let est = Pose2::new(-0.6, 0.2, 0.5);

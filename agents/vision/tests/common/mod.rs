@@ -60,15 +60,13 @@ pub fn render(field: &FieldMap, pose: &Pose2, shot: &Shot<'_>) -> (Frame, Camera
     let mut renderer = Renderer::new(preset.width, preset.height);
     let mut frame = Frame::new(preset.width, preset.height, preset.colour_space);
     let scene = Scene {
-        field,
-        clutter: &[],
         robots: shot.robots,
         ball: shot.ball,
-        occluders: &[],
         lighting: Lighting {
             illuminance: shot.illuminance,
             ..Lighting::default()
         },
+        ..Scene::of_field(field)
     };
     let mut rng = ChaCha8Rng::from_seed(field::seed::stream_seed(shot.seed, "vision-test"));
     renderer.render(

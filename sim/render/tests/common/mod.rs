@@ -70,12 +70,11 @@ impl Rig {
         seed: u64,
     ) -> Frame {
         let scene = Scene {
-            field: &self.field,
-            clutter: &[],
             robots,
             ball,
             occluders,
             lighting,
+            ..Scene::of_field(&self.field)
         };
         let mut rng = ChaCha8Rng::from_seed(field::seed::stream_seed(seed, "test-render"));
         let mut out = self.frame();
