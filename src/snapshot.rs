@@ -4,9 +4,7 @@
 use crate::run::{FrameView, RunRequest, run_with_hook};
 use crate::scenario::Scenario;
 use anyhow::{Context as _, Result, anyhow};
-use field::Material;
-use glam::DVec3;
-use render::{Lighting, Scene, SceneRobot, render_top_view};
+use render::render_top_view;
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -39,7 +37,7 @@ pub fn snapshot(
             return true;
         }
         image = Some(if top {
-            top_view(scenario, v)
+            top_view(v)
         } else {
             let f = v.world.image();
             (f.width, f.height, f.to_rgb8())
@@ -52,28 +50,10 @@ pub fn snapshot(
     image.ok_or_else(|| anyhow!("the run ended before {at_s} s"))
 }
 
-fn top_view(scenario: &Scenario, v: &FrameView<'_>) -> (u32, u32, Vec<u8>) {
-    let robots: Vec<SceneRobot> = scenario
-        .world
-        .others
-        .iter()
-        .zip(&v.truth.others)
-        .map(|(o, pose)| SceneRobot {
-            pose: *pose,
-            footprint: o.spec.footprint,
-            height_m: o.spec.body_height_m,
-            material: Material::RobotBody,
-        })
-        .collect();
-    let r = scenario.world.field.ball_diameter_m / 2.0;
-    let scene = Scene {
-        field: &scenario.world.field,
-        clutter: &scenario.world.clutter,
-        robots: &robots,
-        ball: v.truth.ball.map(|b| DVec3::new(b.x, b.y, r)),
-        occluders: &[],
-        lighting: Lighting::default(),
-    };
+fn top_view(v: &FrameView<'_>) -> (u32, u32, Vec<u8>) {
+    // the world's own scene: what it rendered at this capture (other robots, ball,
+    // clutter, the scripted occluders up at the moment)
+    let scene = v.world.scene();
     let est = v.estimates.first().map(|e| e.pose);
     let t = render_top_view(&scene, TOP_PX_PER_M, &v.truth.pose, est.as_ref());
     (t.width, t.height, t.rgb)
@@ -90,4 +70,39 @@ pub fn write_png(path: &Path, width: u32, height: u32, rgb: &[u8]) -> Result<()>
         w.write_image_data(rgb).context("PNG data")?;
     }
     crate::output::write_atomic(path, &bytes).with_context(|| format!("writing {}", path.display()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_top_view_shows_a_scripted_occluder_while_it_is_up() {
+        // the robot stands still; a panel at x = 1 m goes up at 0.5 s for 1 s
+        let text = "description = \"test: an occluder goes up\"\nfield = \"four-legged-2007\"\nduration_s = 2.0\n\
+             [start]\nx_m = 0.0\ny_m = 0.0\ntheta_deg = 0.0\n\
+             [tour]\nlooping = false\nwaypoints = [ { x_m = 0.0, y_m = 0.0 } ]\n\
+             [head]\npattern = \"fixed\"\nyaw_deg = 0.0\npitch_deg = 0.0\n\
+             [[events]]\nat_s = 0.5\nkind = \"occluder\"\nfrom_m = [1.0, 0.0]\nto_m = [1.0, 1.5]\ntop_m = 2.0\nduration_s = 1.0\n";
+        let sc = crate::scenario::load_str(text, Path::new("occluder.toml")).unwrap();
+        let (w, h, before) = snapshot(&sc, "odometry", 1, 0.3, true).unwrap();
+        let (w2, h2, during) = snapshot(&sc, "odometry", 1, 1.0, true).unwrap();
+        assert_eq!((w, h), (w2, h2));
+        // field x = 1 m is this many pixels right of the image's centre
+        let column = f64::from(w) / 2.0 + 1.0 * TOP_PX_PER_M;
+        let changed: Vec<(usize, usize)> = (0..(w * h) as usize)
+            .filter(|i| before[3 * i..3 * i + 3] != during[3 * i..3 * i + 3])
+            .map(|i| (i % w as usize, i / w as usize))
+            .collect();
+        assert!(!changed.is_empty(), "the panel is not drawn");
+        assert!(
+            changed
+                .iter()
+                .all(|&(x, _)| (x as f64 - column).abs() < 4.0),
+            "only the panel's strip changes: {:?}",
+            changed
+                .iter()
+                .find(|&&(x, _)| (x as f64 - column).abs() >= 4.0)
+        );
+    }
 }
