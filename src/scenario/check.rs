@@ -1,9 +1,11 @@
 //! Value checks that say what is allowed: numeric ranges, poses on the carpet, robot
-//! footprints clear of goal posts, goal walls and beacons.
+//! footprints clear of goal posts, goal walls and beacons, and the field objects a file
+//! may override (`[field_overrides]` beacons and clutter, checked like every preset's).
 
 use super::doc::Issue;
 use field::{FieldMap, Footprint, GoalKind, Pose2, RobotSpec};
 use glam::DVec2;
+use render::Clutter;
 
 /// Lower bound of a range.
 #[derive(Debug, Clone, Copy)]
@@ -29,6 +31,10 @@ pub(crate) enum Hi {
 pub(crate) fn fmt_num(x: f64) -> String {
     if !x.is_finite() {
         return format!("{x}");
+    }
+    if x.abs() >= 1e12 {
+        // scientific: 1e308 as `1e308`, not 309 digits (nor `inf` from the rounding below)
+        return format!("{x:e}");
     }
     let r = (x * 1e6).round() / 1e6;
     if r == 0.0 {
@@ -64,7 +70,12 @@ pub(crate) fn range_text(name: &str, lo: Lo, hi: Hi) -> String {
 
 /// Checks that `v` is finite and in the range; the error names the key and the range.
 pub(crate) fn num(key: &str, v: f64, lo: Lo, hi: Hi) -> Result<f64, Issue> {
-    let name = leaf(key);
+    num_named(key, leaf(key), v, lo, hi)
+}
+
+/// [`num`] for a value the key path does not name (an array element): `name` is what the
+/// message calls it.
+pub(crate) fn num_named(key: &str, name: &str, v: f64, lo: Lo, hi: Hi) -> Result<f64, Issue> {
     let range = range_text(name, lo, hi);
     if !v.is_finite() {
         return Err(Issue::new(
@@ -328,6 +339,104 @@ pub(crate) fn footprint_text(spec: &RobotSpec) -> String {
         }
         Footprint::Circle { diameter_m } => format!("Ø {} m circle", fmt_num(diameter_m)),
     }
+}
+
+/// Largest beacon diameter, metres (the presets' are 0.10 m).
+pub(crate) const BEACON_DIAMETER_MAX_M: f64 = 1.0;
+/// Largest height of a beacon band, a clutter panel's edges and a beacon, metres (as for
+/// occluder events).
+pub(crate) const OBJECT_HEIGHT_MAX_M: f64 = 10.0;
+/// Clutter and occluder corners lie within this distance of the centre spot along each
+/// axis, metres.
+pub(crate) const OBJECT_EXTENT_M: f64 = 100.0;
+
+/// The beacons of a field map after `[field_overrides]`, checked like a preset's: each
+/// centre on the carpet, a diameter in (0, [`BEACON_DIAMETER_MAX_M`]] m, at least one band,
+/// each band's height in (0, [`OBJECT_HEIGHT_MAX_M`]] m and so is the total; keys are
+/// `field_overrides.beacons[i]....`.
+pub(crate) fn beacons(field: &FieldMap) -> Result<(), Issue> {
+    for (i, b) in field.beacons.iter().enumerate() {
+        let key = format!("field_overrides.beacons[{i}]");
+        let k = |n: &str| super::doc::join(&key, n);
+        let x = num(&k("x_m"), b.x_m, Lo::Any, Hi::Any)?;
+        let y = num(&k("y_m"), b.y_m, Lo::Any, Hi::Any)?;
+        on_carpet(field, &key, &format!("beacon {i}"), DVec2::new(x, y))?;
+        num(
+            &k("diameter_m"),
+            b.diameter_m,
+            Lo::Gt(0.0),
+            Hi::Le(BEACON_DIAMETER_MAX_M),
+        )?;
+        if b.bands.is_empty() {
+            return Err(Issue::new(
+                k("bands"),
+                "a beacon without bands has no height: allowed one or more \
+                 [material, height_m] bands from the ground up, e.g. bands = [[\"white\", 0.2], [\"yellow\", 0.1]]",
+            ));
+        }
+        for (j, band) in b.bands.iter().enumerate() {
+            num_named(
+                &format!("{}[{j}]", k("bands")),
+                &format!("band {j}'s height_m"),
+                band.1,
+                Lo::Gt(0.0),
+                Hi::Le(OBJECT_HEIGHT_MAX_M),
+            )?;
+        }
+        num_named(
+            &k("bands"),
+            "the beacon's height (its bands' sum)",
+            b.height_m(),
+            Lo::Gt(0.0),
+            Hi::Le(OBJECT_HEIGHT_MAX_M),
+        )?;
+    }
+    Ok(())
+}
+
+/// The world's clutter panels (`[field_overrides] clutter`), checked like occluder
+/// events: each corner coordinate in [−[`OBJECT_EXTENT_M`], [`OBJECT_EXTENT_M`]] m, a
+/// base of non-zero length, `0 <= bottom_m < top_m <= ` [`OBJECT_HEIGHT_MAX_M`] m.
+pub(crate) fn clutter(panels: &[Clutter]) -> Result<(), Issue> {
+    for (i, c) in panels.iter().enumerate() {
+        let key = format!("field_overrides.clutter[{i}]");
+        let k = |n: &str| super::doc::join(&key, n);
+        for (n, p) in [("from_m", c.from_m), ("to_m", c.to_m)] {
+            for (j, v) in p.iter().enumerate() {
+                num_named(
+                    &k(n),
+                    &format!("{n}[{j}]"),
+                    *v,
+                    Lo::Ge(-OBJECT_EXTENT_M),
+                    Hi::Le(OBJECT_EXTENT_M),
+                )?;
+            }
+        }
+        if c.from_m == c.to_m {
+            return Err(Issue::new(
+                k("to_m"),
+                format!(
+                    "the panel's base from [{x}, {y}] to [{x}, {y}] has zero length: allowed \
+                     to_m != from_m (a panel is drawn between its two base corners)",
+                    x = fmt_num(c.from_m[0]),
+                    y = fmt_num(c.from_m[1]),
+                ),
+            ));
+        }
+        let bottom = num(
+            &k("bottom_m"),
+            c.bottom_m,
+            Lo::Ge(0.0),
+            Hi::Le(OBJECT_HEIGHT_MAX_M),
+        )?;
+        num(
+            &k("top_m"),
+            c.top_m,
+            Lo::Gt(bottom),
+            Hi::Le(OBJECT_HEIGHT_MAX_M),
+        )?;
+    }
+    Ok(())
 }
 
 #[cfg(test)]

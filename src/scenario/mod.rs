@@ -238,6 +238,8 @@ fn build(doc: &Doc<'_>, raw: RawScenario) -> Result<Scenario, ScenarioError> {
             other => Issue::new("field", other.to_string()),
         })
         .at(doc)?;
+    check::beacons(&field).at(doc)?;
+    check::clutter(&clutter).at(doc)?;
     let robot_name = raw
         .robot
         .clone()
