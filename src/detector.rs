@@ -27,6 +27,18 @@ pub fn detectors() -> impl Iterator<Item = (&'static str, &'static str)> {
         .chain(vision::registry().map(|r| (r.name, r.description)))
 }
 
+/// Whether detector `name` reads rendered frames, from its registration (`None` for an
+/// unknown name): the simulated sensor does not, every `vision` detector does.
+pub fn needs_frames(name: &str) -> Option<bool> {
+    let oracle = sim::oracle::REGISTRATION;
+    if name == oracle.name {
+        return Some(oracle.needs_frames);
+    }
+    vision::registry()
+        .find(|r| r.name == name)
+        .map(|r| r.needs_frames)
+}
+
 /// Filter calibration modes of the real detectors (parameter `calibration`).
 pub const CALIBRATIONS: &[&str] = vision::frontend::CALIBRATION_MODES;
 

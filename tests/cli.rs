@@ -278,6 +278,56 @@ fn a_bad_scenario_is_refused_with_its_path_and_line_and_nothing_is_written() {
 }
 
 #[test]
+fn render_false_with_a_camera_detector_exits_2_naming_the_key_and_the_detector() {
+    let d = common::scratch("e2e", "render-false");
+    let p = d.join("blind.toml");
+    std::fs::write(
+        &p,
+        "duration_s = 1.0\nrender = false\n[start]\nx_m = 0.0\ny_m = 0.0\n[tour]\nwaypoints = [ { x_m = 1.0, y_m = 0.5 } ]\n",
+    )
+    .unwrap();
+    let out = d.join("out");
+    for args in [
+        vec!["run", "-d", "scanlines"],
+        vec![
+            "compare",
+            "-d",
+            "oracle",
+            "-d",
+            "ga-cellular",
+            "-l",
+            "odometry",
+        ],
+    ] {
+        let o = bin()
+            .args(&args)
+            .arg(&p)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains(&format!("{}:2: key `render`", p.display())),
+            "{err}"
+        );
+        assert!(err.contains("needs rendered frames"), "{err}");
+        assert!(!out.exists(), "nothing may be written for a refused batch");
+    }
+    // with the oracle alone it runs
+    common::ok(
+        &bin()
+            .args(["run", "-d", "oracle"])
+            .arg(&p)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap(),
+    );
+}
+
+#[test]
 fn render_writes_camera_and_top_view_pngs() {
     let d = common::scratch("e2e", "render");
     let sc = common::short_scenario(&d, "short", "scripted", 1.5);

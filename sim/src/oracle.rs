@@ -20,12 +20,15 @@ pub struct SensorRegistration {
     pub name: &'static str,
     /// One line on what it is.
     pub description: &'static str,
+    /// Whether it reads rendered frames (the oracle reads ground truth: no).
+    pub needs_frames: bool,
 }
 
 /// The oracle's registration.
 pub const REGISTRATION: SensorRegistration = SensorRegistration {
     name: "oracle",
     description: "ground truth → percepts with noise, dropout, false positives, range, FOV and occlusion",
+    needs_frames: false,
 };
 
 /// Oracle detector parameters (defaults documented in `docs/scenarios.md`).

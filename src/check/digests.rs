@@ -306,6 +306,8 @@ pub fn prepare(f: &DigestFile) -> Result<Vec<PreparedSet>, String> {
         let overrides = parse_params(&set.params).map_err(|e| format!("{at}: {e}"))?;
         crate::scenario::check_overrides(&scenarios, &overrides)
             .map_err(|e| format!("{at}: {e}"))?;
+        crate::scenario::check_frames(&scenarios, std::slice::from_ref(&set.detector))
+            .map_err(|e| format!("{at}: {e}"))?;
         for sc in &scenarios {
             for l in set.localizers.names() {
                 for seed in set.seeds.list() {

@@ -91,6 +91,7 @@ pub fn check(a: CheckArgs, runner: &dyn Runner) -> Result<Exit> {
         // a scenario given as a relative file path is relative to the baseline file
         let arg = check::relative_to(&path, &c.scenario);
         let mut s = suite::load_all(std::slice::from_ref(&arg)).map_err(input)?;
+        crate::scenario::check_frames(&s, std::slice::from_ref(&c.detector)).map_err(input)?;
         scenarios.push(s.remove(0));
     }
     let jobs = jobs_or_all(a.jobs)?;

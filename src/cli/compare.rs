@@ -34,6 +34,7 @@ pub fn compare(a: CompareArgs, runner: &dyn Runner) -> Result<Exit> {
     set_calibration(&mut overrides, &detectors, calibration.as_deref());
     let scenarios = suite::load_all(&a.scenarios).map_err(input)?;
     crate::scenario::check_overrides(&scenarios, &overrides).map_err(input)?;
+    crate::scenario::check_frames(&scenarios, &detectors).map_err(input)?;
     let seeds: Vec<u64> = (1..=a.seeds).collect();
     let t0 = Instant::now();
     let batch = Batch {

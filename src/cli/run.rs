@@ -26,6 +26,7 @@ pub fn run(a: RunArgs, runner: &dyn Runner) -> Result<Exit> {
     );
     let scenario = suite::load_all(std::slice::from_ref(&a.scenario)).map_err(input)?;
     crate::scenario::check_overrides(&scenario, &overrides).map_err(input)?;
+    crate::scenario::check_frames(&scenario, std::slice::from_ref(&a.detector)).map_err(input)?;
     let scenario = &scenario[0];
     // one fieldsim at a time in a directory; a read-only one is noticed before running
     let _lock = output::lock_dir(&a.out)

@@ -35,6 +35,12 @@ impl Components {
     ) -> Result<Components, RunError> {
         let sc = req.scenario;
         let detector = Detector::build(req.detector, sc, req.seed, req.overrides)?;
+        if !sc.world.render && detector.needs_frames() {
+            return Err(RunError::Scenario(crate::scenario::frames_refusal(
+                sc,
+                req.detector,
+            )));
+        }
         let mut config = sc.world.clone();
         config.render &= render_always || detector.needs_frames();
         let world = World::new(config, crate::boundary::world_root(req.seed))?;

@@ -58,6 +58,10 @@ pub enum RunError {
     /// The world could not be built.
     #[error(transparent)]
     Sim(#[from] SimError),
+    /// The scenario cannot run this detector (it renders no frames, the detector needs
+    /// them: [`crate::scenario::check_frames`], which the CLI runs before any run).
+    #[error(transparent)]
+    Scenario(crate::scenario::ScenarioError),
     /// A component produced NaN or infinity.
     #[error("{component} produced a non-finite value at frame {frame}")]
     NonFinite {
@@ -251,6 +255,7 @@ impl RunError {
             RunError::Localizer(e) => RunError::Localizer(e.clone()),
             RunError::Detector(e) => RunError::Detector(e.clone()),
             RunError::Sim(e) => RunError::Sim(e.clone()),
+            RunError::Scenario(e) => RunError::Scenario(e.clone()),
             RunError::NonFinite { component, frame } => RunError::NonFinite {
                 component: component.clone(),
                 frame: *frame,

@@ -184,6 +184,41 @@ pub fn check_overrides(
     Ok(())
 }
 
+/// Checks that every detector of a batch can see something in every scenario: a
+/// scenario with `render = false` renders no frames, so a detector that needs them
+/// ([`crate::detector::needs_frames`]) would report nothing in every frame and give a
+/// plausible-looking table of misses. The error points at the `render` key.
+pub fn check_frames(scenarios: &[Scenario], detectors: &[String]) -> Result<(), ScenarioError> {
+    for sc in scenarios.iter().filter(|s| !s.world.render) {
+        if let Some(d) = detectors
+            .iter()
+            .find(|d| crate::detector::needs_frames(d) == Some(true))
+        {
+            return Err(frames_refusal(sc, d));
+        }
+    }
+    Ok(())
+}
+
+/// The refusal of detector `detector` in `sc`, which renders no frames.
+pub(crate) fn frames_refusal(sc: &Scenario, detector: &str) -> ScenarioError {
+    let frameless: Vec<&str> = crate::detector::names()
+        .into_iter()
+        .filter(|d| crate::detector::needs_frames(d) == Some(false))
+        .collect();
+    ScenarioError {
+        path: sc.path.clone(),
+        line: sc.render_line,
+        key: Some("render".to_string()),
+        message: format!(
+            "render = false, but detector `{detector}` needs rendered frames (it would see \
+             nothing): allowed render = false only with detectors that read no frames ({}); \
+             remove the key or choose another detector",
+            frameless.join(", ")
+        ),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

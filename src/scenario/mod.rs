@@ -12,7 +12,8 @@ mod tests;
 use behavior::{ControllerConfig, HeadScan, Tour, Waypoint};
 use camera::{CameraError, CameraPreset, SensorControls};
 use check::{Hi, Lo, fmt_num, num, opt, opt_deg, overlap, placement};
-pub use components::{OverrideError, check_overrides, component_params};
+pub(crate) use components::frames_refusal;
+pub use components::{OverrideError, check_frames, check_overrides, component_params};
 use doc::{Doc, Issue, join};
 use field::{FieldError, FieldMap, Material, ParamValue, Params, Pose2, RobotSpec};
 use glam::DVec2;
@@ -73,6 +74,9 @@ pub struct Scenario {
     pub detector_params: BTreeMap<String, Params>,
     /// SHA-256 (hex) of the file's bytes: part of a run's configuration hash.
     pub file_sha256: String,
+    /// The line of the file's `render` key, if it has one (for the refusal of a detector
+    /// that needs frames in a scenario that renders none: [`check_frames`]).
+    pub render_line: Option<usize>,
 }
 
 /// A scenario that could not be loaded. Displays as `path:line: key `k`: message`.
@@ -397,6 +401,10 @@ fn build(doc: &Doc<'_>, raw: RawScenario) -> Result<Scenario, ScenarioError> {
         localizer_params,
         detector_params,
         file_sha256: crate::sha256::hex(doc.text.as_bytes()),
+        render_line: doc
+            .value("render")
+            .and_then(|_| doc.span_of("render"))
+            .map(|s| doc::line_of(doc.text, s.start)),
     };
     // every component table is handed to its component now, not when a run starts
     components::check_tables(doc, &scenario)?;

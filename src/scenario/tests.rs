@@ -887,3 +887,48 @@ fn command_line_parameters_are_checked_over_each_scenario_before_any_run() {
         "{e}"
     );
 }
+
+#[test]
+fn render_false_refuses_a_detector_that_needs_frames_naming_the_key_and_the_detector() {
+    let sc = ok(&format!("render = false\n{MINIMAL}"));
+    let scenarios = std::slice::from_ref(&sc);
+    let e = check_frames(scenarios, &["oracle".into(), "scanlines".into()]).unwrap_err();
+    expect(
+        &e,
+        1,
+        "render",
+        &[
+            "render = false, but detector `scanlines` needs rendered frames",
+            "allowed render = false only with detectors that read no frames (oracle)",
+        ],
+    );
+    let e = check_frames(scenarios, &["ga-cellular".into()]).unwrap_err();
+    assert!(e.to_string().contains("detector `ga-cellular`"), "{e}");
+    // the oracle reads no frames; a scenario that renders takes every detector
+    assert!(check_frames(scenarios, &["oracle".into()]).is_ok());
+    let rendering = ok(MINIMAL);
+    assert!(check_frames(std::slice::from_ref(&rendering), &["scanlines".into()]).is_ok());
+    // the run loop refuses it too (a library caller that skipped the check)
+    let overrides = BTreeMap::new();
+    let results = crate::run::run(&crate::run::RunRequest {
+        scenario: &sc,
+        detector: "scanlines",
+        localizers: &["odometry".to_string()],
+        seed: 1,
+        overrides: &overrides,
+    });
+    let msg = results[0].1.as_ref().unwrap_err().to_string();
+    assert!(
+        msg.contains("key `render`") && msg.contains("`scanlines`"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn the_detector_registry_knows_which_detectors_need_frames() {
+    assert_eq!(crate::detector::needs_frames("oracle"), Some(false));
+    for d in vision::names() {
+        assert_eq!(crate::detector::needs_frames(d), Some(true), "{d}");
+    }
+    assert_eq!(crate::detector::needs_frames("eyes"), None);
+}

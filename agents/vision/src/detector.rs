@@ -63,11 +63,14 @@ pub struct Registration {
     pub name: &'static str,
     /// One line on what it is.
     pub description: &'static str,
+    /// Whether it reads rendered frames (every detector on the [`Frontend`] does): a
+    /// scenario with `render = false` refuses it before any run starts.
+    pub needs_frames: bool,
     build: fn(&RobotSetup<'_>) -> Result<Box<dyn Detector>, ParamError>,
 }
 
 impl Registration {
-    /// A registration.
+    /// A registration of a detector that reads rendered frames.
     pub const fn new(
         name: &'static str,
         description: &'static str,
@@ -76,7 +79,16 @@ impl Registration {
         Registration {
             name,
             description,
+            needs_frames: true,
             build,
+        }
+    }
+
+    /// The same registration for a detector that reads no frames.
+    pub const fn without_frames(self) -> Registration {
+        Registration {
+            needs_frames: false,
+            ..self
         }
     }
 }
