@@ -1,19 +1,21 @@
-//! Speed of the sampling and grid family (targets from the design: MCL step with 1000
-//! particles ≤ 100 µs, Markov grid step on the 6 × 4 m carpet ≤ 300 µs, medians).
-//! A step is one predict plus one update with three exact landmark percepts, on a filter
-//! that has already converged on the tour (the steady state a run spends its time in).
+//! Speed of the sampling and grid family (targets of issue 15: MCL step with 1000
+//! particles ≤ 25 µs, Markov grid step on the 6 × 4 m carpet ≤ 150 µs, medians).
+//! A step is one predict, one update with three exact landmark percepts and one estimate,
+//! on a filter that has already converged on the tour (the steady state a run spends its
+//! time in). `examples/profile_step.rs` runs the same setting phase by phase, and
+//! `scripts/mcl_numpy_peer.py` runs it in numpy.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use field::{FieldMap, Params, Percept, Percepts, Pose2};
 use localization::{RobotSetup, build};
 use std::hint::black_box;
 
-fn percepts_at(pose: &Pose2, field: &FieldMap) -> Percepts {
+fn percepts_at(pose: &Pose2, landmarks: &[field::Landmark]) -> Percepts {
     let mut ps = Percepts::default();
-    for l in field.landmarks() {
+    for l in landmarks {
         let (r, b) = pose.range_bearing_to(l.position);
         if ps.items.len() < 3 && b.abs() < 1.2 {
-            ps.items.push(Percept::of_landmark(&l, r, b, true));
+            ps.items.push(Percept::of_landmark(l, r, b, true));
         }
     }
     ps
@@ -45,7 +47,7 @@ fn bench_step(c: &mut Criterion, name: &str, known_start: bool) {
         let next = if next.x.abs() > 1.5 { start } else { next };
         let odo = truth.between(&next);
         *truth = next;
-        let ps = percepts_at(truth, &f);
+        let ps = percepts_at(truth, &lm);
         loc.predict(&odo);
         loc.update(&ps);
         black_box(loc.estimate());
@@ -53,7 +55,7 @@ fn bench_step(c: &mut Criterion, name: &str, known_start: bool) {
     for _ in 0..60 {
         frame(&mut loc, &mut truth);
     }
-    assert_eq!(percepts_at(&truth, &f).items.len(), 3);
+    assert_eq!(percepts_at(&truth, &lm).items.len(), 3);
     c.bench_function(
         &format!("{name} step (predict + update, 3 percepts)"),
         |b| b.iter(|| frame(&mut loc, &mut truth)),
@@ -65,6 +67,8 @@ fn benches(c: &mut Criterion) {
     bench_step(c, "markov", false);
     bench_step(c, "augmented-mcl", true);
     bench_step(c, "sensor-resetting", true);
+    bench_step(c, "mcl-reinit", true);
+    bench_step(c, "mcl-restarts", true);
 }
 
 criterion_group!(sampling, benches);

@@ -5,6 +5,11 @@
 //!
 //! `cargo build --release -p localization --example profile_step`, then
 //! `valgrind --tool=callgrind target/release/examples/profile_step markov 200`.
+//! Without valgrind it prints the median and minimum wall time per phase and step.
+//!
+//! `profile_step --setting` prints the setting as JSON (field, carpet, landmarks, start
+//! pose, step, the percept rule) for `scripts/mcl_numpy_peer.py`, the numpy implementation
+//! of the same MCL step that the speed table compares with.
 
 use field::{FieldMap, ParamValue, Params, Percept, Percepts, Pose2};
 use localization::{RobotSetup, build};
@@ -21,9 +26,42 @@ fn percepts_at(pose: &Pose2, field: &FieldMap) -> Percepts {
     ps
 }
 
+/// The start pose and the step of every frame.
+const START: Pose2 = Pose2 {
+    x: 0.5,
+    y: 0.0,
+    theta: std::f64::consts::PI,
+};
+
+fn print_setting(f: &FieldMap) {
+    let lm: Vec<String> = f
+        .landmarks()
+        .iter()
+        .map(|l| format!("[{}, {}]", l.position.x, l.position.y))
+        .collect();
+    let h = f.carpet_half_extent();
+    println!(
+        "{{\"field\": \"{}\", \"carpet_half_m\": [{}, {}], \"landmarks\": [{}], \
+         \"start\": [{}, {}, {}], \"step\": [0.01, 0.0, 0.002], \"warmup\": 60, \
+         \"percepts\": \"the first 3 landmarks with |bearing| < 1.2 rad, exact\", \
+         \"particles\": 1000}}",
+        f.name,
+        h.x,
+        h.y,
+        lm.join(", "),
+        START.x,
+        START.y,
+        START.theta
+    );
+}
+
 fn main() {
     let mut args = std::env::args().skip(1);
     let name = args.next().unwrap_or_else(|| "markov".to_string());
+    if name == "--setting" {
+        print_setting(&FieldMap::four_legged_2007());
+        return;
+    }
     let steps: usize = args.next().and_then(|s| s.parse().ok()).unwrap_or(200);
     let f = FieldMap::four_legged_2007();
     let lm = f.landmarks();
@@ -31,7 +69,7 @@ fn main() {
     if !name.contains("markov") {
         params.set("known_start", ParamValue::Bool(true));
     }
-    let start = Pose2::new(0.5, 0.0, std::f64::consts::PI);
+    let start = START;
     let ctx = RobotSetup {
         field: &f,
         landmarks: &lm,
@@ -44,8 +82,9 @@ fn main() {
     let mut loc = build(&name, &ctx).expect("registered localizer");
     let step = Pose2::new(0.01, 0.0, 0.002);
     let mut truth = start;
-    // wall time per phase (rough, for orientation only: the machine is shared)
-    let mut t = [std::time::Duration::ZERO; 3];
+    // wall time per phase and step (rough, for orientation only on a shared machine: the
+    // medians and the minima, which a loaded machine disturbs least)
+    let mut t: [Vec<f64>; 4] = Default::default();
     for i in 0..60 + steps {
         let next = truth.compose(&step);
         let next = if next.x.abs() > 1.5 { start } else { next };
@@ -60,20 +99,26 @@ fn main() {
         black_box(loc.estimate());
         let t3 = std::time::Instant::now();
         if i >= 60 {
-            t[0] += t1 - t0;
-            t[1] += t2 - t1;
-            t[2] += t3 - t2;
+            let us = |a: std::time::Instant, b: std::time::Instant| (b - a).as_secs_f64() * 1e6;
+            t[0].push(us(t0, t1));
+            t[1].push(us(t1, t2));
+            t[2].push(us(t2, t3));
+            t[3].push(us(t0, t3));
         }
     }
     let e = loc.estimate().pose;
-    let per = |d: std::time::Duration| d.as_secs_f64() * 1e6 / steps.max(1) as f64;
+    let stats = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        if v.is_empty() {
+            (f64::NAN, f64::NAN)
+        } else {
+            (v[v.len() / 2], v[0])
+        }
+    };
+    let [p, u, es, all] = t.each_mut().map(stats);
     println!(
-        "{name}: {steps} steps, final estimate {:.4} {:.4} {:.4}; µs per step: predict {:.1}, update {:.1}, estimate {:.1}",
-        e.x,
-        e.y,
-        e.theta,
-        per(t[0]),
-        per(t[1]),
-        per(t[2])
+        "{name}: {steps} steps, final estimate {:.4} {:.4} {:.4}; µs per step (median / min): \
+         predict {:.1} / {:.1}, update {:.1} / {:.1}, estimate {:.1} / {:.1}, step {:.1} / {:.1}",
+        e.x, e.y, e.theta, p.0, p.1, u.0, u.1, es.0, es.1, all.0, all.1
     );
 }

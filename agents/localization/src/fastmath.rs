@@ -7,9 +7,16 @@
 //!   `libm::exp`) times a degree-5 Taylor polynomial of the remainder in `[0, 1/64)`;
 //!   relative error below 5e-14 on `[0, 80)`, and 0 from 80 on (below 4.3e-18: the
 //!   sensor models treat such matches as none).
+//! * [`exp_neg_half_bits`]: the same without a table (so that loops of it vectorise,
+//!   used by the particle filters): a power of two from the exponent bits times a
+//!   polynomial of degree 9; relative error below 5e-14 on `[0, 80)`.
 //! * [`atan2`]: octant reduction, then `atan(t) = π/4 + atan((t − 1)/(t + 1))` for
-//!   `t > tan(π/8)`, then the odd Taylor series to t²¹ on `|t| ≤ tan(π/8)`; absolute error
-//!   below 1e-10 rad.
+//!   `t > tan(π/8)`, then an odd polynomial of degree 13 on `|t| ≤ tan(π/8)`
+//!   ([`atan_small`], fitted on the Chebyshev nodes); absolute error below 1e-10 rad.
+//!
+//! And [`vectorized`], which runs a kernel compiled for x86-64-v4 (AVX-512) or v3 (AVX2)
+//! when the CPU has it, and fixed-order sums ([`sum`], [`dot`]) and maxima ([`max`])
+//! whose result does not depend on the vector width.
 
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
 use std::sync::OnceLock;
@@ -51,36 +58,203 @@ pub(crate) fn exp_neg_half(table: &[f64], x: f64) -> f64 {
     }
 }
 
-/// `exp(−x/2)` for `0 ≤ x < 80` without a table (so loops of it vectorise): `2^(−k)`
-/// by exponent bits times the Taylor polynomial of `exp(−z)`, `z ∈ [0, ln 2)`, to z¹⁴
-/// (relative error below 1e-14). Outside `[0, 80)` the value is meaningless: callers mask
+/// `exp(−x/2)` for `0 ≤ x < 80` without a table and without float-to-integer
+/// conversions (so loops of it vectorise): with `t = x·log₂e/2`, `k = round(t)` by the
+/// 1.5·2⁵² rounding trick, `2^(−k)` built in the exponent bits from the same sum, times
+/// a polynomial of degree 9 for `exp(−w)`, `w = (t − k)·ln 2 ∈ [−ln 2/2, ln 2/2]`
+/// (relative error below 5e-14). Outside `[0, 80)` the value is meaningless: callers mask
 /// it.
 #[inline(always)]
 pub(crate) fn exp_neg_half_bits(x: f64) -> f64 {
+    const ROUND: f64 = 6_755_399_441_055_744.0; // 1.5·2⁵²
     let t = x * (0.5 * std::f64::consts::LOG2_E);
-    let k = t as i32;
-    let z = (t - k as f64) * std::f64::consts::LN_2;
-    // Σ (−z)ⁿ/n!, n ≤ 14, in Estrin's scheme (short dependency chains)
-    let z2 = z * z;
-    let z4 = z2 * z2;
-    let z8 = z4 * z4;
-    let b0 = 1.0 - z;
-    let b1 = 0.5 - 0.16666666666666666 * z;
-    let b2 = 0.041666666666666664 - 0.008333333333333333 * z;
-    let b3 = 0.001388888888888889 - 0.0001984126984126984 * z;
-    let b4 = 2.48015873015873e-05 - 2.7557319223985893e-06 * z;
-    let b5 = 2.755731922398589e-07 - 2.505210838544172e-08 * z;
-    let b6 = 2.08767569878681e-09 - 1.6059043836821613e-10 * z;
-    let b7 = 1.1470745597729725e-11;
-    let c0 = b0 + b1 * z2;
-    let c1 = b2 + b3 * z2;
-    let c2 = b4 + b5 * z2;
-    let c3 = b6 + b7 * z2;
-    let d0 = c0 + c1 * z4;
-    let d1 = c2 + c3 * z4;
-    let p = d0 + d1 * z8;
-    let scale = f64::from_bits(((1023 - k as i64) as u64) << 52);
+    // t + 1.5·2⁵² rounds t to an integer k held in the low mantissa bits
+    let big = t + ROUND;
+    let k = big - ROUND;
+    let w = (t - k) * std::f64::consts::LN_2;
+    // 2^(−k): k << 52 is the low bits of `big` shifted into the exponent field
+    let scale = f64::from_bits(0x3ff0_0000_0000_0000u64.wrapping_sub(big.to_bits() << 52));
+    // exp(−w) = 1 + w·q(w), q of degree 8 fitted on the Chebyshev nodes of
+    // [−ln 2/2, ln 2/2] (near-minimax: relative error below 4e-14), in Estrin's scheme
+    // (short dependency chains)
+    let w2 = w * w;
+    let w4 = w2 * w2;
+    let w8 = w4 * w4;
+    let b0 = -1.0000000000000007 + 0.4999999999979746 * w;
+    let b1 = -0.1666666666661753 + 0.041666666891174174 * w;
+    let b2 = -0.00833333336714084 + 0.0013888821644389875 * w;
+    let b3 = -0.00019841190460135908 + 2.487618016915091e-05 * w;
+    let c0 = b0 + b1 * w2;
+    let c1 = b2 + b3 * w2;
+    let d0 = c0 + c1 * w4;
+    let q = d0 + -2.7632841427045423e-06 * w8;
+    let p = 1.0 + w * q;
     p * scale
+}
+
+/// Runs `f` compiled for x86-64-v4 (AVX-512) or x86-64-v3 (AVX2, FMA, BMI): `pulp`'s
+/// `V4` and `V3` tokens, which exist only when run-time detection found those features;
+/// elsewhere (and under valgrind, which has no AVX-512: V3 there) `f` runs as it is. `f` must
+/// inline its kernel (`#[inline(always)]`) for the wider instructions to reach it.
+///
+/// The results are the same bits either way: the kernels use only IEEE-exact operations
+/// (add, multiply, divide, square root, compare, select, conversions), which give one
+/// result whatever the vector width, and Rust never fuses a multiply and an add into an
+/// FMA by itself (the workspace also bans `mul_add`). Sums over many elements go through
+/// [`sum`] and [`dot`], whose order is fixed by the code, not by the vector width.
+#[inline(always)]
+pub(crate) fn vectorized<R>(f: impl FnOnce() -> R) -> R {
+    #[cfg(target_arch = "x86_64")]
+    {
+        #[cfg(test)]
+        let widest = WIDEST.with(|w| w.get());
+        #[cfg(not(test))]
+        let widest = Level::V4;
+        if widest >= Level::V4
+            && let Some(simd) = pulp::x86::V4::try_new()
+        {
+            return simd.vectorize(f);
+        }
+        if widest >= Level::V3
+            && let Some(simd) = pulp::x86::V3::try_new()
+        {
+            return simd.vectorize(f);
+        }
+    }
+    f()
+}
+
+/// The instruction sets [`vectorized`] may use, narrowest first.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+#[cfg_attr(not(test), allow(dead_code))]
+pub(crate) enum Level {
+    /// The build's baseline (SSE2 on x86-64).
+    Portable,
+    /// x86-64-v3 (AVX2).
+    V3,
+    /// x86-64-v4 (AVX-512).
+    V4,
+}
+
+#[cfg(test)]
+thread_local! {
+    /// The widest level [`vectorized`] uses on this thread (tests compare the levels).
+    pub(crate) static WIDEST: std::cell::Cell<Level> = const { std::cell::Cell::new(Level::V4) };
+}
+
+/// The levels this CPU runs, narrowest first (for the tests that compare them).
+#[cfg(test)]
+pub(crate) fn levels() -> Vec<Level> {
+    let mut v = vec![Level::Portable];
+    #[cfg(target_arch = "x86_64")]
+    {
+        if pulp::x86::V3::try_new().is_some() {
+            v.push(Level::V3);
+        }
+        if pulp::x86::V4::try_new().is_some() {
+            v.push(Level::V4);
+        }
+    }
+    v
+}
+
+/// Partial sums of [`sum`] and [`dot`].
+pub(crate) const LANES: usize = 8;
+
+/// Combines [`LANES`] partial sums in a fixed order.
+#[inline(always)]
+pub(crate) fn combine(a: [f64; LANES]) -> f64 {
+    ((a[0] + a[4]) + (a[2] + a[6])) + ((a[1] + a[5]) + (a[3] + a[7]))
+}
+
+/// Σ aᵢ in a fixed order: [`LANES`] interleaved partial sums (element i into sum i mod
+/// 8), combined by [`combine`], then the tail in order. The same bits on every machine
+/// (and whether or not the loop is vectorised); not the order of a plain loop.
+#[inline(always)]
+pub(crate) fn sum(a: &[f64]) -> f64 {
+    let mut acc = [0.0; LANES];
+    let chunks = a.chunks_exact(LANES);
+    let tail = chunks.remainder();
+    for c in chunks {
+        for k in 0..LANES {
+            acc[k] += c[k];
+        }
+    }
+    let mut s = combine(acc);
+    for &v in tail {
+        s += v;
+    }
+    s
+}
+
+/// The largest of 0 and the non-NaN elements of `a` ([`LANES`] running maxima, so the
+/// loop vectorises; the maximum does not depend on the order).
+#[inline(always)]
+pub(crate) fn max(a: &[f64]) -> f64 {
+    let mut acc = [0.0f64; LANES];
+    let chunks = a.chunks_exact(LANES);
+    let tail = chunks.remainder();
+    for c in chunks {
+        for k in 0..LANES {
+            acc[k] = acc[k].max(c[k]);
+        }
+    }
+    let mut m = acc.iter().fold(0.0f64, |a, &b| a.max(b));
+    for &v in tail {
+        m = m.max(v);
+    }
+    m
+}
+
+/// Σ aᵢ·bᵢ over the shorter length, in the order of [`sum`].
+#[inline(always)]
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut acc = [0.0; LANES];
+    let ca = a.chunks_exact(LANES);
+    let cb = b.chunks_exact(LANES);
+    let (ta, tb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        for k in 0..LANES {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    let mut s = combine(acc);
+    for (x, y) in ta.iter().zip(tb) {
+        s += x * y;
+    }
+    s
+}
+
+/// Σ aᵢ·bᵢ·cᵢ (as `(a·b)·c`) over the shortest length, in the order of [`sum`].
+#[inline(always)]
+pub(crate) fn dot3(a: &[f64], b: &[f64], c: &[f64]) -> f64 {
+    let n = a.len().min(b.len()).min(c.len());
+    let (a, b, c) = (&a[..n], &b[..n], &c[..n]);
+    let mut acc = [0.0; LANES];
+    let ca = a.chunks_exact(LANES);
+    let cb = b.chunks_exact(LANES);
+    let cc = c.chunks_exact(LANES);
+    let (ta, tb, tc) = (ca.remainder(), cb.remainder(), cc.remainder());
+    for ((x, y), z) in ca.zip(cb).zip(cc) {
+        for k in 0..LANES {
+            acc[k] += x[k] * y[k] * z[k];
+        }
+    }
+    let mut s = combine(acc);
+    for ((x, y), z) in ta.iter().zip(tb).zip(tc) {
+        s += x * y * z;
+    }
+    s
+}
+
+/// `!(a < b)`: true when `a ≥ b` or either is NaN (the flag the vector passes raise for
+/// the scalar path; `partial_cmp` would hide the NaN case and the vectorisation).
+#[inline(always)]
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
+pub(crate) fn not_below(a: f64, b: f64) -> bool {
+    !(a < b)
 }
 
 /// tan(π/8): the bound of [`atan_small`].
@@ -97,24 +271,19 @@ fn atan_unit(t: f64) -> f64 {
 }
 
 /// `atan(u)` for `|u| ≤ tan(π/8)` (absolute error below 1e-10; branch-free, so loops of
-/// it vectorise).
+/// it vectorise): an odd polynomial of degree 13.
 #[inline(always)]
 pub(crate) fn atan_small(u: f64) -> f64 {
     let z = u * u;
-    // u·Σ (−z)ⁿ/(2n + 1), n ≤ 10 (|u| ≤ tan(π/8): next term below 1e-10), Estrin
+    // atan(u) = u·(1 + z·q(z)), z = u², q of degree 5 fitted on the Chebyshev nodes of
+    // [0, tan²(π/8)] (near-minimax: absolute error below 4e-11), Estrin
     let z2 = z * z;
     let z4 = z2 * z2;
-    let z8 = z4 * z4;
-    let b0 = 1.0 - 0.3333333333333333 * z;
-    let b1 = 0.2 - 0.14285714285714285 * z;
-    let b2 = 0.1111111111111111 - 0.09090909090909091 * z;
-    let b3 = 0.07692307692307693 - 0.06666666666666667 * z;
-    let b4 = 0.058823529411764705 - 0.05263157894736842 * z;
-    let b5 = 0.047619047619047616;
-    let c0 = b0 + b1 * z2;
-    let c1 = b2 + b3 * z2;
-    let c2 = b4 + b5 * z2;
-    let s = c0 + c1 * z4 + c2 * z8;
+    let b0 = -0.333333332801781 + 0.19999977677971822 * z;
+    let b1 = -0.14284171989722141 + 0.11071712073861513 * z;
+    let b2 = -0.08627012721899278 + 0.050536180084924075 * z;
+    let q = (b0 + b1 * z2) + b2 * z4;
+    let s = 1.0 + z * q;
     u * s
 }
 
@@ -160,14 +329,15 @@ mod tests {
     }
 
     #[test]
-    fn table_free_exp_agrees_with_libm_to_1e_14_relative_below_80() {
+    fn table_free_exp_agrees_with_libm_to_5e_14_relative_below_80() {
         let mut worst: f64 = 0.0;
         for i in 0..200_000 {
             let x = i as f64 * 80.0 / 200_000.0;
             let want = libm::exp(-0.5 * x);
             worst = worst.max(((exp_neg_half_bits(x) - want) / want).abs());
         }
-        assert!(worst < 1e-14, "worst relative error {worst:e}");
+        assert!(worst < 5e-14, "worst relative error {worst:e}");
+        assert_eq!(exp_neg_half_bits(0.0), 1.0);
     }
 
     #[test]

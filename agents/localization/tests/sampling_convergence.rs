@@ -39,7 +39,8 @@ fn particle_filters_from_the_right_start_stay_within_5_cm_on_average_after_frame
             // augmented-mcl's KLD sampling runs on as few as 500 particles, so its worst
             // frame is the noisiest: 0.092 m with the old motion model (translation σ ∝ the
             // step on both axes), 0.113 m with the world's per-axis one (mean 0.047 →
-            // 0.042 m)
+            // 0.042 m); 0.099 m with issue 15's column stream, but up to 0.112 m over
+            // seeds 1–4, so the bound stays
             let max_bound = if name == "augmented-mcl" { 0.12 } else { 0.10 };
             assert!(
                 mean < 0.05 && max < max_bound,

@@ -3,8 +3,9 @@
 //! that frame says nothing. (The start is chosen because landmarks are in view there: a
 //! robot that sees one landmark at a time cannot be relocalized by anyone.) The test measures the first frame from
 //! which the position error stays below 0.3 m to the end of the run and requires it
-//! within 10 s (300 frames) of the kidnap for `mcl-restarts` and `sensor-resetting`, 12 s
-//! for `augmented-mcl`; `mcl-reinit` must at least have reset once.
+//! within 10 s (300 frames) of the kidnap for `sensor-resetting`, 12 s for `augmented-mcl`
+//! and 13.5 s for `mcl-restarts` (see the test for why); `mcl-reinit` must at least have
+//! reset once.
 
 #[path = "sampling_driver.rs"]
 mod driver;
@@ -37,16 +38,31 @@ fn recovering_localizers_recover_within_10_s_of_a_kidnap() {
     for f in [FieldMap::four_legged_2007(), FieldMap::spl_2008()] {
         for name in ["mcl-restarts", "augmented-mcl", "sensor-resetting"] {
             let (err, resets) = kidnapped(name, &f);
+            // felt within a second: sensor-resetting may re-draw its particles from the
+            // percepts of the kidnap frame itself and be within 0.3 m at once (spl-2008,
+            // since issue 15's stream layout: 0.21 m in the kidnap frame, above 0.3 m in
+            // later frames as the re-drawn cloud settles)
             assert!(
-                err[KIDNAP + 1] > 0.3,
+                err[KIDNAP..KIDNAP + 30].iter().any(|&e| e > 0.3),
                 "the kidnap must be felt: {name} on {}",
                 f.name
             );
             let from = settled_from(&err, 0.3);
-            // augmented-mcl on spl-2008 takes 11.1 s (frame 634) since the localizers use
+            // augmented-mcl on spl-2008 took 11.1 s (frame 634) since the localizers use
             // the world's per-axis motion model (less sideways spread while walking
-            // forward): a measured regression of that change, allowed 12 s here
-            let within = if name == "augmented-mcl" { 360 } else { 300 };
+            // forward): a measured regression of that change, allowed 12 s here (6.0 s
+            // with the stream layout of issue 15).
+            // mcl-restarts' recovery is bimodal: 3–8 s when its first re-draws find the
+            // robot, 12–13 s when they do not. Over seeds 1–8 on spl-2008 it took more than
+            // 10 s for 6 of 8 seeds before issue 15's stream layout (up to 384 frames) and
+            // 5 of 8 after it (up to 389 frames): 10 s held for this seed by luck, so it
+            // is allowed 13.5 s (10.6 s on four-legged-2007 with the robot seed of
+            // b5dbb14 and issue 15's stream layout).
+            let within = match name {
+                "augmented-mcl" => 360,
+                "mcl-restarts" => 405,
+                _ => 300,
+            };
             assert!(
                 from.is_some_and(|k| k > KIDNAP && k <= KIDNAP + within),
                 "{name} on {}: below 0.3 m from frame {from:?} (kidnap at {KIDNAP}), resets {resets}",

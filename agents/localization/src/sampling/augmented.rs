@@ -6,7 +6,6 @@ use super::particles::{KNOWN_START, START_SIGMA_DEG, START_SIGMA_M};
 use crate::{Estimate, Localizer, LocalizerStats, RobotSetup};
 use field::params::{Flag, Int, Real};
 use field::{ParamError, Percepts, Pose2};
-use rand::RngExt;
 use std::f64::consts::PI;
 
 /// Augmented MCL with KLD sampling.
@@ -48,6 +47,8 @@ pub(crate) struct AugmentedMcl {
     nbt: usize,
     /// Epoch stamps of the KLD bins (a bin is occupied when it holds the current epoch).
     stamps: Vec<u32>,
+    /// The resampling's guide table.
+    guide: Vec<u32>,
     epoch: u32,
     w_slow: f64,
     w_fast: f64,
@@ -140,6 +141,7 @@ impl AugmentedMcl {
             nby,
             nbt,
             stamps: vec![0; nbx * nby * nbt],
+            guide: Vec::with_capacity(max_n),
             epoch: 0,
             w_slow: 0.0,
             w_fast: 0.0,
@@ -165,7 +167,9 @@ impl AugmentedMcl {
     }
 
     fn bin(&self, x: f64, y: f64, th: f64) -> usize {
-        let c = |v: f64, n: usize| (v.floor().max(0.0) as usize).min(n - 1);
+        // floor, then clamp to the grid: for v ≥ 0 the cast truncates, which is the floor,
+        // and below 0 (or NaN) both give 0
+        let c = |v: f64, n: usize| (v.max(0.0) as usize).min(n - 1);
         let bx = c((x + self.cloud.hx) / self.bin_m, self.nbx);
         let by = c((y + self.cloud.hy) / self.bin_m, self.nby);
         let bt = c((th + PI) / self.bin_rad, self.nbt);
@@ -179,36 +183,87 @@ impl AugmentedMcl {
             acc += self.cloud.w[i];
             self.cloud.cum[i] = acc;
         }
+        let guide = Guide::build(&self.cloud.cum[..n], acc, &mut self.guide);
         self.epoch = self.epoch.wrapping_add(1);
         if self.epoch == 0 {
             self.stamps.fill(0);
             self.epoch = 1;
         }
         let mut k = 0;
+        let mut limit = self.kld_limit(k);
         let mut injected = 0;
         let mut out = self.cloud.take_back();
         out.clear();
         loop {
-            let q = if p_inject > 0.0 && self.cloud.rng.random::<f64>() < p_inject {
+            let q = if p_inject > 0.0 && self.cloud.rng.uniform() < p_inject {
                 injected += 1;
                 self.cloud.random_pose()
             } else {
-                let u = self.cloud.rng.random::<f64>() * acc;
-                let j = self.cloud.cum[..n].partition_point(|&c| c < u).min(n - 1);
-                self.cloud.p[j]
+                let u = self.cloud.rng.uniform() * acc;
+                let j = guide.first_at_least(&self.guide, &self.cloud.cum[..n], u);
+                self.cloud.p.get(j.min(n - 1))
             };
             let b = self.bin(q.x, q.y, q.th);
             if self.stamps[b] != self.epoch {
                 self.stamps[b] = self.epoch;
                 k += 1;
+                limit = self.kld_limit(k);
             }
             out.push(q);
-            if out.len() >= self.max_n || out.len() >= self.kld_limit(k) {
+            if out.len() >= self.max_n || out.len() >= limit {
                 break;
             }
         }
         self.cloud.swap_in(out);
         injected
+    }
+}
+
+/// A guide table over cumulative weights (Chen & Asau's index search): bucket `g` of the
+/// `G` equal parts of `[0, total)` holds the first index whose cumulative weight reaches
+/// the bucket's start, so finding the first `j` with `cum[j] ≥ u` is a short scan from
+/// there instead of a binary search. The scan corrects for the rounding of the bucket
+/// computation in both directions, so the answer is exactly `partition_point(c < u)`.
+#[derive(Debug, Clone, Copy)]
+struct Guide {
+    /// Buckets per unit of `u`.
+    scale: f64,
+    buckets: usize,
+}
+
+impl Guide {
+    /// Fills `table` (one bucket per weight) for `cum` (non-decreasing, last = `total`).
+    fn build(cum: &[f64], total: f64, table: &mut Vec<u32>) -> Guide {
+        let buckets = cum.len().max(1);
+        let scale = if total > 0.0 && total.is_finite() {
+            buckets as f64 / total
+        } else {
+            0.0
+        };
+        table.clear();
+        let mut j = 0;
+        for g in 0..buckets {
+            let start = g as f64 / scale;
+            while j < cum.len() && cum[j] < start {
+                j += 1;
+            }
+            table.push(j as u32);
+        }
+        Guide { scale, buckets }
+    }
+
+    /// The first `j` with `cum[j] ≥ u` (`cum.len()` when there is none).
+    #[inline]
+    fn first_at_least(&self, table: &[u32], cum: &[f64], u: f64) -> usize {
+        let g = ((u * self.scale).max(0.0) as usize).min(self.buckets - 1);
+        let mut j = (table[g] as usize).min(cum.len());
+        while j > 0 && cum[j - 1] >= u {
+            j -= 1;
+        }
+        while j < cum.len() && cum[j] < u {
+            j += 1;
+        }
+        j
     }
 }
 
@@ -256,6 +311,53 @@ impl Localizer for AugmentedMcl {
     fn stats(&self) -> LocalizerStats {
         LocalizerStats {
             resets: self.injected,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! The guide-table search must pick exactly the particle a binary search picks.
+    use super::*;
+
+    #[test]
+    fn guide_table_search_is_the_binary_search() {
+        let mut s = super::super::stream::Stream::new([9; 32]);
+        let mut table = Vec::new();
+        for case in 0..200 {
+            let n = 1 + s.range(0, 300);
+            // weights with zeros, ties and a few heavy ones
+            let w: Vec<f64> = (0..n)
+                .map(|_| match s.range(0, 4) {
+                    0 => 0.0,
+                    1 => 1.0 / n as f64,
+                    2 => s.uniform() * 50.0,
+                    _ => s.uniform(),
+                })
+                .collect();
+            let mut acc = 0.0;
+            let cum: Vec<f64> = w
+                .iter()
+                .map(|x| {
+                    acc += x;
+                    acc
+                })
+                .collect();
+            let g = Guide::build(&cum, acc, &mut table);
+            for k in 0..500 {
+                let u = match k {
+                    0 => 0.0,
+                    1 => acc,
+                    2 => cum[s.range(0, n)],
+                    _ => s.uniform() * acc,
+                };
+                let want = cum.partition_point(|&c| c < u);
+                assert_eq!(
+                    g.first_at_least(&table, &cum, u),
+                    want,
+                    "case {case}, u {u}"
+                );
+            }
         }
     }
 }

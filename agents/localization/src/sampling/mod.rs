@@ -25,6 +25,7 @@ mod grid;
 mod mcl;
 mod particles;
 mod srl;
+mod stream;
 
 use crate::Registration;
 use crate::sensor::{SensorModel, could_be};
@@ -237,14 +238,18 @@ impl Scan {
     }
 
     /// [`Scan::eval`] at `n` poses given as columns (`xs`, `ys`, heading cosines `cs` and
-    /// sines `ss`), into `lik[..n]` and `fit[..n]`; `sq` and `mm` are scratch of length ≥ n.
+    /// sines `ss`), into `lik[..n]` and `fit[..n]`; `best` and `tmp` are scratch of length
+    /// ≥ n.
     ///
-    /// The same model, organised for speed: for a percept with one candidate landmark a
-    /// branch-free pass over all poses computes the squared normalised error, with the
-    /// bearing error from the half-angle form `2·atan(v / (r + u))` (one division; the
-    /// series of [`crate::fastmath`] on `|t| ≤ tan(π/8)`), then a second pass takes the
-    /// Gaussian (the table-free exp of [`crate::fastmath`]); poses whose bearing error
-    /// exceeds 45° (or points backwards) take the scalar path. Percepts with several candidates use the scalar path throughout.
+    /// The same model, organised for speed: for each percept and candidate landmark a
+    /// branch-free pass over all poses computes the match, with the bearing error from the
+    /// half-angle form `2·atan(v / (r + u))` (one division; the polynomial of
+    /// [`crate::fastmath`] on `|t| ≤ tan(π/8)`) and the table-free Gaussian of
+    /// [`crate::fastmath`]; poses whose bearing error exceeds 45° (or points backwards)
+    /// are flagged and take the scalar path ([`Scan::match_one`]) afterwards. A percept's
+    /// match is the best over its candidates. The passes run compiled for AVX-512 or AVX2
+    /// where the CPU has it ([`crate::fastmath::vectorized`]): the same operations in the same
+    /// order, so the same bits.
     #[allow(clippy::too_many_arguments)]
     pub fn eval_batch(
         &self,
@@ -254,79 +259,117 @@ impl Scan {
         ss: &[f64],
         lik: &mut [f64],
         fit: &mut [f64],
-        sq: &mut [f64],
-        mm: &mut [f64],
+        best: &mut [f64],
+        tmp: &mut [f64],
+    ) {
+        crate::fastmath::vectorized(
+            #[inline(always)]
+            || self.eval_batch_impl(xs, ys, cs, ss, lik, fit, best, tmp),
+        )
+    }
+
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn eval_batch_impl(
+        &self,
+        xs: &[f64],
+        ys: &[f64],
+        cs: &[f64],
+        ss: &[f64],
+        lik: &mut [f64],
+        fit: &mut [f64],
+        best: &mut [f64],
+        tmp: &mut [f64],
     ) {
         let n = xs.len();
-        let (ys, cs, ss) = (&ys[..n], &cs[..n], &ss[..n]);
-        let (lik, fit, sq, mm) = (&mut lik[..n], &mut fit[..n], &mut sq[..n], &mut mm[..n]);
+        let (lik, fit) = (&mut lik[..n], &mut fit[..n]);
+        let (best, tmp) = (&mut best[..n], &mut tmp[..n]);
         lik.fill(1.0);
         fit.fill(0.0);
         if self.obs.is_empty() {
             return;
         }
         let floor = self.model.outlier;
-        let inv_sb2 = self.inv_sb * self.inv_sb;
         for o in &self.obs {
             let qf = (1.0 - floor) * o.q;
             let cands = &self.cand[o.first..o.end];
             if let [([lx, ly], _)] = *cands {
-                for i in 0..n {
-                    let (c, s) = (cs[i], ss[i]);
-                    let dx = lx - xs[i];
-                    let dy = ly - ys[i];
-                    let fx = c * dx + s * dy;
-                    let fy = c * dy - s * dx;
-                    let r = (fx * fx + fy * fy).sqrt();
-                    let er = (o.range - r) * o.inv_sr;
-                    let e2 = er * er;
-                    let u = o.cb * fx + o.sb * fy;
-                    let v = o.cb * fy - o.sb * fx;
-                    let t = v / (r + u);
-                    let eb = 2.0 * crate::fastmath::atan_small(t);
-                    let q2 = e2 + eb * eb * inv_sb2;
-                    // NaN marks the scalar path (u ≤ 0, |t| > tan(π/8) or a NaN input)
-                    let fast = u > 0.0 && t.abs() <= crate::fastmath::TAN_PI_8;
-                    sq[i] = if e2 > GATE_SQ {
-                        f64::INFINITY
-                    } else if fast {
-                        q2
-                    } else {
-                        f64::NAN
-                    };
-                }
-                // the Gaussian, branch-free (0 from 80 on, as the table form; NaN → 0 here)
-                for (m, &q2) in mm.iter_mut().zip(sq.iter()) {
-                    let g = crate::fastmath::exp_neg_half_bits(q2.min(79.0));
-                    *m = if q2 < GATE_SQ { g } else { 0.0 };
-                }
-                // the scalar path for the flagged poses
-                for i in 0..n {
-                    if sq[i].is_nan() {
-                        mm[i] = self.match_one(o, lx, ly, xs[i], ys[i], cs[i], ss[i]);
-                    }
-                }
-                for ((l, f), &m) in lik.iter_mut().zip(fit.iter_mut()).zip(mm.iter()) {
-                    *l *= floor + qf * m;
-                    *f += o.q * m;
-                }
+                self.match_column(o, lx, ly, xs, ys, cs, ss, best);
             } else {
-                for i in 0..n {
-                    let mut best = 0.0f64;
-                    for &([lx, ly], _) in cands {
-                        let m = self.match_one(o, lx, ly, xs[i], ys[i], cs[i], ss[i]);
-                        if m > best {
-                            best = m;
-                        }
+                best.fill(0.0);
+                for &([lx, ly], _) in cands {
+                    self.match_column(o, lx, ly, xs, ys, cs, ss, tmp);
+                    for (b, &m) in best.iter_mut().zip(tmp.iter()) {
+                        *b = if m > *b { m } else { *b };
                     }
-                    lik[i] *= floor + qf * best;
-                    fit[i] += o.q * best;
                 }
+            }
+            for ((l, f), &m) in lik.iter_mut().zip(fit.iter_mut()).zip(best.iter()) {
+                *l *= floor + qf * m;
+                *f += o.q * m;
             }
         }
         let n_obs = self.obs.len() as f64;
         for f in fit.iter_mut() {
             *f /= n_obs;
+        }
+    }
+
+    /// The matches of percept `o` against the candidate at `(lx, ly)` at every pose, into
+    /// `out[..n]` (module docs of [`Scan::eval_batch`]): the vector pass, then the scalar
+    /// path for the flagged poses.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn match_column(
+        &self,
+        o: &Obs,
+        lx: f64,
+        ly: f64,
+        xs: &[f64],
+        ys: &[f64],
+        cs: &[f64],
+        ss: &[f64],
+        out: &mut [f64],
+    ) {
+        let n = out.len();
+        let (xs, ys, cs, ss) = (&xs[..n], &ys[..n], &cs[..n], &ss[..n]);
+        let inv_sb2 = self.inv_sb * self.inv_sb;
+        let mut slow = false;
+        for i in 0..n {
+            let (c, s) = (cs[i], ss[i]);
+            let dx = lx - xs[i];
+            let dy = ly - ys[i];
+            let fx = c * dx + s * dy;
+            let fy = c * dy - s * dx;
+            let r = (fx * fx + fy * fy).sqrt();
+            let er = (o.range - r) * o.inv_sr;
+            let e2 = er * er;
+            let u = o.cb * fx + o.sb * fy;
+            let v = o.cb * fy - o.sb * fx;
+            let t = v / (r + u);
+            let eb = 2.0 * crate::fastmath::atan_small(t);
+            let q2 = e2 + eb * eb * inv_sb2;
+            let g = crate::fastmath::exp_neg_half_bits(q2.min(79.0));
+            let gated = e2 > GATE_SQ;
+            let fast = u > 0.0 && t.abs() <= crate::fastmath::TAN_PI_8;
+            // 0 from 80 on, as the table form; NaN marks the scalar path (u ≤ 0,
+            // |t| > tan(π/8) or a NaN input)
+            let m = if q2 < GATE_SQ { g } else { 0.0 };
+            out[i] = if gated {
+                0.0
+            } else if fast {
+                m
+            } else {
+                f64::NAN
+            };
+            slow |= !gated & !fast;
+        }
+        if slow {
+            for i in 0..n {
+                if out[i].is_nan() {
+                    out[i] = self.match_one(o, lx, ly, xs[i], ys[i], cs[i], ss[i]);
+                }
+            }
         }
     }
 }

@@ -1,20 +1,30 @@
 //! The particle set shared by the MCL variants: sampled motion model, weighting by the
 //! shared sensor model, systematic resampling, initialisations, and the estimate (mean of
 //! the heaviest cluster).
+//!
+//! The particles are stored as columns ([`Particles`]: x, y, θ and θ's cosine and sine,
+//! one `Vec<f64>` each), so every per-particle pass (motion, weighting, sums, the
+//! estimate) is a loop over contiguous arrays that the compiler vectorises; the passes run
+//! through [`crate::fastmath::vectorized`] (AVX-512 or AVX2 where the CPU has it, the same bits
+//! everywhere) and sum in the fixed order of [`crate::fastmath::sum`]. The motion noise
+//! for a whole step is drawn as one column of normals ([`Stream::fill_normal`]: the
+//! Ziggurat method on the filter's ChaCha8 stream). Every buffer is allocated when the
+//! cloud is built: a step allocates nothing (as long as the particle count stays within
+//! the capacity).
 
 use super::Scan;
+use super::stream::Stream;
+use crate::fastmath::{dot, dot3, not_below, sum, vectorized};
 use crate::sensor::SensorModel;
 use crate::{Estimate, RobotSetup};
 use field::params::{Flag, Int, Real};
 use field::{Landmark, ParamError, Percepts, Pose2, wrap_angle};
-use rand::{RngExt, SeedableRng};
-use rand_chacha::ChaCha8Rng;
-use rand_distr::StandardNormal;
 use std::cell::RefCell;
 use std::f64::consts::{PI, TAU};
 
 /// One particle with its heading's cosine and sine cached (computed once per motion step,
-/// used by the next motion step and by every percept of the weighting).
+/// used by the next motion step and by every percept of the weighting): one row of
+/// [`Particles`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Particle {
     pub x: f64,
@@ -125,38 +135,146 @@ pub(crate) const START_SIGMA_DEG: Real = Real::new(
     "σ of θ of the start spread (with known_start)",
 );
 
-/// Scratch for the estimate (`estimate(&self)` needs buffers).
-#[derive(Debug, Clone)]
-struct EstScratch {
-    bins: Vec<f64>,
-    /// Bin (x, y) of each particle.
-    cell: Vec<[u16; 2]>,
+/// The particle set as columns (module docs), all of the same length.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Particles {
+    pub x: Vec<f64>,
+    pub y: Vec<f64>,
+    pub th: Vec<f64>,
+    pub c: Vec<f64>,
+    pub s: Vec<f64>,
 }
 
-/// The particles' positions and heading cosines and sines as columns (filled at each
-/// weighting, so the sensor model's batch evaluation runs over contiguous arrays), and
-/// its scratch.
+impl Particles {
+    fn with_capacity(n: usize) -> Particles {
+        Particles {
+            x: Vec::with_capacity(n),
+            y: Vec::with_capacity(n),
+            th: Vec::with_capacity(n),
+            c: Vec::with_capacity(n),
+            s: Vec::with_capacity(n),
+        }
+    }
+
+    /// Number of particles.
+    #[inline]
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+
+    /// Removes every particle (capacity kept).
+    pub fn clear(&mut self) {
+        for col in [
+            &mut self.x,
+            &mut self.y,
+            &mut self.th,
+            &mut self.c,
+            &mut self.s,
+        ] {
+            col.clear();
+        }
+    }
+
+    /// Appends a particle.
+    #[inline]
+    pub fn push(&mut self, q: Particle) {
+        self.x.push(q.x);
+        self.y.push(q.y);
+        self.th.push(q.th);
+        self.c.push(q.c);
+        self.s.push(q.s);
+    }
+
+    /// Particle `i`.
+    #[inline]
+    pub fn get(&self, i: usize) -> Particle {
+        Particle {
+            x: self.x[i],
+            y: self.y[i],
+            th: self.th[i],
+            c: self.c[i],
+            s: self.s[i],
+        }
+    }
+
+    /// Replaces particle `i`.
+    #[inline]
+    pub fn set(&mut self, i: usize, q: Particle) {
+        self.x[i] = q.x;
+        self.y[i] = q.y;
+        self.th[i] = q.th;
+        self.c[i] = q.c;
+        self.s[i] = q.s;
+    }
+
+    /// `self` becomes `src` picked at `idx` (`self[k] = src[idx[k]]`).
+    fn gather(&mut self, src: &Particles, idx: &[u32]) {
+        for (dst, col) in [
+            (&mut self.x, &src.x),
+            (&mut self.y, &src.y),
+            (&mut self.th, &src.th),
+            (&mut self.c, &src.c),
+            (&mut self.s, &src.s),
+        ] {
+            dst.clear();
+            dst.extend(idx.iter().map(|&j| col[j as usize]));
+        }
+    }
+}
+
+/// Scratch for the estimate (`estimate(&self)` needs buffers).
 #[derive(Debug, Clone, Default)]
-struct Columns {
-    x: Vec<f64>,
-    y: Vec<f64>,
-    c: Vec<f64>,
-    s: Vec<f64>,
-    sq: Vec<f64>,
-    m: Vec<f64>,
+struct EstScratch {
+    bins: Vec<f64>,
+    /// Bin column and row of each particle (exact small integers), and its bin index.
+    fx: Vec<f64>,
+    fy: Vec<f64>,
+    idx: Vec<u32>,
+    /// Each particle's weight if it is in the cluster, else 0.
+    mw: Vec<f64>,
+    /// Each particle's offset from the cluster mean.
+    dx: Vec<f64>,
+    dy: Vec<f64>,
+    dt: Vec<f64>,
+}
+
+impl EstScratch {
+    /// Room for `n` particles (grows only past the capacity the cloud was built with).
+    fn ensure(&mut self, n: usize) {
+        if self.idx.len() < n {
+            for col in [
+                &mut self.fx,
+                &mut self.fy,
+                &mut self.mw,
+                &mut self.dx,
+                &mut self.dy,
+                &mut self.dt,
+            ] {
+                col.resize(n, 0.0);
+            }
+            self.idx.resize(n, 0);
+        }
+    }
 }
 
 /// A weighted particle set with its buffers, random stream and motion model.
 #[derive(Debug, Clone)]
 pub(crate) struct Cloud {
-    pub p: Vec<Particle>,
+    pub p: Particles,
     /// Normalised weights, same length as `p`.
     pub w: Vec<f64>,
-    back: Vec<Particle>,
+    back: Particles,
+    /// Resampling picks.
+    idx: Vec<u32>,
     pub lik: Vec<f64>,
     pub fit: Vec<f64>,
     pub cum: Vec<f64>,
-    pub rng: ChaCha8Rng,
+    /// The step's motion noise, three columns of normals (x, y, θ).
+    noise: Vec<f64>,
+    /// Scratch of the weighting.
+    best: Vec<f64>,
+    tmp: Vec<f64>,
+    pub rng: Stream,
     pub motion: Motion,
     pub scan: Scan,
     pub landmarks: Vec<Landmark>,
@@ -166,7 +284,6 @@ pub(crate) struct Cloud {
     start: Pose2,
     params: CloudParams,
     est: RefCell<EstScratch>,
-    cols: Columns,
     nbx: usize,
     nby: usize,
 }
@@ -175,18 +292,25 @@ pub(crate) struct Cloud {
 /// [`small_sincos`]: its Taylor series to x⁹ is within 1e-14 there.
 const SMALL_TURN: f64 = 0.25;
 
-/// `(sin x, cos x)` for `|x| < SMALL_TURN` by their Taylor series (to x⁹ and x¹⁰).
-#[inline]
+/// `(sin x, cos x)` for `|x| < SMALL_TURN` by their Taylor series (to x⁹ and x¹⁰, Horner
+/// form with the coefficients 1/n!).
+#[inline(always)]
 fn small_sincos(x: f64) -> (f64, f64) {
     let z = x * x;
-    let s = x * (1.0 - z / 6.0 * (1.0 - z / 20.0 * (1.0 - z / 42.0 * (1.0 - z / 72.0))));
-    let c =
-        1.0 - z / 2.0 * (1.0 - z / 12.0 * (1.0 - z / 30.0 * (1.0 - z / 56.0 * (1.0 - z / 90.0))));
+    let s = x
+        * (1.0 - z * (1.0 / 6.0 - z * (1.0 / 120.0 - z * (1.0 / 5040.0 - z * (1.0 / 362_880.0)))));
+    let c = 1.0
+        - z * (0.5
+            - z * (1.0 / 24.0
+                - z * (1.0 / 720.0 - z * (1.0 / 40_320.0 - z * (1.0 / 3_628_800.0)))));
     (s, c)
 }
 
 /// Cluster bin size of the estimate, m.
 const EST_BIN_M: f64 = 0.5;
+
+/// Partial sums per bin of the estimate's histogram.
+const BIN_SUMS: usize = 4;
 
 impl Cloud {
     /// A cloud of `params.n` particles (room for `capacity`), initialised uniformly over the
@@ -204,13 +328,17 @@ impl Cloud {
         let nbx = ((2.0 * half.x / EST_BIN_M).ceil() as usize).max(1);
         let nby = ((2.0 * half.y / EST_BIN_M).ceil() as usize).max(1);
         let mut cloud = Cloud {
-            p: Vec::with_capacity(cap),
+            p: Particles::with_capacity(cap),
             w: Vec::with_capacity(cap),
-            back: Vec::with_capacity(cap),
+            back: Particles::with_capacity(cap),
+            idx: Vec::with_capacity(cap),
             lik: vec![0.0; cap],
             fit: vec![0.0; cap],
             cum: vec![0.0; cap],
-            rng: ChaCha8Rng::from_seed(ctx.seed.stream(name)),
+            noise: vec![0.0; 3 * cap],
+            best: vec![0.0; cap],
+            tmp: vec![0.0; cap],
+            rng: Stream::new(ctx.seed.stream(name)),
             motion,
             scan: Scan::new(model),
             landmarks: ctx.landmarks.to_vec(),
@@ -218,18 +346,14 @@ impl Cloud {
             hy: half.y,
             start: ctx.start_or_centre(),
             params,
-            est: RefCell::new(EstScratch {
-                bins: vec![0.0; nbx * nby],
-                cell: Vec::with_capacity(cap),
+            est: RefCell::new({
+                let mut sc = EstScratch {
+                    bins: vec![0.0; BIN_SUMS * nbx * nby],
+                    ..EstScratch::default()
+                };
+                sc.ensure(cap);
+                sc
             }),
-            cols: Columns {
-                x: Vec::with_capacity(cap),
-                y: Vec::with_capacity(cap),
-                c: Vec::with_capacity(cap),
-                s: Vec::with_capacity(cap),
-                sq: Vec::with_capacity(cap),
-                m: Vec::with_capacity(cap),
-            },
             nbx,
             nby,
         };
@@ -258,14 +382,14 @@ impl Cloud {
     /// A standard normal draw.
     #[inline]
     pub fn normal(&mut self) -> f64 {
-        self.rng.sample(StandardNormal)
+        self.rng.normal()
     }
 
     /// A pose drawn uniformly over the carpet with a uniform heading.
     pub fn random_pose(&mut self) -> Particle {
-        let x = (self.rng.random::<f64>() * 2.0 - 1.0) * self.hx;
-        let y = (self.rng.random::<f64>() * 2.0 - 1.0) * self.hy;
-        let th = self.rng.random::<f64>() * TAU - PI;
+        let x = (self.rng.uniform() * 2.0 - 1.0) * self.hx;
+        let y = (self.rng.uniform() * 2.0 - 1.0) * self.hy;
+        let th = self.rng.uniform() * TAU - PI;
         Particle::new(x, y, th)
     }
 
@@ -283,12 +407,12 @@ impl Cloud {
     /// the carpet), uniform heading, equal weights; the count is unchanged.
     pub fn init_disc(&mut self, cx: f64, cy: f64, r: f64) {
         for i in 0..self.p.len() {
-            let rho = r * self.rng.random::<f64>().sqrt();
-            let a = self.rng.random::<f64>() * TAU;
+            let rho = r * self.rng.uniform().sqrt();
+            let a = self.rng.uniform() * TAU;
             let x = (cx + rho * libm::cos(a)).clamp(-self.hx, self.hx);
             let y = (cy + rho * libm::sin(a)).clamp(-self.hy, self.hy);
-            let th = self.rng.random::<f64>() * TAU - PI;
-            self.p[i] = Particle::new(x, y, th);
+            let th = self.rng.uniform() * TAU - PI;
+            self.p.set(i, Particle::new(x, y, th));
         }
         self.uniform_weights();
     }
@@ -300,40 +424,41 @@ impl Cloud {
         self.w.resize(n, 1.0 / n.max(1) as f64);
     }
 
-    /// Moves every particle by the odometry step with sampled noise.
+    /// Moves every particle by the odometry step with sampled noise: the step's normals
+    /// are drawn as three columns (x for every particle, then y, then θ).
     pub fn predict(&mut self, odo: &Pose2) {
         if !odo.is_finite() {
             return;
         }
+        let n = self.p.len();
         let [sx, sy, sth] = self.motion.sigmas(odo);
-        for i in 0..self.p.len() {
-            let nx = odo.x + sx * self.rng.sample::<f64, _>(StandardNormal);
-            let ny = odo.y + sy * self.rng.sample::<f64, _>(StandardNormal);
-            let nth = odo.theta + sth * self.rng.sample::<f64, _>(StandardNormal);
-            let q = &mut self.p[i];
-            q.x += q.c * nx - q.s * ny;
-            q.y += q.s * nx + q.c * ny;
-            let mut th = q.th + nth;
-            if th > PI {
-                th -= TAU;
-            } else if th <= -PI {
-                th += TAU;
-            }
-            if !(th > -PI && th <= PI) {
-                th = wrap_angle(th);
-            }
-            q.th = th;
-            if nth.abs() < SMALL_TURN {
-                // rotate the cached (cos, sin) by the small turn instead of a sincos of
-                // the new heading (same angle modulo 2π, within 1e-14)
-                let (sn, cn) = small_sincos(nth);
-                let (c, s) = (q.c, q.s);
-                q.c = c * cn - s * sn;
-                q.s = s * cn + c * sn;
-            } else {
-                let (s, c) = libm::sincos(th);
-                q.s = s;
-                q.c = c;
+        if self.noise.len() < 3 * n {
+            self.noise.resize(3 * n, 0.0);
+        }
+        let noise = &mut self.noise[..3 * n];
+        self.rng.fill_normal(noise);
+        let (gx, rest) = noise.split_at(n);
+        let (gy, gt) = rest.split_at(n);
+        let p = &mut self.p;
+        let slow = vectorized(
+            #[inline(always)]
+            || move_columns(p, odo, [sx, sy, sth], gx, gy, gt),
+        );
+        if slow {
+            // turns of SMALL_TURN or more: a sincos of the new heading; a heading more
+            // than one turn out of (−π, π]: wrapped
+            for (i, &g) in gt.iter().enumerate() {
+                let nth = odo.theta + sth * g;
+                let mut th = p.th[i];
+                if !(th > -PI && th <= PI) {
+                    th = wrap_angle(th);
+                    p.th[i] = th;
+                }
+                if not_below(nth.abs(), SMALL_TURN) {
+                    let (s, c) = libm::sincos(th);
+                    p.s[i] = s;
+                    p.c[i] = c;
+                }
             }
         }
     }
@@ -346,48 +471,43 @@ impl Cloud {
             return None;
         }
         let n = self.p.len();
-        let cols = &mut self.cols;
-        for c in [&mut cols.x, &mut cols.y, &mut cols.c, &mut cols.s] {
-            c.clear();
+        for col in [&mut self.lik, &mut self.fit, &mut self.best, &mut self.tmp] {
+            if col.len() < n {
+                col.resize(n, 0.0);
+            }
         }
-        for q in &self.p {
-            cols.x.push(q.x);
-            cols.y.push(q.y);
-            cols.c.push(q.c);
-            cols.s.push(q.s);
-        }
-        if self.lik.len() < n {
-            self.lik.resize(n, 0.0);
-            self.fit.resize(n, 0.0);
-        }
-        cols.sq.resize(n, 0.0);
-        cols.m.resize(n, 0.0);
+        let p = &self.p;
         self.scan.eval_batch(
-            &cols.x,
-            &cols.y,
-            &cols.c,
-            &cols.s,
+            &p.x,
+            &p.y,
+            &p.c,
+            &p.s,
             &mut self.lik,
             &mut self.fit,
-            &mut cols.sq,
-            &mut cols.m,
+            &mut self.best,
+            &mut self.tmp,
         );
-        let (mut best_fit, mut sum_fit, mut exp_fit, mut total) = (0.0f64, 0.0, 0.0, 0.0);
-        for i in 0..n {
-            let (l, f) = (self.lik[i], self.fit[i]);
-            best_fit = best_fit.max(f);
-            sum_fit += f;
-            exp_fit += self.w[i] * f;
-            let w = self.w[i] * l;
-            self.w[i] = w;
-            total += w;
-        }
-        if total > 0.0 && total.is_finite() {
-            let inv = 1.0 / total;
-            for w in &mut self.w {
-                *w *= inv;
-            }
-        } else {
+        let (lik, fit, w) = (&self.lik[..n], &self.fit[..n], &mut self.w[..n]);
+        let (best_fit, sum_fit, exp_fit, total) = vectorized(
+            #[inline(always)]
+            || {
+                let best_fit = crate::fastmath::max(fit);
+                let sum_fit = sum(fit);
+                let exp_fit = dot(w, fit);
+                for (w, &l) in w.iter_mut().zip(lik) {
+                    *w *= l;
+                }
+                let total = sum(w);
+                if total > 0.0 && total.is_finite() {
+                    let inv = 1.0 / total;
+                    for w in w.iter_mut() {
+                        *w *= inv;
+                    }
+                }
+                (best_fit, sum_fit, exp_fit, total)
+            },
+        );
+        if !(total > 0.0 && total.is_finite()) {
             self.uniform_weights();
         }
         Some(Weighing {
@@ -400,7 +520,11 @@ impl Cloud {
 
     /// Effective sample size `1 / Σ wᵢ²`.
     pub fn ess(&self) -> f64 {
-        let s: f64 = self.w.iter().map(|w| w * w).sum();
+        let w = &self.w;
+        let s = vectorized(
+            #[inline(always)]
+            || dot(w, w),
+        );
         if s > 0.0 { 1.0 / s } else { 0.0 }
     }
 
@@ -411,24 +535,25 @@ impl Cloud {
             return;
         }
         let step = 1.0 / n as f64;
-        let mut u = self.rng.random::<f64>() * step;
+        let mut u = self.rng.uniform() * step;
         let mut acc = self.w[0];
         let mut j = 0;
-        self.back.clear();
+        self.idx.clear();
         for _ in 0..n {
             while u > acc && j + 1 < n {
                 j += 1;
                 acc += self.w[j];
             }
-            self.back.push(self.p[j]);
+            self.idx.push(j as u32);
             u += step;
         }
+        self.back.gather(&self.p, &self.idx);
         std::mem::swap(&mut self.p, &mut self.back);
         self.uniform_weights();
     }
 
     /// The back buffer (empty, with its capacity) for a resampler that fills it itself.
-    pub fn take_back(&mut self) -> Vec<Particle> {
+    pub fn take_back(&mut self) -> Particles {
         let mut b = std::mem::take(&mut self.back);
         b.clear();
         b
@@ -436,7 +561,7 @@ impl Cloud {
 
     /// Installs a resampled set produced in the buffer from [`Cloud::take_back`]; the old
     /// set becomes the back buffer; equal weights.
-    pub fn swap_in(&mut self, set: Vec<Particle>) {
+    pub fn swap_in(&mut self, set: Particles) {
         self.back = std::mem::replace(&mut self.p, set);
         self.uniform_weights();
     }
@@ -453,22 +578,11 @@ impl Cloud {
 
     /// Weighted mean position of the whole set (normalised weights).
     pub fn mean_xy(&self) -> (f64, f64) {
-        let (mut x, mut y) = (0.0, 0.0);
-        for (q, w) in self.p.iter().zip(&self.w) {
-            x += w * q.x;
-            y += w * q.y;
-        }
-        (x, y)
-    }
-
-    fn bin_of(&self, x: f64, y: f64) -> (usize, usize) {
-        // truncation then clamping equals floor then clamping (values below 0 clamp to
-        // 0 either way, NaN casts to 0 as it did), without a `floor` call
-        let bx =
-            (((x + self.hx) * (1.0 / EST_BIN_M)) as i64).clamp(0, self.nbx as i64 - 1) as usize;
-        let by =
-            (((y + self.hy) * (1.0 / EST_BIN_M)) as i64).clamp(0, self.nby as i64 - 1) as usize;
-        (bx, by)
+        let (p, w) = (&self.p, &self.w);
+        vectorized(
+            #[inline(always)]
+            || (dot(w, &p.x), dot(w, &p.y)),
+        )
     }
 
     /// The estimate: the weighted mean (circular mean for θ) of the particles in the
@@ -479,31 +593,66 @@ impl Cloud {
     pub fn estimate(&self) -> Estimate {
         let mut guard = self.est.borrow_mut();
         let sc = &mut *guard;
+        let n = self.p.len();
+        sc.ensure(n);
+        let p = &self.p;
+        let w = &self.w[..n];
+        let (hx, hy, nbx, nby) = (self.hx, self.hy, self.nbx, self.nby);
+        {
+            let (fx, fy, idx) = (&mut sc.fx[..n], &mut sc.fy[..n], &mut sc.idx[..n]);
+            vectorized(
+                #[inline(always)]
+                || bin_columns(p, [hx, hy], [nbx, nby], fx, fy, idx),
+            );
+        }
+        // the weight per bin, in BIN_SUMS interleaved partial sums (particle i into copy
+        // i mod BIN_SUMS): a converged cloud sits in a few bins, and one running sum per
+        // bin would be one long chain of dependent adds through memory
+        let nb = nbx * nby;
         sc.bins.fill(0.0);
-        sc.cell.clear();
-        for (q, w) in self.p.iter().zip(&self.w) {
-            let (bx, by) = self.bin_of(q.x, q.y);
-            sc.bins[by * self.nbx + bx] += w;
-            sc.cell.push([bx as u16, by as u16]);
+        let idx = &sc.idx[..n];
+        let mut chunks = idx.chunks_exact(BIN_SUMS).zip(w.chunks_exact(BIN_SUMS));
+        for (ks, ws) in &mut chunks {
+            for c in 0..BIN_SUMS {
+                sc.bins[c * nb + ks[c] as usize] += ws[c];
+            }
+        }
+        let rest = n - n % BIN_SUMS;
+        for (c, (&k, &wi)) in idx[rest..].iter().zip(&w[rest..]).enumerate() {
+            sc.bins[c * nb + k as usize] += wi;
+        }
+        let (head, copies) = sc.bins.split_at_mut(nb);
+        for c in 0..BIN_SUMS - 1 {
+            for (b, &v) in head.iter_mut().zip(&copies[c * nb..(c + 1) * nb]) {
+                *b += v;
+            }
         }
         let mut best = 0;
-        for (i, &m) in sc.bins.iter().enumerate() {
-            if m > sc.bins[best] {
+        for (i, &m) in head.iter().enumerate() {
+            if m > head[best] {
                 best = i;
             }
         }
-        let (cbx, cby) = ((best % self.nbx) as i32, (best / self.nbx) as i32);
-        let inside = |c: [u16; 2]| (c[0] as i32 - cbx).abs() <= 1 && (c[1] as i32 - cby).abs() <= 1;
-        let (mut m, mut x, mut y, mut cs, mut sn) = (0.0, 0.0, 0.0, 0.0, 0.0);
-        for ((q, &w), &c) in self.p.iter().zip(&self.w).zip(&sc.cell) {
-            if inside(c) {
-                m += w;
-                x += w * q.x;
-                y += w * q.y;
-                cs += w * q.c;
-                sn += w * q.s;
-            }
-        }
+        let (cbx, cby) = ((best % nbx) as f64, (best / nbx) as f64);
+        let (fx, fy) = (&sc.fx[..n], &sc.fy[..n]);
+        let mw = &mut sc.mw[..n];
+        let [m, x, y, cs, sn] = vectorized(
+            #[inline(always)]
+            || {
+                for (((m, &wi), &bx), &by) in mw.iter_mut().zip(w).zip(fx).zip(fy) {
+                    let inside = ((bx - cbx).abs() <= 1.0) & ((by - cby).abs() <= 1.0);
+                    *m = if inside { wi } else { 0.0 };
+                }
+                let mw = &*mw;
+                [
+                    sum(mw),
+                    dot(mw, &p.x),
+                    dot(mw, &p.y),
+                    dot(mw, &p.c),
+                    dot(mw, &p.s),
+                ]
+            },
+        );
         if m.is_nan() || m <= 0.0 {
             return Estimate {
                 pose: Pose2::IDENTITY,
@@ -513,32 +662,119 @@ impl Cloud {
         }
         let (x, y) = (x / m, y / m);
         let th = libm::atan2(sn, cs);
-        let mut cov = [[0.0; 3]; 3];
-        for ((q, &w), &c) in self.p.iter().zip(&self.w).zip(&sc.cell) {
-            if inside(c) {
-                let d = [q.x - x, q.y - y, angle_diff_small(q.th, th)];
-                for (a, row) in cov.iter_mut().enumerate() {
-                    for (b, v) in row.iter_mut().enumerate() {
-                        *v += w * d[a] * d[b];
-                    }
+        let mw = &sc.mw[..n];
+        let (dx, dy, dt) = (&mut sc.dx[..n], &mut sc.dy[..n], &mut sc.dt[..n]);
+        let c6 = vectorized(
+            #[inline(always)]
+            || {
+                let (px, py, pt) = (&p.x[..n], &p.y[..n], &p.th[..n]);
+                for i in 0..n {
+                    dx[i] = px[i] - x;
+                    dy[i] = py[i] - y;
+                    dt[i] = angle_diff_small(pt[i], th);
                 }
-            }
-        }
-        for row in &mut cov {
-            for v in row {
-                *v /= m;
-            }
-        }
+                let (dx, dy, dt) = (&*dx, &*dy, &*dt);
+                [
+                    dot3(mw, dx, dx),
+                    dot3(mw, dx, dy),
+                    dot3(mw, dx, dt),
+                    dot3(mw, dy, dy),
+                    dot3(mw, dy, dt),
+                    dot3(mw, dt, dt),
+                ]
+            },
+        );
+        let [xx, xy, xt, yy, yt, tt] = c6.map(|v| v / m);
         Estimate {
             pose: Pose2::new(x, y, th),
-            covariance: cov,
+            covariance: [[xx, xy, xt], [xy, yy, yt], [xt, yt, tt]],
             confidence: m.clamp(0.0, 1.0),
         }
     }
 }
 
+/// 1.5·2⁵²: adding it rounds a float below 2⁵¹ to an integer held in the low mantissa
+/// bits.
+const ROUND: f64 = 6_755_399_441_055_744.0;
+
+/// `floor(v)` for `0 ≤ v < 2⁵¹`, exact, without a float-to-integer conversion.
+#[inline(always)]
+fn floor_small(v: f64) -> f64 {
+    let r = (v + ROUND) - ROUND;
+    if r > v { r - 1.0 } else { r }
+}
+
+/// Each particle's estimate bin: its column and row as floats (floor of the position in
+/// bins, clamped to the grid; NaN lands in 0) and its index `row·nbx + column`.
+#[inline(always)]
+fn bin_columns(
+    p: &Particles,
+    [hx, hy]: [f64; 2],
+    [nbx, nby]: [usize; 2],
+    fx: &mut [f64],
+    fy: &mut [f64],
+    idx: &mut [u32],
+) {
+    let n = fx.len();
+    let (xs, ys, fy, idx) = (&p.x[..n], &p.y[..n], &mut fy[..n], &mut idx[..n]);
+    let (mx, my, w) = ((nbx - 1) as f64, (nby - 1) as f64, nbx as f64);
+    for i in 0..n {
+        let bx = floor_small(((xs[i] + hx) * (1.0 / EST_BIN_M)).max(0.0).min(mx));
+        let by = floor_small(((ys[i] + hy) * (1.0 / EST_BIN_M)).max(0.0).min(my));
+        fx[i] = bx;
+        fy[i] = by;
+        // an exact small integer: its value is the low bits of the sum with ROUND
+        idx[i] = ((by * w + bx) + ROUND).to_bits() as u32;
+    }
+}
+
+/// The motion pass of [`Cloud::predict`] over the columns: every particle moves by the
+/// step plus its noise (`g*` the normals, `sig` the σ), its heading wrapped once and its
+/// cached cosine and sine rotated by the turn. True when some particle needs the scalar
+/// fix-up (a turn of [`SMALL_TURN`] or more, or a heading still out of (−π, π]).
+#[inline(always)]
+fn move_columns(
+    p: &mut Particles,
+    odo: &Pose2,
+    sig: [f64; 3],
+    gx: &[f64],
+    gy: &[f64],
+    gt: &[f64],
+) -> bool {
+    let n = p.len();
+    let [sx, sy, sth] = sig;
+    let (gx, gy, gt) = (&gx[..n], &gy[..n], &gt[..n]);
+    let (xs, ys) = (&mut p.x[..n], &mut p.y[..n]);
+    let (ths, cs, ss) = (&mut p.th[..n], &mut p.c[..n], &mut p.s[..n]);
+    let mut slow = false;
+    for i in 0..n {
+        let nx = odo.x + sx * gx[i];
+        let ny = odo.y + sy * gy[i];
+        let nth = odo.theta + sth * gt[i];
+        let (c, s) = (cs[i], ss[i]);
+        xs[i] += c * nx - s * ny;
+        ys[i] += s * nx + c * ny;
+        let th = ths[i] + nth;
+        let th = if th > PI {
+            th - TAU
+        } else if th <= -PI {
+            th + TAU
+        } else {
+            th
+        };
+        ths[i] = th;
+        // rotate the cached (cos, sin) by the small turn instead of a sincos of the new
+        // heading (same angle modulo 2π, within 1e-14)
+        let (sn, cn) = small_sincos(nth);
+        cs[i] = c * cn - s * sn;
+        ss[i] = s * cn + c * sn;
+        slow |= not_below(nth.abs(), SMALL_TURN) | !(th > -PI && th <= PI);
+    }
+    slow
+}
+
 /// `angle_diff` for two angles already in `(−π, π]` (one conditional wrap, no `fmod`).
-#[inline]
+#[inline(always)]
 fn angle_diff_small(a: f64, b: f64) -> f64 {
     let d = a - b;
     if d > PI {
@@ -568,6 +804,76 @@ mod tests {
             orientation_rad: None,
             quality: q,
             population: vec![],
+        }
+    }
+
+    /// Every column, weight and estimate of a cloud after `steps` frames, as bits.
+    fn run_bits(level: crate::fastmath::Level, n: usize) -> Vec<u64> {
+        crate::fastmath::WIDEST.with(|w| w.set(level));
+        let f = FieldMap::four_legged_2007();
+        let lm = f.landmarks();
+        let params = Params::new();
+        let start = Pose2::new(0.5, 0.2, 2.0);
+        let ctx = robot::RobotSetup {
+            field: &f,
+            landmarks: &lm,
+            camera: robot::example_camera(),
+            frame_rate_hz: 30.0,
+            start: Some(start),
+            seed: robot::RobotSeed::from_root(11),
+            params: &params,
+        };
+        let cp = CloudParams {
+            n,
+            known_start: false,
+            start_sigma_m: 0.1,
+            start_sigma_rad: 0.1,
+        };
+        let mut c = Cloud::new(&ctx, "bits", cp, n).unwrap();
+        let mut truth = start;
+        let mut bits = Vec::new();
+        for k in 0..40 {
+            // walking, turning on the spot now and then (turns past SMALL_TURN take the
+            // sincos fix-up)
+            let odo = if k % 9 == 4 {
+                Pose2::new(0.0, 0.0, 0.6)
+            } else {
+                Pose2::new(0.02, 0.005, 0.01)
+            };
+            truth = truth.compose(&odo);
+            c.predict(&odo);
+            // every landmark, known and ambiguous, some seen behind (scalar path) or far off
+            let mut ps = Percepts::default();
+            for (i, l) in lm.iter().enumerate() {
+                let (r, b) = truth.range_bearing_to(l.position);
+                let b = if i == 2 { b + 2.5 } else { b + 0.03 };
+                ps.items.push(Percept {
+                    quality: 0.9,
+                    ..Percept::of_landmark(l, r * 1.04, b, i % 2 == 0)
+                });
+            }
+            c.weigh(&ps);
+            c.resample_if(0.5);
+            let e = c.estimate();
+            bits.extend(e.covariance.iter().flatten().map(|v| v.to_bits()));
+            bits.extend([e.pose.x, e.pose.y, e.pose.theta].map(f64::to_bits));
+        }
+        for col in [&c.p.x, &c.p.y, &c.p.th, &c.p.c, &c.p.s, &c.w] {
+            bits.extend(col.iter().map(|v| v.to_bits()));
+        }
+        crate::fastmath::WIDEST.with(|w| w.set(crate::fastmath::Level::V4));
+        bits
+    }
+
+    #[test]
+    fn every_instruction_set_gives_the_same_bits() {
+        // 203 particles: the vector loops' remainders are exercised too
+        let want = run_bits(crate::fastmath::Level::Portable, 203);
+        for level in crate::fastmath::levels() {
+            assert!(
+                run_bits(level, 203) == want,
+                "{level:?} differs from the portable code"
+            );
         }
     }
 

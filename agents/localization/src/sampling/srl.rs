@@ -5,7 +5,6 @@ use super::{Obs, Scan};
 use crate::{Estimate, Localizer, LocalizerStats, RobotSetup};
 use field::params::Real;
 use field::{ParamError, Percepts, Pose2};
-use rand::RngExt;
 use std::f64::consts::{PI, TAU};
 
 /// MCL that replaces part of its particles by poses drawn from the current percepts when
@@ -71,7 +70,7 @@ fn draw_from_percepts(cloud: &mut Cloud) -> Particle {
 }
 
 fn pick_candidate(cloud: &mut Cloud, o: &Obs) -> [f64; 2] {
-    let k = cloud.rng.random_range(o.first..o.end);
+    let k = cloud.rng.range(o.first, o.end);
     cloud.scan.cand[k].0
 }
 
@@ -84,12 +83,12 @@ fn draw_once(cloud: &mut Cloud) -> Particle {
     let scan: &Scan = &cloud.scan;
     let n = scan.obs.len();
     let sb = scan.model.bearing_sigma_rad;
-    let i = cloud.rng.random_range(0..n);
+    let i = cloud.rng.range(0, n);
     let oi = cloud.scan.obs[i];
     let li = pick_candidate(cloud, &oi);
     let ri = perturbed_range(cloud, &oi);
     if n >= 2 {
-        let mut j = cloud.rng.random_range(0..n - 1);
+        let mut j = cloud.rng.range(0, n - 1);
         if j >= i {
             j += 1;
         }
@@ -121,7 +120,7 @@ fn draw_once(cloud: &mut Cloud) -> Particle {
             return Particle::new(px, py, th);
         }
     }
-    let phi = cloud.rng.random::<f64>() * TAU - PI;
+    let phi = cloud.rng.uniform() * TAU - PI;
     let (px, py) = (li[0] + ri * libm::cos(phi), li[1] + ri * libm::sin(phi));
     // the landmark is seen in the direction phi + π from the robot
     let th = phi + PI - oi.bearing + sb * cloud.normal();
@@ -145,9 +144,9 @@ impl Localizer for SensorResetting {
             let share = (1.0 - wg.expected_fit / self.reset_fit).clamp(0.0, 1.0);
             self.cloud.resample();
             for i in 0..self.cloud.p.len() {
-                if self.cloud.rng.random::<f64>() < share {
+                if self.cloud.rng.uniform() < share {
                     let q = draw_from_percepts(&mut self.cloud);
-                    self.cloud.p[i] = q;
+                    self.cloud.p.set(i, q);
                     self.replaced += 1;
                 }
             }

@@ -1,0 +1,386 @@
+//! The random stream of a particle filter: one ChaCha8 generator (seeded per filter from
+//! the robot seed), read 512 32-bit words at a time into a buffer, and every draw the
+//! filters make from it: uniform `f64` in `[0, 1)`, uniform integers below `n`, and
+//! standard normals, one at a time or a whole column at once ([`Stream::fill_normal`]).
+//!
+//! **Normals: the Ziggurat method** in Doornik's ZIGNOR form (J. A. Doornik, *An Improved
+//! Ziggurat Method to Generate Normal Random Samples*, 2005), the algorithm of
+//! `rand_distr`'s `StandardNormal`: 256 layers of equal area `V`, one **32-bit** word per
+//! try (its low 8 bits pick the layer `i`, its high 24 bits a uniform `u ∈ [−1, 1)` on a
+//! grid of 2⁻²³; `rand_distr` spends a 64-bit word, 52 bits of it on `u`), `x = u·Xᵢ`
+//! accepted at once when `|x| < Xᵢ₊₁` (98.5 % of tries: a multiply, a compare and two
+//! table loads); otherwise the wedge test `Fᵢ₊₁ + (Fᵢ − Fᵢ₊₁)·U < exp(−x²/2)` with one more
+//! uniform, and for the base layer Marsaglia's tail method (`x = ln U₁ / R`, `y = ln U₂`
+//! until `−2y ≥ x²`, then `±(R − x)`). Exact in distribution up to the resolution of
+//! `u`: a draw is a multiple of `2⁻²³·Xᵢ` (below 5e-7 standard deviations; the wedge and
+//! tail uniforms keep 53 and 52 bits). A 32-bit try halves the generator output per
+//! normal: the ChaCha8 block function was half of a motion step's cost with 64-bit tries.
+//!
+//! Deterministic everywhere: the tables are built once from `R` and `V` with `libm`, the
+//! wedge test's `exp` is [`crate::fastmath::exp_neg_half_bits`] (plain arithmetic,
+//! relative error below 5e-14) and the tail's `ln` is `libm::log` (`rand_distr` calls the
+//! platform's `exp` and `ln` there). The buffer holds the ChaCha8 output as little-endian
+//! 32-bit words (the same words on every machine). A normal's first try takes one word, a
+//! uniform or an integer two (a 64-bit word, the first one low); the Ziggurat's rare paths
+//! take theirs straight from the generator (so that a run of the buffer can be tried in
+//! one pass first): a filter's draws are one reproducible sequence, same seed and same
+//! calls ⇒ same values.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::sync::OnceLock;
+
+/// 32-bit words per refill of the buffer.
+const BLOCK: usize = 512;
+
+/// Layers of the Ziggurat.
+const LAYERS: usize = 256;
+/// `R`: the right edge of the base layer (Doornik 2005, 256 layers).
+const ZIG_R: f64 = 3.654_152_885_361_009;
+/// `V`: the area of each layer.
+const ZIG_V: f64 = 0.004_928_673_233_99;
+
+/// The Ziggurat's tables: `x[i]` the layer edges (`x[0] = V/f(R)`, the base layer's
+/// width as a rectangle, `x[1] = R`, …, `x[256] = 0`) and `f[i] = exp(−x[i]²/2)`.
+#[derive(Debug)]
+pub(crate) struct Zig {
+    pub x: [f64; LAYERS + 1],
+    pub f: [f64; LAYERS + 1],
+}
+
+fn pdf(x: f64) -> f64 {
+    libm::exp(-x * x / 2.0)
+}
+
+/// The tables, built on first use (the recurrence `x[i+1] = √(−2 ln(V/x[i] + f(x[i])))`).
+pub(crate) fn zig() -> &'static Zig {
+    static TABLES: OnceLock<Zig> = OnceLock::new();
+    TABLES.get_or_init(|| {
+        let mut x = [0.0; LAYERS + 1];
+        x[0] = ZIG_V / pdf(ZIG_R);
+        x[1] = ZIG_R;
+        for i in 2..LAYERS {
+            x[i] = libm::sqrt(-2.0 * libm::log(ZIG_V / x[i - 1] + pdf(x[i - 1])));
+        }
+        x[LAYERS] = 0.0;
+        let mut f = [0.0; LAYERS + 1];
+        for (fi, &xi) in f.iter_mut().zip(&x) {
+            *fi = pdf(xi);
+        }
+        Zig { x, f }
+    })
+}
+
+/// A filter's random stream (module docs).
+#[derive(Clone)]
+pub(crate) struct Stream {
+    rng: ChaCha8Rng,
+    buf: Box<[u32; BLOCK]>,
+    pos: usize,
+    zig: &'static Zig,
+}
+
+impl std::fmt::Debug for Stream {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Stream").field("pos", &self.pos).finish()
+    }
+}
+
+impl Stream {
+    /// The stream of a seed (from `field::seed::stream_seed`).
+    pub fn new(seed: [u8; 32]) -> Stream {
+        Stream {
+            rng: ChaCha8Rng::from_seed(seed),
+            buf: Box::new([0; BLOCK]),
+            pos: BLOCK,
+            zig: zig(),
+        }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn refill(&mut self) {
+        self.rng
+            .fill_bytes(bytemuck::cast_slice_mut(&mut self.buf[..]));
+        // the generator's bytes are little-endian words (a no-op on little-endian machines)
+        for w in self.buf.iter_mut() {
+            *w = u32::from_le(*w);
+        }
+        self.pos = 0;
+    }
+
+    /// The next 32-bit word.
+    #[inline(always)]
+    fn word32(&mut self) -> u32 {
+        if self.pos >= BLOCK {
+            self.refill();
+        }
+        let w = self.buf[self.pos];
+        self.pos += 1;
+        w
+    }
+
+    /// The next 64-bit word: two 32-bit words, the first one low.
+    #[inline(always)]
+    pub fn word(&mut self) -> u64 {
+        let lo = self.word32() as u64;
+        let hi = self.word32() as u64;
+        lo | hi << 32
+    }
+
+    /// Uniform in `[0, 1)` with 53 random bits.
+    #[inline]
+    pub fn uniform(&mut self) -> f64 {
+        (self.word() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+
+    /// A word straight from the generator, past the buffer: the rare paths of the
+    /// Ziggurat draw theirs so, which leaves the buffer to the run being filled.
+    #[inline]
+    fn fresh(&mut self) -> u64 {
+        self.rng.next_u64()
+    }
+
+    /// Uniform integer in `lo..hi` (`lo < hi`), without bias (Lemire's multiply-and-reject).
+    pub fn range(&mut self, lo: usize, hi: usize) -> usize {
+        debug_assert!(lo < hi);
+        let n = (hi - lo) as u64;
+        // reject the low products that would over-represent some values
+        let zone = n.wrapping_neg() % n;
+        loop {
+            let m = self.word() as u128 * n as u128;
+            if (m as u64) >= zone {
+                return lo + (m >> 64) as usize;
+            }
+        }
+    }
+
+    /// One standard normal draw.
+    #[inline(always)]
+    pub fn normal(&mut self) -> f64 {
+        let bits = self.word32();
+        let (i, u) = layer_and_u(bits);
+        let x = u * self.zig.x[i];
+        if x.abs() < self.zig.x[i + 1] {
+            x
+        } else {
+            self.normal_slow(i, u, x)
+        }
+    }
+
+    /// The wedge and tail tests of a try that missed the rectangle, and further tries, on
+    /// words from [`Stream::fresh`].
+    #[cold]
+    #[inline(never)]
+    fn normal_slow(&mut self, mut i: usize, mut u: f64, mut x: f64) -> f64 {
+        let z = self.zig;
+        // uniform in (0, 1), 52 random bits, never 0 (for logarithms); in [0, 1), 53 bits
+        let open01 =
+            |w: u64| f64::from_bits((w >> 12) | 0x3ff0_0000_0000_0000) - (1.0 - f64::EPSILON / 2.0);
+        let unit = |w: u64| (w >> 11) as f64 * (1.0 / (1u64 << 53) as f64);
+        loop {
+            if i == 0 {
+                // the tail beyond R
+                loop {
+                    let a = libm::log(open01(self.fresh())) / ZIG_R;
+                    let b = libm::log(open01(self.fresh()));
+                    if -2.0 * b >= a * a {
+                        return if u < 0.0 { a - ZIG_R } else { ZIG_R - a };
+                    }
+                }
+            }
+            if z.f[i + 1] + (z.f[i] - z.f[i + 1]) * unit(self.fresh())
+                < crate::fastmath::exp_neg_half_bits(x * x)
+            {
+                return x;
+            }
+            (i, u) = layer_and_u(self.rng.next_u32());
+            x = u * z.x[i];
+            if x.abs() < z.x[i + 1] {
+                return x;
+            }
+        }
+    }
+
+    /// Fills `out` with standard normal draws, the Ziggurat on whole runs of the buffer:
+    /// a branch-free pass tries one word per output (the rectangle test, 98.8 % accepted)
+    /// and notes where it missed; then each output whose try missed runs the wedge and
+    /// tail tests and its further tries on fresh words ([`Stream::normal_slow`]). Each
+    /// output is the Ziggurat's result on its own words, so the draws are as exact and as
+    /// independent as [`Stream::normal`]'s; only the order in which words are used
+    /// differs.
+    pub fn fill_normal(&mut self, out: &mut [f64]) {
+        let zig = self.zig;
+        let mut missed = [0u8; BLOCK];
+        let mut done = 0;
+        while done < out.len() {
+            if self.pos >= BLOCK {
+                self.refill();
+            }
+            let take = (BLOCK - self.pos).min(out.len() - done);
+            let first = self.pos;
+            self.pos += take;
+            let words = &self.buf[first..first + take];
+            let dst = &mut out[done..done + take];
+            let flags = &mut missed[..take];
+            let any = crate::fastmath::vectorized(
+                #[inline(always)]
+                || rectangle_tries(zig, words, dst, flags),
+            );
+            if any {
+                // eight flags at a time (about one try in 80 misses)
+                for c in (0..take).step_by(8) {
+                    let end = (c + 8).min(take);
+                    let hit = match <[u8; 8]>::try_from(&missed[c..end]) {
+                        Ok(eight) => u64::from_ne_bytes(eight) != 0,
+                        Err(_) => missed[c..end].iter().any(|&m| m != 0),
+                    };
+                    if hit {
+                        for k in c..end {
+                            if missed[k] != 0 {
+                                let (i, u) = layer_and_u(self.buf[first + k]);
+                                out[done + k] = self.normal_slow(i, u, out[done + k]);
+                            }
+                        }
+                    }
+                }
+            }
+            done += take;
+        }
+    }
+}
+
+/// The layer `i` (low 8 bits) and the uniform `u ∈ [−1, 1)` (high 24 bits, as a float in
+/// `[2, 4)` minus 3: `k·2⁻²³ − 1`) of one try.
+#[inline(always)]
+fn layer_and_u(bits: u32) -> (usize, f64) {
+    let i = (bits & 0xff) as usize;
+    let u = f64::from_bits(((bits >> 8) as u64) << 28 | 0x4000_0000_0000_0000) - 3.0;
+    (i, u)
+}
+
+/// The first try of the Ziggurat for each word: `dst[k] = u·Xᵢ` from `words[k]`, and
+/// `missed[k] = 1` where the try fell outside its layer's rectangle (to be redone), else
+/// 0; true when any try missed. Branch-free (table loads become gathers where the vector
+/// unit has them).
+#[inline(always)]
+fn rectangle_tries(zig: &Zig, words: &[u32], dst: &mut [f64], missed: &mut [u8]) -> bool {
+    let n = dst.len();
+    let (words, missed) = (&words[..n], &mut missed[..n]);
+    let mut any = 0u8;
+    for k in 0..n {
+        let (i, u) = layer_and_u(words[k]);
+        let x = u * zig.x[i];
+        dst[k] = x;
+        let m = u8::from(crate::fastmath::not_below(x.abs(), zig.x[i + 1]));
+        missed[k] = m;
+        any |= m;
+    }
+    any != 0
+}
+
+#[cfg(test)]
+mod tests {
+    //! The generator must be the standard normal (moments, tail, a χ² test on bins), its
+    //! tables must be Doornik's, and the stream must be reproducible.
+    use super::*;
+
+    #[test]
+    fn ziggurat_tables_are_doornik_s_256_layers() {
+        let z = zig();
+        // rand_distr's published table (generated independently), a few entries
+        assert!((z.x[0] - 3.910_757_959_537_09).abs() < 1e-12, "{}", z.x[0]);
+        assert!((z.x[2] - 3.449_278_298_560_964).abs() < 1e-12, "{}", z.x[2]);
+        assert!(
+            (z.x[128] - 1.535_342_571_438_843).abs() < 1e-12,
+            "{}",
+            z.x[128]
+        );
+        assert!(
+            (z.x[255] - 0.215_241_895_913_273_8).abs() < 1e-12,
+            "{}",
+            z.x[255]
+        );
+        assert!(z.x.windows(2).all(|w| w[0] > w[1]));
+        // the top layer closes the ziggurat: its area x[255]·(1 − f[255]) is V
+        let top = z.x[255] * (1.0 - z.f[255]);
+        assert!((top - ZIG_V).abs() < 1e-9, "top layer area {top}");
+    }
+
+    #[test]
+    fn normal_draws_have_the_standard_normal_s_moments_and_bins() {
+        let mut s = Stream::new([7; 32]);
+        let n = 2_000_000;
+        let mut v = vec![0.0; n];
+        s.fill_normal(&mut v);
+        let mean = v.iter().sum::<f64>() / n as f64;
+        let var = v.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / n as f64;
+        let kurt = v.iter().map(|x| x.powi(4)).sum::<f64>() / n as f64;
+        assert!(mean.abs() < 4.0 / (n as f64).sqrt(), "mean {mean}");
+        assert!((var - 1.0).abs() < 0.004, "variance {var}");
+        assert!((kurt - 3.0).abs() < 0.03, "fourth moment {kurt}");
+        // χ² over 40 bins of width 0.2 on [−4, 4) and two tails: expected counts from erf
+        let cdf = |x: f64| 0.5 * (1.0 + libm::erf(x / std::f64::consts::SQRT_2));
+        let mut count = [0usize; 42];
+        for &x in &v {
+            let k = if x < -4.0 {
+                0
+            } else if x >= 4.0 {
+                41
+            } else {
+                (1 + ((x + 4.0) / 0.2) as usize).min(40)
+            };
+            count[k] += 1;
+        }
+        let mut chi2 = 0.0;
+        for (k, &c) in count.iter().enumerate() {
+            let (lo, hi) = match k {
+                0 => (f64::NEG_INFINITY, -4.0),
+                41 => (4.0, f64::INFINITY),
+                _ => (-4.0 + 0.2 * (k - 1) as f64, -4.0 + 0.2 * k as f64),
+            };
+            let p = cdf(hi) - cdf(lo);
+            let e = p * n as f64;
+            chi2 += (c as f64 - e) * (c as f64 - e) / e;
+        }
+        // 41 degrees of freedom: the 99.9 % quantile is 74.7
+        assert!(chi2 < 74.7, "χ² {chi2}");
+        // the tail beyond R is reached, with about its probability (2·(1 − Φ(R)) ≈ 2.6e-4)
+        let tail = v.iter().filter(|x| x.abs() > ZIG_R).count() as f64 / n as f64;
+        assert!((tail - 2.58e-4).abs() < 0.4e-4, "tail share {tail}");
+    }
+
+    #[test]
+    fn same_seed_same_draws_and_ranges_stay_in_range() {
+        let (mut a, mut b) = (Stream::new([3; 32]), Stream::new([3; 32]));
+        for k in 0..3000 {
+            match k % 4 {
+                0 => assert_eq!(a.normal().to_bits(), b.normal().to_bits()),
+                1 => assert_eq!(a.uniform().to_bits(), b.uniform().to_bits()),
+                2 => {
+                    let r = a.range(3, 10);
+                    assert_eq!(r, b.range(3, 10));
+                    assert!((3..10).contains(&r));
+                }
+                _ => {
+                    let (mut x, mut y) = ([0.0; 5], [0.0; 5]);
+                    a.fill_normal(&mut x);
+                    b.fill_normal(&mut y);
+                    assert_eq!(x.map(f64::to_bits), y.map(f64::to_bits));
+                }
+            }
+        }
+        let u: Vec<f64> = (0..10_000).map(|_| a.uniform()).collect();
+        assert!(u.iter().all(|&x| (0.0..1.0).contains(&x)));
+        let m = u.iter().sum::<f64>() / u.len() as f64;
+        assert!((m - 0.5).abs() < 0.02);
+        let mut hist = [0usize; 7];
+        for _ in 0..70_000 {
+            hist[a.range(0, 7)] += 1;
+        }
+        assert!(
+            hist.iter().all(|&h| (9_400..10_600).contains(&h)),
+            "{hist:?}"
+        );
+    }
+}
