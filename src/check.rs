@@ -715,6 +715,7 @@ mod tests {
                     recovered_after_s: *k,
                 })
                 .collect(),
+            vary: None,
             detections: Default::default(),
             resets: 0,
             false_resets: None,

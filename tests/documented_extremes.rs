@@ -108,6 +108,7 @@ fn every_documented_table_range_runs_at_both_ends() {
         ("## `[sensor]`", "sensor"),
         ("## `[ball]`", "ball"),
         ("## `[oracle]`", "oracle"),
+        ("## `[vary]`", "vary"),
     ] {
         let rows = documented(&doc, heading);
         assert!(!rows.is_empty(), "{heading}: no numeric ranges found");
@@ -136,7 +137,8 @@ fn every_documented_table_range_runs_at_both_ends() {
 
 #[test]
 fn the_documented_start_and_event_ranges_run_at_both_ends() {
-    // [start]: on the carpet (±3 × ±2 m on four-legged-2007) at any heading; events: the
+    // [start]: the footprint inside the carpet (±3 × ±2 m on four-legged-2007; the AIBO's
+    // box reaches 0.15 m along its axis, 0.09 m across) at any heading; events: the
     // ranges of the events table of docs/scenarios.md
     let start = |x: f64, y: f64, t: f64| {
         BASE.replace(
@@ -147,11 +149,11 @@ fn the_documented_start_and_event_ranges_run_at_both_ends() {
     let mut cases: Vec<(String, String)> = vec![
         (
             "start at the carpet's corner".into(),
-            start(-3.0, -2.0, 0.0),
+            start(-2.85, -1.91, 0.0),
         ),
         (
             "start at the carpet's other corner".into(),
-            start(3.0, 2.0, 90.0),
+            start(2.91, 1.85, 90.0),
         ),
         ("start heading -1e9 deg".into(), start(-1.0, 0.0, -1e9)),
         ("start heading 1e9 deg".into(), start(-1.0, 0.0, 1e9)),
@@ -160,7 +162,7 @@ fn the_documented_start_and_event_ranges_run_at_both_ends() {
     for (what, body) in [
         (
             "kidnap to a corner",
-            "at_s = 0.0\nkind = \"kidnap\"\nto = { x_m = 3.0, y_m = -2.0, theta_deg = 180.0 }",
+            "at_s = 0.0\nkind = \"kidnap\"\nto = { x_m = 2.85, y_m = -1.91, theta_deg = 180.0 }",
         ),
         (
             "lighting ramp 0 s",

@@ -62,6 +62,9 @@ pub enum RunError {
     /// them: [`crate::scenario::check_frames`], which the CLI runs before any run).
     #[error(transparent)]
     Scenario(crate::scenario::ScenarioError),
+    /// `[vary]` drew no valid value for this seed.
+    #[error(transparent)]
+    Vary(#[from] crate::scenario::VaryError),
     /// A component produced NaN or infinity.
     #[error("{component} produced a non-finite value at frame {frame}")]
     NonFinite {
@@ -107,6 +110,9 @@ pub struct Summary {
     pub stats: ErrorStats,
     /// Recovery after each kidnap.
     pub kidnaps: Vec<KidnapRecovery>,
+    /// The values `[vary]` drew for this seed (absent when the scenario varies nothing).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vary: Option<crate::scenario::Drawn>,
     /// Detection statistics per class (the run's detector against ground truth; in
     /// scripted mode the same for every localizer of a seed).
     #[serde(default)]
@@ -184,6 +190,24 @@ fn dispatch(
     render_always: bool,
     hook: &mut dyn FnMut(&FrameView<'_>) -> bool,
 ) -> Vec<(String, Result<RunOutput, RunError>)> {
+    // the scenario this seed runs: `[vary]`'s draws come from world-side streams
+    let varied = match req
+        .scenario
+        .for_seed(req.seed, crate::boundary::world_root(req.seed))
+    {
+        Ok(s) => s,
+        Err(e) => {
+            return req
+                .localizers
+                .iter()
+                .map(|n| (n.clone(), Err(RunError::Vary(e.clone()))))
+                .collect();
+        }
+    };
+    let req = &RunRequest {
+        scenario: &varied,
+        ..req.clone()
+    };
     match req.scenario.control {
         ControlMode::Scripted => run_job(req, req.localizers, render_always, hook),
         ControlMode::ClosedLoop => req
@@ -256,6 +280,7 @@ impl RunError {
             RunError::Detector(e) => RunError::Detector(e.clone()),
             RunError::Sim(e) => RunError::Sim(e.clone()),
             RunError::Scenario(e) => RunError::Scenario(e.clone()),
+            RunError::Vary(e) => RunError::Vary(e.clone()),
             RunError::NonFinite { component, frame } => RunError::NonFinite {
                 component: component.clone(),
                 frame: *frame,

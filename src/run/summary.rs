@@ -37,6 +37,7 @@ pub(super) fn finish(
                 frames,
                 stats: slot.errors.stats(),
                 kidnaps: slot.errors.kidnap_recoveries(&stream.kidnap_frames),
+                vary: sc.drawn.clone(),
                 detections: stream.detection_log.stats,
                 resets,
                 false_resets: stream.kidnap_frames.is_empty().then_some(resets),

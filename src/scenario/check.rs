@@ -321,7 +321,61 @@ pub(crate) fn placement(
             ));
         }
     }
-    Ok(())
+    inside_carpet(field, spec, key, what, pose)
+}
+
+/// How far the footprint at `pose` reaches from its centre along x and along y.
+pub(crate) fn reach(spec: &RobotSpec, pose: &Pose2) -> DVec2 {
+    match footprint(spec, pose) {
+        Shape::Circle { r, .. } => DVec2::splat(r),
+        Shape::Rect { axis, half, .. } => DVec2::new(
+            rect_radius(axis, half, DVec2::X),
+            rect_radius(axis, half, DVec2::Y),
+        ),
+    }
+}
+
+/// Checks that the footprint at `pose` lies inside the carpet (the world's walls stand
+/// just outside it and would push a robot hanging over the edge back on the first frame).
+pub(crate) fn inside_carpet(
+    field: &FieldMap,
+    spec: &RobotSpec,
+    key: &str,
+    what: &str,
+    pose: &Pose2,
+) -> Result<(), Issue> {
+    let h = field.carpet_half_extent();
+    let r = reach(spec, pose);
+    // a hair of slack: a footprint touching the edge is inside
+    let eps = 1e-9;
+    let (ax, ay) = (h.x - r.x, h.y - r.y);
+    if pose.x.abs() <= ax + eps && pose.y.abs() <= ay + eps {
+        return Ok(());
+    }
+    let coord = if pose.x.abs() > ax + eps {
+        "x_m"
+    } else {
+        "y_m"
+    };
+    Err(Issue::new(
+        super::doc::join(key, coord),
+        format!(
+            "{what} ({}, {}, {}°) puts the {} footprint ({}) over the carpet edge: allowed \
+             -{ax} <= x_m <= {ax} and -{ay} <= y_m <= {ay} at this heading (the carpet's \
+             ±{hx} × ±{hy} m less the footprint's reach of {rx} m along x and {ry} m along y)",
+            fmt_num(pose.x),
+            fmt_num(pose.y),
+            fmt_num(pose.theta.to_degrees()),
+            spec.name,
+            footprint_text(spec),
+            ax = fmt_num(ax),
+            ay = fmt_num(ay),
+            hx = fmt_num(h.x),
+            hy = fmt_num(h.y),
+            rx = fmt_num(r.x),
+            ry = fmt_num(r.y),
+        ),
+    ))
 }
 
 fn obstacle_radius(s: &Shape) -> f64 {

@@ -8,6 +8,7 @@ mod doc;
 mod raw;
 #[cfg(test)]
 mod tests;
+mod vary;
 
 use behavior::{ControllerConfig, HeadScan, Tour, Waypoint};
 use camera::{CameraError, CameraPreset, SensorControls};
@@ -27,6 +28,9 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use toml::Spanned;
 use toml::de::{DeTable, DeValue, ValueDeserializer};
+pub use vary::{
+    DegRange, Drawn, DrawnEvent, DrawnOther, DrawnPoint, DrawnPose, MAX_DRAWS, Vary, VaryError,
+};
 
 /// How the robot's controller is fed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -77,6 +81,11 @@ pub struct Scenario {
     /// The line of the file's `render` key, if it has one (for the refusal of a detector
     /// that needs frames in a scenario that renders none: [`check_frames`]).
     pub render_line: Option<usize>,
+    /// `[vary]`: what varies per seed ([`Scenario::for_seed`] draws it).
+    pub vary: Vary,
+    /// The values drawn for one seed: `Some` in the scenario [`Scenario::for_seed`]
+    /// returns when something varies, `None` in the written one.
+    pub drawn: Option<Drawn>,
 }
 
 /// A scenario that could not be loaded. Displays as `path:line: key `k`: message`.
@@ -350,6 +359,7 @@ fn build(doc: &Doc<'_>, raw: RawScenario) -> Result<Scenario, ScenarioError> {
         }
     };
     let oracle = build_oracle(&raw.oracle).at(doc)?;
+    let vary = build_vary(&raw.vary).at(doc)?;
     let others = build_others(&field, &robot, &start, &raw.others).at(doc)?;
     let events = build_events(
         doc,
@@ -405,7 +415,15 @@ fn build(doc: &Doc<'_>, raw: RawScenario) -> Result<Scenario, ScenarioError> {
             .value("render")
             .and_then(|_| doc.span_of("render"))
             .map(|s| doc::line_of(doc.text, s.start)),
+        vary,
+        drawn: None,
     };
+    // a region where nothing valid can be drawn is an input error, not a failed run
+    if let Err(e) = scenario.for_seed(0, crate::boundary::world_root(0)) {
+        let mut err = vary::as_scenario_error(&scenario, e);
+        err.line = doc.span_of("vary").map(|s| doc::line_of(doc.text, s.start));
+        return Err(err);
+    }
     // every component table is handed to its component now, not when a run starts
     components::check_tables(doc, &scenario)?;
     Ok(scenario)
@@ -898,6 +916,48 @@ fn build_others(
         });
     }
     Ok(out)
+}
+
+/// `[vary]`'s keys, checked against their ranges (documented in docs/scenarios.md).
+fn build_vary(r: &RawVary) -> Result<Vary, Issue> {
+    let k = |name: &str| join("vary", name);
+    let len = |name: &str, v: Option<f64>, hi: f64| opt(&k(name), v, 0.0, Lo::Ge(0.0), Hi::Le(hi));
+    let range = |name: &str, v: Option<[f64; 2]>| -> Result<DegRange, Issue> {
+        let Some([lo, hi]) = v else {
+            return Ok([0.0, 0.0]);
+        };
+        for (i, x) in [lo, hi].into_iter().enumerate() {
+            num(
+                &format!("vary.{name}[{i}]"),
+                x,
+                Lo::Ge(-180.0),
+                Hi::Le(180.0),
+            )?;
+        }
+        if lo > hi {
+            return Err(Issue::new(
+                k(name),
+                format!(
+                    "{name} = [{}, {}] is empty: allowed [lo, hi] with -180 <= lo <= hi <= 180 \
+                     (degrees added to the written heading)",
+                    fmt_num(lo),
+                    fmt_num(hi)
+                ),
+            ));
+        }
+        Ok([lo, hi])
+    };
+    Ok(Vary {
+        start_radius_m: len("start_radius_m", r.start_radius_m, 2.0)?,
+        start_theta_deg: range("start_theta_deg", r.start_theta_deg)?,
+        waypoint_jitter_m: len("waypoint_jitter_m", r.waypoint_jitter_m, 2.0)?,
+        event_jitter_s: len("event_jitter_s", r.event_jitter_s, 60.0)?,
+        kidnap_radius_m: len("kidnap_radius_m", r.kidnap_radius_m, 2.0)?,
+        kidnap_theta_deg: range("kidnap_theta_deg", r.kidnap_theta_deg)?,
+        others_radius_m: len("others_radius_m", r.others_radius_m, 2.0)?,
+        others_theta_deg: range("others_theta_deg", r.others_theta_deg)?,
+        others_waypoint_jitter_m: len("others_waypoint_jitter_m", r.others_waypoint_jitter_m, 2.0)?,
+    })
 }
 
 /// An event before the lighting keys are resolved against the lighting before it.

@@ -55,6 +55,8 @@ pub(crate) struct RawScenario {
     pub oracle: RawOracle,
     #[serde(default)]
     pub others: Vec<RawOther>,
+    #[serde(default)]
+    pub vary: RawVary,
     /// Read from the tree (tagged by `kind`).
     #[serde(default)]
     #[allow(dead_code)] // accepted here, read from the tree
@@ -224,6 +226,21 @@ pub(crate) struct RawOther {
     #[serde(default)]
     pub tour: Vec<RawPoint>,
     pub speed_mps: Option<f64>,
+}
+
+/// `[vary]`: per-seed variation (`super::vary`).
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawVary {
+    pub start_radius_m: Option<f64>,
+    pub start_theta_deg: Option<[f64; 2]>,
+    pub waypoint_jitter_m: Option<f64>,
+    pub event_jitter_s: Option<f64>,
+    pub kidnap_radius_m: Option<f64>,
+    pub kidnap_theta_deg: Option<[f64; 2]>,
+    pub others_radius_m: Option<f64>,
+    pub others_theta_deg: Option<[f64; 2]>,
+    pub others_waypoint_jitter_m: Option<f64>,
 }
 
 /// `kind = "kidnap"`.

@@ -3,6 +3,7 @@
 //! would be allowed — the promise `docs/scenarios.md` makes to users.
 
 use super::*;
+use field::angle_diff;
 use std::f64::consts::PI;
 
 const PATH: &str = "scenarios/test-case.toml";
@@ -931,4 +932,185 @@ fn the_detector_registry_knows_which_detectors_need_frames() {
         assert_eq!(crate::detector::needs_frames(d), Some(true), "{d}");
     }
     assert_eq!(crate::detector::needs_frames("eyes"), None);
+}
+
+/// A file with every `[vary]` key, another robot and a kidnap.
+const VARIED: &str = "duration_s = 20.0
+[start]
+x_m = -1.0
+y_m = 0.0
+theta_deg = 0.0
+[tour]
+waypoints = [ { x_m = 1.0, y_m = 0.5 }, { x_m = 1.0, y_m = -0.5, theta_deg = 90 } ]
+[[others]]
+start = { x_m = 1.5, y_m = 1.0, theta_deg = 180.0 }
+tour = [ { x_m = 1.5, y_m = 1.2 }, { x_m = 1.5, y_m = 0.8 } ]
+[[events]]
+at_s = 5.0
+kind = \"kidnap\"
+to = { x_m = 0.5, y_m = -1.0, theta_deg = 90.0 }
+[[events]]
+at_s = 10.0
+kind = \"push\"
+impulse_x_ns = 1.0
+[vary]
+start_radius_m = 0.4
+start_theta_deg = [-180, 180]
+waypoint_jitter_m = 0.2
+event_jitter_s = 1.5
+kidnap_radius_m = 0.3
+kidnap_theta_deg = [-45, 45]
+others_radius_m = 0.2
+others_theta_deg = [-10, 10]
+others_waypoint_jitter_m = 0.1
+";
+
+#[test]
+fn vary_draws_differ_by_seed_repeat_for_a_seed_and_stay_in_their_regions() {
+    let s = ok(VARIED);
+    assert!(s.drawn.is_none(), "the written scenario records no draws");
+    let a = s.for_seed(1, 1).unwrap();
+    let b = s.for_seed(1, 1).unwrap();
+    let c = s.for_seed(2, 2).unwrap();
+    assert_eq!(a.world, b.world, "same seed, same world");
+    assert_eq!(a.tour, b.tour);
+    assert_eq!(a.drawn, b.drawn);
+    assert_ne!(a.world.start, c.world.start, "other seed, other start");
+    let mut headings = Vec::new();
+    for seed in 0..200 {
+        let v = s.for_seed(seed, seed).unwrap();
+        let d = v.drawn.as_ref().unwrap();
+        let w = &v.world;
+        assert!(w.start.position().distance(DVec2::new(-1.0, 0.0)) <= 0.4 + 1e-12);
+        assert_eq!(d.start, DrawnPose::from(&w.start));
+        headings.push(w.start.theta);
+        for (wp, written) in v.tour.waypoints.iter().zip(&s.tour.waypoints) {
+            assert!(wp.position.distance(written.position) <= 0.2 + 1e-12);
+            assert_eq!(wp.heading_rad, written.heading_rad, "headings are kept");
+        }
+        // events keep their kinds, move by at most the jitter, stay sorted
+        assert_eq!(w.events.len(), 2);
+        for e in &w.events {
+            let written = s
+                .world
+                .events
+                .iter()
+                .find(|x| x.event.kind() == e.event.kind())
+                .unwrap();
+            assert!(e.frame.abs_diff(written.frame) <= 45, "{} frames", e.frame);
+        }
+        assert!(w.events.windows(2).all(|p| p[0].frame <= p[1].frame));
+        let Some(Event::Kidnap { to }) = w
+            .events
+            .iter()
+            .map(|e| &e.event)
+            .find(|e| e.kind() == "kidnap")
+        else {
+            panic!("kidnap kept")
+        };
+        assert!(to.position().distance(DVec2::new(0.5, -1.0)) <= 0.3 + 1e-12);
+        assert!(angle_diff(to.theta, PI / 2.0).abs() <= 45f64.to_radians() + 1e-12);
+        assert_eq!(d.kidnap_targets, vec![DrawnPose::from(to)]);
+        let o = &w.others[0];
+        assert!(o.start.position().distance(DVec2::new(1.5, 1.0)) <= 0.2 + 1e-12);
+        assert!(angle_diff(o.start.theta, PI).abs() <= 10f64.to_radians() + 1e-12);
+        assert_eq!(o.tour.len(), 2);
+        // every drawn pose obeys the written rules
+        check::placement(&w.field, &w.robot, "start", "start", &w.start).unwrap();
+        check::placement(&w.field, &w.robot, "to", "to", to).unwrap();
+    }
+    // the heading offsets cover the range, not a few values
+    let near_45 = headings
+        .iter()
+        .filter(|t| {
+            let d = t.to_degrees().rem_euclid(45.0);
+            d.min(45.0 - d) < 2.0
+        })
+        .count();
+    assert!(
+        near_45 < 40,
+        "{near_45} of 200 within 2° of a multiple of 45°"
+    );
+}
+
+#[test]
+fn vary_streams_are_their_own_a_new_group_does_not_move_the_others() {
+    // the start's draws do not depend on whether events or waypoints vary too
+    let only_start = "duration_s = 20.0
+[start]
+x_m = -1.0
+y_m = 0.0
+[tour]
+waypoints = [ { x_m = 1.0, y_m = 0.5 } ]
+[vary]
+start_radius_m = 0.4
+start_theta_deg = [-180, 180]
+";
+    let more = only_start.replace(
+        "[vary]\n",
+        "[vary]\nwaypoint_jitter_m = 0.2\nevent_jitter_s = 1.0\n",
+    );
+    for seed in 0..20 {
+        assert_eq!(
+            ok(only_start).for_seed(seed, seed).unwrap().world.start,
+            ok(&more).for_seed(seed, seed).unwrap().world.start
+        );
+    }
+}
+
+#[test]
+fn a_scenario_without_vary_runs_as_written_for_every_seed() {
+    let s = ok(MINIMAL);
+    let v = s.for_seed(7, 7).unwrap();
+    assert!(v.drawn.is_none());
+    assert_eq!(v.world, s.world);
+}
+
+#[test]
+fn vary_regions_without_valid_draws_are_refused_at_load() {
+    // a start in the corner turned by up to 180°: fine; a start 0.1 m from the edge with
+    // a 2 m radius: some draws are off the carpet and drawn again (not refused)
+    let near_edge = MINIMAL.to_string() + "[vary]\nstart_radius_m = 2.0\n";
+    ok(&near_edge);
+    // an event at 9.9 s of a 10 s run, jittered by ±0.01 s: about half the draws are
+    // after the end and drawn again
+    let late = MINIMAL.to_string()
+        + "[[events]]\nat_s = 9.9\nkind = \"blur\"\npx = 1.0\nduration_s = 0.1\n[vary]\nevent_jitter_s = 0.05\n";
+    ok(&late);
+    // refused: ranges out of bounds, an empty heading range
+    let text = MINIMAL.to_string() + "[vary]\nstart_radius_m = -0.1\n";
+    let e = err(&text);
+    expect(
+        &e,
+        line_with(&text, "start_radius_m"),
+        "vary.start_radius_m",
+        &["allowed 0 <= start_radius_m <= 2"],
+    );
+    let text = MINIMAL.to_string() + "[vary]\nstart_theta_deg = [30, -30]\n";
+    let e = err(&text);
+    expect(
+        &e,
+        line_with(&text, "start_theta_deg"),
+        "vary.start_theta_deg",
+        &["is empty", "-180 <= lo <= hi <= 180"],
+    );
+}
+
+#[test]
+fn a_start_whose_footprint_hangs_over_the_carpet_edge_is_refused_with_the_allowed_region() {
+    // four-legged-2007: carpet ±3 × ±2 m; the AIBO's 0.30 × 0.18 m box facing +x reaches
+    // 0.15 m along x and 0.09 m along y
+    let text = MINIMAL.replace("x_m = 0.0\ny_m = 0.5", "x_m = 2.9\ny_m = 1.5");
+    let e = err(&text);
+    expect(
+        &e,
+        line_with(&text, "x_m = 2.9"),
+        "start.x_m",
+        &[
+            "over the carpet edge",
+            "allowed -2.85 <= x_m <= 2.85 and -1.91 <= y_m <= 1.91 at this heading",
+        ],
+    );
+    // turned by 90° it fits (0.09 m along x)
+    ok(&text.replace("y_m = 1.5", "y_m = 1.5\ntheta_deg = 90"));
 }

@@ -1,0 +1,409 @@
+//! `[vary]`: per-seed variation of a scenario. A loaded [`Scenario`] holds the written
+//! values and a [`Vary`]; [`Scenario::for_seed`] draws, for one run seed, the start pose,
+//! the tour's waypoints, the events' times, the absolute kidnap targets and the other
+//! robots' start poses and tours, and returns the scenario that run uses, with the drawn
+//! values in [`Scenario::drawn`] (recorded in `summary.json` as `vary`).
+//!
+//! Every group of draws has its own world-side random stream
+//! (`field::seed::stream_seed(world_root, "vary-start")`, `"vary-waypoints"`,
+//! `"vary-events"`, `"vary-kidnaps"`, `"vary-others"`), so a new draw never shifts
+//! another stream, and no other stream (odometry, image noise, events, the robot's) sees
+//! a draw. Same seed ⇒ same draws ⇒ bit-identical run.
+//!
+//! Drawn values obey the rules written ones do (a pose on the carpet, its footprint
+//! inside the carpet and clear of posts, goal walls, beacons and other robots; a
+//! waypoint on the carpet; an event on one of the run's frames). A draw that breaks one
+//! is drawn again from the same stream (so deterministically), up to [`MAX_DRAWS`]
+//! times; if none of them is valid the run is refused with a [`VaryError`] naming the
+//! value and the region drawn from.
+
+use super::check::{self, footprint, overlap, placement};
+use super::{Scenario, ScenarioError};
+use field::Pose2;
+use glam::DVec2;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+use sim::Event;
+
+/// Draws of one value before the run is refused.
+pub const MAX_DRAWS: u32 = 1000;
+
+/// A range of heading offsets, degrees, added to the written heading: uniform in
+/// `[lo, hi]`.
+pub type DegRange = [f64; 2];
+
+/// What `[vary]` asks for (all zero: nothing varies).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Vary {
+    /// The start position: uniform in a disc of this radius around `[start]`, m.
+    pub start_radius_m: f64,
+    /// The start heading: `[start] theta_deg` plus a uniform offset in this range, deg.
+    pub start_theta_deg: DegRange,
+    /// Each tour waypoint: uniform in a disc of this radius around the written one, m.
+    pub waypoint_jitter_m: f64,
+    /// Each event's time: `at_s` plus a uniform offset in `[-x, x]`, s.
+    pub event_jitter_s: f64,
+    /// Each absolute kidnap target (`to = { … }`): uniform in a disc of this radius, m.
+    pub kidnap_radius_m: f64,
+    /// Each absolute kidnap target's heading: plus a uniform offset in this range, deg.
+    pub kidnap_theta_deg: DegRange,
+    /// Each other robot's start position: uniform in a disc of this radius, m.
+    pub others_radius_m: f64,
+    /// Each other robot's start heading: plus a uniform offset in this range, deg.
+    pub others_theta_deg: DegRange,
+    /// Each other robot's tour waypoint: uniform in a disc of this radius, m.
+    pub others_waypoint_jitter_m: f64,
+}
+
+impl Vary {
+    /// True when nothing varies (no `[vary]` table, or every key 0).
+    pub fn is_none(&self) -> bool {
+        *self == Vary::default()
+    }
+}
+
+/// A pose as recorded in `summary.json`: metres and degrees.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct DrawnPose {
+    /// x, m.
+    pub x_m: f64,
+    /// y, m.
+    pub y_m: f64,
+    /// Heading, degrees.
+    pub theta_deg: f64,
+}
+
+impl From<&Pose2> for DrawnPose {
+    fn from(p: &Pose2) -> DrawnPose {
+        DrawnPose {
+            x_m: p.x,
+            y_m: p.y,
+            theta_deg: p.theta.to_degrees(),
+        }
+    }
+}
+
+/// A point as recorded in `summary.json`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct DrawnPoint {
+    /// x, m.
+    pub x_m: f64,
+    /// y, m.
+    pub y_m: f64,
+}
+
+impl From<DVec2> for DrawnPoint {
+    fn from(p: DVec2) -> DrawnPoint {
+        DrawnPoint { x_m: p.x, y_m: p.y }
+    }
+}
+
+/// One event's drawn time.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DrawnEvent {
+    /// The event's kind.
+    pub kind: String,
+    /// When it fires: its frame's time, s.
+    pub at_s: f64,
+    /// Its frame.
+    pub frame: u64,
+}
+
+/// Another robot's drawn start and tour.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DrawnOther {
+    /// Its name.
+    pub name: String,
+    /// Start pose.
+    pub start: DrawnPose,
+    /// Tour waypoints.
+    pub tour: Vec<DrawnPoint>,
+}
+
+/// The values one run seed drew (`summary.json`'s `vary`): what the run used, whether or
+/// not the key that varies it is set.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Drawn {
+    /// Start pose of the robot under test.
+    pub start: DrawnPose,
+    /// Its tour's waypoints (positions; headings are the written ones).
+    pub waypoints: Vec<DrawnPoint>,
+    /// Every event, in firing order.
+    pub events: Vec<DrawnEvent>,
+    /// The absolute kidnap targets, in firing order.
+    pub kidnap_targets: Vec<DrawnPose>,
+    /// The other robots.
+    pub others: Vec<DrawnOther>,
+    /// Draws refused by the validity rules and drawn again (all groups together).
+    pub redraws: u32,
+}
+
+/// A seed for which no valid value could be drawn.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error(
+    "{scenario}: seed {seed}: `[vary]` drew no valid {what} in {MAX_DRAWS} draws: {rule}; \
+     allowed: a region (a smaller radius or heading range) where valid values are common"
+)]
+pub struct VaryError {
+    /// The scenario's name.
+    pub scenario: String,
+    /// The run seed.
+    pub seed: u64,
+    /// The value (`the start pose`, `events[1]'s time`).
+    pub what: String,
+    /// The last draw's refusal.
+    pub rule: String,
+}
+
+/// Uniform in a disc of radius `r` around `c` (no draw when `r` is 0).
+fn in_disc(rng: &mut ChaCha8Rng, c: DVec2, r: f64) -> DVec2 {
+    if r <= 0.0 {
+        return c;
+    }
+    let u: f64 = rng.random_range(0.0..1.0);
+    let phi: f64 = rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
+    let d = r * u.sqrt();
+    c + DVec2::new(d * libm::cos(phi), d * libm::sin(phi))
+}
+
+/// `theta` plus a uniform offset in `range` degrees (no draw when the range is `[0, 0]`).
+fn turned(rng: &mut ChaCha8Rng, theta: f64, range: DegRange) -> f64 {
+    if range == [0.0, 0.0] {
+        return theta;
+    }
+    let off = if range[0] == range[1] {
+        range[0]
+    } else {
+        rng.random_range(range[0]..=range[1])
+    };
+    field::wrap_angle(theta + off.to_radians())
+}
+
+/// Draws until `valid` accepts (at most [`MAX_DRAWS`] times).
+fn draw_valid<T>(
+    redraws: &mut u32,
+    what: &dyn Fn() -> String,
+    mut draw: impl FnMut() -> T,
+    mut valid: impl FnMut(&T) -> Result<(), String>,
+    fail: &dyn Fn(String, String) -> VaryError,
+) -> Result<T, VaryError> {
+    let mut last = String::new();
+    for i in 0..MAX_DRAWS {
+        let v = draw();
+        match valid(&v) {
+            Ok(()) => {
+                *redraws += i;
+                return Ok(v);
+            }
+            Err(e) => last = e,
+        }
+    }
+    Err(fail(what(), last))
+}
+
+impl Scenario {
+    /// The scenario run `seed` uses: the written one when nothing varies, else with the
+    /// values drawn from the world-side streams of `world_root` (see the module docs) and
+    /// recorded in [`Scenario::drawn`].
+    pub fn for_seed(&self, seed: u64, world_root: u64) -> Result<Scenario, VaryError> {
+        if self.vary.is_none() {
+            return Ok(self.clone());
+        }
+        let v = self.vary;
+        let stream =
+            |purpose: &str| ChaCha8Rng::from_seed(field::seed::stream_seed(world_root, purpose));
+        let fail = |what: String, rule: String| VaryError {
+            scenario: self.name.clone(),
+            seed,
+            what,
+            rule,
+        };
+        let mut out = self.clone();
+        let mut redraws = 0;
+        let w = &self.world;
+        let msg = |i: super::doc::Issue| i.message;
+
+        // the start pose, clear of the other robots' written starts
+        let mut rng = stream("vary-start");
+        let start = draw_valid(
+            &mut redraws,
+            &|| "start pose".to_string(),
+            || {
+                let p = in_disc(&mut rng, w.start.position(), v.start_radius_m);
+                let t = turned(&mut rng, w.start.theta, v.start_theta_deg);
+                Pose2::new(p.x, p.y, t)
+            },
+            |p| {
+                placement(&w.field, &w.robot, "start", "the drawn start pose", p).map_err(msg)?;
+                let own = footprint(&w.robot, p);
+                match w
+                    .others
+                    .iter()
+                    .find(|o| overlap(&own, &footprint(&o.spec, &o.start)))
+                {
+                    Some(o) => Err(format!("the drawn start pose overlaps {}", o.name)),
+                    None => Ok(()),
+                }
+            },
+            &fail,
+        )?;
+        out.world.start = start;
+
+        // the tour
+        let mut rng = stream("vary-waypoints");
+        for (i, wp) in out.tour.waypoints.iter_mut().enumerate() {
+            let c = wp.position;
+            wp.position = draw_valid(
+                &mut redraws,
+                &|| format!("position of waypoint {i}"),
+                || in_disc(&mut rng, c, v.waypoint_jitter_m),
+                |p| check::on_carpet(&w.field, "tour", "the drawn waypoint", *p).map_err(msg),
+                &fail,
+            )?;
+        }
+
+        // the other robots: clear of the drawn start and of each other
+        let mut rng = stream("vary-others");
+        let own = footprint(&w.robot, &start);
+        for i in 0..out.world.others.len() {
+            let o = out.world.others[i].clone();
+            let placed: Vec<_> = out.world.others[..i]
+                .iter()
+                .map(|q| footprint(&q.spec, &q.start))
+                .collect();
+            let s = draw_valid(
+                &mut redraws,
+                &|| format!("start pose of {}", o.name),
+                || {
+                    let p = in_disc(&mut rng, o.start.position(), v.others_radius_m);
+                    Pose2::new(
+                        p.x,
+                        p.y,
+                        turned(&mut rng, o.start.theta, v.others_theta_deg),
+                    )
+                },
+                |p| {
+                    placement(&w.field, &o.spec, "others", "the drawn start pose", p)
+                        .map_err(msg)?;
+                    let shape = footprint(&o.spec, p);
+                    if overlap(&shape, &own) {
+                        return Err("it overlaps the robot under test".to_string());
+                    }
+                    if placed.iter().any(|q| overlap(&shape, q)) {
+                        return Err("it overlaps another robot".to_string());
+                    }
+                    Ok(())
+                },
+                &fail,
+            )?;
+            let mut tour = Vec::with_capacity(o.tour.len());
+            for (j, c) in o.tour.iter().enumerate() {
+                tour.push(draw_valid(
+                    &mut redraws,
+                    &|| format!("waypoint {j} of {}", o.name),
+                    || in_disc(&mut rng, *c, v.others_waypoint_jitter_m),
+                    |p| check::on_carpet(&w.field, "others", "the drawn waypoint", *p).map_err(msg),
+                    &fail,
+                )?);
+            }
+            out.world.others[i].start = s;
+            out.world.others[i].tour = tour;
+        }
+
+        // event times, then absolute kidnap targets
+        let fps = w.frame_rate_hz;
+        let mut rng = stream("vary-events");
+        for (i, e) in out.world.events.iter_mut().enumerate() {
+            if v.event_jitter_s <= 0.0 {
+                break;
+            }
+            let at = e.frame as f64 / fps;
+            e.frame = draw_valid(
+                &mut redraws,
+                &|| format!("time of events[{i}] (in firing order)"),
+                || {
+                    let t = at + rng.random_range(-v.event_jitter_s..=v.event_jitter_s);
+                    (t * fps).round()
+                },
+                |f| {
+                    if *f >= 0.0 && (*f as u64) < w.frames {
+                        Ok(())
+                    } else {
+                        Err(format!(
+                            "the drawn frame {f} is not one of the run's frames 0..={}",
+                            w.frames - 1
+                        ))
+                    }
+                },
+                &fail,
+            )? as u64;
+        }
+        // stable: events drawn onto the same frame keep their written order
+        out.world.events.sort_by_key(|e| e.frame);
+        let mut rng = stream("vary-kidnaps");
+        let mut kidnap_targets = Vec::new();
+        for (i, e) in out.world.events.iter_mut().enumerate() {
+            if let Event::Kidnap { to } = &mut e.event {
+                let c = *to;
+                *to = draw_valid(
+                    &mut redraws,
+                    &|| format!("kidnap target of events[{i}] (in firing order)"),
+                    || {
+                        let p = in_disc(&mut rng, c.position(), v.kidnap_radius_m);
+                        Pose2::new(p.x, p.y, turned(&mut rng, c.theta, v.kidnap_theta_deg))
+                    },
+                    |p| {
+                        placement(&w.field, &w.robot, "to", "the drawn kidnap target", p)
+                            .map_err(msg)
+                    },
+                    &fail,
+                )?;
+                kidnap_targets.push(DrawnPose::from(&*to));
+            }
+        }
+
+        out.drawn = Some(Drawn {
+            start: DrawnPose::from(&start),
+            waypoints: out
+                .tour
+                .waypoints
+                .iter()
+                .map(|w| w.position.into())
+                .collect(),
+            events: out
+                .world
+                .events
+                .iter()
+                .map(|e| DrawnEvent {
+                    kind: e.event.kind().to_string(),
+                    at_s: e.frame as f64 / fps,
+                    frame: e.frame,
+                })
+                .collect(),
+            kidnap_targets,
+            others: out
+                .world
+                .others
+                .iter()
+                .map(|o| DrawnOther {
+                    name: o.name.clone(),
+                    start: DrawnPose::from(&o.start),
+                    tour: o.tour.iter().map(|p| (*p).into()).collect(),
+                })
+                .collect(),
+            redraws,
+        });
+        Ok(out)
+    }
+}
+
+/// Returns the error as a scenario error (for the load-time check of seed 0's draws).
+pub(crate) fn as_scenario_error(s: &Scenario, e: VaryError) -> ScenarioError {
+    ScenarioError {
+        path: s.path.clone(),
+        line: None,
+        key: Some("vary".to_string()),
+        message: e.to_string(),
+    }
+}
