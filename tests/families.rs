@@ -102,14 +102,7 @@ fn a_varied_scenario_repeats_bit_for_bit_per_seed_and_differs_between_seeds() {
 
 #[test]
 fn a_scenario_without_vary_records_no_draws() {
-    let s = scenario(
-        &VARIED
-            .replace("[vary]", "[unvaried]")
-            .split("[unvaried]")
-            .next()
-            .unwrap()
-            .to_string(),
-    );
+    let s = scenario(VARIED.split("[vary]").next().unwrap());
     let a = one(&s, 3);
     assert!(a.summary.vary.is_none());
     let json = serde_json::to_value(&a.summary).unwrap();
