@@ -249,6 +249,12 @@ pub struct Renderer {
     field: Option<FieldMap>,
     lines: Vec<LineSegment>,
     marks: Vec<DVec2>,
+    /// Runs of one surface in the current row: pixels `u0..u1`, and their signal where it
+    /// is constant.
+    runs: Vec<(usize, usize, Option<[f32; 3]>)>,
+    /// Always take the portable copy of the shading rows (tests compare the copies; the
+    /// `FIELDSIM_RENDER_PORTABLE` environment variable sets it, e.g. to time it).
+    portable: bool,
 }
 
 impl Renderer {
@@ -278,6 +284,8 @@ impl Renderer {
             field: None,
             lines: Vec::new(),
             marks: Vec::new(),
+            runs: Vec::with_capacity(64),
+            portable: std::env::var_os("FIELDSIM_RENDER_PORTABLE").is_some(),
         }
     }
 
@@ -595,19 +603,66 @@ impl Renderer {
         let xn0 = ((0.5 - intr.cx) / intr.fx) as f32;
         let dxn = (1.0 / intr.fx) as f32;
         let (w, h) = (self.width as usize, self.height as usize);
-        let ids = self.pixmap.data();
-        let cs = out.colour_space;
-        let nsurf = self.lin.len();
-        let dl = left * dxn;
-        let mut rays = row::GroundRays {
-            d0: [0.0; 3],
-            dl: dl.to_array(),
-            c: [c.x as f32, c.y as f32, c.z as f32],
-            half: [half.x as f32, half.y as f32],
-            lin: ill.linear(),
+        let rows = Rows {
+            rays: row::GroundRays {
+                d0: [0.0; 3],
+                dl: (left * dxn).to_array(),
+                c: [c.x as f32, c.y as f32, c.z as f32],
+                half: [half.x as f32, half.y as f32],
+                lin: ill.linear(),
+            },
+            fwd,
+            left,
+            up,
+            xn0,
+            cy: intr.cy,
+            fy: intr.fy,
+            w,
+            h,
+            cs: out.colour_space,
+            blur_px,
         };
+        self.shade_rows(&rows, rng, &mut out.data);
+    }
+
+    /// The rows of [`Renderer::shade`]: on x86-64 CPUs with AVX2 (the x86-64-v3 level,
+    /// detected at run time) compiled for it, through a `pulp` token (`V3::try_new`
+    /// succeeds only where the CPU has the features, and `vectorize` runs the same code
+    /// inlined into a function compiled with them: no `unsafe` of ours). Both copies do the
+    /// same per-lane IEEE operations in the same order (Rust never contracts a multiply and
+    /// an add into a fused multiply-add), so they give the same bits:
+    /// `vector_unit_does_not_change_a_frame` compares them.
+    fn shade_rows(&mut self, rows: &Rows, rng: &mut ChaCha8Rng, out: &mut [u8]) {
+        #[cfg(target_arch = "x86_64")]
+        if !self.portable
+            && let Some(simd) = pulp::x86::V3::try_new()
+        {
+            simd.vectorize(|| self.shade_rows_impl(rows, rng, out));
+            return;
+        }
+        self.shade_rows_impl(rows, rng, out);
+    }
+
+    /// The rows (inlined into each copy of [`Renderer::shade_rows`]).
+    #[inline(always)]
+    fn shade_rows_impl(&mut self, rows: &Rows, rng: &mut ChaCha8Rng, out: &mut [u8]) {
+        let Rows {
+            mut rays,
+            fwd,
+            left,
+            up,
+            xn0,
+            cy,
+            fy,
+            w,
+            h,
+            cs,
+            blur_px,
+        } = *rows;
+        let ids = self.pixmap.data();
+        let nsurf = self.lin.len();
         for v in 0..h {
-            let yn = ((v as f64 + 0.5 - intr.cy) / intr.fy) as f32;
+            let yn = ((v as f64 + 0.5 - cy) / fy) as f32;
             rays.d0 = (fwd - up * yn - left * xn0).to_array();
             let row_ids = &ids[v * w * 4..(v + 1) * w * 4];
             for (d, px) in self.rid.iter_mut().zip(row_ids.chunks_exact(4)) {
@@ -616,6 +671,7 @@ impl Renderer {
             // runs of one surface: a constant signal, or the surface's signal times the
             // illuminance at each pixel's ground point
             let [lr, lg, lb] = &mut self.lrow;
+            self.runs.clear();
             let mut u0 = 0;
             while u0 < w {
                 let id = self.rid[u0];
@@ -626,39 +682,154 @@ impl Renderer {
                 let (r, g, b) = (&mut lr[u0..u1], &mut lg[u0..u1], &mut lb[u0..u1]);
                 if self.per_pixel[id] {
                     row::ground_light(&rays, u0, s, r, g, b);
+                    self.runs.push((u0, u1, None));
                 } else {
                     r.fill(s[0]);
                     g.fill(s[1]);
                     b.fill(s[2]);
+                    self.runs.push((u0, u1, Some(s)));
                 }
                 u0 = u1;
             }
-            let row: &[Vec<f32>; 3] = if blur_px > 1e-3 {
+            // one random offset per row into the noise table; the row's three channels
+            // read three consecutive runs of it
+            let blurred = blur_px > 1e-3;
+            if blurred {
                 for (src, dst) in self.lrow.iter().zip(self.brow.iter_mut()) {
                     light::blur_row(src, dst, &mut self.pad, &mut self.prefix, blur_px);
                 }
-                &self.brow
-            } else {
-                &self.lrow
-            };
-            // one random offset per row into the noise table; the row's three channels
-            // read three consecutive runs of it
-            let off = rng.next_u32() as usize % (light::GAUSS_LEN - 3 * w);
-            for (ch, (s, g)) in row.iter().zip(self.grow.iter_mut()).enumerate() {
-                let noise = &self.gauss[off + ch * w..off + (ch + 1) * w];
-                row::tone_row(s, noise, &self.tone, g);
             }
-            let out_row = &mut out.data[v * w * 3..(v + 1) * w * 3];
+            let off = rng.next_u32() as usize % (light::GAUSS_LEN - 3 * w);
+            for ch in 0..3 {
+                let noise = &self.gauss[off + ch * w..off + (ch + 1) * w];
+                let g = &mut self.grow[ch];
+                if blurred {
+                    row::tone_row(&self.brow[ch], noise, &self.tone, g);
+                    continue;
+                }
+                // unblurred: a run of constant signal takes one LUT read (the same bits
+                // as one read per pixel)
+                let s = &self.lrow[ch];
+                for &(a, b, constant) in &self.runs {
+                    let (n, g) = (&noise[a..b], &mut g[a..b]);
+                    match constant {
+                        Some(k) => row::tone_const(k[ch], n, &self.tone, g),
+                        None => row::tone_row(&s[a..b], n, &self.tone, g),
+                    }
+                }
+            }
+            let out_row = &mut out[v * w * 3..(v + 1) * w * 3];
             let [gr, gg, gb] = &self.grow;
             row::convert_row(cs, gr, gg, gb, &mut self.packed, out_row);
         }
     }
 }
 
+/// What every row of a frame's shading shares.
+#[derive(Debug, Clone, Copy)]
+struct Rows {
+    rays: row::GroundRays,
+    fwd: glam::Vec3,
+    left: glam::Vec3,
+    up: glam::Vec3,
+    xn0: f32,
+    cy: f64,
+    fy: f64,
+    w: usize,
+    h: usize,
+    cs: camera::ColourSpace,
+    blur_px: f64,
+}
+
 #[cfg(test)]
 mod tests {
     use super::row::convert_row;
-    use camera::ColourSpace;
+    use super::*;
+    use camera::{CameraPreset, ColourSpace, HeadJoints};
+    use field::RobotSpec;
+    use rand_chacha::rand_core::SeedableRng;
+
+    /// One frame of `field` from `pose`, with everything that takes a different path
+    /// through the shading: a gradient, motion blur (or none), lines, a robot, the ball, a
+    /// panel.
+    fn frame(field: &FieldMap, robot: &str, pose: Pose2, blur: f64, portable: bool) -> Frame {
+        let spec = RobotSpec::preset(robot).unwrap();
+        let preset = CameraPreset::preset(&spec.camera).unwrap();
+        let mut camera = CameraModel::for_robot(&preset, &spec);
+        camera.set_pose(
+            HeadJoints {
+                yaw_rad: 0.1,
+                pitch_rad: 0.2,
+            },
+            0.0,
+        );
+        let robots = [SceneRobot {
+            pose: Pose2::new(pose.x + 1.0, pose.y + 0.2, 2.5),
+            footprint: spec.footprint,
+            height_m: spec.body_height_m,
+            material: Material::RobotBody,
+        }];
+        let panel = [Clutter {
+            from_m: [pose.x + 2.0, pose.y - 0.5],
+            to_m: [pose.x + 2.2, pose.y + 0.1],
+            bottom_m: 0.05,
+            top_m: 0.3,
+            material: Material::ClutterBlue,
+        }];
+        let scene = Scene {
+            field,
+            clutter: &[],
+            robots: &robots,
+            ball: Some(DVec3::new(
+                pose.x + 0.8,
+                pose.y - 0.2,
+                field.ball_diameter_m / 2.0,
+            )),
+            occluders: &panel,
+            lighting: Lighting {
+                gradient: 0.4,
+                gradient_direction_rad: 0.9,
+                ..Lighting::default()
+            },
+        };
+        let mut renderer = Renderer::new(preset.width, preset.height);
+        renderer.portable = portable;
+        let mut out = Frame::new(preset.width, preset.height, preset.colour_space);
+        let mut rng = ChaCha8Rng::from_seed(field::seed::stream_seed(3, "test-render"));
+        let effects = FrameEffects {
+            head_yaw_rate_rps: blur,
+            ..FrameEffects::default()
+        };
+        let sensor = SensorControls::default();
+        renderer.render(
+            &scene, &camera, &pose, &sensor, &effects, &mut rng, &mut out,
+        );
+        out
+    }
+
+    /// The AVX2 copy of the shading rows (where the CPU has AVX2) and the portable copy
+    /// give the same bytes: results never depend on the machine's vector unit.
+    #[test]
+    fn vector_unit_does_not_change_a_frame() {
+        #[cfg(target_arch = "x86_64")]
+        if !pulp::x86::V3::is_available() {
+            eprintln!("no AVX2 on this CPU: both runs take the portable copy");
+        }
+        for (field, robot) in [
+            (FieldMap::four_legged_2007(), "aibo-ers7"),
+            (FieldMap::spl_2020(), "nao-v3"),
+        ] {
+            for (pose, blur) in [
+                (Pose2::new(-2.0, 0.8, 0.17), 0.0),
+                (Pose2::new(-1.0, -0.5, 0.4), 2.5),
+                (Pose2::new(0.5, 0.3, 3.0), 6.0),
+            ] {
+                let fast = frame(&field, robot, pose, blur, false);
+                let portable = frame(&field, robot, pose, blur, true);
+                assert!(fast == portable, "{robot} at {pose:?}, blur {blur}");
+            }
+        }
+    }
 
     /// The renderer's row conversion is a rewrite of `ColourSpace::from_rgb` for speed: it
     /// must agree with it to within one code value over the whole (sampled) colour cube.

@@ -167,6 +167,7 @@ pub(super) fn gauss_table() -> Vec<f32> {
 /// one channel `src` into `dst`. Exact for a piecewise-constant row: each output is the
 /// mean of the row over `[x + ½ − w/2, x + ½ + w/2]`. `pad` and `prefix` are scratch of
 /// length ≥ `src.len() + 2·(⌈w/2⌉ + 2)` (+1 for `prefix`); `w` must be ≥ 1e-3.
+#[inline(always)]
 pub(super) fn blur_row(src: &[f32], dst: &mut [f32], pad: &mut [f32], prefix: &mut [f32], w: f64) {
     let n = src.len();
     if n == 0 {

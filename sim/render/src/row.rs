@@ -56,6 +56,7 @@ fn trunc_byte(v: f32) -> u32 {
 
 /// Fills `r`, `g`, `b` (columns `u0..u0 + r.len()`) with the surface signal `s` times the
 /// illuminance at each pixel's ground point (far along the ray at or above the horizon).
+#[inline(always)]
 pub(crate) fn ground_light(
     rays: &GroundRays,
     u0: usize,
@@ -87,9 +88,20 @@ pub(crate) fn ground_light(
     }
 }
 
+/// Tone mapping with noise for one channel of constant signal `s`: [`tone_row`] with one
+/// LUT read for the whole run (the same bits as one read per pixel).
+#[inline(always)]
+pub(crate) fn tone_const(s: f32, noise: &[f32], tone: &light::ToneLut, out: &mut [f32]) {
+    let [gv, gs] = tone[light::lut_index(s)];
+    for (o, &n) in out.iter_mut().zip(noise) {
+        *o = clampf(gv + gs * n, 0.0, 1.0);
+    }
+}
+
 /// Tone mapping with noise for one channel: `clamp(Γ(s) + σ_Γ(s) · n, 0, 1)` with `Γ`, `σ_Γ`
-/// from the LUT bin of `clamp(s, 0, 1)`. Four pixels at a time: the bin indices and the
-/// arithmetic are vector operations, only the four table reads are scalar.
+/// from the LUT bin of `clamp(s, 0, 1)`. Eight pixels at a time: the bin indices and the
+/// arithmetic are vector operations, only the table reads are scalar.
+#[inline(always)]
 pub(crate) fn tone_row(s: &[f32], noise: &[f32], tone: &light::ToneLut, out: &mut [f32]) {
     let n = s.len().min(noise.len()).min(out.len());
     let (s, noise, out) = (&s[..n], &noise[..n], &mut out[..n]);
@@ -97,19 +109,20 @@ pub(crate) fn tone_row(s: &[f32], noise: &[f32], tone: &light::ToneLut, out: &mu
         let [gv, gs] = tone[light::lut_index(s)];
         clampf(gv + gs * n, 0.0, 1.0)
     };
-    let mut sc = s.chunks_exact(4);
-    let mut nc = noise.chunks_exact(4);
-    let mut oc = out.chunks_exact_mut(4);
-    for ((s4, n4), o4) in (&mut sc).zip(&mut nc).zip(&mut oc) {
-        let idx = [
-            light::lut_index(s4[0]),
-            light::lut_index(s4[1]),
-            light::lut_index(s4[2]),
-            light::lut_index(s4[3]),
-        ];
-        let t = [tone[idx[0]], tone[idx[1]], tone[idx[2]], tone[idx[3]]];
-        for j in 0..4 {
-            o4[j] = clampf(t[j][0] + t[j][1] * n4[j], 0.0, 1.0);
+    let mut sc = s.chunks_exact(8);
+    let mut nc = noise.chunks_exact(8);
+    let mut oc = out.chunks_exact_mut(8);
+    for ((s8, n8), o8) in (&mut sc).zip(&mut nc).zip(&mut oc) {
+        let mut idx = [0usize; 8];
+        for (i, &s) in idx.iter_mut().zip(s8) {
+            *i = light::lut_index(s);
+        }
+        let mut t = [[0.0f32; 2]; 8];
+        for (t, &i) in t.iter_mut().zip(&idx) {
+            *t = tone[i];
+        }
+        for ((o, t), &n) in o8.iter_mut().zip(&t).zip(n8) {
+            *o = clampf(t[0] + t[1] * n, 0.0, 1.0);
         }
     }
     for ((o, &s), &n) in oc
@@ -126,6 +139,7 @@ pub(crate) fn tone_row(s: &[f32], noise: &[f32], tone: &light::ToneLut, out: &mu
 /// 8-bit channels: the matrix and ranges of [`camera::ColourSpace::from_rgb`], written as
 /// one affine map per channel over structure-of-arrays input. `packed` is scratch of the
 /// row's length (the three bytes of each pixel packed into a `u32`).
+#[inline(always)]
 pub(crate) fn convert_row(
     cs: camera::ColourSpace,
     r: &[f32],
