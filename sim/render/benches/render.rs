@@ -96,6 +96,13 @@ fn bench(c: &mut Criterion) {
     c.bench_function("render four-legged-2007 aibo 208x160 blurred", |b| {
         b.iter(|| aibo.run(&mut rng))
     });
+    // the suite's common path: uniform light (every scenario but the window gradient),
+    // the head sweeping (motion blur)
+    aibo.lighting = Lighting::default();
+    c.bench_function(
+        "render four-legged-2007 aibo 208x160 uniform light blurred",
+        |b| b.iter(|| aibo.run(&mut rng)),
+    );
     // NAO on today's field at 320 × 240
     let mut nao = Case::new(
         FieldMap::spl_2020(),

@@ -1,7 +1,8 @@
 //! Renders the render bench's frames in a loop, for instruction counts under callgrind
 //! (`valgrind --tool=callgrind target/release/examples/profile_render aibo 200`) or for a
 //! profiler. Cases: `aibo` (208 × 160), `aibo-blur` (the same with the head turning at
-//! 2 rad/s), `nao` (320 × 240 on spl-2020). Prints a checksum of the last frame so that
+//! 2 rad/s), `aibo-flat` and `aibo-flat-blur` (the same under uniform light, as in every
+//! suite scenario but one), `nao` (320 × 240 on spl-2020). Prints a checksum of the last frame so that
 //! two builds can be compared for identical output.
 
 use camera::SensorControls;
@@ -17,13 +18,13 @@ fn main() {
     let case = args.get(1).map_or("aibo", String::as_str);
     let n: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(200);
     let (field, robot, pose, head, ball, yaw_rate) = match case {
-        "aibo" | "aibo-blur" => (
+        "aibo" | "aibo-blur" | "aibo-flat" | "aibo-flat-blur" => (
             FieldMap::four_legged_2007(),
             "aibo-ers7",
             Pose2::new(-2.0, 0.8, 0.17),
             (0.0, 0.15),
             DVec3::new(-1.2, 0.6, 0.0425),
-            if case == "aibo" { 0.0 } else { 2.0 },
+            if case.ends_with("blur") { 2.0 } else { 0.0 },
         ),
         "nao" => (
             FieldMap::spl_2020(),
@@ -34,7 +35,7 @@ fn main() {
             0.0,
         ),
         other => {
-            eprintln!("unknown case {other}: aibo, aibo-blur or nao");
+            eprintln!("unknown case {other}: aibo, aibo-blur, aibo-flat, aibo-flat-blur or nao");
             std::process::exit(2);
         }
     };
@@ -58,7 +59,11 @@ fn main() {
         robots: &robots,
         ball: Some(ball),
         lighting: Lighting {
-            gradient: 0.3,
+            gradient: if case.starts_with("aibo-flat") {
+                0.0
+            } else {
+                0.3
+            },
             gradient_direction_rad: 0.7,
             ..Lighting::default()
         },

@@ -241,10 +241,10 @@ pub struct Renderer {
     grow: [Vec<f32>; 3],
     /// The row's pixels packed for the interleaved store.
     packed: Vec<u32>,
-    prefix: Vec<f32>,
+    prefix: [Vec<f32>; 3],
     gauss: Vec<f32>,
     tone: Box<light::ToneLut>,
-    pad: Vec<f32>,
+    pad: [Vec<f32>; 3],
     tone_key: Option<[f64; 3]>,
     field: Option<FieldMap>,
     lines: Vec<LineSegment>,
@@ -276,10 +276,10 @@ impl Renderer {
             brow: std::array::from_fn(|_| vec![0.0; w as usize]),
             grow: std::array::from_fn(|_| vec![0.0; w as usize]),
             packed: vec![0; w as usize],
-            prefix: vec![0.0; MAX_BLUR_FACTOR * w as usize + 9],
+            prefix: std::array::from_fn(|_| vec![0.0; MAX_BLUR_FACTOR * w as usize + 9]),
             gauss: light::gauss_table(),
             tone: Box::new([[1.0, 0.0]; light::LUT_SIZE]),
-            pad: vec![0.0; MAX_BLUR_FACTOR * w as usize + 8],
+            pad: std::array::from_fn(|_| vec![0.0; MAX_BLUR_FACTOR * w as usize + 8]),
             tone_key: None,
             field: None,
             lines: Vec::new(),
@@ -695,9 +695,9 @@ impl Renderer {
             // read three consecutive runs of it
             let blurred = blur_px > 1e-3;
             if blurred {
-                for (src, dst) in self.lrow.iter().zip(self.brow.iter_mut()) {
-                    light::blur_row(src, dst, &mut self.pad, &mut self.prefix, blur_px);
-                }
+                let [r, g, b] = &self.lrow;
+                let (src, dst) = ([&r[..], &g[..], &b[..]], &mut self.brow);
+                light::blur_rows(src, dst, &mut self.pad, &mut self.prefix, blur_px);
             }
             let off = rng.next_u32() as usize % (light::GAUSS_LEN - 3 * w);
             for ch in 0..3 {

@@ -164,12 +164,21 @@ pub(super) fn gauss_table() -> Vec<f32> {
 }
 
 /// Horizontal box blur of width `w` pixels (centred; the row's edge pixels extended) of
-/// one channel `src` into `dst`. Exact for a piecewise-constant row: each output is the
-/// mean of the row over `[x + ½ − w/2, x + ½ + w/2]`. `pad` and `prefix` are scratch of
-/// length ≥ `src.len() + 2·(⌈w/2⌉ + 2)` (+1 for `prefix`); `w` must be ≥ 1e-3.
+/// the three channels `src` into `dst`. Exact for a piecewise-constant row: each output is
+/// the mean of the row over `[x + ½ − w/2, x + ½ + w/2]`. `pad` and `prefix` are scratch
+/// (per channel) of length ≥ `n + 2·(⌈w/2⌉ + 2)` (+1 for `prefix`), `n` the shortest
+/// channel; `w` must be ≥ 1e-3. The three running sums are one loop (three independent
+/// dependency chains instead of one at a time), each in its own order, so every channel
+/// gets the bits of blurring it alone.
 #[inline(always)]
-pub(super) fn blur_row(src: &[f32], dst: &mut [f32], pad: &mut [f32], prefix: &mut [f32], w: f64) {
-    let n = src.len();
+pub(super) fn blur_rows(
+    src: [&[f32]; 3],
+    dst: &mut [Vec<f32>; 3],
+    pad: &mut [Vec<f32>; 3],
+    prefix: &mut [Vec<f32>; 3],
+    w: f64,
+) {
+    let n = src.iter().map(|s| s.len()).min().unwrap_or(0);
     if n == 0 {
         return;
     }
@@ -177,14 +186,28 @@ pub(super) fn blur_row(src: &[f32], dst: &mut [f32], pad: &mut [f32], prefix: &m
     let p = half.ceil() as usize + 2;
     let m = n + 2 * p;
     // edge-extended row: pad[i] = src[clamp(i − p)]
-    pad[..p].fill(src[0]);
-    pad[p..p + n].copy_from_slice(src);
-    pad[p + n..m].fill(src[n - 1]);
-    prefix[0] = 0.0;
-    let mut acc = 0.0f32;
-    for (q, &v) in prefix[1..=m].iter_mut().zip(&pad[..m]) {
-        acc += v;
-        *q = acc;
+    for (pad, src) in pad.iter_mut().zip(src) {
+        pad[..p].fill(src[0]);
+        pad[p..p + n].copy_from_slice(&src[..n]);
+        pad[p + n..m].fill(src[n - 1]);
+    }
+    {
+        let [p0, p1, p2] = &*pad;
+        let [q0, q1, q2] = prefix;
+        let (p0, p1, p2) = (&p0[..m], &p1[..m], &p2[..m]);
+        let (q0, q1, q2) = (&mut q0[..=m], &mut q1[..=m], &mut q2[..=m]);
+        q0[0] = 0.0;
+        q1[0] = 0.0;
+        q2[0] = 0.0;
+        let (mut s0, mut s1, mut s2) = (0.0f32, 0.0f32, 0.0f32);
+        for i in 0..m {
+            s0 += p0[i];
+            s1 += p1[i];
+            s2 += p2[i];
+            q0[i + 1] = s0;
+            q1[i + 1] = s1;
+            q2[i + 1] = s2;
+        }
     }
     // window of pixel x in padded coordinates: [x + p + ½ − half, x + p + ½ + half]
     let lo = p as f64 + 0.5 - half;
@@ -194,12 +217,14 @@ pub(super) fn blur_row(src: &[f32], dst: &mut [f32], pad: &mut [f32], prefix: &m
     let inv = (1.0 / w) as f32;
     // pixel x reads index a = x + kl and b = x + kh, with b < m − 1 since
     // kh ≤ p + ½ + half < 2p − 1
-    let lo = prefix[kl..kl + n].iter().zip(&pad[kl..kl + n]);
-    let hi = prefix[kh..kh + n].iter().zip(&pad[kh..kh + n]);
-    for ((d, (&pa, &va)), (&pb, &vb)) in dst[..n].iter_mut().zip(lo).zip(hi) {
-        let f_lo = pa + fl * va;
-        let f_hi = pb + fh * vb;
-        *d = (f_hi - f_lo) * inv;
+    for ((dst, pad), prefix) in dst.iter_mut().zip(&*pad).zip(&*prefix) {
+        let lo = prefix[kl..kl + n].iter().zip(&pad[kl..kl + n]);
+        let hi = prefix[kh..kh + n].iter().zip(&pad[kh..kh + n]);
+        for ((d, (&pa, &va)), (&pb, &vb)) in dst[..n].iter_mut().zip(lo).zip(hi) {
+            let f_lo = pa + fl * va;
+            let f_hi = pb + fh * vb;
+            *d = (f_hi - f_lo) * inv;
+        }
     }
 }
 
