@@ -48,6 +48,9 @@ pub enum DetectorError {
     /// No detector of this name.
     #[error("unknown detector `{0}`; known: {known}", known = names().join(", "))]
     Unknown(String),
+    /// An external detector (`exec:PATH`) could not be used or started.
+    #[error("{0}")]
+    External(String),
     /// The detector refused its parameters (`[detector.<name>]`).
     #[error("detector `{name}`: {source}")]
     Params {
@@ -66,9 +69,11 @@ pub fn names() -> Vec<&'static str> {
     detectors().map(|d| d.0).collect()
 }
 
-/// Checks a detector name.
+/// Checks a detector name (an `exec:PATH` name: that PATH is an executable file).
 pub fn check(name: &str) -> Result<(), UnknownDetector> {
-    if detectors().any(|d| d.0 == name) {
+    if crate::external::is_exec(name) {
+        crate::external::check(name).map_err(DetectorError::External)
+    } else if detectors().any(|d| d.0 == name) {
         Ok(())
     } else {
         Err(DetectorError::Unknown(name.to_string()))
@@ -87,6 +92,9 @@ pub enum Detector {
     Simulated(Box<Oracle>),
     /// A robot-side detector (`vision`): sees only the robot's view.
     Robot(Box<dyn vision::Detector>),
+    /// A robot-side detector served by another process (`exec:PATH`): sees only the
+    /// robot's view, like [`Detector::Robot`], and may fail ([`Detector::failure`]).
+    External(Box<crate::external::ExecDetector>),
 }
 
 impl Detector {
@@ -131,6 +139,11 @@ impl Detector {
             crate::boundary::robot_seed(seed),
             params,
         );
+        if crate::external::is_exec(name) {
+            return crate::external::ExecDetector::start(name, &setup)
+                .map(|d| Detector::External(Box::new(d)))
+                .map_err(DetectorError::External);
+        }
         match vision::build(name, &setup) {
             Ok(d) => Ok(Detector::Robot(d)),
             Err(vision::DetectorError::Param { source, .. }) => Err(DetectorError::Params {
@@ -146,6 +159,16 @@ impl Detector {
         match self {
             Detector::Simulated(_) => false,
             Detector::Robot(d) => d.needs_frames(),
+            Detector::External(_) => true,
+        }
+    }
+
+    /// Why the detector stopped working, if it did (an external detector's process
+    /// crashed, hung or replied with garbage): the run loop fails every run it feeds.
+    pub fn failure(&self) -> Option<&str> {
+        match self {
+            Detector::External(d) => d.failure(),
+            _ => None,
         }
     }
 
@@ -165,6 +188,7 @@ impl Detector {
                 None
             }
             Detector::Robot(d) => d.detect(view, out),
+            Detector::External(d) => vision::Detector::detect(d.as_mut(), view, out),
         }
     }
 }

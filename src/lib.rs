@@ -10,6 +10,7 @@ pub mod cli;
 pub mod compare;
 pub mod detections;
 pub mod detector;
+pub mod external;
 pub mod input;
 pub mod metrics;
 pub mod output;

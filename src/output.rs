@@ -315,9 +315,10 @@ mod sys {
 
 /// The run directory of the contract: `OUT/<scenario>/<detector>/<localizer>/seed-<N>/`.
 pub fn run_dir(out: &Path, scenario: &str, detector: &str, localizer: &str, seed: u64) -> PathBuf {
+    // an `exec:PATH` component is one directory (`exec_PATH` with `/` and `:` as `_`)
     out.join(scenario)
-        .join(detector)
-        .join(localizer)
+        .join(crate::external::dir_name(detector).as_ref())
+        .join(crate::external::dir_name(localizer).as_ref())
         .join(format!("seed-{seed}"))
 }
 

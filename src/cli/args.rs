@@ -35,6 +35,20 @@ pub enum Cmd {
     Merge(MergeArgs),
     /// Writes DIR/report.html: tables, plots, sample frames of a compare directory.
     Report(ReportArgs),
+    /// The process protocol of `exec:PATH` components: version, messages, JSON Schema.
+    Protocol(ProtocolArgs),
+}
+
+/// `fieldsim protocol`.
+#[derive(clap::Args)]
+pub struct ProtocolArgs {
+    /// Print the JSON Schema of every message (both directions).
+    #[arg(long)]
+    pub schema: bool,
+    /// Serve as a trivial localizer client on stdin/stdout (answers every frame with the
+    /// announced start pose): the protocol's overhead benchmark runs it.
+    #[arg(long, hide = true)]
+    pub trivial_client: bool,
 }
 
 /// `fieldsim params`.

@@ -33,6 +33,13 @@ pub fn list() -> Result<Exit> {
     for (n, d) in detector::detectors() {
         let _ = writeln!(t, "  {n:<28} {d}");
     }
+    let _ = writeln!(
+        t,
+        "  {:<28} your own localizer or detector in another process (any language):\n  \
+         {:<28} -l exec:clients/python/odometry.py, -d exec:PATH; docs/protocol.md,\n  \
+         {:<28} `fieldsim protocol --schema`; -p exec:PATH.timeout_s=S (default 10)",
+        "exec:PATH", "", ""
+    );
     let _ = writeln!(t, "parameters of each: fieldsim params NAME");
     let _ = writeln!(t, "field presets:  {}", field::FieldMap::PRESETS.join(", "));
     let _ = writeln!(

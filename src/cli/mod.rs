@@ -29,6 +29,7 @@ pub mod compare;
 pub mod list;
 pub mod overrides;
 pub mod params;
+pub mod protocol;
 pub mod render;
 pub mod run;
 pub mod stdio;
@@ -128,6 +129,7 @@ pub fn dispatch(cli: Cli, runner: &dyn Runner) -> Result<Exit> {
         Some(Cmd::Check(a)) => check::check(a, runner),
         Some(Cmd::Merge(a)) => compare::merge(a),
         Some(Cmd::Report(a)) => render::report(a),
+        Some(Cmd::Protocol(a)) => protocol::protocol(a),
     }
 }
 
@@ -145,7 +147,9 @@ pub fn default_compare() -> args::CompareArgs {
 pub fn check_localizers(names: &[String]) -> Result<()> {
     let known = localization::names();
     for n in names {
-        if !known.contains(&n.as_str()) {
+        if crate::external::is_exec(n) {
+            crate::external::check(n).map_err(|e| input(anyhow::anyhow!(e)))?;
+        } else if !known.contains(&n.as_str()) && !crate::external::is_linked(n) {
             return Err(input(anyhow::anyhow!(
                 "unknown localizer `{n}`; known: {}",
                 known.join(", ")

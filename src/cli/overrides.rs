@@ -21,7 +21,13 @@ pub fn parse_params(args: &[String]) -> Result<BTreeMap<String, Params>, ParamAr
     for a in args {
         let bad = || ParamArgError { arg: a.clone() };
         let (lhs, value) = a.split_once('=').ok_or_else(bad)?;
-        let (name, key) = lhs.split_once('.').ok_or_else(bad)?;
+        // an `exec:PATH` name may hold dots itself: its key follows the last one
+        let split = if crate::external::is_exec(lhs) {
+            lhs.rsplit_once('.')
+        } else {
+            lhs.split_once('.')
+        };
+        let (name, key) = split.ok_or_else(bad)?;
         if name.is_empty() || key.is_empty() {
             return Err(bad());
         }

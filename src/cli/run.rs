@@ -57,8 +57,13 @@ pub fn run(a: RunArgs, runner: &dyn Runner) -> Result<Exit> {
             },
             Err(e) => {
                 failed = true;
+                let msg = e.to_string();
+                let kept =
+                    output::write_atomic(&dir.join("error.txt"), format!("{msg}\n").as_bytes())
+                        .map(|_| format!(" (kept in {})", dir.join("error.txt").display()))
+                        .unwrap_or_default();
                 say!(
-                    "error: run {} / {} / {name} failed: {e}",
+                    "error: run {} / {} / {name} failed{kept}: {msg}",
                     scenario.name,
                     a.detector
                 );

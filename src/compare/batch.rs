@@ -326,6 +326,11 @@ pub fn write_run(out: &Path, o: &RunOutput) -> std::io::Result<()> {
     write_atomic(&dir.join("gt.tum"), o.gt_tum.as_bytes())?;
     write_atomic(&dir.join("est.tum"), o.est_tum.as_bytes())?;
     let json = serde_json::to_string_pretty(s).expect("summary serialises");
+    // a failed earlier attempt's message no longer applies
+    match std::fs::remove_file(dir.join("error.txt")) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(e),
+        _ => {}
+    }
     // the summary last: its presence means the run is complete
     write_atomic(&dir.join("summary.json"), json.as_bytes())
 }
@@ -485,11 +490,27 @@ fn run_job(b: &Batch<'_>, job: &Job<'_>) -> Vec<RunRecord> {
         overrides: b.overrides,
     };
     let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| b.runner.run(&req)));
+    let first_new = records.len();
     records.extend(run_outcome(b, &to_run, outcome, &|l, r| RunRecord {
         rerun: damaged.get(l).cloned(),
         ..record(l, r, false)
     }));
+    if let Some(out) = b.out {
+        for r in &records[first_new..] {
+            if let Err(msg) = &r.result {
+                // best effort: the record carries the message either way
+                let _ = write_error(out, r, msg);
+            }
+        }
+    }
     records
+}
+
+/// Writes a failed run's message to `error.txt` in its run directory (with an external
+/// client's last stderr lines: [`crate::external`]); a later successful run removes it.
+pub fn write_error(out: &Path, r: &RunRecord, msg: &str) -> std::io::Result<()> {
+    let dir = run_dir(out, &r.scenario, &r.detector, &r.localizer, r.seed);
+    write_atomic(&dir.join("error.txt"), format!("{msg}\n").as_bytes())
 }
 
 type Outcome = std::thread::Result<Vec<(String, Result<RunOutput, RunError>)>>;

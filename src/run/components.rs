@@ -56,14 +56,14 @@ impl Components {
                 crate::boundary::robot_seed(req.seed),
                 &params,
             );
-            match localization::build(name, &setup) {
+            match crate::external::build_localizer(name, &setup) {
                 Ok(localizer) => {
                     let hash =
                         config_hash(sc, req.detector, &detector_params, name, &params, req.seed);
                     slots.push(Slot::new(name, localizer, hash, sc.world.frames));
                     results.push((name.clone(), None));
                 }
-                Err(e) => results.push((name.clone(), Some(Err(RunError::Localizer(e))))),
+                Err(e) => results.push((name.clone(), Some(Err(e)))),
             }
         }
         Ok(Components {

@@ -42,6 +42,12 @@ pub fn config_hash(
     for (k, v) in params.iter() {
         let _ = writeln!(text, "param {k}={v}");
     }
+    // an external component's program is part of its configuration
+    for name in [detector, localizer] {
+        if let Some(id) = crate::external::identity(name) {
+            let _ = writeln!(text, "program {name} {id}");
+        }
+    }
     for (k, v) in detector_params.iter() {
         let _ = writeln!(text, "detector-param {k}={v}");
     }

@@ -65,6 +65,11 @@ pub enum RunError {
     /// `[vary]` drew no valid value for this seed.
     #[error(transparent)]
     Vary(#[from] crate::scenario::VaryError),
+    /// An external component (`exec:PATH`) could not be started, or its process
+    /// crashed, hung or replied with garbage: the message names the frame and holds the
+    /// client's last stderr lines.
+    #[error("{0}")]
+    External(String),
     /// A component produced NaN or infinity.
     #[error("{component} produced a non-finite value at frame {frame}")]
     NonFinite {
@@ -281,6 +286,7 @@ impl RunError {
             RunError::Sim(e) => RunError::Sim(e.clone()),
             RunError::Scenario(e) => RunError::Scenario(e.clone()),
             RunError::Vary(e) => RunError::Vary(e.clone()),
+            RunError::External(m) => RunError::External(m.clone()),
             RunError::NonFinite { component, frame } => RunError::NonFinite {
                 component: component.clone(),
                 frame: *frame,

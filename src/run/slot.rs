@@ -72,10 +72,15 @@ impl Slot {
         stream: &Stream,
     ) -> Option<Estimate> {
         let t1 = Instant::now();
+        self.localizer.observe(view);
         self.localizer.predict(&view.odometry);
         self.localizer.update(&stream.percepts);
         let est = self.localizer.estimate();
         self.own_time += t1.elapsed();
+        if let Some(msg) = self.localizer.failure() {
+            self.failed = Some(RunError::External(msg));
+            return None;
+        }
         if !est.pose.is_finite() {
             self.failed = Some(RunError::NonFinite {
                 component: format!("localizer `{}`", self.name),

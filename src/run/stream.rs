@@ -97,6 +97,9 @@ impl Stream {
         frame: u64,
     ) -> Result<(), RunError> {
         self.sensor_request = detector.detect(world, view, &mut self.percepts);
+        if let Some(msg) = detector.failure() {
+            return Err(RunError::External(msg.to_string()));
+        }
         if crate::detector::percepts_finite(&self.percepts) {
             Ok(())
         } else {

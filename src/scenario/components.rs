@@ -45,12 +45,19 @@ impl Refusal {
 }
 
 /// Builds localizer `name` once with `params` in `sc`'s world (seed 0) and drops it.
+/// An external component (`exec:PATH`) is not started: only the harness's own keys
+/// (the timeouts) are checked, the rest is the client's.
 fn try_localizer(sc: &Scenario, name: &str, params: &Params) -> Result<(), Refusal> {
+    if crate::external::is_exec(name) {
+        return crate::external::check_params(params).map_err(|e| Refusal::of_param(&e));
+    }
     let landmarks = sc.world.field.landmarks();
     let setup = crate::boundary::setup(sc, &landmarks, crate::boundary::robot_seed(0), params);
-    match localization::build(name, &setup) {
+    match crate::external::build_localizer(name, &setup) {
         Ok(_) => Ok(()),
-        Err(LocalizationError::Param { source, .. }) => Err(Refusal::of_param(&source)),
+        Err(crate::run::RunError::Localizer(LocalizationError::Param { source, .. })) => {
+            Err(Refusal::of_param(&source))
+        }
         Err(e) => Err(Refusal {
             key: None,
             message: e.to_string(),
@@ -64,6 +71,10 @@ fn try_detector(
     name: &str,
     overrides: &BTreeMap<String, Params>,
 ) -> Result<(), Refusal> {
+    if crate::external::is_exec(name) {
+        let params = crate::detector::params_for(name, sc, overrides);
+        return crate::external::check_params(&params).map_err(|e| Refusal::of_param(&e));
+    }
     match Detector::build(name, sc, 0, overrides) {
         Ok(_) => Ok(()),
         Err(DetectorError::Params { source, .. }) => Err(Refusal::of_param(&source)),
@@ -154,7 +165,19 @@ pub fn check_overrides(
                 message: r.message,
             }
         };
-        let is_localizer = localizers.contains(&name.as_str());
+        if crate::external::is_exec(name) {
+            // an external component (localizer or detector): the harness's own keys, over
+            // either table
+            for sc in scenarios {
+                for tables in [&sc.localizer_params, &sc.detector_params] {
+                    let merged = component_params(tables, name, overrides);
+                    crate::external::check_params(&merged)
+                        .map_err(|e| refuse(Refusal::of_param(&e), Some(sc)))?;
+                }
+            }
+            continue;
+        }
+        let is_localizer = localizers.contains(&name.as_str()) || crate::external::is_linked(name);
         if !is_localizer && !detectors.contains(&name.as_str()) {
             return Err(refuse(
                 Refusal {

@@ -1175,7 +1175,12 @@ fn build_params(
 ) -> Result<BTreeMap<String, Params>, Issue> {
     let mut out = BTreeMap::new();
     for (name, values) in raw {
-        if !known.contains(&name.as_str()) {
+        // `exec:PATH` tables are the external component's (its program is checked when
+        // a run selects it)
+        if !known.contains(&name.as_str())
+            && !crate::external::is_exec(name)
+            && !crate::external::is_linked(name)
+        {
             return Err(Issue::new(
                 format!("{table}.{name}"),
                 unknown_name(table, name, known),

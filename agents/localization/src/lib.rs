@@ -19,7 +19,7 @@ pub mod sensor;
 pub use odometry::DeadReckoning;
 
 use field::{ParamError, Percepts, Pose2};
-pub use robot::{RobotSeed, RobotSetup};
+pub use robot::{RobotSeed, RobotSetup, RobotView};
 use serde::Serialize;
 use thiserror::Error;
 
@@ -55,6 +55,33 @@ pub trait Localizer: Send {
     fn stats(&self) -> LocalizerStats {
         LocalizerStats::default()
     }
+    /// What the robot has of this frame (time, frame index, camera, whether it lies on
+    /// the ground), called before [`Localizer::predict`]. Built-in localizers need only
+    /// the odometry they get through `predict` (default: nothing); a localizer served by
+    /// another process forwards the rest.
+    fn observe(&mut self, _view: &RobotView<'_>) {}
+    /// Why this localizer stopped working, if it did: a localizer served by another
+    /// process whose process crashed, hung or replied with garbage. The run loop asks
+    /// after every frame and fails only this localizer's run, with this message. Built-in
+    /// localizers never fail this way (default `None`).
+    fn failure(&self) -> Option<String> {
+        None
+    }
+    /// The belief behind the estimate, for recordings (particles, hypotheses), when the
+    /// localizer exposes it (default: none).
+    fn belief(&self) -> Belief {
+        Belief::default()
+    }
+}
+
+/// A localizer's belief, as far as it exposes it (for recordings: drawn as points and
+/// ellipses, never read by the harness's metrics).
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct Belief {
+    /// Weighted samples `(pose, weight)`: particles, or grid cells at their centres.
+    pub samples: Vec<(Pose2, f64)>,
+    /// Gaussian hypotheses `(mean, covariance of x, y, θ, weight)`.
+    pub hypotheses: Vec<(Pose2, [[f64; 3]; 3], f64)>,
 }
 
 /// Errors building a localizer.
