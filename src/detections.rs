@@ -4,19 +4,15 @@
 //! evaluation: distance MAE, shares under 100 / 75 / 50 / 30 cm, MAE of the subsets above
 //! a fitness, detection rate against visibility, false positives).
 
-use field::{FieldMap, Landmark, LandmarkKind, ObjectKind, Percept, Percepts, Pose2, angle_diff};
-use glam::{DVec2, DVec3};
+use field::{Landmark, ObjectKind, Percept, Percepts, Pose2, angle_diff};
+use render::visibility::{Target, Visibility};
 use serde::{Deserialize, Serialize};
 use sim::{GroundTruth, World};
 use std::fmt::Write as _;
 
-/// Columns of a visibility sample grid over an object's silhouette.
-pub const SAMPLE_COLS: usize = 6;
-/// Rows of the grid.
-pub const SAMPLE_ROWS: usize = 6;
 /// An object counts as visible for the detection rate when at least this share of it is
-/// in the image and unoccluded.
-pub const VISIBLE_MIN: f64 = 0.5;
+/// in the image and unoccluded ([`render::visibility::VISIBLE_MIN`], the oracle's too).
+pub const VISIBLE_MIN: f64 = render::visibility::VISIBLE_MIN;
 /// Distance-error thresholds of the "share under" columns, metres.
 pub const UNDER_M: [f64; 4] = [1.0, 0.75, 0.5, 0.3];
 /// Fitness thresholds of the subset MAEs: detections with fitness strictly above each.
@@ -24,170 +20,13 @@ pub const FITNESS_ABOVE: [f64; 4] = [0.0, 0.25, 0.5, 0.75];
 /// The classes, in table order.
 pub const CLASSES: [&str; 4] = ["goal", "post", "beacon", "ball"];
 
-/// An object's silhouette as the visibility test samples it: a vertical rectangle through
-/// `centre`, facing the camera, `half_width_m` to each side, from `z0_m` to `z1_m`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Silhouette {
-    /// Ground point of the object's axis.
-    pub centre: DVec2,
-    /// Half the width, metres.
-    pub half_width_m: f64,
-    /// Bottom, metres.
-    pub z0_m: f64,
-    /// Top, metres.
-    pub z1_m: f64,
-}
-
-/// The silhouette of a landmark on a field: a goal's front (post to post, full height), a
-/// post, a beacon's column.
-pub fn landmark_silhouette(field: &FieldMap, l: &Landmark) -> Silhouette {
-    let g = &field.goal;
-    let half_width_m = match l.kind {
-        LandmarkKind::Goal { .. } => g.post_centre_y_m + g.post_diameter_m / 2.0,
-        LandmarkKind::Post { .. } => g.post_diameter_m / 2.0,
-        LandmarkKind::Beacon { .. } => field
-            .beacons
-            .iter()
-            .min_by(|a, b| {
-                let da = (DVec2::new(a.x_m, a.y_m) - l.position).length();
-                let db = (DVec2::new(b.x_m, b.y_m) - l.position).length();
-                da.total_cmp(&db)
-            })
-            .map_or(0.05, |b| b.diameter_m / 2.0),
-    };
-    Silhouette {
-        centre: l.position,
-        half_width_m,
-        z0_m: 0.0,
-        z1_m: l.height_m,
-    }
-}
-
-/// Whether the segment from `eye` to `p` passes through a vertical cylinder (centre `c`,
-/// radius `r`, from the floor to `h`) before reaching `p`.
-fn hits_cylinder(eye: DVec3, p: DVec3, c: DVec2, r: f64, h: f64) -> bool {
-    let d = p - eye;
-    let (dx, dy) = (d.x, d.y);
-    let (fx, fy) = (eye.x - c.x, eye.y - c.y);
-    let a = dx * dx + dy * dy;
-    if a <= 0.0 {
-        return false;
-    }
-    let b = 2.0 * (fx * dx + fy * dy);
-    let cc = fx * fx + fy * fy - r * r;
-    let disc = b * b - 4.0 * a * cc;
-    if disc < 0.0 {
-        return false;
-    }
-    let sq = disc.sqrt();
-    // the part of the segment (t in 0..1, the target excluded) inside the circle
-    let t0 = ((-b - sq) / (2.0 * a)).max(0.0);
-    let t1 = ((-b + sq) / (2.0 * a)).min(1.0 - 1e-9);
-    if t0 > t1 {
-        return false;
-    }
-    // z is linear along the segment: the lowest point of the inside part is an end
-    let z = (eye.z + d.z * t0).min(eye.z + d.z * t1);
-    z < h
-}
-
-/// Whether the segment from `eye` to `p` passes through a vertical panel before `p`.
-fn hits_panel(eye: DVec3, p: DVec3, a: DVec2, b: DVec2, bottom: f64, top: f64) -> bool {
-    let d = DVec2::new(p.x - eye.x, p.y - eye.y);
-    let e = b - a;
-    let denom = d.perp_dot(e);
-    if denom == 0.0 {
-        return false;
-    }
-    let w = a - DVec2::new(eye.x, eye.y);
-    let t = w.perp_dot(e) / denom;
-    let s = w.perp_dot(d) / denom;
-    if !(0.0..1.0 - 1e-9).contains(&t) || !(0.0..=1.0).contains(&s) {
-        return false;
-    }
-    let z = eye.z + (p.z - eye.z) * t;
-    (bottom..=top).contains(&z)
-}
-
-/// Share of a silhouette's sample grid ([`SAMPLE_COLS`] × [`SAMPLE_ROWS`] cell centres)
-/// that projects into the image of the world's camera at the true pose and whose line of
-/// sight from the camera passes through no other robot (its bounding circle up to its
-/// height), scripted occluder or clutter panel. Other landmarks do not occlude (a post in
-/// front of a beacon is not accounted for).
-pub fn visible_fraction(world: &World, s: &Silhouette) -> f64 {
-    let pose = world.truth().pose;
-    let cam = world.camera();
-    let (_, eye) = cam.world_extrinsics(&pose);
-    let to = s.centre - DVec2::new(eye.x, eye.y);
-    // across the line of sight (any direction when the camera is above the object)
-    let across = if to.length() > 1e-9 {
-        to.normalize().perp()
-    } else {
-        DVec2::Y
-    };
-    // Quick exact reject: when the rectangle's four corners all project (are in front of
-    // the camera) and all lie beyond one edge of the image, so does every sample (a
-    // perspective projection maps the convex rectangle into the convex hull of its
-    // corners' images), and nothing is visible. Most landmarks are out of view in most
-    // frames; this skips their 36 projections and occlusion tests.
-    let intr = cam.intrinsics();
-    let (w, h) = (f64::from(intr.width), f64::from(intr.height));
-    let mut corners = [DVec2::ZERO; 4];
-    let mut all_in_front = true;
-    for (k, (u, z)) in [(-1.0, s.z0_m), (1.0, s.z0_m), (-1.0, s.z1_m), (1.0, s.z1_m)]
-        .into_iter()
-        .enumerate()
-    {
-        match cam.project_world(&pose, (s.centre + across * (u * s.half_width_m)).extend(z)) {
-            Some(px) => corners[k] = px,
-            None => all_in_front = false,
-        }
-    }
-    if all_in_front
-        && (corners.iter().all(|c| c.x < 0.0)
-            || corners.iter().all(|c| c.x >= w)
-            || corners.iter().all(|c| c.y < 0.0)
-            || corners.iter().all(|c| c.y >= h))
-    {
-        return 0.0;
-    }
-    let clutter = &world.config().clutter;
-    let mut seen = 0usize;
-    for i in 0..SAMPLE_COLS {
-        let u = ((i as f64 + 0.5) / SAMPLE_COLS as f64) * 2.0 - 1.0;
-        let g = s.centre + across * (u * s.half_width_m);
-        for j in 0..SAMPLE_ROWS {
-            let v = (j as f64 + 0.5) / SAMPLE_ROWS as f64;
-            let p = g.extend(s.z0_m + (s.z1_m - s.z0_m) * v);
-            match cam.project_world(&pose, p) {
-                Some(px) if cam.intrinsics().contains(px) => {}
-                _ => continue,
-            }
-            let robot = world.scene_robots().iter().any(|r| {
-                hits_cylinder(
-                    eye,
-                    p,
-                    r.pose.position(),
-                    r.footprint.bounding_radius_m(),
-                    r.height_m,
-                )
-            });
-            let panel = world.occluders().iter().chain(clutter.iter()).any(|c| {
-                hits_panel(
-                    eye,
-                    p,
-                    DVec2::from(c.from_m),
-                    DVec2::from(c.to_m),
-                    c.bottom_m,
-                    c.top_m,
-                )
-            });
-            if !robot && !panel {
-                seen += 1;
-            }
-        }
-    }
-    seen as f64 / (SAMPLE_COLS * SAMPLE_ROWS) as f64
+/// Share of a landmark (by map index) or the ball in the image of the world's camera at
+/// the true pose and unoccluded, by the world's visibility model
+/// ([`render::visibility`]: the solids as drawn, robots by their footprint, panels).
+pub fn visible_fraction(world: &World, target: Target) -> f64 {
+    let mut v = Visibility::new();
+    v.begin(&world.scene(), world.camera(), &world.truth().pose);
+    v.measure(target).fraction()
 }
 
 /// One class's detection statistics of a run, as sums and counts (so runs aggregate by
@@ -322,7 +161,7 @@ pub fn true_landmark<'l>(
 /// Evaluates a run's detections frame by frame and writes `detections.csv`'s rows.
 /// Allocates nothing per frame once its buffers have grown.
 pub struct DetectionLog {
-    silhouettes: Vec<Silhouette>,
+    visibility: Visibility,
     /// Visible fraction per landmark, then the ball, of the current frame.
     frac: Vec<f64>,
     matched: Vec<bool>,
@@ -331,15 +170,12 @@ pub struct DetectionLog {
 }
 
 impl DetectionLog {
-    /// A log for the landmarks of `field` (in map order).
-    pub fn new(field: &FieldMap, landmarks: &[Landmark]) -> DetectionLog {
+    /// A log for a map of `n_landmarks` landmarks.
+    pub fn new(n_landmarks: usize) -> DetectionLog {
         DetectionLog {
-            silhouettes: landmarks
-                .iter()
-                .map(|l| landmark_silhouette(field, l))
-                .collect(),
-            frac: Vec::with_capacity(landmarks.len() + 1),
-            matched: Vec::with_capacity(landmarks.len() + 1),
+            visibility: Visibility::new(),
+            frac: Vec::with_capacity(n_landmarks + 1),
+            matched: Vec::with_capacity(n_landmarks + 1),
             stats: DetectionStats::default(),
         }
     }
@@ -358,21 +194,15 @@ impl DetectionLog {
     ) {
         let n = landmarks.len();
         self.frac.clear();
-        for s in &self.silhouettes {
-            self.frac.push(visible_fraction(world, s));
+        self.visibility
+            .begin(&world.scene(), world.camera(), &gt.pose);
+        for i in 0..n {
+            let f = self.visibility.measure(Target::Landmark(i)).fraction();
+            self.frac.push(f);
         }
-        let ball = gt.ball.map(|b| {
-            let r = world.ball_radius_m();
-            visible_fraction(
-                world,
-                &Silhouette {
-                    centre: b,
-                    half_width_m: r,
-                    z0_m: 0.0,
-                    z1_m: 2.0 * r,
-                },
-            )
-        });
+        let ball = gt
+            .ball
+            .map(|_| self.visibility.measure(Target::Ball).fraction());
         self.frac.push(ball.unwrap_or(0.0));
         self.matched.clear();
         self.matched.resize(n + 1, false);
@@ -481,8 +311,8 @@ mod tests {
     }
 
     fn frac_of(w: &World, name: &str) -> f64 {
-        let l = w.landmarks().iter().find(|l| l.name == name).unwrap();
-        visible_fraction(w, &landmark_silhouette(&w.config().field, l))
+        let i = w.landmarks().iter().position(|l| l.name == name).unwrap();
+        visible_fraction(w, Target::Landmark(i))
     }
 
     #[test]
@@ -511,7 +341,7 @@ mod tests {
         percepts
             .items
             .push(Percept::of_landmark(own, 3.0, 0.0, true));
-        let mut log = DetectionLog::new(&w.config().field, &landmarks);
+        let mut log = DetectionLog::new(landmarks.len());
         let mut out = String::new();
         log.frame(&mut out, 4, &w, &percepts, &gt, &landmarks);
         let rows: Vec<Vec<&str>> = out.lines().map(|l| l.split(',').collect()).collect();
@@ -548,65 +378,45 @@ mod tests {
 
     #[test]
     fn a_panel_over_the_left_half_of_the_sight_lines_hides_half_the_goal() {
-        // a 2 m tall panel from the line of sight to the goal's centre leftwards: of the
-        // goal's 6 sample columns the 3 left of the centre are behind it
+        // a 2 m tall panel from the line of sight to the goal's centre leftwards: the
+        // goal's left half and its left post are behind it
         let w = standing_world(
             "[[events]]\nat_s = 0.5\nkind = \"occluder\"\nfrom_m = [1.0, 0.0]\nto_m = [1.0, 1.5]\ntop_m = 2.0\nduration_s = 1.0\n",
             20,
         );
         assert!(!w.occluders().is_empty(), "the occluder is up at 0.63 s");
-        assert_eq!(frac_of(&w, "goal-opp"), 0.5);
+        let goal = frac_of(&w, "goal-opp");
+        assert!((goal - 0.5).abs() < 0.05, "{goal}");
         assert_eq!(frac_of(&w, "post-opp-left"), 0.0);
         assert_eq!(frac_of(&w, "post-opp-right"), 1.0);
     }
 
     #[test]
-    fn a_robot_between_the_camera_and_a_point_occludes_it_only_below_its_top() {
-        let eye = DVec3::new(0.0, 0.0, 0.3);
-        let p = DVec3::new(4.0, 0.0, 0.3);
-        // a 0.5 m tall robot of radius 0.2 m at x = 2
-        assert!(hits_cylinder(eye, p, DVec2::new(2.0, 0.0), 0.2, 0.5));
-        // 0.19 m off the line: still inside the circle; 0.21 m: beside it
-        assert!(hits_cylinder(eye, p, DVec2::new(2.0, 0.19), 0.2, 0.5));
-        assert!(!hits_cylinder(eye, p, DVec2::new(2.0, 0.21), 0.2, 0.5));
-        // lower than the line of sight: it passes above
-        assert!(!hits_cylinder(eye, p, DVec2::new(2.0, 0.0), 0.2, 0.25));
-        // behind the target or behind the camera: no occlusion
-        assert!(!hits_cylinder(eye, p, DVec2::new(5.0, 0.0), 0.2, 0.5));
-        assert!(!hits_cylinder(eye, p, DVec2::new(-1.0, 0.0), 0.2, 0.5));
-        // a sight line rising from 0.3 to 1.3 m enters a 0.5 m robot at x = 1.8 (z = 0.75):
-        // above it; the same robot at x = 0.5 (z ≈ 0.38 at entry) blocks it
-        let high = DVec3::new(4.0, 0.0, 1.3);
-        assert!(!hits_cylinder(eye, high, DVec2::new(2.0, 0.0), 0.2, 0.5));
-        assert!(hits_cylinder(eye, high, DVec2::new(0.5, 0.0), 0.2, 0.5));
-    }
-
-    #[test]
-    fn a_panel_occludes_between_its_bottom_and_top_edges() {
-        let eye = DVec3::new(0.0, 0.0, 0.3);
-        let p = DVec3::new(4.0, 0.0, 0.3);
-        let (a, b) = (DVec2::new(2.0, -1.0), DVec2::new(2.0, 1.0));
-        assert!(hits_panel(eye, p, a, b, 0.0, 0.5));
-        assert!(
-            !hits_panel(eye, p, a, b, 0.4, 0.5),
-            "the sight line passes below"
+    fn a_goal_seen_between_two_robots_is_a_hit() {
+        // two robots 0.30 m apart in front of the goal: their bounding circles (0.17 m
+        // radius) close the gap (the former model saw nothing of the goal), their bodies
+        // (0.18 m wide) leave 0.12 m through which the goal is in view
+        let others = "[[others]]\nname = \"a\"\nrobot = \"aibo-ers7\"\nstart = { x_m = 1.9, y_m = 0.15, theta_deg = 0.0 }\n\
+                      [[others]]\nname = \"b\"\nrobot = \"aibo-ers7\"\nstart = { x_m = 1.9, y_m = -0.15, theta_deg = 0.0 }\n";
+        let w = standing_world(others, 1);
+        let gt = w.truth().clone();
+        let landmarks = w.landmarks().to_vec();
+        let opp = landmarks.iter().find(|l| l.name == "goal-opp").unwrap();
+        let frac = frac_of(&w, "goal-opp");
+        assert!(frac > 0.05 && frac < 0.9, "{frac}");
+        let (r, b) = gt.pose.range_bearing_to(opp.position);
+        let mut percepts = Percepts::default();
+        percepts
+            .items
+            .push(Percept::of_landmark(opp, r + 0.1, b, true));
+        let mut log = DetectionLog::new(landmarks.len());
+        let mut out = String::new();
+        log.frame(&mut out, 0, &w, &percepts, &gt, &landmarks);
+        assert!(out.lines().next().unwrap().ends_with(",goal,hit"), "{out}");
+        assert_eq!(
+            (log.stats.goal.hits, log.stats.goal.false_positives),
+            (1, 0)
         );
-        assert!(!hits_panel(
-            eye,
-            p,
-            a + DVec2::Y * 1.5,
-            b + DVec2::Y * 1.5,
-            0.0,
-            0.5
-        ));
-        assert!(!hits_panel(
-            eye,
-            p,
-            a + DVec2::X * 3.0,
-            b + DVec2::X * 3.0,
-            0.0,
-            0.5
-        ));
     }
 
     #[test]

@@ -10,6 +10,7 @@ use glam::DVec2;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
+use render::visibility::{Target, VISIBLE_MIN, Visibility};
 use serde::{Deserialize, Serialize};
 
 /// A simulated sensor's registration: the name the harness selects it by and one line on
@@ -49,7 +50,8 @@ pub struct OracleConfig {
     pub max_range_m: f64,
     /// Require the landmark to project inside the image (field of view).
     pub use_fov: bool,
-    /// Hide landmarks whose line of sight passes through another robot.
+    /// Hide objects the camera sees less than half of: behind other robots, occluder and
+    /// clutter panels, or other landmarks.
     pub use_occlusion: bool,
     /// Report the ball too.
     pub report_ball: bool,
@@ -122,7 +124,7 @@ pub fn keys() -> Vec<Decl> {
         Decl::Flag(Flag::new(
             "use_occlusion",
             d.use_occlusion,
-            "hide objects behind other robots",
+            "hide objects mostly hidden behind robots, panels or other landmarks",
         )),
         Decl::Flag(Flag::new(
             "report_ball",
@@ -137,9 +139,12 @@ pub fn keys() -> Vec<Decl> {
 /// For every landmark of the map (in map order), then the ball (if `report_ball`):
 /// * visible when its range from the robot's centre is at most `max_range_m`; with
 ///   `use_fov`, when its point at half its height (the ball: its centre) projects inside
-///   the image of the robot's camera at the capture; with `use_occlusion`, when the ground
-///   segment from the robot's centre to it passes through no other robot's bounding
-///   circle before reaching it;
+///   the image of the robot's camera at the capture; with `use_occlusion`, when at least
+///   [`VISIBLE_MIN`] of it (of its part in the image, with `use_fov`) is unoccluded as
+///   the camera sees it, by the world's visibility model ([`render::visibility`], the one
+///   the detection scoring uses): other robots by their footprint up to their height,
+///   scripted occluder and clutter panels, and goals and beacons in front of other
+///   landmarks (the parts of one goal never hide each other);
 /// * a visible object is dropped with probability `dropout`;
 /// * with probability `false_positive` a landmark is reported as its confusable twin: the
 ///   landmark at the position mirrored through the centre spot (the other goal, the
@@ -158,6 +163,10 @@ pub struct Oracle {
     /// Parameters.
     pub config: OracleConfig,
     rng: ChaCha8Rng,
+    /// The world's visibility model with its buffers.
+    visibility: Visibility,
+    /// Whether `visibility` holds the current frame's scene.
+    scene_set: bool,
 }
 
 /// The landmark seen instead of `i` by a false positive: the same kind, mirrored through
@@ -192,15 +201,19 @@ impl Oracle {
         Oracle {
             config,
             rng: ChaCha8Rng::from_seed(stream_seed(seed, "oracle")),
+            visibility: Visibility::new(),
+            scene_set: false,
         }
     }
 
-    /// Whether a point at height `z_m` is visible from the robot (range, field of view,
-    /// occlusion by other robots), per the configuration.
-    fn visible(&self, world: &crate::World, p: DVec2, z_m: f64) -> bool {
+    /// Whether the object `target` (its point `p` at height `z_m`) is visible from the
+    /// robot (range, field of view, occlusion), per the configuration. Occlusion is the
+    /// world's one visibility model ([`render::visibility`]), which the detection scoring
+    /// uses too: the solids as drawn (robots by their footprint, scripted occluders and
+    /// clutter panels, goals and beacons in front of other landmarks).
+    fn visible(&mut self, world: &crate::World, target: Target, p: DVec2, z_m: f64) -> bool {
         let pose = world.truth().pose;
-        let d = p - pose.position();
-        let range = d.length();
+        let range = (p - pose.position()).length();
         if range > self.config.max_range_m {
             return false;
         }
@@ -211,19 +224,18 @@ impl Oracle {
                 _ => return false,
             }
         }
-        if self.config.use_occlusion && range > 0.0 {
-            let u = d / range;
-            for r in world.scene_robots() {
-                let c = r.pose.position() - pose.position();
-                let radius = r.footprint.bounding_radius_m();
-                let t = c.dot(u);
-                if t <= 0.0 || t >= range {
-                    continue;
-                }
-                let perp = (c - u * t).length();
-                if perp < radius {
-                    return false;
-                }
+        if self.config.use_occlusion {
+            if !self.scene_set {
+                self.visibility.begin(&world.scene(), world.camera(), &pose);
+                self.scene_set = true;
+            }
+            let open = if self.config.use_fov {
+                self.visibility.measure(target).unoccluded_in_image()
+            } else {
+                self.visibility.unoccluded(target)
+            };
+            if open < VISIBLE_MIN {
+                return false;
             }
         }
         true
@@ -234,6 +246,7 @@ impl Oracle {
     fn candidate(
         &mut self,
         world: &crate::World,
+        target: Target,
         p: DVec2,
         z_m: f64,
         kind: ObjectKind,
@@ -245,7 +258,7 @@ impl Oracle {
         let u_drop: f64 = self.rng.random();
         let n_range: f64 = self.rng.sample(StandardNormal);
         let n_bearing: f64 = self.rng.sample(StandardNormal);
-        if !self.visible(world, p, z_m) || u_drop < c.dropout {
+        if !self.visible(world, target, p, z_m) || u_drop < c.dropout {
             return;
         }
         let (range, bearing) = world.truth().pose.range_bearing_to(p);
@@ -273,6 +286,7 @@ impl Oracle {
     /// Clears `out` first; allocates nothing when its capacity suffices.
     pub fn detect(&mut self, world: &crate::World, out: &mut field::Percepts) {
         out.clear();
+        self.scene_set = false;
         let landmarks = world.landmarks();
         for (i, l) in landmarks.iter().enumerate() {
             let u_fp: f64 = self.rng.random();
@@ -285,6 +299,7 @@ impl Oracle {
             let id = (!ambiguous(landmarks, shown)).then_some(s.id);
             self.candidate(
                 world,
+                Target::Landmark(i),
                 l.position,
                 l.height_m / 2.0,
                 ObjectKind::of_landmark(&s.kind),
@@ -299,6 +314,7 @@ impl Oracle {
                 let material = world.config().field.ball_material;
                 self.candidate(
                     world,
+                    Target::Ball,
                     b,
                     world.ball_radius_m(),
                     ObjectKind::Ball,

@@ -1,11 +1,13 @@
 //! The oracle reports what the robot could see: not what is behind it, beyond range or
-//! hidden behind another robot; with the configured noise, dropout and false positives;
+//! hidden behind another robot or a panel (by the world's visibility model, the solids
+//! as drawn), but what a gap or the side of a robot's bounding circle leaves in view; with the configured noise, dropout and false positives;
 //! and without an identity for landmarks that only differ by position (spl-2020).
 
 mod common;
 use common::*;
 use field::{LandmarkId, ObjectKind, Percepts, Pose2};
 use glam::DVec2;
+use render::Clutter;
 use sim::{Command, Oracle, OracleConfig, OtherRobot, World, WorldConfig};
 
 fn exact() -> OracleConfig {
@@ -108,6 +110,56 @@ fn landmark_behind_another_robot_is_hidden_with_occlusion_only() {
         },
     );
     assert!(p.items.iter().any(|x| x.landmark == Some(opp)));
+}
+
+/// Names of the landmarks reported in `p`.
+fn reported(world: &World, p: &Percepts) -> Vec<String> {
+    p.items
+        .iter()
+        .filter_map(|x| x.landmark)
+        .map(|l| world.landmarks()[l.0 as usize].name.clone())
+        .collect()
+}
+
+#[test]
+fn nothing_behind_a_wall_panel_is_reported() {
+    // a 4 m wide, 1.5 m tall panel 1 m ahead: the goal, its posts and the beacons beyond
+    // it are out of sight (the former oracle ignored panels and reported them)
+    let mut cfg = aibo();
+    cfg.start = Pose2::new(0.0, 0.0, 0.0);
+    let (world, open) = detect(cfg.clone(), exact());
+    assert!(reported(&world, &open).contains(&"goal-opp".to_string()));
+    cfg.clutter.push(Clutter {
+        from_m: [1.0, -2.0],
+        to_m: [1.0, 2.0],
+        bottom_m: 0.0,
+        top_m: 1.5,
+        material: field::Material::Border,
+    });
+    let (world, p) = detect(cfg, exact());
+    assert!(p.items.is_empty(), "{:?}", reported(&world, &p));
+}
+
+#[test]
+fn a_robot_beside_the_sight_line_hides_only_what_its_body_covers() {
+    // a box robot (0.30 x 0.18 m) 0.14 m beside the sight line to the goal's centre:
+    // inside its bounding circle (0.17 m), which hid the goal before, but its body covers
+    // about a third of the goal's width, so the goal is in view
+    let mut cfg = aibo();
+    cfg.start = Pose2::new(0.0, 0.0, 0.0);
+    cfg.others.push(OtherRobot {
+        name: "beside".into(),
+        spec: cfg.robot.clone(),
+        start: Pose2::new(1.9, 0.14, 0.0),
+        tour: vec![],
+        speed_mps: 0.0,
+    });
+    let (world, p) = detect(cfg, exact());
+    assert!(
+        reported(&world, &p).contains(&"goal-opp".to_string()),
+        "{:?}",
+        reported(&world, &p)
+    );
 }
 
 #[test]

@@ -47,7 +47,7 @@ impl Stream {
             controller: WaypointController::new(sc.tour.clone(), sc.controller),
             percepts: Percepts::default(),
             detections_csv,
-            detection_log: DetectionLog::new(&sc.world.field, landmarks),
+            detection_log: DetectionLog::new(landmarks.len()),
             kidnap_frames: Vec::new(),
             truth_pose: sc.world.start,
             t_s: 0.0,

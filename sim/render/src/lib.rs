@@ -47,6 +47,7 @@ mod geom;
 mod light;
 mod row;
 mod top;
+pub mod visibility;
 
 pub use top::{TopView, render_top_view};
 
