@@ -11,6 +11,7 @@ pub mod config;
 pub mod event;
 pub mod odometry;
 pub mod oracle;
+pub mod placement;
 pub mod world;
 
 pub use config::{OtherRobot, WorldConfig};

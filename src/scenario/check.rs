@@ -3,7 +3,7 @@
 //! may override (`[field_overrides]` beacons and clutter, checked like every preset's).
 
 use super::doc::Issue;
-use field::{FieldMap, Footprint, GoalKind, Pose2, RobotSpec};
+use field::{FieldMap, Footprint, Pose2, RobotSpec};
 use glam::DVec2;
 use render::Clutter;
 
@@ -148,148 +148,11 @@ pub(crate) fn on_carpet(field: &FieldMap, key: &str, what: &str, p: DVec2) -> Re
     ))
 }
 
-/// A convex shape in the field plane.
-#[derive(Debug, Clone, Copy)]
-pub(crate) enum Shape {
-    /// A disc.
-    Circle { c: DVec2, r: f64 },
-    /// An oriented rectangle: centre, unit x axis, half extents.
-    Rect { c: DVec2, axis: DVec2, half: DVec2 },
-}
+pub(crate) use sim::placement::{Shape, footprint, overlap};
 
-impl Shape {
-    fn rect(c: DVec2, half: DVec2) -> Shape {
-        Shape::Rect {
-            c,
-            axis: DVec2::X,
-            half,
-        }
-    }
-}
-
-/// The robot's footprint at a pose.
-pub(crate) fn footprint(spec: &RobotSpec, pose: &Pose2) -> Shape {
-    match spec.footprint {
-        Footprint::Box { length_m, width_m } => Shape::Rect {
-            c: pose.position(),
-            axis: pose.heading(),
-            half: DVec2::new(length_m / 2.0, width_m / 2.0),
-        },
-        Footprint::Circle { diameter_m } => Shape::Circle {
-            c: pose.position(),
-            r: diameter_m / 2.0,
-        },
-    }
-}
-
-/// Projection half-width of a rectangle onto a unit axis `n`.
-fn rect_radius(axis: DVec2, half: DVec2, n: DVec2) -> f64 {
-    half.x * axis.dot(n).abs() + half.y * axis.perp().dot(n).abs()
-}
-
-/// True when two shapes overlap (touching counts as clear).
-pub(crate) fn overlap(a: &Shape, b: &Shape) -> bool {
-    match (*a, *b) {
-        (Shape::Circle { c: c1, r: r1 }, Shape::Circle { c: c2, r: r2 }) => {
-            (c1 - c2).length_squared() < (r1 + r2) * (r1 + r2)
-        }
-        (Shape::Rect { c, axis, half }, Shape::Circle { c: cc, r })
-        | (Shape::Circle { c: cc, r }, Shape::Rect { c, axis, half }) => {
-            let d = cc - c;
-            let local = DVec2::new(d.dot(axis), d.dot(axis.perp()));
-            let nearest = local.clamp(-half, half);
-            (local - nearest).length_squared() < r * r
-        }
-        (
-            Shape::Rect {
-                c: c1,
-                axis: a1,
-                half: h1,
-            },
-            Shape::Rect {
-                c: c2,
-                axis: a2,
-                half: h2,
-            },
-        ) => {
-            let d = c2 - c1;
-            [a1, a1.perp(), a2, a2.perp()]
-                .into_iter()
-                .all(|n| d.dot(n).abs() < rect_radius(a1, h1, n) + rect_radius(a2, h2, n))
-        }
-    }
-}
-
-/// The field's fixed obstacles a robot may not be placed on: goal posts (and a box goal's
-/// side and back walls) and beacons, with names for messages.
+/// The field's fixed obstacles with names for messages ([`sim::placement::obstacles`]).
 pub(crate) fn obstacles(field: &FieldMap) -> Vec<(String, Shape)> {
-    let mut out = Vec::new();
-    let g = &field.goal;
-    let t = g.post_diameter_m;
-    let gx = -field.own_goal_line_x();
-    for (end, s) in [("own", -1.0), ("opp", 1.0)] {
-        let x = s * gx;
-        match g.kind {
-            GoalKind::Posts => {
-                for (side, y) in [("left", g.post_centre_y_m), ("right", -g.post_centre_y_m)] {
-                    out.push((
-                        format!(
-                            "goal post post-{end}-{side} at ({}, {})",
-                            fmt_num(x),
-                            fmt_num(y)
-                        ),
-                        Shape::Circle {
-                            c: DVec2::new(x, y),
-                            r: t / 2.0,
-                        },
-                    ));
-                }
-            }
-            GoalKind::Box => {
-                for (side, y) in [("left", g.post_centre_y_m), ("right", -g.post_centre_y_m)] {
-                    out.push((
-                        format!(
-                            "the {end} goal's {side} post and side wall (x from {} to {}, y = {})",
-                            fmt_num(x),
-                            fmt_num(x + s * g.depth_m),
-                            fmt_num(y)
-                        ),
-                        Shape::rect(
-                            DVec2::new(x + s * g.depth_m / 2.0, y),
-                            DVec2::new((g.depth_m + t) / 2.0, t / 2.0),
-                        ),
-                    ));
-                }
-                out.push((
-                    format!(
-                        "the {end} goal's back wall (x = {}, |y| <= {})",
-                        fmt_num(x + s * g.depth_m),
-                        fmt_num(g.post_centre_y_m)
-                    ),
-                    Shape::rect(
-                        DVec2::new(x + s * g.depth_m, 0.0),
-                        DVec2::new(t / 2.0, g.post_centre_y_m + t / 2.0),
-                    ),
-                ));
-            }
-        }
-    }
-    for b in &field.beacons {
-        let side = if b.y_m >= 0.0 { "left" } else { "right" };
-        out.push((
-            format!(
-                "beacon-{side} at ({}, {}), Ø {} m",
-                fmt_num(b.x_m),
-                fmt_num(b.y_m),
-                fmt_num(b.diameter_m)
-            ),
-            Shape::Circle {
-                c: DVec2::new(b.x_m, b.y_m),
-                r: b.diameter_m / 2.0,
-            },
-        ));
-    }
-    out
+    sim::placement::obstacles(field, fmt_num)
 }
 
 /// Checks that a robot placed at `pose` stands on the carpet and clear of posts, goal walls
@@ -316,23 +179,12 @@ pub(crate) fn placement(
                     fmt_num(pose.theta.to_degrees()),
                     spec.name,
                     footprint_text(spec),
-                    fmt_num(spec.footprint.bounding_radius_m() + obstacle_radius(&obstacle))
+                    fmt_num(spec.footprint.bounding_radius_m() + obstacle.thinnest_m())
                 ),
             ));
         }
     }
     inside_carpet(field, spec, key, what, pose)
-}
-
-/// How far the footprint at `pose` reaches from its centre along x and along y.
-pub(crate) fn reach(spec: &RobotSpec, pose: &Pose2) -> DVec2 {
-    match footprint(spec, pose) {
-        Shape::Circle { r, .. } => DVec2::splat(r),
-        Shape::Rect { axis, half, .. } => DVec2::new(
-            rect_radius(axis, half, DVec2::X),
-            rect_radius(axis, half, DVec2::Y),
-        ),
-    }
 }
 
 /// Checks that the footprint at `pose` lies inside the carpet (the world's walls stand
@@ -345,11 +197,10 @@ pub(crate) fn inside_carpet(
     pose: &Pose2,
 ) -> Result<(), Issue> {
     let h = field.carpet_half_extent();
-    let r = reach(spec, pose);
-    // a hair of slack: a footprint touching the edge is inside
-    let eps = 1e-9;
+    let r = sim::placement::reach(spec, pose);
+    let eps = sim::placement::EDGE_SLACK_M;
     let (ax, ay) = (h.x - r.x, h.y - r.y);
-    if pose.x.abs() <= ax + eps && pose.y.abs() <= ay + eps {
+    if sim::placement::inside_carpet(field, spec, pose) {
         return Ok(());
     }
     let coord = if pose.x.abs() > ax + eps {
@@ -376,13 +227,6 @@ pub(crate) fn inside_carpet(
             ry = fmt_num(r.y),
         ),
     ))
-}
-
-fn obstacle_radius(s: &Shape) -> f64 {
-    match *s {
-        Shape::Circle { r, .. } => r,
-        Shape::Rect { half, .. } => half.min_element(),
-    }
 }
 
 /// `0.3 × 0.18 m box` / `Ø 0.3 m circle`.
@@ -510,27 +354,6 @@ mod tests {
             "{}",
             e.message
         );
-    }
-
-    #[test]
-    fn rotated_box_overlaps_only_when_its_corner_reaches() {
-        let spec = RobotSpec::aibo_ers7();
-        let post = Shape::Circle {
-            c: DVec2::new(0.2, 0.0),
-            r: 0.015,
-        };
-        // the post's near edge is at x = 0.185; the 0.30 × 0.18 m box centred at x = 0.09
-        // reaches 0.24 facing +x, but only 0.18 turned by 90°
-        assert!(overlap(
-            &footprint(&spec, &Pose2::new(0.09, 0.0, 0.0)),
-            &post
-        ));
-        let turned = Pose2::new(0.09, 0.0, std::f64::consts::FRAC_PI_2);
-        assert!(!overlap(&footprint(&spec, &turned), &post));
-        assert!(!overlap(
-            &footprint(&spec, &Pose2::new(0.0, 0.0, 0.0)),
-            &post
-        ));
     }
 
     #[test]
