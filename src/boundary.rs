@@ -3,7 +3,8 @@
 //! `robot`):
 //!
 //! * [`setup`]: a [`RobotSetup`] from the scenario: its field map (no clutter), the
-//!   robot's camera at rest, the frame rate, the announced start pose, the robot seed;
+//!   robot's camera at rest, the frame rate, the announced start pose
+//!   ([`Scenario::announced_start`]: the true one, none, or another), the robot seed;
 //! * [`view`]: a [`RobotView`] from the world's [`Observation`] and the frame it rendered;
 //! * [`robot_seed`] and [`world_root`]: the two roots every random stream of a run is
 //!   derived from (robot side and world side), one-way from the run seed.
@@ -67,7 +68,7 @@ pub fn setup<'a>(
         landmarks,
         camera: CameraModel::for_robot(&w.camera, &w.robot),
         frame_rate_hz: w.frame_rate_hz,
-        start: Some(w.start),
+        start: scenario.announced_start(),
         seed,
         params,
     }

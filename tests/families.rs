@@ -108,3 +108,198 @@ fn a_scenario_without_vary_records_no_draws() {
     let json = serde_json::to_value(&a.summary).unwrap();
     assert!(json.get("vary").is_none(), "no `vary` key: {json}");
 }
+
+/// A tour with one kidnap (`target` is the event's target line) at 2 s, in `control`.
+fn kidnap_scenario(control: &str, target: &str) -> Scenario {
+    scenario(&format!(
+        r#"duration_s = 4.0
+render = false
+control = "{control}"
+[start]
+x_m = -1.0
+y_m = 0.3
+theta_deg = 20.0
+[tour]
+waypoints = [ {{ x_m = 1.0, y_m = 0.5 }}, {{ x_m = 1.0, y_m = -0.5 }} ]
+[[events]]
+at_s = 2.0
+kind = "kidnap"
+{target}
+"#
+    ))
+}
+
+/// The true poses of the frame before the kidnap and of the kidnap's frame (x, y in m,
+/// heading in degrees), checking the event column.
+fn around_kidnap(csv: &str) -> ([f64; 3], [f64; 3]) {
+    let rows: Vec<Vec<&str>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    let k = rows
+        .iter()
+        .position(|r| r[12] == "kidnap")
+        .expect("a kidnap row");
+    let pose = |r: &Vec<&str>| [2, 3, 4].map(|i| r[i].parse::<f64>().unwrap());
+    (pose(&rows[k - 1]), pose(&rows[k]))
+}
+
+/// `a` and `b` within one frame of walking (the kidnap fires at the frame's start; the
+/// robot then walks on for one frame): 2 cm, 6°.
+fn lands_at(a: [f64; 3], b: [f64; 3]) {
+    let d = libm::hypot(a[0] - b[0], a[1] - b[1]);
+    let t = (a[2] - b[2] + 540.0).rem_euclid(360.0) - 180.0;
+    assert!(d < 0.02 && t.abs() < 6.0, "{a:?} vs {b:?}");
+}
+
+#[test]
+fn mirror_and_relative_kidnaps_land_where_specified_in_scripted_and_closed_loop_tours() {
+    for control in ["scripted", "closed-loop"] {
+        let (before, at) =
+            around_kidnap(&one(&kidnap_scenario(control, r#"to = "mirror""#), 3).frames_csv);
+        lands_at(at, [-before[0], -before[1], before[2] + 180.0]);
+
+        let s = kidnap_scenario(control, "by = { x_m = 0.5, y_m = -0.25, theta_deg = 90 }");
+        let (before, at) = around_kidnap(&one(&s, 3).frames_csv);
+        let t = before[2].to_radians();
+        let expect = [
+            before[0] + 0.5 * libm::cos(t) + 0.25 * libm::sin(t),
+            before[1] + 0.5 * libm::sin(t) - 0.25 * libm::cos(t),
+            before[2] + 90.0,
+        ];
+        lands_at(at, expect);
+    }
+}
+
+#[test]
+fn random_kidnaps_land_on_the_carpet_differ_between_seeds_and_repeat_per_seed() {
+    for control in ["scripted", "closed-loop"] {
+        let s = kidnap_scenario(control, r#"to = "random""#);
+        let a = one(&s, 3);
+        let (_, at3) = around_kidnap(&a.frames_csv);
+        let (_, at4) = around_kidnap(&one(&s, 4).frames_csv);
+        assert_eq!(a.frames_csv, one(&s, 3).frames_csv);
+        assert!(
+            libm::hypot(at3[0] - at4[0], at3[1] - at4[1]) > 0.05,
+            "{at3:?} {at4:?}"
+        );
+        // the AIBO's footprint inside the 6 × 4 m carpet
+        for p in [at3, at4] {
+            assert!(
+                p[0].abs() < 3.0 - 0.09 + 0.02 && p[1].abs() < 2.0 - 0.09 + 0.02,
+                "{p:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn vary_jitters_a_relative_kidnap_and_records_the_offset() {
+    let s = scenario(
+        r#"duration_s = 4.0
+render = false
+[start]
+x_m = -1.0
+y_m = 0.3
+[tour]
+waypoints = [ { x_m = 1.0, y_m = 0.5 } ]
+[[events]]
+at_s = 2.0
+kind = "kidnap"
+by = { x_m = 0.5 }
+[vary]
+kidnap_radius_m = 0.2
+kidnap_theta_deg = [-30, 30]
+"#,
+    );
+    let a = one(&s, 5);
+    let d = a.summary.vary.as_ref().unwrap();
+    assert!(d.kidnap_targets.is_empty());
+    let o = d.kidnap_offsets[0];
+    assert!(libm::hypot(o.x_m - 0.5, o.y_m) <= 0.2 + 1e-9, "{o:?}");
+    assert!(
+        o.theta_deg.abs() <= 30.0 + 1e-9 && o.theta_deg != 0.0,
+        "{o:?}"
+    );
+    let (before, at) = around_kidnap(&a.frames_csv);
+    let t = before[2].to_radians();
+    lands_at(
+        at,
+        [
+            before[0] + o.x_m * libm::cos(t) - o.y_m * libm::sin(t),
+            before[1] + o.x_m * libm::sin(t) + o.y_m * libm::cos(t),
+            before[2] + o.theta_deg,
+        ],
+    );
+    let json = serde_json::to_value(&a.summary).unwrap();
+    assert_eq!(json["vary"]["kidnap_offsets"].as_array().unwrap().len(), 1);
+}
+
+/// The estimate of frame 0: `est_x_m,est_y_m,est_theta_deg`.
+fn first_estimate(csv: &str) -> [f64; 3] {
+    let row: Vec<&str> = csv.lines().nth(1).unwrap().split(',').collect();
+    [5, 6, 7].map(|i| row[i].parse::<f64>().unwrap())
+}
+
+fn one_with(s: &Scenario, localizer: &str, seed: u64) -> fieldsim::run::RunOutput {
+    let localizers = vec![localizer.to_string()];
+    let overrides = BTreeMap::new();
+    let mut out = run(&RunRequest {
+        scenario: s,
+        detector: "oracle",
+        localizers: &localizers,
+        seed,
+        overrides: &overrides,
+    });
+    out.remove(0).1.unwrap_or_else(|e| panic!("{e}"))
+}
+
+#[test]
+fn the_localizers_are_told_the_announced_start_not_the_truth() {
+    let base =
+        "duration_s = 1.0\nrender = false\n[tour]\nwaypoints = [ { x_m = 1.0, y_m = 0.5 } ]\n";
+    let with = |start: &str| scenario(&format!("{base}[start]\n{start}\n"));
+    // default: the truth; dead reckoning starts there
+    let s = with("x_m = -1.0\ny_m = 0.3\ntheta_deg = 20");
+    assert_eq!(s.announced_start(), Some(s.world.start));
+    let e = first_estimate(&one_with(&s, "odometry", 1).frames_csv);
+    assert!(
+        libm::hypot(e[0] + 1.0, e[1] - 0.3) < 0.02 && (e[2] - 20.0).abs() < 1.0,
+        "{e:?}"
+    );
+    // a wrong announcement: dead reckoning starts there, the truth is elsewhere
+    let s = with(
+        "x_m = -1.0\ny_m = 0.3\ntheta_deg = 20\nannounced = { x_m = 0.5, y_m = -1.0, theta_deg = -60 }",
+    );
+    let out = one_with(&s, "odometry", 1);
+    let e = first_estimate(&out.frames_csv);
+    assert!(
+        libm::hypot(e[0] - 0.5, e[1] + 1.0) < 0.02 && (e[2] + 60.0).abs() < 1.0,
+        "{e:?}"
+    );
+    let truth: Vec<f64> = first_truth(&out.frames_csv)
+        .iter()
+        .map(|v| v.parse().unwrap())
+        .collect();
+    assert!(
+        libm::hypot(truth[0] + 1.0, truth[1] - 0.3) < 0.02,
+        "{truth:?}"
+    );
+    // none: a tracker that needs a prior starts at the centre spot facing +x
+    let s = with("x_m = -1.0\ny_m = 0.3\ntheta_deg = 20\nannounced = false");
+    assert_eq!(s.announced_start(), None);
+    let e = first_estimate(&one_with(&s, "odometry", 1).frames_csv);
+    assert!(libm::hypot(e[0], e[1]) < 0.02 && e[2].abs() < 1.0, "{e:?}");
+    // under [vary] the default announces the drawn start, a written pose stays written
+    let v = "[vary]\nstart_radius_m = 0.3\n";
+    let s = scenario(&format!("{base}[start]\nx_m = -1.0\ny_m = 0.3\n{v}"));
+    let d = s.for_seed(2, fieldsim::boundary::world_root(2)).unwrap();
+    assert_eq!(d.announced_start(), Some(d.world.start));
+    assert_ne!(d.world.start, s.world.start);
+    let s = scenario(&format!(
+        "{base}[start]\nx_m = -1.0\ny_m = 0.3\nannounced = {{ x_m = -1.0, y_m = 0.3 }}\n{v}"
+    ));
+    let d = s.for_seed(2, fieldsim::boundary::world_root(2)).unwrap();
+    assert_eq!(d.announced_start(), Some(s.world.start));
+}

@@ -1,6 +1,6 @@
 //! Everything a world is built from. The harness fills this from a scenario file.
 
-use crate::event::{Event, TimedEvent};
+use crate::event::{Event, KidnapTarget, TimedEvent};
 use crate::odometry::OdometryNoise;
 use crate::world::SimError;
 use camera::{CameraPreset, SensorControls};
@@ -200,12 +200,20 @@ impl WorldConfig {
         for (i, e) in self.events.iter().enumerate() {
             let key = format!("events[{i}] ({} at frame {})", e.event.kind(), e.frame);
             match &e.event {
-                Event::Kidnap { to } => {
-                    if !to.is_finite() {
-                        return bad(format!("{key}: to = {to:?} is not finite"));
+                Event::Kidnap { to } => match to {
+                    KidnapTarget::At(to) => {
+                        if !to.is_finite() {
+                            return bad(format!("{key}: to = {to:?} is not finite"));
+                        }
+                        on_carpet(&format!("{key}: to"), to.position())?;
                     }
-                    on_carpet(&format!("{key}: to"), to.position())?;
-                }
+                    KidnapTarget::By(by) => {
+                        if !by.is_finite() {
+                            return bad(format!("{key}: by = {by:?} is not finite"));
+                        }
+                    }
+                    KidnapTarget::Mirror | KidnapTarget::Random => {}
+                },
                 Event::Lighting { target, ramp_s } => {
                     validate_lighting(&format!("{key}: target"), target)?;
                     duration(format!("{key}: ramp_s"), *ramp_s)?;

@@ -10,8 +10,8 @@ use render::Lighting;
 pub enum Event {
     /// The robot is picked up and put down at `to` (odometry reports nothing of it).
     Kidnap {
-        /// Where it is put down.
-        to: Pose2,
+        /// Where it is put down, resolved against the true pose when the event fires.
+        to: KidnapTarget,
     },
     /// The light changes, linearly over `ramp_s` seconds, towards `target`.
     Lighting {
@@ -67,6 +67,60 @@ impl Event {
             Event::Exposure { .. } => "exposure",
         }
     }
+}
+
+/// Where a kidnap puts the robot down. Every target is resolved when the event fires,
+/// from the true pose at that moment (in closed loop nobody knows it beforehand), and
+/// then settled onto a pose the robot may stand on ([`crate::World`]'s module docs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum KidnapTarget {
+    /// This pose (field frame).
+    At(Pose2),
+    /// The current true pose mirrored through the centre spot: `(−x, −y, θ + π)`, the
+    /// twin pose of a point-symmetric field.
+    Mirror,
+    /// Uniform on the carpet with a uniform heading, the footprint inside the carpet and
+    /// clear of posts, goal walls, beacons and the other robots; drawn from the world's
+    /// stream `"kidnap-random"`.
+    Random,
+    /// The current true pose composed with this offset, given in the robot frame
+    /// (`x` forward, `y` to the left, `theta` counter-clockwise).
+    By(Pose2),
+}
+
+impl KidnapTarget {
+    /// The name of the target's form, as written in scenario files (`to = { … }` is
+    /// `"pose"`).
+    pub fn name(&self) -> &'static str {
+        match self {
+            KidnapTarget::At(_) => "pose",
+            KidnapTarget::Mirror => "mirror",
+            KidnapTarget::Random => "random",
+            KidnapTarget::By(_) => "by",
+        }
+    }
+}
+
+impl From<Pose2> for KidnapTarget {
+    fn from(p: Pose2) -> KidnapTarget {
+        KidnapTarget::At(p)
+    }
+}
+
+/// A kidnap as it happened ([`crate::World::kidnaps`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct KidnapRecord {
+    /// The frame it fired at.
+    pub frame: u64,
+    /// The target as written.
+    pub target: KidnapTarget,
+    /// The true pose when it fired.
+    pub from: Pose2,
+    /// The pose the target resolved to.
+    pub wanted: Pose2,
+    /// Where the robot was put down: `wanted` unless that pose was not one the robot may
+    /// stand on (then the nearest one that is, at `wanted`'s heading).
+    pub landed: Pose2,
 }
 
 /// An event and the camera frame at whose start it fires.

@@ -35,7 +35,14 @@
 //!   old heading plus a turn uniform in [−π, π) drawn from the stream `"events"` (drawn at
 //!   the fall, always, so the stream does not depend on `heading_after_rad`);
 //! * kidnap: the body is teleported, its velocity zeroed; the walking engine is untouched,
-//!   so odometry reports nothing of it;
+//!   so odometry reports nothing of it. The target is resolved from the true pose when the
+//!   event fires ([`KidnapTarget`]: a pose, the mirrored pose, a random pose from the
+//!   stream `"kidnap-random"` (at most [`MAX_RANDOM_DRAWS`] draws until one is clear), or
+//!   an offset in the robot frame), then settled: a pose whose footprint hangs over the
+//!   carpet edge, or stands on a post, goal wall, beacon or another robot (as it is at that
+//!   moment), is replaced by the nearest clear one at the same heading (first the centre
+//!   moved into the carpet, then rings of [`SETTLE_STEP_M`] around it). What was asked and
+//!   where the robot landed are in [`World::kidnaps`];
 //! * push: the impulse adds `impulse / mass` to a slide velocity that decays at
 //!   [`PUSH_DECEL_MPS2`] (the feet's friction) and is added to the walking velocity each
 //!   tick (setting the walking velocity every tick would otherwise cancel a rapier
@@ -52,7 +59,8 @@
 //! [`HEAD_PITCH_SPEED_RPS`]; the mean yaw rate over the frame drives motion blur.
 
 use crate::config::WorldConfig;
-use crate::event::{Event, TimedEvent};
+use crate::event::{Event, KidnapRecord, KidnapTarget, TimedEvent};
+use crate::placement::{self, Shape};
 use camera::{CameraModel, Frame, HeadJoints, SensorControls};
 use field::{Footprint, GoalKind, Landmark, Material, Pose2, RobotSpec, WalkCommand, angle_diff};
 use glam::{DVec2, Vec2};
@@ -89,6 +97,11 @@ pub const BLOCKED_MIN_STEP_M: f64 = 0.002;
 pub const OTHER_TURN_GAIN: f64 = 3.0;
 /// Another robot switches to its next waypoint within this distance, metres.
 pub const OTHER_REACH_M: f64 = 0.05;
+/// Draws of a `random` kidnap target before the last one is settled instead.
+pub const MAX_RANDOM_DRAWS: u32 = 1000;
+/// Ring spacing of the search for the nearest clear pose when a kidnap target is not one
+/// the robot may stand on, metres.
+pub const SETTLE_STEP_M: f64 = 0.01;
 
 /// Errors building or running a world.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -181,6 +194,9 @@ pub struct World {
     others: Vec<OtherState>,
     ball: Option<RigidBodyHandle>,
     landmarks: Vec<Landmark>,
+    /// The field's fixed obstacles (for settling kidnap targets).
+    obstacles: Vec<Shape>,
+    kidnaps: Vec<KidnapRecord>,
     // walking engine
     walk_vel: WalkCommand,
     push_vel: DVec2,
@@ -202,6 +218,7 @@ pub struct World {
     odo_rng: ChaCha8Rng,
     event_rng: ChaCha8Rng,
     image_rng: ChaCha8Rng,
+    kidnap_rng: ChaCha8Rng,
     // output
     renderer: Option<Renderer>,
     frame: Frame,
@@ -399,8 +416,17 @@ impl World {
             blocked: false,
             fallen: false,
         };
+        let n_kidnaps = events
+            .iter()
+            .filter(|e| matches!(e.event, Event::Kidnap { .. }))
+            .count();
         let mut world = World {
             landmarks: config.field.landmarks(),
+            obstacles: placement::obstacles(&config.field, |x| x.to_string())
+                .into_iter()
+                .map(|o| o.1)
+                .collect(),
+            kidnaps: Vec::with_capacity(n_kidnaps),
             dt,
             events,
             next_event: 0,
@@ -426,6 +452,7 @@ impl World {
             odo_rng: rng("odometry"),
             event_rng: rng("events"),
             image_rng: rng("image-noise"),
+            kidnap_rng: rng("kidnap-random"),
             renderer,
             frame,
             tick: 0,
@@ -495,6 +522,12 @@ impl World {
     /// Head joints at the last capture.
     pub fn head(&self) -> HeadJoints {
         self.head
+    }
+
+    /// The kidnaps so far, in firing order: the target, the pose it fired at, the pose
+    /// it resolved to and where the robot landed.
+    pub fn kidnaps(&self) -> &[KidnapRecord] {
+        &self.kidnaps
     }
 
     /// The field's landmark map, computed once (`config().field.landmarks()`).
@@ -618,9 +651,25 @@ impl World {
         let tick = self.tick;
         match event {
             Event::Kidnap { to } => {
+                let from = self.body_pose(self.robot);
+                let blocked = self.blocked_shapes();
+                let wanted = match *to {
+                    KidnapTarget::At(p) => p,
+                    KidnapTarget::Mirror => Pose2::new(-from.x, -from.y, from.theta + PI),
+                    KidnapTarget::By(d) => from.compose(&d),
+                    KidnapTarget::Random => self.random_pose(&blocked),
+                };
+                let landed = self.settle(&wanted, &blocked).unwrap_or(from);
                 let h = self.robot;
-                self.set_body_pose(h, to);
+                self.set_body_pose(h, &landed);
                 self.push_vel = DVec2::ZERO;
+                self.kidnaps.push(KidnapRecord {
+                    frame: self.frame_index,
+                    target: *to,
+                    from,
+                    wanted,
+                    landed,
+                });
             }
             Event::Lighting { target, ramp_s } => {
                 let from = self.lighting_at(tick);
@@ -659,6 +708,70 @@ impl World {
                 self.sensor.exposure_ms = *exposure_ms;
             }
         }
+    }
+
+    /// What a kidnapped robot may not be put down on: the field's obstacles and the other
+    /// robots where they are now.
+    fn blocked_shapes(&self) -> Vec<Shape> {
+        let mut out = self.obstacles.clone();
+        for (i, o) in self.config.others.iter().enumerate() {
+            out.push(placement::footprint(
+                &o.spec,
+                &self.body_pose(self.others[i].body),
+            ));
+        }
+        out
+    }
+
+    /// A `random` kidnap target: a uniform heading, then a uniform position in the region
+    /// the footprint fits the carpet at that heading, drawn again while it is not clear.
+    fn random_pose(&mut self, blocked: &[Shape]) -> Pose2 {
+        let (field, spec) = (&self.config.field, &self.config.robot);
+        let mut p = Pose2::IDENTITY;
+        for _ in 0..MAX_RANDOM_DRAWS {
+            let theta: f64 = self.kidnap_rng.random_range(-PI..PI);
+            let a = placement::allowed_half_extent(field, spec, &Pose2::new(0.0, 0.0, theta))
+                .max(DVec2::ZERO);
+            let x: f64 = self.kidnap_rng.random_range(-1.0..=1.0) * a.x;
+            let y: f64 = self.kidnap_rng.random_range(-1.0..=1.0) * a.y;
+            p = Pose2::new(x, y, theta);
+            if placement::clear(field, spec, &p, blocked) {
+                break;
+            }
+        }
+        p
+    }
+
+    /// `wanted` when the robot may stand there, else the nearest pose at its heading where
+    /// it may: its centre moved into the carpet, then rings of [`SETTLE_STEP_M`] around
+    /// that; `None` when no pose on the carpet is clear at that heading.
+    fn settle(&self, wanted: &Pose2, blocked: &[Shape]) -> Option<Pose2> {
+        let (field, spec) = (&self.config.field, &self.config.robot);
+        if !wanted.is_finite() {
+            return None;
+        }
+        if placement::clear(field, spec, wanted, blocked) {
+            return Some(*wanted);
+        }
+        let a = placement::allowed_half_extent(field, spec, wanted).max(DVec2::ZERO);
+        let c = DVec2::new(wanted.x.clamp(-a.x, a.x), wanted.y.clamp(-a.y, a.y));
+        let at = |p: DVec2| Pose2::new(p.x, p.y, wanted.theta);
+        if placement::clear(field, spec, &at(c), blocked) {
+            return Some(at(c));
+        }
+        let rings = (2.0 * a.length() / SETTLE_STEP_M).ceil() as u32;
+        for k in 1..=rings {
+            let r = f64::from(k) * SETTLE_STEP_M;
+            let n = ((2.0 * PI * f64::from(k)).ceil() as u32).max(8);
+            for j in 0..n {
+                let phi = 2.0 * PI * f64::from(j) / f64::from(n);
+                let p = at(c + DVec2::new(r * libm::cos(phi), r * libm::sin(phi)));
+                if placement::clear(field, spec, &p, blocked) {
+                    return Some(p);
+                }
+            }
+        }
+        None
     }
 
     /// Stands the robot up when its time on the ground is over.

@@ -39,7 +39,7 @@ fn busy() -> WorldConfig {
         TimedEvent {
             frame: 150,
             event: Event::Kidnap {
-                to: Pose2::new(-1.5, -1.0, 1.0),
+                to: Pose2::new(-1.5, -1.0, 1.0).into(),
             },
         },
     ];

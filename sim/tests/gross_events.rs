@@ -14,7 +14,7 @@ fn kidnap_teleports_and_odometry_reports_nothing_of_it() {
     let to = Pose2::new(1.5, 1.0, 2.0);
     cfg.events.push(TimedEvent {
         frame: 20,
-        event: Event::Kidnap { to },
+        event: Event::Kidnap { to: to.into() },
     });
     let frame = 1.0 / cfg.frame_rate_hz;
     let max_step = cfg.robot.max_forward_mps * frame;

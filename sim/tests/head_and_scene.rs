@@ -126,7 +126,7 @@ fn events_fire_in_frame_order_whatever_the_config_order() {
         TimedEvent {
             frame: 5,
             event: Event::Kidnap {
-                to: Pose2::new(0.0, 0.0, 0.0),
+                to: Pose2::new(0.0, 0.0, 0.0).into(),
             },
         },
     ];

@@ -27,7 +27,7 @@ fn impossible_configurations_are_refused_by_name() {
     c.events.push(TimedEvent {
         frame: 1,
         event: Event::Kidnap {
-            to: Pose2::new(0.0, 9.0, 0.0),
+            to: Pose2::new(0.0, 9.0, 0.0).into(),
         },
     });
     assert!(message(c).contains("kidnap"));

@@ -23,7 +23,7 @@ use render::Clutter;
 use render::{Lighting, SensorNoise};
 use serde::Serialize;
 use serde::de::{Deserialize, DeserializeOwned};
-use sim::{Event, OdometryNoise, OracleConfig, OtherRobot, TimedEvent, WorldConfig};
+use sim::{Event, KidnapTarget, OdometryNoise, OracleConfig, OtherRobot, TimedEvent, WorldConfig};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use toml::Spanned;
@@ -86,6 +86,33 @@ pub struct Scenario {
     /// The values drawn for one seed: `Some` in the scenario [`Scenario::for_seed`]
     /// returns when something varies, `None` in the written one.
     pub drawn: Option<Drawn>,
+    /// What the localizers are told of the start pose (`[start] announced`).
+    pub announced: Announced,
+}
+
+/// What the localizers are told of the start pose (`[start] announced`), as
+/// [`robot::RobotSetup::start`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Announced {
+    /// The true start pose (under `[vary]` the drawn one): `announced = true`, the default.
+    Truth,
+    /// Nothing (`announced = false`): each localizer starts from its own prior (global
+    /// localization, or the centre spot for a tracker that needs one).
+    Nothing,
+    /// This pose, whatever the truth (`announced = { x_m, y_m, theta_deg }`): a wrong
+    /// announcement, or a placement error when `[vary]` moves the true start.
+    Pose(Pose2),
+}
+
+impl Scenario {
+    /// The start pose announced to the localizers ([`robot::RobotSetup::start`]).
+    pub fn announced_start(&self) -> Option<Pose2> {
+        match self.announced {
+            Announced::Truth => Some(self.world.start),
+            Announced::Nothing => None,
+            Announced::Pose(p) => Some(p),
+        }
+    }
 }
 
 /// A scenario that could not be loaded. Displays as `path:line: key `k`: message`.
@@ -334,8 +361,9 @@ fn build(doc: &Doc<'_>, raw: RawScenario) -> Result<Scenario, ScenarioError> {
     };
 
     // the robot under test
-    let start = pose("start", &raw.start).at(doc)?;
+    let start = pose("start", &raw.start.pose()).at(doc)?;
     placement(&field, &robot, "start", "the start pose", &start).at(doc)?;
+    let announced = build_announced(doc, &field)?;
     let tour = build_tour(&field, &raw.tour).at(doc)?;
     let controller = build_controller(&raw.controller).at(doc)?;
     let head = build_head(doc, &robot)?;
@@ -417,6 +445,7 @@ fn build(doc: &Doc<'_>, raw: RawScenario) -> Result<Scenario, ScenarioError> {
             .map(|s| doc::line_of(doc.text, s.start)),
         vary,
         drawn: None,
+        announced,
     };
     // a region where nothing valid can be drawn is an input error, not a failed run
     if let Err(e) = scenario.for_seed(0, crate::boundary::world_root(0)) {
@@ -427,6 +456,33 @@ fn build(doc: &Doc<'_>, raw: RawScenario) -> Result<Scenario, ScenarioError> {
     // every component table is handed to its component now, not when a run starts
     components::check_tables(doc, &scenario)?;
     Ok(scenario)
+}
+
+/// `[start] announced`: `true` (the default), `false`, or a pose table on the carpet.
+fn build_announced(doc: &Doc<'_>, field: &FieldMap) -> Result<Announced, ScenarioError> {
+    const KEY: &str = "start.announced";
+    let Some(v) = doc.value(KEY) else {
+        return Ok(Announced::Truth);
+    };
+    match v.get_ref() {
+        DeValue::Boolean(true) => Ok(Announced::Truth),
+        DeValue::Boolean(false) => Ok(Announced::Nothing),
+        DeValue::Table(_) => {
+            let raw = RawPose::deserialize(ValueDeserializer::from(v.clone()))
+                .map_err(|e| doc.de_error(&e, KEY, "an announced pose"))?;
+            let p = pose(KEY, &raw).at(doc)?;
+            check::on_carpet(field, KEY, "the announced start pose", p.position()).at(doc)?;
+            Ok(Announced::Pose(p))
+        }
+        other => Err(doc.error(Issue::new(
+            KEY,
+            format!(
+                "wrong type: {}, expected true (the true start pose is announced), false \
+                 (none is) or a pose table {{ x_m, y_m, theta_deg }} (this pose is)",
+                other.type_str()
+            ),
+        ))),
+    }
 }
 
 /// A preset's validation error, blamed on the override key when the file sets it, else on
@@ -999,8 +1055,7 @@ fn build_events(
         let (at_s, ev) = match kind.as_str() {
             "kidnap" => {
                 let r = RawKidnap::deserialize(de()).map_err(fail)?;
-                let to = pose(&k("to"), &r.to).at(doc)?;
-                placement(field, robot, &k("to"), "the kidnap target", &to).at(doc)?;
+                let to = kidnap_target(doc, field, robot, &key, r.by.as_ref())?;
                 (r.at_s, Pending::Ready(Event::Kidnap { to }))
             }
             "lighting" => {
@@ -1164,6 +1219,79 @@ fn build_events(
         out.push(TimedEvent { frame, event });
     }
     Ok(out)
+}
+
+/// The kidnap targets named in files (`to = "mirror"`).
+pub const KIDNAP_TARGETS: [&str; 2] = ["mirror", "random"];
+
+/// A kidnap event's target: `to = { x_m, y_m, theta_deg }` (checked like a start pose),
+/// `to = "mirror"`, `to = "random"`, or `by = { x_m, y_m, theta_deg }` (an offset in the
+/// robot frame, each component within the carpet's length, resp. ±180°; not all 0).
+fn kidnap_target(
+    doc: &Doc<'_>,
+    field: &FieldMap,
+    robot: &RobotSpec,
+    key: &str,
+    by: Option<&RawOffset>,
+) -> Result<KidnapTarget, ScenarioError> {
+    let to_key = join(key, "to");
+    let forms = "to = { x_m, y_m, theta_deg } (a pose), to = \"mirror\", to = \"random\" \
+                 or by = { x_m, y_m, theta_deg } (an offset in the robot frame)";
+    match (doc.value(&to_key), by) {
+        (Some(_), Some(_)) => Err(doc.error(Issue::new(
+            join(key, "by"),
+            format!("a `kidnap` event has one target, not both `to` and `by`: allowed {forms}"),
+        ))),
+        (None, None) => Err(doc.error(Issue::new(
+            key,
+            format!("a `kidnap` event without a target: allowed {forms}"),
+        ))),
+        (Some(v), None) => match v.get_ref() {
+            DeValue::String(name) => match name.as_ref() {
+                "mirror" => Ok(KidnapTarget::Mirror),
+                "random" => Ok(KidnapTarget::Random),
+                other => Err(doc.error(Issue::new(
+                    to_key,
+                    format!("unknown kidnap target `{other}`: allowed {forms}",),
+                ))),
+            },
+            DeValue::Table(_) => {
+                let p = RawPose::deserialize(ValueDeserializer::from(v.clone()))
+                    .map_err(|e| doc.de_error(&e, &to_key, "a kidnap target"))?;
+                let to = pose(&to_key, &p).at(doc)?;
+                placement(field, robot, &to_key, "the kidnap target", &to).at(doc)?;
+                Ok(KidnapTarget::At(to))
+            }
+            other => Err(doc.error(Issue::new(
+                to_key,
+                format!("wrong type: {}, expected {forms}", other.type_str()),
+            ))),
+        },
+        (None, Some(b)) => {
+            let by_key = join(key, "by");
+            let k = |n: &str| join(&by_key, n);
+            let l = field.carpet_length_m;
+            let x = opt(&k("x_m"), b.x_m, 0.0, Lo::Ge(-l), Hi::Le(l)).at(doc)?;
+            let y = opt(&k("y_m"), b.y_m, 0.0, Lo::Ge(-l), Hi::Le(l)).at(doc)?;
+            let t = opt(
+                &k("theta_deg"),
+                b.theta_deg,
+                0.0,
+                Lo::Ge(-180.0),
+                Hi::Le(180.0),
+            )
+            .at(doc)?;
+            if x == 0.0 && y == 0.0 && t == 0.0 {
+                return Err(doc.error(Issue::new(
+                    by_key,
+                    "a `kidnap` event by nothing: set at least one of x_m, y_m, theta_deg \
+                     (the offset in the robot frame: x_m forward, y_m to the left, theta_deg \
+                     counter-clockwise)",
+                )));
+            }
+            Ok(KidnapTarget::By(Pose2::new(x, y, t.to_radians())))
+        }
+    }
 }
 
 /// Parameter tables by component name; a name that is no registered component (a typo

@@ -36,7 +36,7 @@ pub(crate) struct RawScenario {
     #[serde(default)]
     #[allow(dead_code)] // accepted here, read from the tree
     pub camera_overrides: IgnoredAny,
-    pub start: RawPose,
+    pub start: RawStart,
     pub tour: RawTour,
     #[serde(default)]
     pub controller: RawController,
@@ -75,6 +75,30 @@ pub(crate) struct RawPose {
     pub y_m: f64,
     #[serde(default)]
     pub theta_deg: f64,
+}
+
+/// `[start]`: the true start pose, and what the localizers are told of it.
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawStart {
+    pub x_m: f64,
+    pub y_m: f64,
+    #[serde(default)]
+    pub theta_deg: f64,
+    /// Read from the tree (`true`, `false` or a pose table).
+    #[allow(dead_code)] // accepted here, read from the tree
+    pub announced: Option<IgnoredAny>,
+}
+
+impl RawStart {
+    /// The true start pose.
+    pub fn pose(&self) -> RawPose {
+        RawPose {
+            x_m: self.x_m,
+            y_m: self.y_m,
+            theta_deg: self.theta_deg,
+        }
+    }
 }
 
 /// A point on the field.
@@ -243,14 +267,26 @@ pub(crate) struct RawVary {
     pub others_waypoint_jitter_m: Option<f64>,
 }
 
-/// `kind = "kidnap"`.
+/// `kind = "kidnap"`: `to` (a pose table, `"mirror"` or `"random"`) or `by`.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct RawKidnap {
     pub at_s: f64,
     #[allow(dead_code)] // the tag
     pub kind: String,
-    pub to: RawPose,
+    /// Read from the tree (a table or a name).
+    #[allow(dead_code)] // accepted here, read from the tree
+    pub to: Option<IgnoredAny>,
+    pub by: Option<RawOffset>,
+}
+
+/// A kidnap's `by`: an offset in the robot frame, every key 0 by default.
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawOffset {
+    pub x_m: Option<f64>,
+    pub y_m: Option<f64>,
+    pub theta_deg: Option<f64>,
 }
 
 /// `kind = "lighting"`.

@@ -213,7 +213,9 @@ duration_s = 1
 "
     ));
     let e: Vec<&Event> = s.world.events.iter().map(|t| &t.event).collect();
-    assert!(matches!(e[0], Event::Kidnap { to } if (to.theta - PI / 2.0).abs() < 1e-12));
+    assert!(
+        matches!(e[0], Event::Kidnap { to: KidnapTarget::At(to) } if (to.theta - PI / 2.0).abs() < 1e-12)
+    );
     assert!(
         matches!(e[1], Event::Push { impulse_ns } if impulse_ns.x == 0.0 && impulse_ns.y == -0.5)
     );
@@ -1000,7 +1002,9 @@ fn vary_draws_differ_by_seed_repeat_for_a_seed_and_stay_in_their_regions() {
             assert!(e.frame.abs_diff(written.frame) <= 45, "{} frames", e.frame);
         }
         assert!(w.events.windows(2).all(|p| p[0].frame <= p[1].frame));
-        let Some(Event::Kidnap { to }) = w
+        let Some(Event::Kidnap {
+            to: KidnapTarget::At(to),
+        }) = w
             .events
             .iter()
             .map(|e| &e.event)

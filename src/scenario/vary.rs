@@ -1,6 +1,6 @@
 //! `[vary]`: per-seed variation of a scenario. A loaded [`Scenario`] holds the written
 //! values and a [`Vary`]; [`Scenario::for_seed`] draws, for one run seed, the start pose,
-//! the tour's waypoints, the events' times, the absolute kidnap targets and the other
+//! the tour's waypoints, the events' times, the absolute kidnap targets and offsets and the other
 //! robots' start poses and tours, and returns the scenario that run uses, with the drawn
 //! values in [`Scenario::drawn`] (recorded in `summary.json` as `vary`).
 //!
@@ -24,7 +24,7 @@ use glam::DVec2;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
-use sim::Event;
+use sim::{Event, KidnapTarget};
 
 /// Draws of one value before the run is refused.
 pub const MAX_DRAWS: u32 = 1000;
@@ -131,8 +131,11 @@ pub struct Drawn {
     pub waypoints: Vec<DrawnPoint>,
     /// Every event, in firing order.
     pub events: Vec<DrawnEvent>,
-    /// The absolute kidnap targets, in firing order.
+    /// The absolute kidnap targets (`to = { … }`), in firing order.
     pub kidnap_targets: Vec<DrawnPose>,
+    /// The kidnap offsets (`by = { … }`), in firing order (absent when there are none).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub kidnap_offsets: Vec<DrawnPose>,
     /// The other robots.
     pub others: Vec<DrawnOther>,
     /// Draws refused by the validity rules and drawn again (all groups together).
@@ -343,23 +346,39 @@ impl Scenario {
         out.world.events.sort_by_key(|e| e.frame);
         let mut rng = stream("vary-kidnaps");
         let mut kidnap_targets = Vec::new();
+        let mut kidnap_offsets = Vec::new();
         for (i, e) in out.world.events.iter_mut().enumerate() {
-            if let Event::Kidnap { to } = &mut e.event {
-                let c = *to;
-                *to = draw_valid(
-                    &mut redraws,
-                    &|| format!("kidnap target of events[{i}] (in firing order)"),
-                    || {
-                        let p = in_disc(&mut rng, c.position(), v.kidnap_radius_m);
-                        Pose2::new(p.x, p.y, turned(&mut rng, c.theta, v.kidnap_theta_deg))
-                    },
-                    |p| {
-                        placement(&w.field, &w.robot, "to", "the drawn kidnap target", p)
-                            .map_err(msg)
-                    },
-                    &fail,
-                )?;
-                kidnap_targets.push(DrawnPose::from(&*to));
+            match &mut e.event {
+                Event::Kidnap {
+                    to: KidnapTarget::At(to),
+                } => {
+                    let c = *to;
+                    *to = draw_valid(
+                        &mut redraws,
+                        &|| format!("kidnap target of events[{i}] (in firing order)"),
+                        || {
+                            let p = in_disc(&mut rng, c.position(), v.kidnap_radius_m);
+                            Pose2::new(p.x, p.y, turned(&mut rng, c.theta, v.kidnap_theta_deg))
+                        },
+                        |p| {
+                            placement(&w.field, &w.robot, "to", "the drawn kidnap target", p)
+                                .map_err(msg)
+                        },
+                        &fail,
+                    )?;
+                    kidnap_targets.push(DrawnPose::from(&*to));
+                }
+                // an offset varies like a target (where it lands is settled at the event)
+                Event::Kidnap {
+                    to: KidnapTarget::By(by),
+                } => {
+                    let p = in_disc(&mut rng, by.position(), v.kidnap_radius_m);
+                    *by = Pose2::new(p.x, p.y, turned(&mut rng, by.theta, v.kidnap_theta_deg));
+                    kidnap_offsets.push(DrawnPose::from(&*by));
+                }
+                // `mirror` and `random` are not jittered: the twin pose is the point of
+                // the one, and the other is drawn anew per seed already
+                _ => {}
             }
         }
 
@@ -382,6 +401,7 @@ impl Scenario {
                 })
                 .collect(),
             kidnap_targets,
+            kidnap_offsets,
             others: out
                 .world
                 .others
