@@ -14,7 +14,7 @@
 //! `tick / physics rate`), and runs the whole thing a second time to compare the digests.
 //! Exit status 1 when a check fails.
 
-use fieldsim::run::{FrameView, RunRequest, run_with_hook};
+use fieldsim::run::{FrameView, RunRequest, run_into_with_hook};
 use fieldsim::scenario::load;
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -64,9 +64,9 @@ struct Checkpoint {
 
 struct Outcome {
     digests: Vec<(String, Result<String, String>)>,
-    /// Bytes of the in-memory logs the run keeps (frames.csv, detections.csv, two TUM
-    /// trajectories per localizer): they grow with the frames by design.
-    log_bytes: usize,
+    /// Bytes of the logs the run streamed to disk (frames.csv, detections.csv, two TUM
+    /// trajectories per localizer): they grow with the frames, the memory does not.
+    log_bytes: u64,
     checkpoints: Vec<Checkpoint>,
     clock: Clock,
     wall_s: f64,
@@ -131,24 +131,27 @@ fn soak(
         }
         true
     };
-    let results = run_with_hook(&req, &mut hook);
+    // the logs go to disk as the run goes, as `fieldsim run` writes them
+    let out = std::env::temp_dir().join(format!("fieldsim-soak-{}", std::process::id()));
+    let results = run_into_with_hook(&req, Some(&out), &mut hook);
     let wall_s = t0.elapsed().as_secs_f64();
     let mut log_bytes = 0;
     let mut frames = 0;
     let mut digests = Vec::new();
-    for (i, (name, r)) in results.into_iter().enumerate() {
+    for (name, r) in results {
         match r {
-            Ok(o) => {
-                log_bytes += o.frames_csv.len() + o.gt_tum.len() + o.est_tum.len();
-                if i == 0 {
-                    log_bytes += o.detections_csv.len();
+            Ok(s) => {
+                let dir = fieldsim::output::run_dir(&out, &s.scenario, &s.detector, &name, s.seed);
+                for f in ["frames.csv", "detections.csv", "gt.tum", "est.tum"] {
+                    log_bytes += std::fs::metadata(dir.join(f)).map(|m| m.len()).unwrap_or(0);
                 }
-                frames = o.summary.frames;
-                digests.push((name, Ok(o.summary.digest)));
+                frames = s.frames;
+                digests.push((name, Ok(s.digest)));
             }
             Err(e) => digests.push((name, Err(e.to_string()))),
         }
     }
+    let _ = std::fs::remove_dir_all(&out);
     Outcome {
         digests,
         log_bytes,
@@ -232,8 +235,8 @@ fn main() -> ExitCode {
             );
         }
         println!(
-            "  in-memory logs at the end: {} MB (frames.csv, gt/est TUM per localizer, detections.csv)",
-            mb(o.log_bytes as u64 / 1024)
+            "  logs streamed to disk: {} MB (frames.csv, detections.csv, gt/est TUM per localizer)",
+            mb(o.log_bytes / 1024)
         );
         let k = &o.clock;
         println!(

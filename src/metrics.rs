@@ -149,6 +149,325 @@ impl ErrorSeries {
     }
 }
 
+/// Where an [`ErrorAccumulator`] keeps the per-frame position and heading errors that its
+/// exact statistics (the standard deviations' second pass, the 95th percentile) read
+/// again at the end: in memory, or as raw `f64`s in a temporary file, so that a run's
+/// memory does not grow with its length.
+pub struct Spill {
+    store: Store,
+    len: u64,
+}
+
+enum Store {
+    Memory(Vec<f64>),
+    File {
+        out: std::io::BufWriter<std::fs::File>,
+        /// The path, while the file still has one (on Unix it is unlinked as soon as it
+        /// is open: nothing is left behind, whatever ends the process).
+        path: Option<std::path::PathBuf>,
+    },
+}
+
+/// Bytes of one frame in a spill file: the position and the heading error.
+const SPILL_FRAME: usize = 16;
+
+impl Spill {
+    /// A spill in memory (16 bytes per frame).
+    pub fn memory() -> Spill {
+        Spill {
+            store: Store::Memory(Vec::new()),
+            len: 0,
+        }
+    }
+
+    /// A spill in a temporary file `.errors.f64.tmp-PID-N` in `dir` (which must exist).
+    pub fn file_in(dir: &std::path::Path) -> std::io::Result<Spill> {
+        use std::sync::atomic::{AtomicU64, Ordering};
+        static NEXT: AtomicU64 = AtomicU64::new(0);
+        let n = NEXT.fetch_add(1, Ordering::Relaxed);
+        let path = dir.join(format!(".errors.f64.tmp-{}-{n}", std::process::id()));
+        let file = std::fs::OpenOptions::new()
+            .read(true)
+            .write(true)
+            .create_new(true)
+            .open(&path)?;
+        // Unix: the open file outlives its name; elsewhere it is removed on drop
+        let path = std::fs::remove_file(&path).is_err().then_some(path);
+        Ok(Spill {
+            store: Store::File {
+                out: std::io::BufWriter::with_capacity(1 << 15, file),
+                path,
+            },
+            len: 0,
+        })
+    }
+
+    /// A spill in the system's temporary directory, or in memory when no file can be
+    /// made there.
+    pub fn temp() -> Spill {
+        Spill::file_in(&std::env::temp_dir()).unwrap_or_else(|_| Spill::memory())
+    }
+
+    /// Frames spilled.
+    pub fn len(&self) -> u64 {
+        self.len
+    }
+
+    /// Whether nothing was spilled.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    fn push(&mut self, pos: f64, theta: f64) -> std::io::Result<()> {
+        use std::io::Write as _;
+        match &mut self.store {
+            Store::Memory(v) => {
+                v.push(pos);
+                v.push(theta);
+            }
+            Store::File { out, .. } => {
+                let mut b = [0u8; SPILL_FRAME];
+                b[..8].copy_from_slice(&pos.to_le_bytes());
+                b[8..].copy_from_slice(&theta.to_le_bytes());
+                out.write_all(&b)?;
+            }
+        }
+        self.len += 1;
+        Ok(())
+    }
+
+    /// Calls `f(pos, theta)` for every frame, in order.
+    fn scan(&mut self, f: &mut dyn FnMut(f64, f64)) -> std::io::Result<()> {
+        use std::io::{Read as _, Seek as _, SeekFrom, Write as _};
+        match &mut self.store {
+            Store::Memory(v) => {
+                for pair in v.chunks_exact(2) {
+                    f(pair[0], pair[1]);
+                }
+            }
+            Store::File { out, .. } => {
+                out.flush()?;
+                let file = out.get_mut();
+                file.seek(SeekFrom::Start(0))?;
+                let mut buf = vec![0u8; 1 << 16];
+                let mut left = self.len * SPILL_FRAME as u64;
+                while left > 0 {
+                    let want = (buf.len() as u64).min(left) as usize;
+                    file.read_exact(&mut buf[..want])?;
+                    for b in buf[..want].chunks_exact(SPILL_FRAME) {
+                        let word =
+                            |i: usize| f64::from_le_bytes(b[i..i + 8].try_into().expect("8 bytes"));
+                        f(word(0), word(8));
+                    }
+                    left -= want as u64;
+                }
+                file.seek(SeekFrom::End(0))?;
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Drop for Spill {
+    fn drop(&mut self) {
+        if let Store::File {
+            path: Some(path), ..
+        } = &self.store
+        {
+            let _ = std::fs::remove_file(path);
+        }
+    }
+}
+
+/// The key of `x` in [`f64::total_cmp`]'s order, as an unsigned integer.
+fn order_key(x: f64) -> u64 {
+    let b = x.to_bits();
+    if b >> 63 == 1 { !b } else { b | 1 << 63 }
+}
+
+/// The value of an [`order_key`].
+fn from_order_key(k: u64) -> f64 {
+    f64::from_bits(if k >> 63 == 1 { k & !(1 << 63) } else { !k })
+}
+
+/// A pass over values: calls its argument with each, in any order.
+type Scan<'a> = dyn FnMut(&mut dyn FnMut(f64)) -> std::io::Result<()> + 'a;
+
+/// The order statistics of ranks `ranks` (0-based, each below the number of values) of
+/// the values `scan` yields, in [`f64::total_cmp`]'s order, exactly: a radix selection
+/// over the values' order keys, 16 bits per pass (four passes over the values, 1 MB of
+/// counters), so the values never need to be in memory together.
+fn select_ranks(scan: &mut Scan<'_>, ranks: [u64; 2]) -> std::io::Result<[f64; 2]> {
+    let mut prefix = [0u64; 2];
+    let mut k = ranks;
+    let mut counts = vec![0u64; 2 << 16];
+    for pass in 0..4 {
+        let shift = 48 - 16 * pass;
+        counts.iter_mut().for_each(|c| *c = 0);
+        scan(&mut |x| {
+            let key = order_key(x);
+            for r in 0..2 {
+                // the values whose higher digits are those already chosen for rank r
+                if pass == 0 || key >> (shift + 16) == prefix[r] >> (shift + 16) {
+                    counts[(r << 16) | ((key >> shift) & 0xffff) as usize] += 1;
+                }
+            }
+        })?;
+        for r in 0..2 {
+            let mut below = 0u64;
+            let digit = (0..1u64 << 16)
+                .find(|&d| {
+                    let c = counts[(r << 16) | d as usize];
+                    if k[r] < below + c {
+                        true
+                    } else {
+                        below += c;
+                        false
+                    }
+                })
+                .expect("the rank is below the number of values");
+            prefix[r] |= digit << shift;
+            k[r] -= below;
+        }
+    }
+    Ok([from_order_key(prefix[0]), from_order_key(prefix[1])])
+}
+
+/// The per-frame errors of one run taken in as they come, for [`ErrorStats`] and the
+/// kidnap recoveries equal bit for bit to [`ErrorSeries::stats`] and
+/// [`ErrorSeries::kidnap_recoveries`] of the same frames: the sums in the same order, the
+/// standard deviations in a second pass and the 95th percentile by an exact selection
+/// over the [`Spill`], the recoveries as the frames come. Its memory does not grow with
+/// the run's length when the spill is a file.
+pub struct ErrorAccumulator {
+    spill: Spill,
+    sum_pos: f64,
+    sum_pos_sq: f64,
+    sum_theta: f64,
+    lost: u64,
+    mirrored: u64,
+    frames: usize,
+    recoveries: Vec<KidnapRecovery>,
+    /// The kidnap whose recovery is being looked for: its time, the start of the current
+    /// stretch below the thresholds, and whether it was found.
+    pending: Option<(f64, Option<f64>, bool)>,
+}
+
+impl ErrorAccumulator {
+    /// An empty accumulator spilling into `spill`.
+    pub fn new(spill: Spill) -> ErrorAccumulator {
+        ErrorAccumulator {
+            spill,
+            // as `Iterator::sum` of `f64` starts
+            sum_pos: -0.0,
+            sum_pos_sq: -0.0,
+            sum_theta: -0.0,
+            lost: 0,
+            mirrored: 0,
+            frames: 0,
+            recoveries: Vec::new(),
+            pending: None,
+        }
+    }
+
+    /// Frames taken in.
+    pub fn frames(&self) -> usize {
+        self.frames
+    }
+
+    /// Takes in one frame (as [`ErrorSeries::push`]); `kidnap_at_s` when a kidnap fired
+    /// at this frame (its recovery is looked for from this frame on, until the next one).
+    pub fn push(
+        &mut self,
+        t_s: f64,
+        pos_err_m: f64,
+        theta_err_deg: f64,
+        mirror_err_m: f64,
+        kidnap_at_s: Option<f64>,
+    ) -> std::io::Result<()> {
+        self.spill.push(pos_err_m, theta_err_deg)?;
+        self.frames += 1;
+        self.sum_pos += pos_err_m;
+        self.sum_pos_sq += pos_err_m * pos_err_m;
+        self.sum_theta += theta_err_deg;
+        self.lost += u64::from(pos_err_m > LOST_M);
+        self.mirrored += u64::from(mirror_err_m < pos_err_m);
+        if let Some(at_s) = kidnap_at_s {
+            self.close_kidnap();
+            self.pending = Some((at_s, None, false));
+        }
+        if let Some((at_s, stretch, found)) = &mut self.pending
+            && !*found
+        {
+            if pos_err_m < RECOVERED_POS_M && theta_err_deg < RECOVERED_THETA_DEG {
+                let s = *stretch.get_or_insert(t_s);
+                if t_s - s >= RECOVERED_HOLD_S {
+                    *found = true;
+                    self.recoveries.push(KidnapRecovery {
+                        at_s: *at_s,
+                        recovered_after_s: Some(s - *at_s),
+                    });
+                }
+            } else {
+                *stretch = None;
+            }
+        }
+        Ok(())
+    }
+
+    fn close_kidnap(&mut self) {
+        if let Some((at_s, _, false)) = self.pending.take() {
+            self.recoveries.push(KidnapRecovery {
+                at_s,
+                recovered_after_s: None,
+            });
+        }
+    }
+
+    /// The statistics and the recovery after each kidnap (reading the spill again).
+    pub fn finish(mut self) -> std::io::Result<(ErrorStats, Vec<KidnapRecovery>)> {
+        self.close_kidnap();
+        let len = self.frames;
+        let n = len.max(1) as f64;
+        let mean = |sum: f64| if len == 0 { 0.0 } else { sum / len as f64 };
+        let (pos_mae_m, theta_mae_deg) = (mean(self.sum_pos), mean(self.sum_theta));
+        let (mut dev_pos, mut dev_theta) = (-0.0f64, -0.0f64);
+        if len >= 2 {
+            self.spill.scan(&mut |p, t| {
+                dev_pos += (p - pos_mae_m) * (p - pos_mae_m);
+                dev_theta += (t - theta_mae_deg) * (t - theta_mae_deg);
+            })?;
+        }
+        let std = |dev: f64| {
+            if len < 2 {
+                0.0
+            } else {
+                (dev / (len - 1) as f64).sqrt()
+            }
+        };
+        let pos_p95_m = if len == 0 {
+            0.0
+        } else {
+            let pos = 0.95 * (len - 1) as f64;
+            let (lo, hi) = (pos.floor() as u64, pos.ceil() as u64);
+            let spill = &mut self.spill;
+            let [a, b] = select_ranks(&mut |f| spill.scan(&mut |p, _| f(p)), [lo, hi])?;
+            a + (b - a) * (pos - lo as f64)
+        };
+        let stats = ErrorStats {
+            pos_mae_m,
+            pos_std_m: std(dev_pos),
+            pos_rmse_m: (self.sum_pos_sq / n).sqrt(),
+            pos_p95_m,
+            theta_mae_deg,
+            theta_std_deg: std(dev_theta),
+            lost_share: self.lost as f64 / n,
+            mirror_share: self.mirrored as f64 / n,
+        };
+        Ok((stats, std::mem::take(&mut self.recoveries)))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -191,5 +510,120 @@ mod tests {
         let r = s.kidnap_recoveries(&[5, 12]);
         assert_eq!(r[0].recovered_after_s, None);
         assert!(r[1].recovered_after_s.is_some());
+    }
+
+    /// Pseudo-random errors with ties, runs below the recovery thresholds and kidnaps.
+    fn frames(n: usize, seed: u64) -> Vec<(f64, f64, f64, f64, bool)> {
+        let mut x = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        let mut next = move || {
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        (0..n)
+            .map(|i| {
+                let good = (i / 40) % 3 != 0;
+                let r = next();
+                // coarse values: many ties
+                let pos = if good {
+                    (r * 20.0).floor() / 100.0
+                } else {
+                    r * 3.0
+                };
+                let theta = if good { r * 10.0 } else { r * 90.0 };
+                let kidnap = i > 0 && next() < 0.01;
+                (i as f64 / 30.0, pos, theta, next() * 2.0, kidnap)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_accumulated_statistics_equal_the_series_bit_for_bit_in_memory_and_on_disk() {
+        let dir = std::env::temp_dir().join(format!("fieldsim-spill-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        for (n, seed) in [(0, 1), (1, 2), (2, 3), (21, 4), (1000, 5), (20_000, 6)] {
+            let f = frames(n, seed);
+            let mut series = ErrorSeries::default();
+            let mut kidnaps = Vec::new();
+            for (i, &(t, p, th, m, k)) in f.iter().enumerate() {
+                series.push(t, p, th, m);
+                if k {
+                    kidnaps.push(i);
+                }
+            }
+            let want = (series.stats(), series.kidnap_recoveries(&kidnaps));
+            for spill in [
+                Spill::memory(),
+                Spill::file_in(&dir).unwrap(),
+                Spill::temp(),
+            ] {
+                let mut acc = ErrorAccumulator::new(spill);
+                for &(t, p, th, m, k) in &f {
+                    acc.push(t, p, th, m, k.then_some(t)).unwrap();
+                }
+                let got = acc.finish().unwrap();
+                let bits = |s: &ErrorStats| {
+                    [
+                        s.pos_mae_m,
+                        s.pos_std_m,
+                        s.pos_rmse_m,
+                        s.pos_p95_m,
+                        s.theta_mae_deg,
+                        s.theta_std_deg,
+                        s.lost_share,
+                        s.mirror_share,
+                    ]
+                    .map(f64::to_bits)
+                };
+                assert_eq!(
+                    bits(&got.0),
+                    bits(&want.0),
+                    "n = {n}: {:?} vs {:?}",
+                    got.0,
+                    want.0
+                );
+                assert_eq!(got.1, want.1, "n = {n}");
+            }
+        }
+        // the spill files are gone: unlinked at once (Unix) or when dropped
+        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0);
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+
+    #[test]
+    fn the_selection_finds_every_rank_of_signed_and_special_values() {
+        let v = [
+            3.0,
+            -1.0,
+            0.0,
+            -0.0,
+            f64::INFINITY,
+            1e-300,
+            -1e300,
+            3.0,
+            f64::NEG_INFINITY,
+            2.5,
+        ];
+        let mut sorted = v.to_vec();
+        sorted.sort_by(f64::total_cmp);
+        for r in 0..v.len() as u64 {
+            let got = select_ranks(
+                &mut |f| {
+                    v.iter().for_each(|&x| f(x));
+                    Ok(())
+                },
+                [r, v.len() as u64 - 1 - r],
+            )
+            .unwrap();
+            assert_eq!(got[0].to_bits(), sorted[r as usize].to_bits(), "rank {r}");
+            assert_eq!(
+                got[1].to_bits(),
+                sorted[v.len() - 1 - r as usize].to_bits(),
+                "rank {r}"
+            );
+        }
     }
 }

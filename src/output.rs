@@ -126,6 +126,97 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     written
 }
 
+/// A file written piece by piece as a run goes (`frames.csv`, the TUM files), under a
+/// temporary name beside its destination like [`write_atomic`]'s, renamed into place by
+/// [`StreamingFile::commit`]. Dropped uncommitted (a failed run), or when a signal ends
+/// the process, its temporary is removed: the destination is never half written.
+pub struct StreamingFile {
+    dest: PathBuf,
+    tmp: PathBuf,
+    out: std::io::BufWriter<fs::File>,
+    committed: bool,
+}
+
+impl StreamingFile {
+    /// Starts writing `dest` (creating its directory). Refuses a `dest` that exists and
+    /// is not a regular file ([`check_replaceable`]), before anything is written.
+    pub fn create(dest: &Path) -> std::io::Result<StreamingFile> {
+        install_interrupt_guard();
+        check_replaceable(dest)?;
+        let dir = dest.parent().unwrap_or(Path::new("."));
+        fs::create_dir_all(dir)?;
+        let name = dest
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let prefix = temp_prefix(&name);
+        remove_stale_temps(dir, &prefix);
+        let tmp = dir.join(format!("{prefix}{}", std::process::id()));
+        let _ = fs::remove_file(&tmp);
+        // registered before it exists: a signal between the two removes nothing
+        STREAMING
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .push(tmp.clone());
+        let file = fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&tmp);
+        let file = match file {
+            Ok(f) => f,
+            Err(e) => {
+                unregister(&tmp);
+                return Err(e);
+            }
+        };
+        Ok(StreamingFile {
+            dest: dest.to_path_buf(),
+            tmp,
+            out: std::io::BufWriter::with_capacity(1 << 15, file),
+            committed: false,
+        })
+    }
+
+    /// Appends `bytes`.
+    pub fn write(&mut self, bytes: &[u8]) -> std::io::Result<()> {
+        self.out.write_all(bytes)
+    }
+
+    /// The destination.
+    pub fn dest(&self) -> &Path {
+        &self.dest
+    }
+
+    /// Flushes, syncs and renames the file into place (counted as a write in progress, so
+    /// a signal waits for the rename: see the module docs).
+    pub fn commit(mut self) -> std::io::Result<()> {
+        let _writing = Writing::begin()?;
+        check_replaceable(&self.dest)?;
+        self.out.flush()?;
+        self.out.get_ref().sync_all()?;
+        fs::rename(&self.tmp, &self.dest)?;
+        self.committed = true;
+        unregister(&self.tmp);
+        Ok(())
+    }
+}
+
+impl Drop for StreamingFile {
+    fn drop(&mut self) {
+        if !self.committed {
+            let _ = fs::remove_file(&self.tmp);
+            unregister(&self.tmp);
+        }
+    }
+}
+
+fn unregister(tmp: &Path) {
+    let mut temps = STREAMING.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some(i) = temps.iter().position(|t| t == tmp) {
+        temps.swap_remove(i);
+    }
+}
+
 /// The temporary names of destination `name` start with this; the writer's process id
 /// follows.
 pub fn temp_prefix(name: &str) -> String {
@@ -237,6 +328,21 @@ impl Default for Guard {
 /// The process's guard.
 static GUARD: Guard = Guard::new();
 
+/// The temporaries of the [`StreamingFile`]s being written: removed when a signal ends
+/// the process, so an interrupted run leaves neither a half file under a final name nor
+/// a temporary behind.
+static STREAMING: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+
+/// Ends the process with `status` (asked for by a signal) after removing the temporaries
+/// of the files still being streamed.
+fn exit_after_signal(status: i32) -> ! {
+    let temps = std::mem::take(&mut *STREAMING.lock().unwrap_or_else(|e| e.into_inner()));
+    for t in temps {
+        let _ = fs::remove_file(t);
+    }
+    std::process::exit(status)
+}
+
 /// A write in progress: counted in [`GUARD`] from [`Writing::begin`] to the drop.
 struct Writing;
 
@@ -244,7 +350,7 @@ impl Writing {
     fn begin() -> std::io::Result<Writing> {
         match GUARD.begin() {
             Ok(()) => Ok(Writing),
-            Err(Some(status)) => std::process::exit(status),
+            Err(Some(status)) => exit_after_signal(status),
             Err(None) => Err(std::io::Error::new(
                 std::io::ErrorKind::Interrupted,
                 "interrupted: no new file is started",
@@ -257,7 +363,7 @@ impl Drop for Writing {
     fn drop(&mut self) {
         if let Some(status) = GUARD.end() {
             // the last write in progress when the signal came: every file is whole
-            std::process::exit(status);
+            exit_after_signal(status);
         }
     }
 }
@@ -271,7 +377,7 @@ pub fn install_interrupt_guard() {
 
 #[cfg(unix)]
 mod sys {
-    use super::GUARD;
+    use super::{GUARD, exit_after_signal};
     use signal_hook::consts::{SIGINT, SIGTERM};
     use signal_hook::iterator::Signals;
 
@@ -298,7 +404,7 @@ mod sys {
             .spawn(move || {
                 for sig in signals.forever() {
                     if let Some(status) = GUARD.stop(sig) {
-                        std::process::exit(status);
+                        exit_after_signal(status);
                     }
                 }
             });

@@ -396,9 +396,10 @@ impl fieldsim::compare::Runner for FailOne {
     fn run(
         &self,
         req: &fieldsim::run::RunRequest<'_>,
+        out: Option<&Path>,
     ) -> Vec<(
         String,
-        Result<fieldsim::run::RunOutput, fieldsim::run::RunError>,
+        Result<fieldsim::run::Summary, fieldsim::run::RunError>,
     )> {
         for l in req.localizers {
             let run = format!("{}/{}/{l}/{}", req.scenario.name, req.detector, req.seed);
@@ -406,7 +407,7 @@ impl fieldsim::compare::Runner for FailOne {
                 panic!("injected failure of run {run}");
             }
         }
-        fieldsim::compare::Simulator.run(req)
+        fieldsim::compare::Simulator.run(req, out)
     }
 }
 

@@ -31,13 +31,17 @@ pub fn run(a: RunArgs, runner: &dyn Runner) -> Result<Exit> {
     // one fieldsim at a time in a directory; a read-only one is noticed before running
     let _lock = output::lock_dir(&a.out)
         .with_context(|| format!("locking the output directory {}", a.out.display()))?;
-    let results = runner.run(&RunRequest {
-        scenario,
-        detector: &a.detector,
-        localizers: &localizers,
-        seed: a.seed,
-        overrides: &overrides,
-    });
+    // each run directory is written as the run goes
+    let results = runner.run(
+        &RunRequest {
+            scenario,
+            detector: &a.detector,
+            localizers: &localizers,
+            seed: a.seed,
+            overrides: &overrides,
+        },
+        Some(&a.out),
+    );
     // every run directory is written before anything is printed
     let mut failed = false;
     let mut refused = None;
@@ -45,16 +49,14 @@ pub fn run(a: RunArgs, runner: &dyn Runner) -> Result<Exit> {
     for (name, r) in results {
         let dir = output::run_dir(&a.out, &scenario.name, &a.detector, &name, a.seed);
         match r {
-            Ok(o) => match crate::compare::write_run(&a.out, &o) {
-                Ok(()) => written.push((serde_json::to_string_pretty(&o.summary)?, dir)),
-                Err(e) => {
-                    failed = true;
-                    match crate::output::not_regular(&e) {
-                        Some(n) => refused = Some(n.clone()),
-                        None => say!("error: writing {}: {e}", dir.display()),
-                    }
+            Ok(summary) => written.push((serde_json::to_string_pretty(&summary)?, dir)),
+            Err(e) if matches!(e, crate::run::RunError::Output { .. }) => {
+                failed = true;
+                match crate::output::not_regular(&e) {
+                    Some(n) => refused = Some(n.clone()),
+                    None => say!("error: {e}"),
                 }
-            },
+            }
             Err(e) => {
                 failed = true;
                 let msg = e.to_string();

@@ -5,7 +5,7 @@
 
 use super::progress::Progress;
 use crate::output::{run_dir, write_atomic};
-use crate::run::{RunError, RunOutput, RunRequest, Summary, run_config_hash};
+use crate::run::{RunError, RunOutput, RunRequest, Summary, panic_message, run_config_hash};
 use crate::scenario::{ControlMode, Scenario};
 use field::Params;
 use std::collections::BTreeMap;
@@ -13,22 +13,32 @@ use std::path::Path;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, Ordering};
 
-/// What a batch runs one job with: each localizer of the request's result (or error), in
-/// request order. The shipped binary runs the simulator ([`Simulator`]); tests inject
-/// their own, e.g. one that fails a chosen run, to check how failures are reported.
+/// What a batch runs one job with: each localizer of the request's summary (or error),
+/// in request order, its run directory under `out` written (when `out` is given). The
+/// shipped binary runs the simulator ([`Simulator`]); tests inject their own, e.g. one
+/// that fails a chosen run, to check how failures are reported.
 pub trait Runner: Sync {
-    /// Runs one job (one world feeding `req.localizers`). A panic fails every localizer of
-    /// the job with the panic's message; the rest of the batch goes on.
-    fn run(&self, req: &RunRequest<'_>) -> Vec<(String, Result<RunOutput, RunError>)>;
+    /// Runs one job (one world feeding `req.localizers`), writing each run's directory
+    /// under `out`. A panic fails every localizer of the job with the panic's message; the
+    /// rest of the batch goes on.
+    fn run(
+        &self,
+        req: &RunRequest<'_>,
+        out: Option<&Path>,
+    ) -> Vec<(String, Result<Summary, RunError>)>;
 }
 
-/// The simulator: [`crate::run::run`].
+/// The simulator: [`crate::run::run_into`] (the logs streamed to disk as the run goes).
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Simulator;
 
 impl Runner for Simulator {
-    fn run(&self, req: &RunRequest<'_>) -> Vec<(String, Result<RunOutput, RunError>)> {
-        crate::run::run(req)
+    fn run(
+        &self,
+        req: &RunRequest<'_>,
+        out: Option<&Path>,
+    ) -> Vec<(String, Result<Summary, RunError>)> {
+        crate::run::run_into(req, out)
     }
 }
 
@@ -335,16 +345,6 @@ pub fn write_run(out: &Path, o: &RunOutput) -> std::io::Result<()> {
     write_atomic(&dir.join("summary.json"), json.as_bytes())
 }
 
-fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
-    if let Some(s) = p.downcast_ref::<&str>() {
-        s.to_string()
-    } else if let Some(s) = p.downcast_ref::<String>() {
-        s.clone()
-    } else {
-        "panic".to_string()
-    }
-}
-
 /// Runs a batch; every run's record in deterministic order (scenario, detector,
 /// localizer, seed), whatever the number of jobs.
 pub fn run_batch(b: &Batch<'_>) -> Vec<RunRecord> {
@@ -489,9 +489,10 @@ fn run_job(b: &Batch<'_>, job: &Job<'_>) -> Vec<RunRecord> {
         seed: job.seed,
         overrides: b.overrides,
     };
-    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| b.runner.run(&req)));
+    let outcome =
+        std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| b.runner.run(&req, b.out)));
     let first_new = records.len();
-    records.extend(run_outcome(b, &to_run, outcome, &|l, r| RunRecord {
+    records.extend(run_outcome(&to_run, outcome, &|l, r| RunRecord {
         rerun: damaged.get(l).cloned(),
         ..record(l, r, false)
     }));
@@ -513,10 +514,9 @@ pub fn write_error(out: &Path, r: &RunRecord, msg: &str) -> std::io::Result<()> 
     write_atomic(&dir.join("error.txt"), format!("{msg}\n").as_bytes())
 }
 
-type Outcome = std::thread::Result<Vec<(String, Result<RunOutput, RunError>)>>;
+type Outcome = std::thread::Result<Vec<(String, Result<Summary, RunError>)>>;
 
 fn run_outcome(
-    b: &Batch<'_>,
     localizers: &[String],
     outcome: Outcome,
     record: &dyn Fn(&str, Result<Summary, String>) -> RunRecord,
@@ -531,15 +531,8 @@ fn run_outcome(
         }
         Ok(results) => results
             .into_iter()
-            .map(|(l, r): (String, Result<RunOutput, RunError>)| {
-                let r = match r {
-                    Err(e) => Err(e.to_string()),
-                    Ok(o) => match b.out.map(|out| write_run(out, &o)) {
-                        Some(Err(e)) => Err(format!("writing the run directory: {e}")),
-                        _ => Ok(o.summary),
-                    },
-                };
-                record(&l, r)
+            .map(|(l, r): (String, Result<Summary, RunError>)| {
+                record(&l, r.map_err(|e| e.to_string()))
             })
             .collect(),
     }
@@ -560,7 +553,11 @@ mod tests {
 
     struct Never;
     impl Runner for Never {
-        fn run(&self, _: &RunRequest<'_>) -> Vec<(String, Result<RunOutput, RunError>)> {
+        fn run(
+            &self,
+            _: &RunRequest<'_>,
+            _: Option<&Path>,
+        ) -> Vec<(String, Result<Summary, RunError>)> {
             unreachable!("nothing runs in these tests")
         }
     }

@@ -3,6 +3,7 @@
 //! world that cannot be built fails the whole job; a localizer that cannot be built fails
 //! alone.
 
+use super::logs::{Logs, Target};
 use super::slot::Slot;
 use super::{RunError, RunOutput, RunRequest, config_hash};
 use crate::detector::Detector;
@@ -26,12 +27,14 @@ pub(super) struct Components {
 }
 
 impl Components {
-    /// Builds the components of a job feeding `names`. Frames are rendered when the
-    /// scenario renders and either `render_always` or the detector needs them.
+    /// Builds the components of a job feeding `names`, their logs going to `target`.
+    /// Frames are rendered when the scenario renders and either `render_always` or the
+    /// detector needs them.
     pub fn build(
         req: &RunRequest<'_>,
         names: &[String],
         render_always: bool,
+        target: Target<'_>,
     ) -> Result<Components, RunError> {
         let sc = req.scenario;
         let detector = Detector::build(req.detector, sc, req.seed, req.overrides)?;
@@ -56,12 +59,35 @@ impl Components {
                 crate::boundary::robot_seed(req.seed),
                 &params,
             );
-            match crate::external::build_localizer(name, &setup) {
+            let built = super::guarded(
+                name,
+                || "while being built".to_string(),
+                || crate::external::build_localizer(name, &setup),
+            )
+            .and_then(std::convert::identity);
+            match built {
                 Ok(localizer) => {
                     let hash =
                         config_hash(sc, req.detector, &detector_params, name, &params, req.seed);
-                    slots.push(Slot::new(name, localizer, hash, sc.world.frames));
-                    results.push((name.clone(), None));
+                    let dir = match target {
+                        Target::Disk(out) => Some(crate::output::run_dir(
+                            out,
+                            &sc.name,
+                            req.detector,
+                            name,
+                            req.seed,
+                        )),
+                        _ => None,
+                    };
+                    let slot = Logs::open(target, dir)
+                        .and_then(|logs| Slot::new(name, localizer, hash, logs, target));
+                    match slot {
+                        Ok(slot) => {
+                            slots.push(slot);
+                            results.push((name.clone(), None));
+                        }
+                        Err(e) => results.push((name.clone(), Some(Err(e)))),
+                    }
                 }
                 Err(e) => results.push((name.clone(), Some(Err(e)))),
             }

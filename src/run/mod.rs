@@ -13,6 +13,7 @@
 //! * `stream`: the shared stream: the walk command, stepping the world, the robot's
 //!   view, detection and its evaluation against ground truth;
 //! * `slot`: feeding one localizer and logging its estimate beside the truth;
+//! * `logs`: where the logs go as the frames come (memory, the run directory, nowhere);
 //! * `summary`: a finished slot's `summary.json`;
 //! * `config`: the build id and the configuration hashes a resumed batch compares.
 //!
@@ -20,6 +21,7 @@
 
 mod components;
 mod config;
+mod logs;
 mod slot;
 mod stream;
 mod summary;
@@ -33,6 +35,7 @@ use crate::scenario::{ControlMode, Scenario};
 use components::Components;
 use field::Params;
 use localization::{Estimate, LocalizationError};
+use logs::Target;
 use serde::{Deserialize, Serialize};
 use sim::{GroundTruth, SimError, World};
 use std::collections::BTreeMap;
@@ -70,6 +73,27 @@ pub enum RunError {
     /// client's last stderr lines.
     #[error("{0}")]
     External(String),
+    /// A localizer panicked: only its own run fails (the other localizers of a
+    /// shared-stream job go on and are written).
+    #[error("{component} panicked {when}: {message}")]
+    Panicked {
+        /// The component's name.
+        component: String,
+        /// When: `at frame N`, `while being built`, `while reporting its statistics`.
+        when: String,
+        /// The panic's message.
+        message: String,
+    },
+    /// A log of the run could not be written (a full disk, a read-only directory, an
+    /// output path that is not a regular file: [`crate::output::not_regular`] finds it).
+    #[error("writing {}: {source}", path.display())]
+    Output {
+        /// The file.
+        path: std::path::PathBuf,
+        /// Why.
+        #[source]
+        source: std::io::Error,
+    },
     /// A component produced NaN or infinity.
     #[error("{component} produced a non-finite value at frame {frame}")]
     NonFinite {
@@ -142,7 +166,8 @@ pub struct Summary {
     pub fieldsim_version: String,
 }
 
-/// One finished run: its logs and summary.
+/// One finished run: its logs and summary (the logs kept in memory: [`run`],
+/// [`run_with_hook`]).
 #[derive(Debug, Clone)]
 pub struct RunOutput {
     /// `frames.csv` contents.
@@ -165,7 +190,28 @@ pub struct RunOutput {
 /// the renderer, its most expensive stage); the logs are the same either way, because
 /// rendering draws from its own random stream and nothing else reads the image.
 pub fn run(req: &RunRequest<'_>) -> Vec<(String, Result<RunOutput, RunError>)> {
-    dispatch(req, false, &mut |_| true)
+    dispatch(req, false, Target::Memory, &mut |_| true)
+}
+
+/// [`run`], streaming each localizer's logs into its run directory under `out`
+/// ([`crate::output::run_dir`]) as the frames come, so that a run's memory does not grow
+/// with its length: `frames.csv`, `detections.csv`, `gt.tum` and `est.tum` under
+/// temporary names, renamed into place when the run completes, then `summary.json` last
+/// (a failed earlier attempt's `error.txt` removed). A run that fails leaves no file of
+/// this attempt under a final name. With `out` = `None` nothing is written (the digests
+/// are still taken). Returns each localizer's summary, in request order.
+pub fn run_into(
+    req: &RunRequest<'_>,
+    out: Option<&std::path::Path>,
+) -> Vec<(String, Result<Summary, RunError>)> {
+    let target = match out {
+        Some(dir) => Target::Disk(dir),
+        None => Target::Discard,
+    };
+    dispatch(req, false, target, &mut |_| true)
+        .into_iter()
+        .map(|(name, r)| (name, r.map(|o| o.summary)))
+        .collect()
 }
 
 /// What a hook sees after each frame.
@@ -187,12 +233,30 @@ pub fn run_with_hook(
     req: &RunRequest<'_>,
     hook: &mut dyn FnMut(&FrameView<'_>) -> bool,
 ) -> Vec<(String, Result<RunOutput, RunError>)> {
-    dispatch(req, true, hook)
+    dispatch(req, true, Target::Memory, hook)
+}
+
+/// [`run_into`] (the logs streamed into the run directories under `out`), calling
+/// `hook` after every frame as [`run_with_hook`] does.
+pub fn run_into_with_hook(
+    req: &RunRequest<'_>,
+    out: Option<&std::path::Path>,
+    hook: &mut dyn FnMut(&FrameView<'_>) -> bool,
+) -> Vec<(String, Result<Summary, RunError>)> {
+    let target = match out {
+        Some(dir) => Target::Disk(dir),
+        None => Target::Discard,
+    };
+    dispatch(req, true, target, hook)
+        .into_iter()
+        .map(|(name, r)| (name, r.map(|o| o.summary)))
+        .collect()
 }
 
 fn dispatch(
     req: &RunRequest<'_>,
     render_always: bool,
+    target: Target<'_>,
     hook: &mut dyn FnMut(&FrameView<'_>) -> bool,
 ) -> Vec<(String, Result<RunOutput, RunError>)> {
     // the scenario this seed runs: `[vary]`'s draws come from world-side streams
@@ -214,11 +278,11 @@ fn dispatch(
         ..req.clone()
     };
     match req.scenario.control {
-        ControlMode::Scripted => run_job(req, req.localizers, render_always, hook),
+        ControlMode::Scripted => run_job(req, req.localizers, render_always, target, hook),
         ControlMode::ClosedLoop => req
             .localizers
             .iter()
-            .flat_map(|l| run_job(req, std::slice::from_ref(l), render_always, hook))
+            .flat_map(|l| run_job(req, std::slice::from_ref(l), render_always, target, hook))
             .collect(),
     }
 }
@@ -228,10 +292,11 @@ fn run_job(
     req: &RunRequest<'_>,
     names: &[String],
     render_always: bool,
+    target: Target<'_>,
     hook: &mut dyn FnMut(&FrameView<'_>) -> bool,
 ) -> Vec<(String, Result<RunOutput, RunError>)> {
     let sc = req.scenario;
-    let mut c = match Components::build(req, names, render_always) {
+    let mut c = match Components::build(req, names, render_always, target) {
         Ok(c) => c,
         Err(e) => {
             return names
@@ -245,7 +310,7 @@ fn run_job(
     for frame in 0..sc.world.frames {
         stream.frames = frame + 1;
         let t0 = Instant::now();
-        let drive = stream.drive_pose(sc.control, c.slots.first());
+        let drive = stream.drive_pose(sc.control, c.slots.first_mut(), frame);
         let (obs, gt) = stream.step(&mut c.world, sc, &drive);
         let view = crate::boundary::view(&c.world, &obs, &sc.world.field);
         if let Err(e) = stream.detect(&mut c.detector, &c.world, &view, req.detector, frame) {
@@ -276,7 +341,44 @@ fn run_job(
     summary::finish(req, c, &stream)
 }
 
+/// The message of a caught panic's payload (`"panic"` when it is neither text nor a
+/// string).
+pub fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
+    if let Some(s) = p.downcast_ref::<&str>() {
+        s.to_string()
+    } else if let Some(s) = p.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "panic".to_string()
+    }
+}
+
+/// Runs `f`, one call into a localizer, turning a panic into the [`RunError::Panicked`]
+/// of localizer `name` (`when` says at which point), so that a panicking localizer fails
+/// its own run only.
+pub(crate) fn guarded<T>(
+    name: &str,
+    when: impl FnOnce() -> String,
+    f: impl FnOnce() -> T,
+) -> Result<T, RunError> {
+    // the localizer is never called again after a panic (its slot is failed), so no
+    // broken invariant of it can be observed
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).map_err(|p| RunError::Panicked {
+        component: format!("localizer `{name}`"),
+        when: when(),
+        message: panic_message(p.as_ref()),
+    })
+}
+
 impl RunError {
+    /// A log `path` could not be written.
+    pub(crate) fn output(path: &std::path::Path, source: std::io::Error) -> RunError {
+        RunError::Output {
+            path: path.to_path_buf(),
+            source,
+        }
+    }
+
     /// A copy of an error that fails every localizer of a job (the error types of the
     /// build steps are `Clone`; a non-finite value is rebuilt).
     fn duplicate(&self) -> RunError {
@@ -287,6 +389,19 @@ impl RunError {
             RunError::Scenario(e) => RunError::Scenario(e.clone()),
             RunError::Vary(e) => RunError::Vary(e.clone()),
             RunError::External(m) => RunError::External(m.clone()),
+            RunError::Panicked {
+                component,
+                when,
+                message,
+            } => RunError::Panicked {
+                component: component.clone(),
+                when: when.clone(),
+                message: message.clone(),
+            },
+            RunError::Output { path, source } => RunError::Output {
+                path: path.clone(),
+                source: std::io::Error::new(source.kind(), source.to_string()),
+            },
             RunError::NonFinite { component, frame } => RunError::NonFinite {
                 component: component.clone(),
                 frame: *frame,

@@ -1,12 +1,13 @@
 //! One localizer being fed, with its logs: each frame it predicts with the odometry,
-//! updates with the shared percepts and is asked for its estimate (the guard against a
-//! non-finite estimate fails it alone); the error against ground truth goes into its
-//! [`ErrorSeries`] and a row of `frames.csv`, the true and estimated poses into `gt.tum`
-//! and `est.tum`.
+//! updates with the shared percepts and is asked for its estimate (a panic in these calls
+//! and a non-finite estimate fail it alone); the error against ground truth goes into its
+//! [`ErrorAccumulator`] and a row of `frames.csv`, the true and estimated poses into
+//! `gt.tum` and `est.tum`, each written out as it comes ([`Logs`]).
 
+use super::RunError;
+use super::logs::{Logs, Target};
 use super::stream::Stream;
-use super::{FRAMES_HEADER, RunError};
-use crate::metrics::ErrorSeries;
+use crate::metrics::ErrorAccumulator;
 use field::{Pose2, angle_diff};
 use localization::{Estimate, Localizer};
 use robot::RobotView;
@@ -20,44 +21,42 @@ pub(super) struct Slot {
     pub name: String,
     /// The localizer.
     pub localizer: Box<dyn Localizer>,
-    /// `frames.csv` so far.
-    pub frames_csv: String,
-    /// `gt.tum` so far.
-    pub gt_tum: String,
-    /// `est.tum` so far.
-    pub est_tum: String,
+    /// Its logs.
+    pub logs: Logs,
     /// The per-frame errors behind the summary.
-    pub errors: ErrorSeries,
+    pub errors: ErrorAccumulator,
     /// Wall time spent in this localizer.
     pub own_time: Duration,
     /// Why it stopped, if it did.
     pub failed: Option<RunError>,
     /// Its configuration hash.
     pub config_hash: String,
+    /// This frame's row of `frames.csv`, then its TUM lines (reused).
+    row: String,
+    est_line: String,
 }
 
 impl Slot {
-    /// A slot for `localizer` in a run of `frames` frames (its logs sized for them).
+    /// A slot for `localizer` writing `logs` to `target`.
     pub fn new(
         name: &str,
         localizer: Box<dyn Localizer>,
         config_hash: String,
-        frames: u64,
-    ) -> Slot {
-        let mut frames_csv = String::with_capacity(frames as usize * 110 + 200);
-        frames_csv.push_str(FRAMES_HEADER);
-        frames_csv.push('\n');
-        Slot {
+        logs: Logs,
+        target: Target<'_>,
+    ) -> Result<Slot, RunError> {
+        let errors = ErrorAccumulator::new(logs.spill(target)?);
+        Ok(Slot {
             name: name.to_string(),
             localizer,
-            frames_csv,
-            gt_tum: String::with_capacity(frames as usize * 72),
-            est_tum: String::with_capacity(frames as usize * 72),
-            errors: ErrorSeries::default(),
+            logs,
+            errors,
             own_time: Duration::ZERO,
             failed: None,
             config_hash,
-        }
+            row: String::with_capacity(256),
+            est_line: String::with_capacity(128),
+        })
     }
 
     /// Feeds one frame (odometry from `view`, the percepts and event of `stream`) and
@@ -72,11 +71,25 @@ impl Slot {
         stream: &Stream,
     ) -> Option<Estimate> {
         let t1 = Instant::now();
-        self.localizer.observe(view);
-        self.localizer.predict(&view.odometry);
-        self.localizer.update(&stream.percepts);
-        let est = self.localizer.estimate();
+        let localizer = &mut self.localizer;
+        let fed = super::guarded(
+            &self.name,
+            || format!("at frame {frame}"),
+            || {
+                localizer.observe(view);
+                localizer.predict(&view.odometry);
+                localizer.update(&stream.percepts);
+                localizer.estimate()
+            },
+        );
         self.own_time += t1.elapsed();
+        let est = match fed {
+            Ok(est) => est,
+            Err(e) => {
+                self.failed = Some(e);
+                return None;
+            }
+        };
         if let Some(msg) = self.localizer.failure() {
             self.failed = Some(RunError::External(msg));
             return None;
@@ -89,16 +102,35 @@ impl Slot {
             return None;
         }
         self.log(frame, obs.t_s, gt, &est, stream);
-        Some(est)
+        self.failed.is_none().then_some(est)
     }
 
-    /// The frame's row of `frames.csv` and lines of the TUM files.
+    /// The frame's row of `frames.csv` and lines of the TUM files, and `detections.csv`'s
+    /// rows of the frame (shared by the job's localizers); a write that fails fails the
+    /// slot.
     fn log(&mut self, frame: u64, t_s: f64, gt: &GroundTruth, est: &Estimate, stream: &Stream) {
+        if let Err(e) = self.try_log(frame, t_s, gt, est, stream) {
+            self.failed = Some(e);
+        }
+    }
+
+    fn try_log(
+        &mut self,
+        frame: u64,
+        t_s: f64,
+        gt: &GroundTruth,
+        est: &Estimate,
+        stream: &Stream,
+    ) -> Result<(), RunError> {
         let pos_err = gt.pose.distance(&est.pose);
         let theta_err = angle_diff(est.pose.theta, gt.pose.theta).abs().to_degrees();
         let mirror_err = libm::hypot(est.pose.x + gt.pose.x, est.pose.y + gt.pose.y);
-        self.errors.push(t_s, pos_err, theta_err, mirror_err);
-        let s = &mut self.frames_csv;
+        let kidnap = stream.kidnap_now.then_some(t_s);
+        self.errors
+            .push(t_s, pos_err, theta_err, mirror_err, kidnap)
+            .map_err(|e| RunError::output(&self.spill_path(), e))?;
+        let s = &mut self.row;
+        s.clear();
         let _ = write!(s, "{frame},");
         for v in [
             t_s,
@@ -125,8 +157,22 @@ impl Slot {
             percepts.landmarks().count(),
             stream.event
         );
-        tum_line(&mut self.gt_tum, t_s, &gt.pose);
-        tum_line(&mut self.est_tum, t_s, &est.pose);
+        self.logs.frames(&self.row)?;
+        self.logs.detections(&stream.frame_detections)?;
+        self.row.clear();
+        self.est_line.clear();
+        tum_line(&mut self.row, t_s, &gt.pose);
+        tum_line(&mut self.est_line, t_s, &est.pose);
+        self.logs.tum(&self.row, &self.est_line)
+    }
+
+    /// Where the spill of the errors is (for an error message).
+    fn spill_path(&self) -> std::path::PathBuf {
+        self.logs
+            .dir
+            .as_ref()
+            .map(|d| d.join(".errors.f64"))
+            .unwrap_or_else(std::env::temp_dir)
     }
 }
 

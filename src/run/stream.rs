@@ -3,8 +3,8 @@
 //! detector's percepts (with the guard against a non-finite one) and their evaluation
 //! against ground truth (`detections.csv`, the detection statistics), the frame's events.
 
+use super::RunError;
 use super::slot::Slot;
-use super::{DETECTIONS_HEADER, RunError};
 use crate::detections::DetectionLog;
 use crate::detector::Detector;
 use crate::scenario::{ControlMode, Scenario};
@@ -20,12 +20,14 @@ pub(super) struct Stream {
     controller: WaypointController,
     /// This frame's percepts.
     pub percepts: Percepts,
-    /// `detections.csv` so far.
-    pub detections_csv: String,
+    /// This frame's rows of `detections.csv` (every localizer's log gets them).
+    pub frame_detections: String,
     /// The detection evaluation (its statistics go into every summary).
     pub detection_log: DetectionLog,
     /// Frames at which a kidnap fired.
     pub kidnap_frames: Vec<usize>,
+    /// Whether a kidnap fired at this frame.
+    pub kidnap_now: bool,
     truth_pose: Pose2,
     /// Time of the last capture, seconds.
     pub t_s: f64,
@@ -41,14 +43,13 @@ pub(super) struct Stream {
 impl Stream {
     /// The stream at the start of a run of `sc`.
     pub fn new(sc: &Scenario, landmarks: &[Landmark]) -> Stream {
-        let mut detections_csv = String::from(DETECTIONS_HEADER);
-        detections_csv.push('\n');
         Stream {
             controller: WaypointController::new(sc.tour.clone(), sc.controller),
             percepts: Percepts::default(),
-            detections_csv,
+            frame_detections: String::new(),
             detection_log: DetectionLog::new(landmarks.len()),
             kidnap_frames: Vec::new(),
+            kidnap_now: false,
             truth_pose: sc.world.start,
             t_s: 0.0,
             shared_time: Duration::ZERO,
@@ -59,12 +60,24 @@ impl Stream {
     }
 
     /// The pose the controller walks on: ground truth in scripted mode; in closed loop
-    /// the estimate of `first` (the job's one localizer) while it runs.
-    pub fn drive_pose(&self, control: ControlMode, first: Option<&Slot>) -> Pose2 {
+    /// the estimate of `first` (the job's one localizer) while it runs (a panic in it
+    /// fails it, and the walk goes on from ground truth).
+    pub fn drive_pose(&self, control: ControlMode, first: Option<&mut Slot>, frame: u64) -> Pose2 {
         match control {
             ControlMode::Scripted => self.truth_pose,
             ControlMode::ClosedLoop => match first {
-                Some(s) if s.failed.is_none() => s.localizer.estimate().pose,
+                Some(s) if s.failed.is_none() => {
+                    let localizer = &s.localizer;
+                    let est = super::guarded(
+                        &s.name,
+                        || format!("at frame {frame} (asked for its estimate to walk on)"),
+                        || localizer.estimate().pose,
+                    );
+                    est.unwrap_or_else(|e| {
+                        s.failed = Some(e);
+                        self.truth_pose
+                    })
+                }
                 _ => self.truth_pose,
             },
         }
@@ -122,13 +135,15 @@ impl Stream {
     ) {
         self.truth_pose = gt.pose;
         self.t_s = obs.t_s;
-        if gt.events.contains(&"kidnap") {
+        self.kidnap_now = gt.events.contains(&"kidnap");
+        if self.kidnap_now {
             self.kidnap_frames.push(frame as usize);
         }
         self.event.clear();
         self.event.push_str(&gt.events.join("+"));
+        self.frame_detections.clear();
         self.detection_log.frame(
-            &mut self.detections_csv,
+            &mut self.frame_detections,
             frame,
             world,
             &self.percepts,

@@ -1,6 +1,7 @@
 //! The end of a job: each localizer's result in request order, a finished slot's
 //! [`Summary`] (error statistics, kidnap recoveries, the shared detection statistics,
-//! resets, speed, digest) beside its logs.
+//! resets, speed, digest) beside its logs; when streaming to disk, its files renamed into
+//! place and `summary.json` written last.
 
 use super::components::Components;
 use super::stream::Stream;
@@ -27,36 +28,79 @@ pub(super) fn finish(
                 return (name, Err(e));
             }
             let wall = (stream.shared_time + slot.own_time).as_secs_f64().max(1e-9);
-            let resets = slot.localizer.stats().resets;
+            let localizer = &slot.localizer;
+            let resets = match super::guarded(
+                &slot.name,
+                || "while reporting its statistics".to_string(),
+                || localizer.stats().resets,
+            ) {
+                Ok(r) => r,
+                Err(e) => return (name, Err(e)),
+            };
+            let slot_name = slot.name;
+            let config_hash = slot.config_hash;
+            let dir = slot.logs.dir.clone();
+            let stats = slot
+                .errors
+                .finish()
+                .map_err(|e| RunError::output(&dir.clone().unwrap_or_default(), e));
+            let (stats, kidnaps) = match stats {
+                Ok(s) => s,
+                Err(e) => return (name, Err(e)),
+            };
+            let logs = match slot.logs.commit() {
+                Ok(l) => l,
+                Err(e) => return (name, Err(e)),
+            };
             let summary = Summary {
                 scenario: sc.name.clone(),
-                localizer: slot.name.clone(),
+                localizer: slot_name,
                 detector: req.detector.to_string(),
                 seed: req.seed,
                 control: sc.control.name().to_string(),
                 frames,
-                stats: slot.errors.stats(),
-                kidnaps: slot.errors.kidnap_recoveries(&stream.kidnap_frames),
+                stats,
+                kidnaps,
                 vary: sc.drawn.clone(),
                 detections: stream.detection_log.stats,
                 resets,
                 false_resets: stream.kidnap_frames.is_empty().then_some(resets),
                 frames_per_s: frames as f64 / wall,
                 real_time_factor: sim_s / wall,
-                digest: crate::sha256::hex(slot.frames_csv.as_bytes()),
-                config_hash: slot.config_hash,
+                digest: logs.digest,
+                config_hash,
                 fieldsim_version: env!("CARGO_PKG_VERSION").to_string(),
             };
+            if let Some(dir) = &dir
+                && let Err(e) = write_summary(dir, &summary)
+            {
+                return (name, Err(e));
+            }
             (
                 name,
                 Ok(RunOutput {
-                    frames_csv: slot.frames_csv,
-                    gt_tum: slot.gt_tum,
-                    est_tum: slot.est_tum,
-                    detections_csv: stream.detections_csv.clone(),
+                    frames_csv: logs.frames_csv,
+                    gt_tum: logs.gt_tum,
+                    est_tum: logs.est_tum,
+                    detections_csv: logs.detections_csv,
                     summary,
                 }),
             )
         })
         .collect()
+}
+
+/// The end of a run directory whose logs are in place: a failed earlier attempt's
+/// `error.txt` removed, then `summary.json` (its presence means the run is complete).
+fn write_summary(dir: &std::path::Path, summary: &Summary) -> Result<(), RunError> {
+    let error = dir.join("error.txt");
+    match std::fs::remove_file(&error) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+            return Err(RunError::output(&error, e));
+        }
+        _ => {}
+    }
+    let json = serde_json::to_string_pretty(summary).expect("summary serialises");
+    let path = dir.join("summary.json");
+    crate::output::write_atomic(&path, json.as_bytes()).map_err(|e| RunError::output(&path, e))
 }
