@@ -81,7 +81,8 @@ pub fn view<'a>(world: &'a World, obs: &'a Observation, map: &'a FieldMap) -> Ro
     RobotView {
         frame_index: obs.frame_index,
         t_s: obs.t_s,
-        frame: world.config().render.then(|| world.image()),
+        // no frame while the robot is off the field for a penalty
+        frame: (world.config().render && !obs.penalized).then(|| world.image()),
         camera: &obs.camera,
         head: obs.camera.joints(),
         sensor: obs.sensor,

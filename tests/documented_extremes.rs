@@ -212,6 +212,38 @@ fn the_documented_start_and_event_ranges_run_at_both_ends() {
             "exposure 100 ms",
             "at_s = 0.4\nkind = \"exposure\"\nexposure_ms = 100.0",
         ),
+        (
+            "kidnap to the mirror pose",
+            "at_s = 0.1\nkind = \"kidnap\"\nto = \"mirror\"",
+        ),
+        (
+            "kidnap to a random pose",
+            "at_s = 0.1\nkind = \"kidnap\"\nto = \"random\"",
+        ),
+        (
+            "kidnap by the carpet's length, backwards, turned -180 deg",
+            "at_s = 0.1\nkind = \"kidnap\"\nby = { x_m = -6.0, y_m = -6.0, theta_deg = -180.0 }",
+        ),
+        (
+            "kidnap by the carpet's length, forwards, turned 180 deg",
+            "at_s = 0.1\nkind = \"kidnap\"\nby = { x_m = 6.0, y_m = 6.0, theta_deg = 180.0 }",
+        ),
+        (
+            "penalty 1 µs at the own goal line, left",
+            "at_s = 0.1\nkind = \"penalty\"\nduration_s = 0.000001\nx_m = -2.7\nside = \"left\"",
+        ),
+        (
+            "penalty 3600 s at the opponent goal line, right",
+            "at_s = 0.1\nkind = \"penalty\"\nduration_s = 3600.0\nx_m = 2.7\nside = \"right\"",
+        ),
+        (
+            "odometry change to every lowest value",
+            "at_s = 0.1\nkind = \"odometry\"\npreset = \"none\"\nbias_x = -0.5\nbias_y = -0.5\nbias_theta_deg_per_s = -90.0",
+        ),
+        (
+            "odometry change to every highest value",
+            "at_s = 0.1\nkind = \"odometry\"\nsigma_x_per_m = 10.0\nsigma_y_per_m = 10.0\nsigma_theta_per_deg = 10.0\nsigma_theta_deg_per_m = 600.0\nsigma_x_floor_m = 1.0\nsigma_y_floor_m = 1.0\nsigma_theta_floor_deg = 90.0\nbias_x = 0.5\nbias_y = 0.5\nbias_theta_deg_per_s = 90.0",
+        ),
     ] {
         cases.push((what.to_string(), event(body)));
     }

@@ -303,3 +303,48 @@ fn the_localizers_are_told_the_announced_start_not_the_truth() {
     let d = s.for_seed(2, fieldsim::boundary::world_root(2)).unwrap();
     assert_eq!(d.announced_start(), Some(s.world.start));
 }
+
+#[test]
+fn a_penalized_robot_gets_no_percepts_and_no_odometry_then_returns_on_the_touchline() {
+    let s = scenario(
+        r#"duration_s = 6.0
+render = false
+[start]
+x_m = 0.5
+y_m = -0.6
+[tour]
+waypoints = [ { x_m = 1.5, y_m = -0.5 }, { x_m = -1.0, y_m = 0.5 } ]
+[[events]]
+at_s = 1.0
+kind = "penalty"
+duration_s = 2.0
+"#,
+    );
+    let out = one_with(&s, "odometry", 2);
+    let rows: Vec<Vec<&str>> = out
+        .frames_csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    assert_eq!(rows[30][12], "penalty");
+    let back = rows.iter().position(|r| r[12] == "penalty-return").unwrap();
+    assert_eq!(back, 89, "2 s after frame 30's start: frame 89's capture");
+    let est = |r: &Vec<&str>| [5, 6, 7].map(|i| r[i].parse::<f64>().unwrap());
+    for r in &rows[30..back] {
+        assert_eq!(r[11], "0", "no percepts off the field: {r:?}");
+        // dead reckoning does not move: no odometry
+        assert_eq!(est(r), est(&rows[30]), "{r:?}");
+    }
+    assert!(
+        rows[29][11] != "0" || rows[back + 5][11] != "0",
+        "the oracle sees on the field"
+    );
+    // the right touchline (it was removed at y < 0), halfway to the own goal line, facing +y
+    let gt: Vec<f64> = [2, 3, 4].map(|i| rows[back][i].parse().unwrap()).to_vec();
+    assert!(
+        (gt[0] + 1.35).abs() < 1e-4 && (gt[1] + 1.7875).abs() < 1e-4,
+        "{gt:?}"
+    );
+    assert!((gt[2] - 90.0).abs() < 1e-3, "{gt:?}");
+}

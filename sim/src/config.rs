@@ -253,6 +253,19 @@ impl WorldConfig {
                         ));
                     }
                 }
+                Event::Odometry { noise } => {
+                    if let Err(SimError::Invalid(m)) = validate_odometry(noise) {
+                        return bad(format!("{key}: {m}"));
+                    }
+                }
+                Event::Penalty {
+                    duration_s, x_m, ..
+                } => {
+                    duration(format!("{key}: duration_s"), *duration_s)?;
+                    if let Some(x) = x_m {
+                        on_carpet(&format!("{key}: x_m"), DVec2::new(*x, 0.0))?;
+                    }
+                }
                 Event::Exposure { exposure_ms } => {
                     if !sensor_keys()[0].allows(*exposure_ms) {
                         return bad(format!(

@@ -1,6 +1,7 @@
 //! Scripted events on the timeline.
 
-use field::Pose2;
+use crate::OdometryNoise;
+use field::{FieldMap, Pose2, Side};
 use glam::DVec2;
 use render::Clutter;
 use render::Lighting;
@@ -52,6 +53,47 @@ pub enum Event {
         /// Exposure, milliseconds.
         exposure_ms: f64,
     },
+    /// The odometry noise changes from this frame on (slip on a wet patch, a worn joint).
+    Odometry {
+        /// The new noise model.
+        noise: OdometryNoise,
+    },
+    /// A removal penalty: the robot is taken off the field for `duration_s` (it sees no
+    /// frames and walks no odometry meanwhile), then put down on a touchline facing the
+    /// field ([`penalty_return`]).
+    Penalty {
+        /// Time off the field, seconds.
+        duration_s: f64,
+        /// The touchline it returns on; `None`: the one farther from the ball, or without
+        /// a ball the one nearer to where it was removed.
+        side: Option<Side>,
+        /// Where along the touchline (field x), metres; `None`: [`penalty_return_x`].
+        x_m: Option<f64>,
+    },
+}
+
+/// Where along the touchline a penalized robot returns by default: level with its own
+/// penalty mark on fields that have one (`spl-2020`: x = −3.2 m), else halfway between the
+/// centre line and its own goal line (`four-legged-2007`: −1.35 m, `spl-2008`: −1.5 m).
+/// The SPL rules put the robot back in its own half on the touchline farther from the
+/// ball, facing the field; the exact spot is our reading of them.
+pub fn penalty_return_x(field: &FieldMap) -> f64 {
+    let goal_line = field.field_length_m / 2.0;
+    if field.penalty_mark_distance_m > 0.0 {
+        -(goal_line - field.penalty_mark_distance_m)
+    } else {
+        -goal_line / 2.0
+    }
+}
+
+/// The pose a penalized robot is put down at: on the centre of the `side` touchline at
+/// `x_m`, facing the field (the left touchline, +y, faces −90°; the right one +90°).
+pub fn penalty_return(field: &FieldMap, side: Side, x_m: f64) -> Pose2 {
+    let y = field.field_width_m / 2.0 - field.line_width_m / 2.0;
+    match side {
+        Side::Left => Pose2::new(x_m, y, -std::f64::consts::FRAC_PI_2),
+        Side::Right => Pose2::new(x_m, -y, std::f64::consts::FRAC_PI_2),
+    }
 }
 
 impl Event {
@@ -65,6 +107,8 @@ impl Event {
             Event::Blur { .. } => "blur",
             Event::Occluder { .. } => "occluder",
             Event::Exposure { .. } => "exposure",
+            Event::Penalty { .. } => "penalty",
+            Event::Odometry { .. } => "odometry",
         }
     }
 }

@@ -282,11 +282,16 @@ impl Oracle {
     }
 
     /// Percepts of what the robot under test can see in the world's current state
-    /// (ranges and bearings from the robot's centre, as a real detector reports them).
+    /// (ranges and bearings from the robot's centre, as a real detector reports them);
+    /// none while it is off the field for a penalty.
     /// Clears `out` first; allocates nothing when its capacity suffices.
     pub fn detect(&mut self, world: &crate::World, out: &mut field::Percepts) {
         out.clear();
         self.scene_set = false;
+        if world.truth().penalized {
+            // off the field: it sees nothing (the oracle is a camera too)
+            return;
+        }
         let landmarks = world.landmarks();
         for (i, l) in landmarks.iter().enumerate() {
             let u_fp: f64 = self.rng.random();

@@ -52,7 +52,15 @@
 //! * blur and occluder: active at every capture with `tick ≤ fire_tick + round(duration/dt)`;
 //!   blurs add up;
 //! * exposure: sets the sensor's exposure at once (the robot may change it again with a
-//!   later [`Command::sensor`]).
+//!   later [`Command::sensor`]);
+//! * odometry: the odometry noise model changes from this frame's odometry on;
+//! * penalty: the robot is taken off the field for `round(duration_s / dt)` ticks: its
+//!   body leaves the physics (nothing collides with it; the true pose stays where it was
+//!   picked up, [`GroundTruth::penalized`] says it is off the field), the walking engine
+//!   is stopped and reports nothing, a fall in progress ends, no frame is rendered
+//!   ([`Observation::penalized`]: the harness hands the robot no frame, the oracle reports
+//!   nothing); then it is put down at [`crate::event::penalty_return`], settled like a
+//!   kidnap target, and that frame's events include `penalty-return`.
 //!
 //! # Head
 //! The head joints move towards the (range-clamped) targets at [`HEAD_YAW_SPEED_RPS`] and
@@ -62,7 +70,9 @@ use crate::config::WorldConfig;
 use crate::event::{Event, KidnapRecord, KidnapTarget, TimedEvent};
 use crate::placement::{self, Shape};
 use camera::{CameraModel, Frame, HeadJoints, SensorControls};
-use field::{Footprint, GoalKind, Landmark, Material, Pose2, RobotSpec, WalkCommand, angle_diff};
+use field::{
+    Footprint, GoalKind, Landmark, Material, Pose2, RobotSpec, Side, WalkCommand, angle_diff,
+};
 use glam::{DVec2, Vec2};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -142,6 +152,9 @@ pub struct Observation {
     pub sensor: SensorControls,
     /// The robot knows when it lies on the ground (its IMU tells it).
     pub fallen: bool,
+    /// The robot is off the field for a penalty: no frame was captured (the harness hands
+    /// the robot none) and odometry is zero.
+    pub penalized: bool,
 }
 
 /// What only the harness sees.
@@ -163,6 +176,9 @@ pub struct GroundTruth {
     pub blocked: bool,
     /// Whether the robot lies on the ground.
     pub fallen: bool,
+    /// Whether the robot is off the field for a penalty (its pose is where it was picked
+    /// up).
+    pub penalized: bool,
 }
 
 /// Another robot's state.
@@ -202,6 +218,10 @@ pub struct World {
     push_vel: DVec2,
     fallen_until: Option<u64>,
     heading_after: f64,
+    penalized_until: Option<u64>,
+    penalty_side: Option<Side>,
+    penalty_x_m: Option<f64>,
+    returned: bool,
     // head, camera, sensor, light
     head: HeadJoints,
     head_yaw_rate_rps: f64,
@@ -215,6 +235,8 @@ pub struct World {
     occluders: Vec<Clutter>,
     scene_robots: Vec<SceneRobot>,
     // random streams
+    /// The odometry noise in force (`config.odometry` until an `odometry` event).
+    odo_noise: crate::OdometryNoise,
     odo_rng: ChaCha8Rng,
     event_rng: ChaCha8Rng,
     image_rng: ChaCha8Rng,
@@ -415,6 +437,7 @@ impl World {
             events: Vec::with_capacity(events.len()),
             blocked: false,
             fallen: false,
+            penalized: false,
         };
         let n_kidnaps = events
             .iter()
@@ -438,6 +461,10 @@ impl World {
             push_vel: DVec2::ZERO,
             fallen_until: None,
             heading_after: 0.0,
+            penalized_until: None,
+            penalty_side: None,
+            penalty_x_m: None,
+            returned: false,
             head: HeadJoints::default(),
             head_yaw_rate_rps: 0.0,
             camera,
@@ -449,6 +476,7 @@ impl World {
             occluder_ends: Vec::with_capacity(n_occluders),
             occluders: Vec::with_capacity(n_occluders),
             scene_robots: Vec::with_capacity(config.others.len()),
+            odo_noise: config.odometry,
             odo_rng: rng("odometry"),
             event_rng: rng("events"),
             image_rng: rng("image-noise"),
@@ -707,6 +735,53 @@ impl World {
             Event::Exposure { exposure_ms } => {
                 self.sensor.exposure_ms = *exposure_ms;
             }
+            Event::Odometry { noise } => {
+                self.odo_noise = *noise;
+            }
+            Event::Penalty {
+                duration_s,
+                side,
+                x_m,
+            } => {
+                let until = tick + self.ticks_of(*duration_s);
+                self.penalized_until = Some(self.penalized_until.map_or(until, |u| u.max(until)));
+                self.penalty_side = *side;
+                self.penalty_x_m = *x_m;
+                self.walk_vel = WalkCommand::STOP;
+                self.push_vel = DVec2::ZERO;
+                self.fallen_until = None;
+                let b = &mut self.physics.bodies[self.robot];
+                b.set_linvel(Vec2::ZERO, true);
+                b.set_angvel(0.0, true);
+                b.set_enabled(false);
+            }
+        }
+    }
+
+    /// Puts a penalized robot back when its time off the field is over.
+    fn maybe_return(&mut self) {
+        if let Some(until) = self.penalized_until
+            && self.tick >= until
+        {
+            self.penalized_until = None;
+            let field = &self.config.field;
+            let at = self.body_pose(self.robot);
+            let side = self.penalty_side.unwrap_or(match self.truth.ball {
+                Some(b) if b.y >= 0.0 => Side::Right,
+                Some(_) => Side::Left,
+                None if at.y >= 0.0 => Side::Left,
+                None => Side::Right,
+            });
+            let x = self
+                .penalty_x_m
+                .unwrap_or_else(|| crate::event::penalty_return_x(field));
+            let wanted = crate::event::penalty_return(field, side, x);
+            let blocked = self.blocked_shapes();
+            let landed = self.settle(&wanted, &blocked).unwrap_or(at);
+            let h = self.robot;
+            self.physics.bodies[h].set_enabled(true);
+            self.set_body_pose(h, &landed);
+            self.returned = true;
         }
     }
 
@@ -791,11 +866,13 @@ impl World {
     fn tick_once(&mut self, target: &WalkCommand, head: &HeadJoints, walked: &mut bool) {
         let dt = self.dt;
         self.maybe_get_up();
+        self.maybe_return();
+        let penalized = self.penalized_until.is_some();
         let fallen = self.fallen_until.is_some();
         let spec = &self.config.robot;
 
         // walking engine
-        if fallen {
+        if fallen || penalized {
             self.walk_vel = WalkCommand::STOP;
         } else {
             let v = &mut self.walk_vel;
@@ -836,7 +913,7 @@ impl World {
         let w = self.walk_vel;
         let v_field = DVec2::new(c * w.vx_mps - s * w.vy_mps, s * w.vx_mps + c * w.vy_mps);
         let v = v_field + self.push_vel;
-        {
+        if !penalized {
             let b = &mut self.physics.bodies[self.robot];
             b.set_linvel(to_v(v), true);
             b.set_angvel(w.omega_rps as f32, true);
@@ -928,18 +1005,26 @@ impl World {
         };
         let start_pose = self.body_pose(self.robot);
         let yaw0 = self.head.yaw_rad;
-        disturbed |= self.push_vel != DVec2::ZERO || self.fallen_until.is_some();
+        disturbed |= self.push_vel != DVec2::ZERO
+            || self.fallen_until.is_some()
+            || self.penalized_until.is_some();
         self.believed = Pose2::IDENTITY;
         let mut walked = false;
         for _ in 0..self.config.substeps {
             self.tick_once(&target, &head, &mut walked);
         }
         self.maybe_get_up();
+        self.maybe_return();
+        let penalized = self.penalized_until.is_some();
+        if std::mem::take(&mut self.returned) {
+            self.truth.events.push("penalty-return");
+            disturbed = true;
+        }
         let frame_dt = self.config.frame_dt_s();
         self.head_yaw_rate_rps = (self.head.yaw_rad - yaw0) / frame_dt;
 
         // 4. odometry
-        let noise = self.config.odometry;
+        let noise = self.odo_noise;
         let n: [f64; 3] = [
             self.odo_rng.sample(StandardNormal),
             self.odo_rng.sample(StandardNormal),
@@ -1005,9 +1090,11 @@ impl World {
         }
         self.truth.blocked = blocked;
         self.truth.fallen = fallen;
+        self.truth.penalized = penalized;
 
-        // 6. render
-        if let Some(renderer) = self.renderer.as_mut() {
+        // 6. render (nothing while the robot is off the field: the frame keeps the last
+        // capture, and the harness hands the robot none)
+        if let Some(renderer) = self.renderer.as_mut().filter(|_| !penalized) {
             // [`World::scene`], borrowing only the fields the renderer does not write
             let scene = scene_of(
                 &self.config,
@@ -1040,6 +1127,7 @@ impl World {
             camera: self.camera,
             sensor: self.sensor,
             fallen,
+            penalized,
         };
         self.frame_index += 1;
         (obs, self.truth.clone())

@@ -117,3 +117,28 @@ fn push_displaces_a_standing_robot_without_odometry() {
 fn v_slide(v: f64) -> f64 {
     v * v / (2.0 * sim::world::PUSH_DECEL_MPS2)
 }
+
+#[test]
+fn an_odometry_event_changes_the_noise_from_its_frame_on() {
+    let mut cfg = aibo();
+    let mut slippery = sim::OdometryNoise::none();
+    slippery.bias_x = -0.2;
+    cfg.events.push(TimedEvent {
+        frame: 30,
+        event: Event::Odometry { noise: slippery },
+    });
+    let mut world = World::new(cfg, 2).unwrap();
+    let steps = run(&mut world, &walk(0.2, 0.0, 0.0), 40);
+    // noiseless before: odometry is the believed step; 20 % short from frame 30 on
+    let believed = 0.2 / 30.0;
+    assert!((steps[29].0.odometry.x - believed).abs() < 1e-9);
+    assert!(
+        (steps[30].0.odometry.x - 0.8 * believed).abs() < 1e-9,
+        "{:?}",
+        steps[30].0
+    );
+    assert_eq!(steps[30].1.events, vec!["odometry"]);
+    // the truth walks on as before
+    let step = steps[30].1.pose.x - steps[29].1.pose.x;
+    assert!((step - believed).abs() < 1e-4, "{step}");
+}

@@ -145,8 +145,8 @@ impl ScenarioError {
 }
 
 /// The event kinds, as written in files.
-pub const EVENT_KINDS: [&str; 7] = [
-    "kidnap", "lighting", "push", "fall", "blur", "occluder", "exposure",
+pub const EVENT_KINDS: [&str; 9] = [
+    "kidnap", "lighting", "push", "fall", "blur", "occluder", "exposure", "penalty", "odometry",
 ];
 
 /// The control modes, as written in files.
@@ -394,9 +394,9 @@ fn build(doc: &Doc<'_>, raw: RawScenario) -> Result<Scenario, ScenarioError> {
         &field,
         &robot,
         &lighting,
+        &odometry,
         duration_s,
         frame_rate_hz,
-        frames,
     )?;
     let localizer_params =
         build_params("localizer", &raw.localizer, &localization::names()).at(doc)?;
@@ -767,12 +767,23 @@ fn tag(
 }
 
 fn build_odometry(o: &RawOdometry) -> Result<OdometryNoise, Issue> {
+    odometry_over("odometry", o, &OdometryNoise::default())
+}
+
+/// `[odometry]`'s keys read at `table` (`odometry`, `events[3]`) over `base`: a `preset`
+/// replaces `base`, then every key set replaces its value.
+fn odometry_over(
+    table: &str,
+    o: &RawOdometry,
+    base: &OdometryNoise,
+) -> Result<OdometryNoise, Issue> {
     let d = match o.preset.as_deref() {
-        None | Some("default") => OdometryNoise::default(),
+        None => *base,
+        Some("default") => OdometryNoise::default(),
         Some("none") => OdometryNoise::none(),
         Some(other) => {
             return Err(Issue::new(
-                "odometry.preset",
+                join(table, "preset"),
                 format!("unknown odometry preset `{other}`: allowed default, none"),
             ));
         }
@@ -780,7 +791,7 @@ fn build_odometry(o: &RawOdometry) -> Result<OdometryNoise, Issue> {
     // one declaration per key (`sim::odometry::keys`), which the world checks too
     let mut v = d.values();
     for ((decl, raw), out) in sim::odometry::keys().iter().zip(o.values()).zip(&mut v) {
-        let key = join("odometry", decl.key);
+        let key = join(table, decl.key);
         let (lo, hi) = (Lo::Ge(decl.min), Hi::Le(decl.max));
         *out = if decl.is_angle() {
             opt_deg(&key, raw, *out, lo, hi)?
@@ -1016,13 +1027,18 @@ fn build_vary(r: &RawVary) -> Result<Vary, Issue> {
     })
 }
 
-/// An event before the lighting keys are resolved against the lighting before it.
+/// An event before the lighting (odometry) keys are resolved against the lighting
+/// (odometry) before it.
 enum Pending {
     Ready(Event),
     Lighting {
         key: String,
         keys: RawLighting,
         ramp_s: f64,
+    },
+    Odometry {
+        key: String,
+        keys: RawOdometry,
     },
 }
 
@@ -1031,10 +1047,12 @@ fn build_events(
     field: &FieldMap,
     robot: &RobotSpec,
     start_lighting: &Lighting,
+    start_odometry: &OdometryNoise,
     duration_s: f64,
     frame_rate_hz: f64,
-    frames: u64,
 ) -> Result<Vec<TimedEvent>, ScenarioError> {
+    // as `build` counts them
+    let frames = (duration_s * frame_rate_hz).round() as u64;
     let Some(list) = doc.value("events") else {
         return Ok(Vec::new());
     };
@@ -1048,7 +1066,12 @@ fn build_events(
     for (i, item) in items.iter().enumerate() {
         let key = format!("events[{i}]");
         let kind = tag(doc, &key, item, "kind", &EVENT_KINDS, true)?.unwrap_or_default();
-        let what = format!("a `{kind}` event");
+        let article = if kind.starts_with(['a', 'e', 'i', 'o', 'u']) {
+            "an"
+        } else {
+            "a"
+        };
+        let what = format!("{article} `{kind}` event");
         let de = || ValueDeserializer::from(item.clone());
         let fail = |e: toml::de::Error| doc.de_error(&e, &key, &what);
         let k = |name: &str| join(&key, name);
@@ -1171,6 +1194,59 @@ fn build_events(
                     }),
                 )
             }
+            "odometry" => {
+                let r = RawOdometryEvent::deserialize(de()).map_err(fail)?;
+                let keys = r.keys();
+                if keys.preset.is_none() && keys.values().iter().all(Option::is_none) {
+                    return Err(doc.error(Issue::new(
+                        key,
+                        "an `odometry` event changes nothing: set `preset` and/or at least one \
+                         of the [odometry] keys (sigma_x_per_m, ..., bias_theta_deg_per_s)",
+                    )));
+                }
+                // checked now for the message; resolved after sorting
+                odometry_over(&key, &keys, start_odometry).at(doc)?;
+                (
+                    r.at_s,
+                    Pending::Odometry {
+                        key: key.clone(),
+                        keys,
+                    },
+                )
+            }
+            "penalty" => {
+                let r = RawPenalty::deserialize(de()).map_err(fail)?;
+                let duration_s =
+                    num(&k("duration_s"), r.duration_s, Lo::Gt(0.0), Hi::Le(3600.0)).at(doc)?;
+                let side = match r.side.as_deref() {
+                    None => None,
+                    Some("left") => Some(field::Side::Left),
+                    Some("right") => Some(field::Side::Right),
+                    Some(other) => {
+                        return Err(doc.error(Issue::new(
+                            k("side"),
+                            format!(
+                                "unknown side `{other}`: allowed left (+y), right (−y), or no \
+                                 `side` for the touchline farther from the ball (without a \
+                                 ball: nearer to where the robot was removed)"
+                            ),
+                        )));
+                    }
+                };
+                let half = field.field_length_m / 2.0;
+                let x_m = match r.x_m {
+                    None => None,
+                    Some(x) => Some(num(&k("x_m"), x, Lo::Ge(-half), Hi::Le(half)).at(doc)?),
+                };
+                (
+                    r.at_s,
+                    Pending::Ready(Event::Penalty {
+                        duration_s,
+                        side,
+                        x_m,
+                    }),
+                )
+            }
             _ => {
                 // "exposure": `tag` refused every other kind
                 let r = RawExposure::deserialize(de()).map_err(fail)?;
@@ -1206,6 +1282,7 @@ fn build_events(
     // stable: events on the same frame keep their file order
     pending.sort_by_key(|p| p.0);
     let mut lighting = *start_lighting;
+    let mut odometry = *start_odometry;
     let mut out = Vec::with_capacity(pending.len());
     for (frame, ev) in pending {
         let event = match ev {
@@ -1214,6 +1291,10 @@ fn build_events(
                 let target = build_lighting(&key, &keys, &lighting).at(doc)?;
                 lighting = target;
                 Event::Lighting { target, ramp_s }
+            }
+            Pending::Odometry { key, keys } => {
+                odometry = odometry_over(&key, &keys, &odometry).at(doc)?;
+                Event::Odometry { noise: odometry }
             }
         };
         out.push(TimedEvent { frame, event });

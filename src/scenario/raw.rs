@@ -160,6 +160,45 @@ pub(crate) struct RawHeadSweep {
     pub pitch_deg: Option<f64>,
 }
 
+/// `kind = "odometry"`: `[odometry]`'s keys, over the odometry in force before the event.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawOdometryEvent {
+    pub at_s: f64,
+    #[allow(dead_code)] // the tag
+    pub kind: String,
+    pub preset: Option<String>,
+    pub sigma_x_per_m: Option<f64>,
+    pub sigma_y_per_m: Option<f64>,
+    pub sigma_theta_per_deg: Option<f64>,
+    pub sigma_theta_deg_per_m: Option<f64>,
+    pub sigma_x_floor_m: Option<f64>,
+    pub sigma_y_floor_m: Option<f64>,
+    pub sigma_theta_floor_deg: Option<f64>,
+    pub bias_x: Option<f64>,
+    pub bias_y: Option<f64>,
+    pub bias_theta_deg_per_s: Option<f64>,
+}
+
+impl RawOdometryEvent {
+    /// The `[odometry]` keys it sets.
+    pub fn keys(&self) -> RawOdometry {
+        RawOdometry {
+            preset: self.preset.clone(),
+            sigma_x_per_m: self.sigma_x_per_m,
+            sigma_y_per_m: self.sigma_y_per_m,
+            sigma_theta_per_deg: self.sigma_theta_per_deg,
+            sigma_theta_deg_per_m: self.sigma_theta_deg_per_m,
+            sigma_x_floor_m: self.sigma_x_floor_m,
+            sigma_y_floor_m: self.sigma_y_floor_m,
+            sigma_theta_floor_deg: self.sigma_theta_floor_deg,
+            bias_x: self.bias_x,
+            bias_y: self.bias_y,
+            bias_theta_deg_per_s: self.bias_theta_deg_per_s,
+        }
+    }
+}
+
 /// `[odometry]`: every `OdometryNoise` field, angles in degrees, in the order of
 /// `sim::odometry::keys()`.
 #[derive(Debug, Default, Deserialize)]
@@ -359,4 +398,16 @@ pub(crate) struct RawExposure {
     #[allow(dead_code)] // the tag
     pub kind: String,
     pub exposure_ms: f64,
+}
+
+/// `kind = "penalty"`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawPenalty {
+    pub at_s: f64,
+    #[allow(dead_code)] // the tag
+    pub kind: String,
+    pub duration_s: f64,
+    pub side: Option<String>,
+    pub x_m: Option<f64>,
 }

@@ -1118,3 +1118,52 @@ fn a_start_whose_footprint_hangs_over_the_carpet_edge_is_refused_with_the_allowe
     // turned by 90° it fits (0.09 m along x)
     ok(&text.replace("y_m = 1.5", "y_m = 1.5\ntheta_deg = 90"));
 }
+
+#[test]
+fn odometry_events_keep_unset_keys_from_the_odometry_before_them() {
+    let s = ok(&format!(
+        "{MINIMAL}[odometry]\npreset = \"none\"\nbias_x = -0.1\n\
+         [[events]]\nat_s = 6\nkind = \"odometry\"\nbias_theta_deg_per_s = 3\n\
+         [[events]]\nat_s = 2\nkind = \"odometry\"\nsigma_x_per_m = 0.2\n\
+         [[events]]\nat_s = 8\nkind = \"odometry\"\npreset = \"default\"\n"
+    ));
+    let noise: Vec<OdometryNoise> = s
+        .world
+        .events
+        .iter()
+        .map(|e| match e.event {
+            Event::Odometry { noise } => noise,
+            _ => panic!("{e:?}"),
+        })
+        .collect();
+    // in firing order: 2 s, 6 s, 8 s
+    assert_eq!(noise[0].noise.x_per_m, 0.2);
+    assert_eq!(noise[0].bias_x, -0.1, "kept from [odometry]");
+    assert_eq!(noise[1].noise.x_per_m, 0.2, "kept from the event before");
+    assert!((noise[1].bias_theta_rps - 3f64.to_radians()).abs() < 1e-15);
+    assert_eq!(
+        noise[2],
+        OdometryNoise::default(),
+        "a preset replaces everything"
+    );
+}
+
+#[test]
+fn penalty_and_odometry_events_convert() {
+    let s = ok(&format!(
+        "{MINIMAL}[[events]]\nat_s = 1\nkind = \"penalty\"\nduration_s = 5\nside = \"right\"\nx_m = -1.0\n\
+         [[events]]\nat_s = 2\nkind = \"penalty\"\nduration_s = 2.5\n"
+    ));
+    assert!(matches!(
+        s.world.events[0].event,
+        Event::Penalty { duration_s, side: Some(field::Side::Right), x_m: Some(x) } if duration_s == 5.0 && x == -1.0
+    ));
+    assert!(matches!(
+        s.world.events[1].event,
+        Event::Penalty {
+            side: None,
+            x_m: None,
+            ..
+        }
+    ));
+}
