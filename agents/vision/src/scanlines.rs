@@ -11,8 +11,31 @@
 //!   goal's height) and their midpoint is the goal centre. A goal cut by the image border
 //!   is reported from its longest run with half the quality. The goal's colour tells own
 //!   from opponent (`field.own_goal_material` / `opp_goal_material`).
-//! * **Ball**: the longest orange run below the horizon; its midpoint is the ball centre's
-//!   image row, projected to the plane at the ball's radius.
+//! * **Ball** (orange): the longest orange run below the horizon; its midpoint is the ball
+//!   centre's image row, projected to the plane at the ball's radius.
+//! * **Ball** (white, the SPL ball with black patches on `spl-2020`, whose lines and
+//!   goals are white too): its pixels are white or unclassified (the patches, the mixed
+//!   edge). Seeds: on every other scan column, each stretch of such pixels below the
+//!   horizon with at least two white pixels (one that goes on up to the horizon is a post
+//!   or a robot). A ball on the carpet seen at image point p has a known image radius ρ(p):
+//!   p's ray meets the plane at the ball's radius, and the ball's angular radius at that
+//!   distance is `asin(r / D)`. So the seed's top edge (or its bottom edge when the top
+//!   runs on into a line behind the ball; their mean when both are edges and agree) gives
+//!   the centre row, the row through it the centre column, and the centroid of the ball
+//!   pixels inside the disc of radius ρ refines the centre three times. **Distance**: the
+//!   centre's ray to the plane at the ball's radius, through the camera model (sub-pixel
+//!   from the centroid). The disc must be ≥ 80 % ball pixels, ≥ 20 % white, and from ρ ≥
+//!   3 px ≥ 4 % patch pixels (unclassified with white above and below in their column: a
+//!   line's mixed edge has not); the ring around it ≥ 50 % green among its classified
+//!   pixels; ρ ≥ 2.4 px (about 6 m with the NAO V6 at 320 × 240). **Apparent size**
+//!   cross-check: in five columns across the disc the height of the ball pixels against
+//!   the chord the range predicts (heights, because horizontal motion blur leaves them
+//!   alone; the chord taken at the column's offset less half the blur the centre row
+//!   shows): a column that runs on into a line proves nothing, one outside 0.7–1.35 × its
+//!   chord (± 2 px) rejects the disc, and at least two must agree; the mean ratio's
+//!   agreement (tolerance 25 %) is multiplied into the quality, with the disc's ball share
+//!   and ring green share, halved for a disc cut by the image border. The best disc is the
+//!   ball.
 //! * **Posts** (SPL fields, whose goals are two posts under a crossbar: coloured on
 //!   spl-2008, white on spl-2020; off while the camera is not below the crossbar). A post
 //!   *crosses the horizon* while the camera is lower than its top; field lines (and a
@@ -66,6 +89,7 @@ use field::{Material, ObjectKind, ParamError, Params, Percept, Percepts};
 use glam::{DVec2, DVec3};
 use posts::{PostFix, PostGeometry, Span};
 
+mod ball;
 mod posts;
 
 /// Scan-line detector parameters (scenario `[detector.scanlines]`).
@@ -528,8 +552,20 @@ impl Scanlines {
             out.items
                 .push(percept(ObjectKind::Beacon, pat.material, pat.id, centre, q));
         }
-        // ball
-        if let Some(s) = ball {
+        // ball: the white SPL ball by its disc, an orange one by its longest run
+        if ColourClass::of_material(self.ball_material) == ColourClass::White {
+            let found = ball::find(seg, camera, self.ball_radius_m, horizon.as_ref(), p.step);
+            if let Some(fix) = found {
+                let q = fix.quality * seg.stats(ColourClass::White).kept_share();
+                out.items.push(percept(
+                    ObjectKind::Ball,
+                    self.ball_material,
+                    None,
+                    fix.centre,
+                    q,
+                ));
+            }
+        } else if let Some(s) = ball {
             let r = self.ball_radius_m;
             let mid = DVec2::new(
                 s.u as f64 + 0.5,

@@ -189,6 +189,41 @@ impl Geometry {
         self.poly(&ring);
     }
 
+    /// The patches of a patched ball (centre `c`, radius `r`; `patches` the unit
+    /// directions of each patch's outline from the centre, see [`ball_patches`]): each
+    /// patch's outline on the sphere, cut where it passes the silhouette (the plane of the
+    /// circle [`sphere`](Self::sphere) draws, so that only the half facing the eye is
+    /// drawn). Nothing when the eye is inside the sphere.
+    pub fn sphere_patches(&mut self, c: DVec3, r: f64, patches: &[[DVec3; PATCH_VERTS]]) {
+        let v = self.eye - c;
+        let d2 = v.length_squared();
+        if d2.is_nan() || d2 <= r * r * 1.0001 {
+            return;
+        }
+        let d = d2.sqrt();
+        let u = v / d;
+        // a point of the sphere is in view when (p - c)·u > r² / d
+        let cut = r * r / d;
+        for patch in patches {
+            let first = self.verts.len();
+            for i in 0..PATCH_VERTS {
+                let (a, b) = (c + patch[i] * r, c + patch[(i + 1) % PATCH_VERTS] * r);
+                let (sa, sb) = ((a - c).dot(u) - cut, (b - c).dot(u) - cut);
+                if sa >= 0.0 {
+                    self.verts.push(a);
+                }
+                if (sa >= 0.0) != (sb >= 0.0) {
+                    self.verts.push(a + (b - a) * (sa / (sa - sb)));
+                }
+            }
+            if self.verts.len() - first >= 3 {
+                self.polys.push((first as u32, self.verts.len() as u32));
+            } else {
+                self.verts.truncate(first);
+            }
+        }
+    }
+
     /// Sorts the non-fixed objects far to near (ties: insertion order).
     pub fn sort(&mut self) {
         let tail = &mut self.objs[self.n_fixed..];
@@ -256,6 +291,70 @@ impl Geometry {
         }
         any
     }
+}
+
+/// Outline points of one ball patch: its five edges, each in [`PATCH_EDGE_STEPS`]
+/// pieces whose ends lie on the sphere (so the outline follows the ball's curvature).
+pub(super) const PATCH_VERTS: usize = 5 * PATCH_EDGE_STEPS;
+/// Pieces per patch edge.
+const PATCH_EDGE_STEPS: usize = 3;
+/// Number of patches of the SPL ball.
+pub(super) const N_PATCHES: usize = 12;
+
+/// The unit outline directions of the SPL ball's black patches, in the ball's frame: the
+/// twelve pentagons of a truncated icosahedron (the classic football). Each sits around
+/// an icosahedron vertex `V` (the cyclic permutations of `(0, ±1, ±φ)`), with corners at
+/// `V + (W − V) / 3` for the five neighbours `W` of `V`, i.e. where the icosahedron's edges
+/// are cut: a patch spans about 20° from its centre, and the twelve cover about a quarter
+/// of the surface. The ball's frame is turned by a fixed rotation (about z by 0.4 rad,
+/// then about x by 0.7 rad) so that no patch faces the camera squarely by construction.
+pub(super) fn ball_patches() -> [[DVec3; PATCH_VERTS]; N_PATCHES] {
+    let phi = (1.0 + 5f64.sqrt()) / 2.0;
+    let mut ico = [DVec3::ZERO; N_PATCHES];
+    let mut n = 0;
+    for a in [-1.0, 1.0] {
+        for b in [-phi, phi] {
+            for p in [
+                DVec3::new(0.0, a, b),
+                DVec3::new(a, b, 0.0),
+                DVec3::new(b, 0.0, a),
+            ] {
+                ico[n] = p;
+                n += 1;
+            }
+        }
+    }
+    let (sz, cz) = (libm::sin(0.4), libm::cos(0.4));
+    let (sx, cx) = (libm::sin(0.7), libm::cos(0.7));
+    let turn = |p: DVec3| {
+        let q = DVec3::new(cz * p.x - sz * p.y, sz * p.x + cz * p.y, p.z);
+        DVec3::new(q.x, cx * q.y - sx * q.z, sx * q.y + cx * q.z)
+    };
+    let mut out = [[DVec3::ZERO; PATCH_VERTS]; N_PATCHES];
+    for (k, &v) in ico.iter().enumerate() {
+        // the five neighbours (edge length 2), in angular order around v
+        let e1 = v.normalize().any_orthonormal_vector();
+        let e2 = v.normalize().cross(e1);
+        let mut corners = [(0.0, DVec3::ZERO); 5];
+        let mut m = 0;
+        for &w in &ico {
+            if ((w - v).length() - 2.0).abs() < 1e-9 && m < 5 {
+                let p = v + (w - v) / 3.0;
+                corners[m] = (libm::atan2((p - v).dot(e2), (p - v).dot(e1)), p);
+                m += 1;
+            }
+        }
+        debug_assert_eq!(m, 5, "an icosahedron vertex has five neighbours");
+        corners.sort_by(|a, b| a.0.total_cmp(&b.0));
+        for i in 0..5 {
+            let (a, b) = (corners[i].1, corners[(i + 1) % 5].1);
+            for j in 0..PATCH_EDGE_STEPS {
+                let t = j as f64 / PATCH_EDGE_STEPS as f64;
+                out[k][i * PATCH_EDGE_STEPS + j] = turn((a + (b - a) * t).normalize());
+            }
+        }
+    }
+    out
 }
 
 /// Scratch buffers of the clipper.

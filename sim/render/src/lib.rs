@@ -19,6 +19,11 @@
 //! 610 / 545 / 465 nm relative to green, divided by the same ratio at the nominal
 //! temperature (green ≡ 1; warmer light: more red, less blue).
 //!
+//! The ball is a sphere of the field's ball material; a white ball (`spl-2020`) is the SPL
+//! ball, white with twelve black pentagonal patches on the sphere (a truncated
+//! icosahedron's, about a quarter of the surface, in a fixed orientation: the patches do
+//! not turn as the ball rolls), lit as one object like the ball.
+//!
 //! Where p is evaluated: ground surfaces (floor, carpet, lines) per pixel at the pixel
 //! ray's ground point (rays at or above the horizon: far along the ray, i.e. the carpet
 //! edge in that direction); every upright object once, at its base position (a beacon's
@@ -256,6 +261,8 @@ pub struct Renderer {
     /// Always take the portable copy of the shading rows (tests compare the copies; the
     /// `FIELDSIM_RENDER_PORTABLE` environment variable sets it, e.g. to time it).
     portable: bool,
+    /// The SPL ball's patch outlines ([`geom::ball_patches`]).
+    patches: [[DVec3; geom::PATCH_VERTS]; geom::N_PATCHES],
 }
 
 impl Renderer {
@@ -287,6 +294,7 @@ impl Renderer {
             marks: Vec::new(),
             runs: Vec::with_capacity(64),
             portable: std::env::var_os("FIELDSIM_RENDER_PORTABLE").is_some(),
+            patches: geom::ball_patches(),
         }
     }
 
@@ -473,6 +481,15 @@ impl Renderer {
             self.geom.begin(id, ball);
             self.geom.sphere(ball, f.ball_diameter_m / 2.0);
             self.geom.end();
+            if f.ball_material == Material::White {
+                // the SPL ball's black patches: the same reference point, so the stable
+                // sort draws them right after the ball, and the same light
+                let id = self.surface(Material::Black.albedo(), LightAt::Point(ball.truncate()));
+                self.geom.begin(id, ball);
+                self.geom
+                    .sphere_patches(ball, f.ball_diameter_m / 2.0, &self.patches);
+                self.geom.end();
+            }
         }
         // other robots
         for r in scene.robots {
@@ -830,6 +847,114 @@ mod tests {
                 assert!(fast == portable, "{robot} at {pose:?}, blur {blur}");
             }
         }
+    }
+
+    /// The share of dark pixels (luma below 80) inside the ball's image, seen from `d`
+    /// metres with a level head and no noise, and the number of ball pixels.
+    fn dark_share_of_ball(
+        field: &FieldMap,
+        robot: &str,
+        size: Option<(u32, u32)>,
+        d: f64,
+    ) -> (f64, usize) {
+        let spec = RobotSpec::preset(robot).unwrap();
+        let mut preset = CameraPreset::preset(&spec.camera).unwrap();
+        if let Some((w, h)) = size {
+            preset.width = w;
+            preset.height = h;
+        }
+        let camera = CameraModel::for_robot(&preset, &spec);
+        let pose = Pose2::new(-d, 0.1, 0.0);
+        let ball = DVec3::new(0.0, 0.0, field.ball_diameter_m / 2.0);
+        let scene = Scene {
+            ball: Some(ball),
+            ..Scene::of_field(field)
+        };
+        let mut renderer = Renderer::new(preset.width, preset.height);
+        let mut out = Frame::new(preset.width, preset.height, preset.colour_space);
+        let mut rng = ChaCha8Rng::from_seed(field::seed::stream_seed(1, "test-render"));
+        let effects = FrameEffects {
+            noise: SensorNoise::NONE,
+            ..FrameEffects::default()
+        };
+        renderer.render(
+            &scene,
+            &camera,
+            &pose,
+            &SensorControls::default(),
+            &effects,
+            &mut rng,
+            &mut out,
+        );
+        let c = camera
+            .project_world(&pose, ball)
+            .expect("the ball is ahead");
+        let top = camera
+            .project_world(&pose, ball + DVec3::Z * field.ball_diameter_m / 2.0)
+            .unwrap();
+        let rho = (c - top).length();
+        let (mut n, mut dark) = (0, 0);
+        for v in 0..out.height as usize {
+            for u in 0..out.width as usize {
+                let d = DVec2::new(u as f64 + 0.5, v as f64 + 0.5) - c;
+                if d.length() < 0.8 * rho {
+                    n += 1;
+                    if out.data[3 * (v * out.width as usize + u)] < 80 {
+                        dark += 1;
+                    }
+                }
+            }
+        }
+        (dark as f64 / n.max(1) as f64, n)
+    }
+
+    /// The spl-2020 ball is the SPL ball, white with black patches (about a quarter of its
+    /// surface); the orange balls of the older fields have none.
+    #[test]
+    fn the_spl_ball_has_black_patches_and_the_orange_balls_none() {
+        let (share, n) = dark_share_of_ball(&FieldMap::spl_2020(), "nao-v6", Some((320, 240)), 1.2);
+        assert!(n > 300, "{n} pixels");
+        assert!((0.1..0.45).contains(&share), "dark share {share}");
+        for (field, robot, d) in [
+            (FieldMap::four_legged_2007(), "aibo-ers7", 0.6),
+            (FieldMap::spl_2008(), "nao-v3", 2.0),
+        ] {
+            let (share, n) = dark_share_of_ball(&field, robot, None, d);
+            assert!(n > 20, "{} : {n} pixels", field.name);
+            assert_eq!(share, 0.0, "{}", field.name);
+        }
+    }
+
+    /// The patches cover about a quarter of the sphere and each spans about 20° from its
+    /// centre (a truncated icosahedron's pentagons).
+    #[test]
+    fn ball_patches_are_twelve_pentagons_of_about_twenty_degrees() {
+        let patches = geom::ball_patches();
+        let phi = (1.0 + 5f64.sqrt()) / 2.0;
+        for patch in &patches {
+            let centre = patch.iter().copied().sum::<DVec3>().normalize();
+            for p in patch {
+                assert!((p.length() - 1.0).abs() < 1e-12);
+                let a = p.dot(centre).acos().to_degrees();
+                assert!((15.0..22.0).contains(&a), "{a}°");
+            }
+        }
+        // the centres are the icosahedron's vertices: 63.4° between neighbours
+        let c0 = patches[0].iter().copied().sum::<DVec3>().normalize();
+        let near = patches[1..]
+            .iter()
+            .map(|p| {
+                p.iter()
+                    .copied()
+                    .sum::<DVec3>()
+                    .normalize()
+                    .dot(c0)
+                    .acos()
+                    .to_degrees()
+            })
+            .fold(f64::INFINITY, f64::min);
+        let want = (1.0 / 5f64.sqrt()).acos().to_degrees();
+        assert!((near - want).abs() < 0.5, "{near} vs {want} (φ = {phi})");
     }
 
     /// The renderer's row conversion is a rewrite of `ColourSpace::from_rgb` for speed: it
