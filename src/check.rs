@@ -716,6 +716,7 @@ mod tests {
                 })
                 .collect(),
             vary: None,
+            symmetric_field: true,
             detections: Default::default(),
             resets: 0,
             false_resets: None,

@@ -14,11 +14,33 @@ pub const RECOVERED_HOLD_S: f64 = 2.0;
 /// Recovery after one kidnap.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct KidnapRecovery {
-    /// Time of the kidnap, seconds.
+    /// Time of the kidnap event, seconds: the start of the frame at which it fired (the
+    /// previous capture's time), not that frame's capture one frame period later.
     pub at_s: f64,
     /// Seconds from the kidnap to the start of the first stretch of
     /// [`RECOVERED_HOLD_S`] with errors below the thresholds; `None` if never.
     pub recovered_after_s: Option<f64>,
+}
+
+/// Whether a field's landmarks are point-symmetric: every landmark has a twin of the same
+/// kind, colour and height at the mirrored position (−x, −y), within a millimetre. Only on
+/// such a field can a localizer confuse a pose with its 180° twin from the landmarks alone,
+/// so only there does [`ErrorStats::mirror_share`] measure mirror confusion.
+pub fn point_symmetric(landmarks: &[field::Landmark]) -> bool {
+    use field::LandmarkKind;
+    let class = |k: &LandmarkKind| match k {
+        LandmarkKind::Goal { .. } => 0,
+        LandmarkKind::Post { .. } => 1,
+        LandmarkKind::Beacon { .. } => 2,
+    };
+    landmarks.iter().all(|a| {
+        landmarks.iter().any(|b| {
+            class(&a.kind) == class(&b.kind)
+                && a.material == b.material
+                && (a.height_m - b.height_m).abs() <= 1e-3
+                && (a.position + b.position).length() <= 1e-3
+        })
+    })
 }
 
 /// Per-frame errors of one run.
@@ -625,5 +647,14 @@ mod tests {
                 "rank {r}"
             );
         }
+    }
+
+    #[test]
+    fn only_the_field_with_white_goals_is_point_symmetric() {
+        let sym = |name: &str| point_symmetric(&field::FieldMap::preset(name).unwrap().landmarks());
+        assert!(sym("spl-2020"));
+        assert!(!sym("spl-2008"), "yellow and blue goals");
+        assert!(!sym("four-legged-2007"), "coloured goals and beacons");
+        assert!(point_symmetric(&[]));
     }
 }

@@ -290,3 +290,67 @@ fn one_simulated_hour_with_three_localizers_streams_its_logs_within_40_mb() {
     }
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// `t_s` of frame `frame` in `frames.csv`.
+fn t_of(frames_csv: &str, frame: usize) -> f64 {
+    frames_csv
+        .lines()
+        .nth(frame + 1)
+        .unwrap()
+        .split(',')
+        .nth(1)
+        .unwrap()
+        .parse()
+        .unwrap()
+}
+
+#[test]
+fn a_kidnap_is_timed_at_its_event_not_one_frame_later_and_mirror_share_only_counts_on_symmetric_fields()
+ {
+    let d = common::scratch("runloop", "kidnap-time");
+    let path = common::short_scenario(&d, "k", "scripted", 1.0);
+    let sc = fieldsim::scenario::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    let localizers = strings(&["odometry"]);
+    let overrides = BTreeMap::new();
+    let run_one = |sc: &fieldsim::scenario::Scenario| {
+        run(&RunRequest {
+            scenario: sc,
+            detector: "oracle",
+            localizers: &localizers,
+            seed: 1,
+            overrides: &overrides,
+        })
+        .remove(0)
+        .1
+        .unwrap_or_else(|e| panic!("{e}"))
+    };
+    let o = run_one(&sc);
+    // 30 Hz: the kidnap at 1.0 s fires at the start of frame 30, captured at 31/30 s
+    let fired = o
+        .frames_csv
+        .lines()
+        .skip(1)
+        .position(|l| l.contains(",kidnap,"))
+        .unwrap();
+    assert_eq!(fired, 30);
+    let k = &o.summary.kidnaps[0];
+    assert_eq!(
+        k.at_s,
+        t_of(&o.frames_csv, 29),
+        "the start of the kidnap's frame"
+    );
+    assert!((k.at_s - 1.0).abs() < 1e-9, "{}", k.at_s);
+    assert!(k.at_s < t_of(&o.frames_csv, 30));
+    assert!(
+        !o.summary.symmetric_field,
+        "the 2007 field has coloured goals"
+    );
+    // the same tour on the symmetric field
+    let text = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace("four-legged-2007", "spl-2020");
+    let sym =
+        fieldsim::scenario::load_str(&text, &d.join("s.toml")).unwrap_or_else(|e| panic!("{e}"));
+    assert!(run_one(&sym).summary.symmetric_field);
+    let _ = std::fs::remove_dir_all(&d);
+}

@@ -81,8 +81,9 @@ pub struct Row {
     /// Share of frames with position error > 0.5 m (mean over seeds).
     pub lost_share: f64,
     /// Share of frames nearer the 180°-mirrored ground truth than the truth (mean over
-    /// seeds).
-    pub mirror_share: f64,
+    /// seeds); `None` on a field that is not point-symmetric, where no twin pose exists
+    /// to confuse ([`Summary::symmetric_field`]).
+    pub mirror_share: Option<f64>,
     /// Kidnaps across seeds.
     pub kidnaps: usize,
     /// Kidnaps recovered from.
@@ -234,7 +235,10 @@ pub fn aggregate(records: &[RunRecord]) -> Vec<Row> {
             pos_p95_m: mean(&|s| s.stats.pos_p95_m),
             theta_mae_deg: mean(&|s| s.stats.theta_mae_deg),
             lost_share: mean(&|s| s.stats.lost_share),
-            mirror_share: mean(&|s| s.stats.mirror_share),
+            mirror_share: ok
+                .iter()
+                .all(|s| s.symmetric_field)
+                .then(|| mean(&|s| s.stats.mirror_share)),
             kidnaps: ok.iter().map(|s| s.kidnaps.len()).sum(),
             recovered: rec.len(),
             recovery_median_s: (!rec.is_empty()).then(|| quantile(&rec, 0.5)),
@@ -331,5 +335,26 @@ mod tests {
         assert!(a.lo <= a.mean && a.mean <= a.hi);
         assert!(a.lo >= 0.2 && a.hi <= 0.5);
         assert!(a.hi - a.lo > 0.01);
+    }
+
+    #[test]
+    fn mirror_share_is_shown_on_symmetric_fields_only_and_times_to_the_millisecond() {
+        let mut sym = summary(0.1, 0.2, &[Some(1.0 / 30.0)]);
+        sym.stats.mirror_share = 0.25;
+        let mut asym = sym.clone();
+        asym.symmetric_field = false;
+        let rows = aggregate(&[record("x", 1, Ok(sym.clone()))]);
+        assert_eq!(rows[0].mirror_share, Some(0.25));
+        let md = markdown(&rows);
+        assert!(md.contains("| 25.0 | 1/1 | 0.033 |"), "{md}");
+        let rows = aggregate(&[record("x", 1, Ok(sym)), record("x", 2, Ok(asym))]);
+        assert_eq!(rows[0].mirror_share, None);
+        let md = markdown(&rows);
+        assert!(md.contains("| – | 2/2 | 0.033 |"), "{md}");
+        let csv = csv(&rows);
+        let row = csv.lines().nth(1).unwrap();
+        let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+        let at = header.iter().position(|c| *c == "mirror_share").unwrap();
+        assert_eq!(row.split(',').nth(at), Some(""), "{csv}");
     }
 }

@@ -19,13 +19,18 @@ pub fn markdown(rows: &[Row]) -> String {
         } else {
             format!("{}/{}", r.recovered, r.kidnaps)
         };
+        // seconds to the millisecond: a recovery within a frame or two is 0.033 s, not 0.0
         let med = r
             .recovery_median_s
-            .map(|m| format!("{m:.1}"))
+            .map(|m| format!("{m:.3}"))
+            .unwrap_or_else(|| "–".into());
+        let mirror = r
+            .mirror_share
+            .map(|m| format!("{:.1}", 100.0 * m))
             .unwrap_or_else(|| "–".into());
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {:.3} [{:.3}, {:.3}] | {:.3} | {:.3} | {:.1} | {:.1} | {:.1} | {} | {} | {:.0} | {} |",
+            "| {} | {} | {} | {} | {:.3} [{:.3}, {:.3}] | {:.3} | {:.3} | {:.1} | {:.1} | {} | {} | {} | {:.0} | {} |",
             r.scenario,
             r.detector,
             r.localizer,
@@ -37,7 +42,7 @@ pub fn markdown(rows: &[Row]) -> String {
             r.pos_p95_m,
             r.theta_mae_deg,
             100.0 * r.lost_share,
-            100.0 * r.mirror_share,
+            mirror,
             kid,
             med,
             r.frames_per_s,
@@ -116,7 +121,7 @@ pub fn csv(rows: &[Row]) -> String {
     for r in rows {
         let _ = write!(
             s,
-            "{},{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{},{},{},",
+            "{},{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{},{},{},{},",
             r.scenario,
             r.detector,
             r.localizer,
@@ -129,7 +134,9 @@ pub fn csv(rows: &[Row]) -> String {
             r.pos_p95_m,
             r.theta_mae_deg,
             r.lost_share,
-            r.mirror_share,
+            r.mirror_share
+                .map(|m| format!("{m:.6}"))
+                .unwrap_or_default(),
             r.kidnaps,
             r.recovered,
             r.recovery_median_s

@@ -30,6 +30,7 @@ pub(crate) fn summary(mae: f64, rmse: f64, recovered: &[Option<f64>]) -> Summary
             })
             .collect(),
         vary: None,
+        symmetric_field: true,
         detections: Default::default(),
         resets: 0,
         false_resets: None,

@@ -137,6 +137,11 @@ pub struct Summary {
     /// Error statistics.
     #[serde(flatten)]
     pub stats: ErrorStats,
+    /// Whether the field is point-symmetric ([`crate::metrics::point_symmetric`]): only
+    /// then does `mirror_share` measure confusion between twin poses (the tables show it
+    /// as "–" elsewhere).
+    #[serde(default = "symmetric_unknown")]
+    pub symmetric_field: bool,
     /// Recovery after each kidnap.
     pub kidnaps: Vec<KidnapRecovery>,
     /// The values `[vary]` drew for this seed (absent when the scenario varies nothing).
@@ -164,6 +169,12 @@ pub struct Summary {
     pub config_hash: String,
     /// fieldsim version.
     pub fieldsim_version: String,
+}
+
+/// A summary written before [`Summary::symmetric_field`] existed: its mirror share is
+/// shown, as it was.
+fn symmetric_unknown() -> bool {
+    true
 }
 
 /// One finished run: its logs and summary (the logs kept in memory: [`run`],

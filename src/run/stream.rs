@@ -28,6 +28,9 @@ pub(super) struct Stream {
     pub kidnap_frames: Vec<usize>,
     /// Whether a kidnap fired at this frame.
     pub kidnap_now: bool,
+    /// When the last kidnap fired: the start of its frame (the previous capture's time),
+    /// where the world fires a frame's events, one frame period before the capture.
+    pub kidnap_at_s: f64,
     truth_pose: Pose2,
     /// Time of the last capture, seconds.
     pub t_s: f64,
@@ -50,6 +53,7 @@ impl Stream {
             detection_log: DetectionLog::new(landmarks.len()),
             kidnap_frames: Vec::new(),
             kidnap_now: false,
+            kidnap_at_s: 0.0,
             truth_pose: sc.world.start,
             t_s: 0.0,
             shared_time: Duration::ZERO,
@@ -134,11 +138,13 @@ impl Stream {
         landmarks: &[Landmark],
     ) {
         self.truth_pose = gt.pose;
-        self.t_s = obs.t_s;
         self.kidnap_now = gt.events.contains(&"kidnap");
         if self.kidnap_now {
             self.kidnap_frames.push(frame as usize);
+            // the frame's events fire at its start, the last capture's time
+            self.kidnap_at_s = self.t_s;
         }
+        self.t_s = obs.t_s;
         self.event.clear();
         self.event.push_str(&gt.events.join("+"));
         self.frame_detections.clear();

@@ -16,6 +16,7 @@ pub(super) fn finish(
     let sc = req.scenario;
     let sim_s = stream.t_s;
     let frames = stream.frames;
+    let symmetric_field = crate::metrics::point_symmetric(&c.landmarks);
     let mut slots = c.slots.into_iter();
     c.results
         .into_iter()
@@ -60,6 +61,7 @@ pub(super) fn finish(
                 control: sc.control.name().to_string(),
                 frames,
                 stats,
+                symmetric_field,
                 kidnaps,
                 vary: sc.drawn.clone(),
                 detections: stream.detection_log.stats,
