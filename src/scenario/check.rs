@@ -27,13 +27,15 @@ pub(crate) enum Hi {
     Any,
 }
 
-/// A number for messages: rounded to 6 decimals, without trailing zeros.
+/// A number for messages: rounded to 6 decimals, without trailing zeros; very large and
+/// very small ones in scientific notation (`1e308`, `1e-300`).
 pub(crate) fn fmt_num(x: f64) -> String {
     if !x.is_finite() {
         return format!("{x}");
     }
-    if x.abs() >= 1e12 {
-        // scientific: 1e308 as `1e308`, not 309 digits (nor `inf` from the rounding below)
+    if x.abs() >= 1e12 || (x != 0.0 && x.abs() < 1e-6) {
+        // scientific: 1e308 as `1e308`, not 309 digits (nor `inf` from the rounding below),
+        // 1e-300 as `1e-300`, not `0`
         return format!("{x:e}");
     }
     let r = (x * 1e6).round() / 1e6;
@@ -41,6 +43,16 @@ pub(crate) fn fmt_num(x: f64) -> String {
         "0".to_string()
     } else {
         format!("{r}")
+    }
+}
+
+/// A value as written, for messages: `Display` (all its digits) unless it is very large or
+/// very small, then scientific (`1e308`, not 309 digits).
+pub(crate) fn show(x: f64) -> String {
+    if x.is_finite() && (x.abs() >= 1e12 || (x != 0.0 && x.abs() < 1e-6)) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
     }
 }
 
@@ -97,7 +109,7 @@ pub(crate) fn num_named(key: &str, name: &str, v: f64, lo: Lo, hi: Hi) -> Result
     } else {
         Err(Issue::new(
             key,
-            format!("{name} = {v} is out of range: allowed {range}"),
+            format!("{name} = {} is out of range: allowed {range}", show(v)),
         ))
     }
 }

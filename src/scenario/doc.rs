@@ -243,7 +243,14 @@ impl<'a> Doc<'a> {
             .as_ref()
             .and_then(|s| self.path_at(s))
             .unwrap_or_else(|| fallback.to_string());
-        let message = rewrite_serde_message(e.message(), what);
+        let mut message = rewrite_serde_message(e.message(), what);
+        // serde sees a TOML datetime as a map: say what the file has
+        if self
+            .value(&key)
+            .is_some_and(|v| matches!(v.get_ref(), DeValue::Datetime(_)))
+        {
+            message = message.replacen("wrong type: table", "wrong type: datetime", 1);
+        }
         // serde names the missing key only in the message: put it in the key path
         if let Some(missing) = backticked(e.message(), "missing field `") {
             key = join(&key, missing);
@@ -321,7 +328,12 @@ fn rewrite_serde_message(m: &str, what: &str) -> String {
         return format!("missing required key `{name}`{whatsuffix}");
     }
     if let Some(rest) = m.strip_prefix("invalid type: ") {
-        return format!("wrong type: {}", file_terms(rest));
+        // what the file has, in its terms: a map is a table
+        let rest = match rest.strip_prefix("map,") {
+            Some(r) => format!("table,{r}"),
+            None => rest.to_string(),
+        };
+        return format!("wrong type: {}", file_terms(&rest));
     }
     // an array where a table belongs (serde reads structs from sequences too)
     if m.starts_with("invalid length ") && m.contains("expected struct ") {

@@ -209,9 +209,90 @@ pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
 /// appears in errors; it is not read).
 pub fn load_str(text: &str, path: &Path) -> Result<Scenario, ScenarioError> {
     let doc = Doc::parse(text, path)?;
+    tables_not_arrays(&doc)?;
+    pairs(&doc)?;
     let raw = RawScenario::deserialize(toml::de::Deserializer::from(doc.tree.clone()))
         .map_err(|e| doc.de_error(&e, "", ""))?;
     build(&doc, raw)
+}
+
+/// The top-level keys that are one table: written as `[[start]]` (an array of tables),
+/// serde would read the struct from the array and blame its first element ("expected a
+/// number").
+const TABLE_KEYS: [&str; 13] = [
+    "start",
+    "tour",
+    "controller",
+    "head",
+    "odometry",
+    "lighting",
+    "sensor",
+    "ball",
+    "oracle",
+    "vary",
+    "field_overrides",
+    "camera_overrides",
+    "localizer",
+];
+
+fn tables_not_arrays(doc: &Doc<'_>) -> Result<(), ScenarioError> {
+    for k in TABLE_KEYS {
+        if let Some(v) = doc.value(k)
+            && let DeValue::Array(_) = v.get_ref()
+        {
+            return Err(doc.error(Issue::new(
+                k,
+                format!(
+                    "wrong type: array, expected a table: write `[{k}]` (one table), not \
+                     `[[{k}]]` or `{k} = [ ... ]`"
+                ),
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// The `[x, y]` pairs (and `[lo, hi]` ranges) a file writes, with exactly two elements:
+/// serde reads a fixed-size array from a longer one and drops the rest (a 3-element
+/// `from_m` was silently truncated while a 1-element `to_m` was refused).
+fn pairs(doc: &Doc<'_>) -> Result<(), ScenarioError> {
+    let mut keys: Vec<String> = ["start_theta_deg", "kidnap_theta_deg", "others_theta_deg"]
+        .iter()
+        .map(|k| format!("vary.{k}"))
+        .collect();
+    for list in ["events", "field_overrides.clutter"] {
+        let count = match doc.value(list).map(|v| v.get_ref()) {
+            Some(DeValue::Array(a)) => a.len(),
+            _ => 0,
+        };
+        for i in 0..count {
+            for end in ["from_m", "to_m"] {
+                keys.push(format!("{list}[{i}].{end}"));
+            }
+        }
+    }
+    for key in keys {
+        if let Some(v) = doc.value(&key)
+            && let DeValue::Array(a) = v.get_ref()
+            && a.len() != 2
+        {
+            let leaf = check::leaf(&key);
+            let what = if leaf.ends_with("_deg") {
+                "[lo, hi]"
+            } else {
+                "[x, y] (metres)"
+            };
+            return Err(doc.error(Issue::new(
+                key.clone(),
+                format!(
+                    "`{leaf}` has {} element{}: allowed exactly two numbers {what}",
+                    a.len(),
+                    if a.len() == 1 { "" } else { "s" }
+                ),
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// Converts an [`Issue`] into an error with its line.
@@ -327,14 +408,31 @@ fn build(doc: &Doc<'_>, raw: RawScenario) -> Result<Scenario, ScenarioError> {
     .at(doc)?;
     let frames = (duration_s * frame_rate_hz).round() as u64;
     if frames == 0 {
-        return Err(doc.error(Issue::new(
-            "duration_s",
-            format!(
-                "duration_s = {duration_s} gives no frame at {frame_rate_hz} Hz: allowed \
-                 duration_s >= {} (half a frame)",
-                fmt_num(0.5 / frame_rate_hz)
-            ),
-        )));
+        // blame the rate when the file sets it (1e-300 Hz is the odd one out, not 30 s)
+        let issue = if raw.frame_rate_hz.is_some() {
+            Issue::new(
+                "frame_rate_hz",
+                format!(
+                    "frame_rate_hz = {} gives no frame in duration_s = {} s: allowed \
+                     frame_rate_hz >= {} (half a frame in the run), or a longer duration_s",
+                    check::show(frame_rate_hz),
+                    check::show(duration_s),
+                    fmt_num(0.5 / duration_s)
+                ),
+            )
+        } else {
+            Issue::new(
+                "duration_s",
+                format!(
+                    "duration_s = {} gives no frame at {} Hz: allowed duration_s >= {} \
+                     (half a frame)",
+                    check::show(duration_s),
+                    check::show(frame_rate_hz),
+                    fmt_num(0.5 / frame_rate_hz)
+                ),
+            )
+        };
+        return Err(doc.error(issue));
     }
     let substeps = match raw.substeps {
         None => WorldConfig::default_substeps(frame_rate_hz),
