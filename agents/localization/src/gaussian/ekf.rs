@@ -4,7 +4,7 @@ use super::linalg::{M2, M3, VarBounds, add3, diag3, inverse2, make_pd3, quad2, s
 use super::lsq::{MIN_RANGE_M, measure};
 use super::{MotionNoise, gate_param};
 use crate::sensor::{SensorModel, could_be};
-use crate::{Estimate, Localizer, RobotSetup};
+use crate::{Belief, Estimate, Localizer, RobotSetup};
 use field::params::Real;
 use field::{Landmark, ParamError, Percepts, Pose2, angle_diff};
 
@@ -184,6 +184,14 @@ impl Localizer for Ekf {
         }
         if seen > 0 {
             self.accept = 0.9 * self.accept + 0.1 * f64::from(accepted) / f64::from(seen);
+        }
+    }
+
+    /// The one Gaussian, with weight 1.
+    fn belief(&self) -> Belief {
+        Belief {
+            samples: Vec::new(),
+            hypotheses: vec![(self.x, self.p, 1.0)],
         }
     }
 

@@ -4,7 +4,7 @@ use super::linalg::{M2, M3, VarBounds, add3, cholesky3, diag3, inverse2, make_pd
 use super::lsq::{PoseSolver, SolverConfig, measure};
 use super::{MotionNoise, gate_param};
 use crate::sensor::{SensorModel, could_be};
-use crate::{Estimate, Localizer, LocalizerStats, RobotSetup};
+use crate::{Belief, Estimate, Localizer, LocalizerStats, RobotSetup};
 use field::params::{Flag, Int, Real};
 use field::{Landmark, ParamError, Percepts, Pose2, angle_diff};
 
@@ -550,6 +550,14 @@ impl Localizer for UkfMht {
             pose: h.x,
             covariance: h.p,
             confidence: h.w.clamp(0.0, 1.0),
+        }
+    }
+
+    /// Every hypothesis (mean, covariance, normalised weight), in slot order.
+    fn belief(&self) -> Belief {
+        Belief {
+            samples: Vec::new(),
+            hypotheses: self.hyps.iter().map(|h| (h.x, h.p, h.w)).collect(),
         }
     }
 

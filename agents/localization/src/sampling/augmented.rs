@@ -3,7 +3,7 @@
 
 use super::particles::{Cloud, CloudParams};
 use super::particles::{KNOWN_START, START_SIGMA_DEG, START_SIGMA_M};
-use crate::{Estimate, Localizer, LocalizerStats, RobotSetup};
+use crate::{Belief, Estimate, Localizer, LocalizerStats, RobotSetup};
 use field::params::{Flag, Int, Real};
 use field::{ParamError, Percepts, Pose2};
 use std::f64::consts::PI;
@@ -306,6 +306,10 @@ impl Localizer for AugmentedMcl {
 
     fn estimate(&self) -> Estimate {
         self.cloud.estimate()
+    }
+
+    fn belief(&self) -> Belief {
+        self.cloud.belief()
     }
 
     fn stats(&self) -> LocalizerStats {

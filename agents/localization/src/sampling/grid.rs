@@ -6,7 +6,7 @@ use super::Scan;
 use super::particles::Motion;
 use crate::fastmath::{exp_neg_half, exp_table};
 use crate::sensor::{SensorModel, could_be};
-use crate::{Estimate, Localizer, RobotSetup};
+use crate::{Belief, Estimate, Localizer, RobotSetup};
 use field::params::{Choice, Flag, Real};
 use field::{Landmark, ObjectKind, ParamError, Percept, Percepts, Pose2, QualityClass, wrap_angle};
 use std::f64::consts::{PI, TAU};
@@ -794,6 +794,26 @@ impl Localizer for Markov {
             }
         }
         self.normalise();
+    }
+
+    /// Every state (cell centre and heading, as `state_pose` places them) with
+    /// its probability, heading bin by bin, rows of cells from the lowest y.
+    fn belief(&self) -> Belief {
+        let s = self.slab();
+        let samples = self
+            .p
+            .iter()
+            .enumerate()
+            .map(|(i, &w)| {
+                let (b, c) = (i / s, i % s);
+                let (x, y, th) = self.state_pose(b, c % self.nx, c / self.nx);
+                (Pose2::new(x, y, th), w)
+            })
+            .collect();
+        Belief {
+            samples,
+            hypotheses: Vec::new(),
+        }
     }
 
     fn estimate(&self) -> Estimate {

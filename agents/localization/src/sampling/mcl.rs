@@ -2,7 +2,7 @@
 //! answers to wrong convergence (ch. 5.1.3).
 
 use super::particles::{Cloud, CloudParams};
-use crate::{Estimate, Localizer, LocalizerStats, RobotSetup};
+use crate::{Belief, Estimate, Localizer, LocalizerStats, RobotSetup};
 use field::params::{Int, Real};
 use field::{ParamError, Percepts, Pose2};
 use std::collections::VecDeque;
@@ -270,6 +270,10 @@ impl Localizer for Mcl {
 
     fn estimate(&self) -> Estimate {
         self.cloud.estimate()
+    }
+
+    fn belief(&self) -> Belief {
+        self.cloud.belief()
     }
 
     fn stats(&self) -> LocalizerStats {

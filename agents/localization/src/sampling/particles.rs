@@ -16,7 +16,7 @@ use super::Scan;
 use super::stream::Stream;
 use crate::fastmath::{dot, dot3, not_below, sum, vectorized};
 use crate::sensor::SensorModel;
-use crate::{Estimate, RobotSetup};
+use crate::{Belief, Estimate, RobotSetup};
 use field::params::{Flag, Int, Real};
 use field::{Landmark, ParamError, Percepts, Pose2, wrap_angle};
 use std::cell::RefCell;
@@ -313,6 +313,19 @@ const EST_BIN_M: f64 = 0.5;
 const BIN_SUMS: usize = 4;
 
 impl Cloud {
+    /// The particles with their normalised weights, in cloud order (for recordings:
+    /// [`crate::Localizer::belief`]).
+    pub fn belief(&self) -> Belief {
+        let p = &self.p;
+        let samples = (0..p.len())
+            .map(|i| (Pose2::new(p.x[i], p.y[i], p.th[i]), self.w[i]))
+            .collect();
+        Belief {
+            samples,
+            hypotheses: Vec::new(),
+        }
+    }
+
     /// A cloud of `params.n` particles (room for `capacity`), initialised uniformly over the
     /// carpet or around the start pose (`known_start`).
     pub fn new(

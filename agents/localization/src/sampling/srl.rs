@@ -2,7 +2,7 @@
 
 use super::particles::{Cloud, CloudParams, Particle};
 use super::{Obs, Scan};
-use crate::{Estimate, Localizer, LocalizerStats, RobotSetup};
+use crate::{Belief, Estimate, Localizer, LocalizerStats, RobotSetup};
 use field::params::Real;
 use field::{ParamError, Percepts, Pose2};
 use std::f64::consts::{PI, TAU};
@@ -157,6 +157,10 @@ impl Localizer for SensorResetting {
 
     fn estimate(&self) -> Estimate {
         self.cloud.estimate()
+    }
+
+    fn belief(&self) -> Belief {
+        self.cloud.belief()
     }
 
     fn stats(&self) -> LocalizerStats {
