@@ -15,6 +15,7 @@ pub mod input;
 pub mod metrics;
 pub mod output;
 pub mod params_doc;
+pub mod record;
 pub mod report;
 pub mod run;
 pub mod scenario;

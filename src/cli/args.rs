@@ -176,6 +176,10 @@ pub struct RunArgs {
     /// `-p DETECTOR.calibration=MODE` for each of them.
     #[arg(long, value_parser = ["static", "auto"])]
     pub calibration: Option<String>,
+    /// Also write the run as an MCAP recording with Foxglove's schemas (camera image,
+    /// ground truth, estimates, beliefs, percepts, errors, events: docs/recording.md).
+    #[arg(long, value_name = "FILE.mcap")]
+    pub record: Option<PathBuf>,
 }
 
 /// What `fieldsim render` draws.

@@ -31,17 +31,21 @@ pub fn run(a: RunArgs, runner: &dyn Runner) -> Result<Exit> {
     // one fieldsim at a time in a directory; a read-only one is noticed before running
     let _lock = output::lock_dir(&a.out)
         .with_context(|| format!("locking the output directory {}", a.out.display()))?;
+    let req = RunRequest {
+        scenario,
+        detector: &a.detector,
+        localizers: &localizers,
+        seed: a.seed,
+        overrides: &overrides,
+    };
     // each run directory is written as the run goes
-    let results = runner.run(
-        &RunRequest {
-            scenario,
-            detector: &a.detector,
-            localizers: &localizers,
-            seed: a.seed,
-            overrides: &overrides,
-        },
-        Some(&a.out),
-    );
+    let (results, recorded) = match &a.record {
+        None => (runner.run(&req, Some(&a.out)), None),
+        Some(path) => {
+            let (results, recorded) = record(path, &req, &a.out)?;
+            (results, Some(recorded))
+        }
+    };
     // every run directory is written before anything is printed
     let mut failed = false;
     let mut refused = None;
@@ -79,5 +83,47 @@ pub fn run(a: RunArgs, runner: &dyn Runner) -> Result<Exit> {
     if let Some(n) = refused {
         return Err(n.into());
     }
+    if let Some(recorded) = recorded {
+        let done = recorded?;
+        say!(
+            "recorded {} ({} frames, {} messages on {} channels, {} bytes)",
+            a.record
+                .as_deref()
+                .unwrap_or(std::path::Path::new(""))
+                .display(),
+            done.frames,
+            done.messages,
+            done.channels,
+            done.bytes
+        );
+    }
     Ok(Exit::failed_if(failed))
+}
+
+/// One result per localizer, as the runner returns them.
+type Results = Vec<(String, Result<crate::run::Summary, crate::run::RunError>)>;
+
+/// The run of `req` into `out`, recorded to `path` ([`crate::record`]): a path that is not
+/// `.mcap` is bad input (exit 2), refused before anything runs. A recording that fails
+/// while the run goes (a full disk) stops recording, not the run: the run directories are
+/// whole and the command then fails with the recording's error.
+fn record(
+    path: &std::path::Path,
+    req: &RunRequest<'_>,
+    out: &std::path::Path,
+) -> Result<(
+    Results,
+    Result<crate::record::Recorded, crate::record::RecordError>,
+)> {
+    use crate::record::{RecordError, Recorder};
+    let mut rec = Recorder::create(path, req.scenario, req.detector, req.seed, req.localizers)
+        .map_err(|e| match e {
+            RecordError::NotMcap(_) => input(e),
+            e => e.into(),
+        })?;
+    let results = crate::run::run_into_with_hook(req, Some(out), &mut |v| {
+        rec.frame(v);
+        true
+    });
+    Ok((results, rec.finish()))
 }

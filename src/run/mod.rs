@@ -235,6 +235,24 @@ pub struct FrameView<'a> {
     pub truth: &'a GroundTruth,
     /// The estimate of each localizer still running, in request order.
     pub estimates: &'a [Estimate],
+    /// The localizers this job feeds, as requested (all of them in scripted mode, one in
+    /// closed loop, where each localizer drives a world of its own).
+    pub job: &'a [String],
+    /// The detector's percepts of this frame (what every localizer was fed).
+    pub percepts: &'a field::Percepts,
+    slots: &'a [slot::Slot],
+}
+
+impl FrameView<'_> {
+    /// The localizers still running, in request order, beside [`FrameView::estimates`]:
+    /// their names and the localizers themselves (for their
+    /// [`localization::Localizer::belief`]).
+    pub fn localizers(&self) -> impl Iterator<Item = (&str, &dyn localization::Localizer)> {
+        self.slots
+            .iter()
+            .filter(|s| s.failed.is_none())
+            .map(|s| (s.name.as_str(), &*s.localizer))
+    }
 }
 
 /// [`run`], calling `hook` after every frame; the run stops early when it returns false.
@@ -343,6 +361,9 @@ fn run_job(
             world: &c.world,
             truth: &gt,
             estimates: &estimates,
+            job: names,
+            percepts: &stream.percepts,
+            slots: &c.slots,
         });
         estimates.clear();
         if !go_on {
