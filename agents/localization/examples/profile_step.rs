@@ -4,7 +4,8 @@
 //! The setting is the one of `benches/sampling.rs`.
 //!
 //! `cargo build --release -p localization --example profile_step`, then
-//! `valgrind --tool=callgrind target/release/examples/profile_step markov 200`.
+//! `valgrind --tool=callgrind target/release/examples/profile_step markov 200`; further
+//! arguments set the localizer's parameters (`profile_step markov 200 heading=thesis`).
 //! Without valgrind it prints the median and minimum wall time per phase and step.
 //!
 //! `profile_step --setting` prints the setting as JSON (field, carpet, landmarks, start
@@ -68,6 +69,14 @@ fn main() {
     let mut params = Params::new();
     if !name.contains("markov") {
         params.set("known_start", ParamValue::Bool(true));
+    }
+    // further arguments: the localizer's parameters as KEY=VALUE (`heading=thesis`)
+    for kv in args {
+        let Some((k, v)) = kv.split_once('=') else {
+            eprintln!("profile_step: `{kv}` is not KEY=VALUE");
+            std::process::exit(2);
+        };
+        params.set(k, ParamValue::parse(v));
     }
     let start = START;
     let ctx = RobotSetup {

@@ -9,13 +9,19 @@ use localization::{Localizer, RobotSetup, build};
 /// The tour: a rounded rectangle walked at 0.3 m/s and 30 Hz, turning on the spot at
 /// the corners, so every landmark comes into view in turn.
 pub fn tour(field: &FieldMap, frames: usize) -> Vec<Pose2> {
+    tour_from(field, frames, 0.0)
+}
+
+/// [`tour`] starting at heading `theta0` (rad) instead of 0: the robot first turns on the
+/// spot to face the second corner.
+pub fn tour_from(field: &FieldMap, frames: usize, theta0: f64) -> Vec<Pose2> {
     let h = field.carpet_half_extent();
     let (ax, ay) = (h.x * 0.5, h.y * 0.45);
     let corners = [(-ax, -ay), (ax, -ay), (ax, ay), (-ax, ay)];
     let v = 0.3 / 30.0;
     let w = 1.5 / 30.0;
     let mut out = Vec::with_capacity(frames);
-    let mut pose = Pose2::new(corners[0].0, corners[0].1, 0.0);
+    let mut pose = Pose2::new(corners[0].0, corners[0].1, theta0);
     let mut k = 1;
     while out.len() < frames {
         out.push(pose);

@@ -4,7 +4,7 @@
 
 use super::Scan;
 use super::particles::Motion;
-use crate::fastmath::{exp_neg_half, exp_table};
+use crate::fastmath::{exp_neg_half, exp_neg_half_bits, exp_table};
 use crate::sensor::{SensorModel, could_be};
 use crate::{Belief, Estimate, Localizer, RobotSetup};
 use field::params::{Choice, Flag, Real};
@@ -26,6 +26,26 @@ pub(crate) enum Variant {
 const NB: usize = 8;
 const BIN: f64 = TAU / NB as f64;
 const GATE_SQ: f64 = 80.0;
+/// The variance of a heading uniform over one bin: what a state knows of its heading
+/// before any bearing has been seen (`heading = "tracked"`), and the discretisation
+/// variance of the thesis form.
+const V0: f64 = BIN * BIN / 12.0;
+/// The smallest heading variance a tracked state holds, rad² (0.01°)²: keeps the Kalman
+/// step's divisions finite.
+const V_MIN: f64 = 3.0e-8;
+/// The largest heading variance a tracked state holds: two bins' worth.
+const V_MAX: f64 = 4.0 * BIN * BIN;
+
+/// How a state's heading is represented within its bin.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Heading {
+    /// Per state (cell and bin): a Gaussian heading offset from the bin's centre, its mean
+    /// and variance estimated from the bearings the state has seen (struct docs).
+    Tracked,
+    /// The thesis's form: every state at its bin's centre plus one heading residual shared
+    /// by all states, which only odometry moves.
+    Thesis,
+}
 
 /// How `markov-ga-grid` reads the θ gene of a goal individual.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -218,6 +238,140 @@ fn gauss(
     exp_neg_half(t, e2 + eb * eb)
 }
 
+/// The axis of a blur pass.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Axis {
+    X,
+    Y,
+    Heading,
+}
+
+/// One bin's slab `src` shifted by whole cells into `dst`, piling up at the edges.
+#[inline(always)]
+fn shift_slab(src: &[f64], dst: &mut [f64], nx: usize, ny: usize, kx: i64, ky: i64) {
+    let (nx, ny) = (nx as i64, ny as i64);
+    dst.fill(0.0);
+    for iy in 0..ny {
+        let ty = (iy + ky).clamp(0, ny - 1);
+        for ix in 0..nx {
+            let tx = (ix + kx).clamp(0, nx - 1);
+            dst[(ty * nx + tx) as usize] += src[(iy * nx + ix) as usize];
+        }
+    }
+}
+
+/// One 3-tap pass along x of every row of every bin, reflecting at the ends (mass that
+/// would leave stays in the edge cell).
+#[inline(always)]
+fn blur_x(src: &[f64], dst: &mut [f64], nx: usize, _ny: usize, a: f64) {
+    let k = 1.0 - 2.0 * a;
+    for (src, dst) in src.chunks_exact(nx).zip(dst.chunks_exact_mut(nx)) {
+        if nx == 1 {
+            dst[0] = src[0];
+            continue;
+        }
+        dst[0] = k * src[0] + a * (src[0] + src[1]);
+        for i in 1..nx - 1 {
+            dst[i] = k * src[i] + a * (src[i - 1] + src[i + 1]);
+        }
+        dst[nx - 1] = k * src[nx - 1] + a * (src[nx - 2] + src[nx - 1]);
+    }
+}
+
+/// One 3-tap pass along y (whole rows at a time), reflecting at the ends.
+#[inline(always)]
+fn blur_y(src: &[f64], dst: &mut [f64], nx: usize, ny: usize, a: f64) {
+    let s = nx * ny;
+    let k = 1.0 - 2.0 * a;
+    for b in 0..NB {
+        let src = &src[b * s..(b + 1) * s];
+        let dst = &mut dst[b * s..(b + 1) * s];
+        for iy in 0..ny {
+            let (up, dn) = (iy.saturating_sub(1), (iy + 1).min(ny - 1));
+            let row = &src[iy * nx..(iy + 1) * nx];
+            let rup = &src[up * nx..(up + 1) * nx];
+            let rdn = &src[dn * nx..(dn + 1) * nx];
+            let out = &mut dst[iy * nx..(iy + 1) * nx];
+            for i in 0..nx {
+                out[i] = k * row[i] + a * (rup[i] + rdn[i]);
+            }
+        }
+    }
+}
+
+/// One 3-tap pass across the heading bins (circular).
+#[inline(always)]
+fn blur_heading(src: &[f64], dst: &mut [f64], nx: usize, ny: usize, a: f64) {
+    let s = nx * ny;
+    let k = 1.0 - 2.0 * a;
+    for b in 0..NB {
+        let (bl, br) = ((b + NB - 1) % NB, (b + 1) % NB);
+        let (pl, p0, pr) = (
+            &src[bl * s..(bl + 1) * s],
+            &src[b * s..(b + 1) * s],
+            &src[br * s..(br + 1) * s],
+        );
+        let out = &mut dst[b * s..(b + 1) * s];
+        for c in 0..s {
+            out[c] = k * p0[c] + a * (pl[c] + pr[c]);
+        }
+    }
+}
+
+/// Wraps an angle within two turns of `(−π, π]` without branches (vector code).
+#[inline(always)]
+fn wrap2(a: f64) -> f64 {
+    let a = if a > PI { a - TAU } else { a };
+    let a = if a <= -PI { a + TAU } else { a };
+    let a = if a > PI { a - TAU } else { a };
+    if a <= -PI { a + TAU } else { a }
+}
+
+/// [`gauss`] over one bin's states with their own headings (`heading = "tracked"`), a
+/// branch-free loop that vectorises: `tab` the landmark's table entries of the bin's
+/// cells, `bb` the measured bearing plus the bin's heading, `d` the states' heading
+/// offsets, `t` their `1 / (σ_b² + v)`. Writes the match into `bm` and the bearing error
+/// (heading too large by e ⇒ e) into `be` where it beats `bm` (or always, `first`).
+/// Matches whose squared normalised error reaches [`GATE_SQ`] are 0.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn track_column(
+    tab: [&[f64]; 5],
+    range: f64,
+    inv_sr: f64,
+    bb: f64,
+    ddx: f64,
+    ddy: f64,
+    d: &[f64],
+    t: &[f64],
+    bm: &mut [f64],
+    be: &mut [f64],
+    first: bool,
+) {
+    let [r0s, cas, sas, a0s, ir0s] = tab;
+    let n = d.len();
+    let (r0s, cas, sas, a0s, ir0s) = (&r0s[..n], &cas[..n], &sas[..n], &a0s[..n], &ir0s[..n]);
+    let (t, bm, be) = (&t[..n], &mut bm[..n], &mut be[..n]);
+    for c in 0..n {
+        let (r0, ca, sa, a0, ir0) = (r0s[c], cas[c], sas[c], a0s[c], ir0s[c]);
+        let (d, t, bm, be) = (d[c], t[c], &mut bm[c], &mut be[c]);
+        let r = r0 - (ca * ddx + sa * ddy);
+        let er = (range - r) * inv_sr;
+        let alpha = a0 + (sa * ddx - ca * ddy) * ir0;
+        let eb = wrap2(bb + d - alpha);
+        let x = er * er + eb * eb * t;
+        let m = if x < GATE_SQ {
+            exp_neg_half_bits(x)
+        } else {
+            0.0
+        };
+        if first || m > *bm {
+            *bm = m;
+            *be = eb;
+        }
+    }
+}
+
 /// Grid Markov localization over the whole carpet.
 ///
 /// **State.** `cell_m` (20 cm) square cells covering the carpet × 8 heading bins of 45°
@@ -230,7 +384,7 @@ fn gauss(
 /// when the residual passes half a cell, and states represent cell centre + residual, so
 /// slow walking (≈ 1 cm per frame) is integrated exactly instead of rounded away. Rotation
 /// accumulates the same way in one heading residual (bins rotate by one when it passes
-/// ±22.5°). The Gaussian motion noise (the shared model, as `mcl`; its two translation
+/// ±22.5°; states' own offsets from it: *heading within a bin* below). The Gaussian motion noise (the shared model, as `mcl`; its two translation
 /// axes' variances averaged into one isotropic variance, since one kernel serves every
 /// heading bin) is applied as separable 3-tap binomial kernels `[a, 1 − 2a, a]` with
 /// `a = σ²/(2·size²)` along x, y (reflecting at the carpet edge) and θ (circular): repeated
@@ -244,7 +398,7 @@ fn gauss(
 /// landmark precomputed per cell and corrected to first order for the residual (the
 /// Gaussian through [`crate::fastmath`]). The grid cannot tell poses apart more finely
 /// than its spacing, so the model's σ are widened by the discretisation (σ_r² + cell²/12,
-/// σ_b² + 45°²/12); with the unwidened 0.1 rad bearing σ a true heading 20° from the
+/// σ_b² + 45°²/12; tracked, σ_b² + the state's heading variance); with the unwidened 0.1 rad bearing σ a true heading 20° from the
 /// nearest bin centre would score as an outlier everywhere. Normalised; then mixed with
 /// `uniform_floor` of the uniform distribution so no state reaches 0 (recovery stays
 /// possible after a kidnap). Frames without landmark percepts do not update (for
@@ -282,13 +436,46 @@ fn gauss(
 /// point of fig. 5.4/5.5), maximised over the candidate landmarks. Percepts without a
 /// population use the Gaussian model; the update is eq. 5.2.
 ///
+/// **Heading within a bin** (`heading`). In the thesis's form (`"thesis"`) every state
+/// sits at its bin's centre plus the one shared heading residual above, which only
+/// odometry moves: what the robot sees can never correct a heading error inside a bin, so
+/// a robot whose heading is 20° off the lattice (a start at 20°, a kidnap that turns it by
+/// 20° + k·45°) is scored 20° off everywhere and dead-reckons along a wrong direction
+/// (the nominal tour started at 20°: 0.60 m MAE instead of 0.06 m). The default
+/// (`"tracked"`) gives each state (cell and bin) its own Gaussian heading offset δ from
+/// the bin's heading, |δ| ≤ 22.5°, with variance v: a Rao-Blackwellised grid, stored as the
+/// moments `p·δ` and `p·(δ² + v)` beside the belief so that every linear step on the belief
+/// (shift, x/y blur, bin rotation, IQE blend, uniform floor, normalisation) carries them
+/// exactly (mixing states moment-matches their Gaussians). The uniform belief starts at
+/// δ = 0, v = 45°²/12 (a bin's own variance); the uniform floor's mass likewise.
+/// *Prediction*: each bin moves along its heading plus its mass-weighted mean δ
+/// (one residual per bin, as above; states whose δ differs from the bin's mean move
+/// along the mean: the approximation). Heading noise q adds to every state's v; where v
+/// then exceeds 45°²/12, the excess moves mass to the two neighbouring bins, a share
+/// a = excess/(2·45°²) each (at most ¼ per frame), which keeps the mixture's variance:
+/// for a uniform belief this is exactly the thesis's kernel. *Update*: each state is
+/// scored at its own heading with the bearing σ² widened by its v instead of by the bin
+/// (the Gaussian of the bearing error marginalised over the state's heading, scale
+/// √(σ_b²/(σ_b² + v)) included), then each state's δ, v take one Kalman step from the
+/// frame's bearing errors e_i at the state, each weighted by its percept's inlier
+/// responsibility r_i = q·m/(floor + q·m): v′ = 1/(1/v + Σr_i/σ_b²),
+/// δ′ = δ − v′·Σr_i·e_i/σ_b² (clamped to the bin). The frame's percepts are scored with the
+/// prior v (not one after another), which overstates how much several percepts of one
+/// frame disagree with a state whose δ is still wrong by a common offset; it matters for
+/// the first frames of a fresh hypothesis only, while v is large. `markov-ga-grid` scores
+/// a population's individuals the same way, and its value-weighted mean bearing error
+/// counts as one measurement of the Kalman step. The tracked loops run compiled for AVX2
+/// where the CPU has it ([`crate::fastmath::vectorized`]: the same bits either way), with
+/// the table-free Gaussian.
+///
 /// **Estimate.** The best state and its 3 × 3 × 3 neighbourhood (x, y within the bin,
 /// circular in θ). By default the weighted mean of the neighbourhood (circular for θ), as
 /// the issue asks; with `peak_fit` each axis is refined instead by the vertex of the
 /// parabola through the log-belief of the best state and its two neighbours (at most ½
-/// cell from the centre). Covariance: the weighted covariance of the neighbourhood plus
-/// the discretisation variance (size²/12 per axis); confidence: the mass of the
-/// neighbourhood.
+/// cell from the centre; tracked, the heading is the best state's own). States are at
+/// their own headings (tracked). Covariance: the weighted covariance of the neighbourhood
+/// plus the discretisation variance (size²/12 per axis; in θ, tracked, the states' mean
+/// v instead); confidence: the mass of the neighbourhood.
 ///
 /// Parameters: `fieldsim params NAME` lists every key with its default, range, unit
 /// and meaning, from the declarations read here.
@@ -317,6 +504,92 @@ pub(crate) struct Markov {
     lik: Vec<f64>,
     res: [[f64; 2]; NB],
     rho: f64,
+    heading_model: Heading,
+    /// The per-state heading moments and the update's per-state buffers
+    /// (`heading = "tracked"`; empty in the thesis form).
+    tr: Track,
+}
+
+/// Per state (index as [`Markov::p`]), `heading = "tracked"`: the heading offset δ from
+/// the bin's heading and its variance v, stored as the moments `p·δ` and `p·(δ² + v)`
+/// so that every linear operation on the belief (shift, blur, rotation, mixing,
+/// normalisation) applies to them unchanged; and the update's buffers.
+#[derive(Debug, Clone, Default)]
+struct Track {
+    /// The bearing σ² of the sensor model, not widened by the bin (rad²).
+    sb2: f64,
+    /// `p·δ`.
+    m1: Vec<f64>,
+    /// `p·(δ² + v)`.
+    m2: Vec<f64>,
+    /// The update's δ and v: before, then after the frame's bearings.
+    d: Vec<f64>,
+    v: Vec<f64>,
+    /// `1 / (σ_b² + v)` and `√(σ_b² / (σ_b² + v))`: the marginal's precision and the
+    /// Gaussian's scale.
+    t: Vec<f64>,
+    f: Vec<f64>,
+    /// Σ rᵢ and Σ rᵢ·eᵢ over the frame's percepts (r the percept's inlier
+    /// responsibility, e its bearing error at the state).
+    w: Vec<f64>,
+    we: Vec<f64>,
+    /// Per state, the share of its mass the heading noise moves to each neighbouring bin.
+    a: Vec<f64>,
+    /// The per-cell landmark table as columns: landmark-major, then the five fields of
+    /// [`Entry`], then the cells (so the update's loops read contiguous runs).
+    cols: Vec<f64>,
+    /// One bin's best match and its bearing error, per cell (one percept at a time).
+    bm: Vec<f64>,
+    be: Vec<f64>,
+}
+
+impl Track {
+    fn new(n: usize, sb2: f64) -> Track {
+        let u = 1.0 / n as f64;
+        Track {
+            cols: Vec::new(),
+            bm: vec![0.0; n / NB],
+            be: vec![0.0; n / NB],
+            sb2,
+            m1: vec![0.0; n],
+            m2: vec![u * V0; n],
+            d: vec![0.0; n],
+            v: vec![V0; n],
+            t: vec![0.0; n],
+            f: vec![0.0; n],
+            w: vec![0.0; n],
+            we: vec![0.0; n],
+            a: vec![0.0; n],
+        }
+    }
+
+    /// Sets (`keep` = 0) or adds to (`keep` = 1) the moments those of mass `p` at the
+    /// update's δ and v (`self.d`, `self.v`).
+    #[inline(always)]
+    fn moments_from(&mut self, p: &[f64], keep: f64) {
+        for ((((m1, m2), &p), &d), &v) in self
+            .m1
+            .iter_mut()
+            .zip(self.m2.iter_mut())
+            .zip(p)
+            .zip(&self.d)
+            .zip(&self.v)
+        {
+            *m1 = keep * *m1 + p * d;
+            *m2 = keep * *m2 + p * (d * d + v);
+        }
+    }
+
+    /// δ and v of a state of mass `p` from its moments.
+    #[inline(always)]
+    fn offset(p: f64, m1: f64, m2: f64) -> (f64, f64) {
+        // branch-free (vector code): a massless state holds the prior
+        let pos = p > 0.0;
+        let ip = 1.0 / if pos { p } else { 1.0 };
+        let d = (m1 * ip).clamp(-BIN / 2.0, BIN / 2.0);
+        let v = (m2 * ip - d * d).clamp(V_MIN, V_MAX);
+        if pos { (d, v) } else { (0.0, V0) }
+    }
 }
 
 impl Markov {
@@ -347,6 +620,15 @@ impl Markov {
             false,
             "estimate by parabolic sub-cell refinement instead of the weighted mean",
         ))?;
+        let heading_model = match pr.choice(Choice::new(
+            "heading",
+            &["tracked", "thesis"],
+            "heading within a bin: estimated per state from the bearings seen (mean and \
+             variance), or the thesis's one residual shared by all states (odometry only)",
+        ))? {
+            "thesis" => Heading::Thesis,
+            _ => Heading::Tracked,
+        };
         let blend = if variant == Variant::Iqe {
             pr.real(Real::new(
                 "blend",
@@ -419,6 +701,22 @@ impl Markov {
             }
         }
         let n = nx * ny * NB;
+        let tr = match heading_model {
+            Heading::Tracked => {
+                let mut tr = Track::new(n, base.bearing_sigma_rad * base.bearing_sigma_rad);
+                let s = nx * ny;
+                tr.cols = vec![0.0; table.len() * 5];
+                for (li, run) in table.chunks_exact(s).enumerate() {
+                    for (c, e) in run.iter().enumerate() {
+                        for (f, &v) in e.iter().enumerate() {
+                            tr.cols[li * 5 * s + f * s + c] = v;
+                        }
+                    }
+                }
+                tr
+            }
+            Heading::Thesis => Track::default(),
+        };
         Ok(Markov {
             name,
             variant,
@@ -442,6 +740,8 @@ impl Markov {
             lik: vec![0.0; n],
             res: [[0.0; 2]; NB],
             rho: 0.0,
+            heading_model,
+            tr,
         })
     }
 
@@ -453,107 +753,146 @@ impl Markov {
         wrap_angle(b as f64 * BIN + self.rho)
     }
 
-    /// Shifts bin `b` by whole cells, piling up at the edges.
+    /// Shifts bin `b` by whole cells, piling up at the edges (the belief and, tracked,
+    /// the heading moments).
+    #[inline(always)]
     fn shift(&mut self, b: usize, kx: i64, ky: i64) {
-        let (nx, ny, s) = (self.nx as i64, self.ny as i64, self.slab());
-        let src = &self.p[b * s..(b + 1) * s];
-        let dst = &mut self.scratch[b * s..(b + 1) * s];
-        dst.fill(0.0);
-        for iy in 0..ny {
-            let ty = (iy + ky).clamp(0, ny - 1);
-            for ix in 0..nx {
-                let tx = (ix + kx).clamp(0, nx - 1);
-                dst[(ty * nx + tx) as usize] += src[(iy * nx + ix) as usize];
-            }
-        }
-        self.p[b * s..(b + 1) * s].copy_from_slice(&self.scratch[b * s..(b + 1) * s]);
-    }
-
-    /// One 3-tap pass along x of every row of every bin, `p` → `scratch` → swapped,
-    /// reflecting at the ends (mass that would leave stays in the edge cell).
-    fn blur_x(&mut self, a: f64) {
-        let nx = self.nx;
-        let k = 1.0 - 2.0 * a;
-        for (src, dst) in self
-            .p
-            .chunks_exact(nx)
-            .zip(self.scratch.chunks_exact_mut(nx))
-        {
-            if nx == 1 {
-                dst[0] = src[0];
-                continue;
-            }
-            dst[0] = k * src[0] + a * (src[0] + src[1]);
-            for i in 1..nx - 1 {
-                dst[i] = k * src[i] + a * (src[i - 1] + src[i + 1]);
-            }
-            dst[nx - 1] = k * src[nx - 1] + a * (src[nx - 2] + src[nx - 1]);
-        }
-        std::mem::swap(&mut self.p, &mut self.scratch);
-    }
-
-    /// One 3-tap pass along y (whole rows at a time), reflecting at the ends.
-    fn blur_y(&mut self, a: f64) {
         let (nx, ny, s) = (self.nx, self.ny, self.slab());
-        let k = 1.0 - 2.0 * a;
-        for b in 0..NB {
-            let src = &self.p[b * s..(b + 1) * s];
-            let dst = &mut self.scratch[b * s..(b + 1) * s];
-            for iy in 0..ny {
-                let (up, dn) = (iy.saturating_sub(1), (iy + 1).min(ny - 1));
-                let row = &src[iy * nx..(iy + 1) * nx];
-                let rup = &src[up * nx..(up + 1) * nx];
-                let rdn = &src[dn * nx..(dn + 1) * nx];
-                let out = &mut dst[iy * nx..(iy + 1) * nx];
-                for i in 0..nx {
-                    out[i] = k * row[i] + a * (rup[i] + rdn[i]);
-                }
+        let r = b * s..(b + 1) * s;
+        shift_slab(
+            &self.p[r.clone()],
+            &mut self.scratch[r.clone()],
+            nx,
+            ny,
+            kx,
+            ky,
+        );
+        self.p[r.clone()].copy_from_slice(&self.scratch[r.clone()]);
+        if self.heading_model == Heading::Tracked {
+            for m in [&mut self.tr.m1, &mut self.tr.m2] {
+                shift_slab(&m[r.clone()], &mut self.scratch[r.clone()], nx, ny, kx, ky);
+                m[r.clone()].copy_from_slice(&self.scratch[r.clone()]);
             }
         }
-        std::mem::swap(&mut self.p, &mut self.scratch);
     }
 
-    /// One 3-tap pass across the heading bins (circular).
-    fn blur_heading(&mut self, a: f64) {
-        let s = self.slab();
-        let k = 1.0 - 2.0 * a;
-        for b in 0..NB {
-            let (bl, br) = ((b + NB - 1) % NB, (b + 1) % NB);
-            let (pl, p0, pr) = (
-                &self.p[bl * s..(bl + 1) * s],
-                &self.p[b * s..(b + 1) * s],
-                &self.p[br * s..(br + 1) * s],
-            );
-            let out = &mut self.scratch[b * s..(b + 1) * s];
-            for c in 0..s {
-                out[c] = k * p0[c] + a * (pl[c] + pr[c]);
-            }
+    /// Applies the linear map `f` (source → destination) to the belief and, tracked, to
+    /// the heading moments.
+    #[inline(always)]
+    fn apply(&mut self, f: impl Fn(&[f64], &mut [f64])) {
+        f(&self.p, &mut self.scratch);
+        std::mem::swap(&mut self.p, &mut self.scratch);
+        if self.heading_model == Heading::Tracked {
+            f(&self.tr.m1, &mut self.scratch);
+            std::mem::swap(&mut self.tr.m1, &mut self.scratch);
+            f(&self.tr.m2, &mut self.scratch);
+            std::mem::swap(&mut self.tr.m2, &mut self.scratch);
         }
-        std::mem::swap(&mut self.p, &mut self.scratch);
     }
 
-    fn blur(&mut self, var: f64, size: f64, f: fn(&mut Markov, f64)) {
+    /// The 3-tap kernels of variance `var` (in units of `size`²) as repeated passes of `f`.
+    #[inline(always)]
+    fn blur(&mut self, var: f64, size: f64, axis: Axis) {
         let a_total = var / (2.0 * size * size);
         if a_total.is_nan() || a_total <= 1e-15 {
             return;
         }
         let passes = (a_total / 0.25).ceil().clamp(1.0, 64.0);
         let a = (a_total / passes).min(0.25);
+        let (nx, ny) = (self.nx, self.ny);
         for _ in 0..passes as usize {
-            f(self, a);
+            self.apply(
+                #[inline(always)]
+                |src, dst| match axis {
+                    Axis::X => blur_x(src, dst, nx, ny, a),
+                    Axis::Y => blur_y(src, dst, nx, ny, a),
+                    Axis::Heading => blur_heading(src, dst, nx, ny, a),
+                },
+            );
         }
     }
 
+    /// Heading noise of variance `q` (rad²), `heading = "tracked"`: every state's heading
+    /// variance grows by `q`; where it then exceeds [`V0`] (a bin's own uniform variance),
+    /// the excess moves mass to the two neighbouring bins, a share `a` each with
+    /// `2·a·BIN² = excess` (at most ¼ per frame; the rest stays in the state's variance for
+    /// the next frame), so the mixture's variance is kept. A belief whose states all hold
+    /// `V0` (the uniform start) is blurred exactly as the thesis form blurs it.
+    #[inline(always)]
+    fn heading_noise(&mut self, q: f64) {
+        if q.is_nan() || q <= 0.0 {
+            return;
+        }
+        let s = self.slab();
+        let tr = &mut self.tr;
+        let two_bin2 = 2.0 * BIN * BIN;
+        for (((&p, &m1), m2), a) in self
+            .p
+            .iter()
+            .zip(&tr.m1)
+            .zip(tr.m2.iter_mut())
+            .zip(tr.a.iter_mut())
+        {
+            let m2q = *m2 + p * q;
+            let (_, v) = Track::offset(p, m1, m2q);
+            let share = ((v - V0) / two_bin2).clamp(0.0, 0.25);
+            *m2 = m2q - two_bin2 * share * p;
+            *a = share;
+        }
+        if crate::fastmath::max(&tr.a) <= 0.0 {
+            return;
+        }
+        for m in [&mut self.p, &mut tr.m1, &mut tr.m2] {
+            let (src, a) = (&*m, &tr.a);
+            for b in 0..NB {
+                let (bl, br) = ((b + NB - 1) % NB, (b + 1) % NB);
+                let out = &mut self.scratch[b * s..(b + 1) * s];
+                let (x0, xl, xr) = (
+                    &src[b * s..(b + 1) * s],
+                    &src[bl * s..(bl + 1) * s],
+                    &src[br * s..(br + 1) * s],
+                );
+                let (a0, al, ar) = (
+                    &a[b * s..(b + 1) * s],
+                    &a[bl * s..(bl + 1) * s],
+                    &a[br * s..(br + 1) * s],
+                );
+                for c in 0..s {
+                    out[c] = (1.0 - 2.0 * a0[c]) * x0[c] + al[c] * xl[c] + ar[c] * xr[c];
+                }
+            }
+            std::mem::swap(m, &mut self.scratch);
+        }
+    }
+
+    #[inline(always)]
     fn normalise(&mut self) {
-        let s: f64 = self.p.iter().sum();
+        let tracked = self.heading_model == Heading::Tracked;
+        let s: f64 = if tracked {
+            crate::fastmath::sum(&self.p)
+        } else {
+            self.p.iter().sum()
+        };
         if s > 0.0 && s.is_finite() {
             let inv = 1.0 / s;
             for v in &mut self.p {
                 *v *= inv;
             }
+            if tracked {
+                for v in &mut self.tr.m1 {
+                    *v *= inv;
+                }
+                for v in &mut self.tr.m2 {
+                    *v *= inv;
+                }
+            }
         } else {
             let u = 1.0 / self.p.len() as f64;
             self.p.fill(u);
+            if tracked {
+                self.tr.m1.fill(0.0);
+                self.tr.m2.fill(u * V0);
+            }
         }
     }
 
@@ -573,11 +912,16 @@ impl Markov {
     }
 
     /// Fills `lik` with p(z|state); false without usable percepts.
+    #[inline(always)]
     fn likelihoods(&mut self) -> bool {
         if self.scan.is_empty() && self.ga_scan.obs.is_empty() {
             return false;
         }
         self.lik.fill(1.0);
+        if self.heading_model == Heading::Tracked {
+            self.tracked_likelihoods();
+            return true;
+        }
         let s = self.slab();
         let floor = self.scan.model.outlier;
         let inv_sb = 1.0 / self.scan.model.bearing_sigma_rad;
@@ -611,18 +955,128 @@ impl Markov {
             }
         }
         if !self.ga_scan.obs.is_empty() {
-            self.ga_likelihoods(floor, inv_sb);
+            self.ga_likelihoods::<false>(floor, inv_sb);
         }
         true
     }
 
+    /// [`Markov::likelihoods`] with `heading = "tracked"` (struct docs): each state is
+    /// scored at its own heading, with the bearing σ² widened by its heading variance
+    /// (the Gaussian of the bearing error marginalised over the state's heading), and the
+    /// frame's bearing errors, weighted by each percept's inlier responsibility, give the
+    /// states' heading offsets and variances after the frame (one Kalman step per state,
+    /// in `tr.d`, `tr.v`).
+    #[inline(always)]
+    fn tracked_likelihoods(&mut self) {
+        let s = self.slab();
+        let floor = self.scan.model.outlier;
+        let heading: [f64; NB] = std::array::from_fn(|b| self.heading(b));
+        let tr = &mut self.tr;
+        let sb2 = tr.sb2;
+        for ((((((((&p, &m1), &m2), d), v), t), f), w), we) in self
+            .p
+            .iter()
+            .zip(&tr.m1)
+            .zip(&tr.m2)
+            .zip(tr.d.iter_mut())
+            .zip(tr.v.iter_mut())
+            .zip(tr.t.iter_mut())
+            .zip(tr.f.iter_mut())
+            .zip(tr.w.iter_mut())
+            .zip(tr.we.iter_mut())
+        {
+            let (dd, vv) = Track::offset(p, m1, m2);
+            let ti = 1.0 / (sb2 + vv);
+            *d = dd;
+            *v = vv;
+            *t = ti;
+            *f = (sb2 * ti).sqrt();
+            *w = 0.0;
+            *we = 0.0;
+        }
+        for o in &self.scan.obs {
+            let qf = (1.0 - floor) * o.q;
+            let cands = &self.scan.cand[o.first..o.end];
+            for (b, &hb) in heading.iter().enumerate() {
+                let bb = wrap1(o.bearing + hb);
+                let [ddx, ddy] = self.res[b];
+                let r = b * s..(b + 1) * s;
+                let (d, tt) = (&tr.d[r.clone()], &tr.t[r.clone()]);
+                for (k, &(_, li)) in cands.iter().enumerate() {
+                    let base = li * 5 * s;
+                    let tab: [&[f64]; 5] =
+                        std::array::from_fn(|f| &tr.cols[base + f * s..base + (f + 1) * s]);
+                    track_column(
+                        tab,
+                        o.range,
+                        o.inv_sr,
+                        bb,
+                        ddx,
+                        ddy,
+                        d,
+                        tt,
+                        &mut tr.bm,
+                        &mut tr.be,
+                        k == 0,
+                    );
+                }
+                // the percept's likelihood, then its Kalman step on each state's heading
+                // (prior N(δ, v), measurement e + ε ~ N(0, σ_b²) weighted by the inlier
+                // responsibility r): v′ = v·σ_b²/(σ_b² + r·v), δ′ = δ − r·v·e/(σ_b² + r·v)
+                for ((((((l, d), v), t), f), &m), &e) in self.lik[r.clone()]
+                    .iter_mut()
+                    .zip(&mut tr.d[r.clone()])
+                    .zip(&mut tr.v[r.clone()])
+                    .zip(&mut tr.t[r.clone()])
+                    .zip(&mut tr.f[r.clone()])
+                    .zip(&tr.bm)
+                    .zip(&tr.be)
+                {
+                    let qm = qf * *f * m;
+                    let lv = floor + qm;
+                    *l *= lv;
+                    let resp = if lv > 0.0 { qm / lv } else { 0.0 };
+                    let k = 1.0 / (sb2 + resp * *v);
+                    let dd = *d - resp * *v * e * k;
+                    let vv = (*v * sb2 * k).clamp(V_MIN, V_MAX);
+                    let ti = 1.0 / (sb2 + vv);
+                    *d = dd.clamp(-BIN / 2.0, BIN / 2.0);
+                    *v = vv;
+                    *t = ti;
+                    *f = (sb2 * ti).sqrt();
+                }
+            }
+        }
+        if self.ga_scan.obs.is_empty() {
+            return;
+        }
+        self.ga_likelihoods::<true>(floor, 0.0);
+        // the populations' Kalman step, as the percepts' above but for all of them at
+        // once (Σ r = w, Σ r·e = we): v′ = 1 / (1/v + w/σ_b²), δ′ = δ − v′·we/σ_b²
+        let tr = &mut self.tr;
+        for (((d, v), &w), &we) in tr.d.iter_mut().zip(tr.v.iter_mut()).zip(&tr.w).zip(&tr.we) {
+            let k = 1.0 / (sb2 + w * *v);
+            let dd = *d - *v * we * k;
+            let vv = *v * sb2 * k;
+            *d = dd.clamp(-BIN / 2.0, BIN / 2.0);
+            *v = vv.clamp(V_MIN, V_MAX);
+        }
+    }
+
     /// Multiplies `lik` by Algorithm 2's occupation grid of the frame's populations
     /// (struct docs), accumulated in `scratch`.
-    fn ga_likelihoods(&mut self, floor: f64, inv_sb: f64) {
+    ///
+    /// `TRACKED` (`heading = "tracked"`): each state is scored at its own heading with its
+    /// widened σ (`inv_sb` unused), and each population's bearing errors, weighted by the
+    /// individuals' values, count as one bearing of the state's Kalman step, weighted by
+    /// the population's responsibility.
+    #[inline(always)]
+    fn ga_likelihoods<const TRACKED: bool>(&mut self, floor: f64, inv_sb: f64) {
         let (nx, s) = (self.nx, self.slab());
         let t = self.exp;
         let ga = &mut self.ga_scan;
         let grid = &mut self.scratch;
+        let tr = &mut self.tr;
         grid.fill(0.0);
         let mut pt_base = 0;
         for o in &ga.obs {
@@ -645,11 +1099,19 @@ impl Markov {
                     let x = self.x0 + ((c % nx) as f64 + 0.5) * self.cell + ddx;
                     let y = self.y0 + ((c / nx) as f64 + 0.5) * self.cell + ddy;
                     let mut best = 0.0f64;
+                    let mut best_e = 0.0;
+                    let i = b * s + c;
+                    let (dl, tt) = if TRACKED {
+                        (tr.d[i], tr.t[i])
+                    } else {
+                        (0.0, 0.0)
+                    };
                     for (k, &(li, point)) in cands.iter().enumerate() {
                         let [r0, ca, sa, a0, ir0] = self.table[li * s + c];
                         let r = r0 - (ca * ddx + sa * ddy);
                         let alpha = a0 + (sa * ddx - ca * ddy) * ir0;
                         let mut acc = 0.0;
+                        let mut acc_e = 0.0;
                         for (j, ind) in inds.iter().enumerate() {
                             let dist = if point {
                                 let [px, py] = pts[j * n_cand + k];
@@ -662,12 +1124,29 @@ impl Markov {
                             if cone <= 0.0 {
                                 continue;
                             }
-                            let eb = wrap1(bbs[j] - alpha) * inv_sb;
-                            acc += ind.f * cone * exp_neg_half(t, eb * eb);
+                            if TRACKED {
+                                let e = wrap1(bbs[j] + dl - alpha);
+                                let v = ind.f * cone * exp_neg_half(t, e * e * tt);
+                                acc += v;
+                                acc_e += v * e;
+                            } else {
+                                let eb = wrap1(bbs[j] - alpha) * inv_sb;
+                                acc += ind.f * cone * exp_neg_half(t, eb * eb);
+                            }
                         }
                         let m = acc * inv_n;
                         if m > best {
                             best = m;
+                            best_e = if acc > 0.0 { acc_e / acc } else { 0.0 };
+                        }
+                    }
+                    if TRACKED {
+                        best *= tr.f[i];
+                        if best > 0.0 {
+                            let qm = (1.0 - floor) * best.min(1.0);
+                            let resp = qm / (floor + qm);
+                            tr.w[i] += resp;
+                            tr.we[i] += resp * best_e;
                         }
                     }
                     *g += best;
@@ -681,13 +1160,40 @@ impl Markov {
         }
     }
 
-    /// Position and heading of a state.
+    /// Position and heading of a state (tracked: with its own heading offset).
     fn state_pose(&self, b: usize, ix: usize, iy: usize) -> (f64, f64, f64) {
         (
             self.x0 + (ix as f64 + 0.5) * self.cell + self.res[b][0],
             self.y0 + (iy as f64 + 0.5) * self.cell + self.res[b][1],
-            self.heading(b),
+            match self.heading_model {
+                Heading::Thesis => self.heading(b),
+                Heading::Tracked => {
+                    self.heading(b) + self.offset(b * self.slab() + iy * self.nx + ix).0
+                }
+            },
         )
+    }
+
+    /// Heading offset and variance of state `i` (the thesis form: the bin's centre and
+    /// the variance of a bin).
+    fn offset(&self, i: usize) -> (f64, f64) {
+        match self.heading_model {
+            Heading::Thesis => (0.0, V0),
+            Heading::Tracked => Track::offset(self.p[i], self.tr.m1[i], self.tr.m2[i]),
+        }
+    }
+
+    /// The mass-weighted mean heading offset of bin `b` (tracked).
+    #[inline(always)]
+    fn bin_offset(&self, b: usize) -> f64 {
+        let r = b * self.slab()..(b + 1) * self.slab();
+        let m = crate::fastmath::sum(&self.p[r.clone()]);
+        let m1 = crate::fastmath::sum(&self.tr.m1[r]);
+        if m > 0.0 {
+            (m1 / m).clamp(-BIN / 2.0, BIN / 2.0)
+        } else {
+            0.0
+        }
     }
 
     #[cfg(test)]
@@ -706,17 +1212,23 @@ fn parabola(lm: f64, l0: f64, lp: f64) -> f64 {
     }
 }
 
-impl Localizer for Markov {
-    fn name(&self) -> &'static str {
-        self.name
-    }
-
-    fn predict(&mut self, odo: &Pose2) {
+/// The bodies of [`Localizer::predict`] and [`Localizer::update`], inlined into the
+/// vector-compiled wrappers of the tracked form.
+impl Markov {
+    #[inline(always)]
+    fn predict_impl(&mut self, odo: &Pose2) {
         if !odo.is_finite() {
             return;
         }
+        let tracked = self.heading_model == Heading::Tracked;
         for b in 0..NB {
-            let (s, c) = libm::sincos(self.heading(b));
+            // tracked: the bin moves along its mass's mean heading
+            let th = if tracked {
+                self.heading(b) + self.bin_offset(b)
+            } else {
+                self.heading(b)
+            };
+            let (s, c) = libm::sincos(th);
             self.res[b][0] += c * odo.x - s * odo.y;
             self.res[b][1] += s * odo.x + c * odo.y;
             let kx = (self.res[b][0] / self.cell).round();
@@ -734,6 +1246,10 @@ impl Localizer for Markov {
             let s = self.slab();
             // mass of bin b moves to bin b + k, with its residual
             self.p.rotate_right(k * s);
+            if tracked {
+                self.tr.m1.rotate_right(k * s);
+                self.tr.m2.rotate_right(k * s);
+            }
             self.res.rotate_right(k);
             self.rho -= kb * BIN;
         }
@@ -743,13 +1259,18 @@ impl Localizer for Markov {
         // variances, which keeps the step's total variance
         let var_t = (sx * sx + sy * sy) / 2.0;
         let cell = self.cell;
-        self.blur(var_t, cell, Markov::blur_x);
-        self.blur(var_t, cell, Markov::blur_y);
-        self.blur(sth * sth, BIN, Markov::blur_heading);
+        self.blur(var_t, cell, Axis::X);
+        self.blur(var_t, cell, Axis::Y);
+        if tracked {
+            self.heading_noise(sth * sth);
+        } else {
+            self.blur(sth * sth, BIN, Axis::Heading);
+        }
         self.normalise();
     }
 
-    fn update(&mut self, percepts: &Percepts) {
+    #[inline(always)]
+    fn update_impl(&mut self, percepts: &Percepts) {
         self.load(percepts);
         if !self.likelihoods() {
             return;
@@ -767,6 +1288,7 @@ impl Localizer for Markov {
         }
         let inv_post = 1.0 / s_post;
         let b = self.blend;
+        let tracked = self.heading_model == Heading::Tracked;
         match (self.variant, q) {
             (Variant::Iqe, Some(QualityClass::High)) => {
                 let s_lik: f64 = self.lik.iter().sum();
@@ -774,8 +1296,23 @@ impl Localizer for Markov {
                 for ((p, &sc), &l) in self.p.iter_mut().zip(&self.scratch).zip(&self.lik) {
                     *p = (1.0 - b) * sc * inv_post + b * l * inv_lik;
                 }
+                if tracked {
+                    self.tr.moments_from(&self.p, 0.0);
+                }
             }
             (Variant::Iqe, Some(QualityClass::Low)) => {
+                if tracked {
+                    // the prediction's share keeps its heading moments
+                    for m in [&mut self.tr.m1, &mut self.tr.m2] {
+                        for v in m.iter_mut() {
+                            *v *= b;
+                        }
+                    }
+                    for (l, &sc) in self.lik.iter_mut().zip(&self.scratch) {
+                        *l = (1.0 - b) * sc * inv_post;
+                    }
+                    self.tr.moments_from(&self.lik, 1.0);
+                }
                 for (p, &sc) in self.p.iter_mut().zip(&self.scratch) {
                     *p = (1.0 - b) * sc * inv_post + b * *p;
                 }
@@ -783,6 +1320,9 @@ impl Localizer for Markov {
             _ => {
                 for (p, &sc) in self.p.iter_mut().zip(&self.scratch) {
                     *p = sc * inv_post;
+                }
+                if tracked {
+                    self.tr.moments_from(&self.p, 0.0);
                 }
             }
         }
@@ -792,8 +1332,41 @@ impl Localizer for Markov {
             for v in &mut self.p {
                 *v = keep * *v + u;
             }
+            if tracked {
+                // the uniform share: offset 0, the variance of a bin
+                for (m1, m2) in self.tr.m1.iter_mut().zip(self.tr.m2.iter_mut()) {
+                    *m1 *= keep;
+                    *m2 = keep * *m2 + u * V0;
+                }
+            }
         }
         self.normalise();
+    }
+}
+
+impl Localizer for Markov {
+    fn name(&self) -> &'static str {
+        self.name
+    }
+
+    fn predict(&mut self, odo: &Pose2) {
+        match self.heading_model {
+            Heading::Thesis => self.predict_impl(odo),
+            Heading::Tracked => crate::fastmath::vectorized(
+                #[inline(always)]
+                || self.predict_impl(odo),
+            ),
+        }
+    }
+
+    fn update(&mut self, percepts: &Percepts) {
+        match self.heading_model {
+            Heading::Thesis => self.update_impl(percepts),
+            Heading::Tracked => crate::fastmath::vectorized(
+                #[inline(always)]
+                || self.update_impl(percepts),
+            ),
+        }
     }
 
     /// Every state (cell centre and heading, as `state_pose` places them) with
@@ -883,17 +1456,24 @@ impl Localizer for Markov {
             } else {
                 0.0
             };
-            let ot = parabola(
-                ln(self.p[idx((bb + NB - 1) % NB, bx, by)]),
-                l0,
-                ln(self.p[idx((bb + 1) % NB, bx, by)]),
-            );
+            // tracked: the state's own heading is the refined one
+            let ot = match self.heading_model {
+                Heading::Tracked => 0.0,
+                Heading::Thesis => parabola(
+                    ln(self.p[idx((bb + NB - 1) % NB, bx, by)]),
+                    l0,
+                    ln(self.p[idx((bb + 1) % NB, bx, by)]),
+                ),
+            };
             ex = cx + ox * self.cell;
             ey = cy + oy * self.cell;
             et = ct + ot * BIN;
         }
         let mut cov = [[0.0; 3]; 3];
+        // the heading's own variance: the bin's (thesis) or the states' (tracked)
+        let mut var_th = V0;
         if m > 0.0 {
+            let mut vm = 0.0;
             for &(b, ix, iy, w) in &members[..k] {
                 let (px, py, pt) = self.state_pose(b, ix, iy);
                 let d = [px - ex, py - ey, field::angle_diff(pt, et)];
@@ -902,11 +1482,15 @@ impl Localizer for Markov {
                         *v += w * d[a] * d[c2] / m;
                     }
                 }
+                vm += w * self.offset(idx(b, ix, iy)).1;
+            }
+            if self.heading_model == Heading::Tracked {
+                var_th = vm / m;
             }
         }
         cov[0][0] += self.cell * self.cell / 12.0;
         cov[1][1] += self.cell * self.cell / 12.0;
-        cov[2][2] += BIN * BIN / 12.0;
+        cov[2][2] += var_th;
         Estimate {
             pose: Pose2::new(ex, ey, et),
             covariance: cov,
@@ -920,7 +1504,7 @@ mod tests {
     //! The grid is a probability distribution: it must sum to 1 after every prediction and
     //! every update, whatever the motion and whatever the percepts (none, contradictory,
     //! absurd, with or without a GA population, with absurd genes), for every update rule,
-    //! every quality class and every reading of the θ gene.
+    //! every quality class, every reading of the θ gene and both heading forms.
     use super::*;
     use field::{FieldMap, FrameQuality, GaIndividual, Material, ObjectKind, ParamValue, Params};
     use proptest::prelude::*;
@@ -937,6 +1521,7 @@ mod tests {
             quality in proptest::option::of(0u8..3),
             variant in 0u8..3,
             theta in 0u8..3,
+            thesis in proptest::bool::ANY,
         ) {
             let f = FieldMap::four_legged_2007();
             let lm = f.landmarks();
@@ -945,6 +1530,9 @@ mod tests {
             if variant == Variant::GaGrid {
                 let t = ["off", "normal", "view"][theta as usize];
                 params.set("ga_theta", ParamValue::Str(t.into()));
+            }
+            if thesis {
+                params.set("heading", ParamValue::Str("thesis".into()));
             }
             let ctx = robot::RobotSetup { field: &f, landmarks: &lm, camera: robot::example_camera(), frame_rate_hz: 30.0, start: Some(Pose2::IDENTITY), seed: robot::RobotSeed::from_root(1), params: &params };
             let mut g = Markov::new(&ctx, variant).unwrap();
@@ -983,6 +1571,15 @@ mod tests {
                 prop_assert!((g.mass() - 1.0).abs() < 1e-9, "after update {}", g.mass());
                 prop_assert!(g.p.iter().all(|v| v.is_finite() && *v >= 0.0));
                 prop_assert!(g.estimate().pose.is_finite());
+                // tracked: every state's heading moments are a Gaussian within its bin
+                if !thesis {
+                    for i in 0..g.p.len() {
+                        let (m1, m2) = (g.tr.m1[i], g.tr.m2[i]);
+                        prop_assert!(m1.is_finite() && m2.is_finite());
+                        let (d, v) = g.offset(i);
+                        prop_assert!(d.abs() <= BIN / 2.0 && (V_MIN..=V_MAX).contains(&v));
+                    }
+                }
             }
         }
     }
@@ -994,7 +1591,10 @@ mod tests {
     fn agreeing_population_peaks_at_its_fitness_on_the_true_pose() {
         let f = FieldMap::four_legged_2007();
         let lm = f.landmarks();
-        let params = Params::new();
+        // the thesis form: every state's heading is its bin's (tracked, the bearing's
+        // Gaussian is also scaled by √(σ_b²/(σ_b² + v)), which is 1 only once v is small)
+        let mut params = Params::new();
+        params.set("heading", ParamValue::Str("thesis".into()));
         let ctx = robot::RobotSetup {
             field: &f,
             landmarks: &lm,
@@ -1053,6 +1653,7 @@ mod tests {
         let lm = f.landmarks();
         let mut params = Params::new();
         params.set("ga_theta", ParamValue::Str("view".into()));
+        params.set("heading", ParamValue::Str("thesis".into()));
         let ctx = robot::RobotSetup {
             field: &f,
             landmarks: &lm,
