@@ -60,6 +60,11 @@ pub struct WorldConfig {
     /// The camera sensor's noise: the world's, fixed for the run (the robot cannot ask
     /// for other noise).
     pub sensor_noise: SensorNoise,
+    /// σ of the head-encoder (joint-angle) noise, radians: the head yaw and pitch the
+    /// robot's camera model reports (`Observation::camera`) differ from the joints the
+    /// frame was rendered with by an independent normal deviate of this σ per joint and
+    /// frame (0 = exact encoders, no draw).
+    pub head_encoder_sigma_rad: f64,
     /// Whether frames are rendered (off only for oracle-only sweeps).
     pub render: bool,
     /// Scripted events, sorted by frame.
@@ -114,6 +119,7 @@ impl WorldConfig {
             lighting: Lighting::default(),
             sensor: SensorControls::default(),
             sensor_noise: SensorNoise::default(),
+            head_encoder_sigma_rad: 0.0,
             render: false,
             events: vec![],
         })
@@ -189,6 +195,13 @@ impl WorldConfig {
         }
         validate_lighting("lighting", &self.lighting)?;
         validate_sensor("sensor", &self.sensor, &self.sensor_noise)?;
+        let enc = head_encoder_key();
+        if !enc.allows(self.head_encoder_sigma_rad.to_degrees()) {
+            return bad(format!(
+                "sensor.head_encoder_sigma_deg = {} must be in [0, 10]",
+                self.head_encoder_sigma_rad.to_degrees()
+            ));
+        }
         validate_odometry(&self.odometry)?;
         let duration = |key: String, v: f64| {
             if v.is_finite() && v >= 0.0 {
@@ -398,6 +411,19 @@ pub fn sensor_keys() -> [Real; 4] {
             "shot-noise variance per unit signal",
         ),
     ]
+}
+
+/// The `[sensor]` key of the head-encoder noise ([`WorldConfig::head_encoder_sigma_rad`],
+/// declared in degrees).
+pub fn head_encoder_key() -> Real {
+    Real::new(
+        "head_encoder_sigma_deg",
+        0.0,
+        0.0..=10.0,
+        "deg",
+        "head-encoder σ: the measured head yaw and pitch differ from the true joints by \
+         this per joint and frame",
+    )
 }
 
 fn validate_lighting(what: &str, l: &Lighting) -> Result<(), SimError> {

@@ -146,7 +146,8 @@ pub struct Observation {
     /// Odometry: the motion since the previous frame as the walking engine believes it,
     /// in the robot frame of the previous frame.
     pub odometry: Pose2,
-    /// The robot's own camera model at the capture, with measured head joints.
+    /// The robot's own camera model at the capture, with measured head joints (the true
+    /// ones plus the head-encoder noise, `WorldConfig::head_encoder_sigma_rad`).
     pub camera: CameraModel,
     /// Sensor controls the frame was captured with.
     pub sensor: SensorControls,
@@ -241,6 +242,8 @@ pub struct World {
     event_rng: ChaCha8Rng,
     image_rng: ChaCha8Rng,
     kidnap_rng: ChaCha8Rng,
+    /// Head-encoder noise (drawn only when `head_encoder_sigma_rad` > 0).
+    encoder_rng: ChaCha8Rng,
     // output
     renderer: Option<Renderer>,
     frame: Frame,
@@ -481,6 +484,7 @@ impl World {
             event_rng: rng("events"),
             image_rng: rng("image-noise"),
             kidnap_rng: rng("kidnap-random"),
+            encoder_rng: rng("head-encoder"),
             renderer,
             frame,
             tick: 0,
@@ -1119,12 +1123,26 @@ impl World {
             );
         }
 
+        // the robot's camera model: the joints as its encoders read them
+        let mut camera = self.camera;
+        let enc = self.config.head_encoder_sigma_rad;
+        if enc > 0.0 {
+            let n: [f64; 2] = [
+                self.encoder_rng.sample(StandardNormal),
+                self.encoder_rng.sample(StandardNormal),
+            ];
+            let measured = HeadJoints {
+                yaw_rad: self.head.yaw_rad + enc * n[0],
+                pitch_rad: self.head.pitch_rad + enc * n[1],
+            };
+            camera.set_pose(measured, 0.0);
+        }
         let obs = Observation {
             frame_index: self.frame_index,
             tick,
             t_s: tick as f64 * self.dt,
             odometry: self.odometry,
-            camera: self.camera,
+            camera,
             sensor: self.sensor,
             fallen,
             penalized,

@@ -137,3 +137,58 @@ fn events_fire_in_frame_order_whatever_the_config_order() {
     assert_eq!(fired[5], vec!["blur", "kidnap"]);
     assert_eq!(fired.iter().map(Vec::len).sum::<usize>(), 3);
 }
+
+/// The head-encoder noise: exact encoders report the true joints; with a σ the robot's
+/// camera model is off by about σ per joint (measured spread within 20 % over 600
+/// frames), the world's own camera (rendering, visibility) keeps the true joints, the
+/// walk and odometry do not change, and the same seed gives the same readings.
+#[test]
+fn head_encoder_noise_perturbs_only_the_robots_camera() {
+    let cmd = Command {
+        head: HeadJoints {
+            yaw_rad: 0.3,
+            pitch_rad: -0.2,
+        },
+        ..walk(0.1, 0.0, 0.2)
+    };
+    let exact: Vec<_> = {
+        let mut w = World::new(aibo(), 5).unwrap();
+        (0..600)
+            .map(|_| {
+                let (o, t) = w.step(&cmd);
+                assert_eq!(o.camera.joints(), w.camera().joints());
+                (o, t)
+            })
+            .collect()
+    };
+    let sigma = 2f64.to_radians();
+    let noisy = |seed| {
+        let mut cfg = aibo();
+        cfg.head_encoder_sigma_rad = sigma;
+        let mut w = World::new(cfg, seed).unwrap();
+        let mut out = Vec::new();
+        for _ in 0..600 {
+            let (o, t) = w.step(&cmd);
+            let truth = w.camera().joints();
+            out.push((o, t, truth));
+        }
+        out
+    };
+    let a = noisy(5);
+    let (mut s2y, mut s2p) = (0.0, 0.0);
+    for ((o, t, truth), (oe, te)) in a.iter().zip(&exact) {
+        assert_eq!(o.odometry, oe.odometry);
+        assert_eq!(t.pose, te.pose);
+        assert_eq!(*truth, oe.camera.joints());
+        s2y += (o.camera.joints().yaw_rad - truth.yaw_rad).powi(2);
+        s2p += (o.camera.joints().pitch_rad - truth.pitch_rad).powi(2);
+    }
+    for s2 in [s2y, s2p] {
+        let sd = (s2 / 600.0).sqrt();
+        assert!((sd / sigma - 1.0).abs() < 0.2, "measured σ {sd} vs {sigma}");
+    }
+    let b = noisy(5);
+    for (x, y) in a.iter().zip(&b) {
+        assert_eq!(x.0.camera.joints(), y.0.camera.joints());
+    }
+}

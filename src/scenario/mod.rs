@@ -467,7 +467,7 @@ fn build(doc: &Doc<'_>, raw: RawScenario) -> Result<Scenario, ScenarioError> {
     let head = build_head(doc, &robot)?;
     let odometry = build_odometry(&raw.odometry).at(doc)?;
     let lighting = build_lighting("lighting", &raw.lighting, &Lighting::default()).at(doc)?;
-    let (sensor, sensor_noise) = build_sensor(&raw.sensor).at(doc)?;
+    let (sensor, sensor_noise, head_encoder_sigma_rad) = build_sensor(&raw.sensor).at(doc)?;
     let (ball, ball_rolling_decel_mps2) = match &raw.ball {
         None => (None, DEFAULT_BALL_ROLLING_DECEL_MPS2),
         Some(b) => {
@@ -517,6 +517,7 @@ fn build(doc: &Doc<'_>, raw: RawScenario) -> Result<Scenario, ScenarioError> {
         lighting,
         sensor,
         sensor_noise,
+        head_encoder_sigma_rad,
         render: raw.render,
         events,
     };
@@ -953,7 +954,7 @@ fn build_lighting(table: &str, l: &RawLighting, base: &Lighting) -> Result<Light
 
 /// `[sensor]`: the start controls the robot may change later (exposure, gain) and the
 /// world's noise (read, shot), which only the scenario sets.
-fn build_sensor(s: &RawSensor) -> Result<(SensorControls, SensorNoise), Issue> {
+fn build_sensor(s: &RawSensor) -> Result<(SensorControls, SensorNoise, f64), Issue> {
     let d = SensorControls::default();
     let n = SensorNoise::default();
     let [ex, ga, rn, sn] = sim::config::sensor_keys();
@@ -965,7 +966,9 @@ fn build_sensor(s: &RawSensor) -> Result<(SensorControls, SensorNoise), Issue> {
         read_noise: declared("sensor", &rn, s.read_noise, n.read_noise)?,
         shot_noise: declared("sensor", &sn, s.shot_noise, n.shot_noise)?,
     };
-    Ok((controls, noise))
+    let enc = sim::config::head_encoder_key();
+    let encoder_deg = declared("sensor", &enc, s.head_encoder_sigma_deg, enc.default)?;
+    Ok((controls, noise, encoder_deg.to_radians()))
 }
 
 fn build_oracle(o: &RawOracle) -> Result<OracleConfig, Issue> {

@@ -253,6 +253,7 @@ pub(crate) struct RawSensor {
     pub gain: Option<f64>,
     pub read_noise: Option<f64>,
     pub shot_noise: Option<f64>,
+    pub head_encoder_sigma_deg: Option<f64>,
 }
 
 /// `[ball]`.
