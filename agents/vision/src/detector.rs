@@ -138,6 +138,25 @@ pub const REGISTRATIONS: &[Registration] = &[
         "genetic algorithm, cellular, restart after 25 % non-improving generations",
         |setup| ga(setup, GaVariant::CellularRestarts),
     ),
+    Registration::new(
+        "ga-ball",
+        "genetic algorithm per plausible goal/beacon and the ball (d, α, β), panmictic, restarts",
+        |setup| {
+            let frontend = Frontend::new(setup.params)?;
+            let detector = GaDetector::new(
+                setup.field,
+                GaVariant::PanmicticRestarts,
+                setup.params,
+                setup.seed,
+            )?
+            .with_ball(setup.field, setup.seed);
+            Ok(Box::new(OnFrontend {
+                name: "ga-ball",
+                frontend,
+                detector,
+            }))
+        },
+    ),
 ];
 
 /// Every detector, in registry order.

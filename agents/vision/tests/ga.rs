@@ -533,3 +533,93 @@ fn white_goal_above_field_lines_is_found_within_tolerance() {
     );
     assert!(mean < WHITE_GOAL_TOLERANCE.0, "mean relative error {mean}");
 }
+
+/// The GA ball detector (`ga-ball`, thesis §6.2.1): a ball in view at 0.6–1.5 m in
+/// front of the NAO (2008 field) and the AIBO is ranged by the best individual within
+/// 15 % with β derived and 35 % with β evolved (a floating ball of another size fits
+/// too: 22.6 % at 0.6 m on the NAO, the rest under 6 %), at the right bearing, reported as
+/// an orange ball without a landmark; a frame without the ball reports none.
+#[test]
+fn ga_ball_ranges_a_ball_in_view_and_reports_none_without_one() {
+    for (field, robot) in [
+        (FieldMap::spl_2008(), "nao-v3"),
+        (FieldMap::four_legged_2007(), "aibo-ers7"),
+    ] {
+        let pose = Pose2::new(0.5, 0.1, 0.0);
+        let r_ball = field.ball_diameter_m / 2.0;
+        for (dist, bearing) in [(0.6, 0.1), (1.0, -0.15), (1.5, 0.0)] {
+            let at = DVec2::new(pose.x, pose.y)
+                + DVec2::new(libm::cos(bearing), libm::sin(bearing)) * dist;
+            let joints = HeadJoints {
+                yaw_rad: 0.0,
+                pitch_rad: 0.35,
+            };
+            let (frame, cam) = common::render(
+                &field,
+                &pose,
+                &Shot {
+                    robot,
+                    joints,
+                    ball: Some(at.extend(r_ball)),
+                    ..Shot::default()
+                },
+            );
+            for derived in ["false", "true"] {
+                let mut d = GaDetector::new(
+                    &field,
+                    GaVariant::PanmicticRestarts,
+                    &params(&[("derived_beta", derived)]),
+                    robot::RobotSeed::from_root(3),
+                )
+                .unwrap()
+                .with_ball(&field, robot::RobotSeed::from_root(3));
+                let mut out = Percepts::default();
+                for _ in 0..3 {
+                    d.detect(&frame, &cam, &mut out);
+                }
+                let balls: Vec<&Percept> = out
+                    .items
+                    .iter()
+                    .filter(|p| p.kind == ObjectKind::Ball)
+                    .collect();
+                assert_eq!(balls.len(), 1, "{robot} {dist} m: {:?}", out.items);
+                let b = balls[0];
+                assert_eq!(b.landmark, None);
+                assert_eq!(b.material, field::Material::Orange);
+                assert!(b.orientation_rad.is_none());
+                let truth = true_range(&pose, at);
+                let rel = (b.range_m - truth).abs() / truth;
+                eprintln!(
+                    "{robot} ball {dist} m derived_beta={derived}: {:.3} m ({:.1} %), bearing {:.3} vs {bearing}, fitness {:.3}",
+                    b.range_m,
+                    100.0 * rel,
+                    b.bearing_rad,
+                    b.quality
+                );
+                let tol = if derived == "true" { 0.15 } else { 0.35 };
+                assert!(rel < tol, "{robot} {dist} m: {} vs {truth}", b.range_m);
+                assert!((b.bearing_rad - bearing).abs() < 0.05);
+            }
+        }
+        // no ball in the frame: no ball percept
+        let (frame, cam) = common::render(
+            &field,
+            &pose,
+            &Shot {
+                robot,
+                ..Shot::default()
+            },
+        );
+        let mut d = GaDetector::new(
+            &field,
+            GaVariant::PanmicticRestarts,
+            &Params::new(),
+            robot::RobotSeed::from_root(3),
+        )
+        .unwrap()
+        .with_ball(&field, robot::RobotSeed::from_root(3));
+        let mut out = Percepts::default();
+        d.detect(&frame, &cam, &mut out);
+        assert!(out.items.iter().all(|p| p.kind != ObjectKind::Ball));
+    }
+}

@@ -20,7 +20,8 @@ fn every_registered_detector_builds_by_name_and_needs_frames() {
             "ga-panmictic",
             "ga-panmictic-restarts",
             "ga-cellular",
-            "ga-cellular-restarts"
+            "ga-cellular-restarts",
+            "ga-ball"
         ]
     );
     for name in names {

@@ -1,5 +1,7 @@
 //! The genetic-algorithm detectors (thesis §4.1.1–4.1.2, §6.2; methods §2.3–2.4):
-//! `ga-panmictic`, `ga-panmictic-restarts`, `ga-cellular`, `ga-cellular-restarts`.
+//! `ga-panmictic`, `ga-panmictic-restarts`, `ga-cellular`, `ga-cellular-restarts`, and
+//! `ga-ball` (panmictic with restarts, with a population for the ball too:
+//! [`GaDetector::with_ball`]).
 //!
 //! One small GA per *plausible* object per frame: an object (a goal colour, a beacon) is
 //! plausible when the cleaned segmentation holds at least `min_pixels` pixels of each of
@@ -401,6 +403,20 @@ impl GaDetector {
         })
     }
 
+    /// Adds the ball ([`GaObject::ball`], thesis §6.2.1, Tables 6.1 and 6.4) to the
+    /// objects, last, and moves the random stream to `"ga-ball"` (the `ga-ball`
+    /// detector: panmictic with restarts, as in the thesis's experiment 1). The ball is
+    /// plausible with `min_pixels` orange pixels; it takes no part in the overlap check
+    /// (its colour is no other object's).
+    pub fn with_ball(mut self, field: &FieldMap, seed: RobotSeed) -> GaDetector {
+        let ball = GaObject::ball(field);
+        self.used[ball.class as usize] = true;
+        self.objects.push(ball);
+        self.states.push(ObjectState::default());
+        self.rng = ChaCha8Rng::from_seed(seed.stream("ga-ball"));
+        self
+    }
+
     /// The variant.
     pub fn variant(&self) -> GaVariant {
         self.variant
@@ -519,13 +535,16 @@ impl GaDetector {
         let n = self.candidates.len();
         for k in 0..n {
             let c = &self.candidates[k];
-            let covered = self.candidates.iter().any(|o| {
-                let stronger =
-                    o.hits > c.hits || (o.hits == c.hits && o.percept.quality > c.percept.quality);
-                o.object != c.object
-                    && stronger
-                    && covered_share(&c.bbox, &o.bbox) >= self.params.overlap
-            });
+            let ball = |i: usize| self.objects[i].kind == field::ObjectKind::Ball;
+            let covered = !ball(c.object)
+                && self.candidates.iter().any(|o| {
+                    let stronger = o.hits > c.hits
+                        || (o.hits == c.hits && o.percept.quality > c.percept.quality);
+                    !ball(o.object)
+                        && o.object != c.object
+                        && stronger
+                        && covered_share(&c.bbox, &o.bbox) >= self.params.overlap
+                });
             if covered {
                 let v = std::mem::take(&mut self.candidates[k].percept.population);
                 self.pool.push(v);

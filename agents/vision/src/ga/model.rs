@@ -10,7 +10,8 @@
 //! bottom edges at the strip's centre column; there are as many strips as it takes for
 //! neither an edge's v nor a side's u to move more than `strip_px` within one (at most
 //! `max_strips`), so slanted edges (head yaw, tilt, oblique goals) are followed to a few
-//! pixels and a goal seen face-on costs a handful of rectangles. Panels of *disjoint* models (posts, crossbar; bands) are counted
+//! pixels and a goal seen face-on costs a handful of rectangles. The ball (`ga-ball`) is
+//! a stack of slabs facing the camera, each the sphere's chord wide. Panels of *disjoint* models (posts, crossbar; bands) are counted
 //! separately; the walls of a box goal are one *connected* silhouette (per strip the
 //! union of the walls' intervals, which overlap in the image).
 
@@ -56,7 +57,17 @@ pub enum Shape {
         /// Upper band's top, metres.
         z_top_m: f64,
     },
+    /// The ball: a sphere resting on its reference point, seen as a stack of
+    /// [`BALL_SLABS`] horizontal slabs facing the camera, each as wide as the sphere's
+    /// chord at the slab's middle height (its silhouette to within a slab).
+    Ball {
+        /// Diameter, metres.
+        diameter_m: f64,
+    },
 }
+
+/// Slabs of the ball's silhouette ([`Shape::Ball`]).
+pub const BALL_SLABS: usize = 6;
 
 /// One object the detector keeps a population for.
 #[derive(Debug, Clone, PartialEq)]
@@ -126,7 +137,7 @@ impl GaObject {
                 height_m,
                 ..
             } => ((2.0 * half_width_m + wall_m) * height_m, height_m / 2.0),
-            Shape::Beacon { .. } => unreachable!(),
+            Shape::Beacon { .. } | Shape::Ball { .. } => unreachable!(),
         };
         let same = field.own_goal_material == field.opp_goal_material;
         let ends = [
@@ -186,6 +197,23 @@ impl GaObject {
             });
         }
         out
+    }
+
+    /// The ball of a field (`ga-ball`): orange, no landmark, no θ gene, seen face-on as a
+    /// disc of the ball's diameter whose centre is a radius above the reference point.
+    pub fn ball(field: &FieldMap) -> GaObject {
+        let d = field.ball_diameter_m;
+        GaObject {
+            name: "ball".into(),
+            kind: ObjectKind::Ball,
+            material: Material::Orange,
+            landmark: None,
+            shape: Shape::Ball { diameter_m: d },
+            class: ColourClass::Orange,
+            lower_class: ColourClass::Orange,
+            area_m2: std::f64::consts::PI * d * d / 4.0,
+            centre_height_m: d / 2.0,
+        }
     }
 
     /// The distinct colour classes of the object (F is the union of their pixels).
@@ -476,6 +504,18 @@ impl Projector {
                 );
                 self.push(camera, a, b, z0 + z_mid_m, z0 + z_top_m, obj.class as u8);
                 self.count_disjoint(sats, raster, &mut out);
+            }
+            Shape::Ball { diameter_m } => {
+                let rad = diameter_m / 2.0;
+                let h = diameter_m / BALL_SLABS as f64;
+                for k in 0..BALL_SLABS {
+                    let mid = (k as f64 + 0.5) * h - rad;
+                    let w = 2.0 * (rad * rad - mid * mid).max(0.0).sqrt();
+                    let (a, b) = facing(r.truncate(), w);
+                    let z = z0 + k as f64 * h;
+                    self.push(camera, a, b, z, z + h, obj.class as u8);
+                }
+                self.count_connected(sats, raster, &mut out);
             }
         }
         out
