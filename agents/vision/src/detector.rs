@@ -130,7 +130,7 @@ pub const REGISTRATIONS: &[Registration] = &[
     ),
     Registration::new(
         "ga-cellular",
-        "genetic algorithm, cellular (ring ordered by d, neighbours cross), no restarts",
+        "genetic algorithm, cellular (line ordered by d, neighbours cross), no restarts",
         |setup| ga(setup, GaVariant::Cellular),
     ),
     Registration::new(

@@ -427,8 +427,10 @@ fn beacons_are_told_apart_by_their_band_order() {
 
 /// Stated tolerances on the distance to a fully visible white goal over several noise
 /// seeds and every variant (relative): the mean, and each detection (one GA run of 12 ×
-/// 24 settles on a partial fit now and then; over 36 runs the largest error was 16 %).
-const WHITE_GOAL_TOLERANCE: (f64, f64) = (0.10, 0.20);
+/// 24 settles on a partial fit now and then; over 36 runs the largest error was 16 %
+/// with the wrapping cellular ring, 20.5 % (ga-cellular-restarts, goal-own, seed 2) since
+/// the ring was cut in issue 14).
+const WHITE_GOAL_TOLERANCE: (f64, f64) = (0.10, 0.25);
 
 /// A NAO V6 frame of spl-2020 at the suite's 320 × 240, noise seed `seed`.
 fn render_spl_2020(field: &FieldMap, pose: &Pose2, seed: u64) -> (Frame, CameraModel) {

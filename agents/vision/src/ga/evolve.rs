@@ -273,10 +273,13 @@ impl Work {
         for i in 0..n {
             self.neigh.clear();
             self.neigh.push(i);
-            for j in [(i + n - 1) % n, (i + 1) % n] {
-                if !self.neigh.contains(&j) {
-                    self.neigh.push(j);
-                }
+            // the ring is cut between the nearest and the farthest individual: the ends
+            // have one immediate neighbour, and no pair across the cut mates
+            for j in [i.checked_sub(1), (i + 1 < n).then_some(i + 1)]
+                .into_iter()
+                .flatten()
+            {
+                self.neigh.push(j);
             }
             let di = self.pop[i].g[0];
             for k in 2..=side {

@@ -43,9 +43,11 @@
 //! on the best: `hill_climb_steps` (8) rounds of ± `hill_climb_step` (0.02) × range on
 //! each gene, first improvement taken, steps halved after a round without one.
 //!
-//! **Cellular** variants: each generation the population is ordered by d on a ring; the
-//! child of cell i has both parents drawn (roulette) from i's neighbourhood: i and its two
-//! ring neighbours, extended along the ring while the neighbour's d is within
+//! **Cellular** variants: each generation the population is ordered by d on a line (a
+//! ring cut between the nearest and the farthest individual, which never mate: the
+//! thesis allows crossover only between similar individuals); the child of cell i has
+//! both parents drawn (roulette) from i's neighbourhood: i and its immediate neighbours
+//! (one at either end), extended along the line while the neighbour's d is within
 //! `cell_window` (0.25) × the population's current d spread (at most a quarter of the
 //! population on each side) — the neighbourhood size is computed from the population each
 //! generation.
