@@ -54,10 +54,69 @@ fn vision_holds_its_estimate_without_percepts_and_ignores_odometry() {
     let r1 = run("vision", &field, &Params::new(), t.truth[0], &t, true, 1);
     assert_eq!(r0.estimates, r1.estimates);
     for k in 1..t.truth.len() {
-        if r0.percepts[k] < 2 {
+        if r0.percepts[k] == 0 {
             assert_eq!(r0.estimates[k].pose, r0.estimates[k - 1].pose, "frame {k}");
         }
     }
+}
+
+/// Issue 14 item 3: a frame with one landmark gives a pose (the thesis's Vision localizes
+/// from every frame's visual information), on that landmark's ring: the percept's range
+/// and bearing hold exactly at the estimate. With the default `one_landmark =
+/// "arc-middle"` the pose depends on the frame alone (not on the start or the last
+/// estimate); `nearest` also moves every such frame; with `hold` the estimate stands
+/// still as before.
+#[test]
+fn vision_with_one_landmark_gives_a_pose_on_its_ring() {
+    let field = FieldMap::four_legged_2007();
+    let landmarks = field.landmarks();
+    let t = tour(&field, 40 * HZ);
+    let mut percepts = field::Percepts::default();
+    let middle = Params::new();
+    let nearest = params(&[("one_landmark", ParamValue::Str("nearest".into()))]);
+    let hold = params(&[("one_landmark", ParamValue::Str("hold".into()))]);
+    let r = run("vision", &field, &nearest, t.truth[0], &t, true, 1);
+    let m0 = run("vision", &field, &middle, t.truth[0], &t, true, 1);
+    let m1 = run(
+        "vision",
+        &field,
+        &middle,
+        Pose2::new(1.0, -1.0, 2.0),
+        &t,
+        true,
+        1,
+    );
+    let h = run("vision", &field, &hold, t.truth[0], &t, true, 1);
+    let (mut single, mut moved, mut moved_middle) = (0, 0, 0);
+    for k in 1..t.truth.len() {
+        gaussian_driver::exact_percepts(&t.truth[k], &landmarks, true, &mut percepts);
+        if percepts.items.len() != 1 {
+            continue;
+        }
+        single += 1;
+        let p = &percepts.items[0];
+        let l = landmarks.iter().find(|l| Some(l.id) == p.landmark).unwrap();
+        for est in [&r.estimates[k], &m0.estimates[k]] {
+            let (range, bearing) = est.pose.range_bearing_to(l.position);
+            assert!(
+                (range - p.range_m).abs() < 1e-9
+                    && field::angle_diff(bearing, p.bearing_rad).abs() < 1e-9,
+                "frame {k}: ({range}, {bearing}) vs ({}, {})",
+                p.range_m,
+                p.bearing_rad
+            );
+        }
+        assert_eq!(m0.estimates[k].pose, m1.estimates[k].pose, "frame {k}");
+        assert_eq!(h.estimates[k].pose, h.estimates[k - 1].pose, "frame {k}");
+        moved += usize::from(r.estimates[k].pose != r.estimates[k - 1].pose);
+        moved_middle += usize::from(m0.estimates[k].pose != m0.estimates[k - 1].pose);
+    }
+    assert!(single > 100, "only {single} one-landmark frames");
+    assert!(moved * 10 >= single * 9, "moved on {moved} of {single}");
+    assert!(
+        moved_middle * 10 >= single * 9,
+        "moved on {moved_middle} of {single}"
+    );
 }
 
 /// Frames after which the filters from the right start must be within 5 cm and 3°.
