@@ -4,7 +4,7 @@
 //! evaluation: distance MAE, shares under 100 / 75 / 50 / 30 cm, MAE of the subsets above
 //! a fitness, detection rate against visibility, false positives).
 
-use field::{Landmark, ObjectKind, Percept, Percepts, Pose2, angle_diff};
+use field::{Kinds, Landmark, ObjectKind, Percept, Percepts, Pose2, angle_diff};
 use render::visibility::{Target, Visibility};
 use serde::{Deserialize, Serialize};
 use sim::{GroundTruth, World};
@@ -165,19 +165,32 @@ pub struct DetectionLog {
     /// Visible fraction per landmark, then the ball, of the current frame.
     frac: Vec<f64>,
     matched: Vec<bool>,
+    /// The kinds the detector reports: visible objects of other kinds are neither
+    /// counted nor listed as missed.
+    kinds: Kinds,
     /// The statistics so far.
     pub stats: DetectionStats,
 }
 
 impl DetectionLog {
-    /// A log for a map of `n_landmarks` landmarks.
+    /// A log for a map of `n_landmarks` landmarks, of a detector that reports every kind.
     pub fn new(n_landmarks: usize) -> DetectionLog {
         DetectionLog {
             visibility: Visibility::new(),
             frac: Vec::with_capacity(n_landmarks + 1),
             matched: Vec::with_capacity(n_landmarks + 1),
+            kinds: Kinds::ALL,
             stats: DetectionStats::default(),
         }
+    }
+
+    /// The log of a detector that reports only `kinds` (`crate::detector::Detector::reports`):
+    /// visible objects of other kinds are neither counted (no "post 0 %" rows for a
+    /// detector of whole goals) nor listed as missed.
+    #[must_use]
+    pub fn reporting(mut self, kinds: Kinds) -> DetectionLog {
+        self.kinds = kinds;
+        self
     }
 
     /// One frame: computes every object's visible fraction, matches the percepts, adds
@@ -263,6 +276,9 @@ impl DetectionLog {
                     None => continue,
                 }
             };
+            if !self.kinds.contains(kind) {
+                continue;
+            }
             if frac >= VISIBLE_MIN {
                 let st = self.stats.of_kind(kind);
                 st.visible += 1;
@@ -417,6 +433,32 @@ mod tests {
             (log.stats.goal.hits, log.stats.goal.false_positives),
             (1, 0)
         );
+    }
+
+    #[test]
+    fn objects_of_kinds_the_detector_does_not_report_are_neither_counted_nor_missed() {
+        // a detector of whole goals: the two posts of the goal ahead are in view, but it
+        // is not scored on them (no "post 0 %" row), and no `missed` row names them
+        let w = standing_world("", 1);
+        let gt = w.truth().clone();
+        let landmarks = w.landmarks().to_vec();
+        let opp = landmarks.iter().find(|l| l.name == "goal-opp").unwrap();
+        let (r, b) = gt.pose.range_bearing_to(opp.position);
+        let mut percepts = Percepts::default();
+        percepts.items.push(Percept::of_landmark(opp, r, b, true));
+        let goals = Kinds::NONE.with(ObjectKind::Goal);
+        let mut log = DetectionLog::new(landmarks.len()).reporting(goals);
+        let mut out = String::new();
+        log.frame(&mut out, 0, &w, &percepts, &gt, &landmarks);
+        assert!(!out.contains(",post,"), "{out}");
+        assert_eq!((log.stats.goal.visible, log.stats.goal.detected), (1, 1));
+        assert_eq!(log.stats.post, ClassStats::default());
+        // every kind (the oracle): the posts are visible and missed
+        let mut log = DetectionLog::new(landmarks.len());
+        let mut out = String::new();
+        log.frame(&mut out, 0, &w, &percepts, &gt, &landmarks);
+        assert_eq!((log.stats.post.visible, log.stats.post.detected), (2, 0));
+        assert!(out.contains(",post,missed"), "{out}");
     }
 
     #[test]

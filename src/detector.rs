@@ -14,7 +14,7 @@
 
 use crate::scenario::Scenario;
 use camera::SensorControls;
-use field::{ParamError, Params, Percepts};
+use field::{Kinds, ObjectKind, ParamError, Params, Percepts};
 use robot::RobotView;
 use sim::{Oracle, World};
 use std::collections::BTreeMap;
@@ -151,6 +151,18 @@ impl Detector {
                 source,
             }),
             Err(vision::DetectorError::Unknown { name, .. }) => Err(DetectorError::Unknown(name)),
+        }
+    }
+
+    /// The kinds of object the detector reports on its field (the detection tables count
+    /// visible objects only of these): the oracle every kind (but the ball without
+    /// `report_ball`), a robot-side detector what it declares, an external one every kind.
+    pub fn reports(&self) -> Kinds {
+        match self {
+            Detector::Simulated(o) if !o.config.report_ball => Kinds::ALL.without(ObjectKind::Ball),
+            Detector::Simulated(_) => Kinds::ALL,
+            Detector::Robot(d) => d.reports(),
+            Detector::External(d) => vision::Detector::reports(d.as_ref()),
         }
     }
 

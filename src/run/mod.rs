@@ -334,7 +334,7 @@ fn run_job(
                 .collect();
         }
     };
-    let mut stream = Stream::new(sc, &c.landmarks);
+    let mut stream = Stream::new(sc, &c.landmarks, c.detector.reports());
     let mut estimates: Vec<Estimate> = Vec::with_capacity(names.len());
     for frame in 0..sc.world.frames {
         stream.frames = frame + 1;

@@ -44,13 +44,13 @@ pub(super) struct Stream {
 }
 
 impl Stream {
-    /// The stream at the start of a run of `sc`.
-    pub fn new(sc: &Scenario, landmarks: &[Landmark]) -> Stream {
+    /// The stream at the start of a run of `sc` with a detector that reports `kinds`.
+    pub fn new(sc: &Scenario, landmarks: &[Landmark], kinds: field::Kinds) -> Stream {
         Stream {
             controller: WaypointController::new(sc.tour.clone(), sc.controller),
             percepts: Percepts::default(),
             frame_detections: String::new(),
-            detection_log: DetectionLog::new(landmarks.len()),
+            detection_log: DetectionLog::new(landmarks.len()).reporting(kinds),
             kidnap_frames: Vec::new(),
             kidnap_now: false,
             kidnap_at_s: 0.0,

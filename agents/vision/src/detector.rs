@@ -19,7 +19,7 @@ use crate::frontend::Frontend;
 use crate::ga::{GaDetector, GaVariant};
 use crate::scanlines::Scanlines;
 use camera::SensorControls;
-use field::{ParamError, Percepts};
+use field::{FieldMap, Kinds, ObjectKind, ParamError, Percepts};
 use robot::{RobotSetup, RobotView};
 use thiserror::Error;
 
@@ -33,6 +33,12 @@ pub trait Detector: Send {
     /// Detects this frame's objects into `out` (replacing its percepts). Returns the
     /// sensor controls the detector wants from the next frame on, if it wants a change.
     fn detect(&mut self, view: &RobotView<'_>, out: &mut Percepts) -> Option<SensorControls>;
+    /// The kinds of object it reports on its field (the detection tables count visible
+    /// objects only of these: a detector that reports whole goals is not scored on their
+    /// posts). Every kind unless the detector says otherwise.
+    fn reports(&self) -> Kinds {
+        Kinds::ALL
+    }
 }
 
 /// Errors building a detector.
@@ -93,12 +99,24 @@ impl Registration {
     }
 }
 
+/// What the genetic-algorithm detectors report: goals, and beacons where the field has
+/// them (never posts or the ball).
+pub fn ga_reports(field: &FieldMap) -> Kinds {
+    let k = Kinds::NONE.with(ObjectKind::Goal);
+    if field.beacons.is_empty() {
+        k
+    } else {
+        k.with(ObjectKind::Beacon)
+    }
+}
+
 fn ga(setup: &RobotSetup<'_>, variant: GaVariant) -> Result<Box<dyn Detector>, ParamError> {
     let frontend = Frontend::new(setup.params)?;
     let detector = GaDetector::new(setup.field, variant, setup.params, setup.seed)?;
     Ok(Box::new(OnFrontend {
         name: variant.name(),
         frontend,
+        reports: ga_reports(setup.field),
         detector,
     }))
 }
@@ -114,6 +132,7 @@ pub const REGISTRATIONS: &[Registration] = &[
             Ok(Box::new(OnFrontend {
                 name: "scanlines",
                 frontend,
+                reports: detector.reports(),
                 detector,
             }))
         },
@@ -235,6 +254,8 @@ pub struct OnFrontend<D> {
     pub name: &'static str,
     /// Segmentation, calibration, image quality.
     pub frontend: Frontend,
+    /// The kinds of object the detector reports on its field ([`Detector::reports`]).
+    pub reports: Kinds,
     /// The detector proper.
     pub detector: D,
 }
@@ -246,6 +267,10 @@ impl<D: Segmented> Detector for OnFrontend<D> {
 
     fn needs_frames(&self) -> bool {
         true
+    }
+
+    fn reports(&self) -> Kinds {
+        self.reports
     }
 
     fn detect(&mut self, view: &RobotView<'_>, out: &mut Percepts) -> Option<SensorControls> {

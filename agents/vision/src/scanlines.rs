@@ -85,7 +85,7 @@ use crate::segment::{CLEANUP_K, Segmenter};
 use camera::{CameraModel, ColourSpace, Frame};
 use field::params::Int;
 use field::preset::{FieldMap, LandmarkId, LandmarkKind};
-use field::{Material, ObjectKind, ParamError, Params, Percept, Percepts};
+use field::{Kinds, Material, ObjectKind, ParamError, Params, Percept, Percepts};
 use glam::{DVec2, DVec3};
 use posts::{PostFix, PostGeometry, Span};
 
@@ -212,6 +212,8 @@ pub struct Scanlines {
     post_geo: Option<PostGeometry>,
     /// The post colours (one for white goals, two for coloured ones).
     post_colours: [Option<PostColour>; 2],
+    /// The kinds of object it reports on this field.
+    reports: Kinds,
 }
 
 impl Scanlines {
@@ -285,7 +287,24 @@ impl Scanlines {
                 n += 1;
             }
         }
+        let mut reports = Kinds::NONE;
+        if !beacons.is_empty() {
+            reports = reports.with(ObjectKind::Beacon);
+        }
+        if !posts_field || post_colours.iter().flatten().any(|p| p.goal.is_some()) {
+            reports = reports.with(ObjectKind::Goal);
+        }
+        if posts_field && post_colours.iter().any(Option::is_some) {
+            reports = reports.with(ObjectKind::Post);
+        }
+        if matches!(
+            ColourClass::of_material(field.ball_material),
+            ColourClass::Orange | ColourClass::White
+        ) {
+            reports = reports.with(ObjectKind::Ball);
+        }
         Ok(Scanlines {
+            reports,
             params,
             lut_ycbcr: Lut::build(&tables.ycbcr),
             lut_yuv: Lut::build(&tables.yuv),
@@ -304,6 +323,14 @@ impl Scanlines {
             }),
             post_colours,
         })
+    }
+
+    /// The kinds of object it reports on its field: goals (box goals, and goals of two
+    /// coloured posts), posts (post goals), beacons (where the field has them), the ball
+    /// (orange or white). Whole box goals are never reported as posts, and the two white
+    /// goals of `spl-2020` only as posts.
+    pub fn reports(&self) -> Kinds {
+        self.reports
     }
 
     /// The parameters in use.

@@ -519,3 +519,22 @@ fn white_object_standing_on_a_line_to_the_image_bottom_is_judged_by_its_foot() {
     let out = see(0.57);
     assert!(posts(&out).is_empty(), "{:?}", out.items);
 }
+
+#[test]
+fn scanlines_declares_the_kinds_it_reports_on_each_field() {
+    use field::{Kinds, ObjectKind as K};
+    let reports = |f: &FieldMap| Scanlines::new(f, &Params::new()).unwrap().reports();
+    let kinds = |ks: &[K]| ks.iter().fold(Kinds::NONE, |a, &k| a.with(k));
+    // box goals (whole goals, never posts), beacons, the orange ball
+    assert_eq!(
+        reports(&FieldMap::four_legged_2007()),
+        kinds(&[K::Goal, K::Beacon, K::Ball])
+    );
+    // coloured post goals: the posts and the goal they make; no beacons
+    assert_eq!(
+        reports(&FieldMap::spl_2008()),
+        kinds(&[K::Goal, K::Post, K::Ball])
+    );
+    // two white goals cannot be told apart: posts only; the white SPL ball
+    assert_eq!(reports(&FieldMap::spl_2020()), kinds(&[K::Post, K::Ball]));
+}

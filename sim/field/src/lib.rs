@@ -23,7 +23,7 @@ pub use geometry::{Pose2, angle_diff, wrap_angle};
 pub use material::Material;
 pub use motion::MotionNoise;
 pub use params::{ParamError, ParamValue, Params};
-pub use percept::{FrameQuality, GaIndividual, ObjectKind, Percept, Percepts, QualityClass};
+pub use percept::{FrameQuality, GaIndividual, Kinds, ObjectKind, Percept, Percepts, QualityClass};
 pub use preset::{
     Beacon, End, FieldError, FieldMap, Goal, GoalKind, Landmark, LandmarkId, LandmarkKind,
     LineSegment, Side,

@@ -31,6 +31,54 @@ impl ObjectKind {
     }
 }
 
+impl ObjectKind {
+    /// Every kind, in the detection tables' order.
+    pub const ALL: [ObjectKind; 4] = [
+        ObjectKind::Goal,
+        ObjectKind::Post,
+        ObjectKind::Beacon,
+        ObjectKind::Ball,
+    ];
+
+    const fn bit(self) -> u8 {
+        match self {
+            ObjectKind::Goal => 1,
+            ObjectKind::Post => 2,
+            ObjectKind::Beacon => 4,
+            ObjectKind::Ball => 8,
+        }
+    }
+}
+
+/// A set of object kinds: which kinds a detector reports (the detection tables count
+/// visible objects only of those).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Kinds(u8);
+
+impl Kinds {
+    /// Every kind.
+    pub const ALL: Kinds = Kinds(15);
+    /// No kind.
+    pub const NONE: Kinds = Kinds(0);
+
+    /// This set and `k`.
+    #[must_use]
+    pub const fn with(self, k: ObjectKind) -> Kinds {
+        Kinds(self.0 | k.bit())
+    }
+
+    /// This set without `k`.
+    #[must_use]
+    pub const fn without(self, k: ObjectKind) -> Kinds {
+        Kinds(self.0 & !k.bit())
+    }
+
+    /// Whether `k` is in the set.
+    pub const fn contains(self, k: ObjectKind) -> bool {
+        self.0 & k.bit() != 0
+    }
+}
+
 /// One individual of a genetic-algorithm detector's final population.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct GaIndividual {
