@@ -99,8 +99,8 @@ impl Registration {
     }
 }
 
-/// What the genetic-algorithm detectors report: goals, and beacons where the field has
-/// them (never posts or the ball).
+/// What the genetic-algorithm goal detectors report: goals, and beacons where the field
+/// has them (never posts; the ball only with `ga-ball`).
 pub fn ga_reports(field: &FieldMap) -> Kinds {
     let k = Kinds::NONE.with(ObjectKind::Goal);
     if field.beacons.is_empty() {
@@ -172,6 +172,7 @@ pub const REGISTRATIONS: &[Registration] = &[
             Ok(Box::new(OnFrontend {
                 name: "ga-ball",
                 frontend,
+                reports: ga_reports(setup.field).with(ObjectKind::Ball),
                 detector,
             }))
         },
