@@ -100,15 +100,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     install_interrupt_guard();
     check_replaceable(path)?;
     let _writing = Writing::begin()?;
-    let dir = path.parent().unwrap_or(Path::new("."));
-    fs::create_dir_all(dir)?;
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let prefix = temp_prefix(&name);
-    remove_stale_temps(dir, &prefix);
-    let tmp = dir.join(format!("{prefix}{}", std::process::id()));
+    let tmp = temp_beside(path)?;
     let written = (|| {
         // a new file: never through whatever (a symlink, say) might already have the name
         let _ = fs::remove_file(&tmp);
@@ -124,6 +116,21 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
         let _ = fs::remove_file(&tmp);
     }
     written
+}
+
+/// This process's temporary name beside `path` (its directory created, stale temporaries
+/// of earlier processes removed): what [`write_atomic`] and [`StreamingFile`] write
+/// before renaming into place.
+fn temp_beside(path: &Path) -> std::io::Result<PathBuf> {
+    let dir = path.parent().unwrap_or(Path::new("."));
+    fs::create_dir_all(dir)?;
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let prefix = temp_prefix(&name);
+    remove_stale_temps(dir, &prefix);
+    Ok(dir.join(format!("{prefix}{}", std::process::id())))
 }
 
 /// A file written piece by piece as a run goes (`frames.csv`, the TUM files), under a
@@ -143,15 +150,7 @@ impl StreamingFile {
     pub fn create(dest: &Path) -> std::io::Result<StreamingFile> {
         install_interrupt_guard();
         check_replaceable(dest)?;
-        let dir = dest.parent().unwrap_or(Path::new("."));
-        fs::create_dir_all(dir)?;
-        let name = dest
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        let prefix = temp_prefix(&name);
-        remove_stale_temps(dir, &prefix);
-        let tmp = dir.join(format!("{prefix}{}", std::process::id()));
+        let tmp = temp_beside(dest)?;
         let _ = fs::remove_file(&tmp);
         // registered before it exists: a signal between the two removes nothing
         STREAMING
