@@ -686,9 +686,9 @@ fn absurd_seed_job_and_run_counts_are_refused_before_anything_runs() {
             "error: --jobs 5000: allowed 1 ..= 1024 parallel runs",
         ),
         (
-            // 16 scenarios × 7 localizers × 100 000 seeds
+            // 18 scenarios × 7 localizers × 100 000 seeds
             &["compare", "-d", "oracle", "--seeds", "100000", "--out", o],
-            "= 11200000 runs: allowed at most 100000 in one batch; split it with --shard I/N (N >= 112)",
+            "= 12600000 runs: allowed at most 100000 in one batch; split it with --shard I/N (N >= 126)",
         ),
         (&["check", "--jobs", "0"], "error: --jobs 0: allowed"),
         (

@@ -461,8 +461,19 @@ fn a_linked_localizer_runs_beside_the_builtins_with_its_parameters_checked() {
     );
     let held = estimates(&res[0].1.as_ref().unwrap().frames_csv);
     assert_eq!(held.len(), 60);
-    let start = sc.world.start;
-    assert!(held.iter().all(|e| e[0] == start.x && e[1] == start.y));
+    // the announced start is the one seed 3 drew (the suite's files are families)
+    let start = sc
+        .for_seed(3, fieldsim::boundary::world_root(3))
+        .unwrap()
+        .world
+        .start;
+    // frames.csv keeps 6 decimals
+    assert!(
+        held.iter()
+            .all(|e| (e[0] - start.x).abs() < 1e-6 && (e[1] - start.y).abs() < 1e-6),
+        "{:?} vs {start:?}",
+        held[0]
+    );
     assert!(res[1].1.is_ok());
     // a key it never reads is refused, as for a built-in
     let o = params("test-hold", &[("gain", ParamValue::Float(0.5))]);

@@ -36,8 +36,9 @@ fn every_suite_file_loads_with_poses_on_the_field_and_events_in_the_run() {
         assert!(s.world.events.iter().all(|e| e.frame < s.world.frames));
         total_frames += s.world.frames;
     }
-    // the default suite runs every file × several localizers × 3 seeds in ≤ 60 s
-    assert!(total_frames <= 18_000, "suite has {total_frames} frames");
+    // the default suite runs every file × several localizers × 3 seeds in ≤ 60 s (it
+    // took 22.5 s for 17 850 frames on a quiet machine; this bound keeps room for that)
+    assert!(total_frames <= 21_000, "suite has {total_frames} frames");
 }
 
 #[test]
@@ -57,12 +58,73 @@ fn the_suite_covers_the_named_situations() {
         "robots-before-goal",
         "blocked-by-robot",
         "fall",
+        "kidnap-spl-2008",
+        "penalty-spl-2020",
     ] {
         assert!(
             names.iter().any(|n| n == required),
             "missing scenarios/{required}.toml"
         );
     }
+}
+
+/// Issue 11: the suite is a set of scenario families. Every file varies its start pose
+/// per seed, and the start headings the main job's seeds (1..=3) and `check`'s draw are
+/// not on the 45° lattice that the suite's written poses sit on: no more than half
+/// the runs may start within 2° of a multiple of 45°, so no localizer can be tuned to
+/// that lattice. Every kidnap target that is written as a pose is jittered too.
+#[test]
+fn every_suite_file_is_a_family_off_the_45_degree_lattice() {
+    let mut runs = 0;
+    let mut on_lattice = 0;
+    for f in &toml_files("scenarios") {
+        let mut starts = std::collections::BTreeSet::new();
+        let s = load(f).unwrap_or_else(|e| panic!("{e}"));
+        assert!(
+            s.vary.start_radius_m > 0.0 && s.vary.start_theta_deg[1] > s.vary.start_theta_deg[0],
+            "{}: [vary] must vary the start position and heading",
+            f.display()
+        );
+        let kidnaps_written = std::fs::read_to_string(f)
+            .unwrap()
+            .contains("kind = \"kidnap\"\nto = {");
+        if kidnaps_written {
+            assert!(
+                s.vary.kidnap_radius_m > 0.0
+                    && s.vary.kidnap_theta_deg[1] > s.vary.kidnap_theta_deg[0],
+                "{}: written kidnap targets must be jittered",
+                f.display()
+            );
+        }
+        for seed in 1..=10 {
+            let drawn = s
+                .for_seed(seed, fieldsim::boundary::world_root(seed))
+                .unwrap_or_else(|e| panic!("{}: seed {seed}: {e}", f.display()));
+            let deg = drawn.world.start.theta.to_degrees();
+            let off = (deg - 45.0 * (deg / 45.0).round()).abs();
+            runs += 1;
+            if off <= 2.0 {
+                on_lattice += 1;
+            }
+            starts.insert(format!(
+                "{:.6} {:.6}",
+                drawn.world.start.x, drawn.world.start.y
+            ));
+        }
+        // every seed starts somewhere else (files with one written start draw alike:
+        // the draws depend on the seed and the written values only)
+        assert_eq!(
+            starts.len(),
+            10,
+            "{}: two seeds drew one start",
+            f.display()
+        );
+    }
+    eprintln!("{on_lattice} of {runs} runs start within 2 deg of a multiple of 45 deg");
+    assert!(
+        2 * on_lattice <= runs,
+        "{on_lattice} of {runs} runs start within 2 deg of a multiple of 45 deg"
+    );
 }
 
 #[test]
