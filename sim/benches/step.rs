@@ -18,8 +18,13 @@ fn config(render: bool) -> WorldConfig {
         name: "walker".into(),
         spec: cfg.robot.clone(),
         start: Pose2::new(1.0, 1.0, 0.0),
-        tour: vec![DVec2::new(-1.5, 1.0), DVec2::new(1.5, -1.0)],
+        tour: vec![DVec2::new(-1.5, 1.0), DVec2::new(1.5, -1.0)]
+            .into_iter()
+            .map(Into::into)
+            .collect(),
         speed_mps: 0.25,
+        looping: true,
+        start_delay_s: 0.0,
     });
     cfg
 }

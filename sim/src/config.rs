@@ -18,10 +18,34 @@ pub struct OtherRobot {
     pub spec: RobotSpec,
     /// Start pose.
     pub start: Pose2,
-    /// Waypoints it walks (on ground truth) in a loop; empty = stands still.
-    pub tour: Vec<DVec2>,
+    /// Waypoints it walks (on ground truth); empty = stands still.
+    pub tour: Vec<OtherWaypoint>,
     /// Walking speed along its tour, m/s (capped by the preset).
     pub speed_mps: f64,
+    /// Start again from the first waypoint after the last (`true`), or stop at the last.
+    pub looping: bool,
+    /// Time it stands still at its start pose before it walks, seconds (0 = walks from
+    /// the first tick).
+    pub start_delay_s: f64,
+}
+
+/// A waypoint of another robot's tour.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OtherWaypoint {
+    /// Position, field frame, metres.
+    pub position: DVec2,
+    /// Heading to turn to on arrival (field frame, radians), before it walks on; `None`:
+    /// it walks on at once.
+    pub heading_rad: Option<f64>,
+}
+
+impl From<DVec2> for OtherWaypoint {
+    fn from(position: DVec2) -> OtherWaypoint {
+        OtherWaypoint {
+            position,
+            heading_rad: None,
+        }
+    }
 }
 
 /// A complete world description.
@@ -175,7 +199,16 @@ impl WorldConfig {
             }
             on_carpet(&format!("others[{i}].start"), o.start.position())?;
             for (j, w) in o.tour.iter().enumerate() {
-                on_carpet(&format!("others[{i}].tour[{j}]"), *w)?;
+                on_carpet(&format!("others[{i}].tour[{j}]"), w.position)?;
+                if w.heading_rad.is_some_and(|h| !h.is_finite()) {
+                    return bad(format!("others[{i}].tour[{j}].heading_rad is not finite"));
+                }
+            }
+            if !(o.start_delay_s.is_finite() && o.start_delay_s >= 0.0) {
+                return bad(format!(
+                    "others[{i}].start_delay_s = {} must be finite and >= 0",
+                    o.start_delay_s
+                ));
             }
             if !(o.speed_mps.is_finite() && o.speed_mps >= 0.0) {
                 return bad(format!(

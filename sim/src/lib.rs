@@ -14,7 +14,7 @@ pub mod oracle;
 pub mod placement;
 pub mod world;
 
-pub use config::{OtherRobot, WorldConfig};
+pub use config::{OtherRobot, OtherWaypoint, WorldConfig};
 pub use event::{Event, KidnapRecord, KidnapTarget, TimedEvent, penalty_return, penalty_return_x};
 pub use odometry::OdometryNoise;
 pub use oracle::{Oracle, OracleConfig};

@@ -19,7 +19,7 @@
 //! 2. the scripted events of this frame fire (stable order of `config.events` by frame);
 //! 3. `substeps` ticks: the walking engine moves its velocity towards the clamped command
 //!    within the acceleration limits and sets the body's velocity (rotated into the field
-//!    frame, plus any residual push slide); other robots follow their tours; the ball
+//!    frame, plus any residual push slide); other robots follow their tours (below); the ball
 //!    decelerates; the head joints move towards their targets; rapier resolves contacts;
 //! 4. odometry: the believed motion (the integral of the walking engine's velocity, in the
 //!    robot frame at the frame's start) with the noise of [`crate::odometry`] applied once;
@@ -61,6 +61,15 @@
 //!   ([`Observation::penalized`]: the harness hands the robot no frame, the oracle reports
 //!   nothing); then it is put down at [`crate::event::penalty_return`], settled like a
 //!   kidnap target, and that frame's events include `penalty-return`.
+//!
+//! # Other robots
+//! Each stands at its start pose until its `start_delay_s` is over (`round(delay / dt)`
+//! ticks), then walks its tour on ground truth: it turns towards the next waypoint at
+//! [`OTHER_TURN_GAIN`] per radian of error (capped by its preset's turn rate) and walks
+//! at its speed times the cosine of the error (nothing while facing away). Within
+//! [`OTHER_REACH_M`] of a waypoint that has a heading it stops and turns on the spot until
+//! it is within [`OTHER_HEADING_TOL_RAD`] of it; then it takes the next waypoint, after
+//! the last one the first again (`looping`), or it stops for good (not `looping`).
 //!
 //! # Head
 //! The head joints move towards the (range-clamped) targets at [`HEAD_YAW_SPEED_RPS`] and
@@ -107,6 +116,9 @@ pub const BLOCKED_MIN_STEP_M: f64 = 0.002;
 pub const OTHER_TURN_GAIN: f64 = 3.0;
 /// Another robot switches to its next waypoint within this distance, metres.
 pub const OTHER_REACH_M: f64 = 0.05;
+/// Another robot at a waypoint with a heading turns until it is within this of the
+/// heading before it walks on, radians (2.9°).
+pub const OTHER_HEADING_TOL_RAD: f64 = 0.05;
 /// Draws of a `random` kidnap target before the last one is settled instead.
 pub const MAX_RANDOM_DRAWS: u32 = 1000;
 /// Ring spacing of the search for the nearest clear pose when a kidnap target is not one
@@ -185,10 +197,15 @@ pub struct GroundTruth {
 /// Another robot's state.
 struct OtherState {
     body: RigidBodyHandle,
-    tour: Vec<DVec2>,
+    tour: Vec<crate::OtherWaypoint>,
     next: usize,
     speed_mps: f64,
     max_turn_rps: f64,
+    looping: bool,
+    /// The first tick it walks on (`round(start_delay_s / dt)`).
+    start_tick: u64,
+    /// A non-looping tour is over: it stands at its last waypoint.
+    done: bool,
 }
 
 /// A lighting ramp in progress.
@@ -342,6 +359,9 @@ impl World {
                 next: 0,
                 speed_mps: o.speed_mps.min(o.spec.max_forward_mps),
                 max_turn_rps: o.spec.max_turn_rps,
+                looping: o.looping,
+                start_tick: (o.start_delay_s / dt).round() as u64,
+                done: false,
             });
         }
         let field = &config.field;
@@ -929,19 +949,34 @@ impl World {
         }
 
         // other robots
+        let tick = self.tick;
         for i in 0..self.others.len() {
             let pose = self.body_pose(self.others[i].body);
             let o = &mut self.others[i];
             let (mut lin, mut ang) = (DVec2::ZERO, 0.0);
-            if !o.tour.is_empty() {
-                let mut d = o.tour[o.next] - pose.position();
+            if !o.tour.is_empty() && !o.done && tick >= o.start_tick {
+                let max_turn = o.max_turn_rps;
+                let turn = |err: f64| (OTHER_TURN_GAIN * err).clamp(-max_turn, max_turn);
+                let mut d = o.tour[o.next].position - pose.position();
+                let mut turning = false;
                 if d.length() < OTHER_REACH_M {
-                    o.next = (o.next + 1) % o.tour.len();
-                    d = o.tour[o.next] - pose.position();
+                    // arrived: turn to the waypoint's heading first, if it has one
+                    let err = o.tour[o.next]
+                        .heading_rad
+                        .map_or(0.0, |h| angle_diff(h, pose.theta));
+                    if err.abs() > OTHER_HEADING_TOL_RAD {
+                        ang = turn(err);
+                        turning = true;
+                    } else if !o.looping && o.next + 1 == o.tour.len() {
+                        o.done = true;
+                    } else {
+                        o.next = (o.next + 1) % o.tour.len();
+                        d = o.tour[o.next].position - pose.position();
+                    }
                 }
-                if d.length() >= OTHER_REACH_M {
+                if !turning && !o.done && d.length() >= OTHER_REACH_M {
                     let err = angle_diff(libm::atan2(d.y, d.x), pose.theta);
-                    ang = (OTHER_TURN_GAIN * err).clamp(-o.max_turn_rps, o.max_turn_rps);
+                    ang = turn(err);
                     let fwd = o.speed_mps * libm::cos(err).max(0.0);
                     lin = pose.heading() * fwd;
                 }

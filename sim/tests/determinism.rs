@@ -19,8 +19,13 @@ fn busy() -> WorldConfig {
             DVec2::new(-1.0, 0.5),
             DVec2::new(1.0, -0.5),
             DVec2::new(0.2, 0.0),
-        ],
+        ]
+        .into_iter()
+        .map(Into::into)
+        .collect(),
         speed_mps: 0.25,
+        looping: true,
+        start_delay_s: 0.0,
     });
     cfg.events = vec![
         TimedEvent {

@@ -50,8 +50,10 @@ fn other_robot_walks_its_tour_in_a_loop() {
         name: "walker".into(),
         spec: cfg.robot.clone(),
         start: Pose2::new(0.0, 0.0, 0.0),
-        tour: tour.clone(),
+        tour: tour.iter().map(|&p| p.into()).collect(),
         speed_mps: 0.25,
+        looping: true,
+        start_delay_s: 0.0,
     });
     let mut world = World::new(cfg, 1).unwrap();
     let steps = run(&mut world, &walk(0.0, 0.0, 0.0), 900);

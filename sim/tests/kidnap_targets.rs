@@ -130,6 +130,8 @@ fn a_target_over_the_edge_or_on_another_robot_is_settled_onto_the_nearest_clear_
         start: Pose2::new(1.0, 0.0, 0.0),
         tour: vec![],
         speed_mps: 0.0,
+        looping: true,
+        start_delay_s: 0.0,
     };
     cfg.others.push(other.clone());
     let to = KidnapTarget::At(Pose2::new(1.0, 0.0, 0.0));

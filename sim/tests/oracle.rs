@@ -98,6 +98,8 @@ fn landmark_behind_another_robot_is_hidden_with_occlusion_only() {
         start: Pose2::new(1.2, 0.0, 0.0),
         tour: vec![],
         speed_mps: 0.0,
+        looping: true,
+        start_delay_s: 0.0,
     });
     let (world, p) = detect(cfg.clone(), exact());
     let opp = id(&world, "goal-opp");
@@ -153,6 +155,8 @@ fn a_robot_beside_the_sight_line_hides_only_what_its_body_covers() {
         start: Pose2::new(1.9, 0.14, 0.0),
         tour: vec![],
         speed_mps: 0.0,
+        looping: true,
+        start_delay_s: 0.0,
     });
     let (world, p) = detect(cfg, exact());
     assert!(

@@ -84,8 +84,13 @@ fn nothing_collides_with_a_robot_off_the_field() {
         name: "walker".into(),
         spec: cfg.robot.clone(),
         start: Pose2::new(-1.0, 0.0, 0.0),
-        tour: vec![DVec2::new(1.0, 0.0)],
+        tour: vec![DVec2::new(1.0, 0.0)]
+            .into_iter()
+            .map(Into::into)
+            .collect(),
         speed_mps: 0.3,
+        looping: true,
+        start_delay_s: 0.0,
     });
     cfg.events.push(TimedEvent {
         frame: 1,

@@ -51,6 +51,8 @@ fn robot_walking_into_a_standing_robot_is_slowed_down() {
         start: Pose2::new(0.5, 0.0, 0.0),
         tour: vec![],
         speed_mps: 0.0,
+        looping: true,
+        start_delay_s: 0.0,
     });
     let mut world = World::new(cfg, 1).unwrap();
     let steps = run(&mut world, &walk(0.25, 0.0, 0.0), 120);

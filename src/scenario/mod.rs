@@ -1066,7 +1066,14 @@ fn build_others(
             let wkey = format!("{key}.tour[{j}]");
             let q = point(&wkey, w.x_m, w.y_m)?;
             check::on_carpet(field, &wkey, &format!("{name}'s waypoint {j}"), q)?;
-            tour.push(q);
+            let heading_rad = match w.theta_deg {
+                None => None,
+                Some(h) => Some(field::wrap_angle(deg(&join(&wkey, "theta_deg"), h)?)),
+            };
+            tour.push(sim::OtherWaypoint {
+                position: q,
+                heading_rad,
+            });
         }
         let speed_mps = opt(
             &join(&key, "speed_mps"),
@@ -1075,12 +1082,21 @@ fn build_others(
             Lo::Gt(0.0),
             Hi::Le(2.0),
         )?;
+        let start_delay_s = opt(
+            &join(&key, "start_delay_s"),
+            o.start_delay_s,
+            0.0,
+            Lo::Ge(0.0),
+            Hi::Le(86400.0),
+        )?;
         out.push(OtherRobot {
             name,
             spec,
             start: p,
             tour,
             speed_mps,
+            looping: o.looping,
+            start_delay_s,
         });
     }
     Ok(out)

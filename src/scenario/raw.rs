@@ -101,15 +101,8 @@ impl RawStart {
     }
 }
 
-/// A point on the field.
-#[derive(Debug, Clone, Copy, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub(crate) struct RawPoint {
-    pub x_m: f64,
-    pub y_m: f64,
-}
-
-/// A waypoint of the tour under test: the heading is optional.
+/// A waypoint of a tour (the robot under test's, another robot's): the heading is
+/// optional.
 #[derive(Debug, Clone, Copy, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct RawWaypoint {
@@ -288,8 +281,11 @@ pub(crate) struct RawOther {
     pub robot: Option<String>,
     pub start: RawPose,
     #[serde(default)]
-    pub tour: Vec<RawPoint>,
+    pub tour: Vec<RawWaypoint>,
     pub speed_mps: Option<f64>,
+    #[serde(default = "yes")]
+    pub looping: bool,
+    pub start_delay_s: Option<f64>,
 }
 
 /// `[vary]`: per-seed variation (`super::vary`).

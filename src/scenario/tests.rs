@@ -254,7 +254,38 @@ speed_mps = 0.05
     assert_eq!(o[0].speed_mps, DEFAULT_OTHER_SPEED_MPS);
     assert_eq!(o[1].name, "keeper");
     assert_eq!(o[1].spec.name, "nao-v6");
-    assert_eq!(o[1].tour, vec![DVec2::new(2.3, 0.3)]);
+    assert_eq!(
+        o[1].tour,
+        vec![sim::OtherWaypoint::from(DVec2::new(2.3, 0.3))]
+    );
+    assert!(o[0].looping && o[1].looping);
+    assert_eq!(o[0].start_delay_s, 0.0);
+}
+
+#[test]
+fn others_read_looping_start_delay_and_waypoint_headings() {
+    let s = ok(&format!(
+        "{MINIMAL}
+[[others]]
+start = {{ x_m = 1.0, y_m = 1.0 }}
+tour = [ {{ x_m = 1.5, y_m = 1.0, theta_deg = 270 }}, {{ x_m = 1.0, y_m = 1.0 }} ]
+looping = false
+start_delay_s = 2.5
+"
+    ));
+    let o = &s.world.others[0];
+    assert!(!o.looping);
+    assert_eq!(o.start_delay_s, 2.5);
+    let h = o.tour[0].heading_rad.unwrap();
+    assert!((h + PI / 2.0).abs() < 1e-12, "wrapped: {h}");
+    assert_eq!(o.tour[1].heading_rad, None);
+    let text = format!("{MINIMAL}[[others]]\nstart = {{ x_m = 1, y_m = 1 }}\nstart_delay_s = -1\n");
+    expect(
+        &err(&text),
+        9,
+        "others[0].start_delay_s",
+        &["allowed 0 <= start_delay_s <= 86400"],
+    );
 }
 
 #[test]
@@ -491,7 +522,7 @@ fn unknown_keys_are_found_at_every_level() {
         &err(&text),
         9,
         "others[0].sped_mps",
-        &["allowed keys: name, robot, start, tour, speed_mps"],
+        &["allowed keys: name, robot, start, tour, speed_mps, looping, start_delay_s"],
     );
 }
 

@@ -302,13 +302,15 @@ impl Scenario {
             )?;
             let mut tour = Vec::with_capacity(o.tour.len());
             for (j, c) in o.tour.iter().enumerate() {
-                tour.push(draw_valid(
+                let position = draw_valid(
                     &mut redraws,
                     &|| format!("waypoint {j} of {}", o.name),
-                    || in_disc(&mut rng, *c, v.others_waypoint_jitter_m),
+                    || in_disc(&mut rng, c.position, v.others_waypoint_jitter_m),
                     |p| check::on_carpet(&w.field, "others", "the drawn waypoint", *p).map_err(msg),
                     &fail,
-                )?);
+                )?;
+                // headings are the written ones
+                tour.push(sim::OtherWaypoint { position, ..*c });
             }
             out.world.others[i].start = s;
             out.world.others[i].tour = tour;
@@ -409,7 +411,7 @@ impl Scenario {
                 .map(|o| DrawnOther {
                     name: o.name.clone(),
                     start: DrawnPose::from(&o.start),
-                    tour: o.tour.iter().map(|p| (*p).into()).collect(),
+                    tour: o.tour.iter().map(|p| p.position.into()).collect(),
                 })
                 .collect(),
             redraws,
