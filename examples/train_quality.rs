@@ -1,9 +1,19 @@
 //! Trains the image-quality decision tree (methods §2.5, `vision::quality`) and writes
-//! `agents/vision/data/quality-tree.json`.
+//! `agents/vision/data/quality-tree.json`; `tests/train_quality.rs` runs the same
+//! [`train`] and fails unless it gives the committed file byte for byte.
 //!
-//! Offline, so ground truth is allowed: every scenario of the suite (`scenarios/*.toml`) is
-//! run with seeds 1..=6 as the harness runs it (the controller walks the tour on the true
-//! pose), with the `scanlines` detector and static filters; every 4th frame is a sample.
+//! Offline, so ground truth is allowed. Every scenario of the suite (`scenarios/*.toml`)
+//! is run as the harness runs it (the controller walks the tour on the true pose), with
+//! the `scanlines` detector and static filters; every [`EVERY`]th frame is a sample.
+//! * **Split by tour.** Training runs walk tours the evaluation never sees: each
+//!   scenario once per seed of [`TRAIN_SEEDS`] under [`train_vary`] (the scenario
+//!   families' `[vary]`: every waypoint moved uniformly within 1 m, the start within 1 m
+//!   and at any heading, drawn per seed and checked like written ones; this replaces the
+//!   scenario's own `[vary]`). Evaluation runs walk the suite's own tours of seed
+//!   [`EVAL_SEED`] (each suite scenario is a family, issue 11 item 5: seed 1 draws its
+//!   tour from the scenario's `[vary]`). So no evaluation frame lies on a training
+//!   trajectory (before issue 14 the "held-out" seeds walked the training seeds' tours
+//!   frame for frame, and the accuracy was in-sample).
 //! * **Features**: the frame's `Percepts.quality.features` from the detector's front end
 //!   (the segmentation statistics; the tree in use does not affect them).
 //! * **Label**: the triangulation error of the frame's own percepts: each identified
@@ -13,37 +23,55 @@
 //!   landmark percept (no localization information: the worst class). The errors are
 //!   discretised by equal frequency over the training frames (lowest third = high
 //!   quality; when more than a third have no percept, those are *low* and the rest is
-//!   split at its median). The `vision` localizer's two-landmark least-squares fix was
-//!   the first choice, but the AIBO sees two landmarks at once in about 1 % of the frames
-//!   (printed as "with a fix"), so its error mostly measured the time since the last fix.
-//! * **Split**: seeds 1–4 train, seeds 5–6 are the held-out test set (whole runs, so test
-//!   frames are not neighbours of training frames).
+//!   split at its median).
 //!
-//! Prints the class cuts, the held-out accuracy and confusion matrix beside the thesis's
-//! (83.75 % on 160 test frames, no low↔high confusion). Deterministic: reruns write the
-//! same bytes.
+//! Prints the class cuts, the accuracy and confusion matrix on the evaluation tours
+//! beside the thesis's (83.75 % on 160 test frames, no low↔high confusion), and the same
+//! for the thesis's protocol (frames with a landmark percept only, thirds by equal
+//! frequency; not committed). Deterministic: reruns write the same bytes, whatever the
+//! number of threads.
 //!
 //! `cargo run --release --example train_quality`
 
 use behavior::WaypointController;
 use field::{ParamValue, Params, Percepts};
 use fieldsim::detector::Detector;
+use fieldsim::scenario::{Scenario, Vary};
 use sim::{Command, World};
 use std::collections::BTreeMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use vision::quality::{self, N_FEATURES, Tree, TreeParams};
 
-const SEEDS: std::ops::RangeInclusive<u64> = 1..=6;
-const TEST_FROM_SEED: u64 = 5;
-const EVERY: u64 = 4;
+/// Run seeds of the training runs; each draws its own tour under [`train_vary`].
+pub const TRAIN_SEEDS: [u64; 2] = [101, 102];
+/// Run seed of the evaluation runs (the suite's own tours of this seed).
+pub const EVAL_SEED: u64 = 1;
+/// One sample every this many frames.
+pub const EVERY: u64 = 4;
 
-struct Sample {
-    features: [f32; N_FEATURES],
-    error: f64,
-    fix: bool,
+/// The variation that makes a training tour out of a scenario's written one.
+pub fn train_vary() -> Vary {
+    Vary {
+        start_radius_m: 1.0,
+        start_theta_deg: [-180.0, 180.0],
+        waypoint_jitter_m: 1.0,
+        ..Vary::default()
+    }
 }
 
-fn run(sc: &fieldsim::scenario::Scenario, seed: u64, out: &mut Vec<Sample>) {
+/// One sampled frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sample {
+    /// The front end's features.
+    pub features: [f32; N_FEATURES],
+    /// The frame's triangulation error, m (infinite: no landmark percept).
+    pub error: f64,
+}
+
+/// The samples of one run of `sc` (already the tour it walks) with run seed `seed`.
+pub fn run(sc: &Scenario, seed: u64) -> Vec<Sample> {
     let mut overrides = BTreeMap::new();
     let mut p = Params::new();
     p.set("calibration", ParamValue::Str("static".into()));
@@ -52,19 +80,12 @@ fn run(sc: &fieldsim::scenario::Scenario, seed: u64, out: &mut Vec<Sample>) {
     let mut world =
         World::new(sc.world.clone(), fieldsim::boundary::world_root(seed)).expect("world");
     let landmarks = sc.world.field.landmarks();
-    let params = Params::new();
-    let setup = fieldsim::boundary::setup(
-        sc,
-        &landmarks,
-        fieldsim::boundary::robot_seed(seed),
-        &params,
-    );
-    let mut loc = localization::build("vision", &setup).expect("vision localizer");
     let mut controller = WaypointController::new(sc.tour.clone(), sc.controller);
     let mut percepts = Percepts::default();
     let mut truth = sc.world.start;
     let mut t_s = 0.0;
     let mut request = None;
+    let mut out = Vec::new();
     for frame in 0..sc.world.frames {
         let command = Command {
             walk: controller.command(&truth),
@@ -72,24 +93,22 @@ fn run(sc: &fieldsim::scenario::Scenario, seed: u64, out: &mut Vec<Sample>) {
             sensor: request.take(),
         };
         let (obs, gt) = world.step(&command);
-        let view = fieldsim::boundary::view(&world, &obs, &sc.world.field);
-        request = det.detect(&world, &view, &mut percepts);
-        loc.predict(&view.odometry);
-        let before = loc.estimate();
-        loc.update(&percepts);
-        let est = loc.estimate();
         truth = gt.pose;
         t_s = obs.t_s;
+        // only the sampled frames are detected: with static filters the detector keeps
+        // nothing from one frame to the next (and requests no exposure), so the skipped
+        // frames change nothing in the sampled ones; the world still renders every frame
+        // (its image noise is one stream per run)
         if frame % EVERY != 0 {
             continue;
         }
+        let view = fieldsim::boundary::view(&world, &obs, &sc.world.field);
+        request = det.detect(&world, &view, &mut percepts);
         let Some(q) = percepts.quality.as_ref() else {
             continue;
         };
         let mut features = [0f32; N_FEATURES];
         features.copy_from_slice(&q.features[..N_FEATURES]);
-        // a held estimate: the pose did not move (the localizer only moves on a fix)
-        let fix = est.pose != before.pose || est.confidence > before.confidence;
         let (mut sum, mut n) = (0.0, 0usize);
         for p in percepts.landmarks() {
             let Some(lm) = p
@@ -110,49 +129,83 @@ fn run(sc: &fieldsim::scenario::Scenario, seed: u64, out: &mut Vec<Sample>) {
             } else {
                 sum / n as f64
             },
-            fix,
         });
     }
+    out
 }
 
-fn main() {
-    let scenarios = fieldsim::suite::load_all(&[]).expect("the scenario suite loads");
-    let (mut train, mut test) = (Vec::new(), Vec::new());
-    for sc in &scenarios {
-        for seed in SEEDS {
-            let set = if seed >= TEST_FROM_SEED {
-                &mut test
-            } else {
-                &mut train
-            };
-            run(sc, seed, set);
+/// The runs of the training and (with `evaluation`) of the evaluation: (scenario as
+/// walked, seed, is training).
+pub fn jobs(scenarios: &[Scenario], evaluation: bool) -> Vec<(Scenario, u64, bool)> {
+    let mut out = Vec::new();
+    for sc in scenarios {
+        for seed in TRAIN_SEEDS {
+            let mut v = sc.clone();
+            v.vary = train_vary();
+            let walked = v
+                .for_seed(seed, fieldsim::boundary::world_root(seed))
+                .unwrap_or_else(|e| panic!("{}: no training tour for seed {seed}: {e}", sc.name));
+            out.push((walked, seed, true));
         }
-        eprintln!(
-            "{}: {} train, {} test samples so far",
-            sc.name,
-            train.len(),
-            test.len()
-        );
+        if !evaluation {
+            continue;
+        }
+        let walked = sc
+            .for_seed(EVAL_SEED, fieldsim::boundary::world_root(EVAL_SEED))
+            .unwrap_or_else(|e| panic!("{}: {e}", sc.name));
+        out.push((walked, EVAL_SEED, false));
     }
+    out
+}
+
+/// Runs every job on `threads` threads; the samples in job order.
+pub fn run_all(jobs: &[(Scenario, u64, bool)], threads: usize) -> Vec<Vec<Sample>> {
+    let next = AtomicUsize::new(0);
+    let done: Mutex<Vec<Option<Vec<Sample>>>> = Mutex::new(vec![None; jobs.len()]);
+    std::thread::scope(|s| {
+        for _ in 0..threads.max(1) {
+            s.spawn(|| {
+                loop {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    let Some((sc, seed, _)) = jobs.get(i) else {
+                        break;
+                    };
+                    let v = run(sc, *seed);
+                    done.lock().unwrap_or_else(|e| e.into_inner())[i] = Some(v);
+                }
+            });
+        }
+    });
+    done.into_inner()
+        .unwrap_or_else(|e| e.into_inner())
+        .into_iter()
+        .map(|v| v.expect("every job ran"))
+        .collect()
+}
+
+/// Cuts of the committed protocol: equal thirds of the training errors; when more than a
+/// third are infinite (no landmark percept), those are low and the rest is split at its
+/// median (`(median, f64::MAX)`).
+pub fn committed_cuts(train: &[Sample]) -> (f64, f64) {
     let errors: Vec<f64> = train.iter().map(|s| s.error).collect();
-    let mut cuts = quality::equal_frequency_cuts(&errors);
-    if cuts.1.is_infinite() {
-        // more than a third without landmark percepts: those are low, the rest split at
-        // its median
-        let finite: Vec<f64> = errors.iter().copied().filter(|e| e.is_finite()).collect();
-        let m = quality::equal_frequency_cuts(&finite);
-        let mut v = finite.clone();
-        v.sort_by(f64::total_cmp);
-        let median = v.get(v.len().saturating_sub(1) / 2).copied().unwrap_or(m.0);
-        cuts = (median, f64::MAX);
+    let cuts = quality::equal_frequency_cuts(&errors);
+    if cuts.1.is_finite() {
+        return cuts;
     }
-    let no_info = |v: &[Sample]| {
-        v.iter().filter(|s| s.error.is_infinite()).count() as f64 / v.len().max(1) as f64
-    };
-    let label = |s: &Sample| quality::class_index(quality::label(s.error, cuts));
+    let mut v: Vec<f64> = errors.iter().copied().filter(|e| e.is_finite()).collect();
+    v.sort_by(f64::total_cmp);
+    let m = quality::equal_frequency_cuts(&v);
+    let median = v.get(v.len().saturating_sub(1) / 2).copied().unwrap_or(m.0);
+    (median, f64::MAX)
+}
+
+fn fit(train: &[&Sample], cuts: (f64, f64)) -> Tree {
     let xs: Vec<f32> = train.iter().flat_map(|s| s.features).collect();
-    let ys: Vec<u8> = train.iter().map(label).collect();
-    let tree = Tree::train(
+    let ys: Vec<u8> = train
+        .iter()
+        .map(|s| quality::class_index(quality::label(s.error, cuts)))
+        .collect();
+    Tree::train(
         &quality::tree::Samples {
             features: &xs,
             labels: &ys,
@@ -160,122 +213,163 @@ fn main() {
             n_classes: 3,
         },
         &TreeParams::default(),
-    );
+    )
+}
+
+/// Confusion matrix (rows: true class low / medium / high, columns: predicted).
+pub fn confusion(tree: &Tree, test: &[&Sample], cuts: (f64, f64)) -> [[u32; 3]; 3] {
+    let mut conf = [[0u32; 3]; 3];
+    for s in test {
+        let t = quality::class_index(quality::label(s.error, cuts));
+        conf[t as usize][tree.predict(&s.features) as usize] += 1;
+    }
+    conf
+}
+
+/// What [`train`] produced.
+pub struct Trained {
+    /// The committed tree's JSON.
+    pub json: String,
+    /// The report printed by the example.
+    pub report: String,
+}
+
+/// The committed tree's JSON from the training runs alone (the evaluation runs do not
+/// change it): what `tests/train_quality.rs` compares with the committed file.
+pub fn tree_json(scenarios: &[Scenario], threads: usize) -> String {
+    let samples: Vec<Sample> = run_all(&jobs(scenarios, false), threads)
+        .into_iter()
+        .flatten()
+        .collect();
+    let train: Vec<&Sample> = samples.iter().collect();
+    quality::to_json(&fit(&train, committed_cuts(&samples)))
+}
+
+/// Runs the whole training and the evaluation on `threads` threads: the committed tree
+/// and the report.
+pub fn train(scenarios: &[Scenario], threads: usize) -> Trained {
+    let jobs = jobs(scenarios, true);
+    let samples = run_all(&jobs, threads);
+    let mut train: Vec<&Sample> = Vec::new();
+    let mut test: Vec<&Sample> = Vec::new();
+    for ((_, _, is_train), v) in jobs.iter().zip(&samples) {
+        if *is_train {
+            train.extend(v);
+        } else {
+            test.extend(v);
+        }
+    }
+    let owned: Vec<Sample> = train.iter().map(|s| (*s).clone()).collect();
+    let cuts = committed_cuts(&owned);
+    let tree = fit(&train, cuts);
     let json = quality::to_json(&tree);
     vision::QualityModel::from_json(&json).expect("the trained tree loads");
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("agents/vision/data/quality-tree.json");
-    std::fs::write(&path, &json).expect("write the tree");
 
-    let names = ["low", "medium", "high"];
-    let mut conf = [[0u32; 3]; 3];
-    for s in &test {
-        conf[label(s) as usize][tree.predict(&s.features) as usize] += 1;
-    }
-    let correct: u32 = (0..3).map(|i| conf[i][i]).sum();
-    let total: u32 = conf.iter().flatten().sum();
-    let train_ok = train
-        .iter()
-        .filter(|s| tree.predict(&s.features) == label(s))
-        .count();
-    let fix_share =
-        |v: &[Sample]| v.iter().filter(|s| s.fix).count() as f64 / v.len().max(1) as f64;
-    println!(
-        "scenarios: {}, seeds {SEEDS:?} (test from seed {TEST_FROM_SEED}), every {EVERY}th frame",
-        scenarios.len()
+    let mut r = String::new();
+    use std::fmt::Write;
+    let no_info = |v: &[&Sample]| {
+        v.iter().filter(|s| s.error.is_infinite()).count() as f64 / v.len().max(1) as f64
+    };
+    let _ = writeln!(
+        r,
+        "scenarios: {}; training: seeds {TRAIN_SEEDS:?}, tours drawn by [vary] {:?}; evaluation: the suite's own tours of seed {EVAL_SEED}; every {EVERY}th frame",
+        scenarios.len(),
+        train_vary()
     );
-    println!(
-        "train: {} samples ({:.1} % with a fix), test: {} samples ({:.1} % with a fix)",
+    let _ = writeln!(
+        r,
+        "training: {} samples from {} runs; evaluation: {} samples from {} runs",
         train.len(),
-        100.0 * fix_share(&train),
+        jobs.iter().filter(|j| j.2).count(),
         test.len(),
-        100.0 * fix_share(&test)
+        jobs.iter().filter(|j| !j.2).count()
     );
-    println!(
-        "frames without a landmark percept: train {:.1} %, test {:.1} %",
+    let _ = writeln!(
+        r,
+        "frames without a landmark percept: training {:.1} %, evaluation {:.1} %",
         100.0 * no_info(&train),
         100.0 * no_info(&test)
     );
     if cuts.1 == f64::MAX {
-        println!(
+        let _ = writeln!(
+            r,
             "cuts on the triangulation error: high ≤ {:.3} m (median of the frames with a landmark percept) < medium; low = no landmark percept",
             cuts.0
         );
     } else {
-        println!(
+        let _ = writeln!(
+            r,
             "equal-frequency cuts on the triangulation error: high ≤ {:.3} m < medium ≤ {:.3} m < low",
             cuts.0, cuts.1
         );
     }
-    println!(
-        "tree: {} nodes, {} leaves; training accuracy {:.2} %",
+    let train_conf = confusion(&tree, &train, cuts);
+    let _ = writeln!(
+        r,
+        "tree: {} nodes, {} leaves; training accuracy {}",
         tree.nodes.len(),
         tree.leaves(),
-        100.0 * train_ok as f64 / train.len().max(1) as f64
+        accuracy(&train_conf)
     );
-    println!(
-        "held-out accuracy: {:.2} % ({correct}/{total}); thesis: 83.75 % (134/160)",
-        100.0 * f64::from(correct) / f64::from(total.max(1))
+    report_matrix(
+        &mut r,
+        "evaluation tours (unseen)",
+        &confusion(&tree, &test, cuts),
     );
-    println!("confusion matrix (rows: true class, columns: predicted):");
-    println!("| true \\ predicted | low | medium | high |");
-    println!("|---|---:|---:|---:|");
-    for (i, row) in conf.iter().enumerate() {
-        println!("| {} | {} | {} | {} |", names[i], row[0], row[1], row[2]);
-    }
-    println!(
-        "low↔high confusions: {} (thesis: 0)",
-        conf[0][2] + conf[2][0]
+
+    // the thesis's protocol: frames with a landmark percept only, equal thirds
+    let tr: Vec<&Sample> = train
+        .iter()
+        .copied()
+        .filter(|s| s.error.is_finite())
+        .collect();
+    let te: Vec<&Sample> = test
+        .iter()
+        .copied()
+        .filter(|s| s.error.is_finite())
+        .collect();
+    let errors: Vec<f64> = tr.iter().map(|s| s.error).collect();
+    let tcuts = quality::equal_frequency_cuts(&errors);
+    let ttree = fit(&tr, tcuts);
+    let _ = writeln!(
+        r,
+        "\nthesis protocol (not committed): frames with a landmark percept only, {} training / {} evaluation samples; cuts high ≤ {:.3} m < medium ≤ {:.3} m < low; tree {} leaves, training accuracy {}",
+        tr.len(),
+        te.len(),
+        tcuts.0,
+        tcuts.1,
+        ttree.leaves(),
+        accuracy(&confusion(&ttree, &tr, tcuts))
     );
-    println!("wrote {}", path.display());
-    variant_with_percepts_only(&train, &test);
+    report_matrix(
+        &mut r,
+        "evaluation tours (unseen), thesis protocol",
+        &confusion(&ttree, &te, tcuts),
+    );
+    Trained { json, report: r }
 }
 
-/// Not committed, printed for the write-up: the thesis's setting where every frame can be
-/// triangulated — frames with at least one landmark percept only, thirds by equal
-/// frequency of their triangulation error.
-fn variant_with_percepts_only(train: &[Sample], test: &[Sample]) {
-    let tr: Vec<&Sample> = train.iter().filter(|s| s.error.is_finite()).collect();
-    let te: Vec<&Sample> = test.iter().filter(|s| s.error.is_finite()).collect();
-    let errors: Vec<f64> = tr.iter().map(|s| s.error).collect();
-    let cuts = quality::equal_frequency_cuts(&errors);
-    let label = |s: &Sample| quality::class_index(quality::label(s.error, cuts));
-    let xs: Vec<f32> = tr.iter().flat_map(|s| s.features).collect();
-    let ys: Vec<u8> = tr.iter().map(|s| label(s)).collect();
-    let tree = Tree::train(
-        &quality::tree::Samples {
-            features: &xs,
-            labels: &ys,
-            n_features: N_FEATURES,
-            n_classes: 3,
-        },
-        &TreeParams::default(),
-    );
-    let mut conf = [[0u32; 3]; 3];
-    for s in &te {
-        conf[label(s) as usize][tree.predict(&s.features) as usize] += 1;
-    }
+fn accuracy(conf: &[[u32; 3]; 3]) -> String {
     let correct: u32 = (0..3).map(|i| conf[i][i]).sum();
     let total: u32 = conf.iter().flatten().sum();
-    println!();
-    println!(
-        "variant (not committed): frames with a landmark percept only, {} train / {} test",
-        tr.len(),
-        te.len()
-    );
-    println!(
-        "equal-frequency cuts: high ≤ {:.3} m < medium ≤ {:.3} m < low; tree {} leaves",
-        cuts.0,
-        cuts.1,
-        tree.leaves()
-    );
-    println!(
-        "held-out accuracy: {:.2} % ({correct}/{total})",
+    format!(
+        "{:.2} % ({correct}/{total})",
         100.0 * f64::from(correct) / f64::from(total.max(1))
+    )
+}
+
+fn report_matrix(r: &mut String, what: &str, conf: &[[u32; 3]; 3]) {
+    use std::fmt::Write;
+    let _ = writeln!(
+        r,
+        "{what}: accuracy {}; thesis: 83.75 % (134/160)",
+        accuracy(conf)
     );
-    println!("| true \\ predicted | low | medium | high |");
-    println!("|---|---:|---:|---:|");
+    let _ = writeln!(r, "| true \\ predicted | low | medium | high |");
+    let _ = writeln!(r, "|---|---:|---:|---:|");
     for (i, row) in conf.iter().enumerate() {
-        println!(
+        let _ = writeln!(
+            r,
             "| {} | {} | {} | {} |",
             ["low", "medium", "high"][i],
             row[0],
@@ -283,5 +377,29 @@ fn variant_with_percepts_only(train: &[Sample], test: &[Sample]) {
             row[2]
         );
     }
-    println!("low↔high confusions: {}", conf[0][2] + conf[2][0]);
+    let _ = writeln!(
+        r,
+        "low↔high confusions: {} (thesis: 0)",
+        conf[0][2] + conf[2][0]
+    );
+}
+
+/// The committed tree's path.
+pub fn tree_path() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("agents/vision/data/quality-tree.json")
+}
+
+/// Threads to train on: every core.
+pub fn threads() -> usize {
+    std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1)
+}
+
+fn main() {
+    let scenarios = fieldsim::suite::load_all(&[]).expect("the scenario suite loads");
+    let t = train(&scenarios, threads());
+    std::fs::write(tree_path(), &t.json).expect("write the tree");
+    print!("{}", t.report);
+    println!("wrote {}", tree_path().display());
 }
