@@ -3,7 +3,8 @@
 //! profiler. Cases: `aibo` (208 × 160), `aibo-blur` (the same with the head turning at
 //! 2 rad/s), `aibo-flat` and `aibo-flat-blur` (the same under uniform light, as in every
 //! suite scenario but one), `nao` (320 × 240 on spl-2020). Prints a checksum of the last frame so that
-//! two builds can be compared for identical output.
+//! two builds can be compared for identical output, and the median and minimum wall time per
+//! frame (`scripts/measure_speed.sh`).
 
 use camera::SensorControls;
 use camera::{CameraModel, CameraPreset, Frame, HeadJoints};
@@ -77,7 +78,11 @@ fn main() {
     let mut renderer = Renderer::new(preset.width, preset.height);
     let mut frame = Frame::new(preset.width, preset.height, preset.colour_space);
     let mut rng = ChaCha8Rng::from_seed(field::seed::stream_seed(7, "bench-render"));
+    // wall time per frame (median and minimum; on a shared machine the minimum is the
+    // least disturbed, under callgrind neither means anything)
+    let mut us = Vec::with_capacity(n);
     for _ in 0..n {
+        let t0 = std::time::Instant::now();
         renderer.render(
             &scene,
             &camera,
@@ -87,9 +92,17 @@ fn main() {
             &mut rng,
             &mut frame,
         );
+        us.push(t0.elapsed().as_secs_f64() * 1e6);
     }
+    us.sort_by(f64::total_cmp);
+    let (median, min) = us
+        .get(us.len() / 2)
+        .map_or((f64::NAN, f64::NAN), |&m| (m, us[0]));
     let sum = frame.data.iter().fold(0u64, |h, &b| {
         h.wrapping_mul(1_099_511_628_211) ^ u64::from(b)
     });
-    println!("{case}: {n} frames, checksum of the last {sum:016x}");
+    println!(
+        "{case} ({}x{}): {n} frames, checksum of the last {sum:016x}; µs per frame (median / min): {median:.1} / {min:.1}",
+        preset.width, preset.height
+    );
 }
