@@ -6,6 +6,7 @@
 #
 #   scripts/measure_speed.sh            # builds first (release), then measures
 #   REPEAT=7 scripts/measure_speed.sh   # more repetitions of the short measurements
+#   SKIP_SUITE=1 scripts/measure_speed.sh   # without the default suite (about a minute)
 #
 # Takes about 3-5 minutes on the 2-core dev machine once built (the build itself is
 # reported and timed separately). Output directories go to $OUT (default: a new
@@ -84,7 +85,7 @@ say
 say "## 2. closed loop, one core: summary.json frames_per_s of nominal-four-legged-2007 (60 s, 1800 frames) with odometry; median of $REPEAT runs"
 loop_case() {
     local d="$OUT/loop-$1-$RANDOM"
-    "$FIELDSIM" run nominal-four-legged-2007 -d "$1" -l odometry --out "$d" >/dev/null
+    "$FIELDSIM" run nominal-four-legged-2007 -d "$1" -l odometry --out "$d" >/dev/null 2>&1
     python3 -c 'import json,sys; print(round(json.load(open(sys.argv[1]))["frames_per_s"]))' \
         "$d/nominal-four-legged-2007/$1/odometry/seed-1/summary.json"
 }
@@ -94,7 +95,11 @@ done
 say
 
 say "## 5. default suite on every core (the main job), localizer-frames/s as compare prints it; one run"
-"$FIELDSIM" compare --out "$OUT/suite" >"$OUT/suite.txt" 2>&1 || true
-say "- $(grep -m1 'localizer-frames/s' "$OUT/suite.txt" || echo 'no summary line: see '"$OUT/suite.txt")   [$FIELDSIM compare --out DIR, i.e. the main job] (target >= 25000)"
+if [ "${SKIP_SUITE:-0}" = 1 ]; then
+    say "- skipped (SKIP_SUITE=1)"
+else
+    "$FIELDSIM" compare --out "$OUT/suite" >"$OUT/suite.txt" 2>&1 || true
+    say "- $(grep -m1 'localizer-frames/s' "$OUT/suite.txt" || echo 'no summary line: see '"$OUT/suite.txt")   [$FIELDSIM compare --out DIR, i.e. the main job] (target >= 25000)"
+fi
 say
 say "measuring: $(( $(date +%s) - t0 )) s"
