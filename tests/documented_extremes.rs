@@ -205,6 +205,22 @@ fn the_documented_start_and_event_ranges_run_at_both_ends() {
             "at_s = 0.1\nkind = \"occluder\"\nfrom_m = [0.5, 0.0]\nto_m = [0.5, 0.1]\nbottom_m = 9.99\ntop_m = 10.0\nduration_s = 0.000001",
         ),
         (
+            "occluder moving at the fastest velocity",
+            "at_s = 0.1\nkind = \"occluder\"\nfrom_m = [0.5, 0.0]\nto_m = [0.5, 0.1]\ntop_m = 10.0\nduration_s = 3600.0\nvelocity_mps = [-10.0, 10.0]",
+        ),
+        (
+            "occluder on a far path at the slowest and fastest speeds",
+            "at_s = 0.1\nkind = \"occluder\"\nfrom_m = [0.5, 0.0]\nto_m = [0.5, 0.1]\ntop_m = 1.0\nduration_s = 3600.0\npath_m = [[-100.0, 100.0], [100.0, -100.0]]\nspeed_mps = 10.0\n\n[[events]]\nat_s = 0.2\nkind = \"occluder\"\nfrom_m = [0.5, 0.0]\nto_m = [0.5, 0.1]\ntop_m = 1.0\nduration_s = 1.0\npath_m = [[0.5, 0.5]]\nspeed_mps = 0.000001",
+        ),
+        (
+            "kick at the largest velocities and impulses",
+            "at_s = 0.1\nkind = \"kick\"\nvelocity_mps = [10.0, -10.0]\n\n[[events]]\nat_s = 0.2\nkind = \"kick\"\nimpulse_x_ns = -0.5\nimpulse_y_ns = 0.5\n\n[[events]]\nat_s = 0.3\nkind = \"kick\"\nvelocity_mps = [0.0, 0.0]\n\n[ball]\nx_m = 0.0\ny_m = 0.0",
+        ),
+        (
+            "other robot with the longest start delay, not looping, a waypoint heading",
+            "at_s = 0.1\nkind = \"blur\"\npx = 1.0\nduration_s = 0.1\n\n[[others]]\nstart = { x_m = 1.0, y_m = 1.0 }\ntour = [ { x_m = 1.2, y_m = 1.0, theta_deg = -1e9 } ]\nlooping = false\nstart_delay_s = 86400.0\n\n[[others]]\nstart = { x_m = 1.0, y_m = -1.0 }\ntour = [ { x_m = 1.02, y_m = -1.0, theta_deg = 1e9 } ]\nlooping = false\nstart_delay_s = 0.0",
+        ),
+        (
             "exposure 0.1 ms",
             "at_s = 0.1\nkind = \"exposure\"\nexposure_ms = 0.1",
         ),

@@ -1,6 +1,6 @@
 //! Everything a world is built from. The harness fills this from a scenario file.
 
-use crate::event::{Event, KidnapTarget, TimedEvent};
+use crate::event::{Event, Kick, KidnapTarget, OccluderMotion, TimedEvent};
 use crate::odometry::OdometryNoise;
 use crate::world::SimError;
 use camera::{CameraPreset, SensorControls};
@@ -282,8 +282,32 @@ impl WorldConfig {
                     duration(format!("{key}: px"), *px)?;
                     duration(format!("{key}: duration_s"), *duration_s)?;
                 }
-                Event::Occluder { panel, duration_s } => {
+                Event::Occluder {
+                    panel,
+                    duration_s,
+                    motion,
+                } => {
                     duration(format!("{key}: duration_s"), *duration_s)?;
+                    match motion {
+                        OccluderMotion::Still => {}
+                        OccluderMotion::Velocity(v) => {
+                            if !v.is_finite() {
+                                return bad(format!("{key}: velocity is not finite"));
+                            }
+                        }
+                        OccluderMotion::Path { points, speed_mps } => {
+                            if points.is_empty() || !points.iter().all(|p| p.is_finite()) {
+                                return bad(format!(
+                                    "{key}: a path needs at least one point, all finite"
+                                ));
+                            }
+                            if !(speed_mps.is_finite() && *speed_mps > 0.0) {
+                                return bad(format!(
+                                    "{key}: path speed_mps = {speed_mps} must be finite and > 0"
+                                ));
+                            }
+                        }
+                    }
                     let finite = panel
                         .from_m
                         .iter()
@@ -297,6 +321,15 @@ impl WorldConfig {
                         return bad(format!(
                             "{key}: panel must have finite ends and top_m > bottom_m"
                         ));
+                    }
+                }
+                Event::Kick { kick } => {
+                    if self.ball.is_none() {
+                        return bad(format!("{key}: a kick needs a ball (`ball` is None)"));
+                    }
+                    let (Kick::Velocity(v) | Kick::Impulse(v)) = kick;
+                    if !v.is_finite() {
+                        return bad(format!("{key}: {kick:?} is not finite"));
                     }
                 }
                 Event::Odometry { noise } => {

@@ -41,12 +41,21 @@ pub enum Event {
         /// Duration, seconds.
         duration_s: f64,
     },
-    /// A panel appears in the scene for `duration_s` (a referee's legs, a hand).
+    /// A panel appears in the scene for `duration_s` (a referee's legs, a hand), standing
+    /// or moving ([`OccluderMotion`]).
     Occluder {
-        /// The panel.
+        /// The panel where it appears.
         panel: Clutter,
         /// Duration, seconds.
         duration_s: f64,
+        /// How it moves while it is up.
+        motion: OccluderMotion,
+    },
+    /// The ball is kicked: its velocity is set, or an impulse is added to it; rapier and
+    /// the rolling friction take it from there.
+    Kick {
+        /// What the kick does to the ball.
+        kick: Kick,
     },
     /// The robot's exposure is forced (e.g. a bad auto-exposure).
     Exposure {
@@ -70,6 +79,59 @@ pub enum Event {
         /// Where along the touchline (field x), metres; `None`: [`penalty_return_x`].
         x_m: Option<f64>,
     },
+}
+
+/// How an occluder panel moves while it is up. The panel keeps its shape (its base's
+/// direction and length, its heights); what moves is the midpoint of its base.
+#[derive(Debug, Clone, PartialEq)]
+pub enum OccluderMotion {
+    /// It stands where it appeared.
+    Still,
+    /// At a constant velocity (field frame, m/s) from where it appeared; it may leave the
+    /// carpet (and then hides nothing the camera looks at).
+    Velocity(DVec2),
+    /// Along a polyline at a constant speed: from where it appeared to `points[0]`, then
+    /// on through the other points; it stops at the last one.
+    Path {
+        /// The points its midpoint walks through, field frame, metres (at least one).
+        points: Vec<DVec2>,
+        /// Its speed along the path, m/s (> 0).
+        speed_mps: f64,
+    },
+}
+
+impl OccluderMotion {
+    /// The displacement of the panel `elapsed_s` seconds after it appeared with its
+    /// base's midpoint at `start`.
+    pub fn offset(&self, start: DVec2, elapsed_s: f64) -> DVec2 {
+        match self {
+            OccluderMotion::Still => DVec2::ZERO,
+            OccluderMotion::Velocity(v) => *v * elapsed_s,
+            OccluderMotion::Path { points, speed_mps } => {
+                let mut left = speed_mps * elapsed_s;
+                let mut at = start;
+                for &p in points {
+                    let d = at.distance(p);
+                    if left < d {
+                        return at + (p - at) * (left / d) - start;
+                    }
+                    left -= d;
+                    at = p;
+                }
+                at - start
+            }
+        }
+    }
+}
+
+/// What a `kick` event does to the ball.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Kick {
+    /// Sets the ball's velocity (field frame, m/s; zero stops it).
+    Velocity(DVec2),
+    /// Adds an impulse (field frame, N·s): the velocity changes by impulse / ball mass
+    /// ([`crate::world::BALL_MASS_KG`]).
+    Impulse(DVec2),
 }
 
 /// Where along the touchline a penalized robot returns by default: level with its own
@@ -106,6 +168,7 @@ impl Event {
             Event::Fall { .. } => "fall",
             Event::Blur { .. } => "blur",
             Event::Occluder { .. } => "occluder",
+            Event::Kick { .. } => "kick",
             Event::Exposure { .. } => "exposure",
             Event::Penalty { .. } => "penalty",
             Event::Odometry { .. } => "odometry",

@@ -15,7 +15,10 @@ pub mod placement;
 pub mod world;
 
 pub use config::{OtherRobot, OtherWaypoint, WorldConfig};
-pub use event::{Event, KidnapRecord, KidnapTarget, TimedEvent, penalty_return, penalty_return_x};
+pub use event::{
+    Event, Kick, KidnapRecord, KidnapTarget, OccluderMotion, TimedEvent, penalty_return,
+    penalty_return_x,
+};
 pub use odometry::OdometryNoise;
 pub use oracle::{Oracle, OracleConfig};
 pub use world::{Command, GroundTruth, Observation, SimError, World};

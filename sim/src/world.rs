@@ -50,7 +50,12 @@
 //! * lighting: linear in time over `ramp_s` from the lighting at the event's start to the
 //!   target (the gradient direction along the shorter arc), evaluated at each capture;
 //! * blur and occluder: active at every capture with `tick ≤ fire_tick + round(duration/dt)`;
-//!   blurs add up;
+//!   blurs add up; a moving occluder ([`OccluderMotion`]) is placed at each capture where
+//!   its motion has taken it `(tick − fire_tick) · dt` after it appeared (the renderer,
+//!   the oracle and the detection scoring all read it there, through [`World::scene`]);
+//! * kick: the ball's velocity is set, or changed by impulse / [`BALL_MASS_KG`], at the
+//!   frame's start; then rapier (bounces off posts, walls and robots) and the rolling
+//!   friction move it;
 //! * exposure: sets the sensor's exposure at once (the robot may change it again with a
 //!   later [`Command::sensor`]);
 //! * odometry: the odometry noise model changes from this frame's odometry on;
@@ -76,7 +81,7 @@
 //! [`HEAD_PITCH_SPEED_RPS`]; the mean yaw rate over the frame drives motion blur.
 
 use crate::config::WorldConfig;
-use crate::event::{Event, KidnapRecord, KidnapTarget, TimedEvent};
+use crate::event::{Event, Kick, KidnapRecord, KidnapTarget, OccluderMotion, TimedEvent};
 use crate::placement::{self, Shape};
 use camera::{CameraModel, Frame, HeadJoints, SensorControls};
 use field::{
@@ -250,6 +255,9 @@ pub struct World {
     ramp: Option<Ramp>,
     blurs: Vec<(u64, f64)>,
     occluder_ends: Vec<u64>,
+    /// The active occluders as they appeared, when, and how they move (beside
+    /// `occluders`, which holds them where they are at the last capture).
+    occluder_motions: Vec<(Clutter, u64, OccluderMotion)>,
     occluders: Vec<Clutter>,
     scene_robots: Vec<SceneRobot>,
     // random streams
@@ -497,6 +505,7 @@ impl World {
             ramp: None,
             blurs: Vec::with_capacity(n_blurs),
             occluder_ends: Vec::with_capacity(n_occluders),
+            occluder_motions: Vec::with_capacity(n_occluders),
             occluders: Vec::with_capacity(n_occluders),
             scene_robots: Vec::with_capacity(config.others.len()),
             odo_noise: config.odometry,
@@ -751,10 +760,28 @@ impl World {
                 let end = tick + self.ticks_of(*duration_s);
                 self.blurs.push((end, *px));
             }
-            Event::Occluder { panel, duration_s } => {
+            Event::Occluder {
+                panel,
+                duration_s,
+                motion,
+            } => {
                 let end = tick + self.ticks_of(*duration_s);
                 self.occluder_ends.push(end);
                 self.occluders.push(panel.clone());
+                self.occluder_motions
+                    .push((panel.clone(), tick, motion.clone()));
+            }
+            Event::Kick { kick } => {
+                if let Some(h) = self.ball {
+                    let b = &mut self.physics.bodies[h];
+                    let v = b.linvel();
+                    let v = DVec2::new(f64::from(v.x), f64::from(v.y));
+                    let v = match *kick {
+                        Kick::Velocity(v) => v,
+                        Kick::Impulse(i) => v + i / BALL_MASS_KG,
+                    };
+                    b.set_linvel(to_v(v), true);
+                }
             }
             Event::Exposure { exposure_ms } => {
                 self.sensor.exposure_ms = *exposure_ms;
@@ -1015,16 +1042,16 @@ impl World {
         // 2. events of this frame
         self.truth.events.clear();
         let mut disturbed = false;
-        while self.next_event < self.events.len()
-            && self.events[self.next_event].frame <= self.frame_index
-        {
-            // events hold no heap data: the clone does not allocate
-            let event = self.events[self.next_event].event.clone();
-            self.fire(&event);
+        // the timeline is taken out while its events fire (no clone, no allocation)
+        let events = std::mem::take(&mut self.events);
+        while self.next_event < events.len() && events[self.next_event].frame <= self.frame_index {
+            let event = &events[self.next_event].event;
+            self.fire(event);
             disturbed |= matches!(event, Event::Kidnap { .. } | Event::Fall { .. });
             self.truth.events.push(event.kind());
             self.next_event += 1;
         }
+        self.events = events;
 
         // 3. ticks
         let spec = &self.config.robot;
@@ -1099,7 +1126,16 @@ impl World {
             if tick > self.occluder_ends[i] {
                 self.occluders.remove(i);
                 self.occluder_ends.remove(i);
+                self.occluder_motions.remove(i);
             } else {
+                let (base, fired, motion) = &self.occluder_motions[i];
+                if !matches!(motion, OccluderMotion::Still) {
+                    let [a, b] = [DVec2::from(base.from_m), DVec2::from(base.to_m)];
+                    let d = motion.offset((a + b) / 2.0, (tick - fired) as f64 * self.dt);
+                    let o = &mut self.occluders[i];
+                    o.from_m = (a + d).to_array();
+                    o.to_m = (b + d).to_array();
+                }
                 i += 1;
             }
         }

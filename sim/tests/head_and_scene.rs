@@ -98,6 +98,7 @@ fn occluder_appears_for_its_duration() {
         event: Event::Occluder {
             panel: panel.clone(),
             duration_s: 0.5,
+            motion: sim::OccluderMotion::Still,
         },
     });
     let mut world = World::new(cfg, 1).unwrap();

@@ -145,8 +145,9 @@ impl ScenarioError {
 }
 
 /// The event kinds, as written in files.
-pub const EVENT_KINDS: [&str; 9] = [
+pub const EVENT_KINDS: [&str; 10] = [
     "kidnap", "lighting", "push", "fall", "blur", "occluder", "exposure", "penalty", "odometry",
+    "kick",
 ];
 
 /// The control modes, as written in files.
@@ -491,6 +492,7 @@ fn build(doc: &Doc<'_>, raw: RawScenario) -> Result<Scenario, ScenarioError> {
         doc,
         &field,
         &robot,
+        ball.is_some(),
         &lighting,
         &odometry,
         duration_s,
@@ -1159,10 +1161,12 @@ enum Pending {
     },
 }
 
+#[allow(clippy::too_many_arguments)] // the scenario's parts the events are checked against
 fn build_events(
     doc: &Doc<'_>,
     field: &FieldMap,
     robot: &RobotSpec,
+    has_ball: bool,
     start_lighting: &Lighting,
     start_odometry: &OdometryNoise,
     duration_s: f64,
@@ -1297,6 +1301,7 @@ fn build_events(
                 let top_m = num(&k("top_m"), r.top_m, Lo::Gt(bottom_m), Hi::Le(10.0)).at(doc)?;
                 let duration_s =
                     num(&k("duration_s"), r.duration_s, Lo::Gt(0.0), Hi::Le(3600.0)).at(doc)?;
+                let motion = occluder_motion(doc, &key, &r, &coord)?;
                 (
                     r.at_s,
                     Pending::Ready(Event::Occluder {
@@ -1308,8 +1313,68 @@ fn build_events(
                             material: r.material.unwrap_or(Material::RobotDark),
                         },
                         duration_s,
+                        motion,
                     }),
                 )
+            }
+            "kick" => {
+                let r = RawKick::deserialize(de()).map_err(fail)?;
+                if !has_ball {
+                    return Err(doc.error(Issue::new(
+                        k("kind"),
+                        "a `kick` event needs a ball, and this scenario has none: add a \
+                         [ball] table (x_m, y_m) or remove the event",
+                    )));
+                }
+                let impulse = r.impulse_x_ns.is_some() || r.impulse_y_ns.is_some();
+                let kick = match (r.velocity_mps, impulse) {
+                    (Some(_), true) => {
+                        return Err(doc.error(Issue::new(
+                            k("velocity_mps"),
+                            "a `kick` has velocity_mps or impulse_x_ns/impulse_y_ns, not both \
+                             (velocity_mps sets the ball's velocity, an impulse adds to it)",
+                        )));
+                    }
+                    (None, false) => {
+                        return Err(doc.error(Issue::new(
+                            key,
+                            "a `kick` event without a kick: set velocity_mps = [vx, vy] (m/s, \
+                             each -10 <= v <= 10) or impulse_x_ns/impulse_y_ns (N·s, each \
+                             -0.5 <= x <= 0.5, not both 0)",
+                        )));
+                    }
+                    (Some(v), false) => {
+                        for (j, c) in v.iter().enumerate() {
+                            num(
+                                &format!("{key}.velocity_mps[{j}]"),
+                                *c,
+                                Lo::Ge(-10.0),
+                                Hi::Le(10.0),
+                            )
+                            .at(doc)?;
+                        }
+                        sim::Kick::Velocity(DVec2::from(v))
+                    }
+                    (None, true) => {
+                        let range = |n: &str, v: Option<f64>| {
+                            opt(&k(n), v, 0.0, Lo::Ge(-0.5), Hi::Le(0.5)).at(doc)
+                        };
+                        let i = DVec2::new(
+                            range("impulse_x_ns", r.impulse_x_ns)?,
+                            range("impulse_y_ns", r.impulse_y_ns)?,
+                        );
+                        if i == DVec2::ZERO {
+                            return Err(doc.error(Issue::new(
+                                key,
+                                "a `kick` with a zero impulse: allowed -0.5 <= impulse_x_ns, \
+                                 impulse_y_ns <= 0.5, not both 0 (velocity_mps = [0, 0] \
+                                 stops the ball)",
+                            )));
+                        }
+                        sim::Kick::Impulse(i)
+                    }
+                };
+                (r.at_s, Pending::Ready(Event::Kick { kick }))
             }
             "odometry" => {
                 let r = RawOdometryEvent::deserialize(de()).map_err(fail)?;
@@ -1417,6 +1482,72 @@ fn build_events(
         out.push(TimedEvent { frame, event });
     }
     Ok(out)
+}
+
+/// A checker of one `[x, y]` coordinate pair by its key (each within ±100 m).
+type Coord<'a> = dyn Fn(&str, [f64; 2]) -> Result<[f64; 2], ScenarioError> + 'a;
+
+/// An occluder's motion: `velocity_mps = [vx, vy]` (each within ±10 m/s), or `path_m`
+/// (at least one point, each coordinate within ±100 m) with `speed_mps` (0 < x <= 10);
+/// neither: it stands.
+fn occluder_motion(
+    doc: &Doc<'_>,
+    key: &str,
+    r: &RawOccluder,
+    coord: &Coord<'_>,
+) -> Result<sim::OccluderMotion, ScenarioError> {
+    let k = |name: &str| join(key, name);
+    match (&r.velocity_mps, &r.path_m, r.speed_mps) {
+        (Some(_), Some(_), _) => Err(doc.error(Issue::new(
+            k("path_m"),
+            "an `occluder` moves with velocity_mps or along path_m, not both",
+        ))),
+        (Some(_), None, Some(_)) => Err(doc.error(Issue::new(
+            k("speed_mps"),
+            "speed_mps is the speed along path_m: an `occluder` with velocity_mps has none \
+             (its speed is the velocity's length)",
+        ))),
+        (None, None, Some(_)) => Err(doc.error(Issue::new(
+            k("speed_mps"),
+            "speed_mps without path_m: allowed only with path_m = [[x, y], ...] (the points \
+             the panel's midpoint walks through)",
+        ))),
+        (None, None, None) => Ok(sim::OccluderMotion::Still),
+        (Some(v), None, None) => {
+            for (j, c) in v.iter().enumerate() {
+                num(
+                    &format!("{key}.velocity_mps[{j}]"),
+                    *c,
+                    Lo::Ge(-10.0),
+                    Hi::Le(10.0),
+                )
+                .at(doc)?;
+            }
+            Ok(sim::OccluderMotion::Velocity(DVec2::from(*v)))
+        }
+        (None, Some(path), speed) => {
+            if path.is_empty() {
+                return Err(doc.error(Issue::new(
+                    k("path_m"),
+                    "path_m = [] has no point: allowed at least one [x, y] (m, each within \
+                     ±100)",
+                )));
+            }
+            let mut points = Vec::with_capacity(path.len());
+            for (j, p) in path.iter().enumerate() {
+                points.push(DVec2::from(coord(&format!("path_m[{j}]"), *p)?));
+            }
+            let Some(speed) = speed else {
+                return Err(doc.error(Issue::new(
+                    key,
+                    "an `occluder` with path_m needs speed_mps (m/s along the path, \
+                     0 < speed_mps <= 10)",
+                )));
+            };
+            let speed_mps = num(&k("speed_mps"), speed, Lo::Gt(0.0), Hi::Le(10.0)).at(doc)?;
+            Ok(sim::OccluderMotion::Path { points, speed_mps })
+        }
+    }
 }
 
 /// The kidnap targets named in files (`to = "mirror"`).

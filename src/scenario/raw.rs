@@ -385,6 +385,21 @@ pub(crate) struct RawOccluder {
     pub top_m: f64,
     pub material: Option<Material>,
     pub duration_s: f64,
+    pub velocity_mps: Option<[f64; 2]>,
+    pub path_m: Option<Vec<[f64; 2]>>,
+    pub speed_mps: Option<f64>,
+}
+
+/// `kind = "kick"`: `velocity_mps` or an impulse.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawKick {
+    pub at_s: f64,
+    #[allow(dead_code)] // the tag
+    pub kind: String,
+    pub velocity_mps: Option<[f64; 2]>,
+    pub impulse_x_ns: Option<f64>,
+    pub impulse_y_ns: Option<f64>,
 }
 
 /// `kind = "exposure"`.

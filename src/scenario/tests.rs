@@ -263,6 +263,53 @@ speed_mps = 0.05
 }
 
 #[test]
+fn moving_occluders_and_kicks_are_read() {
+    let s = ok(&format!(
+        "{MINIMAL}[ball]\nx_m = 0\ny_m = 0
+[[events]]
+at_s = 1
+kind = \"occluder\"
+from_m = [0.5, 0.0]
+to_m = [0.5, 0.4]
+top_m = 1
+duration_s = 2
+velocity_mps = [0.5, -0.25]
+[[events]]
+at_s = 2
+kind = \"occluder\"
+from_m = [0.5, 0.0]
+to_m = [0.5, 0.4]
+top_m = 1
+duration_s = 2
+path_m = [[1, 1], [2, 0]]
+speed_mps = 0.3
+[[events]]
+at_s = 3
+kind = \"kick\"
+velocity_mps = [1.5, 0]
+[[events]]
+at_s = 4
+kind = \"kick\"
+impulse_y_ns = -0.1
+"
+    ));
+    let e: Vec<&Event> = s.world.events.iter().map(|t| &t.event).collect();
+    assert!(
+        matches!(e[0], Event::Occluder { motion: sim::OccluderMotion::Velocity(v), .. } if *v == DVec2::new(0.5, -0.25))
+    );
+    assert!(
+        matches!(e[1], Event::Occluder { motion: sim::OccluderMotion::Path { points, speed_mps }, .. }
+        if points == &vec![DVec2::new(1.0, 1.0), DVec2::new(2.0, 0.0)] && *speed_mps == 0.3)
+    );
+    assert!(
+        matches!(e[2], Event::Kick { kick: sim::Kick::Velocity(v) } if *v == DVec2::new(1.5, 0.0))
+    );
+    assert!(
+        matches!(e[3], Event::Kick { kick: sim::Kick::Impulse(i) } if *i == DVec2::new(0.0, -0.1))
+    );
+}
+
+#[test]
 fn others_read_looping_start_delay_and_waypoint_headings() {
     let s = ok(&format!(
         "{MINIMAL}
