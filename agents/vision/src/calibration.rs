@@ -31,6 +31,14 @@
 //!   current one and `exposure_hold_frames` frames have passed since the last request.
 //!   (The thesis's AIBO chose among three shutter speeds by the same estimate.) When a
 //!   frame arrives with another exposure, all filters recalibrate.
+//! * **Local light** (`local_light`, on by default; [`local`]): the thesis's method
+//!   assumes one light per frame, which a window gradient breaks (the carpet in view is
+//!   lit differently from the goal). The carpet samples are also binned into small image
+//!   cells; a cell without carpet takes the key of the nearest carpet cell below it in its
+//!   column, and a cell whose key is more than `local_levels` from the frame's evaluates
+//!   each filter at the entry nearest to the filter's source key plus that offset. The
+//!   rules, qualities and recalibrations above are unchanged; under uniform light almost every
+//!   cell uses the frame's filters.
 //!
 //! Parameters (detector table, all optional):
 //!
@@ -43,6 +51,9 @@ use camera::{ColourSpace, Frame, SensorControls};
 use field::params::{Flag, Int, Real};
 use field::{Material, ObjectKind, ParamError, Params, Percepts};
 use serde::{Deserialize, Serialize};
+
+pub mod local;
+pub use local::{LocalLight, LocalParams};
 
 /// Chroma levels below neutral (128) both chroma channels of a carpet pixel must be.
 pub const GREEN_CHROMA_MARGIN: u8 = 4;
@@ -59,19 +70,28 @@ pub const NOMINAL_EXPOSURE_MS: f64 = 10.0;
 /// The carpet key of a frame: per-channel medians of the green-hue pixels on the sample
 /// grid (module docs), `None` when fewer than [`MIN_KEY_SAMPLES`] pixels are green.
 pub fn carpet_key(frame: &Frame) -> Option<[u8; 3]> {
+    carpet_key_sampled(frame, |_, _, _| {})
+}
+
+/// [`carpet_key`], handing every green-hue sample (x, y, pixel) to `each` too.
+fn carpet_key_sampled(
+    frame: &Frame,
+    mut each: impl FnMut(usize, usize, [u8; 3]),
+) -> Option<[u8; 3]> {
     let mut hist = [[0u32; 256]; 3];
     let (w, h) = (frame.width as usize, frame.height as usize);
     let lim = 128 - GREEN_CHROMA_MARGIN;
     let mut n = 0u32;
     for y in (0..h).step_by(2) {
         let row = &frame.data[y * w * 3..(y + 1) * w * 3];
-        for px in row.chunks_exact(12) {
+        for (i, px) in row.chunks_exact(12).enumerate() {
             let (l, u, v) = (px[0], px[1], px[2]);
             if u < lim && v < lim {
                 hist[0][l as usize] += 1;
                 hist[1][u as usize] += 1;
                 hist[2][v as usize] += 1;
                 n += 1;
+                each(4 * i, y, [l, u, v]);
             }
         }
     }
@@ -185,6 +205,8 @@ pub struct CalibrationParams {
     pub exposure_max_ms: f64,
     /// `exposure_hold_frames`.
     pub exposure_hold_frames: u32,
+    /// The local light ([`local`] keys), `None` when `local_light` is off.
+    pub local: Option<LocalParams>,
 }
 
 impl CalibrationParams {
@@ -249,6 +271,46 @@ impl CalibrationParams {
                 "frames",
                 "(auto) frames between two exposure requests",
             ))? as u32,
+            local: None,
+        };
+        let on = p.flag(Flag::new(
+            "local_light",
+            true,
+            "(auto) filters per image cell from the carpet's light there (false: one light per frame)",
+        ))?;
+        let local = LocalParams {
+            cell_px: p.int(Int::new(
+                "local_cell_px",
+                32,
+                4..=1024,
+                "px",
+                "(auto, local_light) width of the image cells the light is estimated in",
+            ))? as u32,
+            cell_rows: p.int(Int::new(
+                "local_cell_rows",
+                8,
+                2..=1024,
+                "px",
+                "(auto, local_light) height of the image cells the light is estimated in",
+            ))? as u32,
+            min_samples: p.int(Int::new(
+                "local_min_samples",
+                12,
+                1..=100_000,
+                "px",
+                "(auto, local_light) fewest carpet samples (every 2nd row, 4th column) for a cell's own key",
+            ))? as u32,
+            levels: p.real(Real::new(
+                "local_levels",
+                3.0,
+                0.0..=255.0,
+                "levels",
+                "(auto, local_light) carpet-key offset of a cell from the frame's beyond which it gets filters of its own",
+            ))?,
+        };
+        let out = CalibrationParams {
+            local: on.then_some(local),
+            ..out
         };
         Ok(out)
     }
@@ -281,6 +343,7 @@ pub struct Calibrator {
     last_exposure_ms: Option<f64>,
     since_request: u32,
     counts: CalibrationCounts,
+    local: Option<LocalLight>,
 }
 
 /// The colour classes with filters, in id order.
@@ -319,6 +382,7 @@ impl Calibrator {
             last_exposure_ms: None,
             since_request: u32::MAX / 2,
             counts: CalibrationCounts::default(),
+            local: p.local.map(LocalLight::new),
         }
     }
 
@@ -371,7 +435,14 @@ impl Calibrator {
         }
         self.last_exposure_ms = Some(sensor.exposure_ms);
         self.since_request = self.since_request.saturating_add(1);
-        if let Some(k) = carpet_key(frame) {
+        let raw = match self.local.as_mut() {
+            Some(l) => {
+                l.start(frame);
+                carpet_key_sampled(frame, |x, y, px| l.push(x, y, px))
+            }
+            None => carpet_key(frame),
+        };
+        if let Some(k) = raw {
             let k = k.map(f64::from);
             let a = self.p.key_smoothing;
             self.key = Some(match self.key {
@@ -412,7 +483,16 @@ impl Calibrator {
             self.counts.recalibrations += 1;
             self.counts.filters_recalibrated += n;
         }
+        if let (Some(l), Some(fk)) = (self.local.as_mut(), raw) {
+            let (table, space) = (&self.table, self.space);
+            l.assign(fk, &self.source, entries, |k| table.nearest(space, k));
+        }
         changed
+    }
+
+    /// The local light (`local_light`), with the last frame's cells.
+    pub fn local(&self) -> Option<&LocalLight> {
+        self.local.as_ref()
     }
 
     /// End of a frame: the thesis's rules on the yellow and sky-blue distributions given

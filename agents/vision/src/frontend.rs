@@ -5,10 +5,12 @@
 //! Per frame ([`Frontend::run`], or [`process`](Frontend::process) then
 //! [`finish`](Frontend::finish)):
 //! 1. (`calibration = "auto"`) the calibrator estimates the light from the carpet and
-//!    recalibrates the filters whose quality dropped (the look-up table is rebuilt then:
-//!    one 256 KiB allocation, only on a recalibration);
-//! 2. the frame is classified through the look-up table of its colour space, cleaned, and
-//!    measured ([`Segmenter`]);
+//!    recalibrates the filters whose quality dropped (the look-up table is rebuilt then,
+//!    only on a recalibration); with `local_light` also per image cell, where cells lit
+//!    differently from the frame get filters of their own
+//!    ([`crate::calibration::LocalLight`]);
+//! 2. the frame is classified through the look-up table of its colour space (with
+//!    `local_light`, each cell through its own), cleaned, and measured ([`Segmenter`]);
 //! 3. the image-quality features and class are computed with the committed tree;
 //! 4. the detector scans the segmentation;
 //! 5. (auto) the filter-quality rules judge the colour distributions given what the
@@ -113,16 +115,23 @@ impl Frontend {
     /// Steps 1–3 of the module docs for `frame`, captured with `sensor`; returns the
     /// exposure request (auto mode). Call [`finish`](Self::finish) after the detector.
     pub fn process(&mut self, frame: &Frame, sensor: &SensorControls) -> Option<SensorControls> {
-        let lut = match self.calibrator.as_mut() {
+        match self.calibrator.as_mut() {
             Some(c) => {
                 if c.begin_frame(frame, sensor) || self.auto_lut.is_none() {
                     self.auto_lut = Some(Lut::build(c.current()));
                 }
-                self.auto_lut.as_ref().expect("built above")
+                let lut = self.auto_lut.as_ref().expect("built above");
+                match c.local().filter(|l| l.any_local()) {
+                    Some(l) => self
+                        .seg
+                        .segment_rows(frame, |y, px, ids| l.classify_row(lut, y, px, ids)),
+                    None => self.seg.segment(frame, lut),
+                }
             }
-            None => &self.static_luts[space_index(frame.colour_space)],
-        };
-        self.seg.segment(frame, lut);
+            None => self
+                .seg
+                .segment(frame, &self.static_luts[space_index(frame.colour_space)]),
+        }
         quality::features(&self.seg, &mut self.features);
         self.class = Some(self.model.classify(&self.features));
         self.calibrator

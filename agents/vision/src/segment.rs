@@ -97,6 +97,29 @@ impl Segmenter {
         self.clean_and_measure();
     }
 
+    /// [`segment`](Self::segment) with the classification done row by row by
+    /// `classify_row(y, pixels, ids)` (3 bytes per pixel in, one id per pixel out), for
+    /// tables that differ across the image ([`crate::calibration::LocalLight`]).
+    pub fn segment_rows(
+        &mut self,
+        frame: &Frame,
+        mut classify_row: impl FnMut(usize, &[u8], &mut [u8]),
+    ) {
+        if frame.width as usize != self.width || frame.height as usize != self.height {
+            *self = Segmenter::new(frame.width, frame.height, self.k);
+        }
+        let w = self.width;
+        for (y, ids) in self
+            .raw
+            .chunks_exact_mut(w.max(1))
+            .enumerate()
+            .take(self.height)
+        {
+            classify_row(y, &frame.data[3 * w * y..3 * w * (y + 1)], ids);
+        }
+        self.clean_and_measure();
+    }
+
     /// Classifies every pixel into the raw class buffer ([`Lut::classify`]).
     pub fn classify(&mut self, frame: &Frame, lut: &Lut) {
         let n = self.width * self.height;

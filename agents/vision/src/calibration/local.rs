@@ -1,0 +1,314 @@
+//! Local light: the carpet key per image cell, so that automatic calibration follows light
+//! that differs across the image (a window gradient), not only from frame to frame.
+//!
+//! * **Cells**: `local_cell_px` wide (a multiple of the classifier's vector width keeps
+//!   its fast path) and `local_cell_rows` high, from the image's top-left corner (the
+//!   last column and row of cells may be smaller); short cells, because near the horizon
+//!   a few rows span metres of carpet. The carpet samples of the frame's key
+//!   ([`carpet_key`](super::carpet_key)'s grid and green-hue test) are binned by cell, and
+//!   a cell with at least `local_min_samples` of them has its own key, the per-channel
+//!   median of its samples.
+//! * **Cells without carpet** (goals, beacons, walls, everything above the horizon) take
+//!   the key of the nearest cell below them in the same image column that has one: an
+//!   upright object stands on the carpet beneath it in the image, and the renderer (like
+//!   a room) lights an object with the light at its base. A column with no carpet cell
+//!   below keeps the frame's light.
+//! * **Offset**: a cell's key minus the frame's key (both of this frame, unsmoothed). A
+//!   cell whose offset is at most `local_levels` (Euclidean, levels) uses the frame's
+//!   filters, and so does a cell whose offset reaches no other table entry. Under
+//!   uniform light that is almost every cell (`tests/local_light.rs` checks, on the
+//!   four-legged field at three lights, that the segmentation is then the whole-frame
+//!   calibration's exactly; on the SPL fields a few cells near the horizon, where carpet
+//!   pixels mix with lines, do get their own filters).
+//! * **A cell's filters**: each filter keeps the table entry the thesis's rules gave it
+//!   (its *source*, [`Calibrator`](super::Calibrator)); in a cell whose offset is
+//!   larger, the filter takes the entry whose key is nearest to its source's key plus
+//!   the cell's offset. The rules, the quality values and the recalibrations are the
+//!   whole-frame ones; only the light each filter is evaluated at becomes local.
+//! * **Classification**: per row of pixels, the runs of cells with the same filters are
+//!   classified in one call each ([`Lut::classify`]); compiled tables are kept in a small
+//!   cache keyed by their entries (cleared when full), so a cache miss costs one
+//!   [`Lut::build`].
+
+use super::CalibrationEntry;
+use crate::colour::{ColourClass, Lut, N_CLASSES};
+use camera::Frame;
+
+/// Most compiled cell tables kept; the cache is cleared when it is full.
+const CACHE_CAP: usize = 24;
+
+/// Marks a cell that uses the frame's filters.
+const FRAME_FILTERS: u16 = u16::MAX;
+
+/// Parameters of the local light (module docs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LocalParams {
+    /// `local_cell_px`: cell width.
+    pub cell_px: u32,
+    /// `local_cell_rows`: cell height.
+    pub cell_rows: u32,
+    /// `local_min_samples`.
+    pub min_samples: u32,
+    /// `local_levels`.
+    pub levels: f64,
+}
+
+/// Per-cell light state, reused from frame to frame (module docs).
+#[derive(Debug, Clone)]
+pub struct LocalLight {
+    p: LocalParams,
+    width: usize,
+    height: usize,
+    cols: usize,
+    rows: usize,
+    /// Per cell, per channel, the green-hue samples of this frame.
+    samples: Vec<[Vec<u8>; 3]>,
+    /// Per cell, its key after filling (None: the frame's light).
+    keys: Vec<Option<[u8; 3]>>,
+    /// Per cell, the index into `cache`, or [`FRAME_FILTERS`].
+    cell_lut: Vec<u16>,
+    /// Per cell, the entries its filters want this frame (None: the frame's).
+    want: Vec<Option<[u16; 5]>>,
+    /// Compiled tables by the entry of each filter (green, white, yellow, sky-blue, orange).
+    cache: Vec<([u16; 5], Lut)>,
+    /// Cells of the last frame that did not use the frame's filters.
+    local_cells: u32,
+    /// Table compilations so far.
+    builds: u64,
+}
+
+impl LocalLight {
+    /// Empty state (sized by the first frame).
+    pub fn new(p: LocalParams) -> LocalLight {
+        LocalLight {
+            p,
+            width: 0,
+            height: 0,
+            cols: 0,
+            rows: 0,
+            samples: Vec::new(),
+            keys: Vec::new(),
+            cell_lut: Vec::new(),
+            want: Vec::new(),
+            cache: Vec::with_capacity(CACHE_CAP),
+            local_cells: 0,
+            builds: 0,
+        }
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &LocalParams {
+        &self.p
+    }
+
+    /// Cells per row and per column of the last frame.
+    pub fn grid(&self) -> (usize, usize) {
+        (self.cols, self.rows)
+    }
+
+    /// The key of cell (`col`, `row`) after filling, `None` where the frame's light holds.
+    pub fn cell_key(&self, col: usize, row: usize) -> Option<[u8; 3]> {
+        self.keys.get(row * self.cols + col).copied().flatten()
+    }
+
+    /// Whether cell (`col`, `row`) was classified with filters of its own last frame.
+    pub fn cell_is_local(&self, col: usize, row: usize) -> bool {
+        self.cell_lut
+            .get(row * self.cols + col)
+            .is_some_and(|&l| l != FRAME_FILTERS)
+    }
+
+    /// Cells of the last frame classified with filters of their own.
+    pub fn local_cells(&self) -> u32 {
+        self.local_cells
+    }
+
+    /// Cell tables compiled so far.
+    pub fn builds(&self) -> u64 {
+        self.builds
+    }
+
+    /// Sizes the grid for `frame` and clears the samples.
+    pub(super) fn start(&mut self, frame: &Frame) {
+        let (w, h) = (frame.width as usize, frame.height as usize);
+        if (w, h) != (self.width, self.height) {
+            let (c, r) = (self.p.cell_px as usize, self.p.cell_rows as usize);
+            self.width = w;
+            self.height = h;
+            self.cols = w.div_ceil(c);
+            self.rows = h.div_ceil(r);
+            let n = self.cols * self.rows;
+            let per = (r / 2 + 1) * (c / 4 + 1);
+            self.samples = (0..n)
+                .map(|_| std::array::from_fn(|_| Vec::with_capacity(per)))
+                .collect();
+            self.keys = vec![None; n];
+            self.cell_lut = vec![FRAME_FILTERS; n];
+            self.want = vec![None; n];
+        }
+        for s in &mut self.samples {
+            for ch in s {
+                ch.clear();
+            }
+        }
+        self.cell_lut.fill(FRAME_FILTERS);
+        self.local_cells = 0;
+    }
+
+    /// One green-hue sample at pixel (`x`, `y`).
+    #[inline]
+    pub(super) fn push(&mut self, x: usize, y: usize, px: [u8; 3]) {
+        let (c, r) = (self.p.cell_px as usize, self.p.cell_rows as usize);
+        let s = &mut self.samples[(y / r) * self.cols + x / c];
+        s[0].push(px[0]);
+        s[1].push(px[1]);
+        s[2].push(px[2]);
+    }
+
+    /// Per-cell keys (medians), filled from below (module docs).
+    fn cell_keys(&mut self) {
+        let min = self.p.min_samples as usize;
+        for (k, s) in self.keys.iter_mut().zip(&mut self.samples) {
+            *k = (s[0].len() >= min.max(1)).then(|| s.each_mut().map(|v| median(v)));
+        }
+        for col in 0..self.cols {
+            let mut below: Option<[u8; 3]> = None;
+            for row in (0..self.rows).rev() {
+                let k = &mut self.keys[row * self.cols + col];
+                match k {
+                    Some(v) => below = Some(*v),
+                    None => *k = below,
+                }
+            }
+        }
+    }
+
+    /// Chooses each cell's filters from this frame's key `frame_key`, the filters'
+    /// sources and the table `entries`; `nearest` finds the entry nearest to a key.
+    pub(super) fn assign(
+        &mut self,
+        frame_key: [u8; 3],
+        sources: &[Option<usize>; N_CLASSES],
+        entries: &[CalibrationEntry],
+        nearest: impl Fn([f64; 3]) -> usize,
+    ) {
+        self.cell_keys();
+        let fk = frame_key.map(f64::from);
+        let src: [Option<usize>; 5] = std::array::from_fn(|i| sources[FILTERS[i] as usize]);
+        if src.iter().any(Option::is_none) {
+            return;
+        }
+        let src = src.map(|s| s.expect("checked"));
+        for cell in 0..self.keys.len() {
+            self.want[cell] = None;
+            let Some(k) = self.keys[cell] else { continue };
+            let off: [f64; 3] = std::array::from_fn(|i| f64::from(k[i]) - fk[i]);
+            if (off[0] * off[0] + off[1] * off[1] + off[2] * off[2]).sqrt() <= self.p.levels {
+                continue;
+            }
+            let mut id = [0u16; 5];
+            for (f, s) in src.iter().enumerate() {
+                // filters sharing a source share the look-up
+                if let Some(g) = (0..f).find(|&g| src[g] == *s) {
+                    id[f] = id[g];
+                    continue;
+                }
+                let sk = entries[*s].key;
+                id[f] = nearest(std::array::from_fn(|i| f64::from(sk[i]) + off[i])) as u16;
+            }
+            // an offset that reaches no other entry keeps the frame's filters
+            if id.iter().zip(&src).any(|(&a, &b)| usize::from(a) != b) {
+                self.want[cell] = Some(id);
+            }
+        }
+        // room for this frame's new tables, else a fresh cache
+        let mut misses = 0;
+        for (i, w) in self.want.iter().enumerate() {
+            if let Some(id) = w
+                && !self.cache.iter().any(|(c, _)| c == id)
+                && !self.want[..i].contains(w)
+            {
+                misses += 1;
+            }
+        }
+        if self.cache.len() + misses > CACHE_CAP {
+            self.cache.clear();
+        }
+        for cell in 0..self.want.len() {
+            let Some(id) = self.want[cell] else { continue };
+            let slot = match self.cache.iter().position(|(c, _)| *c == id) {
+                Some(i) => i,
+                // more distinct lights in one frame than the cache holds: the frame's
+                None if self.cache.len() == CACHE_CAP => continue,
+                None => self.push_table(&id, entries),
+            };
+            self.cell_lut[cell] = slot as u16;
+            self.local_cells += 1;
+        }
+    }
+
+    fn push_table(&mut self, id: &[u16; 5], entries: &[CalibrationEntry]) -> usize {
+        let mut t = entries[usize::from(id[0])].table;
+        for (f, &e) in id.iter().enumerate().skip(1) {
+            let b = *entries[usize::from(e)]
+                .table
+                .get(FILTERS[f])
+                .expect("filters have boxes");
+            match FILTERS[f] {
+                ColourClass::White => t.white = b,
+                ColourClass::Yellow => t.yellow = b,
+                ColourClass::SkyBlue => t.sky_blue = b,
+                ColourClass::Orange => t.orange = b,
+                _ => unreachable!("green is the base table"),
+            }
+        }
+        self.cache.push((*id, Lut::build(&t)));
+        self.builds += 1;
+        self.cache.len() - 1
+    }
+
+    /// Whether any cell of the last frame has filters of its own.
+    pub fn any_local(&self) -> bool {
+        self.local_cells > 0
+    }
+
+    /// Classifies row `y` of `frame` (`pixels`, 3 bytes each) into `ids`, each run of
+    /// cells with its filters; `frame_lut` holds the frame's filters.
+    pub fn classify_row(&self, frame_lut: &Lut, y: usize, pixels: &[u8], ids: &mut [u8]) {
+        let (c, r) = (self.p.cell_px as usize, self.p.cell_rows as usize);
+        let w = ids.len();
+        let row = &self.cell_lut[(y / r) * self.cols..(y / r + 1) * self.cols];
+        let mut col = 0;
+        while col < row.len() {
+            let l = row[col];
+            let mut end = col + 1;
+            while end < row.len() && row[end] == l {
+                end += 1;
+            }
+            let (x0, x1) = (col * c, (end * c).min(w));
+            let lut = if l == FRAME_FILTERS {
+                frame_lut
+            } else {
+                &self.cache[usize::from(l)].1
+            };
+            lut.classify(&pixels[3 * x0..3 * x1], &mut ids[x0..x1]);
+            col = end;
+        }
+    }
+}
+
+/// The colour classes with filters, in id order (as the calibrator's).
+const FILTERS: [ColourClass; 5] = [
+    ColourClass::Green,
+    ColourClass::White,
+    ColourClass::Yellow,
+    ColourClass::SkyBlue,
+    ColourClass::Orange,
+];
+
+/// The median (the lower one of an even count, as the frame's key) of a non-empty
+/// sample, reordering it.
+fn median(v: &mut [u8]) -> u8 {
+    let mid = (v.len() - 1) / 2;
+    *v.select_nth_unstable(mid).1
+}
