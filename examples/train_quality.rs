@@ -16,20 +16,21 @@
 //!   frame for frame, and the accuracy was in-sample).
 //! * **Features**: the frame's `Percepts.quality.features` from the detector's front end
 //!   (the segmentation statistics; the tree in use does not affect them).
-//! * **Label**: the triangulation error of the frame's own percepts: each identified
-//!   landmark percept places the robot at `landmark − range · (cos, sin)(θ + bearing)`
-//!   with the true heading θ (one landmark suffices then); the frame's error is the mean
-//!   distance of those positions from the true one, infinite when the frame has no
-//!   landmark percept (no localization information: the worst class). The errors are
-//!   discretised by equal frequency over the training frames (lowest third = high
-//!   quality; when more than a third have no percept, those are *low* and the rest is
-//!   split at its median).
+//! * **Label** (the thesis's protocol, issue 14 item 1): the triangulation error of the
+//!   frame's own percepts: each identified landmark percept places the robot at
+//!   `landmark − range · (cos, sin)(θ + bearing)` with the true heading θ (one landmark
+//!   suffices then); the frame's error is the mean distance of those positions from the
+//!   true one. Only frames with a landmark percept are samples (a frame without one
+//!   carries no localization information, and `iqe-markov` does not update on it), and
+//!   their errors are cut into equal thirds over the training frames (lowest third =
+//!   high quality, highest = low).
 //!
 //! Prints the class cuts, the accuracy and confusion matrix on the evaluation tours
 //! beside the thesis's (83.75 % on 160 test frames, no low↔high confusion), and the same
-//! for the thesis's protocol (frames with a landmark percept only, thirds by equal
-//! frequency; not committed). Deterministic: reruns write the same bytes, whatever the
-//! number of threads.
+//! for the protocol committed before issue 14 item 1 (every sampled frame; more than a
+//! third have no landmark percept, so those were *low* and the rest split at its median;
+//! not committed). Deterministic: reruns write the same bytes, whatever the number of
+//! threads.
 //!
 //! `cargo run --release --example train_quality`
 
@@ -66,7 +67,8 @@ pub fn train_vary() -> Vary {
 pub struct Sample {
     /// The front end's features.
     pub features: [f32; N_FEATURES],
-    /// The frame's triangulation error, m (infinite: no landmark percept).
+    /// The frame's triangulation error, m (infinite: no landmark percept; not a sample
+    /// of the committed tree).
     pub error: f64,
 }
 
@@ -183,10 +185,24 @@ pub fn run_all(jobs: &[(Scenario, u64, bool)], threads: usize) -> Vec<Vec<Sample
         .collect()
 }
 
-/// Cuts of the committed protocol: equal thirds of the training errors; when more than a
-/// third are infinite (no landmark percept), those are low and the rest is split at its
-/// median (`(median, f64::MAX)`).
-pub fn committed_cuts(train: &[Sample]) -> (f64, f64) {
+/// The committed tree (the thesis's protocol): the training frames with a landmark
+/// percept, labelled by equal thirds of their triangulation errors; and the cuts.
+pub fn thesis_tree(train: &[&Sample]) -> (Tree, (f64, f64)) {
+    let tr: Vec<&Sample> = train
+        .iter()
+        .copied()
+        .filter(|s| s.error.is_finite())
+        .collect();
+    let errors: Vec<f64> = tr.iter().map(|s| s.error).collect();
+    let cuts = quality::equal_frequency_cuts(&errors);
+    (fit(&tr, cuts), cuts)
+}
+
+/// Cuts of the protocol committed before issue 14 item 1 (printed, not committed):
+/// equal thirds of all the training errors; when more than a third are infinite (no
+/// landmark percept), those are low and the rest is split at its median
+/// (`(median, f64::MAX)`).
+pub fn no_landmark_low_cuts(train: &[Sample]) -> (f64, f64) {
     let errors: Vec<f64> = train.iter().map(|s| s.error).collect();
     let cuts = quality::equal_frequency_cuts(&errors);
     if cuts.1.is_finite() {
@@ -242,7 +258,7 @@ pub fn tree_json(scenarios: &[Scenario], threads: usize) -> String {
         .flatten()
         .collect();
     let train: Vec<&Sample> = samples.iter().collect();
-    quality::to_json(&fit(&train, committed_cuts(&samples)))
+    quality::to_json(&thesis_tree(&train).0)
 }
 
 /// Runs the whole training and the evaluation on `threads` threads: the committed tree
@@ -259,65 +275,9 @@ pub fn train(scenarios: &[Scenario], threads: usize) -> Trained {
             test.extend(v);
         }
     }
-    let owned: Vec<Sample> = train.iter().map(|s| (*s).clone()).collect();
-    let cuts = committed_cuts(&owned);
-    let tree = fit(&train, cuts);
+    let (tree, cuts) = thesis_tree(&train);
     let json = quality::to_json(&tree);
     vision::QualityModel::from_json(&json).expect("the trained tree loads");
-
-    let mut r = String::new();
-    use std::fmt::Write;
-    let no_info = |v: &[&Sample]| {
-        v.iter().filter(|s| s.error.is_infinite()).count() as f64 / v.len().max(1) as f64
-    };
-    let _ = writeln!(
-        r,
-        "scenarios: {}; training: seeds {TRAIN_SEEDS:?}, tours drawn by [vary] {:?}; evaluation: the suite's own tours of seed {EVAL_SEED}; every {EVERY}th frame",
-        scenarios.len(),
-        train_vary()
-    );
-    let _ = writeln!(
-        r,
-        "training: {} samples from {} runs; evaluation: {} samples from {} runs",
-        train.len(),
-        jobs.iter().filter(|j| j.2).count(),
-        test.len(),
-        jobs.iter().filter(|j| !j.2).count()
-    );
-    let _ = writeln!(
-        r,
-        "frames without a landmark percept: training {:.1} %, evaluation {:.1} %",
-        100.0 * no_info(&train),
-        100.0 * no_info(&test)
-    );
-    if cuts.1 == f64::MAX {
-        let _ = writeln!(
-            r,
-            "cuts on the triangulation error: high ≤ {:.3} m (median of the frames with a landmark percept) < medium; low = no landmark percept",
-            cuts.0
-        );
-    } else {
-        let _ = writeln!(
-            r,
-            "equal-frequency cuts on the triangulation error: high ≤ {:.3} m < medium ≤ {:.3} m < low",
-            cuts.0, cuts.1
-        );
-    }
-    let train_conf = confusion(&tree, &train, cuts);
-    let _ = writeln!(
-        r,
-        "tree: {} nodes, {} leaves; training accuracy {}",
-        tree.nodes.len(),
-        tree.leaves(),
-        accuracy(&train_conf)
-    );
-    report_matrix(
-        &mut r,
-        "evaluation tours (unseen)",
-        &confusion(&tree, &test, cuts),
-    );
-
-    // the thesis's protocol: frames with a landmark percept only, equal thirds
     let tr: Vec<&Sample> = train
         .iter()
         .copied()
@@ -328,23 +288,70 @@ pub fn train(scenarios: &[Scenario], threads: usize) -> Trained {
         .copied()
         .filter(|s| s.error.is_finite())
         .collect();
-    let errors: Vec<f64> = tr.iter().map(|s| s.error).collect();
-    let tcuts = quality::equal_frequency_cuts(&errors);
-    let ttree = fit(&tr, tcuts);
+
+    let mut r = String::new();
+    use std::fmt::Write;
     let _ = writeln!(
         r,
-        "\nthesis protocol (not committed): frames with a landmark percept only, {} training / {} evaluation samples; cuts high ≤ {:.3} m < medium ≤ {:.3} m < low; tree {} leaves, training accuracy {}",
+        "scenarios: {}; training: seeds {TRAIN_SEEDS:?}, tours drawn by [vary] {:?}; evaluation: the suite's own tours of seed {EVAL_SEED}; every {EVERY}th frame",
+        scenarios.len(),
+        train_vary()
+    );
+    let _ = writeln!(
+        r,
+        "sampled frames: training {} from {} runs, evaluation {} from {} runs; with a landmark percept (the samples): training {} ({:.1} %), evaluation {} ({:.1} %)",
+        train.len(),
+        jobs.iter().filter(|j| j.2).count(),
+        test.len(),
+        jobs.iter().filter(|j| !j.2).count(),
         tr.len(),
+        100.0 * tr.len() as f64 / train.len().max(1) as f64,
         te.len(),
-        tcuts.0,
-        tcuts.1,
-        ttree.leaves(),
-        accuracy(&confusion(&ttree, &tr, tcuts))
+        100.0 * te.len() as f64 / test.len().max(1) as f64
+    );
+    let _ = writeln!(
+        r,
+        "thesis protocol (committed): equal thirds of the triangulation error: high ≤ {:.3} m < medium ≤ {:.3} m < low",
+        cuts.0, cuts.1
+    );
+    let _ = writeln!(
+        r,
+        "tree: {} nodes, {} leaves; training accuracy {}",
+        tree.nodes.len(),
+        tree.leaves(),
+        accuracy(&confusion(&tree, &tr, cuts))
     );
     report_matrix(
         &mut r,
         "evaluation tours (unseen), thesis protocol",
-        &confusion(&ttree, &te, tcuts),
+        &confusion(&tree, &te, cuts),
+    );
+
+    // the protocol committed before issue 14 item 1: every sampled frame, no landmark = low
+    let owned: Vec<Sample> = train.iter().map(|s| (*s).clone()).collect();
+    let ocuts = no_landmark_low_cuts(&owned);
+    let otree = fit(&train, ocuts);
+    let _ = writeln!(
+        r,
+        "\nbefore issue 14 item 1 (not committed): every sampled frame; {}; tree {} leaves, training accuracy {}",
+        if ocuts.1 == f64::MAX {
+            format!(
+                "high ≤ {:.3} m (median of the frames with a landmark percept) < medium; low = no landmark percept",
+                ocuts.0
+            )
+        } else {
+            format!(
+                "equal thirds: high ≤ {:.3} m < medium ≤ {:.3} m < low",
+                ocuts.0, ocuts.1
+            )
+        },
+        otree.leaves(),
+        accuracy(&confusion(&otree, &train, ocuts))
+    );
+    report_matrix(
+        &mut r,
+        "evaluation tours (unseen), before issue 14 item 1",
+        &confusion(&otree, &test, ocuts),
     );
     Trained { json, report: r }
 }

@@ -233,6 +233,10 @@ pub struct FrameView<'a> {
     pub world: &'a World,
     /// Ground truth at the capture.
     pub truth: &'a GroundTruth,
+    /// The step's observation, from which the localizers' [`crate::boundary::view`] of
+    /// the frame was made (odometry, camera, sensor): a hook can feed further localizers
+    /// exactly what the run loop fed its own.
+    pub observation: &'a sim::Observation,
     /// The estimate of each localizer still running, in request order.
     pub estimates: &'a [Estimate],
     /// The localizers this job feeds, as requested (all of them in scripted mode, one in
@@ -360,6 +364,7 @@ fn run_job(
             frame,
             world: &c.world,
             truth: &gt,
+            observation: &obs,
             estimates: &estimates,
             job: names,
             percepts: &stream.percepts,

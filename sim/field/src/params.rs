@@ -507,6 +507,12 @@ pub const RENAMED: &[Renamed] = &[
         new: &["sigma_theta_floor_deg"],
         note: "",
     },
+    // `iqe-markov`: one weight per branch of eq. 5.3 (issue 14 item 1)
+    Renamed {
+        old: "blend",
+        new: &["b_low", "b_high"],
+        note: " (one weight per branch of eq. 5.3 now)",
+    },
     // the sampling family (`markov`, the MCL variants)
     Renamed {
         old: "motion_sigma_rel",

@@ -44,7 +44,10 @@
 //! of their reference point, ties in insertion order), so the light model works on exact
 //! float reflectances. Γ and the noise scale come from one log-domain LUT (bins of 1/128
 //! relative width, signals below 2⁻¹⁶ are black); `n` is read from a fixed table of 65 536
-//! normal deviates at an offset drawn from the caller's `rng` once per row.
+//! normal deviates at an offset drawn from the caller's `rng` once per row. A blur of up to
+//! 48 taps is a fixed kernel of the pixels' overlaps with the window, evaluated only where
+//! it changes anything: not inside a run of one constant signal at least a kernel wide,
+//! which keeps its value (a wider blur takes running sums over the whole row).
 
 #![forbid(unsafe_code)]
 
@@ -258,6 +261,10 @@ pub struct Renderer {
     /// Runs of one surface in the current row: pixels `u0..u1`, and their signal where it
     /// is constant.
     runs: Vec<(usize, usize, Option<[f32; 3]>)>,
+    /// The same after a blur of at most [`light::MAX_TAPS`] taps: the interiors of
+    /// constant runs (their value, untouched by the blur) and the pixels between them
+    /// (`None`: blurred by the kernel).
+    bruns: Vec<(usize, usize, Option<[f32; 3]>)>,
     /// Always take the portable copy of the shading rows (tests compare the copies; the
     /// `FIELDSIM_RENDER_PORTABLE` environment variable sets it, e.g. to time it).
     portable: bool,
@@ -287,12 +294,15 @@ impl Renderer {
             prefix: std::array::from_fn(|_| vec![0.0; MAX_BLUR_FACTOR * w as usize + 9]),
             gauss: light::gauss_table(),
             tone: Box::new([[1.0, 0.0]; light::LUT_SIZE]),
-            pad: std::array::from_fn(|_| vec![0.0; MAX_BLUR_FACTOR * w as usize + 8]),
+            pad: std::array::from_fn(|_| {
+                vec![0.0; (MAX_BLUR_FACTOR * w as usize + 8).max(w as usize + light::MAX_TAPS + 8)]
+            }),
             tone_key: None,
             field: None,
             lines: Vec::new(),
             marks: Vec::new(),
             runs: Vec::with_capacity(64),
+            bruns: Vec::with_capacity(128),
             portable: std::env::var_os("FIELDSIM_RENDER_PORTABLE").is_some(),
             patches: geom::ball_patches(),
         }
@@ -639,6 +649,7 @@ impl Renderer {
             h,
             cs: out.colour_space,
             blur_px,
+            kernel: light::BoxKernel::new(blur_px),
         };
         self.shade_rows(&rows, rng, &mut out.data);
     }
@@ -676,6 +687,7 @@ impl Renderer {
             h,
             cs,
             blur_px,
+            kernel,
         } = *rows;
         let ids = self.pixmap.data();
         let nsurf = self.lin.len();
@@ -709,26 +721,44 @@ impl Renderer {
                 }
                 u0 = u1;
             }
-            // one random offset per row into the noise table; the row's three channels
-            // read three consecutive runs of it
+            // the blur: in a row of constant runs by the fixed kernel, only where it
+            // changes anything (not inside a run wider than the kernel); in a row with
+            // light per pixel (where the kernel would run over every pixel of the ground),
+            // or a blur too wide for the kernel, by running sums over the whole row
             let blurred = blur_px > 1e-3;
-            if blurred {
+            let by_kernel = blurred && kernel.is_some() && self.runs.iter().all(|r| r.2.is_some());
+            if let (true, Some(kern)) = (by_kernel, &kernel) {
+                blurred_runs(&self.runs, kern, w, &mut self.bruns);
+                for ch in 0..3 {
+                    for &(a, b, constant) in &self.bruns {
+                        if constant.is_none() {
+                            kern.apply(&self.lrow[ch], a, b, &mut self.pad[ch], &mut self.brow[ch]);
+                        }
+                    }
+                }
+            } else if blurred {
                 let [r, g, b] = &self.lrow;
                 let (src, dst) = ([&r[..], &g[..], &b[..]], &mut self.brow);
                 light::blur_rows(src, dst, &mut self.pad, &mut self.prefix, blur_px);
             }
+            // one random offset per row into the noise table; the row's three channels
+            // read three consecutive runs of it
             let off = rng.next_u32() as usize % (light::GAUSS_LEN - 3 * w);
             for ch in 0..3 {
                 let noise = &self.gauss[off + ch * w..off + (ch + 1) * w];
                 let g = &mut self.grow[ch];
-                if blurred {
+                if blurred && !by_kernel {
                     row::tone_row(&self.brow[ch], noise, &self.tone, g);
                     continue;
                 }
-                // unblurred: a run of constant signal takes one LUT read (the same bits
-                // as one read per pixel)
-                let s = &self.lrow[ch];
-                for &(a, b, constant) in &self.runs {
+                // a run of constant signal takes one LUT read (the same bits as one read
+                // per pixel)
+                let (s, runs) = if by_kernel {
+                    (&self.brow[ch], &self.bruns)
+                } else {
+                    (&self.lrow[ch], &self.runs)
+                };
+                for &(a, b, constant) in runs {
                     let (n, g) = (&noise[a..b], &mut g[a..b]);
                     match constant {
                         Some(k) => row::tone_const(k[ch], n, &self.tone, g),
@@ -757,6 +787,55 @@ struct Rows {
     h: usize,
     cs: camera::ColourSpace,
     blur_px: f64,
+    /// The blur as a fixed kernel, if it has at most [`light::MAX_TAPS`] taps.
+    kernel: Option<light::BoxKernel>,
+}
+
+/// The runs of a row after a blur by `kern` (row width `w`): each constant run's interior,
+/// where every tap lies in the run (edges extended), keeps its value; the rest of it, and
+/// every run lit per pixel, is blurred (`None`; neighbouring such pixels merged).
+fn blurred_runs(
+    runs: &[(usize, usize, Option<[f32; 3]>)],
+    kern: &light::BoxKernel,
+    w: usize,
+    out: &mut Vec<(usize, usize, Option<[f32; 3]>)>,
+) {
+    out.clear();
+    let mut push = |a: usize, b: usize, c: Option<[f32; 3]>| {
+        if a >= b {
+            return;
+        }
+        if let (None, Some(last)) = (c, out.last_mut())
+            && last.2.is_none()
+            && last.1 == a
+        {
+            last.1 = b;
+            return;
+        }
+        out.push((a, b, c));
+    };
+    let (left, right) = (kern.lo.unsigned_abs(), kern.hi.unsigned_abs());
+    for &(a, b, constant) in runs {
+        let Some(k) = constant else {
+            push(a, b, None);
+            continue;
+        };
+        // pixel x is inside when x − left ≥ a (or the run starts the row) and
+        // x + right < b (or the run ends it)
+        let ia = if a == 0 { 0 } else { (a + left).min(b) };
+        let ib = if b == w {
+            w
+        } else {
+            b.saturating_sub(right).max(a)
+        };
+        if ia < ib {
+            push(a, ia, None);
+            push(ia, ib, Some(k));
+            push(ib, b, None);
+        } else {
+            push(a, b, None);
+        }
+    }
 }
 
 #[cfg(test)]
@@ -955,6 +1034,24 @@ mod tests {
             .fold(f64::INFINITY, f64::min);
         let want = (1.0 / 5f64.sqrt()).acos().to_degrees();
         assert!((near - want).abs() < 0.5, "{near} vs {want} (φ = {phi})");
+    }
+
+    /// A blurred row keeps the interiors of its constant runs (where every tap of the
+    /// kernel lies in the run, or beyond the row's edge) and blurs the rest.
+    #[test]
+    fn blurred_runs_keep_only_what_the_kernel_cannot_change() {
+        let kern = light::BoxKernel::new(4.2).unwrap(); // taps −2 ..= 2
+        assert_eq!((kern.lo, kern.hi), (-2, 2));
+        let (k1, k2, k3) = (Some([0.1f32; 3]), Some([0.2f32; 3]), Some([0.3f32; 3]));
+        let runs = [(0, 50, k1), (50, 53, k2), (53, 100, None), (100, 208, k3)];
+        let mut out = Vec::new();
+        blurred_runs(&runs, &kern, 208, &mut out);
+        // run 2 (narrower than the kernel) and run 3 (lit per pixel) are blurred whole,
+        // with the edges of runs 1 and 4: one blurred piece
+        assert_eq!(out, vec![(0, 48, k1), (48, 102, None), (102, 208, k3)]);
+        // a run narrower than the kernel is blurred whole; a whole-row run is kept
+        blurred_runs(&[(0, 208, k1)], &kern, 208, &mut out);
+        assert_eq!(out, vec![(0, 208, k1)]);
     }
 
     /// The renderer's row conversion is a rewrite of `ColourSpace::from_rgb` for speed: it

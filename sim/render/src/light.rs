@@ -228,6 +228,83 @@ pub(super) fn blur_rows(
     }
 }
 
+/// Taps of the box blur as a fixed kernel (see [`BoxKernel::new`]) at most this many: a
+/// wider blur takes [`blur_rows`]'s running sums.
+pub(super) const MAX_TAPS: usize = 48;
+
+/// The box blur of width `w` pixels over a row that is constant within each pixel, as a
+/// fixed kernel: pixel `x`'s window `[x + ½ − w/2, x + ½ + w/2]` overlaps pixels
+/// `x + lo ..= x + hi` (edges extended), the first by `1 − frac(½ − w/2)`, the last by
+/// `frac(½ + w/2)`, the rest fully; the weights are those overlaps over `w` (computed in
+/// f64, then rounded once). The same kernel for every pixel, so it vectorises across
+/// pixels without a serial running sum, and a pixel whose taps all lie in one constant run
+/// keeps that run's value exactly.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct BoxKernel {
+    /// Offset of the first tap (≤ 0).
+    pub lo: isize,
+    /// Offset of the last tap (≥ 0).
+    pub hi: isize,
+    /// Weights, `hi − lo + 1` of them.
+    pub weights: [f32; MAX_TAPS],
+}
+
+impl BoxKernel {
+    /// The kernel of a blur of `w ≥ 1e-3` pixels, or `None` if it needs more than
+    /// [`MAX_TAPS`] taps.
+    pub fn new(w: f64) -> Option<BoxKernel> {
+        if w.is_nan() || w < 1e-3 || w > MAX_TAPS as f64 {
+            return None;
+        }
+        let half = w / 2.0;
+        let (a, b) = (0.5 - half, 0.5 + half);
+        let (lo, hi) = (a.floor(), b.floor());
+        let n = (hi - lo) as usize + 1;
+        if n > MAX_TAPS {
+            return None;
+        }
+        let mut weights = [0.0f32; MAX_TAPS];
+        for (k, wt) in weights.iter_mut().enumerate().take(n) {
+            // overlap of pixel [lo + k, lo + k + 1) with [a, b]
+            let p0 = lo + k as f64;
+            let overlap = (b.min(p0 + 1.0) - a.max(p0)).max(0.0);
+            *wt = (overlap / w) as f32;
+        }
+        Some(BoxKernel {
+            lo: lo as isize,
+            hi: hi as isize,
+            weights,
+        })
+    }
+
+    /// Blurs pixels `a..b` of `src` (a row of `src.len()` pixels, edges extended) into
+    /// `dst[a..b]`: per pixel the taps in order from the first, each weight times its
+    /// pixel, summed from zero. `pad` is scratch of length ≥ `src.len() + hi − lo`.
+    #[inline(always)]
+    pub fn apply(&self, src: &[f32], a: usize, b: usize, pad: &mut [f32], dst: &mut [f32]) {
+        let n = src.len();
+        if n == 0 || a >= b {
+            return;
+        }
+        let (left, right) = ((-self.lo) as usize, self.hi as usize);
+        // pad[i] = src[clamp(i − left)] for i in a .. b + left + right
+        let (p0, p1) = (a, b + left + right);
+        for (i, p) in pad[p0..p1].iter_mut().enumerate() {
+            let j = (p0 + i).saturating_sub(left).min(n - 1);
+            *p = src[j];
+        }
+        let taps = (self.hi - self.lo) as usize + 1;
+        let d = &mut dst[a..b];
+        d.fill(0.0);
+        for (k, &wt) in self.weights[..taps].iter().enumerate() {
+            let col = &pad[a + k..a + k + d.len()];
+            for (o, &v) in d.iter_mut().zip(col) {
+                *o += wt * v;
+            }
+        }
+    }
+}
+
 /// `next_u32` without depending on how rand 0.10 names its traits in this file's users.
 mod rand_core_compat {
     use rand_chacha::rand_core::Rng;
@@ -236,5 +313,90 @@ mod rand_core_compat {
     #[inline]
     pub fn next_u32<R: Rng>(r: &mut R) -> u32 {
         r.next_u32()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The mean of the row (constant within each pixel, edges extended) over
+    /// `[x + ½ − w/2, x + ½ + w/2]`, in f64 by numeric integration of its pieces.
+    fn exact_box(src: &[f32], x: usize, w: f64) -> f64 {
+        let (a, b) = (x as f64 + 0.5 - w / 2.0, x as f64 + 0.5 + w / 2.0);
+        let n = src.len() as isize;
+        let mut sum = 0.0;
+        let mut j = a.floor() as isize;
+        while (j as f64) < b {
+            let overlap = (b.min(j as f64 + 1.0) - a.max(j as f64)).max(0.0);
+            sum += overlap * f64::from(src[j.clamp(0, n - 1) as usize]);
+            j += 1;
+        }
+        sum / w
+    }
+
+    fn row(n: usize, seed: u32) -> Vec<f32> {
+        // piecewise constant with some per-pixel stretches
+        (0..n)
+            .map(|i| {
+                let k = (i as u32 / 7 + seed) % 5;
+                if k == 4 {
+                    0.2 + 0.5 * libm::sinf(i as f32 * 0.3).abs()
+                } else {
+                    0.1 + 0.2 * k as f32
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_kernel_is_the_exact_box_and_agrees_with_the_running_sums() {
+        for (n, w) in [
+            (208, 0.002),
+            (208, 0.7),
+            (208, 1.0),
+            (208, 3.3),
+            (320, 12.25),
+            (50, 40.9),
+        ] {
+            let src = row(n, n as u32);
+            let kern = BoxKernel::new(w).expect("few taps");
+            let mut pad = vec![0.0; n + MAX_TAPS + 8];
+            let mut out = vec![f32::NAN; n];
+            // in pieces, as the renderer calls it
+            kern.apply(&src, 0, n / 3, &mut pad, &mut out);
+            kern.apply(&src, n / 3, n, &mut pad, &mut out);
+            let mut pad3: [Vec<f32>; 3] = std::array::from_fn(|_| vec![0.0; 4 * n + 8]);
+            let mut prefix: [Vec<f32>; 3] = std::array::from_fn(|_| vec![0.0; 4 * n + 9]);
+            let mut sums: [Vec<f32>; 3] = std::array::from_fn(|_| vec![0.0; n]);
+            blur_rows([&src, &src, &src], &mut sums, &mut pad3, &mut prefix, w);
+            for x in 0..n {
+                let want = exact_box(&src, x, w);
+                assert!(
+                    (f64::from(out[x]) - want).abs() < 2e-6,
+                    "w {w} x {x}: {} vs {want}",
+                    out[x]
+                );
+                // the running sums lose digits for a narrow blur (a difference of large
+                // prefix sums over w): compare only where they keep five
+                if w >= 0.5 {
+                    assert!((out[x] - sums[0][x]).abs() < 1e-4, "w {w} x {x}");
+                }
+            }
+        }
+        assert!(BoxKernel::new(MAX_TAPS as f64 + 1.0).is_none());
+        assert!(BoxKernel::new(0.0).is_none());
+        assert!(BoxKernel::new(f64::NAN).is_none());
+    }
+
+    #[test]
+    fn a_tiny_blur_is_the_identity() {
+        let src = row(100, 3);
+        let kern = BoxKernel::new(0.01).unwrap();
+        assert_eq!((kern.lo, kern.hi), (0, 0));
+        let mut pad = vec![0.0; 200];
+        let mut out = vec![0.0; 100];
+        kern.apply(&src, 0, 100, &mut pad, &mut out);
+        assert_eq!(out, src);
     }
 }

@@ -24,6 +24,10 @@ pub(crate) enum Variant {
 
 /// Heading bins.
 const NB: usize = 8;
+/// `iqe-markov`'s default `b_low` (eq. 5.3's low-quality branch; struct docs).
+const DEFAULT_B_LOW: f64 = 1.0;
+/// `iqe-markov`'s default `b_high` (eq. 5.3's high-quality branch).
+const DEFAULT_B_HIGH: f64 = 0.1;
 const BIN: f64 = TAU / NB as f64;
 const GATE_SQ: f64 = 80.0;
 /// The variance of a heading uniform over one bin: what a state knows of its heading
@@ -404,17 +408,21 @@ fn track_column(
 /// possible after a kidnap). Frames without landmark percepts do not update (for
 /// `iqe-markov` too: a high-quality frame that sees nothing says nothing).
 ///
-/// **IQE** (`iqe-markov`, eq. 5.3) with the frame's quality class Q and blend B
-/// (`blend`): Q = high: P = (1 − B)·π + B·ν; Q = low: P = (1 − B)·π + B·P⁻; Q = medium or
-/// unknown: P = π — where π = normalised p(z|l)·P⁻ (the standard posterior), ν =
-/// normalised p(z|l) (vision alone) and P⁻ the predicted belief. Each term is normalised
-/// before blending so B is a share of probability mass: the literal formula adds an
-/// unnormalised likelihood to a probability, and its effective blend would depend on the
-/// likelihood's scale. B's default is 0, which makes `iqe-markov` the standard update:
-/// the documented sweep (`docs/experiments.md`, section Localization; B ∈ {0, 0.05, 0.1, 0.25,
-/// 0.5, 0.75, 1} on the four thesis-like scenarios with `scanlines` and its image-quality
-/// tree, 10 seeds) found every B > 0 worse, the error growing with B; set `blend` to
-/// study the thesis's rule.
+/// **IQE** (`iqe-markov`, eq. 5.3) with the frame's quality class Q and one weight per
+/// branch, `b_high` (B_h) and `b_low` (B_l). `form = "normalised"` (default): Q = high:
+/// P = (1 − B_h)·π + B_h·ν; Q = low: P = (1 − B_l)·π + B_l·P⁻; Q = medium or unknown:
+/// P = π — where π = normalised p(z|l)·P⁻ (the standard posterior), ν = normalised p(z|l)
+/// (vision alone) and P⁻ the predicted belief, each normalised before blending so B is a
+/// share of probability mass. `form = "literal"`: the thesis's formula as written, on
+/// the unnormalised terms, normalised after: Q = high: P ∝ p(z|l)·P⁻·(1 − B_h) + B_h·p(z|l);
+/// Q = low: P ∝ p(z|l)·P⁻·(1 − B_l) + B_l·P⁻. There p(z|l) is the sensor model's product
+/// over the frame's percepts of `floor + (1 − floor)·q·m` (at most 1, a perfect match)
+/// and P⁻ a probability over all states, so the literal high branch is vision alone for
+/// any B_h well above 1/states, and the literal low branch tempers the likelihood towards
+/// 1 (P⁻ times `(1 − B_l)·p(z|l) + B_l`): its effective blend depends on the likelihood's
+/// scale, which is why the normalised form is the default. The defaults were chosen by a
+/// sweep on training tours and are reported on held-out tours (`examples/iqe_sweep.rs`,
+/// `docs/experiments.md`, section Localization); `b_low = b_high = 0` is `markov`.
 ///
 /// **Occupation grid from a GA population** (`markov-ga-grid`, Algorithm 2, methods §3.4).
 /// A percept whose `population` is non-empty is scored by its individuals instead of the
@@ -482,7 +490,9 @@ fn track_column(
 pub(crate) struct Markov {
     name: &'static str,
     variant: Variant,
-    blend: f64,
+    b_low: f64,
+    b_high: f64,
+    literal: bool,
     floor: f64,
     peak_fit: bool,
     ga: GaParams,
@@ -629,16 +639,30 @@ impl Markov {
             "thesis" => Heading::Thesis,
             _ => Heading::Tracked,
         };
-        let blend = if variant == Variant::Iqe {
-            pr.real(Real::new(
-                "blend",
-                0.0,
+        let (b_low, b_high, literal) = if variant == Variant::Iqe {
+            let b_low = pr.real(Real::new(
+                "b_low",
+                DEFAULT_B_LOW,
                 0.0..=1.0,
                 "",
-                "B of eq. 5.3: share of vision alone (high quality) or of the prediction (low)",
-            ))?
+                "B of eq. 5.3's low-quality branch (trust odometry): the prediction's share",
+            ))?;
+            let b_high = pr.real(Real::new(
+                "b_high",
+                DEFAULT_B_HIGH,
+                0.0..=1.0,
+                "",
+                "B of eq. 5.3's high-quality branch (trust vision): vision alone's share",
+            ))?;
+            let literal = pr.choice(Choice::new(
+                "form",
+                &["normalised", "literal"],
+                "eq. 5.3 on normalised terms (B a share of probability mass) or as written \
+                 (unnormalised likelihood and belief, normalised after)",
+            ))? == "literal";
+            (b_low, b_high, literal)
         } else {
-            0.0
+            (0.0, 0.0, false)
         };
         let ga = if variant == Variant::GaGrid {
             GaParams {
@@ -720,7 +744,9 @@ impl Markov {
         Ok(Markov {
             name,
             variant,
-            blend,
+            b_low,
+            b_high,
+            literal,
             floor,
             peak_fit,
             ga,
@@ -1287,20 +1313,30 @@ impl Markov {
             return;
         }
         let inv_post = 1.0 / s_post;
-        let b = self.blend;
+        // the literal form blends the unnormalised terms (normalised after)
+        let ip = if self.literal { 1.0 } else { inv_post };
         let tracked = self.heading_model == Heading::Tracked;
         match (self.variant, q) {
-            (Variant::Iqe, Some(QualityClass::High)) => {
-                let s_lik: f64 = self.lik.iter().sum();
-                let inv_lik = if s_lik > 0.0 { 1.0 / s_lik } else { 0.0 };
+            (Variant::Iqe, Some(QualityClass::High)) if self.b_high > 0.0 => {
+                let b = self.b_high;
+                let inv_lik = if self.literal {
+                    1.0
+                } else {
+                    let s_lik: f64 = self.lik.iter().sum();
+                    if s_lik > 0.0 { 1.0 / s_lik } else { 0.0 }
+                };
                 for ((p, &sc), &l) in self.p.iter_mut().zip(&self.scratch).zip(&self.lik) {
-                    *p = (1.0 - b) * sc * inv_post + b * l * inv_lik;
+                    *p = (1.0 - b) * sc * ip + b * l * inv_lik;
                 }
                 if tracked {
                     self.tr.moments_from(&self.p, 0.0);
                 }
+                if self.literal {
+                    self.normalise();
+                }
             }
-            (Variant::Iqe, Some(QualityClass::Low)) => {
+            (Variant::Iqe, Some(QualityClass::Low)) if self.b_low > 0.0 => {
+                let b = self.b_low;
                 if tracked {
                     // the prediction's share keeps its heading moments
                     for m in [&mut self.tr.m1, &mut self.tr.m2] {
@@ -1309,12 +1345,15 @@ impl Markov {
                         }
                     }
                     for (l, &sc) in self.lik.iter_mut().zip(&self.scratch) {
-                        *l = (1.0 - b) * sc * inv_post;
+                        *l = (1.0 - b) * sc * ip;
                     }
                     self.tr.moments_from(&self.lik, 1.0);
                 }
                 for (p, &sc) in self.p.iter_mut().zip(&self.scratch) {
-                    *p = (1.0 - b) * sc * inv_post + b * *p;
+                    *p = (1.0 - b) * sc * ip + b * *p;
+                }
+                if self.literal {
+                    self.normalise();
                 }
             }
             _ => {
