@@ -9,7 +9,7 @@ use field::{Percepts, Pose2};
 use glam::DVec2;
 use render::Clutter;
 use sim::world::BALL_MASS_KG;
-use sim::{Command, Event, Kick, OccluderMotion, Oracle, OracleConfig, TimedEvent, World};
+use sim::{Command, Event, Kick, OccluderMotion, Oracle, TimedEvent, World};
 
 fn panel(from: [f64; 2], to: [f64; 2]) -> Clutter {
     Clutter {
@@ -102,23 +102,8 @@ fn goal_seen_per_frame(events: Vec<TimedEvent>, frames: usize) -> Vec<bool> {
     cfg.start = Pose2::new(0.0, 0.0, 0.0);
     cfg.events = events;
     let mut world = World::new(cfg, 4).unwrap();
-    let goal = world
-        .landmarks()
-        .iter()
-        .find(|l| l.name == "goal-opp")
-        .unwrap()
-        .id;
-    let mut oracle = Oracle::new(
-        OracleConfig {
-            range_sigma_rel: 0.0,
-            range_sigma_m: 0.0,
-            bearing_sigma_rad: 0.0,
-            dropout: 0.0,
-            false_positive: 0.0,
-            ..OracleConfig::default()
-        },
-        4,
-    );
+    let goal = landmark_id(&world, "goal-opp");
+    let mut oracle = Oracle::new(exact_oracle(), 4);
     let mut out = Percepts::default();
     (0..frames)
         .map(|_| {

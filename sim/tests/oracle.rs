@@ -5,30 +5,10 @@
 
 mod common;
 use common::*;
-use field::{LandmarkId, ObjectKind, Percepts, Pose2};
+use field::{ObjectKind, Percepts, Pose2};
 use glam::DVec2;
 use render::Clutter;
 use sim::{Command, Oracle, OracleConfig, OtherRobot, World, WorldConfig};
-
-fn exact() -> OracleConfig {
-    OracleConfig {
-        range_sigma_rel: 0.0,
-        range_sigma_m: 0.0,
-        bearing_sigma_rad: 0.0,
-        dropout: 0.0,
-        false_positive: 0.0,
-        ..OracleConfig::default()
-    }
-}
-
-fn id(world: &World, name: &str) -> LandmarkId {
-    world
-        .landmarks()
-        .iter()
-        .find(|l| l.name == name)
-        .unwrap()
-        .id
-}
 
 /// Percepts after one standing frame in `cfg`.
 fn detect(cfg: WorldConfig, oc: OracleConfig) -> (World, Percepts) {
@@ -44,11 +24,11 @@ fn detect(cfg: WorldConfig, oc: OracleConfig) -> (World, Percepts) {
 fn landmark_ahead_is_reported_exactly_and_one_behind_is_not() {
     let mut cfg = aibo();
     cfg.start = Pose2::new(0.0, 0.0, 0.0);
-    let (world, p) = detect(cfg, exact());
-    let opp = id(&world, "goal-opp");
+    let (world, p) = detect(cfg, exact_oracle());
+    let opp = landmark_id(&world, "goal-opp");
     let seen: Vec<_> = p.items.iter().filter_map(|x| x.landmark).collect();
     assert!(seen.contains(&opp), "{p:?}");
-    assert!(!seen.contains(&id(&world, "goal-own")));
+    assert!(!seen.contains(&landmark_id(&world, "goal-own")));
     assert!(
         !seen
             .iter()
@@ -74,7 +54,7 @@ fn landmark_beyond_range_is_not_reported() {
         cfg.clone(),
         OracleConfig {
             max_range_m: 2.0,
-            ..exact()
+            ..exact_oracle()
         },
     );
     assert!(p.items.is_empty(), "{p:?}");
@@ -82,7 +62,7 @@ fn landmark_beyond_range_is_not_reported() {
         cfg,
         OracleConfig {
             max_range_m: 3.0,
-            ..exact()
+            ..exact_oracle()
         },
     );
     assert!(!p.items.is_empty());
@@ -101,14 +81,14 @@ fn landmark_behind_another_robot_is_hidden_with_occlusion_only() {
         looping: true,
         start_delay_s: 0.0,
     });
-    let (world, p) = detect(cfg.clone(), exact());
-    let opp = id(&world, "goal-opp");
+    let (world, p) = detect(cfg.clone(), exact_oracle());
+    let opp = landmark_id(&world, "goal-opp");
     assert!(!p.items.iter().any(|x| x.landmark == Some(opp)), "{p:?}");
     let (_, p) = detect(
         cfg,
         OracleConfig {
             use_occlusion: false,
-            ..exact()
+            ..exact_oracle()
         },
     );
     assert!(p.items.iter().any(|x| x.landmark == Some(opp)));
@@ -129,7 +109,7 @@ fn nothing_behind_a_wall_panel_is_reported() {
     // it are out of sight (the former oracle ignored panels and reported them)
     let mut cfg = aibo();
     cfg.start = Pose2::new(0.0, 0.0, 0.0);
-    let (world, open) = detect(cfg.clone(), exact());
+    let (world, open) = detect(cfg.clone(), exact_oracle());
     assert!(reported(&world, &open).contains(&"goal-opp".to_string()));
     cfg.clutter.push(Clutter {
         from_m: [1.0, -2.0],
@@ -138,7 +118,7 @@ fn nothing_behind_a_wall_panel_is_reported() {
         top_m: 1.5,
         material: field::Material::Border,
     });
-    let (world, p) = detect(cfg, exact());
+    let (world, p) = detect(cfg, exact_oracle());
     assert!(p.items.is_empty(), "{:?}", reported(&world, &p));
 }
 
@@ -158,7 +138,7 @@ fn a_robot_beside_the_sight_line_hides_only_what_its_body_covers() {
         looping: true,
         start_delay_s: 0.0,
     });
-    let (world, p) = detect(cfg, exact());
+    let (world, p) = detect(cfg, exact_oracle());
     assert!(
         reported(&world, &p).contains(&"goal-opp".to_string()),
         "{:?}",
@@ -179,7 +159,7 @@ fn field_of_view_follows_the_head() {
         },
         ..Command::default()
     };
-    let mut oracle = Oracle::new(exact(), 4);
+    let mut oracle = Oracle::new(exact_oracle(), 4);
     let mut out = Percepts::default();
     world.step(&cmd);
     oracle.detect(&world, &mut out);
@@ -189,7 +169,7 @@ fn field_of_view_follows_the_head() {
     );
     run(&mut world, &cmd, 10);
     oracle.detect(&world, &mut out);
-    let left = id(&world, "beacon-left");
+    let left = landmark_id(&world, "beacon-left");
     assert!(
         out.items.iter().any(|x| x.landmark == Some(left)),
         "{out:?}"
@@ -207,7 +187,7 @@ fn noise_and_dropout_statistics_match_the_configuration() {
     };
     let mut world = World::new(cfg, 4).unwrap();
     world.step(&Command::default());
-    let opp = id(&world, "goal-opp");
+    let opp = landmark_id(&world, "goal-opp");
     let truth = world.landmarks()[opp.0 as usize].position.length();
     let sigma_r = oc.range_sigma_rel * truth + oc.range_sigma_m;
     let mut oracle = Oracle::new(oc, 9);
@@ -253,11 +233,11 @@ fn false_positive_swaps_the_identity_with_the_mirrored_twin() {
         cfg,
         OracleConfig {
             false_positive: 1.0,
-            ..exact()
+            ..exact_oracle()
         },
     );
     let g = p.items.iter().find(|x| x.kind == ObjectKind::Goal).unwrap();
-    let own = id(&world, "goal-own");
+    let own = landmark_id(&world, "goal-own");
     assert_eq!(g.landmark, Some(own));
     assert_eq!(g.material, world.landmarks()[own.0 as usize].material);
     // seen where the opp goal is: only its identity is wrong
@@ -268,7 +248,7 @@ fn false_positive_swaps_the_identity_with_the_mirrored_twin() {
 fn spl_2020_goals_and_posts_carry_no_identity() {
     let mut cfg = WorldConfig::example("spl-2020").unwrap();
     cfg.start = Pose2::new(1.0, 0.0, 0.0);
-    let (_, p) = detect(cfg, exact());
+    let (_, p) = detect(cfg, exact_oracle());
     assert!(p.items.iter().any(|x| x.kind == ObjectKind::Post), "{p:?}");
     assert!(p.items.iter().any(|x| x.kind == ObjectKind::Goal));
     assert!(p.items.iter().all(|x| x.landmark.is_none()));
@@ -289,7 +269,7 @@ fn ball_is_reported_when_visible() {
         ..Command::default()
     };
     run(&mut world, &cmd, 5);
-    let mut oracle = Oracle::new(exact(), 4);
+    let mut oracle = Oracle::new(exact_oracle(), 4);
     let mut out = Percepts::default();
     oracle.detect(&world, &mut out);
     let b = out
@@ -305,7 +285,7 @@ fn ball_is_reported_when_visible() {
     let mut oracle = Oracle::new(
         OracleConfig {
             report_ball: false,
-            ..exact()
+            ..exact_oracle()
         },
         4,
     );

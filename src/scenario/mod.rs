@@ -1161,6 +1161,24 @@ enum Pending {
     },
 }
 
+/// The impulse of a `push` or `kick` event at `key`: `impulse_x_ns` and `impulse_y_ns`
+/// (N·s, each within ±`limit`, absent = 0), refused with `zero` when both are 0.
+fn impulse_ns(
+    doc: &Doc<'_>,
+    key: &str,
+    [x, y]: [Option<f64>; 2],
+    limit: f64,
+    zero: &str,
+) -> Result<DVec2, ScenarioError> {
+    let range =
+        |n: &str, v: Option<f64>| opt(&join(key, n), v, 0.0, Lo::Ge(-limit), Hi::Le(limit)).at(doc);
+    let impulse = DVec2::new(range("impulse_x_ns", x)?, range("impulse_y_ns", y)?);
+    if impulse == DVec2::ZERO {
+        return Err(doc.error(Issue::new(key, zero)));
+    }
+    Ok(impulse)
+}
+
 #[allow(clippy::too_many_arguments)] // the scenario's parts the events are checked against
 fn build_events(
     doc: &Doc<'_>,
@@ -1236,20 +1254,14 @@ fn build_events(
             }
             "push" => {
                 let r = RawPush::deserialize(de()).map_err(fail)?;
-                let range = |n: &str, v: Option<f64>| {
-                    opt(&k(n), v, 0.0, Lo::Ge(-20.0), Hi::Le(20.0)).at(doc)
-                };
-                let impulse = DVec2::new(
-                    range("impulse_x_ns", r.impulse_x_ns)?,
-                    range("impulse_y_ns", r.impulse_y_ns)?,
-                );
-                if impulse == DVec2::ZERO {
-                    return Err(doc.error(Issue::new(
-                        key,
-                        "a `push` event without impulse: set impulse_x_ns and/or impulse_y_ns \
-                         (allowed -20 <= each <= 20, not both 0)",
-                    )));
-                }
+                let impulse = impulse_ns(
+                    doc,
+                    &key,
+                    [r.impulse_x_ns, r.impulse_y_ns],
+                    20.0,
+                    "a `push` event without impulse: set impulse_x_ns and/or impulse_y_ns \
+                     (allowed -20 <= each <= 20, not both 0)",
+                )?;
                 (
                     r.at_s,
                     Pending::Ready(Event::Push {
@@ -1282,18 +1294,7 @@ fn build_events(
             }
             "occluder" => {
                 let r = RawOccluder::deserialize(de()).map_err(fail)?;
-                let coord = |n: &str, c: [f64; 2]| -> Result<[f64; 2], ScenarioError> {
-                    for (j, v) in c.iter().enumerate() {
-                        num(
-                            &format!("{key}.{n}[{j}]"),
-                            *v,
-                            Lo::Ge(-100.0),
-                            Hi::Le(100.0),
-                        )
-                        .at(doc)?;
-                    }
-                    Ok(c)
-                };
+                let coord = |n: &str, c: [f64; 2]| pair_within(doc, &key, n, c, 100.0);
                 let from_m = coord("from_m", r.from_m)?;
                 let to_m = coord("to_m", r.to_m)?;
                 let bottom_m =
@@ -1343,36 +1344,21 @@ fn build_events(
                              -0.5 <= x <= 0.5, not both 0)",
                         )));
                     }
-                    (Some(v), false) => {
-                        for (j, c) in v.iter().enumerate() {
-                            num(
-                                &format!("{key}.velocity_mps[{j}]"),
-                                *c,
-                                Lo::Ge(-10.0),
-                                Hi::Le(10.0),
-                            )
-                            .at(doc)?;
-                        }
-                        sim::Kick::Velocity(DVec2::from(v))
-                    }
-                    (None, true) => {
-                        let range = |n: &str, v: Option<f64>| {
-                            opt(&k(n), v, 0.0, Lo::Ge(-0.5), Hi::Le(0.5)).at(doc)
-                        };
-                        let i = DVec2::new(
-                            range("impulse_x_ns", r.impulse_x_ns)?,
-                            range("impulse_y_ns", r.impulse_y_ns)?,
-                        );
-                        if i == DVec2::ZERO {
-                            return Err(doc.error(Issue::new(
-                                key,
-                                "a `kick` with a zero impulse: allowed -0.5 <= impulse_x_ns, \
-                                 impulse_y_ns <= 0.5, not both 0 (velocity_mps = [0, 0] \
-                                 stops the ball)",
-                            )));
-                        }
-                        sim::Kick::Impulse(i)
-                    }
+                    (Some(v), false) => sim::Kick::Velocity(DVec2::from(pair_within(
+                        doc,
+                        &key,
+                        "velocity_mps",
+                        v,
+                        10.0,
+                    )?)),
+                    (None, true) => sim::Kick::Impulse(impulse_ns(
+                        doc,
+                        &key,
+                        [r.impulse_x_ns, r.impulse_y_ns],
+                        0.5,
+                        "a `kick` with a zero impulse: allowed -0.5 <= impulse_x_ns, \
+                         impulse_y_ns <= 0.5, not both 0 (velocity_mps = [0, 0] stops the ball)",
+                    )?),
                 };
                 (r.at_s, Pending::Ready(Event::Kick { kick }))
             }
@@ -1484,6 +1470,26 @@ fn build_events(
     Ok(out)
 }
 
+/// `v`, the pair `key.name = [a, b]`, when each of its two numbers is within ±`limit`.
+fn pair_within(
+    doc: &Doc<'_>,
+    key: &str,
+    name: &str,
+    v: [f64; 2],
+    limit: f64,
+) -> Result<[f64; 2], ScenarioError> {
+    for (j, c) in v.iter().enumerate() {
+        num(
+            &format!("{key}.{name}[{j}]"),
+            *c,
+            Lo::Ge(-limit),
+            Hi::Le(limit),
+        )
+        .at(doc)?;
+    }
+    Ok(v)
+}
+
 /// A checker of one `[x, y]` coordinate pair by its key (each within ±100 m).
 type Coord<'a> = dyn Fn(&str, [f64; 2]) -> Result<[f64; 2], ScenarioError> + 'a;
 
@@ -1513,18 +1519,13 @@ fn occluder_motion(
              the panel's midpoint walks through)",
         ))),
         (None, None, None) => Ok(sim::OccluderMotion::Still),
-        (Some(v), None, None) => {
-            for (j, c) in v.iter().enumerate() {
-                num(
-                    &format!("{key}.velocity_mps[{j}]"),
-                    *c,
-                    Lo::Ge(-10.0),
-                    Hi::Le(10.0),
-                )
-                .at(doc)?;
-            }
-            Ok(sim::OccluderMotion::Velocity(DVec2::from(*v)))
-        }
+        (Some(v), None, None) => Ok(sim::OccluderMotion::Velocity(DVec2::from(pair_within(
+            doc,
+            key,
+            "velocity_mps",
+            *v,
+            10.0,
+        )?))),
         (None, Some(path), speed) => {
             if path.is_empty() {
                 return Err(doc.error(Issue::new(

@@ -2,8 +2,8 @@
 //! a loop that steps a world under a constant command.
 #![allow(dead_code)]
 
-use field::{Pose2, WalkCommand};
-use sim::{Command, GroundTruth, Observation, World, WorldConfig};
+use field::{LandmarkId, Pose2, WalkCommand};
+use sim::{Command, GroundTruth, Observation, OracleConfig, World, WorldConfig};
 
 /// The four-legged field with the AIBO, noise-free, rendering off.
 pub fn aibo() -> WorldConfig {
@@ -37,4 +37,27 @@ pub fn integrate_odometry(steps: &[(Observation, GroundTruth)]) -> Pose2 {
     steps
         .iter()
         .fold(Pose2::IDENTITY, |acc, (o, _)| acc.compose(&o.odometry))
+}
+
+/// The oracle without noise, dropout or false positives: it reports exactly what is
+/// visible.
+pub fn exact_oracle() -> OracleConfig {
+    OracleConfig {
+        range_sigma_rel: 0.0,
+        range_sigma_m: 0.0,
+        bearing_sigma_rad: 0.0,
+        dropout: 0.0,
+        false_positive: 0.0,
+        ..OracleConfig::default()
+    }
+}
+
+/// The id of the landmark named `name` (`goal-opp`, `beacon-left`, ...) in `world`.
+pub fn landmark_id(world: &World, name: &str) -> LandmarkId {
+    world
+        .landmarks()
+        .iter()
+        .find(|l| l.name == name)
+        .unwrap()
+        .id
 }
