@@ -28,7 +28,7 @@ const ROBOT_DOMAIN: &[u8] = b"fieldsim robot seed";
 
 /// The purposes of the world's random streams, each `stream_seed(world_root, purpose)`:
 /// odometry noise, scripted-event draws, image noise (`sim::World`), the oracle.
-pub const WORLD_STREAMS: &[&str] = &["odometry", "events", "image-noise", "oracle"];
+pub const WORLD_STREAMS: &[&str] = &["odometry", "events", "image-noise", "oracle", "frame-drop"];
 
 /// First 8 bytes (little-endian) of SHA-256(`domain` ‖ `seed` as 8 little-endian bytes).
 fn root(domain: &[u8], seed: u64) -> u64 {
@@ -75,19 +75,25 @@ pub fn setup<'a>(
 }
 
 /// What the robot has of the frame `world` just stepped to (`obs` is that step's
-/// observation): the frame when the world renders, the robot's own camera and sensor,
-/// odometry, and the field map `map`.
+/// observation): the frame when the world renders (none while penalized or when the frame
+/// was dropped), the robot's own camera and sensor, odometry, and the field map `map`.
+/// [`RobotView::percepts_from`] is this frame's capture when the robot gets the frame
+/// (the run loop sets it to the capture of the percepts it hands the localizers).
 pub fn view<'a>(world: &'a World, obs: &'a Observation, map: &'a FieldMap) -> RobotView<'a> {
     RobotView {
         frame_index: obs.frame_index,
         t_s: obs.t_s,
-        // no frame while the robot is off the field for a penalty
-        frame: (world.config().render && !obs.penalized).then(|| world.image()),
+        // no frame while the robot is off the field for a penalty, nor when it was lost
+        frame: (world.config().render && !obs.penalized && !obs.dropped).then(|| world.image()),
         camera: &obs.camera,
         head: obs.camera.joints(),
         sensor: obs.sensor,
         odometry: obs.odometry,
         fallen: obs.fallen,
+        percepts_from: (!obs.penalized && !obs.dropped).then_some(robot::Capture {
+            frame_index: obs.frame_index,
+            t_s: obs.t_s,
+        }),
         field: map,
     }
 }

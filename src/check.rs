@@ -718,6 +718,8 @@ mod tests {
             vary: None,
             symmetric_field: true,
             detections: Default::default(),
+            dropped_frames: 0,
+            latency_frames: 0,
             resets: 0,
             false_resets: None,
             frames_per_s: 1.0,

@@ -253,6 +253,14 @@ fn the_documented_start_and_event_ranges_run_at_both_ends() {
             "at_s = 0.1\nkind = \"penalty\"\nduration_s = 3600.0\nx_m = 2.7\nside = \"right\"",
         ),
         (
+            "drop_frames of one frame (just over half a frame period)",
+            "at_s = 0.1\nkind = \"drop_frames\"\nduration_s = 0.017",
+        ),
+        (
+            "drop_frames for 3600 s",
+            "at_s = 0.0\nkind = \"drop_frames\"\nduration_s = 3600.0",
+        ),
+        (
             "odometry change to every lowest value",
             "at_s = 0.1\nkind = \"odometry\"\npreset = \"none\"\nbias_x = -0.5\nbias_y = -0.5\nbias_theta_deg_per_s = -90.0",
         ),

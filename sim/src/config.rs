@@ -89,6 +89,12 @@ pub struct WorldConfig {
     /// frame was rendered with by an independent normal deviate of this σ per joint and
     /// frame (0 = exact encoders, no draw).
     pub head_encoder_sigma_rad: f64,
+    /// Probability that a camera frame is lost on its way to the robot (0 = none, no
+    /// draw): each frame is dropped independently with this probability, drawn from the
+    /// world's stream `frame-drop` ([`drop_rate_key`]). A dropped frame is still
+    /// captured, but the robot gets no image and no percepts of it
+    /// (`Observation::dropped`); odometry arrives.
+    pub drop_rate: f64,
     /// Whether frames are rendered (off only for oracle-only sweeps).
     pub render: bool,
     /// Scripted events, sorted by frame.
@@ -144,6 +150,7 @@ impl WorldConfig {
             sensor: SensorControls::default(),
             sensor_noise: SensorNoise::default(),
             head_encoder_sigma_rad: 0.0,
+            drop_rate: 0.0,
             render: false,
             events: vec![],
         })
@@ -233,6 +240,12 @@ impl WorldConfig {
             return bad(format!(
                 "sensor.head_encoder_sigma_deg = {} must be in [0, 10]",
                 self.head_encoder_sigma_rad.to_degrees()
+            ));
+        }
+        if !drop_rate_key().allows(self.drop_rate) {
+            return bad(format!(
+                "sensor.drop_rate = {} must be in [0, 1]",
+                self.drop_rate
             ));
         }
         validate_odometry(&self.odometry)?;
@@ -343,6 +356,16 @@ impl WorldConfig {
                     duration(format!("{key}: duration_s"), *duration_s)?;
                     if let Some(x) = x_m {
                         on_carpet(&format!("{key}: x_m"), DVec2::new(*x, 0.0))?;
+                    }
+                }
+                Event::DropFrames { duration_s } => {
+                    duration(format!("{key}: duration_s"), *duration_s)?;
+                    if (duration_s * self.frame_rate_hz).round() < 1.0 {
+                        return bad(format!(
+                            "{key}: duration_s = {duration_s} drops no frame: at least half \
+                             a frame ({} s)",
+                            0.5 / self.frame_rate_hz
+                        ));
                     }
                 }
                 Event::Exposure { exposure_ms } => {
@@ -489,6 +512,18 @@ pub fn head_encoder_key() -> Real {
         "deg",
         "head-encoder σ: the measured head yaw and pitch differ from the true joints by \
          this per joint and frame",
+    )
+}
+
+/// The `[sensor]` key of the frame-drop probability ([`WorldConfig::drop_rate`]).
+pub fn drop_rate_key() -> Real {
+    Real::new(
+        "drop_rate",
+        0.0,
+        0.0..=1.0,
+        "",
+        "probability that a camera frame is lost on its way to the robot (no image, no \
+         percepts; odometry still arrives)",
     )
 }
 

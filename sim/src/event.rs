@@ -79,6 +79,14 @@ pub enum Event {
         /// Where along the touchline (field x), metres; `None`: [`penalty_return_x`].
         x_m: Option<f64>,
     },
+    /// Camera frames are lost on their way to the robot: this event's frame and the
+    /// following ones, `round(duration_s · frame_rate)` frames in all (at least one).
+    /// The world still captures them; the robot gets no image and no percepts of them
+    /// ([`crate::Observation::dropped`]); odometry arrives as usual.
+    DropFrames {
+        /// How long frames are dropped, seconds.
+        duration_s: f64,
+    },
 }
 
 /// How an occluder panel moves while it is up. The panel keeps its shape (its base's
@@ -172,6 +180,7 @@ impl Event {
             Event::Exposure { .. } => "exposure",
             Event::Penalty { .. } => "penalty",
             Event::Odometry { .. } => "odometry",
+            Event::DropFrames { .. } => "drop_frames",
         }
     }
 }

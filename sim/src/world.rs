@@ -59,6 +59,13 @@
 //! * exposure: sets the sensor's exposure at once (the robot may change it again with a
 //!   later [`Command::sensor`]);
 //! * odometry: the odometry noise model changes from this frame's odometry on;
+//! * drop_frames: this frame and the next, `round(duration_s · frame_rate)` frames in
+//!   all, are dropped ([`Observation::dropped`]); so is any frame with probability
+//!   `drop_rate` (one uniform draw per frame from the stream `"frame-drop"`, made only
+//!   when `drop_rate` > 0, on every frame so that a window does not shift the draws).
+//!   A dropped frame is captured and rendered as usual (the image-noise stream is the
+//!   same as without drops); it only never reaches the robot. A frame while penalized is
+//!   not called dropped (no frame was captured);
 //! * penalty: the robot is taken off the field for `round(duration_s / dt)` ticks: its
 //!   body leaves the physics (nothing collides with it; the true pose stays where it was
 //!   picked up, [`GroundTruth::penalized`] says it is off the field), the walking engine
@@ -173,6 +180,10 @@ pub struct Observation {
     /// The robot is off the field for a penalty: no frame was captured (the harness hands
     /// the robot none) and odometry is zero.
     pub penalized: bool,
+    /// The frame was lost on its way to the robot (`drop_rate`, a `drop_frames` event):
+    /// the harness hands the robot no image and no percepts of it; odometry is reported
+    /// as usual.
+    pub dropped: bool,
 }
 
 /// What only the harness sees.
@@ -269,6 +280,10 @@ pub struct World {
     kidnap_rng: ChaCha8Rng,
     /// Head-encoder noise (drawn only when `head_encoder_sigma_rad` > 0).
     encoder_rng: ChaCha8Rng,
+    /// Frame drops (drawn only when `drop_rate` > 0).
+    drop_rng: ChaCha8Rng,
+    /// Frames before this index are dropped (`drop_frames` events).
+    drop_until: u64,
     // output
     renderer: Option<Renderer>,
     frame: Frame,
@@ -514,6 +529,8 @@ impl World {
             image_rng: rng("image-noise"),
             kidnap_rng: rng("kidnap-random"),
             encoder_rng: rng("head-encoder"),
+            drop_rng: rng("frame-drop"),
+            drop_until: 0,
             renderer,
             frame,
             tick: 0,
@@ -789,6 +806,10 @@ impl World {
             Event::Odometry { noise } => {
                 self.odo_noise = *noise;
             }
+            Event::DropFrames { duration_s } => {
+                let n = (duration_s * self.config.frame_rate_hz).round() as u64;
+                self.drop_until = self.drop_until.max(self.frame_index + n.max(1));
+            }
             Event::Penalty {
                 duration_s,
                 side,
@@ -1052,6 +1073,10 @@ impl World {
             self.next_event += 1;
         }
         self.events = events;
+        // frame drops: one draw per frame when drops are random, whatever else happens
+        let random_drop =
+            self.config.drop_rate > 0.0 && self.drop_rng.random::<f64>() < self.config.drop_rate;
+        let dropped_now = random_drop || self.frame_index < self.drop_until;
 
         // 3. ticks
         let spec = &self.config.robot;
@@ -1217,6 +1242,7 @@ impl World {
             sensor: self.sensor,
             fallen,
             penalized,
+            dropped: dropped_now && !penalized,
         };
         self.frame_index += 1;
         (obs, self.truth.clone())

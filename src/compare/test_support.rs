@@ -32,6 +32,8 @@ pub(crate) fn summary(mae: f64, rmse: f64, recovered: &[Option<f64>]) -> Summary
         vary: None,
         symmetric_field: true,
         detections: Default::default(),
+        dropped_frames: 0,
+        latency_frames: 0,
         resets: 0,
         false_resets: None,
         frames_per_s: 100.0,

@@ -151,6 +151,14 @@ pub struct Summary {
     /// scripted mode the same for every localizer of a seed).
     #[serde(default)]
     pub detections: DetectionStats,
+    /// Camera frames the robot did not get (`[sensor] drop_rate`, `drop_frames` events):
+    /// each is marked `frame-dropped` in `frames.csv`'s `event` column.
+    #[serde(default)]
+    pub dropped_frames: u64,
+    /// By how many frames the percepts reached the localizers late
+    /// (`[sensor] latency_ms`; 0 = with their own frame).
+    #[serde(default)]
+    pub latency_frames: u64,
     /// Resets or injections the localizer reports.
     pub resets: u64,
     /// In a run without kidnaps, every reset is a false one: `resets` then, `null` in runs
@@ -242,7 +250,9 @@ pub struct FrameView<'a> {
     /// The localizers this job feeds, as requested (all of them in scripted mode, one in
     /// closed loop, where each localizer drives a world of its own).
     pub job: &'a [String],
-    /// The detector's percepts of this frame (what every localizer was fed).
+    /// The percepts every localizer was fed this frame (the detector's of this frame, or
+    /// under `[sensor] latency_ms` those of an earlier capture; none from a dropped
+    /// frame).
     pub percepts: &'a field::Percepts,
     slots: &'a [slot::Slot],
 }
@@ -345,7 +355,7 @@ fn run_job(
         let t0 = Instant::now();
         let drive = stream.drive_pose(sc.control, c.slots.first_mut(), frame);
         let (obs, gt) = stream.step(&mut c.world, sc, &drive);
-        let view = crate::boundary::view(&c.world, &obs, &sc.world.field);
+        let mut view = crate::boundary::view(&c.world, &obs, &sc.world.field);
         if let Err(e) = stream.detect(&mut c.detector, &c.world, &view, req.detector, frame) {
             for slot in c.slots.iter_mut().filter(|s| s.failed.is_none()) {
                 slot.failed = Some(e.duplicate());
@@ -353,6 +363,8 @@ fn run_job(
             break;
         }
         stream.evaluate(frame, &obs, &gt, &c.world, &c.landmarks);
+        stream.deliver(frame, &view);
+        view.percepts_from = stream.delivered_from;
         stream.shared_time += t0.elapsed();
 
         for slot in c.slots.iter_mut().filter(|s| s.failed.is_none()) {
@@ -367,7 +379,7 @@ fn run_job(
             observation: &obs,
             estimates: &estimates,
             job: names,
-            percepts: &stream.percepts,
+            percepts: stream.fed(),
             slots: &c.slots,
         });
         estimates.clear();

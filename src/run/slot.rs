@@ -78,7 +78,7 @@ impl Slot {
             || {
                 localizer.observe(view);
                 localizer.predict(&view.odometry);
-                localizer.update(&stream.percepts);
+                localizer.update(stream.fed());
                 localizer.estimate()
             },
         );
@@ -145,7 +145,7 @@ impl Slot {
         ] {
             fmt_f(s, v);
         }
-        let percepts = &stream.percepts;
+        let percepts = stream.fed();
         let quality = percepts
             .quality
             .as_ref()

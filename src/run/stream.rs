@@ -1,7 +1,9 @@
 //! The shared stream of a job, once per frame whatever the number of localizers: the
 //! pose the controller walks on, the walk and head command, stepping the world, the
 //! detector's percepts (with the guard against a non-finite one) and their evaluation
-//! against ground truth (`detections.csv`, the detection statistics), the frame's events.
+//! against ground truth (`detections.csv`, the detection statistics), the frame's events,
+//! and the percepts' way to the localizers: none from a dropped frame, and under percept
+//! latency (`[sensor] latency_ms`) those of an earlier capture.
 
 use super::RunError;
 use super::slot::Slot;
@@ -13,13 +15,26 @@ use camera::SensorControls;
 use field::{Landmark, Percepts, Pose2};
 use robot::RobotView;
 use sim::{Command, GroundTruth, Observation, World};
+use std::collections::VecDeque;
 use std::time::Duration;
 
 /// The state of the shared stream between frames.
 pub(super) struct Stream {
     controller: WaypointController,
-    /// This frame's percepts.
+    /// This frame's percepts, as the detector reported them at the capture (what
+    /// `detections.csv` scores).
     pub percepts: Percepts,
+    /// By how many frames the percepts are late ([`Scenario::latency_frames`]).
+    delay: u64,
+    /// Percepts on their way to the localizers under latency, oldest first.
+    in_flight: VecDeque<(robot::Capture, Percepts)>,
+    /// The percepts handed to the localizers this frame under latency (with no latency
+    /// they are [`Stream::percepts`]).
+    delivered: Percepts,
+    /// The capture the localizers' percepts of this frame come from.
+    pub delivered_from: Option<robot::Capture>,
+    /// Frames dropped so far.
+    pub dropped_frames: u64,
     /// This frame's rows of `detections.csv` (every localizer's log gets them).
     pub frame_detections: String,
     /// The detection evaluation (its statistics go into every summary).
@@ -49,6 +64,11 @@ impl Stream {
         Stream {
             controller: WaypointController::new(sc.tour.clone(), sc.controller),
             percepts: Percepts::default(),
+            delay: sc.latency_frames(),
+            in_flight: VecDeque::new(),
+            delivered: Percepts::default(),
+            delivered_from: None,
+            dropped_frames: 0,
             frame_detections: String::new(),
             detection_log: DetectionLog::new(landmarks.len()).reporting(kinds),
             kidnap_frames: Vec::new(),
@@ -104,7 +124,9 @@ impl Stream {
     }
 
     /// Runs the detector on the robot's `view` into [`Stream::percepts`]; a non-finite
-    /// percept is an error that fails the job (every localizer was fed it).
+    /// percept is an error that fails the job (every localizer was fed it). A frame the
+    /// robot does not get (dropped, or penalized: no capture) is not handed to the
+    /// detector at all: nothing is seen.
     pub fn detect(
         &mut self,
         detector: &mut Detector,
@@ -113,6 +135,10 @@ impl Stream {
         name: &str,
         frame: u64,
     ) -> Result<(), RunError> {
+        if view.percepts_from.is_none() {
+            self.percepts.clear();
+            return Ok(());
+        }
         self.sensor_request = detector.detect(world, view, &mut self.percepts);
         if let Some(msg) = detector.failure() {
             return Err(RunError::External(msg.to_string()));
@@ -148,6 +174,15 @@ impl Stream {
         self.event.clear();
         self.event.push_str(&gt.events.join("+"));
         self.frame_detections.clear();
+        if obs.dropped {
+            // the detector was handed nothing: no row, no statistics
+            self.dropped_frames += 1;
+            if !self.event.is_empty() {
+                self.event.push('+');
+            }
+            self.event.push_str(FRAME_DROPPED);
+            return;
+        }
         self.detection_log.frame(
             &mut self.frame_detections,
             frame,
@@ -157,4 +192,41 @@ impl Stream {
             landmarks,
         );
     }
+
+    /// Sends this frame's percepts (captured at `view.percepts_from`, if any) on their way
+    /// and takes those due at `frame` ([`Stream::fed`], [`Stream::delivered_from`]): at
+    /// once without latency; `delay` frames later with it (those of the last `delay`
+    /// frames never arrive).
+    pub fn deliver(&mut self, frame: u64, view: &RobotView<'_>) {
+        if self.delay == 0 {
+            self.delivered_from = view.percepts_from;
+            return;
+        }
+        if let Some(c) = view.percepts_from {
+            self.in_flight.push_back((c, self.percepts.clone()));
+        }
+        match self.in_flight.front() {
+            Some((c, _)) if c.frame_index + self.delay <= frame => {
+                let (c, p) = self.in_flight.pop_front().expect("a front element");
+                self.delivered = p;
+                self.delivered_from = Some(c);
+            }
+            _ => {
+                self.delivered.clear();
+                self.delivered_from = None;
+            }
+        }
+    }
+
+    /// The percepts the localizers get this frame.
+    pub fn fed(&self) -> &Percepts {
+        if self.delay == 0 {
+            &self.percepts
+        } else {
+            &self.delivered
+        }
+    }
 }
+
+/// The `event` column's mark of a frame the robot did not get (`frames.csv`).
+pub const FRAME_DROPPED: &str = "frame-dropped";

@@ -65,6 +65,8 @@ pub(super) fn finish(
                 kidnaps,
                 vary: sc.drawn.clone(),
                 detections: stream.detection_log.stats,
+                dropped_frames: stream.dropped_frames,
+                latency_frames: sc.latency_frames(),
                 resets,
                 false_resets: stream.kidnap_frames.is_empty().then_some(resets),
                 frames_per_s: frames as f64 / wall,

@@ -88,6 +88,9 @@ pub struct Scenario {
     pub drawn: Option<Drawn>,
     /// What the localizers are told of the start pose (`[start] announced`).
     pub announced: Announced,
+    /// Percept latency (`[sensor] latency_ms`), milliseconds: the percepts of a capture
+    /// reach the localizers [`Scenario::latency_frames`] frames later.
+    pub latency_ms: f64,
 }
 
 /// What the localizers are told of the start pose (`[start] announced`), as
@@ -104,7 +107,20 @@ pub enum Announced {
     Pose(Pose2),
 }
 
+/// The largest `[sensor] latency_ms`.
+pub const MAX_LATENCY_MS: f64 = 500.0;
+
 impl Scenario {
+    /// By how many frames the percepts of a capture are late: the percepts captured at
+    /// `t` reach the localizers with the first frame at or after `t + latency_ms`, that
+    /// is ⌈`latency_ms` · `frame_rate_hz` / 1000⌉ frames later (0: with their own frame),
+    /// rounded up with a tolerance of 10⁻⁹ frame so that a latency of exactly k frame
+    /// periods is k frames.
+    pub fn latency_frames(&self) -> u64 {
+        let f = self.latency_ms * self.world.frame_rate_hz / 1000.0;
+        (f - 1e-9).ceil().max(0.0) as u64
+    }
+
     /// The start pose announced to the localizers ([`robot::RobotSetup::start`]).
     pub fn announced_start(&self) -> Option<Pose2> {
         match self.announced {
@@ -145,9 +161,18 @@ impl ScenarioError {
 }
 
 /// The event kinds, as written in files.
-pub const EVENT_KINDS: [&str; 10] = [
-    "kidnap", "lighting", "push", "fall", "blur", "occluder", "exposure", "penalty", "odometry",
+pub const EVENT_KINDS: [&str; 11] = [
+    "kidnap",
+    "lighting",
+    "push",
+    "fall",
+    "blur",
+    "occluder",
+    "exposure",
+    "penalty",
+    "odometry",
     "kick",
+    "drop_frames",
 ];
 
 /// The control modes, as written in files.
@@ -469,6 +494,21 @@ fn build(doc: &Doc<'_>, raw: RawScenario) -> Result<Scenario, ScenarioError> {
     let odometry = build_odometry(&raw.odometry).at(doc)?;
     let lighting = build_lighting("lighting", &raw.lighting, &Lighting::default()).at(doc)?;
     let (sensor, sensor_noise, head_encoder_sigma_rad) = build_sensor(&raw.sensor).at(doc)?;
+    let drop_rate = declared(
+        "sensor",
+        &sim::config::drop_rate_key(),
+        raw.sensor.drop_rate,
+        0.0,
+    )
+    .at(doc)?;
+    let latency_ms = opt(
+        "sensor.latency_ms",
+        raw.sensor.latency_ms,
+        0.0,
+        Lo::Ge(0.0),
+        Hi::Le(MAX_LATENCY_MS),
+    )
+    .at(doc)?;
     let (ball, ball_rolling_decel_mps2) = match &raw.ball {
         None => (None, DEFAULT_BALL_ROLLING_DECEL_MPS2),
         Some(b) => {
@@ -520,6 +560,7 @@ fn build(doc: &Doc<'_>, raw: RawScenario) -> Result<Scenario, ScenarioError> {
         sensor,
         sensor_noise,
         head_encoder_sigma_rad,
+        drop_rate,
         render: raw.render,
         events,
     };
@@ -547,6 +588,7 @@ fn build(doc: &Doc<'_>, raw: RawScenario) -> Result<Scenario, ScenarioError> {
         vary,
         drawn: None,
         announced,
+        latency_ms,
     };
     // a region where nothing valid can be drawn is an input error, not a failed run
     if let Err(e) = scenario.for_seed(0, crate::boundary::world_root(0)) {
@@ -1381,6 +1423,25 @@ fn build_events(
                         keys,
                     },
                 )
+            }
+            "drop_frames" => {
+                let r = RawDropFrames::deserialize(de()).map_err(fail)?;
+                let duration_s =
+                    num(&k("duration_s"), r.duration_s, Lo::Gt(0.0), Hi::Le(3600.0)).at(doc)?;
+                if (duration_s * frame_rate_hz).round() < 1.0 {
+                    return Err(doc.error(Issue::new(
+                        k("duration_s"),
+                        format!(
+                            "duration_s = {} drops no frame at {} Hz: allowed duration_s >= {} \
+                             (half a frame; the event drops round(duration_s · frame_rate_hz) \
+                             frames) and <= 3600",
+                            check::show(duration_s),
+                            check::show(frame_rate_hz),
+                            fmt_num(0.5 / frame_rate_hz)
+                        ),
+                    )));
+                }
+                (r.at_s, Pending::Ready(Event::DropFrames { duration_s }))
             }
             "penalty" => {
                 let r = RawPenalty::deserialize(de()).map_err(fail)?;

@@ -247,6 +247,8 @@ pub(crate) struct RawSensor {
     pub read_noise: Option<f64>,
     pub shot_noise: Option<f64>,
     pub head_encoder_sigma_deg: Option<f64>,
+    pub drop_rate: Option<f64>,
+    pub latency_ms: Option<f64>,
 }
 
 /// `[ball]`.
@@ -410,6 +412,16 @@ pub(crate) struct RawExposure {
     #[allow(dead_code)] // the tag
     pub kind: String,
     pub exposure_ms: f64,
+}
+
+/// `kind = "drop_frames"`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawDropFrames {
+    pub at_s: f64,
+    #[allow(dead_code)] // the tag
+    pub kind: String,
+    pub duration_s: f64,
 }
 
 /// `kind = "penalty"`.

@@ -126,8 +126,25 @@ pub struct RobotView<'a> {
     pub odometry: Pose2,
     /// Whether the robot lies on the ground (its IMU tells it).
     pub fallen: bool,
+    /// The capture whose percepts the localizers are handed with this view: this frame's
+    /// own when percepts arrive at once, an earlier capture under percept latency
+    /// (`[sensor] latency_ms`: the percepts of the capture at `t` arrive with the first
+    /// frame at or after `t` + latency), `None` when no percepts arrive with this frame
+    /// (the frame was dropped, the robot is penalized, or the next percepts are still on
+    /// their way). A detector is handed the view of the frame it detects in: `Some` of
+    /// this frame, or `None` when it gets no frame. Odometry is never delayed.
+    pub percepts_from: Option<Capture>,
     /// The field map.
     pub field: &'a FieldMap,
+}
+
+/// Which camera capture something comes from: its frame index and capture time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Capture {
+    /// Frame index (0-based).
+    pub frame_index: u64,
+    /// Time of capture, seconds.
+    pub t_s: f64,
 }
 
 #[cfg(test)]

@@ -74,6 +74,7 @@ fn a_frame_that_was_not_rendered_yields_no_percepts() {
         sensor: SensorControls::default(),
         odometry: Pose2::IDENTITY,
         fallen: false,
+        percepts_from: None,
         field: &f,
     };
     assert_eq!(d.detect(&view, &mut out), None);
