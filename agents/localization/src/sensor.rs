@@ -2,8 +2,16 @@
 //! landmark from a pose, data association for percepts whose identity the detector could
 //! not tell, and the per-percept likelihood p(z | pose) from range and bearing Gaussians
 //! with an outlier floor.
+//!
+//! **Range-only** (`sensor_model = "range-only"`): the likelihood uses the range alone,
+//! the thesis's regime ("the location of the robot is estimated through triangulation
+//! using the distance to the landmarks", ch. 6.3.1). A bearing error in a percept then
+//! changes no likelihood; the heading is observable only through the motion (a pose's
+//! ranges do not depend on its heading). Every localizer that reads landmark percepts
+//! builds its model here and follows the choice; where one needs a heading that only a
+//! bearing can give from one frame (`vision`), its docs say what it does.
 
-use field::params::Real;
+use field::params::{Choice, Real};
 use field::{Landmark, ObjectKind, ParamError, Params, Percept, Pose2, angle_diff};
 
 /// Expected (range, bearing) of a landmark seen from `pose` (bearing relative to the
@@ -38,7 +46,18 @@ pub struct SensorModel {
     /// Likelihood floor relative to a perfect match (outliers, false positives), in
     /// `[0, 1)`: keeps one wrong percept from zeroing a pose.
     pub outlier: f64,
+    /// True: the likelihood ignores the bearing (module docs, `sensor_model =
+    /// "range-only"`); false: range and bearing (the default).
+    pub range_only: bool,
 }
+
+/// The `sensor_model` parameter: range and bearing (default) or range alone.
+pub const SENSOR_MODEL: Choice = Choice::new(
+    "sensor_model",
+    &["range-bearing", "range-only"],
+    "sensor model: percepts scored by range and bearing, or by range alone (the thesis's \
+     triangulation from distances; the heading then comes from the motion)",
+);
 
 impl Default for SensorModel {
     fn default() -> Self {
@@ -47,13 +66,15 @@ impl Default for SensorModel {
             range_sigma_m: 0.10,
             bearing_sigma_rad: 0.10,
             outlier: 0.05,
+            range_only: false,
         }
     }
 }
 
 impl SensorModel {
-    /// Reads `sensor_range_sigma_rel`, `sensor_range_sigma_m`, `sensor_bearing_sigma_deg`
-    /// and `sensor_outlier` from the parameters (defaults as [`SensorModel::default`]).
+    /// Reads `sensor_range_sigma_rel`, `sensor_range_sigma_m`, `sensor_bearing_sigma_deg`,
+    /// `sensor_outlier` and `sensor_model` ([`SENSOR_MODEL`]) from the parameters (defaults
+    /// as [`SensorModel::default`]).
     pub fn from_params(p: &Params) -> Result<SensorModel, ParamError> {
         let d = SensorModel::default();
         Ok(SensorModel {
@@ -87,6 +108,7 @@ impl SensorModel {
                 "",
                 "sensor model: likelihood floor of a percept relative to a perfect match",
             ))?,
+            range_only: p.choice(SENSOR_MODEL)? == "range-only",
         })
     }
 
@@ -96,12 +118,16 @@ impl SensorModel {
         self.range_sigma_rel * range_m.abs() + self.range_sigma_m
     }
 
-    /// Unnormalised Gaussian match in `(0, 1]` of one percept against one landmark.
+    /// Unnormalised Gaussian match in `(0, 1]` of one percept against one landmark (of the
+    /// range alone when [`SensorModel::range_only`]).
     #[inline]
     pub fn match_landmark(&self, pose: &Pose2, percept: &Percept, landmark: &Landmark) -> f64 {
         let (r, b) = expected(pose, landmark);
         let sr = self.range_sigma(percept.range_m);
         let er = (percept.range_m - r) / sr;
+        if self.range_only {
+            return libm::exp(-0.5 * er * er);
+        }
         let eb = angle_diff(percept.bearing_rad, b) / self.bearing_sigma_rad;
         libm::exp(-0.5 * (er * er + eb * eb))
     }

@@ -27,6 +27,10 @@ type Candidate = (f64, [f64; 2], [[f64; 3]; 2], M2);
 ///   σ_xy ∈ [1 mm, 20 m], σ_θ ∈ [0.01°, 2π], correlations |ρ| ≤ 0.99) so it stays
 ///   symmetric positive-definite. Percepts nearer than 5 cm (measured or expected)
 ///   carry no usable bearing and are skipped.
+/// * `sensor_model = "range-only"`: the bearing row is dropped (a zero row with zero
+///   innovation and unit variance, algebraically the scalar range update), so the
+///   heading is corrected only through its correlation with the position; the gate is
+///   still `gate_chi2` (now on the 1-DOF d², so looser than its 2-DOF meaning).
 /// * A single hypothesis: after a kidnap every percept fails the gate and the filter
 ///   keeps dead-reckoning; it does not recover by itself (methods §3.7).
 /// * Confidence: a = running acceptance rate of percepts (updated as
@@ -113,7 +117,13 @@ impl Localizer for Ekf {
             let q = q.clamp(0.05, 1.0);
             let sr = self.sensor.range_sigma(z.range_m);
             let sb = self.sensor.bearing_sigma_rad;
-            let r: M2 = [[sr * sr / q, 0.0], [0.0, sb * sb / q]];
+            // range-only: the bearing row is removed (zero row, zero innovation, unit
+            // variance), which is algebraically the scalar range update
+            let ro = self.sensor.range_only;
+            let r: M2 = [
+                [sr * sr / q, 0.0],
+                [0.0, if ro { 1.0 } else { sb * sb / q }],
+            ];
             // association: the candidate of smallest Mahalanobis²
             let mut best: Option<Candidate> = None;
             for l in self.landmarks.iter().filter(|l| could_be(z, l)) {
@@ -121,8 +131,15 @@ impl Localizer for Ekf {
                 if !m.bearing_ok {
                     continue;
                 }
-                let h = [m.hr, m.hb];
-                let nu = [z.range_m - m.r, angle_diff(z.bearing_rad, m.b)];
+                let h = [m.hr, if ro { [0.0; 3] } else { m.hb }];
+                let nu = [
+                    z.range_m - m.r,
+                    if ro {
+                        0.0
+                    } else {
+                        angle_diff(z.bearing_rad, m.b)
+                    },
+                ];
                 let mut sm = r;
                 for (i, row) in sm.iter_mut().enumerate() {
                     for (j, v) in row.iter_mut().enumerate() {

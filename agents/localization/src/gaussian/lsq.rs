@@ -15,8 +15,14 @@
 //! the gate. It fails (returns `None`) when fewer than `min_landmarks` distinct landmarks
 //! remain, the information matrix is singular (degenerate geometry, e.g. a range-0
 //! percept next to a single other landmark), or the solution lies off the carpet.
+//!
+//! With the sensor model's `range-only` the bearings leave the cost, the association and
+//! the gate: the position is the least-squares fit of the ranges alone (two or more
+//! landmarks), and the heading, which ranges do not observe, is then taken from the
+//! bearings at that position (their quality-weighted circular mean, variance
+//! σ_b² / Σ q), the only heading one frame holds.
 
-use super::linalg::{M3, ZERO3, inverse_spd3};
+use super::linalg::{M2, M3, ZERO3, inverse_spd3, inverse2};
 use crate::sensor::{SensorModel, could_be};
 use field::{Landmark, Percepts, Pose2, angle_diff, wrap_angle};
 use glam::DVec2;
@@ -183,7 +189,7 @@ impl PoseSolver {
             }
             let sr = self.sensor.range_sigma(p.range_m);
             let sb = self.sensor.bearing_sigma_rad;
-            let bearing_ok = p.range_m >= MIN_RANGE_M;
+            let bearing_ok = p.range_m >= MIN_RANGE_M && !self.sensor.range_only;
             let ib = if bearing_ok { 1.0 / (sb * sb) } else { 0.0 };
             self.obs.push(Obs {
                 range: p.range_m,
@@ -395,6 +401,12 @@ impl PoseSolver {
         }
         let e = self.eval(&pose);
         let landmarks = e.mask.count_ones() as usize;
+        if self.sensor.range_only {
+            if landmarks < self.cfg.min_landmarks || !self.on_carpet(&pose) {
+                return None;
+            }
+            return self.range_only_fix(pose, &e, landmarks);
+        }
         if landmarks < self.cfg.min_landmarks || e.measurements < 3 || !self.on_carpet(&pose) {
             return None;
         }
@@ -408,6 +420,49 @@ impl PoseSolver {
         }
         Some(Fix {
             pose,
+            cov,
+            cost: e.cost,
+            landmarks,
+            measurements: e.measurements,
+        })
+    }
+}
+
+impl PoseSolver {
+    /// The range-only fix at the least-squares position `pose` (module docs): the
+    /// position block of the ranges' information, the heading from the bearings.
+    fn range_only_fix(&self, pose: Pose2, e: &Eval, landmarks: usize) -> Option<Fix> {
+        let a: M2 = [[e.a[0][0], e.a[0][1]], [e.a[1][0], e.a[1][1]]];
+        let tr = a[0][0] + a[1][1];
+        let (inv, det) = inverse2(&a)?;
+        if !det.is_finite() || det <= 1e-6 * tr * tr {
+            return None;
+        }
+        let (mut sx, mut sy, mut wq) = (0.0, 0.0, 0.0);
+        for o in self.obs.iter().filter(|o| o.active) {
+            let (c, _, _, m, _) = self.best(o, &pose);
+            if c == usize::MAX || m.r < MIN_RANGE_M {
+                continue;
+            }
+            // the heading at which this landmark appears at the measured bearing
+            let th = m.b + pose.theta - o.bearing;
+            sx += o.quality * libm::cos(th);
+            sy += o.quality * libm::sin(th);
+            wq += o.quality;
+        }
+        if wq <= 0.0 {
+            return None;
+        }
+        let sb = self.sensor.bearing_sigma_rad;
+        let mut cov = ZERO3;
+        for i in 0..2 {
+            for j in 0..2 {
+                cov[i][j] = inv[i][j];
+            }
+        }
+        cov[2][2] = sb * sb / wq;
+        Some(Fix {
+            pose: Pose2::new(pose.x, pose.y, libm::atan2(sy, sx)),
             cov,
             cost: e.cost,
             landmarks,

@@ -41,7 +41,9 @@ struct Hyp {
 ///   multiplied by the likelihood ℓ = o + (1 − o)·q·exp(−d²/2)·√(det R / det S) (o the
 ///   sensor model's outlier floor; the square root is the density relative to an exactly
 ///   known pose, so wide hypotheses gain less from a match). The state is corrected only
-///   when d² ≤ `gate_chi2`. P is symmetrised and clamped (as in `ekf`) after every step.
+///   when d² ≤ `gate_chi2`. With `sensor_model = "range-only"` the bearing row is
+///   dropped (zero innovation and spread, unit variance: the scalar range update, and
+///   ℓ the 1-D density ratio). P is symmetrised and clamped (as in `ekf`) after every step.
 /// * **Merging**: two hypotheses within `merge_distance_m` and `merge_angle_deg` are
 ///   merged into the heavier one (weights added) and the freed slot is re-seeded at the
 ///   next spread pose (cycling) with the floor weight.
@@ -272,7 +274,13 @@ impl UkfMht {
         let q = z.quality.clamp(0.05, 1.0);
         let sr = self.sensor.range_sigma(z.range_m);
         let sb = self.sensor.bearing_sigma_rad;
-        let r: M2 = [[sr * sr / q, 0.0], [0.0, sb * sb / q]];
+        // range-only: the bearing row is removed (zero innovation and spread, unit
+        // variance): algebraically the scalar range update
+        let ro = self.sensor.range_only;
+        let r: M2 = [
+            [sr * sr / q, 0.0],
+            [0.0, if ro { 1.0 } else { sb * sb / q }],
+        ];
         let h = self.hyps[k];
         // association by the linearised Mahalanobis²
         let mut best: Option<(f64, usize)> = None;
@@ -284,8 +292,15 @@ impl UkfMht {
             if !m.bearing_ok {
                 continue;
             }
-            let hm = [m.hr, m.hb];
-            let nu = [z.range_m - m.r, angle_diff(z.bearing_rad, m.b)];
+            let hm = [m.hr, if ro { [0.0; 3] } else { m.hb }];
+            let nu = [
+                z.range_m - m.r,
+                if ro {
+                    0.0
+                } else {
+                    angle_diff(z.bearing_rad, m.b)
+                },
+            ];
             let mut s = r;
             for (a, row) in s.iter_mut().enumerate() {
                 for (b, v) in row.iter_mut().enumerate() {
@@ -313,7 +328,7 @@ impl UkfMht {
             if !m.bearing_ok {
                 return floor;
             }
-            zs[k2] = [m.r, m.b];
+            zs[k2] = [m.r, if ro { 0.0 } else { m.b }];
         }
         let rb = zs[0][1];
         let (mut zr, mut zb) = (0.0, 0.0);
@@ -343,7 +358,14 @@ impl UkfMht {
         let Some((si, det_s)) = inverse2(&s) else {
             return floor;
         };
-        let nu = [z.range_m - zr, angle_diff(z.bearing_rad, zb)];
+        let nu = [
+            z.range_m - zr,
+            if ro {
+                0.0
+            } else {
+                angle_diff(z.bearing_rad, zb)
+            },
+        ];
         let d2 = quad2(&si, nu);
         if !d2.is_finite() {
             return floor;

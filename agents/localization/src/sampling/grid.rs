@@ -944,6 +944,10 @@ impl Markov {
             return false;
         }
         self.lik.fill(1.0);
+        if self.scan.model.range_only {
+            self.range_only_likelihoods();
+            return true;
+        }
         if self.heading_model == Heading::Tracked {
             self.tracked_likelihoods();
             return true;
@@ -984,6 +988,79 @@ impl Markov {
             self.ga_likelihoods::<false>(floor, inv_sb);
         }
         true
+    }
+
+    /// [`Markov::likelihoods`] with `sensor_model = "range-only"`: each percept's range
+    /// Gaussian at each state's position (the cell centre moved by its bin's residual), no
+    /// bearing. With `heading = "tracked"` the states' heading offsets and variances stay
+    /// as the prediction left them (no bearing, no Kalman step). The GA populations of
+    /// `markov-ga-grid` keep Algorithm 2's discs, which place the robot from d and α as
+    /// the thesis defines them.
+    fn range_only_likelihoods(&mut self) {
+        let s = self.slab();
+        let floor = self.scan.model.outlier;
+        let t = self.exp;
+        let tracked = self.heading_model == Heading::Tracked;
+        if tracked {
+            let tr = &mut self.tr;
+            for ((((&p, &m1), &m2), d), v) in self
+                .p
+                .iter()
+                .zip(&tr.m1)
+                .zip(&tr.m2)
+                .zip(tr.d.iter_mut())
+                .zip(tr.v.iter_mut())
+            {
+                (*d, *v) = Track::offset(p, m1, m2);
+            }
+        }
+        for o in &self.scan.obs {
+            let qf = (1.0 - floor) * o.q;
+            let cands = &self.scan.cand[o.first..o.end];
+            for b in 0..NB {
+                let [ddx, ddy] = self.res[b];
+                let lik = &mut self.lik[b * s..(b + 1) * s];
+                for (c, l) in lik.iter_mut().enumerate() {
+                    let mut best = 0.0f64;
+                    for &(_, li) in cands {
+                        let [r0, ca, sa, _, _] = self.table[li * s + c];
+                        let er = (o.range - (r0 - (ca * ddx + sa * ddy))) * o.inv_sr;
+                        let e2 = er * er;
+                        let m = if e2 > GATE_SQ {
+                            0.0
+                        } else {
+                            exp_neg_half(t, e2)
+                        };
+                        if m > best {
+                            best = m;
+                        }
+                    }
+                    *l *= floor + qf * best;
+                }
+            }
+        }
+        if !self.ga_scan.obs.is_empty() {
+            if tracked {
+                for (w, we) in self.tr.w.iter_mut().zip(self.tr.we.iter_mut()) {
+                    *w = 0.0;
+                    *we = 0.0;
+                }
+                for (t, (f, &v)) in self
+                    .tr
+                    .t
+                    .iter_mut()
+                    .zip(self.tr.f.iter_mut().zip(&self.tr.v))
+                {
+                    let ti = 1.0 / (self.tr.sb2 + v);
+                    *t = ti;
+                    *f = (self.tr.sb2 * ti).sqrt();
+                }
+                self.ga_tracked(floor);
+            } else {
+                let inv_sb = 1.0 / self.scan.model.bearing_sigma_rad;
+                self.ga_likelihoods::<false>(floor, inv_sb);
+            }
+        }
     }
 
     /// [`Markov::likelihoods`] with `heading = "tracked"` (struct docs): each state is
@@ -1076,6 +1153,15 @@ impl Markov {
         if self.ga_scan.obs.is_empty() {
             return;
         }
+        self.ga_tracked(floor);
+    }
+
+    /// The GA populations' part of [`Markov::tracked_likelihoods`]: their occupation grid
+    /// and the Kalman step of the states' headings (the per-state buffers `d`, `v`, `t`,
+    /// `f` set, `w`, `we` zeroed).
+    #[inline(always)]
+    fn ga_tracked(&mut self, floor: f64) {
+        let sb2 = self.tr.sb2;
         self.ga_likelihoods::<true>(floor, 0.0);
         // the populations' Kalman step, as the percepts' above but for all of them at
         // once (Σ r = w, Σ r·e = we): v′ = 1 / (1/v + w/σ_b²), δ′ = δ − v′·we/σ_b²

@@ -227,6 +227,9 @@ impl Scan {
         if e2 > GATE_SQ {
             return 0.0;
         }
+        if self.model.range_only {
+            return crate::fastmath::exp_neg_half(self.exp, e2);
+        }
         // the landmark's direction rotated by minus the measured bearing
         let u = o.cb * fx + o.sb * fy;
         let v = o.cb * fy - o.sb * fx;
@@ -333,6 +336,22 @@ impl Scan {
     ) {
         let n = out.len();
         let (xs, ys, cs, ss) = (&xs[..n], &ys[..n], &cs[..n], &ss[..n]);
+        if self.model.range_only {
+            // the range alone: no bearing error, no scalar path
+            for i in 0..n {
+                let (c, s) = (cs[i], ss[i]);
+                let dx = lx - xs[i];
+                let dy = ly - ys[i];
+                let fx = c * dx + s * dy;
+                let fy = c * dy - s * dx;
+                let r = (fx * fx + fy * fy).sqrt();
+                let er = (o.range - r) * o.inv_sr;
+                let e2 = er * er;
+                let g = crate::fastmath::exp_neg_half_bits(e2.min(79.0));
+                out[i] = if e2 < GATE_SQ { g } else { 0.0 };
+            }
+            return;
+        }
         let inv_sb2 = self.inv_sb * self.inv_sb;
         let mut slow = false;
         for i in 0..n {

@@ -27,6 +27,11 @@ use std::f64::consts::{PI, TAU};
 /// point at the landmark. Draws off the carpet are retried up to 4 times. Every replaced
 /// particle counts as a reset (an injection).
 ///
+/// With `sensor_model = "range-only"` the draw uses no bearing, as the likelihood it
+/// resets against: the side of the two circles' intersection is picked at random, and
+/// the heading is uniform (the percepts' ranges say nothing of it; the motion sorts the
+/// headings out over the following frames).
+///
 /// Parameters: `fieldsim params NAME` lists every key with its default, range, unit
 /// and meaning, from the declarations read here.
 pub(crate) struct SensorResetting {
@@ -103,6 +108,12 @@ fn draw_once(cloud: &mut Cloud) -> Particle {
             let h = (ri * ri - a * a).max(0.0).sqrt();
             let (ux, uy) = (dx / d, dy / d);
             let (mx, my) = (li[0] + a * ux, li[1] + a * uy);
+            if cloud.scan.model.range_only {
+                let sgn = if cloud.rng.uniform() < 0.5 { 1.0 } else { -1.0 };
+                let (px, py) = (mx - sgn * h * uy, my + sgn * h * ux);
+                let th = cloud.rng.uniform() * TAU - PI;
+                return Particle::new(px, py, th);
+            }
             let want = field::angle_diff(oi.bearing, oj.bearing);
             let mut best = (f64::INFINITY, 0.0, 0.0);
             for sgn in [1.0, -1.0] {
@@ -122,6 +133,10 @@ fn draw_once(cloud: &mut Cloud) -> Particle {
     }
     let phi = cloud.rng.uniform() * TAU - PI;
     let (px, py) = (li[0] + ri * libm::cos(phi), li[1] + ri * libm::sin(phi));
+    if cloud.scan.model.range_only {
+        let th = cloud.rng.uniform() * TAU - PI;
+        return Particle::new(px, py, th);
+    }
     // the landmark is seen in the direction phi + π from the robot
     let th = phi + PI - oi.bearing + sb * cloud.normal();
     Particle::new(px, py, th)
