@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The thesis regime (docs/experiments.md, "The thesis regime"): Tables 6.10-6.12 (vision,
 # markov, iqe-markov; scanlines and oracle) and 6.13-6.14 (static vs automatic filter
-# calibration; vision and ekf; scanlines) rerun in scenarios/thesis/ beside today's
+# calibration; vision and ekf; scanlines; on the light tours and, with
+# scripts/calib_compare.sh, on Table 6.13's and 6.14's own tours) rerun in scenarios/thesis/ beside today's
 # regime (the suite scenarios they are made from), SEEDS seeds each (default 10), then the
 # tables with both regimes side by side, and every ordering the doc claims as a paired
 # difference (scripts/paired.py, 95 % bootstrap over the seeds).
@@ -28,7 +29,18 @@ for mode in static auto; do
   "$bin" compare "${cal_today[@]}" -l vision -l ekf -d scanlines --calibration "$mode" \
     --seeds "$seeds" --out "$out/today/cal-$mode" >/dev/null
 done
+# Tables 6.13 and 6.14 in their own tours (the up-then-down light; three routes between
+# the beacons, scored while walking), by the tables' own script in both regimes
+BIN="$bin" scripts/calib_compare.sh 6.13 "$out/today/t613" > "$out/today-6.13.md"
+BIN="$bin" scripts/calib_compare.sh 6.13 "$out/thesis/t613" "$th/thesis-updown.toml" > "$out/thesis-6.13.md"
+BIN="$bin" scripts/calib_compare.sh 6.14 "$out/today/t614" > "$out/today-6.14.md"
+BIN="$bin" scripts/calib_compare.sh 6.14 "$out/thesis/t614" "$th/thesis-routes.toml" > "$out/thesis-6.14.md"
 python3 scripts/thesis_regime.py "$out"
+for t in 6.13 6.14; do
+  for reg in today thesis; do
+    echo; echo "## Table $t, $reg regime (scripts/calib_compare.sh $t)"; cat "$out/$reg-$t.md"
+  done
+done
 echo
 echo "Paired differences (scripts/paired.py; A - B per seed, cm):"
 for reg in today thesis; do

@@ -42,6 +42,8 @@ fn every_thesis_file_loads_in_the_thesis_regime() {
         "thesis-exp4",
         "thesis-lighting-up",
         "thesis-lighting-down",
+        "thesis-updown",
+        "thesis-routes",
     ] {
         assert!(
             names.iter().any(|n| n == want),
