@@ -23,7 +23,9 @@
 //! settings, each with the paired difference to `markov` over the seeds (95 % bootstrap,
 //! the compare tables' own [`fieldsim::compare::stats::bootstrap_mean`]).
 //!
-//! `cargo run --release --example iqe_sweep [-- SCENARIO...]` (default [`SCENARIOS`]).
+//! `cargo run --release --example iqe_sweep [-- [--train=A..=B] [--held-out=A..=B]
+//! SCENARIO...]` (default [`SCENARIOS`], [`TRAIN_SEEDS`], [`HELD_OUT_SEEDS`]; scenario
+//! names or files, so another regime's scenario files can be swept the same way).
 
 use field::{ParamValue, Params, angle_diff};
 use fieldsim::run::{FrameView, RunRequest, run_with_hook};
@@ -41,9 +43,9 @@ pub const SCENARIOS: [&str; 5] = [
     "slippery-four-legged-2007",
 ];
 /// Seeds whose tours choose the setting.
-pub const TRAIN_SEEDS: std::ops::RangeInclusive<u64> = 201..=204;
-/// Seeds whose tours report it.
-pub const HELD_OUT_SEEDS: std::ops::RangeInclusive<u64> = 1..=6;
+pub const TRAIN_SEEDS: std::ops::RangeInclusive<u64> = 201..=210;
+/// Seeds whose tours report it (those of `fieldsim compare --seeds 10`).
+pub const HELD_OUT_SEEDS: std::ops::RangeInclusive<u64> = 1..=10;
 
 /// One setting of eq. 5.3.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -70,7 +72,7 @@ impl std::fmt::Display for Setting {
 pub fn grid() -> Vec<Setting> {
     let mut out = Vec::new();
     for b_low in [0.0, 0.25, 0.5, 0.75, 1.0] {
-        for b_high in [0.0, 0.1] {
+        for b_high in [0.0, 0.05, 0.1, 0.2] {
             out.push(Setting {
                 form: "normalised",
                 b_low,
@@ -228,8 +230,42 @@ fn score(t: &Table, k: usize) -> f64 {
     }))
 }
 
+/// A seed range `A..=B` (or `A..B`, B excluded) of the command line.
+fn seed_range(flag: &str, v: &str) -> Vec<u64> {
+    let parse = |x: &str| {
+        x.parse::<u64>()
+            .unwrap_or_else(|e| panic!("{flag}: {x:?} is not a seed: {e}"))
+    };
+    let seeds: Vec<u64> = if let Some((a, b)) = v.split_once("..=") {
+        (parse(a)..=parse(b)).collect()
+    } else if let Some((a, b)) = v.split_once("..") {
+        (parse(a)..parse(b)).collect()
+    } else {
+        panic!("{flag}: expected A..=B, got {v:?}")
+    };
+    assert!(!seeds.is_empty(), "{flag}: {v:?} is empty");
+    seeds
+}
+
 fn main() {
-    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    let mut train_seeds: Vec<u64> = TRAIN_SEEDS.collect();
+    let mut held_seeds: Vec<u64> = HELD_OUT_SEEDS.collect();
+    let mut args = Vec::new();
+    for a in std::env::args().skip(1) {
+        if let Some(v) = a.strip_prefix("--train=") {
+            train_seeds = seed_range("--train", v);
+        } else if let Some(v) = a.strip_prefix("--held-out=") {
+            held_seeds = seed_range("--held-out", v);
+        } else if a.starts_with("--") {
+            panic!("unknown option {a:?} (--train=A..=B, --held-out=A..=B, then scenarios)");
+        } else {
+            args.push(a);
+        }
+    }
+    assert!(
+        train_seeds.iter().all(|s| !held_seeds.contains(s)),
+        "training and held-out seeds overlap"
+    );
     if args.is_empty() {
         args = SCENARIOS.iter().map(|s| s.to_string()).collect();
     }
@@ -238,10 +274,12 @@ fn main() {
         .map(|n| n.get())
         .unwrap_or(1);
     let settings = grid();
-    let train_seeds: Vec<u64> = TRAIN_SEEDS.collect();
     let t = table(&scenarios, &train_seeds, &settings, threads);
     println!(
-        "training tours: seeds {TRAIN_SEEDS:?} of {} families; position MAE cm, mean over seeds (relative to markov)",
+        "training tours: seeds {}..={} ({}) of {} families; position MAE cm, mean over seeds (relative to markov)",
+        train_seeds[0],
+        train_seeds[train_seeds.len() - 1],
+        train_seeds.len(),
         scenarios.len()
     );
     print!("| setting |");
@@ -279,10 +317,12 @@ fn main() {
         settings[low_only],
         settings[high_only],
     ];
-    let held_seeds: Vec<u64> = HELD_OUT_SEEDS.collect();
     let h = table(&scenarios, &held_seeds, &report, threads);
     println!(
-        "\nheld-out tours: seeds {HELD_OUT_SEEDS:?}; position MAE cm (heading MAE °), mean over seeds; paired difference to markov [95 % bootstrap], cm"
+        "\nheld-out tours: seeds {}..={} ({}); position MAE cm (heading MAE °), mean over seeds; paired difference to markov [95 % bootstrap], cm",
+        held_seeds[0],
+        held_seeds[held_seeds.len() - 1],
+        held_seeds.len()
     );
     println!(
         "| scenario | markov | chosen: {} | b_low only: {} | b_high only: {} |",
