@@ -4,7 +4,13 @@
 //! * **Beacons**: a run of one band colour directly above a run of the other (gap ≤
 //!   `max_gap` pixels); the vertical order (upper, lower) names the beacon by the field's
 //!   band data. Distance from the two bands' known heights (see `point_from_run`).
-//! * **Box goals** (four-legged field: yellow, sky-blue; runs not used by a beacon): the
+//! * **Box goals** (four-legged field: yellow, sky-blue; runs not used by a beacon, nor
+//!   a beacon's band left over where its other band did not pair with it: a run of a
+//!   colour of a detected beacon's bands that overlaps the rows where they paired,
+//!   within a scan step of the columns where they did, is that beacon's edge; a run
+//!   standing on an upright, whose foot on the carpet below is nearer than two thirds
+//!   of the distance the run would have as a whole goal, is a band on its pole — a
+//!   goal stands on the carpet, with at most the goal line between): the
 //!   leftmost and rightmost scan columns with a run of at least `min_run` pixels are the
 //!   goal's ends (side walls at the goal line); each end's ground point (bottom projected
 //!   to the ground when it is visible above carpet, else from the run's length and the
@@ -173,6 +179,9 @@ const MAX_POSTS: usize = 4;
 /// Quality factor of a goal placed from one post and the crossbar's direction (at most
 /// this share of the post's quality: the direction is the less certain part).
 const CROSSBAR_GOAL: f64 = 0.7;
+/// A goal-coloured run on a white stand whose foot is nearer than this share of the
+/// run's distance as a whole goal is not a goal (see `Scanlines::stands_on_upright`).
+const STAND_RATIO: f64 = 0.67;
 /// Most post candidates of one colour measured per frame.
 const MAX_SPANS: usize = 8;
 
@@ -184,6 +193,16 @@ struct PostColour {
     /// The goal of this colour, when two posts of it may be reported as that goal (not
     /// for white posts: both goals are white).
     goal: Option<LandmarkId>,
+}
+
+/// Where a beacon's two bands paired in one frame: scan columns `first..=last`, rows
+/// `top..=bottom` (the union over those columns).
+#[derive(Debug, Clone, Copy)]
+struct BandBox {
+    first: usize,
+    last: usize,
+    top: usize,
+    bottom: usize,
 }
 
 #[derive(Debug, Clone, Copy, Default)]
@@ -202,6 +221,8 @@ pub struct Scanlines {
     lut_yuv: Lut,
     seg: Segmenter,
     runs: Vec<Run>,
+    /// The frame's goal-coloured runs (box goals), kept until the beacons are known.
+    goal_runs: Vec<Seen>,
     beacons: Vec<BeaconPattern>,
     own_goal: (Material, Option<LandmarkId>),
     opp_goal: (Material, Option<LandmarkId>),
@@ -310,6 +331,7 @@ impl Scanlines {
             lut_yuv: Lut::build(&tables.yuv),
             seg: Segmenter::new(0, 0, params.cleanup_k),
             runs: Vec::with_capacity(64),
+            goal_runs: Vec::with_capacity(256),
             beacons,
             own_goal: (field.own_goal_material, goal_id(field::preset::End::Own)),
             opp_goal: (field.opp_goal_material, goal_id(field::preset::End::Opp)),
@@ -382,8 +404,9 @@ impl Scanlines {
         let p = self.params;
         let horizon = camera.horizon();
         let mut beacon_best: [Option<Seen>; 4] = [None; 4];
-        let mut yellow = GoalTrack::default();
-        let mut blue = GoalTrack::default();
+        // per beacon pattern, the box its two bands matched in: first and last column,
+        // top and bottom row
+        let mut beacon_box: [Option<BandBox>; 4] = [None; 4];
         let mut ball: Option<Seen> = None;
         let cam = camera.position_in_robot();
         // posts cross the horizon only while the camera is below the crossbar
@@ -391,6 +414,7 @@ impl Scanlines {
             .post_geo
             .filter(|g| cam.z < g.height_m - 2.0 * g.radius_m);
         let box_goals = self.post_geo.is_none();
+        self.goal_runs.clear();
         let mut u = p.step / 2;
         while u < w {
             self.column_runs(seg, u);
@@ -412,6 +436,15 @@ impl Scanlines {
                         if beacon_best[k].is_none_or(|s| run.len() > s.run.len()) {
                             beacon_best[k] = Some(Seen { u, run });
                         }
+                        let bx = beacon_box[k].get_or_insert(BandBox {
+                            first: u,
+                            last: u,
+                            top: run.top,
+                            bottom: run.bottom,
+                        });
+                        bx.last = u;
+                        bx.top = bx.top.min(run.top);
+                        bx.bottom = bx.bottom.max(run.bottom);
                         if i + 1 < used.len() {
                             used[i] = true;
                             used[i + 1] = true;
@@ -424,9 +457,19 @@ impl Scanlines {
                     continue;
                 }
                 let seen = Seen { u, run: *r };
-                let track = match r.class {
-                    ColourClass::Yellow if box_goals => &mut yellow,
-                    ColourClass::SkyBlue if box_goals => &mut blue,
+                match r.class {
+                    ColourClass::Yellow | ColourClass::SkyBlue
+                        if box_goals
+                            && !self.stands_on_upright(
+                                camera,
+                                cam,
+                                h,
+                                seen,
+                                &self.runs[i + 1..],
+                            ) =>
+                    {
+                        self.goal_runs.push(seen);
+                    }
                     ColourClass::Orange => {
                         let mid = (r.top + r.bottom) as f64 / 2.0 + 0.5;
                         let below =
@@ -434,34 +477,62 @@ impl Scanlines {
                         if below && ball.is_none_or(|b| r.len() > b.run.len()) {
                             ball = Some(seen);
                         }
-                        continue;
                     }
-                    _ => continue,
-                };
-                if track.left.is_none() {
-                    track.left = Some(seen);
-                }
-                if track.right.is_none_or(|s| s.u != u) {
-                    track.columns += 1;
-                }
-                // the longest run of this column stands for it at the ends
-                if track
-                    .right
-                    .is_none_or(|s| s.u != u || r.len() > s.run.len())
-                {
-                    track.right = Some(seen);
-                }
-                if track
-                    .left
-                    .is_some_and(|s| s.u == u && r.len() > s.run.len())
-                {
-                    track.left = Some(seen);
-                }
-                if track.longest.is_none_or(|s| r.len() > s.run.len()) {
-                    track.longest = Some(seen);
+                    _ => {}
                 }
             }
             u += p.step;
+        }
+        // goal tracks, from the goal-coloured runs that are not a detected beacon's band:
+        // where the beacon's other band is too short to pair (its edge columns, a band
+        // cut by blur), a band alone is left over, and taken for a goal it is reported
+        // many metres away at the beacon's bearing. Such a run lies beside (within a scan
+        // step of) the columns where that beacon's bands paired and overlaps their rows;
+        // a goal seen beside or behind the beacon keeps its other columns and rows.
+        let mut yellow = GoalTrack::default();
+        let mut blue = GoalTrack::default();
+        for &seen in &self.goal_runs {
+            let r = seen.run;
+            let in_beacon = self.beacons.iter().zip(&beacon_box).any(|(pat, bx)| {
+                bx.is_some_and(|bx| {
+                    (pat.upper == r.class || pat.lower == r.class)
+                        && seen.u + p.step >= bx.first
+                        && seen.u <= bx.last + p.step
+                        && r.top <= bx.bottom + p.max_gap
+                        && r.bottom + p.max_gap >= bx.top
+                })
+            });
+            if in_beacon {
+                continue;
+            }
+            let track = if r.class == ColourClass::Yellow {
+                &mut yellow
+            } else {
+                &mut blue
+            };
+            let u = seen.u;
+            if track.left.is_none() {
+                track.left = Some(seen);
+            }
+            if track.right.is_none_or(|s| s.u != u) {
+                track.columns += 1;
+            }
+            // the longest run of this column stands for it at the ends
+            if track
+                .right
+                .is_none_or(|s| s.u != u || r.len() > s.run.len())
+            {
+                track.right = Some(seen);
+            }
+            if track
+                .left
+                .is_some_and(|s| s.u == u && r.len() > s.run.len())
+            {
+                track.left = Some(seen);
+            }
+            if track.longest.is_none_or(|s| r.len() > s.run.len()) {
+                track.longest = Some(seen);
+            }
         }
         // posts, and goals from two posts
         if let Some(geo) = post_geo {
@@ -633,6 +704,52 @@ impl Scanlines {
             }
         }
         point_from_run(camera, cam, s, self.goal_height_m, 0.0, h).map(|x| x.0)
+    }
+
+    /// Whether the goal-coloured run `s` stands on an upright (a beacon's pole, and its
+    /// other band) rather than on the carpet. `below` are the column's runs under `s`,
+    /// top down: followed through white runs and runs of the other goal colour
+    /// (unclassified pixels between them skipped) to the first carpet run, whose top is the upright's foot;
+    /// it is one when the foot is nearer than [`STAND_RATIO`] × the distance `s` would
+    /// have as a whole goal (from its length and the goal's height). Under a goal the
+    /// white is the goal line, whose far edge is the goal's base, only the line's width
+    /// nearer. Under a beacon band whose other band did not pair with it (blurred
+    /// narrower than the scan step, or not classified in this light) it is the pole,
+    /// standing where the band is, a fraction of that distance away: a 0.1 m band 2.8 m
+    /// away looks like a 0.3 m goal 8.4 m away to a camera at the goal's height. More of
+    /// the run's own colour below (a goal broken up by noise), any other class (a ball),
+    /// or no carpet before the image bottom decides nothing.
+    fn stands_on_upright(
+        &self,
+        camera: &CameraModel,
+        cam: DVec3,
+        h: usize,
+        s: Seen,
+        below: &[Run],
+    ) -> bool {
+        let mut foot = None;
+        for b in below {
+            match b.class {
+                ColourClass::Green => {
+                    foot = Some(b.top);
+                    break;
+                }
+                ColourClass::White | ColourClass::Yellow | ColourClass::SkyBlue => {}
+                _ => return false,
+            }
+        }
+        // the goal run right on the carpet: nothing stands under it
+        let Some(foot) = foot.filter(|&f| f > s.run.bottom + 1 + self.params.max_gap) else {
+            return false;
+        };
+        let Some(foot) = camera.pixel_to_ground(DVec2::new(s.u as f64 + 0.5, foot as f64)) else {
+            return false;
+        };
+        let Some((whole, _)) = point_from_run(camera, cam, s, self.goal_height_m, 0.0, h) else {
+            return false;
+        };
+        let c = cam.truncate();
+        (foot - c).length() < STAND_RATIO * (whole - c).length()
     }
 
     /// Fills the reused run list for column `u` (gaps of up to `max_gap` unclassified
