@@ -94,6 +94,11 @@ pub fn view<'a>(world: &'a World, obs: &'a Observation, map: &'a FieldMap) -> Ro
             frame_index: obs.frame_index,
             t_s: obs.t_s,
         }),
+        game_state: if obs.penalty_announced {
+            robot::GameState::Penalized
+        } else {
+            robot::GameState::Playing
+        },
         field: map,
     }
 }

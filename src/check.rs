@@ -715,6 +715,7 @@ mod tests {
                     recovered_after_s: *k,
                 })
                 .collect(),
+            penalty_returns: Vec::new(),
             vary: None,
             symmetric_field: true,
             detections: Default::default(),

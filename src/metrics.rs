@@ -369,10 +369,60 @@ pub struct ErrorAccumulator {
     lost: u64,
     mirrored: u64,
     frames: usize,
-    recoveries: Vec<KidnapRecovery>,
-    /// The kidnap whose recovery is being looked for: its time, the start of the current
+    kidnaps: Recoveries,
+    returns: Recoveries,
+}
+
+/// The recoveries after one kind of event (kidnaps, penalty returns), looked for as the
+/// frames come: each from its event's frame on until the next event of its kind.
+#[derive(Debug, Default)]
+struct Recoveries {
+    done: Vec<KidnapRecovery>,
+    /// The event whose recovery is being looked for: its time, the start of the current
     /// stretch below the thresholds, and whether it was found.
     pending: Option<(f64, Option<f64>, bool)>,
+}
+
+impl Recoveries {
+    /// An event at `at_s` (closes the search for the one before).
+    fn start(&mut self, at_s: f64) {
+        self.close();
+        self.pending = Some((at_s, None, false));
+    }
+
+    /// One frame's errors at capture time `t_s`.
+    fn frame(&mut self, t_s: f64, pos_err_m: f64, theta_err_deg: f64) {
+        if let Some((at_s, stretch, found)) = &mut self.pending
+            && !*found
+        {
+            if pos_err_m < RECOVERED_POS_M && theta_err_deg < RECOVERED_THETA_DEG {
+                let s = *stretch.get_or_insert(t_s);
+                if t_s - s >= RECOVERED_HOLD_S {
+                    *found = true;
+                    self.done.push(KidnapRecovery {
+                        at_s: *at_s,
+                        recovered_after_s: Some(s - *at_s),
+                    });
+                }
+            } else {
+                *stretch = None;
+            }
+        }
+    }
+
+    fn close(&mut self) {
+        if let Some((at_s, _, false)) = self.pending.take() {
+            self.done.push(KidnapRecovery {
+                at_s,
+                recovered_after_s: None,
+            });
+        }
+    }
+
+    fn finish(&mut self) -> Vec<KidnapRecovery> {
+        self.close();
+        std::mem::take(&mut self.done)
+    }
 }
 
 impl ErrorAccumulator {
@@ -387,9 +437,22 @@ impl ErrorAccumulator {
             lost: 0,
             mirrored: 0,
             frames: 0,
-            recoveries: Vec::new(),
-            pending: None,
+            kidnaps: Recoveries::default(),
+            returns: Recoveries::default(),
         }
+    }
+
+    /// A penalty return at `at_s` (the start of the frame it happened in, as a kidnap's
+    /// time): its recovery is looked for from the next [`ErrorAccumulator::push`] on,
+    /// until the next return, like a kidnap's ([`ErrorAccumulator::finish_returns`]).
+    pub fn penalty_return(&mut self, at_s: f64) {
+        self.returns.start(at_s);
+    }
+
+    /// The recovery after each penalty return, in order (the same definition as a
+    /// kidnap's; call before [`ErrorAccumulator::finish`]).
+    pub fn finish_returns(&mut self) -> Vec<KidnapRecovery> {
+        self.returns.finish()
     }
 
     /// Frames taken in.
@@ -415,40 +478,16 @@ impl ErrorAccumulator {
         self.lost += u64::from(pos_err_m > LOST_M);
         self.mirrored += u64::from(mirror_err_m < pos_err_m);
         if let Some(at_s) = kidnap_at_s {
-            self.close_kidnap();
-            self.pending = Some((at_s, None, false));
+            self.kidnaps.start(at_s);
         }
-        if let Some((at_s, stretch, found)) = &mut self.pending
-            && !*found
-        {
-            if pos_err_m < RECOVERED_POS_M && theta_err_deg < RECOVERED_THETA_DEG {
-                let s = *stretch.get_or_insert(t_s);
-                if t_s - s >= RECOVERED_HOLD_S {
-                    *found = true;
-                    self.recoveries.push(KidnapRecovery {
-                        at_s: *at_s,
-                        recovered_after_s: Some(s - *at_s),
-                    });
-                }
-            } else {
-                *stretch = None;
-            }
-        }
+        self.kidnaps.frame(t_s, pos_err_m, theta_err_deg);
+        self.returns.frame(t_s, pos_err_m, theta_err_deg);
         Ok(())
-    }
-
-    fn close_kidnap(&mut self) {
-        if let Some((at_s, _, false)) = self.pending.take() {
-            self.recoveries.push(KidnapRecovery {
-                at_s,
-                recovered_after_s: None,
-            });
-        }
     }
 
     /// The statistics and the recovery after each kidnap (reading the spill again).
     pub fn finish(mut self) -> std::io::Result<(ErrorStats, Vec<KidnapRecovery>)> {
-        self.close_kidnap();
+        let kidnaps = self.kidnaps.finish();
         let len = self.frames;
         let n = len.max(1) as f64;
         let mean = |sum: f64| if len == 0 { 0.0 } else { sum / len as f64 };
@@ -486,7 +525,7 @@ impl ErrorAccumulator {
             lost_share: self.lost as f64 / n,
             mirror_share: self.mirrored as f64 / n,
         };
-        Ok((stats, std::mem::take(&mut self.recoveries)))
+        Ok((stats, kidnaps))
     }
 }
 

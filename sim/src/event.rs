@@ -1,7 +1,7 @@
 //! Scripted events on the timeline.
 
 use crate::OdometryNoise;
-use field::{FieldMap, Pose2, Side};
+use field::{Pose2, Side};
 use glam::DVec2;
 use render::Clutter;
 use render::Lighting;
@@ -78,6 +78,10 @@ pub enum Event {
         side: Option<Side>,
         /// Where along the touchline (field x), metres; `None`: [`penalty_return_x`].
         x_m: Option<f64>,
+        /// Whether the robot is told (as the SPL GameController tells it) that it is
+        /// penalized and, at the return, that it is unpenalized
+        /// ([`crate::Observation::penalty_announced`]); it is never told where it is put.
+        announced: bool,
     },
     /// Camera frames are lost on their way to the robot: this event's frame and the
     /// following ones, `round(duration_s · frame_rate)` frames in all (at least one).
@@ -142,29 +146,9 @@ pub enum Kick {
     Impulse(DVec2),
 }
 
-/// Where along the touchline a penalized robot returns by default: level with its own
-/// penalty mark on fields that have one (`spl-2020`: x = −3.2 m), else halfway between the
-/// centre line and its own goal line (`four-legged-2007`: −1.35 m, `spl-2008`: −1.5 m).
-/// The SPL rules put the robot back in its own half on the touchline farther from the
-/// ball, facing the field; the exact spot is our reading of them.
-pub fn penalty_return_x(field: &FieldMap) -> f64 {
-    let goal_line = field.field_length_m / 2.0;
-    if field.penalty_mark_distance_m > 0.0 {
-        -(goal_line - field.penalty_mark_distance_m)
-    } else {
-        -goal_line / 2.0
-    }
-}
-
-/// The pose a penalized robot is put down at: on the centre of the `side` touchline at
-/// `x_m`, facing the field (the left touchline, +y, faces −90°; the right one +90°).
-pub fn penalty_return(field: &FieldMap, side: Side, x_m: f64) -> Pose2 {
-    let y = field.field_width_m / 2.0 - field.line_width_m / 2.0;
-    match side {
-        Side::Left => Pose2::new(x_m, y, -std::f64::consts::FRAC_PI_2),
-        Side::Right => Pose2::new(x_m, -y, std::f64::consts::FRAC_PI_2),
-    }
-}
+/// Where a penalized robot returns (moved to `field::penalty`, which the robot side
+/// knows too: the rules are no secret).
+pub use field::penalty::{penalty_return, penalty_return_x};
 
 impl Event {
     /// The kind's name, as written in scenario files and in `frames.csv`'s `event` column.

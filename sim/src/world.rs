@@ -72,7 +72,10 @@
 //!   is stopped and reports nothing, a fall in progress ends, no frame is rendered
 //!   ([`Observation::penalized`]: the harness hands the robot no frame, the oracle reports
 //!   nothing); then it is put down at [`crate::event::penalty_return`], settled like a
-//!   kidnap target, and that frame's events include `penalty-return`.
+//!   kidnap target, and that frame's events include `penalty-return`. An `announced`
+//!   penalty is told to the robot ([`Observation::penalty_announced`] while it is off the
+//!   field, cleared at the return frame), as the GameController tells it: penalized,
+//!   then unpenalized, never where it is put down.
 //!
 //! # Other robots
 //! Each stands at its start pose until its `start_delay_s` is over (`round(delay / dt)`
@@ -180,6 +183,10 @@ pub struct Observation {
     /// The robot is off the field for a penalty: no frame was captured (the harness hands
     /// the robot none) and odometry is zero.
     pub penalized: bool,
+    /// The robot is told it is penalized (an `announced` penalty is in force, as the
+    /// GameController tells a robot): true on the frames it is off the field for such a
+    /// penalty, false from the frame of its return on. Never true without `penalized`.
+    pub penalty_announced: bool,
     /// The frame was lost on its way to the robot (`drop_rate`, a `drop_frames` event):
     /// the harness hands the robot no image and no percepts of it; odometry is reported
     /// as usual.
@@ -255,6 +262,7 @@ pub struct World {
     penalized_until: Option<u64>,
     penalty_side: Option<Side>,
     penalty_x_m: Option<f64>,
+    penalty_announced: bool,
     returned: bool,
     // head, camera, sensor, light
     head: HeadJoints,
@@ -510,6 +518,7 @@ impl World {
             penalized_until: None,
             penalty_side: None,
             penalty_x_m: None,
+            penalty_announced: false,
             returned: false,
             head: HeadJoints::default(),
             head_yaw_rate_rps: 0.0,
@@ -814,8 +823,12 @@ impl World {
                 duration_s,
                 side,
                 x_m,
+                announced,
             } => {
                 let until = tick + self.ticks_of(*duration_s);
+                // a penalty that lengthens an announced one keeps it announced
+                self.penalty_announced =
+                    *announced || (self.penalized_until.is_some() && self.penalty_announced);
                 self.penalized_until = Some(self.penalized_until.map_or(until, |u| u.max(until)));
                 self.penalty_side = *side;
                 self.penalty_x_m = *x_m;
@@ -854,6 +867,7 @@ impl World {
             self.physics.bodies[h].set_enabled(true);
             self.set_body_pose(h, &landed);
             self.returned = true;
+            self.penalty_announced = false;
         }
     }
 
@@ -1242,6 +1256,7 @@ impl World {
             sensor: self.sensor,
             fallen,
             penalized,
+            penalty_announced: penalized && self.penalty_announced,
             dropped: dropped_now && !penalized,
         };
         self.frame_index += 1;

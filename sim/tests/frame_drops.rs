@@ -50,6 +50,7 @@ fn a_window_drops_its_frames_and_a_penalty_is_no_drop() {
             duration_s: 1.0,
             side: None,
             x_m: None,
+            announced: false,
         },
     });
     cfg.events.push(TimedEvent {

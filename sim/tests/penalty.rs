@@ -19,6 +19,7 @@ fn a_penalized_robot_is_off_the_field_for_its_duration_then_on_the_touchline_fac
             duration_s: 1.0,
             side: None,
             x_m: None,
+            announced: false,
         },
     });
     let field = cfg.field.clone();
@@ -64,6 +65,7 @@ fn the_return_side_is_the_one_farther_from_the_ball_unless_given() {
                 duration_s: 0.2,
                 side,
                 x_m: Some(-0.5),
+                announced: false,
             },
         });
         let mut world = World::new(cfg, 1).unwrap();
@@ -98,6 +100,7 @@ fn nothing_collides_with_a_robot_off_the_field() {
             duration_s: 9.0,
             side: None,
             x_m: None,
+            announced: false,
         },
     });
     let mut world = World::new(cfg, 1).unwrap();
@@ -105,4 +108,31 @@ fn nothing_collides_with_a_robot_off_the_field() {
     let walker = steps[239].1.others[0];
     assert!(walker.x > 0.9, "the walker passed: {walker:?}");
     assert_eq!(steps[239].1.pose, steps[1].1.pose);
+}
+
+#[test]
+fn an_announced_penalty_is_told_while_off_the_field_and_an_unannounced_one_never() {
+    for announced in [false, true] {
+        let mut cfg = nao_2008();
+        cfg.events.push(TimedEvent {
+            frame: 10,
+            event: Event::Penalty {
+                duration_s: 1.0,
+                side: None,
+                x_m: None,
+                announced,
+            },
+        });
+        let mut world = World::new(cfg, 4).unwrap();
+        let steps = run(&mut world, &walk(0.2, 0.0, 0.0), 60);
+        for (i, (obs, _)) in steps.iter().enumerate() {
+            let told = announced && (10..39).contains(&i);
+            assert_eq!(
+                obs.penalty_announced, told,
+                "announced {announced}, frame {i}"
+            );
+        }
+        // the return frame itself: no longer penalized, and the robot is told so
+        assert!(!steps[39].0.penalized && !steps[39].0.penalty_announced);
+    }
 }

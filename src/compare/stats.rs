@@ -90,6 +90,12 @@ pub struct Row {
     pub recovered: usize,
     /// Median recovery time, seconds.
     pub recovery_median_s: Option<f64>,
+    /// Returns from a penalty across seeds.
+    pub penalty_returns: usize,
+    /// Penalty returns recovered from (the kidnap recovery's definition).
+    pub returns_recovered: usize,
+    /// Median recovery time after a penalty return, seconds.
+    pub return_median_s: Option<f64>,
     /// Median frames per second over seeds.
     pub frames_per_s: f64,
     /// Paired differences against the `--versus` localizer (`None` without `--versus`).
@@ -222,6 +228,10 @@ pub fn aggregate(records: &[RunRecord]) -> Vec<Row> {
             .iter()
             .flat_map(|s| s.kidnaps.iter().filter_map(|k| k.recovered_after_s))
             .collect();
+        let ret: Vec<f64> = ok
+            .iter()
+            .flat_map(|s| s.penalty_returns.iter().filter_map(|k| k.recovered_after_s))
+            .collect();
         let fps: Vec<f64> = ok.iter().map(|s| s.frames_per_s).collect();
         rows.push(Row {
             scenario: r0.scenario.clone(),
@@ -242,6 +252,9 @@ pub fn aggregate(records: &[RunRecord]) -> Vec<Row> {
             kidnaps: ok.iter().map(|s| s.kidnaps.len()).sum(),
             recovered: rec.len(),
             recovery_median_s: (!rec.is_empty()).then(|| quantile(&rec, 0.5)),
+            penalty_returns: ok.iter().map(|s| s.penalty_returns.len()).sum(),
+            returns_recovered: ret.len(),
+            return_median_s: (!ret.is_empty()).then(|| quantile(&ret, 0.5)),
             frames_per_s: if fps.is_empty() {
                 0.0
             } else {

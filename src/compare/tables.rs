@@ -14,16 +14,29 @@ pub fn markdown(rows: &[Row]) -> String {
          |---|---|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     for r in rows {
-        let kid = if r.kidnaps == 0 {
+        let mut kid = if r.kidnaps == 0 {
             "–".to_string()
         } else {
             format!("{}/{}", r.recovered, r.kidnaps)
         };
         // seconds to the millisecond: a recovery within a frame or two is 0.033 s, not 0.0
-        let med = r
+        let mut med = r
             .recovery_median_s
             .map(|m| format!("{m:.3}"))
             .unwrap_or_else(|| "–".into());
+        // returns from a penalty are scored like kidnaps, shown beside them
+        if r.penalty_returns > 0 {
+            let m = r
+                .return_median_s
+                .map(|m| format!("{m:.3}"))
+                .unwrap_or_else(|| "–".into());
+            let _ = write!(
+                kid,
+                " · returns {}/{}",
+                r.returns_recovered, r.penalty_returns
+            );
+            let _ = write!(med, " · returns {m}");
+        }
         let mirror = r
             .mirror_share
             .map(|m| format!("{:.1}", 100.0 * m))
@@ -111,7 +124,7 @@ pub fn markdown(rows: &[Row]) -> String {
 pub fn csv(rows: &[Row]) -> String {
     let with_versus = rows.iter().any(|r| r.versus.is_some());
     let mut s = String::from(
-        "scenario,detector,localizer,seeds,failed,pos_mae_m,pos_mae_lo_m,pos_mae_hi_m,pos_rmse_m,pos_p95_m,theta_mae_deg,lost_share,mirror_share,kidnaps,recovered,recovery_median_s,",
+        "scenario,detector,localizer,seeds,failed,pos_mae_m,pos_mae_lo_m,pos_mae_hi_m,pos_rmse_m,pos_p95_m,theta_mae_deg,lost_share,mirror_share,kidnaps,recovered,recovery_median_s,penalty_returns,returns_recovered,return_median_s,",
     );
     if with_versus {
         s.push_str(VERSUS_COLUMNS);
@@ -121,7 +134,7 @@ pub fn csv(rows: &[Row]) -> String {
     for r in rows {
         let _ = write!(
             s,
-            "{},{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{},{},{},{},",
+            "{},{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{},{},{},{},{},{},{},",
             r.scenario,
             r.detector,
             r.localizer,
@@ -140,6 +153,11 @@ pub fn csv(rows: &[Row]) -> String {
             r.kidnaps,
             r.recovered,
             r.recovery_median_s
+                .map(|m| format!("{m:.3}"))
+                .unwrap_or_default(),
+            r.penalty_returns,
+            r.returns_recovered,
+            r.return_median_s
                 .map(|m| format!("{m:.3}"))
                 .unwrap_or_default(),
         );

@@ -29,6 +29,7 @@ pub(crate) fn summary(mae: f64, rmse: f64, recovered: &[Option<f64>]) -> Summary
                 recovered_after_s: *r,
             })
             .collect(),
+        penalty_returns: Vec::new(),
         vary: None,
         symmetric_field: true,
         detections: Default::default(),

@@ -144,6 +144,10 @@ pub struct Summary {
     pub symmetric_field: bool,
     /// Recovery after each kidnap.
     pub kidnaps: Vec<KidnapRecovery>,
+    /// Recovery after each return from a penalty (the same definition as a kidnap's,
+    /// from the start of the frame the robot was put back in: [`KidnapRecovery`]).
+    #[serde(default)]
+    pub penalty_returns: Vec<KidnapRecovery>,
     /// The values `[vary]` drew for this seed (absent when the scenario varies nothing).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub vary: Option<crate::scenario::Drawn>,
@@ -161,8 +165,8 @@ pub struct Summary {
     pub latency_frames: u64,
     /// Resets or injections the localizer reports.
     pub resets: u64,
-    /// In a run without kidnaps, every reset is a false one: `resets` then, `null` in runs
-    /// with kidnaps (where resets are expected).
+    /// In a run without kidnaps and penalty returns, every reset is a false one: `resets`
+    /// then, `null` in runs with either (where resets are expected).
     #[serde(default)]
     pub false_resets: Option<u64>,
     /// Frames per second of wall time for this run (its share of the shared stream plus

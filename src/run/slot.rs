@@ -126,6 +126,9 @@ impl Slot {
         let theta_err = angle_diff(est.pose.theta, gt.pose.theta).abs().to_degrees();
         let mirror_err = libm::hypot(est.pose.x + gt.pose.x, est.pose.y + gt.pose.y);
         let kidnap = stream.kidnap_now.then_some(stream.kidnap_at_s);
+        if let Some(at_s) = stream.return_at_s {
+            self.errors.penalty_return(at_s);
+        }
         self.errors
             .push(t_s, pos_err, theta_err, mirror_err, kidnap)
             .map_err(|e| RunError::output(&self.spill_path(), e))?;

@@ -46,6 +46,11 @@ pub(super) struct Stream {
     /// When the last kidnap fired: the start of its frame (the previous capture's time),
     /// where the world fires a frame's events, one frame period before the capture.
     pub kidnap_at_s: f64,
+    /// When the robot came back from a penalty at this frame: the start of its frame (as
+    /// [`Stream::kidnap_at_s`]); `None` on other frames.
+    pub return_at_s: Option<f64>,
+    /// Whether a penalty return happened so far.
+    pub returned: bool,
     truth_pose: Pose2,
     /// Time of the last capture, seconds.
     pub t_s: f64,
@@ -74,6 +79,8 @@ impl Stream {
             kidnap_frames: Vec::new(),
             kidnap_now: false,
             kidnap_at_s: 0.0,
+            return_at_s: None,
+            returned: false,
             truth_pose: sc.world.start,
             t_s: 0.0,
             shared_time: Duration::ZERO,
@@ -170,6 +177,8 @@ impl Stream {
             // the frame's events fire at its start, the last capture's time
             self.kidnap_at_s = self.t_s;
         }
+        self.return_at_s = gt.events.contains(&"penalty-return").then_some(self.t_s);
+        self.returned |= self.return_at_s.is_some();
         self.t_s = obs.t_s;
         self.event.clear();
         self.event.push_str(&gt.events.join("+"));

@@ -41,8 +41,9 @@ pub(super) fn finish(
             let slot_name = slot.name;
             let config_hash = slot.config_hash;
             let dir = slot.logs.dir.clone();
-            let stats = slot
-                .errors
+            let mut errors = slot.errors;
+            let penalty_returns = errors.finish_returns();
+            let stats = errors
                 .finish()
                 .map_err(|e| RunError::output(&dir.clone().unwrap_or_default(), e));
             let (stats, kidnaps) = match stats {
@@ -63,12 +64,14 @@ pub(super) fn finish(
                 stats,
                 symmetric_field,
                 kidnaps,
+                penalty_returns,
                 vary: sc.drawn.clone(),
                 detections: stream.detection_log.stats,
                 dropped_frames: stream.dropped_frames,
                 latency_frames: sc.latency_frames(),
                 resets,
-                false_resets: stream.kidnap_frames.is_empty().then_some(resets),
+                false_resets: (stream.kidnap_frames.is_empty() && !stream.returned)
+                    .then_some(resets),
                 frames_per_s: frames as f64 / wall,
                 real_time_factor: sim_s / wall,
                 digest: logs.digest,

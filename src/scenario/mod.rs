@@ -1473,6 +1473,7 @@ fn build_events(
                         duration_s,
                         side,
                         x_m,
+                        announced: r.announced,
                     }),
                 )
             }

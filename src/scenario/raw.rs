@@ -434,4 +434,6 @@ pub(crate) struct RawPenalty {
     pub duration_s: f64,
     pub side: Option<String>,
     pub x_m: Option<f64>,
+    #[serde(default)]
+    pub announced: bool,
 }

@@ -1230,17 +1230,18 @@ fn odometry_events_keep_unset_keys_from_the_odometry_before_them() {
 fn penalty_and_odometry_events_convert() {
     let s = ok(&format!(
         "{MINIMAL}[[events]]\nat_s = 1\nkind = \"penalty\"\nduration_s = 5\nside = \"right\"\nx_m = -1.0\n\
-         [[events]]\nat_s = 2\nkind = \"penalty\"\nduration_s = 2.5\n"
+         [[events]]\nat_s = 2\nkind = \"penalty\"\nduration_s = 2.5\nannounced = true\n"
     ));
     assert!(matches!(
         s.world.events[0].event,
-        Event::Penalty { duration_s, side: Some(field::Side::Right), x_m: Some(x) } if duration_s == 5.0 && x == -1.0
+        Event::Penalty { duration_s, side: Some(field::Side::Right), x_m: Some(x), announced: false } if duration_s == 5.0 && x == -1.0
     ));
     assert!(matches!(
         s.world.events[1].event,
         Event::Penalty {
             side: None,
             x_m: None,
+            announced: true,
             ..
         }
     ));

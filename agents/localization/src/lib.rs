@@ -20,6 +20,16 @@ pub use odometry::DeadReckoning;
 
 use field::{ParamError, Percepts, Pose2};
 pub use robot::{RobotSeed, RobotSetup, RobotView};
+
+/// The penalty-return spot nearest `pose` (position distance; ties: the first), for the
+/// single-hypothesis localizers' reset when told they are unpenalized.
+pub(crate) fn nearest_spot(spots: &[Pose2; 2], pose: &Pose2) -> Pose2 {
+    if spots[1].distance(pose) < spots[0].distance(pose) {
+        spots[1]
+    } else {
+        spots[0]
+    }
+}
 use serde::Serialize;
 use thiserror::Error;
 

@@ -1,6 +1,6 @@
 //! `odometry`: dead reckoning from the announced start pose.
 
-use crate::{Estimate, Localizer, RobotSetup};
+use crate::{Estimate, Localizer, RobotSetup, RobotView};
 use field::{MotionNoise, ParamError, Percepts, Pose2};
 
 /// This localizer's defaults of the shared motion-noise keys ([`field::MotionNoise`]):
@@ -15,9 +15,14 @@ pub(crate) const MOTION_DEFAULTS: MotionNoise = MotionNoise {
 /// Integrates odometry from the start pose and ignores vision. Its covariance grows with
 /// every step by the world's motion-noise model ([`field::MotionNoise::sigmas`], the
 /// step's σ along the robot's axes turned into the field frame) with this localizer's
-/// defaults, a documented guess (the robot does not know the world's values).
+/// defaults, a documented guess (the robot does not know the world's values). When the
+/// robot is told it is unpenalized (`RobotView::game_state`), it restarts from the
+/// penalty-return spot (`field::penalty_return_spots`) nearest its estimate, with zero
+/// covariance, as from an announced start.
 #[derive(Debug, Clone)]
 pub struct DeadReckoning {
+    watch: robot::PenaltyWatch,
+    spots: [Pose2; 2],
     pose: Pose2,
     /// Position covariance in the field frame: xx, xy, yy.
     cov_xy: [f64; 3],
@@ -29,6 +34,8 @@ impl DeadReckoning {
     /// Reads the motion-noise keys (defaults: 10 % of each step and turn, no floors).
     pub fn new(ctx: &RobotSetup<'_>) -> Result<Self, ParamError> {
         Ok(DeadReckoning {
+            watch: robot::PenaltyWatch::default(),
+            spots: field::penalty_return_spots(ctx.field),
             pose: ctx.start_or_centre(),
             cov_xy: [0.0; 3],
             var_theta: 0.0,
@@ -40,6 +47,14 @@ impl DeadReckoning {
 impl Localizer for DeadReckoning {
     fn name(&self) -> &'static str {
         "odometry"
+    }
+
+    fn observe(&mut self, view: &RobotView<'_>) {
+        if self.watch.unpenalized(view) {
+            self.pose = crate::nearest_spot(&self.spots, &self.pose);
+            self.cov_xy = [0.0; 3];
+            self.var_theta = 0.0;
+        }
     }
 
     fn predict(&mut self, odometry: &Pose2) {

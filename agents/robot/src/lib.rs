@@ -6,7 +6,8 @@
 //!   any), the robot's own [`RobotSeed`] and the component's parameters;
 //! * [`RobotView`], every frame: the frame (if rendered), the robot's own camera model
 //!   and measured head joints at the capture, the sensor controls the frame was captured
-//!   with, odometry, whether it lies on the ground, time, and the field map.
+//!   with, odometry, whether it lies on the ground, the capture its percepts come from,
+//!   what the GameController tells it (penalized or playing), time, and the field map.
 //!
 //! Nothing here can name the world: this crate depends on `field` and `camera` only, and
 //! `tests/boundary.rs` fails if any crate under `agents/` reaches `sim`, `render` or the
@@ -134,8 +135,44 @@ pub struct RobotView<'a> {
     /// their way). A detector is handed the view of the frame it detects in: `Some` of
     /// this frame, or `None` when it gets no frame. Odometry is never delayed.
     pub percepts_from: Option<Capture>,
+    /// What the GameController tells the robot about its own state: [`GameState::Penalized`]
+    /// while it is off the field for a penalty it is told of (`announced = true` on the
+    /// scenario's `penalty` event), [`GameState::Playing`] otherwise. The frame on which
+    /// it turns from `Penalized` back to `Playing` is the one on which the robot has been
+    /// put down again: on one of the touchline spots the rules allow
+    /// (`field::penalty_return_spots`), which one it is not told.
+    pub game_state: GameState,
     /// The field map.
     pub field: &'a FieldMap,
+}
+
+/// The robot's game state as the GameController announces it (only the part a localizer
+/// uses).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum GameState {
+    /// On the field (or penalized without being told).
+    #[default]
+    Playing,
+    /// Told it is penalized: it is off the field.
+    Penalized,
+}
+
+/// Watches [`RobotView::game_state`] for the moment a penalty it was told of ends: the
+/// robot has just been put down on a touchline spot.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct PenaltyWatch {
+    penalized: bool,
+}
+
+impl PenaltyWatch {
+    /// Takes in a frame's view; true on the first frame `Playing` again after
+    /// `Penalized`.
+    pub fn unpenalized(&mut self, view: &RobotView<'_>) -> bool {
+        let now = view.game_state == GameState::Penalized;
+        let back = self.penalized && !now;
+        self.penalized = now;
+        back
+    }
 }
 
 /// Which camera capture something comes from: its frame index and capture time.

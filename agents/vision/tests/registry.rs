@@ -75,6 +75,7 @@ fn a_frame_that_was_not_rendered_yields_no_percepts() {
         odometry: Pose2::IDENTITY,
         fallen: false,
         percepts_from: None,
+        game_state: robot::GameState::Playing,
         field: &f,
     };
     assert_eq!(d.detect(&view, &mut out), None);

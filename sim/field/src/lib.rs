@@ -15,6 +15,7 @@ pub mod geometry;
 pub mod material;
 pub mod motion;
 pub mod params;
+pub mod penalty;
 pub mod percept;
 pub mod preset;
 pub mod robot;
@@ -23,6 +24,7 @@ pub use geometry::{Pose2, angle_diff, wrap_angle};
 pub use material::Material;
 pub use motion::MotionNoise;
 pub use params::{ParamError, ParamValue, Params};
+pub use penalty::{penalty_return, penalty_return_spots, penalty_return_x};
 pub use percept::{FrameQuality, GaIndividual, Kinds, ObjectKind, Percept, Percepts, QualityClass};
 pub use preset::{
     Beacon, End, FieldError, FieldMap, Goal, GoalKind, Landmark, LandmarkId, LandmarkKind,

@@ -4,7 +4,7 @@ use super::linalg::{M2, M3, VarBounds, add3, diag3, inverse2, make_pd3, quad2, s
 use super::lsq::{MIN_RANGE_M, measure};
 use super::{MotionNoise, gate_param};
 use crate::sensor::{SensorModel, could_be};
-use crate::{Belief, Estimate, Localizer, RobotSetup};
+use crate::{Belief, Estimate, Localizer, RobotSetup, RobotView};
 use field::params::Real;
 use field::{Landmark, ParamError, Percepts, Pose2, angle_diff};
 
@@ -33,6 +33,12 @@ type Candidate = (f64, [f64; 2], [[f64; 3]; 2], M2);
 ///   still `gate_chi2` (now on the 1-DOF d², so looser than its 2-DOF meaning).
 /// * A single hypothesis: after a kidnap every percept fails the gate and the filter
 ///   keeps dead-reckoning; it does not recover by itself (methods §3.7).
+/// * **Penalties**: when the robot is told it is unpenalized (`RobotView::game_state`
+///   turns from `Penalized` to `Playing`), the state is reset to the penalty-return spot
+///   (`field::penalty_return_spots`) nearest the estimate (where the robot was picked up:
+///   the rules put it back on the nearer touchline when there is no ball to go by), with
+///   the start covariance (`start_sigma_xy_m`, `start_sigma_theta_deg`). On the other
+///   touchline it stays lost, as after a kidnap.
 /// * Confidence: a = running acceptance rate of percepts (updated as
 ///   a ← 0.9·a + 0.1·accepted/seen in frames with percepts, starting at 1) times
 ///   exp(−σ_pos / 0.5 m), σ_pos = √(P_xx + P_yy).
@@ -49,6 +55,10 @@ pub(crate) struct Ekf {
     x: Pose2,
     p: M3,
     accept: f64,
+    /// The start covariance (also the penalty-return reset's).
+    p0: M3,
+    watch: robot::PenaltyWatch,
+    spots: [Pose2; 2],
 }
 
 impl Ekf {
@@ -72,6 +82,7 @@ impl Ekf {
             ))?
             .to_radians();
         let bounds = super::bounds();
+        let p0 = make_pd3(&diag3(sxy * sxy, sxy * sxy, st * st), &bounds);
         Ok(Ekf {
             landmarks: ctx.landmarks.to_vec(),
             sensor: SensorModel::from_params(prm)?,
@@ -79,8 +90,11 @@ impl Ekf {
             gate: gate_param(prm)?,
             bounds,
             x: ctx.start_or_centre(),
-            p: make_pd3(&diag3(sxy * sxy, sxy * sxy, st * st), &bounds),
+            p: p0,
             accept: 1.0,
+            p0,
+            watch: robot::PenaltyWatch::default(),
+            spots: field::penalty_return_spots(ctx.field),
         })
     }
 }
@@ -88,6 +102,13 @@ impl Ekf {
 impl Localizer for Ekf {
     fn name(&self) -> &'static str {
         "ekf"
+    }
+
+    fn observe(&mut self, view: &RobotView<'_>) {
+        if self.watch.unpenalized(view) {
+            self.x = crate::nearest_spot(&self.spots, &self.x);
+            self.p = self.p0;
+        }
     }
 
     fn predict(&mut self, u: &Pose2) {

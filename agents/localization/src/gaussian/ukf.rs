@@ -4,7 +4,7 @@ use super::linalg::{M2, M3, VarBounds, add3, cholesky3, diag3, inverse2, make_pd
 use super::lsq::{PoseSolver, SolverConfig, measure};
 use super::{MotionNoise, gate_param};
 use crate::sensor::{SensorModel, could_be};
-use crate::{Belief, Estimate, Localizer, LocalizerStats, RobotSetup};
+use crate::{Belief, Estimate, Localizer, LocalizerStats, RobotSetup, RobotView};
 use field::params::{Flag, Int, Real};
 use field::{Landmark, ParamError, Percepts, Pose2, angle_diff};
 
@@ -55,6 +55,12 @@ struct Hyp {
 ///   one) is replaced by one at that pose, with the fit's covariance and
 ///   `inject_weight` × the estimate's weight.
 ///   Each replacement counts in [`LocalizerStats::resets`].
+/// * **Penalties**: when the robot is told it is unpenalized (`RobotView::game_state`
+///   turns from `Penalized` to `Playing`), the hypotheses are replaced: the first at the
+///   penalty-return spot (`field::penalty_return_spots`) nearest the estimate, the second
+///   (with two or more hypotheses) at the other touchline's spot, both with the start
+///   covariance and equal weight; the rest at spread poses with the floor weight. Not
+///   counted as resets.
 /// * No randomness is used.
 ///
 /// Parameters: `fieldsim params NAME` lists every key with its default, range, unit
@@ -80,6 +86,10 @@ pub(crate) struct UkfMht {
     best: usize,
     solver: PoseSolver,
     resets: u64,
+    /// The start hypothesis' covariance (also the penalty-return spots').
+    p0: M3,
+    watch: robot::PenaltyWatch,
+    spots: [Pose2; 2],
 }
 
 const N: f64 = 3.0;
@@ -142,10 +152,11 @@ impl UkfMht {
         };
         let spread = spread_poses(ctx, n_spread.max(1), spread_st, &bounds);
         let mut hyps = Vec::with_capacity(count);
+        let p0 = make_pd3(&diag3(sxy * sxy, sxy * sxy, st * st), &bounds);
         if known_start {
             hyps.push(Hyp {
                 x: ctx.start_or_centre(),
-                p: make_pd3(&diag3(sxy * sxy, sxy * sxy, st * st), &bounds),
+                p: p0,
                 w: if count > 1 { 0.5 } else { 1.0 },
             });
         }
@@ -221,6 +232,9 @@ impl UkfMht {
             best: 0,
             solver: PoseSolver::new(ctx.landmarks, ctx.field.carpet_half_extent(), sensor, cfg),
             resets: 0,
+            p0,
+            watch: robot::PenaltyWatch::default(),
+            spots: field::penalty_return_spots(ctx.field),
         })
     }
 
@@ -492,6 +506,36 @@ fn spread_poses(ctx: &RobotSetup<'_>, n: usize, sigma_theta: f64, b: &VarBounds)
 impl Localizer for UkfMht {
     fn name(&self) -> &'static str {
         "ukf-mht"
+    }
+
+    fn observe(&mut self, view: &RobotView<'_>) {
+        if !self.watch.unpenalized(view) {
+            return;
+        }
+        let near = crate::nearest_spot(&self.spots, &self.hyps[self.best].x);
+        let far = if near == self.spots[0] {
+            self.spots[1]
+        } else {
+            self.spots[0]
+        };
+        for (i, h) in self.hyps.iter_mut().enumerate() {
+            *h = match i {
+                0 | 1 => Hyp {
+                    x: if i == 0 { near } else { far },
+                    p: self.p0,
+                    w: 0.5,
+                },
+                _ => {
+                    let s = self.spread[self.next_spread % self.spread.len()];
+                    self.next_spread = (self.next_spread + 1) % self.spread.len();
+                    Hyp {
+                        w: self.weight_floor,
+                        ..s
+                    }
+                }
+            };
+        }
+        self.normalise();
     }
 
     fn predict(&mut self, u: &Pose2) {

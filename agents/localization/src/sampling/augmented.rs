@@ -3,7 +3,7 @@
 
 use super::particles::{Cloud, CloudParams};
 use super::particles::{KNOWN_START, START_SIGMA_DEG, START_SIGMA_M};
-use crate::{Belief, Estimate, Localizer, LocalizerStats, RobotSetup};
+use crate::{Belief, Estimate, Localizer, LocalizerStats, RobotSetup, RobotView};
 use field::params::{Flag, Int, Real};
 use field::{ParamError, Percepts, Pose2};
 use std::f64::consts::PI;
@@ -270,6 +270,11 @@ impl Guide {
 impl Localizer for AugmentedMcl {
     fn name(&self) -> &'static str {
         "augmented-mcl"
+    }
+
+    /// Re-seeds on the penalty-return spots when told it is unpenalized (as `mcl`).
+    fn observe(&mut self, view: &RobotView<'_>) {
+        self.cloud.observe_game(view);
     }
 
     fn predict(&mut self, odometry: &Pose2) {

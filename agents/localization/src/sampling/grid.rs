@@ -6,7 +6,7 @@ use super::Scan;
 use super::particles::Motion;
 use crate::fastmath::{exp_neg_half, exp_neg_half_bits, exp_table};
 use crate::sensor::{SensorModel, could_be};
-use crate::{Belief, Estimate, Localizer, RobotSetup};
+use crate::{Belief, Estimate, Localizer, RobotSetup, RobotView};
 use field::params::{Choice, Flag, Real};
 use field::{Landmark, ObjectKind, ParamError, Percept, Percepts, Pose2, QualityClass, wrap_angle};
 use std::f64::consts::{PI, TAU};
@@ -485,6 +485,15 @@ fn track_column(
 /// plus the discretisation variance (size²/12 per axis; in θ, tracked, the states' mean
 /// v instead); confidence: the mass of the neighbourhood.
 ///
+/// **Penalties.** When the robot is told it is unpenalized (`RobotView::game_state`
+/// turns from `Penalized` to `Playing`: a penalty with `announced = true`), the belief is
+/// set to the two spots the rules allow (`field::penalty_return_spots`: the default
+/// return spot on the left and on the right touchline, facing the field): half the mass
+/// on the state (cell, heading bin) holding each spot, nothing elsewhere; tracked, each
+/// with its heading offset from the bin's heading and a heading σ of
+/// [`SPOT_HEADING_SIGMA_DEG`]. Prediction and the update spread and weigh it from there.
+/// An unannounced penalty changes nothing (the return is a kidnap to the grid).
+///
 /// Parameters: `fieldsim params NAME` lists every key with its default, range, unit
 /// and meaning, from the declarations read here.
 pub(crate) struct Markov {
@@ -518,7 +527,15 @@ pub(crate) struct Markov {
     /// The per-state heading moments and the update's per-state buffers
     /// (`heading = "tracked"`; empty in the thesis form).
     tr: Track,
+    /// Watches the game state for the end of a penalty the robot is told of.
+    watch: robot::PenaltyWatch,
+    /// Where the rules put a robot back from a penalty.
+    spots: [Pose2; 2],
 }
+
+/// Heading σ of a penalty-return spot in the tracked grid, degrees (the particle
+/// filters' default start spread).
+pub(crate) const SPOT_HEADING_SIGMA_DEG: f64 = 5.0;
 
 /// Per state (index as [`Markov::p`]), `heading = "tracked"`: the heading offset δ from
 /// the bin's heading and its variance v, stored as the moments `p·δ` and `p·(δ² + v)`
@@ -768,7 +785,38 @@ impl Markov {
             rho: 0.0,
             heading_model,
             tr,
+            watch: robot::PenaltyWatch::default(),
+            spots: field::penalty_return_spots(ctx.field),
         })
+    }
+
+    /// The belief on `spots` only, equal shares (struct docs, **Penalties**).
+    fn set_spots(&mut self, spots: &[Pose2]) {
+        let (s, nx, ny) = (self.slab(), self.nx, self.ny);
+        let tracked = self.heading_model == Heading::Tracked;
+        self.p.fill(0.0);
+        if tracked {
+            self.tr.m1.fill(0.0);
+            self.tr.m2.fill(0.0);
+        }
+        let w = 1.0 / spots.len() as f64;
+        let v = SPOT_HEADING_SIGMA_DEG.to_radians().powi(2);
+        for spot in spots {
+            let b = ((wrap_angle(spot.theta - self.rho) / BIN).round() as i64).rem_euclid(NB as i64)
+                as usize;
+            let cell = |c: f64, c0: f64, res: f64, n: usize| {
+                (((c - c0 - res) / self.cell).floor().max(0.0) as usize).min(n - 1)
+            };
+            let ix = cell(spot.x, self.x0, self.res[b][0], nx);
+            let iy = cell(spot.y, self.y0, self.res[b][1], ny);
+            let i = b * s + iy * nx + ix;
+            self.p[i] += w;
+            if tracked {
+                let d = wrap_angle(spot.theta - self.heading(b)).clamp(-BIN / 2.0, BIN / 2.0);
+                self.tr.m1[i] += w * d;
+                self.tr.m2[i] += w * (d * d + v);
+            }
+        }
     }
 
     fn slab(&self) -> usize {
@@ -1472,6 +1520,13 @@ impl Markov {
 impl Localizer for Markov {
     fn name(&self) -> &'static str {
         self.name
+    }
+
+    fn observe(&mut self, view: &RobotView<'_>) {
+        if self.watch.unpenalized(view) {
+            let spots = self.spots;
+            self.set_spots(&spots);
+        }
     }
 
     fn predict(&mut self, odo: &Pose2) {

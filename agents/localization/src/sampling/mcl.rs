@@ -2,7 +2,7 @@
 //! answers to wrong convergence (ch. 5.1.3).
 
 use super::particles::{Cloud, CloudParams};
-use crate::{Belief, Estimate, Localizer, LocalizerStats, RobotSetup};
+use crate::{Belief, Estimate, Localizer, LocalizerStats, RobotSetup, RobotView};
 use field::params::{Int, Real};
 use field::{ParamError, Percepts, Pose2};
 use std::collections::VecDeque;
@@ -72,6 +72,16 @@ struct Stability {
 /// * otherwise (unstable, but neither): nothing, the population gets `n` frames to settle.
 ///
 /// Each restart clears the estimate window and counts as a reset. Resampling as `mcl`.
+///
+/// **Penalties** (all three, and `augmented-mcl`, `sensor-resetting`). When the robot is
+/// told it is unpenalized (`RobotView::game_state` turns from `Penalized` to `Playing`:
+/// a penalty with `announced = true`), the particles are re-seeded on the two spots the
+/// rules allow (`field::penalty_return_spots`: the default return spot on the left and on
+/// the right touchline, facing the field), half at each, spread like a known start
+/// (`start_sigma_xy_m`, `start_sigma_theta_deg`); `mcl-restarts` also clears its
+/// stability window and reference. This is an instruction, not the filter's own decision,
+/// so it does not count as a reset. An unannounced penalty changes nothing: the return is
+/// a kidnap to the filter.
 ///
 /// Parameters: `fieldsim params NAME` lists every key with its default, range, unit
 /// and meaning, from the declarations read here.
@@ -237,6 +247,18 @@ impl Mcl {
 impl Localizer for Mcl {
     fn name(&self) -> &'static str {
         self.name
+    }
+
+    fn observe(&mut self, view: &RobotView<'_>) {
+        if self.cloud.observe_game(view)
+            && let Some(st) = self.stab.as_mut()
+        {
+            st.hist.clear();
+            st.fits.clear();
+            st.stable_run = 0;
+            st.unstable_run = 0;
+            st.reference = None;
+        }
     }
 
     fn predict(&mut self, odometry: &Pose2) {

@@ -286,6 +286,10 @@ pub(crate) struct Cloud {
     est: RefCell<EstScratch>,
     nbx: usize,
     nby: usize,
+    /// Watches the game state for the end of a penalty the robot is told of.
+    watch: robot::PenaltyWatch,
+    /// Where the rules put a robot back from a penalty (`field::penalty_return_spots`).
+    spots: [Pose2; 2],
 }
 
 /// Turns below this (rad) rotate a particle's cached heading cosine and sine by
@@ -369,6 +373,8 @@ impl Cloud {
             }),
             nbx,
             nby,
+            watch: robot::PenaltyWatch::default(),
+            spots: field::penalty_return_spots(ctx.field),
         };
         cloud.init_start();
         Ok(cloud)
@@ -390,6 +396,33 @@ impl Cloud {
         } else {
             self.init_uniform(self.params.n);
         }
+    }
+
+    /// The particles around `spots`, the same share at each (in turn), each spread like a
+    /// known start (`start_sigma_xy_m`, `start_sigma_theta_deg`) and kept on the carpet;
+    /// equal weights, the count unchanged.
+    pub fn init_spots(&mut self, spots: &[Pose2]) {
+        let (sm, sr) = (self.params.start_sigma_m, self.params.start_sigma_rad);
+        for i in 0..self.p.len() {
+            let s = spots[i % spots.len()];
+            let x = (s.x + sm * self.normal()).clamp(-self.hx, self.hx);
+            let y = (s.y + sm * self.normal()).clamp(-self.hy, self.hy);
+            let th = s.theta + sr * self.normal();
+            self.p.set(i, Particle::new(x, y, th));
+        }
+        self.uniform_weights();
+    }
+
+    /// Takes in a frame's view: on the frame the robot is told it is unpenalized
+    /// ([`robot::PenaltyWatch`]) the particles are re-seeded on both touchlines' return
+    /// spots ([`Cloud::init_spots`]); true then.
+    pub fn observe_game(&mut self, view: &crate::RobotView<'_>) -> bool {
+        if !self.watch.unpenalized(view) {
+            return false;
+        }
+        let spots = self.spots;
+        self.init_spots(&spots);
+        true
     }
 
     /// A standard normal draw.

@@ -2,7 +2,7 @@
 
 use super::particles::{Cloud, CloudParams, Particle};
 use super::{Obs, Scan};
-use crate::{Belief, Estimate, Localizer, LocalizerStats, RobotSetup};
+use crate::{Belief, Estimate, Localizer, LocalizerStats, RobotSetup, RobotView};
 use field::params::Real;
 use field::{ParamError, Percepts, Pose2};
 use std::f64::consts::{PI, TAU};
@@ -145,6 +145,11 @@ fn draw_once(cloud: &mut Cloud) -> Particle {
 impl Localizer for SensorResetting {
     fn name(&self) -> &'static str {
         "sensor-resetting"
+    }
+
+    /// Re-seeds on the penalty-return spots when told it is unpenalized (as `mcl`).
+    fn observe(&mut self, view: &RobotView<'_>) {
+        self.cloud.observe_game(view);
     }
 
     fn predict(&mut self, odometry: &Pose2) {
