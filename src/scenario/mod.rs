@@ -29,7 +29,8 @@ use std::path::{Path, PathBuf};
 use toml::Spanned;
 use toml::de::{DeTable, DeValue, ValueDeserializer};
 pub use vary::{
-    DegRange, Drawn, DrawnEvent, DrawnOther, DrawnPoint, DrawnPose, MAX_DRAWS, Vary, VaryError,
+    DegRange, Drawn, DrawnEvent, DrawnKick, DrawnOccluder, DrawnOther, DrawnPoint, DrawnPose,
+    MAX_DRAWS, Vary, VaryError,
 };
 
 /// How the robot's controller is fed.
@@ -1185,6 +1186,9 @@ fn build_vary(r: &RawVary) -> Result<Vary, Issue> {
         others_radius_m: len("others_radius_m", r.others_radius_m, 2.0)?,
         others_theta_deg: range("others_theta_deg", r.others_theta_deg)?,
         others_waypoint_jitter_m: len("others_waypoint_jitter_m", r.others_waypoint_jitter_m, 2.0)?,
+        occluder_radius_m: len("occluder_radius_m", r.occluder_radius_m, 2.0)?,
+        occluder_velocity_mps: len("occluder_velocity_mps", r.occluder_velocity_mps, 10.0)?,
+        kick_velocity_mps: len("kick_velocity_mps", r.kick_velocity_mps, 10.0)?,
     })
 }
 

@@ -303,6 +303,9 @@ pub(crate) struct RawVary {
     pub others_radius_m: Option<f64>,
     pub others_theta_deg: Option<[f64; 2]>,
     pub others_waypoint_jitter_m: Option<f64>,
+    pub occluder_radius_m: Option<f64>,
+    pub occluder_velocity_mps: Option<f64>,
+    pub kick_velocity_mps: Option<f64>,
 }
 
 /// `kind = "kidnap"`: `to` (a pose table, `"mirror"` or `"random"`) or `by`.

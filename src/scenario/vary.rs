@@ -1,12 +1,14 @@
 //! `[vary]`: per-seed variation of a scenario. A loaded [`Scenario`] holds the written
 //! values and a [`Vary`]; [`Scenario::for_seed`] draws, for one run seed, the start pose,
 //! the tour's waypoints, the events' times, the absolute kidnap targets and offsets and the other
-//! robots' start poses and tours, and returns the scenario that run uses, with the drawn
-//! values in [`Scenario::drawn`] (recorded in `summary.json` as `vary`).
+//! robots' start poses and tours, the occluders' places and motions and the kicks'
+//! velocities, and returns the scenario that run uses, with the drawn values in
+//! [`Scenario::drawn`] (recorded in `summary.json` as `vary`).
 //!
 //! Every group of draws has its own world-side random stream
 //! (`field::seed::stream_seed(world_root, "vary-start")`, `"vary-waypoints"`,
-//! `"vary-events"`, `"vary-kidnaps"`, `"vary-others"`), so a new draw never shifts
+//! `"vary-events"`, `"vary-kidnaps"`, `"vary-others"`, `"vary-occluders"`,
+//! `"vary-kicks"`), so a new draw never shifts
 //! another stream, and no other stream (odometry, image noise, events, the robot's) sees
 //! a draw. Same seed ⇒ same draws ⇒ bit-identical run.
 //!
@@ -54,6 +56,15 @@ pub struct Vary {
     pub others_theta_deg: DegRange,
     /// Each other robot's tour waypoint: uniform in a disc of this radius, m.
     pub others_waypoint_jitter_m: f64,
+    /// Each occluder's place (its panel moved by one offset, uniform in a disc of this
+    /// radius) and each point of its path (each its own offset), m.
+    pub occluder_radius_m: f64,
+    /// Each moving occluder's velocity (plus a vector uniform in a disc of this radius)
+    /// or path speed (plus a uniform offset in `[-x, x]`, kept > 0), m/s.
+    pub occluder_velocity_mps: f64,
+    /// Each kick's velocity: plus a vector uniform in a disc of this radius, m/s (an
+    /// impulse kick: plus one uniform in a disc of this radius × the ball's mass, N·s).
+    pub kick_velocity_mps: f64,
 }
 
 impl Vary {
@@ -121,6 +132,34 @@ pub struct DrawnOther {
     pub tour: Vec<DrawnPoint>,
 }
 
+/// An occluder as drawn (`summary.json`'s `vary.occluders`, in firing order).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DrawnOccluder {
+    /// One end of the panel's base where it appears, m.
+    pub from: DrawnPoint,
+    /// The other end, m.
+    pub to: DrawnPoint,
+    /// Its velocity (`velocity_mps`), m/s; absent when it does not move so.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub velocity_mps: Option<DrawnPoint>,
+    /// Its path's points (`path_m`), m; empty when it has none.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub path: Vec<DrawnPoint>,
+    /// Its speed along the path, m/s; absent without a path.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub speed_mps: Option<f64>,
+}
+
+/// A kick as drawn (`summary.json`'s `vary.kicks`, in firing order): the velocity it
+/// sets (m/s) or the impulse it adds (N·s), as `x_m`, `y_m` of a [`DrawnPoint`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DrawnKick {
+    /// `velocity` or `impulse`.
+    pub kind: String,
+    /// The vector: m/s for a velocity, N·s for an impulse.
+    pub value: DrawnPoint,
+}
+
 /// The values one run seed drew (`summary.json`'s `vary`): what the run used, whether or
 /// not the key that varies it is set.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -138,6 +177,12 @@ pub struct Drawn {
     pub kidnap_offsets: Vec<DrawnPose>,
     /// The other robots.
     pub others: Vec<DrawnOther>,
+    /// The occluders, in firing order (absent when the scenario has none).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub occluders: Vec<DrawnOccluder>,
+    /// The kicks, in firing order (absent when the scenario has none).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub kicks: Vec<DrawnKick>,
     /// Draws refused by the validity rules and drawn again (all groups together).
     pub redraws: u32,
 }
@@ -384,6 +429,149 @@ impl Scenario {
             }
         }
 
+        // occluders: place, path, velocity or speed
+        let mut rng = stream("vary-occluders");
+        let mut occluders = Vec::new();
+        for (i, e) in out.world.events.iter_mut().enumerate() {
+            let Event::Occluder { panel, motion, .. } = &mut e.event else {
+                continue;
+            };
+            let what = |part: &str| format!("{part} of events[{i}] (in firing order)");
+            let coord = |p: DVec2| {
+                if p.x.abs() <= 100.0 && p.y.abs() <= 100.0 {
+                    Ok(())
+                } else {
+                    Err(format!(
+                        "the drawn point ({}, {}) is beyond ±100 m",
+                        check::fmt_num(p.x),
+                        check::fmt_num(p.y)
+                    ))
+                }
+            };
+            let (a, b) = (DVec2::from(panel.from_m), DVec2::from(panel.to_m));
+            let d = draw_valid(
+                &mut redraws,
+                &|| what("the occluder's place"),
+                || in_disc(&mut rng, DVec2::ZERO, v.occluder_radius_m),
+                |d| coord(a + *d).and(coord(b + *d)),
+                &fail,
+            )?;
+            panel.from_m = (a + d).to_array();
+            panel.to_m = (b + d).to_array();
+            let mut drawn = DrawnOccluder {
+                from: DrawnPoint::from(a + d),
+                to: DrawnPoint::from(b + d),
+                velocity_mps: None,
+                path: Vec::new(),
+                speed_mps: None,
+            };
+            match motion {
+                sim::OccluderMotion::Still => {}
+                sim::OccluderMotion::Velocity(vel) => {
+                    let c = *vel;
+                    *vel = draw_valid(
+                        &mut redraws,
+                        &|| what("the occluder's velocity"),
+                        || in_disc(&mut rng, c, v.occluder_velocity_mps),
+                        |w| {
+                            if w.x.abs() <= 10.0 && w.y.abs() <= 10.0 {
+                                Ok(())
+                            } else {
+                                Err("a drawn velocity component is beyond ±10 m/s".into())
+                            }
+                        },
+                        &fail,
+                    )?;
+                    drawn.velocity_mps = Some(DrawnPoint::from(*vel));
+                }
+                sim::OccluderMotion::Path { points, speed_mps } => {
+                    for p in points.iter_mut() {
+                        let c = *p;
+                        *p = draw_valid(
+                            &mut redraws,
+                            &|| what("a path point"),
+                            || in_disc(&mut rng, c, v.occluder_radius_m),
+                            |q| coord(*q),
+                            &fail,
+                        )?;
+                        drawn.path.push(DrawnPoint::from(*p));
+                    }
+                    let c = *speed_mps;
+                    let dv = v.occluder_velocity_mps;
+                    *speed_mps = draw_valid(
+                        &mut redraws,
+                        &|| what("the occluder's path speed"),
+                        || {
+                            if dv > 0.0 {
+                                c + rng.random_range(-dv..=dv)
+                            } else {
+                                c
+                            }
+                        },
+                        |s| {
+                            if *s > 0.0 && *s <= 10.0 {
+                                Ok(())
+                            } else {
+                                Err(format!(
+                                    "the drawn speed {} is not in (0, 10] m/s",
+                                    check::fmt_num(*s)
+                                ))
+                            }
+                        },
+                        &fail,
+                    )?;
+                    drawn.speed_mps = Some(*speed_mps);
+                }
+            }
+            occluders.push(drawn);
+        }
+
+        // kicks: velocity or impulse
+        let mut rng = stream("vary-kicks");
+        let mut kicks = Vec::new();
+        for (i, e) in out.world.events.iter_mut().enumerate() {
+            let Event::Kick { kick } = &mut e.event else {
+                continue;
+            };
+            let (c, limit, r, kind) = match *kick {
+                sim::Kick::Velocity(c) => (c, 10.0, v.kick_velocity_mps, "velocity"),
+                sim::Kick::Impulse(c) => (
+                    c,
+                    0.5,
+                    v.kick_velocity_mps * sim::world::BALL_MASS_KG,
+                    "impulse",
+                ),
+            };
+            let drawn = draw_valid(
+                &mut redraws,
+                &|| format!("the kick {kind} of events[{i}] (in firing order)"),
+                || in_disc(&mut rng, c, r),
+                |w| {
+                    let inside = w.x.abs() <= limit && w.y.abs() <= limit;
+                    if inside && (kind == "velocity" || *w != DVec2::ZERO) {
+                        Ok(())
+                    } else {
+                        Err(format!(
+                            "the drawn {kind} ({}, {}) has a component beyond ±{} (or is \
+                             a zero impulse)",
+                            check::fmt_num(w.x),
+                            check::fmt_num(w.y),
+                            check::fmt_num(limit)
+                        ))
+                    }
+                },
+                &fail,
+            )?;
+            *kick = match kick {
+                sim::Kick::Velocity(_) => sim::Kick::Velocity(drawn),
+                sim::Kick::Impulse(_) => sim::Kick::Impulse(drawn),
+            };
+            kicks.push(DrawnKick {
+                kind: kind.to_string(),
+                value: DrawnPoint::from(drawn),
+            });
+        }
+
         out.drawn = Some(Drawn {
             start: DrawnPose::from(&start),
             waypoints: out
@@ -414,6 +602,8 @@ impl Scenario {
                     tour: o.tour.iter().map(|p| p.position.into()).collect(),
                 })
                 .collect(),
+            occluders,
+            kicks,
             redraws,
         });
         Ok(out)
