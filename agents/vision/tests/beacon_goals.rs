@@ -8,39 +8,19 @@
 //! no goal. And a goal seen together with a beacon that has a band of its colour is
 //! still reported, at its distance.
 
-use camera::{CameraModel, CameraPreset, Frame, HeadJoints, SensorControls};
-use field::preset::FieldMap;
-use field::{ObjectKind, ParamValue, Params, Percepts, Pose2, RobotSpec};
+use camera::SensorControls;
+use field::{ObjectKind, ParamValue, Params, Percepts, Pose2};
 use glam::DVec2;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use render::{FrameEffects, Lighting, Renderer, Scene};
+use render::{FrameEffects, Lighting, Scene};
 use vision::{Frontend, Scanlines};
 
-struct Rig {
-    field: FieldMap,
-    cam: CameraModel,
-    half_fov: f64,
-    renderer: Renderer,
-    frame: Frame,
-}
+mod common;
+
+use common::AiboRig as Rig;
 
 impl Rig {
-    fn new() -> Rig {
-        let field = FieldMap::four_legged_2007();
-        let robot = RobotSpec::preset("aibo-ers7").unwrap();
-        let preset = CameraPreset::preset("aibo-ers7").unwrap();
-        let mut cam = CameraModel::for_robot(&preset, &robot);
-        cam.set_pose(HeadJoints::default(), 0.0);
-        Rig {
-            field,
-            cam,
-            half_fov: preset.hfov_deg.to_radians() / 2.0,
-            renderer: Renderer::new(preset.width, preset.height),
-            frame: Frame::new(preset.width, preset.height, preset.colour_space),
-        }
-    }
-
     /// Runs `frames` frames from `pose` (the camera honouring exposure requests, as the
     /// world does) and returns the last frame's percepts.
     fn run(&mut self, calibration: &str, light: Light, pose: Pose2, seed: u64) -> Percepts {

@@ -5,15 +5,18 @@
 //! thesis's −20 % rule, the exposure direction, the front end's quality output, and that
 //! the front end allocates nothing per frame after warm-up.
 
-use camera::{CameraModel, CameraPreset, Frame, HeadJoints, SensorControls};
+use camera::{Frame, SensorControls};
 use field::preset::FieldMap;
-use field::{Material, ObjectKind, ParamValue, Params, Percept, Percepts, Pose2, RobotSpec};
+use field::{Material, ObjectKind, ParamValue, Params, Percept, Percepts, Pose2};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use render::{FrameEffects, Lighting, Renderer, Scene};
+use render::{FrameEffects, Lighting, Scene};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use vision::{ColourClass, Frontend, Scanlines};
+
+mod common;
+use common::AiboRig;
 
 struct Counting;
 
@@ -44,25 +47,14 @@ fn allocations() -> u64 {
 }
 
 struct Rig {
-    field: FieldMap,
-    cam: CameraModel,
-    renderer: Renderer,
-    frame: Frame,
+    aibo: AiboRig,
     rng: ChaCha8Rng,
 }
 
 impl Rig {
     fn new() -> Rig {
-        let field = FieldMap::four_legged_2007();
-        let robot = RobotSpec::preset("aibo-ers7").unwrap();
-        let preset = CameraPreset::preset("aibo-ers7").unwrap();
-        let mut cam = CameraModel::for_robot(&preset, &robot);
-        cam.set_pose(HeadJoints::default(), 0.0);
         Rig {
-            field,
-            cam,
-            renderer: Renderer::new(preset.width, preset.height),
-            frame: Frame::new(preset.width, preset.height, preset.colour_space),
+            aibo: AiboRig::new(),
             rng: ChaCha8Rng::from_seed(field::seed::stream_seed(3, "calibration-test")),
         }
     }
@@ -73,16 +65,16 @@ impl Rig {
                 illuminance,
                 ..Lighting::default()
             },
-            ..Scene::of_field(&self.field)
+            ..Scene::of_field(&self.aibo.field)
         };
-        self.renderer.render(
+        self.aibo.renderer.render(
             &scene,
-            &self.cam,
+            &self.aibo.cam,
             pose,
             sensor,
             &FrameEffects::default(),
             &mut self.rng,
-            &mut self.frame,
+            &mut self.aibo.frame,
         );
     }
 }
@@ -106,15 +98,15 @@ fn goal_rate(mode: &str, illuminance: f64) -> (f64, Vec<f64>) {
     for (x, y, t) in POSES {
         let pose = Pose2::new(x, y, t);
         let mut fe = Frontend::new(&params(mode)).unwrap();
-        let mut det = Scanlines::new(&rig.field, &Params::new()).unwrap();
+        let mut det = Scanlines::new(&rig.aibo.field, &Params::new()).unwrap();
         let mut sensor = SensorControls::default();
         let mut pending: Option<SensorControls> = None;
         let mut out = Percepts::default();
         for _ in 0..12 {
             // like the world: a request applies from the frame after the next
             rig.render(&pose, illuminance, &sensor);
-            let cam = rig.cam;
-            let req = fe.run(&rig.frame, &sensor, &mut out, |seg, out| {
+            let cam = rig.aibo.cam;
+            let req = fe.run(&rig.aibo.frame, &sensor, &mut out, |seg, out| {
                 det.detect_segmented(seg, &cam, out)
             });
             if let Some(p) = pending.take() {
@@ -226,10 +218,10 @@ fn the_front_end_allocates_nothing_per_frame_after_warm_up() {
         let mut rig = Rig::new();
         let pose = Pose2::new(0.8, 0.0, 0.0);
         rig.render(&pose, 1.0, &SensorControls::default());
-        let frame = rig.frame.clone();
-        let cam = rig.cam;
+        let frame = rig.aibo.frame.clone();
+        let cam = rig.aibo.cam;
         let mut fe = Frontend::new(&params(mode)).unwrap();
-        let mut det = Scanlines::new(&rig.field, &Params::new()).unwrap();
+        let mut det = Scanlines::new(&rig.aibo.field, &Params::new()).unwrap();
         let mut out = Percepts::default();
         let sensor = SensorControls::default();
         let mut step = |fe: &mut Frontend, out: &mut Percepts| {

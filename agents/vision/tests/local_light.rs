@@ -5,13 +5,14 @@
 //! whole-frame calibration misses; under uniform light (several levels, several seeds)
 //! the per-cell calibration must segment exactly as the whole-frame one.
 
-use camera::{CameraModel, CameraPreset, Frame, HeadJoints, SensorControls};
-use field::preset::FieldMap;
-use field::{ObjectKind, ParamValue, Params, Percepts, Pose2, RobotSpec};
+use camera::SensorControls;
+use field::{ObjectKind, ParamValue, Params, Percepts, Pose2};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use render::{FrameEffects, Lighting, Renderer, Scene};
+use render::{FrameEffects, Lighting, Scene};
 use vision::{Frontend, Scanlines};
+
+mod common;
 
 fn params(local: bool) -> Params {
     let mut p = Params::new();
@@ -20,28 +21,9 @@ fn params(local: bool) -> Params {
     p
 }
 
-struct Rig {
-    field: FieldMap,
-    cam: CameraModel,
-    renderer: Renderer,
-    frame: Frame,
-}
+use common::AiboRig as Rig;
 
 impl Rig {
-    fn new() -> Rig {
-        let field = FieldMap::four_legged_2007();
-        let robot = RobotSpec::preset("aibo-ers7").unwrap();
-        let preset = CameraPreset::preset("aibo-ers7").unwrap();
-        let mut cam = CameraModel::for_robot(&preset, &robot);
-        cam.set_pose(HeadJoints::default(), 0.0);
-        Rig {
-            field,
-            cam,
-            renderer: Renderer::new(preset.width, preset.height),
-            frame: Frame::new(preset.width, preset.height, preset.colour_space),
-        }
-    }
-
     /// Runs `frames` frames from `pose` under `lighting` (the camera honouring exposure
     /// requests, as the world does) and returns the last frame's percepts and front end.
     fn run(

@@ -6,7 +6,7 @@ use super::{MotionNoise, gate_param};
 use crate::sensor::{SensorModel, could_be};
 use crate::{Belief, Estimate, Localizer, RobotSetup, RobotView};
 use field::params::Real;
-use field::{Landmark, ParamError, Percepts, Pose2, angle_diff};
+use field::{Landmark, ParamError, Percepts, Pose2};
 
 /// An association candidate: Mahalanobis², innovation, measurement Jacobian, S⁻¹.
 type Candidate = (f64, [f64; 2], [[f64; 3]; 2], M2);
@@ -152,15 +152,7 @@ impl Localizer for Ekf {
                 if !m.bearing_ok {
                     continue;
                 }
-                let h = [m.hr, if ro { [0.0; 3] } else { m.hb }];
-                let nu = [
-                    z.range_m - m.r,
-                    if ro {
-                        0.0
-                    } else {
-                        angle_diff(z.bearing_rad, m.b)
-                    },
-                ];
+                let (h, nu) = m.rows(z.range_m, z.bearing_rad, ro);
                 let mut sm = r;
                 for (i, row) in sm.iter_mut().enumerate() {
                     for (j, v) in row.iter_mut().enumerate() {

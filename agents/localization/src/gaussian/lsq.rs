@@ -48,6 +48,30 @@ pub(crate) struct Meas {
     pub bearing_ok: bool,
 }
 
+impl Meas {
+    /// The Jacobian rows and the innovation of a percept `(range_m, bearing_rad)` against
+    /// this expectation: range and bearing, or with `range_only` the bearing row and its
+    /// innovation zeroed (the scalar range update).
+    #[inline]
+    pub fn rows(
+        &self,
+        range_m: f64,
+        bearing_rad: f64,
+        range_only: bool,
+    ) -> ([[f64; 3]; 2], [f64; 2]) {
+        let h = [self.hr, if range_only { [0.0; 3] } else { self.hb }];
+        let nu = [
+            range_m - self.r,
+            if range_only {
+                0.0
+            } else {
+                angle_diff(bearing_rad, self.b)
+            },
+        ];
+        (h, nu)
+    }
+}
+
 /// The measurement model (see [`Meas`]).
 #[inline]
 pub(crate) fn measure(pose: &Pose2, l: DVec2) -> Meas {

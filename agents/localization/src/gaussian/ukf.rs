@@ -306,15 +306,7 @@ impl UkfMht {
             if !m.bearing_ok {
                 continue;
             }
-            let hm = [m.hr, if ro { [0.0; 3] } else { m.hb }];
-            let nu = [
-                z.range_m - m.r,
-                if ro {
-                    0.0
-                } else {
-                    angle_diff(z.bearing_rad, m.b)
-                },
-            ];
+            let (hm, nu) = m.rows(z.range_m, z.bearing_rad, ro);
             let mut s = r;
             for (a, row) in s.iter_mut().enumerate() {
                 for (b, v) in row.iter_mut().enumerate() {

@@ -83,3 +83,36 @@ pub fn render(field: &FieldMap, pose: &Pose2, shot: &Shot<'_>) -> (Frame, Camera
     );
     (frame, cam)
 }
+
+/// The AIBO on the four-legged field with the head level: its camera, a renderer and a
+/// frame of the camera's size, for tests that render many frames from one camera.
+pub struct AiboRig {
+    /// The four-legged 2007 field.
+    pub field: FieldMap,
+    /// The AIBO's camera, head level.
+    pub cam: CameraModel,
+    /// Half the camera's horizontal field of view, rad.
+    pub half_fov: f64,
+    /// A renderer of the camera's size.
+    pub renderer: Renderer,
+    /// A frame of the camera's size and colour space.
+    pub frame: Frame,
+}
+
+impl AiboRig {
+    /// The rig with the AIBO ERS-7's presets.
+    pub fn new() -> AiboRig {
+        let field = FieldMap::four_legged_2007();
+        let robot = RobotSpec::preset("aibo-ers7").unwrap();
+        let preset = CameraPreset::preset("aibo-ers7").unwrap();
+        let mut cam = CameraModel::for_robot(&preset, &robot);
+        cam.set_pose(HeadJoints::default(), 0.0);
+        AiboRig {
+            field,
+            cam,
+            half_fov: preset.hfov_deg.to_radians() / 2.0,
+            renderer: Renderer::new(preset.width, preset.height),
+            frame: Frame::new(preset.width, preset.height, preset.colour_space),
+        }
+    }
+}
