@@ -1,21 +1,25 @@
 #!/usr/bin/env python3
-"""Thesis Tables 6.1-6.9 (GA goal detection) from fieldsim run directories.
+"""Thesis Tables 6.1-6.9 (GA goal and ball detection) from fieldsim run directories.
 
-Usage: scripts/ga_tables.py [--object goal-opp] [--near 1.0] [--far 2.6] LABEL=DIR ...
+Usage: scripts/ga_tables.py [--object goal-opp|ball] [--near 1.0] [--far 2.6] [--paired] LABEL=DIR ...
 
 DIR is a compare output's `<scenario>/<detector>/<localizer>` directory holding
 `seed-*/detections.csv`. Test frames: frames whose `object` row (a `hit` or a `missed`
-row of the goal) has the goal at a true distance in [near, far] m and at least half of it
-visible (`visible_frac` >= 0.5, the harness's visibility criterion). Detections: the `hit`
-rows among them (a goal detection matched to that goal). All seeds are pooled (the thesis
-averages its ten runs; with equal frame counts per seed that is the same mean).
+row of the goal, or of the ball with `--object ball`) has the object at a true distance in
+[near, far] m and at least half of it visible (`visible_frac` >= 0.5, the harness's
+visibility criterion). Detections: the `hit` rows among them (a detection matched to that
+object). All seeds are pooled (the thesis averages its ten runs; with equal frame counts
+per seed that is the same mean).
 
 Prints, per LABEL, three markdown tables:
   * MAE (cm) of the detections with fitness > 0 / 0.25 / 0.5 / 0.75 and their share of
     the test frames (Tables 6.1/6.2, 6.4/6.5, 6.7);
   * share of test frames detected with an error under 100 / 75 / 50 / 30 cm (6.3, 6.6, 6.8);
   * MAE, Sd of the absolute error, shares under 100 / 75 / 50 / 25 cm (6.9).
-Also the per-seed MAE range and the false-positive goal detections.
+Also the per-seed MAE range and the false-positive detections of the object's class
+(`goal` or `ball`). With `--paired`, instead of the tables: the paired per-seed
+differences of the MAE (fitness > 0) of each LABEL against the first one (seeds matched by
+their `seed-N` directory), with scripts/paired.py's 95 % bootstrap interval and verdict.
 """
 import csv
 import glob
@@ -23,9 +27,13 @@ import os
 import statistics
 import sys
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from paired import boot, verdict  # noqa: E402
+
 
 def load(d, obj, near, far):
-    errs, frames, false_pos, per_seed = [], 0, 0, []
+    cls = "ball" if obj == "ball" else "goal"
+    errs, frames, false_pos, per_seed = [], 0, 0, {}
     files = sorted(glob.glob(os.path.join(d, "seed-*", "detections.csv")))
     if not files:
         sys.exit(f"no seed-*/detections.csv under {d}")
@@ -33,7 +41,7 @@ def load(d, obj, near, far):
         seed_errs = []
         with open(f) as fh:
             for r in csv.DictReader(fh):
-                if r.get("class") == "goal" and r.get("status") == "false":
+                if r.get("class") == cls and r.get("status") == "false":
                     false_pos += 1
                 if r["object"] != obj or not r["true_dist_m"]:
                     continue
@@ -46,7 +54,7 @@ def load(d, obj, near, far):
                     errs.append((e, float(r["fitness"])))
                     seed_errs.append(e)
         if seed_errs:
-            per_seed.append(statistics.fmean(seed_errs))
+            per_seed[os.path.basename(os.path.dirname(f))] = statistics.fmean(seed_errs)
     return errs, frames, false_pos, per_seed, len(files)
 
 
@@ -55,7 +63,7 @@ def fmt(x, nd=2):
 
 
 def main(argv):
-    obj, near, far = "goal-opp", 1.0, 2.6
+    obj, near, far, paired = "goal-opp", 1.0, 2.6, False
     args = []
     i = 0
     while i < len(argv):
@@ -69,6 +77,9 @@ def main(argv):
         elif a == "--far":
             far = float(argv[i + 1])
             i += 2
+        elif a == "--paired":
+            paired = True
+            i += 1
         else:
             args.append(a)
             i += 1
@@ -77,6 +88,20 @@ def main(argv):
         label, d = a.split("=", 1)
         rows.append((label,) + load(d, obj, near, far))
     print(f"object {obj}, true distance {near}-{far} m, visible >= 50 %\n")
+    if paired:
+        if len(rows) < 2:
+            sys.exit("--paired needs two or more LABEL=DIR")
+        base = rows[0]
+        print(f"| config − {base[0]} | seeds | mean per-seed MAE difference cm | 95 % interval | verdict |")
+        print("|---|---:|---:|---|---|")
+        for label, errs, frames, fp, per_seed, seeds in rows[1:]:
+            # seed order as in scripts/paired.py (by seed number)
+            common = sorted(set(per_seed) & set(base[4]), key=lambda k: int(k.rsplit("-", 1)[1]))
+            if not common:
+                sys.exit(f"{label}: no seed in common with {base[0]}")
+            m, lo, hi = boot([per_seed[k] - base[4][k] for k in common])
+            print(f"| {label} | {len(common)} | {m:+.2f} | [{lo:+.2f}, {hi:+.2f}] | {verdict(lo, hi)} |")
+        return
     print("| config | seeds | test frames | MAE cm fit>0 | >0.25 | >0.5 | >0.75 | frames % fit>0 | >0.25 | >0.5 | >0.75 |")
     print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for label, errs, frames, fp, per_seed, seeds in rows:
@@ -95,17 +120,18 @@ def main(argv):
              for c in (100, 75, 50, 30)]
         print(f"| {label} | " + " | ".join(fmt(x) for x in u) + " |")
     print()
-    print("| config | MAE cm | Sd cm | under 100 cm % | 75 cm | 50 cm | 25 cm | per-seed MAE min–max | false goal detections |")
+    cls = "ball" if obj == "ball" else "goal"
+    print(f"| config | MAE cm | Sd cm | under 100 cm % | 75 cm | 50 cm | 25 cm | per-seed MAE min–max | false {cls} detections |")
     print("|---|---:|---:|---:|---:|---:|---:|---|---:|")
     for label, errs, frames, fp, per_seed, seeds in rows:
         e = [x for x, _ in errs]
         mae = statistics.fmean(e) if e else None
         sd = statistics.pstdev(e) if len(e) > 1 else None
         u = [100.0 * sum(1 for x in e if x < c) / frames if frames else None for c in (100, 75, 50, 25)]
-        rng = f"{min(per_seed):.1f}–{max(per_seed):.1f}" if per_seed else "–"
+        ps = list(per_seed.values())
+        rng = f"{min(ps):.1f}–{max(ps):.1f}" if ps else "–"
         print(f"| {label} | {fmt(mae)} | {fmt(sd)} | " + " | ".join(fmt(x, 1) for x in u)
               + f" | {rng} | {fp} |")
-
 
 if __name__ == "__main__":
     main(sys.argv[1:])
