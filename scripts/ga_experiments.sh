@@ -36,6 +36,16 @@ ball() { SCN=$SCB; run "$@"; SCN=; }
 ball ball-exp1 ga-ball
 ball ball-exp2 ga-ball derived_beta=true
 for mw in 0.0 0.25 0.75; do ball "ball-mw-$mw" ga-ball "mw=$mw"; done
+# Tables 6.4-6.6 with head-encoder (joint-angle) noise: the goal scenario with
+# [sensor] head_encoder_sigma_deg = 1 and 2, beta evolved vs derived (not in the thesis)
+for s in 1 2; do
+    mkdir -p "$O"
+    enc="$O/ga_goal_approach_enc$s.toml"
+    { cat "$SC"; printf '\n[sensor]\nhead_encoder_sigma_deg = %s\n' "$s"; } > "$enc"
+    SCN=$enc run "enc$s-evolved" ga-panmictic-restarts
+    SCN=$enc run "enc$s-derived" ga-panmictic-restarts derived_beta=true
+    SCN=
+done
 
 D=ga_goal_approach
 T=scripts/ga_tables.py
@@ -112,3 +122,12 @@ python3 $T --object ball --near 1.25 --far 1.75 --paired \
     "MW 0.25=$O/ball-mw-0.25/$DB/ga-ball/odometry" \
     "MW 0.50=$O/ball-exp1/$DB/ga-ball/odometry" \
     "MW 0.75=$O/ball-mw-0.75/$DB/ga-ball/odometry"
+echo
+echo "## Tables 6.4-6.6 with head-encoder noise (sigma 1 and 2 deg): beta evolved vs derived"
+for s in 1 2; do
+    E=ga_goal_approach_enc$s
+    python3 $T "evolved, sigma $s deg=$O/enc$s-evolved/$E/ga-panmictic-restarts/odometry" \
+        "derived, sigma $s deg=$O/enc$s-derived/$E/ga-panmictic-restarts/odometry"
+    python3 $T --paired "evolved, sigma $s deg=$O/enc$s-evolved/$E/ga-panmictic-restarts/odometry" \
+        "derived, sigma $s deg=$O/enc$s-derived/$E/ga-panmictic-restarts/odometry"
+done
