@@ -8,13 +8,12 @@
 //! no goal. And a goal seen together with a beacon that has a band of its colour is
 //! still reported, at its distance.
 
-use camera::SensorControls;
 use field::{ObjectKind, ParamValue, Params, Percepts, Pose2};
 use glam::DVec2;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use render::{FrameEffects, Lighting, Scene};
-use vision::{Frontend, Scanlines};
+use render::{FrameEffects, Lighting};
+use vision::Frontend;
 
 mod common;
 
@@ -24,13 +23,10 @@ impl Rig {
     /// Runs `frames` frames from `pose` (the camera honouring exposure requests, as the
     /// world does) and returns the last frame's percepts.
     fn run(&mut self, calibration: &str, light: Light, pose: Pose2, seed: u64) -> Percepts {
-        let scene = Scene {
-            lighting: Lighting {
-                illuminance: light.illuminance,
-                colour_temperature_k: light.kelvin,
-                ..Lighting::default()
-            },
-            ..Scene::of_field(&self.field)
+        let lighting = Lighting {
+            illuminance: light.illuminance,
+            colour_temperature_k: light.kelvin,
+            ..Lighting::default()
         };
         let effects = FrameEffects {
             head_yaw_rate_rps: light.head_yaw_rate_rps,
@@ -40,30 +36,7 @@ impl Rig {
         p.set("calibration", ParamValue::Str(calibration.into()));
         let mut rng = ChaCha8Rng::from_seed(field::seed::stream_seed(seed, "beacon-goals-test"));
         let mut fe = Frontend::new(&p).unwrap();
-        let mut det = Scanlines::new(&self.field, &Params::new()).unwrap();
-        let mut out = Percepts::default();
-        let mut sensor = SensorControls::default();
-        let mut pending: Option<SensorControls> = None;
-        for _ in 0..6 {
-            self.renderer.render(
-                &scene,
-                &self.cam,
-                &pose,
-                &sensor,
-                &effects,
-                &mut rng,
-                &mut self.frame,
-            );
-            let cam = self.cam;
-            let req = fe.run(&self.frame, &sensor, &mut out, |seg, out| {
-                det.detect_segmented(seg, &cam, out)
-            });
-            if let Some(p) = pending.take() {
-                sensor = p;
-            }
-            pending = req.or(pending);
-        }
-        out
+        self.settle(lighting, &effects, pose, &mut rng, &mut fe, 6)
     }
 
     /// Bearing of a field point from the camera at `pose`, and whether it is in view with

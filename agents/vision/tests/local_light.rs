@@ -5,12 +5,11 @@
 //! whole-frame calibration misses; under uniform light (several levels, several seeds)
 //! the per-cell calibration must segment exactly as the whole-frame one.
 
-use camera::SensorControls;
 use field::{ObjectKind, ParamValue, Params, Percepts, Pose2};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use render::{FrameEffects, Lighting, Scene};
-use vision::{Frontend, Scanlines};
+use render::{FrameEffects, Lighting};
+use vision::Frontend;
 
 mod common;
 
@@ -34,35 +33,16 @@ impl Rig {
         seed: u64,
         frames: usize,
     ) -> (Percepts, Frontend) {
-        let scene = Scene {
-            lighting,
-            ..Scene::of_field(&self.field)
-        };
         let mut rng = ChaCha8Rng::from_seed(field::seed::stream_seed(seed, "local-light-test"));
         let mut fe = Frontend::new(&params(local)).unwrap();
-        let mut det = Scanlines::new(&self.field, &Params::new()).unwrap();
-        let mut out = Percepts::default();
-        let mut sensor = SensorControls::default();
-        let mut pending: Option<SensorControls> = None;
-        for _ in 0..frames {
-            self.renderer.render(
-                &scene,
-                &self.cam,
-                &pose,
-                &sensor,
-                &FrameEffects::default(),
-                &mut rng,
-                &mut self.frame,
-            );
-            let cam = self.cam;
-            let req = fe.run(&self.frame, &sensor, &mut out, |seg, out| {
-                det.detect_segmented(seg, &cam, out)
-            });
-            if let Some(p) = pending.take() {
-                sensor = p;
-            }
-            pending = req.or(pending);
-        }
+        let out = self.settle(
+            lighting,
+            &FrameEffects::default(),
+            pose,
+            &mut rng,
+            &mut fe,
+            frames,
+        );
         (out, fe)
     }
 }

@@ -6,11 +6,12 @@
 
 use camera::{CameraModel, CameraPreset, Frame, HeadJoints, SensorControls};
 use field::preset::FieldMap;
-use field::{Pose2, RobotSpec};
+use field::{Params, Percepts, Pose2, RobotSpec};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use render::SceneRobot;
 use render::{FrameEffects, Lighting, Renderer, Scene};
+use vision::{Frontend, Scanlines};
 
 /// What to render: everything but the field and the pose has a default.
 pub struct Shot<'a> {
@@ -114,5 +115,49 @@ impl AiboRig {
             renderer: Renderer::new(preset.width, preset.height),
             frame: Frame::new(preset.width, preset.height, preset.colour_space),
         }
+    }
+}
+
+impl AiboRig {
+    /// Runs `frames` frames from `pose` under `lighting` and `effects` through `fe` and
+    /// `scanlines` (the camera honouring the front end's exposure requests one frame late,
+    /// as the world does), the image noise from `rng`; returns the last frame's percepts.
+    pub fn settle(
+        &mut self,
+        lighting: Lighting,
+        effects: &FrameEffects,
+        pose: Pose2,
+        rng: &mut ChaCha8Rng,
+        fe: &mut Frontend,
+        frames: usize,
+    ) -> Percepts {
+        let scene = Scene {
+            lighting,
+            ..Scene::of_field(&self.field)
+        };
+        let mut det = Scanlines::new(&self.field, &Params::new()).unwrap();
+        let mut out = Percepts::default();
+        let mut sensor = SensorControls::default();
+        let mut pending: Option<SensorControls> = None;
+        for _ in 0..frames {
+            self.renderer.render(
+                &scene,
+                &self.cam,
+                &pose,
+                &sensor,
+                effects,
+                rng,
+                &mut self.frame,
+            );
+            let cam = self.cam;
+            let req = fe.run(&self.frame, &sensor, &mut out, |seg, out| {
+                det.detect_segmented(seg, &cam, out)
+            });
+            if let Some(p) = pending.take() {
+                sensor = p;
+            }
+            pending = req.or(pending);
+        }
+        out
     }
 }
