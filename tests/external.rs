@@ -316,10 +316,9 @@ fn schema() -> serde_json::Value {
     serde_json::from_str(SCHEMA).expect("the schema is JSON")
 }
 
-#[test]
-fn the_harness_messages_validate_against_the_schema() {
-    // the messages as the harness writes them, captured by a client that logs its input
-    let d = common::scratch("external", "schema");
+/// A localizer client that logs every line the harness writes to `d/in.jsonl` and answers
+/// each frame with the centre spot.
+fn tee_client(d: &std::path::Path) -> PathBuf {
     let client = d.join("tee.py");
     std::fs::write(
         &client,
@@ -334,17 +333,30 @@ fn the_harness_messages_validate_against_the_schema() {
         use std::os::unix::fs::PermissionsExt as _;
         std::fs::set_permissions(&client, std::fs::Permissions::from_mode(0o755)).unwrap();
     }
+    client
+}
+
+/// The lines `tee_client` logged, parsed.
+fn teed(d: &std::path::Path) -> Vec<serde_json::Value> {
+    std::fs::read_to_string(d.join("in.jsonl"))
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect()
+}
+
+#[test]
+fn the_harness_messages_validate_against_the_schema() {
+    // the messages as the harness writes them, captured by a client that logs its input
+    let d = common::scratch("external", "schema");
+    let client = tee_client(&d);
     let sc = scenario("nominal-four-legged-2007", 1.0);
     let name = format!("exec:{}", client.display());
     let o = params(&name, &[("particles", ParamValue::Int(7))]);
     let res = run_all(&sc, "scanlines", std::slice::from_ref(&name), &o);
     assert!(res[0].1.is_ok(), "{:?}", res[0].1);
     let s = schema();
-    let text = std::fs::read_to_string(d.join("in.jsonl")).unwrap();
-    let msgs: Vec<serde_json::Value> = text
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect();
+    let msgs = teed(&d);
     assert_eq!(msgs.len(), 32, "hello, 30 frames, end");
     validate_def(&s, "hello", &msgs[0]).unwrap();
     assert_eq!(msgs[0]["params"], serde_json::json!({"particles": 7}));
@@ -365,6 +377,59 @@ fn the_harness_messages_validate_against_the_schema() {
     validate(&s, &est).unwrap();
     let bad = serde_json::json!({"type": "estimate", "frame": 3, "pose": {"x": 1.0, "y": 2.0}});
     assert!(validate(&s, &bad).is_err());
+}
+
+#[test]
+fn an_external_localizer_is_told_the_game_state_and_where_its_percepts_come_from() {
+    // percept latency of 3 frames, a dropped-frame window (captures 60-74) and an
+    // announced penalty from 4 s: what the built-in localizers get in `RobotView`
+    let text = "field = \"four-legged-2007\"\nduration_s = 8.0\nrender = false\n\
+        [start]\nx_m = -1.5\ny_m = 0.0\n\
+        [tour]\nwaypoints = [ { x_m = 1.2, y_m = 0.9 }, { x_m = 1.5, y_m = -0.9 } ]\n\
+        [sensor]\nlatency_ms = 100.0\n\
+        [[events]]\nat_s = 2.0\nkind = \"drop_frames\"\nduration_s = 0.5\n\
+        [[events]]\nat_s = 4.0\nkind = \"penalty\"\nduration_s = 2.0\nannounced = true\n";
+    let sc = fieldsim::scenario::load_str(text, std::path::Path::new("told.toml"))
+        .unwrap_or_else(|e| panic!("{e}"));
+    let d = common::scratch("external", "told");
+    let name = format!("exec:{}", tee_client(&d).display());
+    let res = run_all(&sc, "oracle", std::slice::from_ref(&name), &BTreeMap::new());
+    assert!(res[0].1.is_ok(), "{:?}", res[0].1);
+    let s = schema();
+    let msgs = teed(&d);
+    let frames: Vec<&serde_json::Value> = msgs[1..msgs.len() - 1].iter().collect();
+    assert_eq!(frames.len(), 240);
+    let penalized: Vec<usize> = (0..frames.len())
+        .filter(|&f| frames[f]["game_state"] == "penalized")
+        .collect();
+    assert!(!penalized.is_empty());
+    let (p0, p1) = (penalized[0], *penalized.last().unwrap());
+    assert_eq!(penalized.len(), p1 - p0 + 1, "one penalty, one block");
+    assert!((119..=121).contains(&p0) && (59..=61).contains(&penalized.len()));
+    let mut delivered = 0;
+    for (f, m) in frames.iter().enumerate() {
+        validate_def(&s, "localizer_frame", m).unwrap();
+        assert_eq!(m["frame"], f as u64);
+        assert!(m["game_state"] == "playing" || m["game_state"] == "penalized");
+        let from = &m["percepts_from"];
+        if from.is_null() {
+            assert!(m["percepts"].as_array().unwrap().is_empty(), "frame {f}");
+            continue;
+        }
+        delivered += 1;
+        // three frames late, stamped with that capture's frame and time
+        let c = from["frame"].as_u64().unwrap() as usize;
+        assert_eq!(c + 3, f, "frame {f}");
+        assert_eq!(from["t_s"], frames[c]["t_s"]);
+        // never a dropped capture, nor one taken while penalized
+        assert!(
+            !(60..75).contains(&c) && !(p0..=p1).contains(&c),
+            "capture {c}"
+        );
+    }
+    // every other capture arrives: 240 frames less 3 in flight at the end, 15 dropped
+    // and the penalized ones
+    assert_eq!(delivered, 240 - 3 - 15 - penalized.len());
 }
 
 #[test]
@@ -421,6 +486,53 @@ fn the_numpy_mcl_client_localizes_and_is_reproducible() {
     let (a, b) = (a[0].1.as_ref().unwrap(), b[0].1.as_ref().unwrap());
     assert_eq!(a.summary.digest, b.summary.digest, "same seed, same run");
     assert!(a.summary.stats.pos_mae_m < 0.2, "{:?}", a.summary.stats);
+}
+
+#[test]
+fn the_numpy_mcl_client_told_of_a_penalty_recovers_on_the_return_spots() {
+    if !numpy_present() {
+        common::tool_missing("numpy (for clients/python/mcl.py)", "pip install numpy");
+        return;
+    }
+    // picked up at 8 s, put down on a touchline at 14 s: with `game_state` the client
+    // re-seeds on the two return spots; without it, it has only its belief from before
+    let sc = |announced: bool| {
+        let text = format!(
+            "field = \"spl-2020\"\nrobot = \"nao-v6\"\nduration_s = 20.0\nrender = false\n\
+             [start]\nx_m = 2.0\ny_m = 1.0\n\
+             [tour]\nwaypoints = [ {{ x_m = 3.0, y_m = -1.5 }}, {{ x_m = 0.5, y_m = 1.5 }} ]\n\
+             [head]\npattern = \"sweep\"\nyaw_amplitude_deg = 80.0\nperiod_s = 5.0\n\
+             [[events]]\nat_s = 8.0\nkind = \"penalty\"\nduration_s = 6.0\nannounced = {announced}\n"
+        );
+        fieldsim::scenario::load_str(&text, std::path::Path::new("told.toml"))
+            .unwrap_or_else(|e| panic!("{e}"))
+    };
+    let py = exec("clients/python/mcl.py");
+    let o = params(&py, &[("particles", ParamValue::Int(300))]);
+    // the mean position error over the 2 s after the return (frames 14-16 s)
+    let after = |announced: bool| {
+        let res = run_all(&sc(announced), "oracle", std::slice::from_ref(&py), &o);
+        let out = res[0].1.as_ref().unwrap_or_else(|e| panic!("{e}"));
+        let err: Vec<f64> = out
+            .frames_csv
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').collect::<Vec<_>>())
+            .filter(|c| {
+                let t: f64 = c[1].parse().unwrap();
+                (14.2..16.2).contains(&t)
+            })
+            .map(|c| c[8].parse::<f64>().unwrap())
+            .collect();
+        assert!(err.len() > 50);
+        err.iter().sum::<f64>() / err.len() as f64
+    };
+    let (told, untold) = (after(true), after(false));
+    assert!(told < 0.3, "told: {told:.3} m after the return");
+    assert!(
+        untold > 2.0 * told,
+        "told {told:.3} m, untold {untold:.3} m"
+    );
 }
 
 /// A linked-in localizer for the library-API test: holds the announced start pose.

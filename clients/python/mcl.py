@@ -9,7 +9,10 @@ robot's axes, are weighted by every landmark percept's range and bearing (an uni
 percept scores its best landmark of the same kind and colour), and are resampled
 (systematic) when the effective sample size drops below half. The estimate is the
 weighted mean (circular mean heading); the reply carries up to 200 particles for
-recordings.
+recordings. When the GameController's `game_state` turns from "penalized" back to
+"playing" (an announced penalty), half the particles are re-seeded at each of the rules'
+two touchline return spots (start_sigma_m, start_sigma_deg around each), as the built-in
+MCL family does.
 
 Parameters (`-p exec:clients/python/mcl.py.KEY=VALUE`): particles (500), sigma_x_per_m
 (0.1), sigma_y_per_m (0.1), sigma_theta_per_deg (0.1), sigma_x_floor_m (0.005),
@@ -49,6 +52,17 @@ def wrap(a):
     return (a + np.pi) % (2.0 * np.pi) - np.pi
 
 
+def return_spots(f):
+    """The rules' two return spots after a penalty (as field::penalty_return_spots): on
+    both touchlines, level with the own penalty mark where the field has one, else halfway
+    between the centre line and the own goal line, facing the field."""
+    goal_line = f["field_length_m"] / 2.0
+    mark = f.get("penalty_mark_distance_m", 0.0)
+    x = -(goal_line - mark) if mark > 0.0 else -goal_line / 2.0
+    y = f["field_width_m"] / 2.0 - f["line_width_m"] / 2.0
+    return [(x, y, -math.pi / 2.0), (x, -y, math.pi / 2.0)]
+
+
 class Mcl:
     def __init__(self, hello):
         params = hello.get("params", {})
@@ -77,6 +91,19 @@ class Mcl:
                           * self.rng.standard_normal(self.n))
         self.w = np.full(self.n, 1.0 / self.n)
         self.resets = 0
+        self.spots = return_spots(f)
+
+    def put_down(self):
+        """Told it was unpenalized: it stands on one of the two return spots."""
+        s, st = self.p["start_sigma_m"], math.radians(self.p["start_sigma_deg"])
+        half = self.n // 2
+        for k, (sx, sy, stheta) in enumerate(self.spots):
+            sl = slice(0, half) if k == 0 else slice(half, self.n)
+            m = sl.stop - sl.start
+            self.x[sl] = sx + s * self.rng.standard_normal(m)
+            self.y[sl] = sy + s * self.rng.standard_normal(m)
+            self.t[sl] = wrap(stheta + st * self.rng.standard_normal(m))
+        self.w = np.full(self.n, 1.0 / self.n)
 
     def kind_of(self, lm):
         return next(iter(lm["kind"]))
@@ -170,10 +197,15 @@ def main():
         send({"type": "error", "message": str(e)})
         return 1
     send({"type": "ready", "protocol": PROTOCOL})
+    penalized = False
     for line in sys.stdin:
         msg = json.loads(line)
         if msg["type"] == "end":
             break
+        now = msg.get("game_state") == "penalized"
+        if penalized and not now:
+            mcl.put_down()
+        penalized = now
         mcl.predict(msg["odometry"])
         mcl.update(msg["percepts"])
         send(mcl.estimate(msg["frame"]))

@@ -5,10 +5,11 @@
 //! run with it.
 
 use super::Session;
-use super::protocol::{EstimateReply, LocalizerFrame, Reply, Role};
+use super::protocol::{CaptureMsg, EstimateReply, GameStateMsg, LocalizerFrame, Reply, Role};
 use camera::HeadJoints;
 use field::{Percepts, Pose2};
 use localization::{Belief, Estimate, Localizer, LocalizerStats, RobotSetup, RobotView};
+use robot::GameState;
 
 /// A localizer served by the program of an `exec:PATH` name.
 pub struct ExecLocalizer {
@@ -17,6 +18,8 @@ pub struct ExecLocalizer {
     t_s: f64,
     fallen: bool,
     head: HeadJoints,
+    percepts_from: Option<CaptureMsg>,
+    game_state: GameStateMsg,
     frame_dt_s: f64,
     observed: bool,
     odometry: Pose2,
@@ -39,6 +42,8 @@ impl ExecLocalizer {
             t_s: 0.0,
             fallen: false,
             head: HeadJoints::default(),
+            percepts_from: None,
+            game_state: GameStateMsg::Playing,
             frame_dt_s: 1.0 / setup.frame_rate_hz,
             observed: false,
             odometry: Pose2::IDENTITY,
@@ -103,6 +108,14 @@ impl Localizer for ExecLocalizer {
         self.t_s = view.t_s;
         self.fallen = view.fallen;
         self.head = view.head;
+        self.percepts_from = view.percepts_from.map(|c| CaptureMsg {
+            frame: c.frame_index,
+            t_s: c.t_s,
+        });
+        self.game_state = match view.game_state {
+            GameState::Playing => GameStateMsg::Playing,
+            GameState::Penalized => GameStateMsg::Penalized,
+        };
         self.observed = true;
     }
 
@@ -118,6 +131,11 @@ impl Localizer for ExecLocalizer {
             // driven without `observe` (a caller of the trait alone): count frames
             self.t_s = (self.session.frames + 1) as f64 * self.frame_dt_s;
             self.frame = self.session.frames;
+            self.percepts_from = Some(CaptureMsg {
+                frame: self.frame,
+                t_s: self.t_s,
+            });
+            self.game_state = GameStateMsg::Playing;
         }
         self.observed = false;
         let frame = self.frame;
@@ -130,6 +148,8 @@ impl Localizer for ExecLocalizer {
             head: self.head,
             percepts: &percepts.items,
             quality: percepts.quality.as_ref(),
+            percepts_from: self.percepts_from,
+            game_state: self.game_state,
         };
         self.buf.clear();
         serde_json::to_writer(&mut self.buf, &msg).expect("a frame serialises");

@@ -94,6 +94,34 @@ pub struct LocalizerFrame<'a> {
     pub percepts: &'a [Percept],
     /// The frame's quality, when the detector evaluates it.
     pub quality: Option<&'a FrameQuality>,
+    /// The capture the percepts come from (`robot::RobotView::percepts_from`): this
+    /// frame's own, an earlier one under percept latency, or `null` when no percepts
+    /// arrive with this frame (dropped, penalized, or still on their way).
+    pub percepts_from: Option<CaptureMsg>,
+    /// What the GameController tells the robot (`robot::RobotView::game_state`).
+    pub game_state: GameStateMsg,
+}
+
+/// Which camera capture percepts come from: its frame index and capture time
+/// (`robot::Capture`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct CaptureMsg {
+    /// Frame index (0-based).
+    pub frame: u64,
+    /// Time of capture, seconds.
+    pub t_s: f64,
+}
+
+/// The robot's game state as the GameController announces it (`robot::GameState`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GameStateMsg {
+    /// On the field (or penalized without being told).
+    Playing,
+    /// Told it is penalized: it is off the field. The first frame `playing` again is the
+    /// one on which it has been put down on a touchline return spot (which one it is not
+    /// told).
+    Penalized,
 }
 
 /// The image of a detector frame: its size, colour space and the byte count of the raw
