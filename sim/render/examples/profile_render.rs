@@ -2,9 +2,9 @@
 //! (`valgrind --tool=callgrind target/release/examples/profile_render aibo 200`) or for a
 //! profiler. Cases: `aibo` (208 × 160), `aibo-blur` (the same with the head turning at
 //! 2 rad/s), `aibo-flat` and `aibo-flat-blur` (the same under uniform light, as in every
-//! suite scenario but one), `nao` (320 × 240 on spl-2020). Prints a checksum of the last frame so that
-//! two builds can be compared for identical output, and the median and minimum wall time per
-//! frame (`scripts/measure_speed.sh`).
+//! suite scenario but one), `nao` (320 × 240 on spl-2020). Prints a checksum of the last
+//! frame and one of all frames, so that two builds can be compared for identical output,
+//! and the median and minimum wall time per frame (`scripts/measure_speed.sh`).
 
 use camera::SensorControls;
 use camera::{CameraModel, CameraPreset, Frame, HeadJoints};
@@ -81,6 +81,7 @@ fn main() {
     // wall time per frame (median and minimum; on a shared machine the minimum is the
     // least disturbed, under callgrind neither means anything)
     let mut us = Vec::with_capacity(n);
+    let mut all = 0u64;
     for _ in 0..n {
         let t0 = std::time::Instant::now();
         renderer.render(
@@ -93,6 +94,9 @@ fn main() {
             &mut frame,
         );
         us.push(t0.elapsed().as_secs_f64() * 1e6);
+        all = frame.data.iter().fold(all.rotate_left(1), |h, &b| {
+            h.wrapping_mul(1_099_511_628_211) ^ u64::from(b)
+        });
     }
     us.sort_by(f64::total_cmp);
     let (median, min) = us
@@ -102,7 +106,7 @@ fn main() {
         h.wrapping_mul(1_099_511_628_211) ^ u64::from(b)
     });
     println!(
-        "{case} ({}x{}): {n} frames, checksum of the last {sum:016x}; µs per frame (median / min): {median:.1} / {min:.1}",
+        "{case} ({}x{}): {n} frames, checksum of the last {sum:016x} (of all {all:016x}); µs per frame (median / min): {median:.1} / {min:.1}",
         preset.width, preset.height
     );
 }

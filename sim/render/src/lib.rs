@@ -258,6 +258,9 @@ pub struct Renderer {
     field: Option<FieldMap>,
     lines: Vec<LineSegment>,
     marks: Vec<DVec2>,
+    /// The centre circle's inner and outer points at the segment angles, the first repeated
+    /// at the end (none without a circle).
+    circle: Vec<[DVec2; 2]>,
     /// Runs of one surface in the current row: pixels `u0..u1`, and their signal where it
     /// is constant.
     runs: Vec<(usize, usize, Option<[f32; 3]>)>,
@@ -293,7 +296,7 @@ impl Renderer {
             packed: vec![0; w as usize],
             prefix: std::array::from_fn(|_| vec![0.0; MAX_BLUR_FACTOR * w as usize + 9]),
             gauss: light::gauss_table(),
-            tone: Box::new([[1.0, 0.0]; light::LUT_SIZE]),
+            tone: light::ToneLut::new(),
             pad: std::array::from_fn(|_| {
                 vec![0.0; (MAX_BLUR_FACTOR * w as usize + 8).max(w as usize + light::MAX_TAPS + 8)]
             }),
@@ -301,6 +304,7 @@ impl Renderer {
             field: None,
             lines: Vec::new(),
             marks: Vec::new(),
+            circle: Vec::new(),
             runs: Vec::with_capacity(64),
             bruns: Vec::with_capacity(128),
             portable: std::env::var_os("FIELDSIM_RENDER_PORTABLE").is_some(),
@@ -335,6 +339,7 @@ impl Renderer {
             self.field = Some(scene.field.clone());
             self.lines = scene.field.lines();
             self.marks = scene.field.penalty_marks();
+            self.circle = circle_points(scene.field);
         }
         let (_, eye) = camera.world_extrinsics(robot);
         self.build(scene, eye);
@@ -395,17 +400,10 @@ impl Renderer {
         for l in &self.lines {
             self.geom.ground_strip(l.from, l.to, w);
         }
-        let (cc, r) = f.centre_circle();
-        if r > 0.0 {
-            let (ri, ro) = ((r - w / 2.0).max(0.0), r + w / 2.0);
-            let at = |i: usize, rad: f64| {
-                let a = i as f64 * std::f64::consts::TAU / CIRCLE_SEGMENTS as f64;
-                cc + DVec2::new(libm::cos(a), libm::sin(a)) * rad
-            };
-            for i in 0..CIRCLE_SEGMENTS {
-                self.geom
-                    .ground(&[at(i, ri), at(i, ro), at(i + 1, ro), at(i + 1, ri)]);
-            }
+        // the centre circle's ring of quads, from the points made with the field
+        for q in self.circle.windows(2) {
+            let ([ri0, ro0], [ri1, ro1]) = (q[0], q[1]);
+            self.geom.ground(&[ri0, ro0, ro1, ri1]);
         }
         for &m in &self.marks {
             let d = DVec2::new(PENALTY_MARK_SIZE_M / 2.0, 0.0);
@@ -666,15 +664,21 @@ impl Renderer {
         if !self.portable
             && let Some(simd) = pulp::x86::V3::try_new()
         {
-            simd.vectorize(|| self.shade_rows_impl(rows, rng, out));
+            simd.vectorize(|| self.shade_rows_impl(rows, rng, out, Some(simd)));
             return;
         }
-        self.shade_rows_impl(rows, rng, out);
+        self.shade_rows_impl(rows, rng, out, None);
     }
 
     /// The rows (inlined into each copy of [`Renderer::shade_rows`]).
     #[inline(always)]
-    fn shade_rows_impl(&mut self, rows: &Rows, rng: &mut ChaCha8Rng, out: &mut [u8]) {
+    fn shade_rows_impl(
+        &mut self,
+        rows: &Rows,
+        rng: &mut ChaCha8Rng,
+        out: &mut [u8],
+        simd: Option<row::Simd>,
+    ) {
         let Rows {
             mut rays,
             fwd,
@@ -705,7 +709,7 @@ impl Renderer {
             let mut u0 = 0;
             while u0 < w {
                 let id = self.rid[u0];
-                let u1 = u0 + self.rid[u0..].iter().take_while(|&&x| x == id).count();
+                let u1 = run_end(&self.rid, u0);
                 let id = usize::from(id);
                 let id = if id < nsurf { id } else { 0 };
                 let s = self.lin[id];
@@ -748,7 +752,7 @@ impl Renderer {
                 let noise = &self.gauss[off + ch * w..off + (ch + 1) * w];
                 let g = &mut self.grow[ch];
                 if blurred && !by_kernel {
-                    row::tone_row(&self.brow[ch], noise, &self.tone, g);
+                    row::tone_row(&self.brow[ch], noise, &self.tone, g, simd);
                     continue;
                 }
                 // a run of constant signal takes one LUT read (the same bits as one read
@@ -762,7 +766,7 @@ impl Renderer {
                     let (n, g) = (&noise[a..b], &mut g[a..b]);
                     match constant {
                         Some(k) => row::tone_const(k[ch], n, &self.tone, g),
-                        None => row::tone_row(&s[a..b], n, &self.tone, g),
+                        None => row::tone_row(&s[a..b], n, &self.tone, g, simd),
                     }
                 }
             }
@@ -771,6 +775,40 @@ impl Renderer {
             row::convert_row(cs, gr, gg, gb, &mut self.packed, out_row);
         }
     }
+}
+
+/// The centre circle of `f` as [`Renderer::circle`] keeps it: per segment angle
+/// `i · 2π / CIRCLE_SEGMENTS`, `i = 0 ..= CIRCLE_SEGMENTS`, the points on the line's inner
+/// and outer edge.
+fn circle_points(f: &FieldMap) -> Vec<[DVec2; 2]> {
+    let (cc, r) = f.centre_circle();
+    if r <= 0.0 {
+        return Vec::new();
+    }
+    let w = f.line_width_m;
+    let (ri, ro) = ((r - w / 2.0).max(0.0), r + w / 2.0);
+    let at = |i: usize, rad: f64| {
+        let a = i as f64 * std::f64::consts::TAU / CIRCLE_SEGMENTS as f64;
+        cc + DVec2::new(libm::cos(a), libm::sin(a)) * rad
+    };
+    (0..=CIRCLE_SEGMENTS)
+        .map(|i| [at(i, ri), at(i, ro)])
+        .collect()
+}
+
+/// The end of the run of equal ids that starts at `u0 < ids.len()`: sixteen ids at a time
+/// (one vector compare) while they all match, then one at a time.
+#[inline(always)]
+fn run_end(ids: &[u16], u0: usize) -> usize {
+    let id = ids[u0];
+    let mut u1 = u0 + 1;
+    while let Some(c) = ids.get(u1..u1 + 16) {
+        if c.iter().fold(0, |a, &x| a | (x ^ id)) != 0 {
+            break;
+        }
+        u1 += 16;
+    }
+    u1 + ids[u1..].iter().take_while(|&&x| x == id).count()
 }
 
 /// What every row of a frame's shading shares.

@@ -97,19 +97,48 @@ pub(super) const LUT_SIZE: usize = LUT_LEN.next_power_of_two();
 /// clamped up to it, which maps everything below the minimum, and NaN, to bin 0).
 const LUT_FLOOR_BITS: u32 = ((LUT_BASE - 1) as u32) << (23 - MANT_BITS);
 
-/// The tone LUT: per signal bin, `[Γ(s), σ_Γ(s)]` (see [`tone_lut`]).
-pub(super) type ToneLut = [[f32; 2]; LUT_SIZE];
+/// Entries of each of the tone LUT's tables: [`LUT_SIZE`] plus a window's width, so that
+/// the eight entries from any index (`< LUT_SIZE`) on are in the table.
+pub(super) const TONE_LEN: usize = LUT_SIZE + 8;
+
+/// The tone LUT (see [`tone_lut`]) as two tables indexed by the signal bin: `v[i]` = Γ(s),
+/// `s[i]` = σ_Γ(s). Two tables rather than pairs, so that eight neighbouring entries of one
+/// are one vector load (the row kernels' window look-up).
+#[derive(Debug, Clone)]
+pub(super) struct ToneLut {
+    /// Γ per bin.
+    pub v: [f32; TONE_LEN],
+    /// σ_Γ per bin.
+    pub s: [f32; TONE_LEN],
+}
+
+impl ToneLut {
+    /// An unset table (white, noise-free); [`tone_lut`] fills it.
+    pub fn new() -> Box<ToneLut> {
+        Box::new(ToneLut {
+            v: [1.0; TONE_LEN],
+            s: [0.0; TONE_LEN],
+        })
+    }
+}
 
 /// Index into a log-domain LUT for a signal `s` clamped to `[0, 1]` (relative bin width
 /// 1/128; below 2⁻¹⁶ and NaN: bin 0). Branch-free and without integer clamps, so that it
 /// vectorises.
 #[inline(always)]
 pub(super) fn lut_index(s: f32) -> usize {
-    let lo = f32::from_bits(LUT_FLOOR_BITS);
+    let lo = LUT_FLOOR;
     let s = if s > lo { s } else { lo };
     let s = if s < 1.0 { s } else { 1.0 };
-    ((s.to_bits() >> (23 - MANT_BITS)) - (LUT_BASE as u32 - 1)) as usize & (LUT_SIZE - 1)
+    ((s.to_bits() >> LUT_SHIFT) - LUT_OFFSET) as usize & (LUT_SIZE - 1)
 }
+
+/// [`lut_index`]'s lower clamp: the largest signal below the LUT's minimum.
+pub(super) const LUT_FLOOR: f32 = f32::from_bits(LUT_FLOOR_BITS);
+/// [`lut_index`]'s shift of the clamped signal's bits.
+pub(super) const LUT_SHIFT: u32 = 23 - MANT_BITS;
+/// [`lut_index`]'s offset subtracted after the shift (bin 0 for [`LUT_FLOOR`]).
+pub(super) const LUT_OFFSET: u32 = LUT_BASE as u32 - 1;
 
 /// The signal a LUT bin stands for (its geometric middle).
 fn lut_value(i: usize) -> f64 {
@@ -136,11 +165,12 @@ fn gamma(s: f64) -> f64 {
 /// (shot noise: variance ∝ photo-electrons, amplified by the gain; read noise: ∝ gain).
 /// The secant (not the tangent) of Γ keeps the noise finite at black.
 pub(super) fn tone_lut(out: &mut ToneLut, shot: f64, read: f64, gain: f64) {
-    for (i, v) in out.iter_mut().enumerate().take(LUT_LEN) {
+    for i in 0..LUT_LEN {
         let s = lut_value(i);
         let sigma = (shot.max(0.0) * gain * s + (read * gain) * (read * gain)).sqrt();
         let g = gamma(s);
-        *v = [g as f32, (gamma(s + sigma) - g) as f32];
+        out.v[i] = g as f32;
+        out.s[i] = (gamma(s + sigma) - g) as f32;
     }
 }
 

@@ -88,41 +88,132 @@ pub(crate) fn ground_light(
     }
 }
 
+/// The vector unit the row kernels use beyond what the compiler emits from plain loops:
+/// on x86-64 with AVX2 the `pulp` token of [`crate::Renderer::shade_rows`] (its in-register
+/// permute serves the tone LUT's window look-up); elsewhere there is none.
+#[cfg(target_arch = "x86_64")]
+pub(crate) type Simd = pulp::x86::V3;
+/// The vector unit the row kernels use beyond plain loops: none on this architecture.
+#[cfg(not(target_arch = "x86_64"))]
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Simd {}
+
 /// Tone mapping with noise for one channel of constant signal `s`: [`tone_row`] with one
 /// LUT read for the whole run (the same bits as one read per pixel).
 #[inline(always)]
 pub(crate) fn tone_const(s: f32, noise: &[f32], tone: &light::ToneLut, out: &mut [f32]) {
-    let [gv, gs] = tone[light::lut_index(s)];
+    let i = light::lut_index(s);
+    let (gv, gs) = (tone.v[i], tone.s[i]);
     for (o, &n) in out.iter_mut().zip(noise) {
         *o = clampf(gv + gs * n, 0.0, 1.0);
     }
 }
 
+/// The LUT entries of eight bin indices (each `< LUT_SIZE`), one read per index and table.
+#[inline(always)]
+fn lut_scalar(idx: &[u32; 8], tone: &light::ToneLut) -> ([f32; 8], [f32; 8]) {
+    let (mut v, mut s) = ([0.0f32; 8], [0.0f32; 8]);
+    for ((v, s), &i) in v.iter_mut().zip(&mut s).zip(idx) {
+        *v = tone.v[i as usize];
+        *s = tone.s[i as usize];
+    }
+    (v, s)
+}
+
+/// Eight pixels of [`tone_row`] in AVX2 registers: the bin indices as [`light::lut_index`]
+/// computes them (the same selects, as `max`/`min` with the operands in the order that
+/// keeps its results for NaN and −0.0), the table reads as one window of eight neighbouring
+/// entries per table permuted in registers where every index lies in the window that
+/// starts at the smaller of the first and the last index (in a row of slowly varying
+/// signal, the common case), else one scalar read per index, and the noise and clamps
+/// as `clampf` does them (`max(0, x)` keeps x for NaN and −0.0 as `x < 0 ? 0 : x` does).
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn tone_chunk(simd: Simd, s8: &[f32], n8: &[f32], tone: &light::ToneLut, o8: &mut [f32]) {
+    use core::arch::x86_64::{__m256, __m256i};
+    let (Ok(s8), Ok(n8), Ok(o8)) = (
+        <&[f32; 8]>::try_from(s8),
+        <&[f32; 8]>::try_from(n8),
+        <&mut [f32; 8]>::try_from(o8),
+    ) else {
+        return;
+    };
+    let (avx, avx2) = (simd.avx, simd.avx2);
+    let s: __m256 = pulp::cast(*s8);
+    let s = avx._mm256_max_ps(s, avx._mm256_set1_ps(light::LUT_FLOOR));
+    let s = avx._mm256_min_ps(s, avx._mm256_set1_ps(1.0));
+    let bits = avx2._mm256_srli_epi32::<{ light::LUT_SHIFT as i32 }>(avx._mm256_castps_si256(s));
+    let idx = avx2._mm256_and_si256(
+        avx2._mm256_sub_epi32(bits, avx._mm256_set1_epi32(light::LUT_OFFSET as i32)),
+        avx._mm256_set1_epi32((light::LUT_SIZE - 1) as i32),
+    );
+    let i0 = avx2._mm256_extract_epi32::<0>(idx) as u32;
+    let i7 = avx2._mm256_extract_epi32::<7>(idx) as u32;
+    let base = i0.min(i7);
+    let rel: __m256i = avx2._mm256_sub_epi32(idx, avx._mm256_set1_epi32(base as i32));
+    // every lane in 0..8: no bit above the lowest three (a negative lane has them all);
+    // base < LUT_SIZE, so the window lies in the tables (TONE_LEN = LUT_SIZE + 8)
+    let b = base as usize;
+    let window = (avx._mm256_testz_si256(rel, avx._mm256_set1_epi32(!7)) != 0)
+        .then(|| {
+            let wv: [f32; 8] = tone.v.get(b..b + 8)?.try_into().ok()?;
+            let ws: [f32; 8] = tone.s.get(b..b + 8)?.try_into().ok()?;
+            Some((wv, ws))
+        })
+        .flatten();
+    let (gv, gs): (__m256, __m256) = match window {
+        Some((wv, ws)) => (
+            avx2._mm256_permutevar8x32_ps(pulp::cast(wv), rel),
+            avx2._mm256_permutevar8x32_ps(pulp::cast(ws), rel),
+        ),
+        None => {
+            let (v, s) = lut_scalar(&pulp::cast(idx), tone);
+            (pulp::cast(v), pulp::cast(s))
+        }
+    };
+    let x = avx._mm256_add_ps(gv, avx._mm256_mul_ps(gs, pulp::cast(*n8)));
+    let x = avx._mm256_max_ps(avx._mm256_set1_ps(0.0), x);
+    let x = avx._mm256_min_ps(avx._mm256_set1_ps(1.0), x);
+    *o8 = pulp::cast(x);
+}
+
 /// Tone mapping with noise for one channel: `clamp(Γ(s) + σ_Γ(s) · n, 0, 1)` with `Γ`, `σ_Γ`
 /// from the LUT bin of `clamp(s, 0, 1)`. Eight pixels at a time: the bin indices and the
-/// arithmetic are vector operations, only the table reads are scalar.
+/// arithmetic are vector operations; the table reads are one window of eight entries per
+/// table where the eight bins fall into one (with `simd`), else scalar.
 #[inline(always)]
-pub(crate) fn tone_row(s: &[f32], noise: &[f32], tone: &light::ToneLut, out: &mut [f32]) {
+pub(crate) fn tone_row(
+    s: &[f32],
+    noise: &[f32],
+    tone: &light::ToneLut,
+    out: &mut [f32],
+    simd: Option<Simd>,
+) {
     let n = s.len().min(noise.len()).min(out.len());
     let (s, noise, out) = (&s[..n], &noise[..n], &mut out[..n]);
     let one = |s: f32, n: f32| {
-        let [gv, gs] = tone[light::lut_index(s)];
-        clampf(gv + gs * n, 0.0, 1.0)
+        let i = light::lut_index(s);
+        clampf(tone.v[i] + tone.s[i] * n, 0.0, 1.0)
     };
     let mut sc = s.chunks_exact(8);
     let mut nc = noise.chunks_exact(8);
     let mut oc = out.chunks_exact_mut(8);
     for ((s8, n8), o8) in (&mut sc).zip(&mut nc).zip(&mut oc) {
-        let mut idx = [0usize; 8];
-        for (i, &s) in idx.iter_mut().zip(s8) {
-            *i = light::lut_index(s);
-        }
-        let mut t = [[0.0f32; 2]; 8];
-        for (t, &i) in t.iter_mut().zip(&idx) {
-            *t = tone[i];
-        }
-        for ((o, t), &n) in o8.iter_mut().zip(&t).zip(n8) {
-            *o = clampf(t[0] + t[1] * n, 0.0, 1.0);
+        match simd {
+            #[cfg(target_arch = "x86_64")]
+            Some(simd) => tone_chunk(simd, s8, n8, tone, o8),
+            #[cfg(not(target_arch = "x86_64"))]
+            Some(never) => match never {},
+            None => {
+                let mut idx = [0u32; 8];
+                for (i, &s) in idx.iter_mut().zip(s8) {
+                    *i = light::lut_index(s) as u32;
+                }
+                let (gv, gs) = lut_scalar(&idx, tone);
+                for (((o, &v), &sg), &n) in o8.iter_mut().zip(&gv).zip(&gs).zip(n8) {
+                    *o = clampf(v + sg * n, 0.0, 1.0);
+                }
+            }
         }
     }
     for ((o, &s), &n) in oc
@@ -171,17 +262,25 @@ pub(crate) fn convert_row(
         let cr = q(mr[0] * r + mr[1] * g + mr[2] * b + mr[3]);
         packed[i] = y | (cb << 8) | (cr << 16);
     }
-    // four-byte stores at a three-byte stride: each overwrites the next pixel's first
-    // byte, which that pixel's own store then writes; the last pixel stores three bytes
+    // four pixels (their low three bytes) into three little-endian words, then the rest
+    // one pixel at a time
     let n = n.min(out.len() / 3);
-    if n == 0 {
-        return;
+    let (out, packed) = (&mut out[..3 * n], &packed[..n]);
+    let mut oc = out.chunks_exact_mut(12);
+    let mut pc = packed.chunks_exact(4);
+    for (o, p) in (&mut oc).zip(&mut pc) {
+        let words = [
+            p[0] | (p[1] << 24),
+            (p[1] >> 8) | (p[2] << 16),
+            (p[2] >> 16) | (p[3] << 8),
+        ];
+        for (o, w) in o.chunks_exact_mut(4).zip(words) {
+            o.copy_from_slice(&w.to_le_bytes());
+        }
     }
-    let out = &mut out[..3 * n];
-    for (i, &p) in packed[..n - 1].iter().enumerate() {
-        out[3 * i..3 * i + 4].copy_from_slice(&p.to_le_bytes());
+    for (o, &p) in oc.into_remainder().chunks_exact_mut(3).zip(pc.remainder()) {
+        o.copy_from_slice(&p.to_le_bytes()[..3]);
     }
-    out[3 * (n - 1)..].copy_from_slice(&packed[n - 1].to_le_bytes()[..3]);
 }
 
 #[cfg(test)]
@@ -247,21 +346,34 @@ mod tests {
         assert_eq!(light::lut_index(0.0), 0);
     }
 
+    /// The vector tone row (window look-ups where the CPU has AVX2, scalar reads
+    /// elsewhere) gives the bits of its scalar tail, one pixel at a time, on a fast-varying
+    /// signal (windows miss) and a slow ramp with its bin steps (windows hit).
     #[test]
     fn vector_tone_row_equals_its_scalar_tail() {
-        let mut tone = Box::new([[0.0f32; 2]; light::LUT_SIZE]);
+        let mut tone = light::ToneLut::new();
         light::tone_lut(&mut tone, 0.01, 0.004, 1.0);
-        let s: Vec<f32> = (0..203)
+        let fast: Vec<f32> = (0..203)
             .map(|i| libm::sinf(i as f32 * 0.37).abs() * 1.2 - 0.1)
             .collect();
+        let slow: Vec<f32> = (0..203).map(|i| 0.02 + 0.0031 * i as f32).collect();
+        let down: Vec<f32> = slow.iter().rev().copied().collect();
         let noise: Vec<f32> = (0..203).map(|i| libm::cosf(i as f32 * 1.7) * 2.0).collect();
-        let mut whole = vec![0.0; 203];
-        tone_row(&s, &noise, &tone, &mut whole);
-        // one pixel at a time: every call takes the scalar remainder path
-        for i in 0..203 {
-            let mut one = [0.0];
-            tone_row(&s[i..=i], &noise[i..=i], &tone, &mut one);
-            assert_eq!(one[0].to_bits(), whole[i].to_bits(), "pixel {i}");
+        #[cfg(target_arch = "x86_64")]
+        let simds = [None, pulp::x86::V3::try_new()];
+        #[cfg(not(target_arch = "x86_64"))]
+        let simds: [Option<Simd>; 1] = [None];
+        for simd in simds {
+            for s in [&fast, &slow, &down] {
+                let mut whole = vec![0.0; 203];
+                tone_row(s, &noise, &tone, &mut whole, simd);
+                // one pixel at a time: every call takes the scalar remainder path
+                for i in 0..203 {
+                    let mut one = [0.0];
+                    tone_row(&s[i..=i], &noise[i..=i], &tone, &mut one, None);
+                    assert_eq!(one[0].to_bits(), whole[i].to_bits(), "pixel {i}");
+                }
+            }
         }
     }
 }
