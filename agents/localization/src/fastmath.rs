@@ -172,19 +172,7 @@ pub(crate) fn combine(a: [f64; LANES]) -> f64 {
 /// (and whether or not the loop is vectorised); not the order of a plain loop.
 #[inline(always)]
 pub(crate) fn sum(a: &[f64]) -> f64 {
-    let mut acc = [0.0; LANES];
-    let chunks = a.chunks_exact(LANES);
-    let tail = chunks.remainder();
-    for c in chunks {
-        for k in 0..LANES {
-            acc[k] += c[k];
-        }
-    }
-    let mut s = combine(acc);
-    for &v in tail {
-        s += v;
-    }
-    s
+    reduce([a], |[a]| a, |s, [a]| s.add(a, s.zero()))
 }
 
 /// The largest of 0 and the non-NaN elements of `a` ([`LANES`] running maxima, so the
@@ -209,44 +197,138 @@ pub(crate) fn max(a: &[f64]) -> f64 {
 /// Σ aᵢ·bᵢ over the shorter length, in the order of [`sum`].
 #[inline(always)]
 pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let n = a.len().min(b.len());
-    let (a, b) = (&a[..n], &b[..n]);
-    let mut acc = [0.0; LANES];
-    let ca = a.chunks_exact(LANES);
-    let cb = b.chunks_exact(LANES);
-    let (ta, tb) = (ca.remainder(), cb.remainder());
-    for (x, y) in ca.zip(cb) {
-        for k in 0..LANES {
-            acc[k] += x[k] * y[k];
-        }
-    }
-    let mut s = combine(acc);
-    for (x, y) in ta.iter().zip(tb) {
-        s += x * y;
-    }
-    s
+    reduce([a, b], |[a, b]| a * b, |s, [a, b]| s.mul(a, b))
 }
 
 /// Σ aᵢ·bᵢ·cᵢ (as `(a·b)·c`) over the shortest length, in the order of [`sum`].
 #[inline(always)]
 pub(crate) fn dot3(a: &[f64], b: &[f64], c: &[f64]) -> f64 {
-    let n = a.len().min(b.len()).min(c.len());
-    let (a, b, c) = (&a[..n], &b[..n], &c[..n]);
-    let mut acc = [0.0; LANES];
-    let ca = a.chunks_exact(LANES);
-    let cb = b.chunks_exact(LANES);
-    let cc = c.chunks_exact(LANES);
-    let (ta, tb, tc) = (ca.remainder(), cb.remainder(), cc.remainder());
-    for ((x, y), z) in ca.zip(cb).zip(cc) {
-        for k in 0..LANES {
-            acc[k] += x[k] * y[k] * z[k];
-        }
-    }
+    reduce(
+        [a, b, c],
+        |[a, b, c]| a * b * c,
+        |s, [a, b, c]| s.mul(s.mul(a, b), c),
+    )
+}
+
+/// The fixed-order reduction behind [`sum`], [`dot`] and [`dot3`] over the columns'
+/// common length: element `i`'s term goes into partial sum `i mod 8` over the whole
+/// chunks of eight, the partial sums are combined by [`combine`], then the tail's terms
+/// are added in order. `term` is the term of one element, `term4` the same operations
+/// on four elements at once ([`Quad`]).
+///
+/// With AVX2 the chunks run as two 256-bit vectors of partial sums (sums 0–3 and 4–7)
+/// through `pulp`'s `V3` operations: the same additions and multiplications in the same
+/// order, so the same bits as the portable loop (which the compiler vectorised with
+/// 128-bit registers only).
+#[inline(always)]
+#[allow(clippy::needless_range_loop)] // the index picks one element of each column
+pub(crate) fn reduce<const K: usize>(
+    cols: [&[f64]; K],
+    term: impl Fn([f64; K]) -> f64,
+    term4: impl Fn(Quad, [Quad4; K]) -> Quad4,
+) -> f64 {
+    let n = cols.iter().map(|c| c.len()).min().unwrap_or(0);
+    let cols = cols.map(|c| &c[..n]);
+    let whole = n - n % LANES;
+    let acc = reduce_chunks(cols.map(|c| &c[..whole]), &term, term4);
     let mut s = combine(acc);
-    for ((x, y), z) in ta.iter().zip(tb).zip(tc) {
-        s += x * y * z;
+    for i in whole..n {
+        s += term(std::array::from_fn(|c| cols[c][i]));
     }
     s
+}
+
+/// Four `f64` lanes of [`Quad`]'s operations.
+#[cfg(target_arch = "x86_64")]
+pub(crate) type Quad4 = pulp::f64x4;
+/// Four `f64` lanes of [`Quad`]'s operations.
+#[cfg(not(target_arch = "x86_64"))]
+pub(crate) type Quad4 = [f64; 4];
+
+/// Lane-wise operations on four `f64` ([`Quad4`]) for the terms of [`reduce`]: AVX2
+/// instructions where the CPU has them, else plain code (the same IEEE results).
+#[derive(Clone, Copy)]
+pub(crate) struct Quad(#[cfg(target_arch = "x86_64")] pulp::x86::V3);
+
+impl Quad {
+    /// `a + b` lane-wise.
+    #[inline(always)]
+    pub fn add(self, a: Quad4, b: Quad4) -> Quad4 {
+        #[cfg(target_arch = "x86_64")]
+        return self.0.add_f64x4(a, b);
+        #[cfg(not(target_arch = "x86_64"))]
+        return std::array::from_fn(|k| a[k] + b[k]);
+    }
+
+    /// `a · b` lane-wise.
+    #[inline(always)]
+    pub fn mul(self, a: Quad4, b: Quad4) -> Quad4 {
+        #[cfg(target_arch = "x86_64")]
+        return self.0.mul_f64x4(a, b);
+        #[cfg(not(target_arch = "x86_64"))]
+        return std::array::from_fn(|k| a[k] * b[k]);
+    }
+
+    /// Four zeros.
+    #[inline(always)]
+    pub fn zero(self) -> Quad4 {
+        #[cfg(target_arch = "x86_64")]
+        return self.0.splat_f64x4(0.0);
+        #[cfg(not(target_arch = "x86_64"))]
+        return [0.0; 4];
+    }
+}
+
+/// The whole chunks of [`reduce`] (column lengths a multiple of [`LANES`]): the eight
+/// partial sums.
+#[inline(always)]
+#[allow(clippy::needless_range_loop)] // the index picks one chunk of each column
+fn reduce_chunks<const K: usize>(
+    cols: [&[f64]; K],
+    term: &impl Fn([f64; K]) -> f64,
+    term4: impl Fn(Quad, [Quad4; K]) -> Quad4,
+) -> [f64; LANES] {
+    let n = cols.first().map_or(0, |c| c.len());
+    #[cfg(target_arch = "x86_64")]
+    if widest() >= Level::V3
+        && let Some(simd) = pulp::x86::V3::try_new()
+    {
+        let q = Quad(simd);
+        return simd.vectorize(
+            #[inline(always)]
+            || {
+                let len = n / LANES;
+                let chunks = cols.map(|c| &c.as_chunks::<LANES>().0[..len]);
+                let (mut lo, mut hi) = (q.zero(), q.zero());
+                for j in 0..len {
+                    let halves = |c: usize| -> [[f64; 4]; 2] { pulp::cast(chunks[c][j]) };
+                    let a: [Quad4; K] = std::array::from_fn(|c| pulp::cast(halves(c)[0]));
+                    let b: [Quad4; K] = std::array::from_fn(|c| pulp::cast(halves(c)[1]));
+                    lo = q.add(lo, term4(q, a));
+                    hi = q.add(hi, term4(q, b));
+                }
+                let (lo, hi): ([f64; 4], [f64; 4]) = (pulp::cast(lo), pulp::cast(hi));
+                [lo[0], lo[1], lo[2], lo[3], hi[0], hi[1], hi[2], hi[3]]
+            },
+        );
+    }
+    let _ = &term4;
+    let mut acc = [0.0; LANES];
+    for i in (0..n).step_by(LANES) {
+        for (k, a) in acc.iter_mut().enumerate() {
+            *a += term(std::array::from_fn(|c| cols[c][i + k]));
+        }
+    }
+    acc
+}
+
+/// The widest level [`vectorized`] may use on this thread.
+#[inline(always)]
+fn widest() -> Level {
+    #[cfg(test)]
+    return WIDEST.with(|w| w.get());
+    #[cfg(not(test))]
+    return Level::V4;
 }
 
 /// `!(a < b)`: true when `a ≥ b` or either is NaN (the flag the vector passes raise for

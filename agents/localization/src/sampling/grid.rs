@@ -369,11 +369,103 @@ fn track_column(
         } else {
             0.0
         };
-        if first || m > *bm {
-            *bm = m;
-            *be = eb;
+        // both stored every time (a conditional store became a masked store, slow on
+        // some processors)
+        let take = first || m > *bm;
+        *bm = if take { m } else { *bm };
+        *be = if take { eb } else { *be };
+    }
+}
+
+/// One percept's likelihood and Kalman step over one bin's states (`heading =
+/// "tracked"`, [`Markov`]'s update): the columns `(lik, d, v, t, f, bm, be)` of
+/// [`Track`] and the bin's best match and bearing error. `TF`: also the states' next
+/// precision `t` and scale `f` from the new variance (skipped after the frame's last
+/// percept when nothing reads them).
+#[inline(always)]
+#[allow(clippy::type_complexity)]
+fn kalman_column<const TF: bool>(
+    (lik, d, v, t, f, bm, be): (
+        &mut [f64],
+        &mut [f64],
+        &mut [f64],
+        &mut [f64],
+        &mut [f64],
+        &[f64],
+        &[f64],
+    ),
+    qf: f64,
+    floor: f64,
+    sb2: f64,
+) {
+    let n = lik.len();
+    let (d, v, t, f) = (&mut d[..n], &mut v[..n], &mut t[..n], &mut f[..n]);
+    let (bm, be) = (&bm[..n], &be[..n]);
+    for c in 0..n {
+        let (m, e) = (bm[c], be[c]);
+        let qm = qf * f[c] * m;
+        let lv = floor + qm;
+        lik[c] *= lv;
+        let resp = if lv > 0.0 { qm / lv } else { 0.0 };
+        let k = 1.0 / (sb2 + resp * v[c]);
+        let dd = d[c] - resp * v[c] * e * k;
+        let vv = (v[c] * sb2 * k).clamp(V_MIN, V_MAX);
+        d[c] = dd.clamp(-BIN / 2.0, BIN / 2.0);
+        v[c] = vv;
+        if TF {
+            let ti = 1.0 / (sb2 + vv);
+            t[c] = ti;
+            f[c] = (sb2 * ti).sqrt();
         }
     }
+}
+
+/// The index of the first largest element of `p` (0 when `p[0]` is NaN or `p` is empty;
+/// NaN elements never win): the loop `best = i where p[i] > p[best]` in eight interleaved
+/// lanes (element i in lane i mod 8, each lane starting from `p[0]` at index 0), then the
+/// lanes' maximum at the smallest index that holds it, then the tail in order — the same
+/// index as the plain loop, without its branch per element.
+#[inline(always)]
+fn first_max(p: &[f64]) -> usize {
+    const L: usize = 8;
+    let Some(&p0) = p.first() else {
+        return 0;
+    };
+    if p0.is_nan() {
+        return 0;
+    }
+    let mut val = [p0; L];
+    let mut at = [0u64; L];
+    let chunks = p.chunks_exact(L);
+    let rest = chunks.remainder();
+    for (ci, ch) in chunks.enumerate() {
+        for k in 0..L {
+            let v = ch[k];
+            let gt = v > val[k];
+            val[k] = if gt { v } else { val[k] };
+            at[k] = if gt { (ci * L + k) as u64 } else { at[k] };
+        }
+    }
+    let mut m = val[0];
+    for &v in &val[1..] {
+        if v > m {
+            m = v;
+        }
+    }
+    let mut best = usize::MAX;
+    for k in 0..L {
+        if val[k] == m {
+            best = best.min(at[k] as usize);
+        }
+    }
+    let base = p.len() - rest.len();
+    for (j, &v) in rest.iter().enumerate() {
+        if v > m {
+            m = v;
+            best = base + j;
+        }
+    }
+    best
 }
 
 /// Grid Markov localization over the whole carpet.
@@ -1145,7 +1237,9 @@ impl Markov {
             *w = 0.0;
             *we = 0.0;
         }
-        for o in &self.scan.obs {
+        let ga = !self.ga_scan.obs.is_empty();
+        let n_obs = self.scan.obs.len();
+        for (oi, o) in self.scan.obs.iter().enumerate() {
             let qf = (1.0 - floor) * o.q;
             let cands = &self.scan.cand[o.first..o.end];
             for (b, &hb) in heading.iter().enumerate() {
@@ -1173,28 +1267,23 @@ impl Markov {
                 }
                 // the percept's likelihood, then its Kalman step on each state's heading
                 // (prior N(δ, v), measurement e + ε ~ N(0, σ_b²) weighted by the inlier
-                // responsibility r): v′ = v·σ_b²/(σ_b² + r·v), δ′ = δ − r·v·e/(σ_b² + r·v)
-                for ((((((l, d), v), t), f), &m), &e) in self.lik[r.clone()]
-                    .iter_mut()
-                    .zip(&mut tr.d[r.clone()])
-                    .zip(&mut tr.v[r.clone()])
-                    .zip(&mut tr.t[r.clone()])
-                    .zip(&mut tr.f[r.clone()])
-                    .zip(&tr.bm)
-                    .zip(&tr.be)
-                {
-                    let qm = qf * *f * m;
-                    let lv = floor + qm;
-                    *l *= lv;
-                    let resp = if lv > 0.0 { qm / lv } else { 0.0 };
-                    let k = 1.0 / (sb2 + resp * *v);
-                    let dd = *d - resp * *v * e * k;
-                    let vv = (*v * sb2 * k).clamp(V_MIN, V_MAX);
-                    let ti = 1.0 / (sb2 + vv);
-                    *d = dd.clamp(-BIN / 2.0, BIN / 2.0);
-                    *v = vv;
-                    *t = ti;
-                    *f = (sb2 * ti).sqrt();
+                // responsibility r): v′ = v·σ_b²/(σ_b² + r·v), δ′ = δ − r·v·e/(σ_b² + r·v);
+                // the next percept's precision and scale from v′ (not after the last
+                // percept unless the populations read them: a division and a square root
+                // per state saved, nothing else reads them)
+                let cols = (
+                    &mut self.lik[r.clone()],
+                    &mut tr.d[r.clone()],
+                    &mut tr.v[r.clone()],
+                    &mut tr.t[r.clone()],
+                    &mut tr.f[r.clone()],
+                    &tr.bm[..],
+                    &tr.be[..],
+                );
+                if oi + 1 == n_obs && !ga {
+                    kalman_column::<false>(cols, qf, floor, sb2);
+                } else {
+                    kalman_column::<true>(cols, qf, floor, sb2);
                 }
             }
         }
@@ -1571,12 +1660,10 @@ impl Localizer for Markov {
 
     fn estimate(&self) -> Estimate {
         let s = self.slab();
-        let mut best = 0;
-        for (i, &v) in self.p.iter().enumerate() {
-            if v > self.p[best] {
-                best = i;
-            }
-        }
+        let best = crate::fastmath::vectorized(
+            #[inline(always)]
+            || first_max(&self.p),
+        );
         let (bb, c) = (best / s, best % s);
         let (bx, by) = (c % self.nx, c / self.nx);
         let idx = |b: usize, ix: usize, iy: usize| b * s + iy * self.nx + ix;
@@ -1688,6 +1775,46 @@ mod tests {
     use super::*;
     use field::{FieldMap, FrameQuality, GaIndividual, Material, ObjectKind, ParamValue, Params};
     use proptest::prelude::*;
+
+    /// The estimate's best state the plain way: the first index whose value beats every
+    /// earlier one.
+    fn first_max_plain(p: &[f64]) -> usize {
+        let mut best = 0;
+        for (i, &v) in p.iter().enumerate() {
+            if v > p[best] {
+                best = i;
+            }
+        }
+        best
+    }
+
+    #[test]
+    fn first_max_is_the_plain_loop_on_ties_signed_zeros_and_nans() {
+        let cases: Vec<Vec<f64>> = vec![
+            vec![],
+            vec![0.5],
+            vec![1.0; 19],
+            vec![f64::NAN, 3.0, 4.0],
+            vec![-0.0, 0.0, 0.0, -1.0],
+            vec![-1.0, -0.0, 0.0, 0.0, -0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+            (0..37).map(|i| ((i * 7) % 11) as f64).collect(),
+            (0..40)
+                .map(|i| if i % 9 == 3 { f64::NAN } else { (i % 5) as f64 })
+                .collect(),
+            (0..29).map(|i| if i == 27 { 9.0 } else { 1.0 }).collect(),
+        ];
+        for p in &cases {
+            assert_eq!(first_max(p), first_max_plain(p), "{p:?}");
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn first_max_is_the_plain_loop(p in proptest::collection::vec(
+            prop_oneof![0.0f64..1.0, Just(0.5), Just(-0.0), Just(f64::NAN)], 0..100)) {
+            prop_assert_eq!(first_max(&p), first_max_plain(&p));
+        }
+    }
 
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(64))]

@@ -242,7 +242,7 @@ impl Scan {
 
     /// [`Scan::eval`] at `n` poses given as columns (`xs`, `ys`, heading cosines `cs` and
     /// sines `ss`), into `lik[..n]` and `fit[..n]`; `best` and `tmp` are scratch of length
-    /// ≥ n.
+    /// ≥ n and ≥ 2n.
     ///
     /// The same model, organised for speed: for each percept and candidate landmark a
     /// branch-free pass over all poses computes the match, with the bearing error from the
@@ -286,6 +286,7 @@ impl Scan {
     ) {
         let n = xs.len();
         let (lik, fit) = (&mut lik[..n], &mut fit[..n]);
+        let (tmp, tt) = tmp.split_at_mut(n);
         let (best, tmp) = (&mut best[..n], &mut tmp[..n]);
         lik.fill(1.0);
         fit.fill(0.0);
@@ -297,11 +298,11 @@ impl Scan {
             let qf = (1.0 - floor) * o.q;
             let cands = &self.cand[o.first..o.end];
             if let [([lx, ly], _)] = *cands {
-                self.match_column(o, lx, ly, xs, ys, cs, ss, best);
+                self.match_column(o, lx, ly, xs, ys, cs, ss, best, tt);
             } else {
                 best.fill(0.0);
                 for &([lx, ly], _) in cands {
-                    self.match_column(o, lx, ly, xs, ys, cs, ss, tmp);
+                    self.match_column(o, lx, ly, xs, ys, cs, ss, tmp, tt);
                     for (b, &m) in best.iter_mut().zip(tmp.iter()) {
                         *b = if m > *b { m } else { *b };
                     }
@@ -319,8 +320,8 @@ impl Scan {
     }
 
     /// The matches of percept `o` against the candidate at `(lx, ly)` at every pose, into
-    /// `out[..n]` (module docs of [`Scan::eval_batch`]): the vector pass, then the scalar
-    /// path for the flagged poses.
+    /// `out[..n]` (module docs of [`Scan::eval_batch`]; `tt` scratch of length ≥ n): the
+    /// vector passes, then the scalar path for the flagged poses.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     fn match_column(
@@ -333,6 +334,7 @@ impl Scan {
         cs: &[f64],
         ss: &[f64],
         out: &mut [f64],
+        tt: &mut [f64],
     ) {
         let n = out.len();
         let (xs, ys, cs, ss) = (&xs[..n], &ys[..n], &cs[..n], &ss[..n]);
@@ -353,7 +355,15 @@ impl Scan {
             return;
         }
         let inv_sb2 = self.inv_sb * self.inv_sb;
+        let tt = &mut tt[..n];
         let mut slow = false;
+        // three passes over `out` (and `tt`), each with short dependency chains and few
+        // enough live values for the vector registers, so that the processor overlaps
+        // many iterations: in one pass the chain through the square root, the division
+        // and both polynomials was the bound. First the geometry: the range error and
+        // the half-angle tangent of the bearing error; ∞ where the match is 0 (gated by
+        // the range, or a NaN range error), NaN where the scalar path decides (u ≤ 0,
+        // |t| > tan(π/8) or a NaN input)
         for i in 0..n {
             let (c, s) = (cs[i], ss[i]);
             let dx = lx - xs[i];
@@ -366,22 +376,37 @@ impl Scan {
             let u = o.cb * fx + o.sb * fy;
             let v = o.cb * fy - o.sb * fx;
             let t = v / (r + u);
-            let eb = 2.0 * crate::fastmath::atan_small(t);
-            let q2 = e2 + eb * eb * inv_sb2;
-            let g = crate::fastmath::exp_neg_half_bits(q2.min(79.0));
             let gated = e2 > GATE_SQ;
             let fast = u > 0.0 && t.abs() <= crate::fastmath::TAN_PI_8;
-            // 0 from 80 on, as the table form; NaN marks the scalar path (u ≤ 0,
-            // |t| > tan(π/8) or a NaN input)
-            let m = if q2 < GATE_SQ { g } else { 0.0 };
-            out[i] = if gated {
-                0.0
-            } else if fast {
-                m
-            } else {
-                f64::NAN
-            };
+            let e2f = if e2 <= GATE_SQ { e2 } else { f64::INFINITY };
+            tt[i] = t;
+            out[i] = if fast | gated { e2f } else { f64::NAN };
             slow |= !gated & !fast;
+        }
+        // the bearing error and the squared normalised error (∞ from 80 on, as the
+        // table form)
+        for (q, &t) in out.iter_mut().zip(tt.iter()) {
+            let e2 = *q;
+            let eb = 2.0 * crate::fastmath::atan_small(t);
+            let q2 = e2 + eb * eb * inv_sb2;
+            *q = if q2 < GATE_SQ {
+                q2
+            } else if e2.is_nan() {
+                f64::NAN
+            } else {
+                f64::INFINITY
+            };
+        }
+        // its Gaussian
+        for q in out.iter_mut() {
+            let g = crate::fastmath::exp_neg_half_bits(q.min(79.0));
+            *q = if *q < GATE_SQ {
+                g
+            } else if q.is_nan() {
+                f64::NAN
+            } else {
+                0.0
+            };
         }
         if slow {
             for i in 0..n {
@@ -463,7 +488,7 @@ mod tests {
         let cs: Vec<f64> = poses.iter().map(|p| libm::cos(p.theta)).collect();
         let ss: Vec<f64> = poses.iter().map(|p| libm::sin(p.theta)).collect();
         let (mut lik, mut fit) = (vec![0.0; 400], vec![0.0; 400]);
-        let (mut sq, mut mm) = (vec![0.0; 400], vec![0.0; 400]);
+        let (mut sq, mut mm) = (vec![0.0; 400], vec![0.0; 800]);
         scan.eval_batch(&xs, &ys, &cs, &ss, &mut lik, &mut fit, &mut sq, &mut mm);
         for i in 0..400 {
             let (l, ft) = scan.eval(xs[i], ys[i], cs[i], ss[i]);

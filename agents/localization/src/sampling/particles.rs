@@ -271,7 +271,7 @@ pub(crate) struct Cloud {
     pub cum: Vec<f64>,
     /// The step's motion noise, three columns of normals (x, y, θ).
     noise: Vec<f64>,
-    /// Scratch of the weighting.
+    /// Scratch of the weighting (`tmp` twice the particle count).
     best: Vec<f64>,
     tmp: Vec<f64>,
     pub rng: Stream,
@@ -354,7 +354,7 @@ impl Cloud {
             cum: vec![0.0; cap],
             noise: vec![0.0; 3 * cap],
             best: vec![0.0; cap],
-            tmp: vec![0.0; cap],
+            tmp: vec![0.0; 2 * cap],
             rng: Stream::new(ctx.seed.stream(name)),
             motion,
             scan: Scan::new(model),
@@ -517,10 +517,13 @@ impl Cloud {
             return None;
         }
         let n = self.p.len();
-        for col in [&mut self.lik, &mut self.fit, &mut self.best, &mut self.tmp] {
+        for col in [&mut self.lik, &mut self.fit, &mut self.best] {
             if col.len() < n {
                 col.resize(n, 0.0);
             }
+        }
+        if self.tmp.len() < 2 * n {
+            self.tmp.resize(2 * n, 0.0);
         }
         let p = &self.p;
         self.scan.eval_batch(
