@@ -4,6 +4,7 @@
 //! evaluation: distance MAE, shares under 100 / 75 / 50 / 30 cm, MAE of the subsets above
 //! a fitness, detection rate against visibility, false positives).
 
+use crate::output::push_fixed;
 use field::{Kinds, Landmark, ObjectKind, Percept, Percepts, Pose2, angle_diff};
 use render::visibility::{Target, Visibility};
 use serde::{Deserialize, Serialize};
@@ -252,15 +253,24 @@ impl DetectionLog {
                 }
             };
             // written piecewise: no temporary strings per detection
-            let _ = write!(out, "{frame},{name},{:.4},", p.range_m);
+            // as `"{frame},{name},{range:.4},{r:.4},{bearing:.3},{b:.3},{quality:.4},{frac:.4},{class},{status}\n"`
+            let _ = write!(out, "{frame},{name},");
+            push_fixed(out, p.range_m, 4);
+            out.push(',');
             if let Some((r, _)) = truth {
-                let _ = write!(out, "{r:.4}");
+                push_fixed(out, r, 4);
             }
-            let _ = write!(out, ",{:.3},", p.bearing_rad.to_degrees());
+            out.push(',');
+            push_fixed(out, p.bearing_rad.to_degrees(), 3);
+            out.push(',');
             if let Some((_, b)) = truth {
-                let _ = write!(out, "{:.3}", b.to_degrees());
+                push_fixed(out, b.to_degrees(), 3);
             }
-            let _ = writeln!(out, ",{:.4},{frac:.4},{class},{status}", p.quality);
+            out.push(',');
+            push_fixed(out, p.quality, 4);
+            out.push(',');
+            push_fixed(out, frac, 4);
+            let _ = writeln!(out, ",{class},{status}");
         }
         for (o, &frac) in self.frac.iter().enumerate() {
             let (kind, name, pos) = if o < n {

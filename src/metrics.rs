@@ -355,6 +355,11 @@ fn select_ranks(scan: &mut Scan<'_>, ranks: [u64; 2]) -> std::io::Result<[f64; 2
     Ok([from_order_key(prefix[0]), from_order_key(prefix[1])])
 }
 
+/// Runs of at most this many frames (2.4 hours at 30 Hz) are read back into memory once
+/// at the end of [`ErrorAccumulator::finish`] (16 bytes a frame, 4 MiB at most) instead of
+/// the radix selection's five passes over the spill and its 1 MiB of counters.
+const READ_BACK_FRAMES: usize = 1 << 18;
+
 /// The per-frame errors of one run taken in as they come, for [`ErrorStats`] and the
 /// kidnap recoveries equal bit for bit to [`ErrorSeries::stats`] and
 /// [`ErrorSeries::kidnap_recoveries`] of the same frames: the sums in the same order, the
@@ -486,19 +491,23 @@ impl ErrorAccumulator {
     }
 
     /// The statistics and the recovery after each kidnap (reading the spill again).
-    pub fn finish(mut self) -> std::io::Result<(ErrorStats, Vec<KidnapRecovery>)> {
+    pub fn finish(self) -> std::io::Result<(ErrorStats, Vec<KidnapRecovery>)> {
+        self.finish_with(READ_BACK_FRAMES)
+    }
+
+    /// [`ErrorAccumulator::finish`], reading a spill of at most `read_back` frames into
+    /// memory once (the same sums in the same order, the same order statistics), a longer
+    /// one by passes over the spill.
+    fn finish_with(
+        mut self,
+        read_back: usize,
+    ) -> std::io::Result<(ErrorStats, Vec<KidnapRecovery>)> {
         let kidnaps = self.kidnaps.finish();
         let len = self.frames;
         let n = len.max(1) as f64;
         let mean = |sum: f64| if len == 0 { 0.0 } else { sum / len as f64 };
         let (pos_mae_m, theta_mae_deg) = (mean(self.sum_pos), mean(self.sum_theta));
         let (mut dev_pos, mut dev_theta) = (-0.0f64, -0.0f64);
-        if len >= 2 {
-            self.spill.scan(&mut |p, t| {
-                dev_pos += (p - pos_mae_m) * (p - pos_mae_m);
-                dev_theta += (t - theta_mae_deg) * (t - theta_mae_deg);
-            })?;
-        }
         let std = |dev: f64| {
             if len < 2 {
                 0.0
@@ -506,14 +515,42 @@ impl ErrorAccumulator {
                 (dev / (len - 1) as f64).sqrt()
             }
         };
+        let p95_at = 0.95 * len.saturating_sub(1) as f64;
+        let (lo, hi) = (p95_at.floor() as u64, p95_at.ceil() as u64);
         let pos_p95_m = if len == 0 {
             0.0
+        } else if len <= read_back {
+            let mut pos = Vec::with_capacity(len);
+            self.spill.scan(&mut |p, t| {
+                pos.push(p);
+                if len >= 2 {
+                    dev_pos += (p - pos_mae_m) * (p - pos_mae_m);
+                    dev_theta += (t - theta_mae_deg) * (t - theta_mae_deg);
+                }
+            })?;
+            // values equal in `total_cmp`'s order have equal bits: the ranks' values are
+            // those of the radix selection
+            let (_, &mut a, above) = pos.select_nth_unstable_by(lo as usize, f64::total_cmp);
+            let b = if hi > lo {
+                above
+                    .iter()
+                    .copied()
+                    .min_by(f64::total_cmp)
+                    .expect("rank hi is below the number of values")
+            } else {
+                a
+            };
+            a + (b - a) * (p95_at - lo as f64)
         } else {
-            let pos = 0.95 * (len - 1) as f64;
-            let (lo, hi) = (pos.floor() as u64, pos.ceil() as u64);
+            if len >= 2 {
+                self.spill.scan(&mut |p, t| {
+                    dev_pos += (p - pos_mae_m) * (p - pos_mae_m);
+                    dev_theta += (t - theta_mae_deg) * (t - theta_mae_deg);
+                })?;
+            }
             let spill = &mut self.spill;
             let [a, b] = select_ranks(&mut |f| spill.scan(&mut |p, _| f(p)), [lo, hi])?;
-            a + (b - a) * (pos - lo as f64)
+            a + (b - a) * (p95_at - lo as f64)
         };
         let stats = ErrorStats {
             pos_mae_m,
@@ -616,16 +653,19 @@ mod tests {
                 }
             }
             let want = (series.stats(), series.kidnap_recoveries(&kidnaps));
-            for spill in [
-                Spill::memory(),
-                Spill::file_in(&dir).unwrap(),
-                Spill::temp(),
+            for (spill, long) in [
+                (Spill::memory(), false),
+                (Spill::file_in(&dir).unwrap(), false),
+                (Spill::temp(), false),
+                (Spill::memory(), true),
+                (Spill::file_in(&dir).unwrap(), true),
             ] {
                 let mut acc = ErrorAccumulator::new(spill);
                 for &(t, p, th, m, k) in &f {
                     acc.push(t, p, th, m, k.then_some(t)).unwrap();
                 }
-                let got = acc.finish().unwrap();
+                // read back into memory, and by passes over the spill
+                let got = acc.finish_with(if long { 0 } else { usize::MAX }).unwrap();
                 let bits = |s: &ErrorStats| {
                     [
                         s.pos_mae_m,

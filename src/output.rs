@@ -17,6 +17,10 @@
 //! in it; a second batch into the same directory is refused ([`Locked`], exit 2) with
 //! the holder's process id and command line.
 
+mod fixed;
+
+pub use fixed::push_fixed;
+
 use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};

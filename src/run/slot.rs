@@ -8,6 +8,7 @@ use super::RunError;
 use super::logs::{Logs, Target};
 use super::stream::Stream;
 use crate::metrics::ErrorAccumulator;
+use crate::output::push_fixed;
 use field::{Pose2, angle_diff};
 use localization::{Estimate, Localizer};
 use robot::RobotView;
@@ -154,12 +155,14 @@ impl Slot {
             .as_ref()
             .map(|q| q.class.name())
             .unwrap_or("");
-        let _ = writeln!(
+        let _ = write!(
             s,
-            "{quality},{},{},{mirror_err:.6}",
+            "{quality},{},{},",
             percepts.landmarks().count(),
             stream.event
         );
+        push_fixed(s, mirror_err, 6);
+        s.push('\n');
         self.logs.frames(&self.row)?;
         self.logs.detections(&stream.frame_detections)?;
         self.row.clear();
@@ -181,19 +184,23 @@ impl Slot {
 
 fn fmt_f(s: &mut String, v: f64) {
     // fixed precision: the text (and so the digest) depends only on the value
-    let _ = write!(s, "{v:.6},");
+    push_fixed(s, v, 6);
+    s.push(',');
 }
 
 /// One TUM trajectory line: `t x y z qx qy qz qw`, z = 0, the heading as a rotation about
 /// z (qz = sin(θ/2), qw = cos(θ/2)).
 fn tum_line(out: &mut String, t_s: f64, pose: &Pose2) {
     let half = 0.5 * pose.theta;
-    let _ = writeln!(
-        out,
-        "{t_s:.6} {:.9} {:.9} 0 0 0 {:.9} {:.9}",
-        pose.x,
-        pose.y,
-        libm::sin(half),
-        libm::cos(half)
-    );
+    // as `"{t_s:.6} {:.9} {:.9} 0 0 0 {:.9} {:.9}\n"` of x, y, qz, qw
+    push_fixed(out, t_s, 6);
+    out.push(' ');
+    push_fixed(out, pose.x, 9);
+    out.push(' ');
+    push_fixed(out, pose.y, 9);
+    out.push_str(" 0 0 0 ");
+    push_fixed(out, libm::sin(half), 9);
+    out.push(' ');
+    push_fixed(out, libm::cos(half), 9);
+    out.push('\n');
 }
