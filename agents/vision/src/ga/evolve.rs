@@ -120,6 +120,7 @@ pub(super) struct Work {
     next: Vec<Ind>,
     neigh: Vec<usize>,
     pub projector: Projector,
+    memo: Memo,
 }
 
 impl Work {
@@ -129,18 +130,28 @@ impl Work {
             next: Vec::with_capacity(n + 1),
             neigh: Vec::with_capacity(n),
             projector: Projector::default(),
+            memo: Memo::default(),
         }
     }
 
+    /// The individual of genes `g` (clamped, β derived when configured) with its
+    /// fitness: projected and counted the first time these genes occur in the run, looked
+    /// up after that ([`Memo`]).
     fn eval(&mut self, ctx: &Context, s: &Setup, mut g: [f64; 4]) -> Ind {
         s.clamp(&mut g);
         let genes = s.genes(&g);
         g[2] = genes.beta_rad;
+        // the genes determine the placement, and the placement the counts
+        let key = g.map(f64::to_bits);
+        if let Some(fit) = self.memo.get(&key) {
+            return Ind { g, fit };
+        }
         let place = Placement::from_view(&genes, &s.view);
         let fit = self
             .projector
             .count(ctx.obj, &place, ctx.camera, ctx.sats, &s.raster)
             .fitness();
+        self.memo.put(key, fit);
         Ind { g, fit }
     }
 
@@ -158,6 +169,10 @@ impl Work {
         let s = Setup::new(ctx);
         let p = ctx.params;
         let n = p.population;
+        // at most this many evaluations: the initial population, one child per cell and
+        // generation (restarts re-draw as many), two per gene and hill-climbing round
+        self.memo
+            .start(n * (p.generations + 1) + 2 * s.n_active * p.hill_climb_steps);
         let seed = Seed::new(ctx, &s);
         self.populate(ctx, &s, &seed, ctx.clone_prob, rng);
         let mut best = *self.best_of_pop();
@@ -441,32 +456,123 @@ fn roulette(pop: &[Ind], subset: Option<(&[usize], usize)>, rng: &mut ChaCha8Rng
             pop.len() - 1
         }
         Some((idx, skip)) => {
-            // a neighbourhood holds at most 1 + 2 · max(1, n / 4) ≤ 129 cells (n ≤ 256)
-            let mut cands = [0usize; 132];
+            // the candidates: the cells of `idx` but `skip`, in order
+            let mut cands = idx.iter().copied().filter(|&j| j != skip);
             let mut m = 0;
             let mut total = 0.0;
-            for &j in idx {
-                if j != skip && m < cands.len() {
-                    cands[m] = j;
-                    total += pop[j].fit;
-                    m += 1;
-                }
+            let mut last = idx[0];
+            for j in cands.clone() {
+                total += pop[j].fit;
+                m += 1;
+                last = j;
             }
             if m == 0 {
                 return idx[0];
             }
             if total <= 0.0 {
-                return cands[rng.random_range(0..m)];
+                let k = rng.random_range(0..m);
+                return cands.nth(k).expect("k < m candidates");
             }
             let mut r = rng.random::<f64>() * total;
-            for &j in &cands[..m] {
+            for j in cands {
                 r -= pop[j].fit;
                 if r < 0.0 {
                     return j;
                 }
             }
-            cands[m - 1]
+            last
         }
+    }
+}
+
+/// The fitness of every gene vector evaluated in one object's run, by the vector's bits:
+/// the frame's fitness is a function of the genes (their placement's projection against
+/// the frame's integral images), and a GA breeds the same genes again and again (a child
+/// that is not mutated recombines its parents' genes; as the population converges most
+/// parents are copies of one another). An open-addressing table of at least twice the
+/// run's evaluations, emptied per run by a stamp; an evaluation not stored (a full
+/// table) is only computed again, so the results are those of evaluating every time.
+#[derive(Debug, Clone, Default)]
+struct Memo {
+    keys: Vec<[u64; 4]>,
+    fits: Vec<f64>,
+    /// The run that wrote each slot (a slot of an earlier run is free).
+    stamps: Vec<u32>,
+    run: u32,
+    used: usize,
+    shift: u32,
+}
+
+impl Memo {
+    /// Most slots (65,536: 2.9 MB); larger runs store what fits.
+    const MAX_BITS: u32 = 16;
+
+    /// Empties the table for a run of at most `evals` evaluations.
+    fn start(&mut self, evals: usize) {
+        let bits = (2 * evals.max(1))
+            .next_power_of_two()
+            .trailing_zeros()
+            .clamp(6, Self::MAX_BITS);
+        let size = 1usize << bits;
+        if self.keys.len() != size {
+            self.keys = vec![[0; 4]; size];
+            self.fits = vec![0.0; size];
+            self.stamps = vec![0; size];
+            self.run = 0;
+        }
+        self.run = self.run.wrapping_add(1);
+        if self.run == 0 {
+            // the stamps wrapped: every slot is free again
+            self.stamps.iter_mut().for_each(|s| *s = 0);
+            self.run = 1;
+        }
+        self.used = 0;
+        self.shift = 64 - bits;
+    }
+
+    #[inline]
+    fn slot(&self, key: &[u64; 4]) -> usize {
+        let mut h = 0u64;
+        for k in key {
+            h = (h ^ k).wrapping_mul(0x9e37_79b9_7f4a_7c15).rotate_left(29);
+        }
+        (h.wrapping_mul(0xff51_afd7_ed55_8ccd) >> self.shift) as usize
+    }
+
+    #[inline]
+    fn get(&self, key: &[u64; 4]) -> Option<f64> {
+        if self.keys.is_empty() {
+            return None;
+        }
+        let mask = self.keys.len() - 1;
+        let mut i = self.slot(key);
+        while self.stamps[i] == self.run {
+            if self.keys[i] == *key {
+                return Some(self.fits[i]);
+            }
+            i = (i + 1) & mask;
+        }
+        None
+    }
+
+    #[inline]
+    fn put(&mut self, key: [u64; 4], fit: f64) {
+        // at most half full: probes stay short
+        if self.keys.is_empty() || 2 * (self.used + 1) > self.keys.len() {
+            return;
+        }
+        let mask = self.keys.len() - 1;
+        let mut i = self.slot(&key);
+        while self.stamps[i] == self.run {
+            if self.keys[i] == key {
+                return;
+            }
+            i = (i + 1) & mask;
+        }
+        self.keys[i] = key;
+        self.fits[i] = fit;
+        self.stamps[i] = self.run;
+        self.used += 1;
     }
 }
 
@@ -493,4 +599,43 @@ fn mutate(p: &GaParams, s: &Setup, g: &mut [f64; 4], rng: &mut ChaCha8Rng) {
         }
     }
     s.clamp(g);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Memo;
+
+    #[test]
+    fn the_memo_returns_what_was_put_in_this_run_only() {
+        let mut m = Memo::default();
+        assert_eq!(m.get(&[1, 2, 3, 4]), None, "not started");
+        m.start(10);
+        assert_eq!(m.keys.len(), 64, "at least 64 slots");
+        let keys: Vec<[u64; 4]> = (0..32u64).map(|i| [i, i * 7, 0, 1 << 63]).collect();
+        for (i, k) in keys.iter().enumerate() {
+            assert_eq!(m.get(k), None);
+            m.put(*k, i as f64 + 0.5);
+        }
+        for (i, k) in keys.iter().enumerate() {
+            assert_eq!(m.get(k), Some(i as f64 + 0.5), "key {k:?}");
+        }
+        // half full: the next key is not stored, and so not found
+        m.put([99, 0, 0, 0], 1.0);
+        assert_eq!(m.get(&[99, 0, 0, 0]), None);
+        // a new run sees none of them
+        m.start(10);
+        assert!(keys.iter().all(|k| m.get(k).is_none()));
+        m.put(keys[3], 2.0);
+        assert_eq!(m.get(&keys[3]), Some(2.0));
+        // stamps that wrap around free every slot
+        m.run = u32::MAX;
+        m.start(10);
+        assert_eq!(m.run, 1);
+        assert_eq!(m.get(&keys[3]), None);
+        // a larger run gets a larger table, capped
+        m.start(1000);
+        assert_eq!(m.keys.len(), 2048);
+        m.start(10_000_000);
+        assert_eq!(m.keys.len(), 1 << Memo::MAX_BITS);
+    }
 }

@@ -293,14 +293,14 @@ impl Placement {
     /// The placement of `genes` from a precomputed [`View`].
     #[inline]
     pub fn from_view(genes: &Genes, view: &View) -> Placement {
-        let dir = DVec2::new(
-            libm::cos(view.psi + genes.alpha_rad),
-            libm::sin(view.psi + genes.alpha_rad),
-        );
+        // `sincos` is `sin` and `cos` bit for bit (one argument reduction, the same
+        // kernels; `sincos_is_sin_and_cos` below checks it)
+        let (sa, ca) = libm::sincos(view.psi + genes.alpha_rad);
+        let dir = DVec2::new(ca, sa);
         let xy = view.cam.truncate() + dir * genes.d_m;
         let z = view.cam.z - genes.d_m * libm::tan(view.gamma + genes.beta_rad);
         let to_cam = -dir;
-        let (s, co) = (libm::sin(genes.theta_rad), libm::cos(genes.theta_rad));
+        let (s, co) = libm::sincos(genes.theta_rad);
         let normal = DVec2::new(co * to_cam.x - s * to_cam.y, s * to_cam.x + co * to_cam.y);
         Placement {
             reference: xy.extend(z),
@@ -635,4 +635,54 @@ fn rect(sat: &Integral, u0: f64, v0: f64, u1: f64, v1: f64, w: f64, h: f64, out:
         *b = [b[0].min(x0), b[1].min(y0), b[2].max(x1), b[3].max(y1)];
     }
     out.hits += sat.rect(x0, y0, x1, y1) as u64;
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn sincos_is_sin_and_cos() {
+        let same = |x: f64| {
+            let (s, c) = libm::sincos(x);
+            assert_eq!(s.to_bits(), libm::sin(x).to_bits(), "sin {x:e}");
+            assert_eq!(c.to_bits(), libm::cos(x).to_bits(), "cos {x:e}");
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        // the genes' angles (a few turns), every binade down to the small-angle branches
+        for _ in 0..200_000 {
+            same(rng.random_range(-20.0..20.0));
+        }
+        for e in -1074..=1023 {
+            for _ in 0..16 {
+                let bits = (((e + 1075).clamp(0, 2046) as u64) << 52)
+                    | (rng.random::<u64>() & ((1 << 52) - 1));
+                same(f64::from_bits(bits));
+                same(-f64::from_bits(bits));
+            }
+        }
+        // around the branch points: 2^-27·√2 (sincos's small-angle branch), 2^-26 (sin's),
+        // π/4 and the multiples of π/2
+        for centre in [
+            2f64.powf(-27.0) * std::f64::consts::SQRT_2,
+            2f64.powi(-26),
+            std::f64::consts::FRAC_PI_4,
+            std::f64::consts::FRAC_PI_2,
+            std::f64::consts::PI,
+            3.0 * std::f64::consts::FRAC_PI_2,
+        ] {
+            let b = centre.to_bits();
+            for d in 0..2000u64 {
+                same(f64::from_bits(b + d));
+                same(f64::from_bits(b - d));
+                same(-f64::from_bits(b + d));
+            }
+        }
+        for x in [0.0, -0.0, f64::INFINITY, f64::NEG_INFINITY] {
+            same(x);
+        }
+        let (s, c) = libm::sincos(f64::NAN);
+        assert!(s.is_nan() && c.is_nan());
+    }
 }
