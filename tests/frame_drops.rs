@@ -63,15 +63,23 @@ fn scenario(extra: &str) -> Scenario {
 }
 
 fn one(sc: &Scenario, localizer: &str, seed: u64) -> RunOutput {
+    one_with(sc, localizer, seed, &BTreeMap::new())
+}
+
+fn one_with(
+    sc: &Scenario,
+    localizer: &str,
+    seed: u64,
+    overrides: &BTreeMap<String, field::Params>,
+) -> RunOutput {
     fieldsim::external::register_localizer("stamps", Stamps::build).unwrap();
     let localizers = vec![localizer.to_string()];
-    let overrides = BTreeMap::new();
     let req = RunRequest {
         scenario: sc,
         detector: "oracle",
         localizers: &localizers,
         seed,
-        overrides: &overrides,
+        overrides,
     };
     let (_, r) = run(&req).pop().unwrap();
     r.unwrap_or_else(|e| panic!("{e}"))
@@ -225,4 +233,38 @@ fn the_built_in_localizers_run_under_drops_and_latency() {
         assert!(out.summary.stats.pos_mae_m.is_finite(), "{l}");
         assert!(out.summary.dropped_frames > 0, "{l}");
     }
+}
+
+#[test]
+fn the_ekf_applies_delayed_percepts_where_they_were_taken() {
+    // 300 ms of percept latency (9 frames) on a walk with a sweeping head: the ekf that
+    // updates a lagged copy at the capture and predicts again is nearer the run without
+    // latency than the one that applies old percepts at today's pose
+    let head = "[head]\npattern = \"sweep\"\nyaw_amplitude_deg = 80.0\nperiod_s = 3.0\n";
+    let none = scenario(head);
+    let late = scenario(&format!("{head}[sensor]\nlatency_ms = 300.0\n"));
+    let mut off = field::Params::new();
+    off.set("compensate_latency", field::ParamValue::Bool(false));
+    let off = BTreeMap::from([("ekf".to_string(), off)]);
+    let mae = |o: RunOutput| o.summary.stats.pos_mae_m;
+    let (mut a, mut b, mut c) = (0.0, 0.0, 0.0);
+    for seed in 1..=4 {
+        let base = mae(one(&none, "ekf", seed));
+        let comp = mae(one(&late, "ekf", seed));
+        let plain = mae(one_with(&late, "ekf", seed, &off));
+        (a, b, c) = (a + base, b + comp, c + plain);
+    }
+    let (base, comp, plain) = (a / 4.0, b / 4.0, c / 4.0);
+    assert!(
+        comp < plain,
+        "compensated {comp:.4} m, as current {plain:.4} m"
+    );
+    assert!(
+        comp - base < 0.5 * (plain - base),
+        "no latency {base:.4}, compensated {comp:.4}, as current {plain:.4} m"
+    );
+    // without latency the compensation takes the plain path: the same run bit for bit
+    let with = one(&none, "ekf", 2);
+    let without = one_with(&none, "ekf", 2, &off);
+    assert_eq!(with.frames_csv, without.frames_csv);
 }

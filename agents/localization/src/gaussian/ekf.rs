@@ -5,8 +5,9 @@ use super::lsq::{MIN_RANGE_M, measure};
 use super::{MotionNoise, gate_param};
 use crate::sensor::{SensorModel, could_be};
 use crate::{Belief, Estimate, Localizer, RobotSetup, RobotView};
-use field::params::Real;
+use field::params::{Flag, Real};
 use field::{Landmark, ParamError, Percepts, Pose2};
+use std::collections::VecDeque;
 
 /// An association candidate: Mahalanobis², innovation, measurement Jacobian, S⁻¹.
 type Candidate = (f64, [f64; 2], [[f64; 3]; 2], M2);
@@ -39,6 +40,17 @@ type Candidate = (f64, [f64; 2], [[f64; 3]; 2], M2);
 ///   the rules put it back on the nearer touchline when there is no ball to go by), with
 ///   the start covariance (`start_sigma_xy_m`, `start_sigma_theta_deg`). On the other
 ///   touchline it stays lost, as after a kidnap.
+/// * **Percept latency** (`[sensor] latency_ms`: the percepts handed over at frame f were
+///   captured at frame c < f, `RobotView::percepts_from`): with `compensate_latency`
+///   (default true) the filter keeps a lagged copy of itself at the capture of the last
+///   percepts it applied and the odometry steps since. Percepts of capture c advance the
+///   lagged copy with the odometry up to c, update it there, and the current state is
+///   that copy predicted again with the odometry of c + 1 … f: the percepts are applied
+///   where they were taken, not at today's pose (exact for the EKF, whose predictions do
+///   not depend on the percepts). Percepts of the current frame take the plain path, so
+///   without latency the filter is bit for bit the one without compensation. At most 256
+///   steps are kept (an older step is folded into the lagged copy). With
+///   `compensate_latency = false` delayed percepts are applied as if current.
 /// * Confidence: a = running acceptance rate of percepts (updated as
 ///   a ← 0.9·a + 0.1·accepted/seen in frames with percepts, starting at 1) times
 ///   exp(−σ_pos / 0.5 m), σ_pos = √(P_xx + P_yy).
@@ -59,7 +71,23 @@ pub(crate) struct Ekf {
     p0: M3,
     watch: robot::PenaltyWatch,
     spots: [Pose2; 2],
+    /// `compensate_latency`.
+    compensate: bool,
+    /// This frame's index and the capture its percepts come from (from `observe`).
+    now: Option<u64>,
+    from: Option<u64>,
+    /// The state at the capture of the last percepts applied (`None` before any)…
+    lag_frame: Option<u64>,
+    lag_x: Pose2,
+    lag_p: M3,
+    /// …and the odometry steps of the frames after it, oldest first: the current state is
+    /// the lagged one predicted through them.
+    pending: VecDeque<(u64, Pose2)>,
 }
+
+/// The most odometry steps kept for delayed percepts (500 ms of latency is 15 frames at
+/// 30 Hz).
+const MAX_PENDING: usize = 256;
 
 impl Ekf {
     /// Builds it from the context (parameters in the type docs).
@@ -81,21 +109,84 @@ impl Ekf {
                 "σ of θ of the initial belief around the announced start pose",
             ))?
             .to_radians();
+        let compensate = prm.flag(Flag::new(
+            "compensate_latency",
+            true,
+            "apply delayed percepts (percept latency) at the pose of their capture, by \
+             updating a lagged copy of the filter and predicting again to the current frame; \
+             false: apply them as if taken now",
+        ))?;
         let bounds = super::bounds();
         let p0 = make_pd3(&diag3(sxy * sxy, sxy * sxy, st * st), &bounds);
+        let x0 = ctx.start_or_centre();
         Ok(Ekf {
             landmarks: ctx.landmarks.to_vec(),
             sensor: SensorModel::from_params(prm)?,
             noise: MotionNoise::from_params(prm)?,
             gate: gate_param(prm)?,
             bounds,
-            x: ctx.start_or_centre(),
+            x: x0,
             p: p0,
             accept: 1.0,
             p0,
             watch: robot::PenaltyWatch::default(),
             spots: field::penalty_return_spots(ctx.field),
+            compensate,
+            now: None,
+            from: None,
+            lag_frame: None,
+            lag_x: x0,
+            lag_p: p0,
+            pending: VecDeque::new(),
         })
+    }
+
+    /// One odometry step of the predict: x ∘ u and F·P·Fᵀ + G·Σ_u·Gᵀ (a non-finite step
+    /// is skipped).
+    fn propagate(&self, x: &mut Pose2, p: &mut M3, u: &Pose2) {
+        if !u.is_finite() {
+            return;
+        }
+        let (s, c) = (libm::sin(x.theta), libm::cos(x.theta));
+        let f = [
+            [1.0, 0.0, -s * u.x - c * u.y],
+            [0.0, 1.0, c * u.x - s * u.y],
+            [0.0, 0.0, 1.0],
+        ];
+        let q = self.noise.field_noise(x.theta, u);
+        *x = x.compose(u);
+        *p = make_pd3(&add3(&sandwich3(&f, p), &q), &self.bounds);
+    }
+
+    /// The lagged copy is the current state (after an update of the current frame, a
+    /// reset).
+    fn catch_up(&mut self, frame: Option<u64>) {
+        self.lag_frame = frame;
+        self.lag_x = self.x;
+        self.lag_p = self.p;
+        self.pending.clear();
+    }
+
+    /// Applies percepts captured at frame `c`, before the current one: the lagged copy
+    /// advanced to `c`, updated there, then predicted again to now.
+    fn update_delayed(&mut self, c: u64, percepts: &Percepts) {
+        let (mut x, mut p) = (self.lag_x, self.lag_p);
+        while let Some(&(k, u)) = self.pending.front() {
+            if k > c {
+                break;
+            }
+            self.propagate(&mut x, &mut p, &u);
+            self.pending.pop_front();
+        }
+        (self.x, self.p) = (x, p);
+        self.correct(percepts);
+        self.lag_frame = Some(c);
+        (self.lag_x, self.lag_p) = (self.x, self.p);
+        let (mut x, mut p) = (self.x, self.p);
+        for (_, u) in &self.pending {
+            self.propagate(&mut x, &mut p, u);
+        }
+        (self.x, self.p) = (x, p);
     }
 }
 
@@ -105,28 +196,71 @@ impl Localizer for Ekf {
     }
 
     fn observe(&mut self, view: &RobotView<'_>) {
+        self.now = Some(view.frame_index);
+        self.from = view.percepts_from.map(|c| c.frame_index);
         if self.watch.unpenalized(view) {
             self.x = crate::nearest_spot(&self.spots, &self.x);
             self.p = self.p0;
+            // percepts captured before the robot was put down are of no use after it
+            self.catch_up(view.frame_index.checked_sub(1));
         }
     }
 
     fn predict(&mut self, u: &Pose2) {
-        if !u.is_finite() {
-            return;
+        let (mut x, mut p) = (self.x, self.p);
+        self.propagate(&mut x, &mut p, u);
+        (self.x, self.p) = (x, p);
+        if let (true, Some(f)) = (self.compensate, self.now) {
+            self.pending.push_back((f, *u));
+            if self.pending.len() > MAX_PENDING {
+                let (k, u) = self.pending.pop_front().expect("not empty");
+                let (mut x, mut p) = (self.lag_x, self.lag_p);
+                self.propagate(&mut x, &mut p, &u);
+                (self.lag_frame, self.lag_x, self.lag_p) = (Some(k), x, p);
+            }
         }
-        let (s, c) = (libm::sin(self.x.theta), libm::cos(self.x.theta));
-        let f = [
-            [1.0, 0.0, -s * u.x - c * u.y],
-            [0.0, 1.0, c * u.x - s * u.y],
-            [0.0, 0.0, 1.0],
-        ];
-        let q = self.noise.field_noise(self.x.theta, u);
-        self.x = self.x.compose(u);
-        self.p = make_pd3(&add3(&sandwich3(&f, &self.p), &q), &self.bounds);
     }
 
     fn update(&mut self, percepts: &Percepts) {
+        let (now, from) = (self.now.take(), self.from.take());
+        if !self.compensate || now.is_none() {
+            self.correct(percepts);
+            return;
+        }
+        match from {
+            // nothing arrived: the lagged copy waits for the percepts still on their way
+            None => {}
+            Some(c) if Some(c) == now => {
+                self.correct(percepts);
+                self.catch_up(now);
+            }
+            Some(c) if self.lag_frame.is_none_or(|l| c > l) => self.update_delayed(c, percepts),
+            // older than what was applied already (not produced by the harness): as now
+            Some(_) => self.correct(percepts),
+        }
+    }
+
+    /// The one Gaussian, with weight 1.
+    fn belief(&self) -> Belief {
+        Belief {
+            samples: Vec::new(),
+            hypotheses: vec![(self.x, self.p, 1.0)],
+        }
+    }
+
+    fn estimate(&self) -> Estimate {
+        let sp = (self.p[0][0] + self.p[1][1]).sqrt();
+        Estimate {
+            pose: self.x,
+            covariance: self.p,
+            confidence: (self.accept * libm::exp(-sp / 0.5)).clamp(0.0, 1.0),
+        }
+    }
+}
+
+impl Ekf {
+    /// The sequential landmark updates of the current state (type docs).
+    fn correct(&mut self, percepts: &Percepts) {
         let (mut seen, mut accepted) = (0u32, 0u32);
         for z in percepts.landmarks() {
             let q = z.quality;
@@ -214,23 +348,6 @@ impl Localizer for Ekf {
         }
         if seen > 0 {
             self.accept = 0.9 * self.accept + 0.1 * f64::from(accepted) / f64::from(seen);
-        }
-    }
-
-    /// The one Gaussian, with weight 1.
-    fn belief(&self) -> Belief {
-        Belief {
-            samples: Vec::new(),
-            hypotheses: vec![(self.x, self.p, 1.0)],
-        }
-    }
-
-    fn estimate(&self) -> Estimate {
-        let sp = (self.p[0][0] + self.p[1][1]).sqrt();
-        Estimate {
-            pose: self.x,
-            covariance: self.p,
-            confidence: (self.accept * libm::exp(-sp / 0.5)).clamp(0.0, 1.0),
         }
     }
 }
