@@ -21,7 +21,13 @@
 //!   x separated, else −20 % both), nothing (each distribution compact for its pixel
 //!   count, else −20 %). Added here, because static filters that lose a colour show
 //!   nothing the rules could catch: when the carpet key is more than `drift_levels` from
-//!   the key of the entry a filter was taken from, every such filter loses 20 %.
+//!   the key of the entry a filter was taken from, every such filter loses 20 %. The
+//!   default, 5 levels, is about half the spacing of the table's light levels near
+//!   nominal light (9–12 levels), so a filter starts losing quality once the light is
+//!   nearer the next level than its own. (It was 8 until issue 13 item 3's third stage:
+//!   a filter not judged by the rules, such as the yellow one while no yellow goal is in
+//!   view, then stayed a whole level behind the light, and the goal it was kept for was
+//!   lost for the 3–11 frames until the filter recalibrated.)
 //! * **Recalibration**: a filter whose quality is below `recalibrate_below` takes its
 //!   box from the entry nearest to the current key and its quality is reset to 1.
 //! * **Exposure**: the entry's light level divided by the current exposure factor
@@ -35,10 +41,10 @@
 //!   assumes one light per frame, which a window gradient breaks (the carpet in view is
 //!   lit differently from the goal). The carpet samples are also binned into small image
 //!   cells; a cell without carpet takes the key of the nearest carpet cell below it in its
-//!   column, and a cell whose key is more than `local_levels` from the frame's evaluates
-//!   each filter at the entry nearest to the filter's source key plus that offset. The
-//!   rules, qualities and recalibrations above are unchanged; under uniform light almost every
-//!   cell uses the frame's filters.
+//!   column, and a cell whose key is more than `local_levels` from the frame's is
+//!   classified with the table entry nearest to the smoothed key plus that offset (the
+//!   cell's light). The rules, qualities and recalibrations above are unchanged; under
+//!   uniform light almost every cell uses the frame's filters.
 //!
 //! Parameters (detector table, all optional):
 //!
@@ -229,7 +235,7 @@ impl CalibrationParams {
             ))?,
             drift_levels: p.real(Real::new(
                 "drift_levels",
-                8.0,
+                5.0,
                 1.0..=255.0,
                 "levels",
                 "(auto) carpet-key distance that counts as a change of light",
@@ -400,6 +406,22 @@ impl Calibrator {
         }
     }
 
+    /// The index (into the table's entries of the last frame's colour space) of the entry
+    /// a class's filter was last calibrated from; `None` before the first calibration and
+    /// for `None`.
+    pub fn source(&self, c: ColourClass) -> Option<usize> {
+        if c == ColourClass::None {
+            None
+        } else {
+            self.source[c as usize]
+        }
+    }
+
+    /// The calibration table in use.
+    pub fn table(&self) -> &CalibrationTable {
+        &self.table
+    }
+
     /// The smoothed carpet key, once seen.
     pub fn key(&self) -> Option<[f64; 3]> {
         self.key
@@ -485,7 +507,7 @@ impl Calibrator {
         }
         if let (Some(l), Some(fk)) = (self.local.as_mut(), raw) {
             let (table, space) = (&self.table, self.space);
-            l.assign(fk, &self.source, entries, |k| table.nearest(space, k));
+            l.assign(fk, key, &self.source, entries, |k| table.nearest(space, k));
         }
         changed
     }

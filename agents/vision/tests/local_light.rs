@@ -134,3 +134,134 @@ fn under_uniform_light_every_cell_keeps_the_frames_filters() {
         }
     }
 }
+
+/// The own goal's position and its outer corners (mouth and back, 0.1 m beyond the posts).
+fn own_goal(rig: &Rig) -> (glam::DVec2, [glam::DVec2; 4]) {
+    let c = rig
+        .field
+        .landmarks()
+        .iter()
+        .find(|l| l.name == "goal-own")
+        .expect("the four-legged field has an own goal")
+        .position;
+    let half = rig.field.goal.post_centre_y_m + 0.1;
+    let back = c.x.signum() * rig.field.goal.depth_m;
+    let d = glam::DVec2::new;
+    (
+        c,
+        [
+            c + d(0.0, half),
+            c - d(0.0, half),
+            c + d(back, half),
+            c + d(back, -half),
+        ],
+    )
+}
+
+/// The lighting-window-gradient scenario's leg along the dark side, towards the own goal,
+/// as the run walks it: the filters are calibrated first in the darker light before the
+/// cloud (gradient 0.6), looking along the goal line at the far corner (no goal in view);
+/// then, after the cloud (gradient 0.3), the robot turns on the spot towards the own goal
+/// and walks towards it along y = `y` at 0.25 m/s. Returns the frames with the whole own
+/// goal in view and those of them whose percepts report it within 25 % of its distance.
+fn dark_side_walk(rig: &mut Rig, calibration: &str, y: f64, seed: u64) -> (u32, u32) {
+    let mut p = Params::new();
+    p.set("calibration", ParamValue::Str(calibration.into()));
+    let mut fe = Frontend::new(&p).unwrap();
+    let mut rng = ChaCha8Rng::from_seed(field::seed::stream_seed(seed, "dark-side-walk"));
+    let before = Lighting {
+        gradient: 0.6,
+        ..window()
+    };
+    let after = Lighting {
+        gradient: 0.3,
+        ..window()
+    };
+    let mut det = vision::Scanlines::new(&rig.field, &Params::new()).unwrap();
+    let mut out = Percepts::default();
+    let mut sensor = camera::SensorControls::default();
+    let mut pending = None;
+    let (goal, ends) = own_goal(rig);
+    let lms = rig.field.landmarks();
+    let (mut seen, mut hit) = (0, 0);
+    let mut frame = |rig: &mut Rig, lighting: Lighting, pose: Pose2, score: bool| {
+        let scene = render::Scene {
+            lighting,
+            ..render::Scene::of_field(&rig.field)
+        };
+        rig.renderer.render(
+            &scene,
+            &rig.cam,
+            &pose,
+            &sensor,
+            &FrameEffects::default(),
+            &mut rng,
+            &mut rig.frame,
+        );
+        let cam = rig.cam;
+        let req = fe.run(&rig.frame, &sensor, &mut out, |seg, out| {
+            det.detect_segmented(seg, &cam, out)
+        });
+        if let Some(p) = pending.take() {
+            sensor = p;
+        }
+        pending = req.or(pending);
+        let at = glam::DVec2::new(pose.x, pose.y);
+        let in_view = ends.iter().all(|&e| {
+            let d = e - at;
+            field::angle_diff(libm::atan2(d.y, d.x), pose.theta).abs() < rig.half_fov
+        });
+        if score && in_view {
+            let dist = (goal - at).length();
+            seen += 1;
+            hit += out.items.iter().any(|p| {
+                p.kind == ObjectKind::Goal
+                    && p.landmark
+                        .is_some_and(|id| lms[id.0 as usize].name == "goal-own")
+                    && (p.range_m - dist).abs() < 0.25 * dist
+            }) as u32;
+        }
+    };
+    let x0 = 1.45;
+    for _ in 0..15 {
+        frame(rig, before, Pose2::new(x0, y, -1.9), false);
+    }
+    let heading = -3.06;
+    for i in 0..=20 {
+        let t = -1.9 + (heading + 1.9) * f64::from(i) / 20.0;
+        frame(rig, after, Pose2::new(x0, y, t), true);
+    }
+    for i in 1..=150 {
+        let x = x0 - 0.25 / 30.0 * f64::from(i);
+        frame(rig, after, Pose2::new(x, y, heading), true);
+    }
+    (seen, hit)
+}
+
+#[test]
+fn the_own_goal_on_the_dark_side_of_a_window_gradient_is_no_worse_than_with_static_filters() {
+    let mut rig = Rig::new();
+    let (mut seen, mut hit_static, mut hit_auto) = (0, 0, 0);
+    for seed in 1..=3 {
+        for y in [-0.8, -0.9] {
+            let (s, h) = dark_side_walk(&mut rig, "static", y, seed);
+            let (s2, a) = dark_side_walk(&mut rig, "auto", y, seed);
+            assert_eq!(s, s2, "the same frames");
+            eprintln!("seed {seed} y {y}: own goal in view {s}, reported static {h}, auto {a}");
+            seen += s;
+            hit_static += h;
+            hit_auto += a;
+        }
+    }
+    let (rs, ra) = (
+        f64::from(hit_static) / f64::from(seen),
+        f64::from(hit_auto) / f64::from(seen),
+    );
+    eprintln!("own goal within 25 %: static {rs:.3}, auto (local light) {ra:.3} of {seen} frames");
+    assert!(seen >= 600, "the own goal in view in only {seen} frames");
+    assert!(rs >= 0.9, "static filters: {rs:.3} (the test's premise)");
+    assert!(
+        ra >= rs - 0.02,
+        "local-light auto {ra:.3} vs static {rs:.3}"
+    );
+}

@@ -20,11 +20,17 @@
 //!   four-legged field at three lights, that the segmentation is then the whole-frame
 //!   calibration's exactly; on the SPL fields a few cells near the horizon, where carpet
 //!   pixels mix with lines, do get their own filters).
-//! * **A cell's filters**: each filter keeps the table entry the thesis's rules gave it
-//!   (its *source*, [`Calibrator`](super::Calibrator)); in a cell whose offset is
-//!   larger, the filter takes the entry whose key is nearest to its source's key plus
-//!   the cell's offset. The rules, the quality values and the recalibrations are the
-//!   whole-frame ones; only the light each filter is evaluated at becomes local.
+//! * **A cell's filters**: the cell's light is the calibrator's (smoothed) key moved by
+//!   the cell's offset, and the cell is classified with the whole table entry nearest to
+//!   it, every filter at that light; a cell whose entry every filter already has keeps the
+//!   frame's filters. The rules, the quality values and the recalibrations are the
+//!   whole-frame ones; only the light each cell is evaluated at becomes local. (Until
+//!   issue 13 item 3's third stage each filter took the entry nearest to *its source's*
+//!   key plus the offset. That carried a filter's lag into every cell: a yellow filter
+//!   calibrated on the dark side, kept by the rules while no goal was in view, stayed
+//!   5–8 levels behind the carpet as the robot walked into brighter light, and the cells
+//!   under the own goal, offset by 3–5 levels more, still landed on the stale entry,
+//!   whose yellow box ends below the goal's brightness.)
 //! * **Classification**: per row of pixels, the runs of cells with the same filters are
 //!   classified in one call each ([`Lut::classify`]); compiled tables are kept in a small
 //!   cache keyed by their entries (cleared when full), so a cache miss costs one
@@ -67,10 +73,10 @@ pub struct LocalLight {
     keys: Vec<Option<[u8; 3]>>,
     /// Per cell, the index into `cache`, or [`FRAME_FILTERS`].
     cell_lut: Vec<u16>,
-    /// Per cell, the entries its filters want this frame (None: the frame's).
-    want: Vec<Option<[u16; 5]>>,
-    /// Compiled tables by the entry of each filter (green, white, yellow, sky-blue, orange).
-    cache: Vec<([u16; 5], Lut)>,
+    /// Per cell, the table entry it wants this frame (None: the frame's filters).
+    want: Vec<Option<u16>>,
+    /// Compiled tables by their table entry.
+    cache: Vec<(u16, Lut)>,
     /// Cells of the last frame that did not use the frame's filters.
     local_cells: u32,
     /// Table compilations so far.
@@ -116,6 +122,16 @@ impl LocalLight {
         self.cell_lut
             .get(row * self.cols + col)
             .is_some_and(|&l| l != FRAME_FILTERS)
+    }
+
+    /// The table entry (index into the entries of the frame's colour space) whose filters
+    /// cell (`col`, `row`) was classified with last frame, `None` where the frame's
+    /// filters held.
+    pub fn cell_entry(&self, col: usize, row: usize) -> Option<usize> {
+        match self.cell_lut.get(row * self.cols + col) {
+            Some(&l) if l != FRAME_FILTERS => Some(usize::from(self.cache[usize::from(l)].0)),
+            _ => None,
+        }
     }
 
     /// Cells of the last frame classified with filters of their own.
@@ -183,11 +199,13 @@ impl LocalLight {
         }
     }
 
-    /// Chooses each cell's filters from this frame's key `frame_key`, the filters'
-    /// sources and the table `entries`; `nearest` finds the entry nearest to a key.
+    /// Chooses each cell's filters from this frame's key `frame_key`, the smoothed key
+    /// `smoothed` (the calibrator's light estimate), the filters' sources and the table
+    /// `entries`; `nearest` finds the entry nearest to a key.
     pub(super) fn assign(
         &mut self,
         frame_key: [u8; 3],
+        smoothed: [f64; 3],
         sources: &[Option<usize>; N_CLASSES],
         entries: &[CalibrationEntry],
         nearest: impl Fn([f64; 3]) -> usize,
@@ -198,7 +216,6 @@ impl LocalLight {
         if src.iter().any(Option::is_none) {
             return;
         }
-        let src = src.map(|s| s.expect("checked"));
         for cell in 0..self.keys.len() {
             self.want[cell] = None;
             let Some(k) = self.keys[cell] else { continue };
@@ -206,26 +223,18 @@ impl LocalLight {
             if (off[0] * off[0] + off[1] * off[1] + off[2] * off[2]).sqrt() <= self.p.levels {
                 continue;
             }
-            let mut id = [0u16; 5];
-            for (f, s) in src.iter().enumerate() {
-                // filters sharing a source share the look-up
-                if let Some(g) = (0..f).find(|&g| src[g] == *s) {
-                    id[f] = id[g];
-                    continue;
-                }
-                let sk = entries[*s].key;
-                id[f] = nearest(std::array::from_fn(|i| f64::from(sk[i]) + off[i])) as u16;
-            }
-            // an offset that reaches no other entry keeps the frame's filters
-            if id.iter().zip(&src).any(|(&a, &b)| usize::from(a) != b) {
-                self.want[cell] = Some(id);
+            // the cell's light: the frame's estimate moved by the cell's offset
+            let e = nearest(std::array::from_fn(|i| smoothed[i] + off[i]));
+            // a light whose entry every filter already has keeps the frame's filters
+            if src.iter().any(|&s| s != Some(e)) {
+                self.want[cell] = Some(e as u16);
             }
         }
         // room for this frame's new tables, else a fresh cache
         let mut misses = 0;
         for (i, w) in self.want.iter().enumerate() {
-            if let Some(id) = w
-                && !self.cache.iter().any(|(c, _)| c == id)
+            if let Some(e) = w
+                && !self.cache.iter().any(|(c, _)| c == e)
                 && !self.want[..i].contains(w)
             {
                 misses += 1;
@@ -235,34 +244,21 @@ impl LocalLight {
             self.cache.clear();
         }
         for cell in 0..self.want.len() {
-            let Some(id) = self.want[cell] else { continue };
-            let slot = match self.cache.iter().position(|(c, _)| *c == id) {
+            let Some(e) = self.want[cell] else { continue };
+            let slot = match self.cache.iter().position(|(c, _)| *c == e) {
                 Some(i) => i,
                 // more distinct lights in one frame than the cache holds: the frame's
                 None if self.cache.len() == CACHE_CAP => continue,
-                None => self.push_table(&id, entries),
+                None => self.push_table(e, entries),
             };
             self.cell_lut[cell] = slot as u16;
             self.local_cells += 1;
         }
     }
 
-    fn push_table(&mut self, id: &[u16; 5], entries: &[CalibrationEntry]) -> usize {
-        let mut t = entries[usize::from(id[0])].table;
-        for (f, &e) in id.iter().enumerate().skip(1) {
-            let b = *entries[usize::from(e)]
-                .table
-                .get(FILTERS[f])
-                .expect("filters have boxes");
-            match FILTERS[f] {
-                ColourClass::White => t.white = b,
-                ColourClass::Yellow => t.yellow = b,
-                ColourClass::SkyBlue => t.sky_blue = b,
-                ColourClass::Orange => t.orange = b,
-                _ => unreachable!("green is the base table"),
-            }
-        }
-        self.cache.push((*id, Lut::build(&t)));
+    fn push_table(&mut self, e: u16, entries: &[CalibrationEntry]) -> usize {
+        self.cache
+            .push((e, Lut::build(&entries[usize::from(e)].table)));
         self.builds += 1;
         self.cache.len() - 1
     }
