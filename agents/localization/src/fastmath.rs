@@ -92,6 +92,47 @@ pub(crate) fn exp_neg_half_bits(x: f64) -> f64 {
     p * scale
 }
 
+/// `exp(−x/2)` in single precision for `0 ≤ x < 80`, the form of [`exp_neg_half_bits`]
+/// (no table, no float-to-integer conversion, so loops of it vectorise eight wide under
+/// AVX2): `2^(−k)` from the exponent bits times `1 + w·q(w)`, q of degree 5 fitted on the
+/// Chebyshev nodes of `[−ln 2/2, ln 2/2]`, in Estrin's scheme; relative error below 3e-6
+/// (most of it the rounding of `x·log₂e/2` to single precision, which grows with `x`;
+/// the polynomial's own is below 3e-7). Outside `[0, 80)` the value is meaningless:
+/// callers mask it.
+#[inline(always)]
+pub(crate) fn exp_neg_half_f32(x: f32) -> f32 {
+    const ROUND: f32 = 12_582_912.0; // 1.5·2²³
+    let t = x * 0.721_347_5; // log₂e / 2
+    // t + 1.5·2²³ rounds t to an integer k held in the low mantissa bits
+    let big = t + ROUND;
+    let k = big - ROUND;
+    let w = (t - k) * std::f32::consts::LN_2;
+    // 2^(−k): k << 23 is the low bits of `big` shifted into the exponent field
+    let scale = f32::from_bits(0x3f80_0000u32.wrapping_sub(big.to_bits() << 23));
+    let w2 = w * w;
+    let w4 = w2 * w2;
+    let b0 = -1.0 + 0.5 * w;
+    let b1 = -0.166_665_05 + 0.041_666_35 * w;
+    let b2 = -0.008_369_151 + 0.001_394_111_1 * w;
+    let q = (b0 + b1 * w2) + b2 * w4;
+    let p = 1.0 + w * q;
+    p * scale
+}
+
+/// `atan(u)` in single precision for `|u| ≤ tan(π/8)`: `u·(1 + z·q(z))`, `z = u²`, q of
+/// degree 3 fitted on the Chebyshev nodes of `[0, tan²(π/8)]`; absolute error below 1e-7
+/// (branch-free, so loops of it vectorise).
+#[inline(always)]
+pub(crate) fn atan_small_f32(u: f32) -> f32 {
+    let z = u * u;
+    let z2 = z * z;
+    let q = (-0.333_332_87 + 0.199_913_93 * z) + z2 * (-0.140_265_5 + 0.085_297_91 * z);
+    u * (1.0 + z * q)
+}
+
+/// tan(π/8) rounded to `f32`: the bound of [`atan_small_f32`].
+pub(crate) const TAN_PI_8_F32: f32 = 0.414_213_57;
+
 /// Runs `f` compiled for x86-64-v4 (AVX-512) or x86-64-v3 (AVX2, FMA, BMI): `pulp`'s
 /// `V4` and `V3` tokens, which exist only when run-time detection found those features;
 /// elsewhere (and under valgrind, which has no AVX-512: V3 there) `f` runs as it is. `f` must
@@ -420,6 +461,26 @@ mod tests {
         }
         assert!(worst < 5e-14, "worst relative error {worst:e}");
         assert_eq!(exp_neg_half_bits(0.0), 1.0);
+    }
+
+    #[test]
+    fn single_precision_kernels_agree_with_libm() {
+        let mut worst: f64 = 0.0;
+        for i in 0..200_000 {
+            let x = i as f32 * 80.0 / 200_000.0;
+            let want = libm::exp(-0.5 * x as f64);
+            let got = exp_neg_half_f32(x) as f64;
+            worst = worst.max(((got - want) / want).abs());
+        }
+        assert!(worst < 3e-6, "exp: worst relative error {worst:e}");
+        assert_eq!(exp_neg_half_f32(0.0), 1.0);
+        let mut worst: f64 = 0.0;
+        for i in 0..=200_000 {
+            let u = (-1.0 + 2.0 * i as f64 / 200_000.0) * TAN_PI_8_F32 as f64;
+            let got = atan_small_f32(u as f32) as f64;
+            worst = worst.max((got - libm::atan(u as f32 as f64)).abs());
+        }
+        assert!(worst < 1e-7, "atan: worst absolute error {worst:e}");
     }
 
     #[test]

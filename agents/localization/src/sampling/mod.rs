@@ -242,14 +242,18 @@ impl Scan {
 
     /// [`Scan::eval`] at `n` poses given as columns (`xs`, `ys`, heading cosines `cs` and
     /// sines `ss`), into `lik[..n]` and `fit[..n]`; `best` and `tmp` are scratch of length
-    /// ≥ n and ≥ 2n.
+    /// ≥ n, `fs` of length ≥ 6n.
     ///
-    /// The same model, organised for speed: for each percept and candidate landmark a
-    /// branch-free pass over all poses computes the match, with the bearing error from the
-    /// half-angle form `2·atan(v / (r + u))` (one division; the polynomial of
-    /// [`crate::fastmath`] on `|t| ≤ tan(π/8)`) and the table-free Gaussian of
-    /// [`crate::fastmath`]; poses whose bearing error exceeds 45° (or points backwards)
-    /// are flagged and take the scalar path ([`Scan::match_one`]) afterwards. A percept's
+    /// The same model, organised for speed: for each percept and candidate landmark
+    /// branch-free passes over all poses compute the match in single precision (the
+    /// offsets to the landmark taken in double first), with the bearing error from the
+    /// half-angle form `2·atan(v / (r + u))` (one division; [`crate::fastmath`]'s
+    /// single-precision polynomial on `|t| ≤ tan(π/8)`) and its table-free Gaussian
+    /// ([`crate::fastmath::exp_neg_half_f32`]); the match is within about 1e-5 relative of
+    /// the double-precision [`Scan::eval`] (a squared normalised error near the gate of 80
+    /// carries about 5e-5 absolute), far below what the sensor model's σ resolve. Poses
+    /// whose bearing error exceeds 45° (or points backwards) are flagged and take the
+    /// scalar double-precision path ([`Scan::match_one`]) afterwards. A percept's
     /// match is the best over its candidates. The passes run compiled for AVX-512 or AVX2
     /// where the CPU has it ([`crate::fastmath::vectorized`]): the same operations in the same
     /// order, so the same bits.
@@ -264,10 +268,11 @@ impl Scan {
         fit: &mut [f64],
         best: &mut [f64],
         tmp: &mut [f64],
+        fs: &mut [f32],
     ) {
         crate::fastmath::vectorized(
             #[inline(always)]
-            || self.eval_batch_impl(xs, ys, cs, ss, lik, fit, best, tmp),
+            || self.eval_batch_impl(xs, ys, cs, ss, lik, fit, best, tmp, fs),
         )
     }
 
@@ -283,11 +288,19 @@ impl Scan {
         fit: &mut [f64],
         best: &mut [f64],
         tmp: &mut [f64],
+        fs: &mut [f32],
     ) {
         let n = xs.len();
         let (lik, fit) = (&mut lik[..n], &mut fit[..n]);
-        let (tmp, tt) = tmp.split_at_mut(n);
         let (best, tmp) = (&mut best[..n], &mut tmp[..n]);
+        // the headings' cosines and sines in single precision, once for every percept
+        let (cf, rest) = fs.split_at_mut(n);
+        let (sf, work) = rest.split_at_mut(n);
+        for ((c32, s32), (&c, &s)) in cf.iter_mut().zip(sf.iter_mut()).zip(cs.iter().zip(ss)) {
+            *c32 = c as f32;
+            *s32 = s as f32;
+        }
+        let (cf, sf) = (&*cf, &*sf);
         lik.fill(1.0);
         fit.fill(0.0);
         if self.obs.is_empty() {
@@ -298,11 +311,11 @@ impl Scan {
             let qf = (1.0 - floor) * o.q;
             let cands = &self.cand[o.first..o.end];
             if let [([lx, ly], _)] = *cands {
-                self.match_column(o, lx, ly, xs, ys, cs, ss, best, tt);
+                self.match_column(o, lx, ly, xs, ys, cs, ss, [cf, sf], best, work);
             } else {
                 best.fill(0.0);
                 for &([lx, ly], _) in cands {
-                    self.match_column(o, lx, ly, xs, ys, cs, ss, tmp, tt);
+                    self.match_column(o, lx, ly, xs, ys, cs, ss, [cf, sf], tmp, work);
                     for (b, &m) in best.iter_mut().zip(tmp.iter()) {
                         *b = if m > *b { m } else { *b };
                     }
@@ -320,8 +333,9 @@ impl Scan {
     }
 
     /// The matches of percept `o` against the candidate at `(lx, ly)` at every pose, into
-    /// `out[..n]` (module docs of [`Scan::eval_batch`]; `tt` scratch of length ≥ n): the
-    /// vector passes, then the scalar path for the flagged poses.
+    /// `out[..n]` (module docs of [`Scan::eval_batch`]; `cf`, `sf` the headings' cosines
+    /// and sines in single precision, `work` scratch of length ≥ 4n): the vector passes,
+    /// then the scalar path for the flagged poses.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     fn match_column(
@@ -333,8 +347,9 @@ impl Scan {
         ys: &[f64],
         cs: &[f64],
         ss: &[f64],
+        [cf, sf]: [&[f32]; 2],
         out: &mut [f64],
-        tt: &mut [f64],
+        work: &mut [f32],
     ) {
         let n = out.len();
         let (xs, ys, cs, ss) = (&xs[..n], &ys[..n], &cs[..n], &ss[..n]);
@@ -354,59 +369,75 @@ impl Scan {
             }
             return;
         }
-        let inv_sb2 = self.inv_sb * self.inv_sb;
-        let tt = &mut tt[..n];
-        let mut slow = false;
-        // three passes over `out` (and `tt`), each with short dependency chains and few
-        // enough live values for the vector registers, so that the processor overlaps
-        // many iterations: in one pass the chain through the square root, the division
-        // and both polynomials was the bound. First the geometry: the range error and
-        // the half-angle tangent of the bearing error; ∞ where the match is 0 (gated by
-        // the range, or a NaN range error), NaN where the scalar path decides (u ≤ 0,
-        // |t| > tan(π/8) or a NaN input)
+        // single precision from here on (eight lanes per AVX2 vector instead of four):
+        // the offsets to the landmark are taken in double precision first, so positions
+        // of a few metres keep their micrometres; the match's relative error stays below
+        // about 1e-5 (eval_batch's docs)
+        let one = |v: f64| v as f32;
+        let (range, inv_sr, cb, sb) = (one(o.range), one(o.inv_sr), one(o.cb), one(o.sb));
+        let inv_sb2 = one(self.inv_sb * self.inv_sb);
+        let gate = GATE_SQ as f32;
+        let (dxf, rest) = work.split_at_mut(n);
+        let (dyf, rest) = rest.split_at_mut(n);
+        let (tf, rest) = rest.split_at_mut(n);
+        let qf = &mut rest[..n];
+        let (cf, sf) = (&cf[..n], &sf[..n]);
         for i in 0..n {
-            let (c, s) = (cs[i], ss[i]);
-            let dx = lx - xs[i];
-            let dy = ly - ys[i];
+            dxf[i] = (lx - xs[i]) as f32;
+            dyf[i] = (ly - ys[i]) as f32;
+        }
+        let mut slow = false;
+        // three passes (and `qf`, `tf` between them), each with short dependency chains
+        // and few enough live values for the vector registers, so that the processor
+        // overlaps many iterations: in one pass the chain through the square root, the
+        // division and both polynomials was the bound. First the geometry: the range
+        // error and the half-angle tangent of the bearing error; ∞ where the match is 0
+        // (gated by the range, or a NaN range error), NaN where the scalar path decides
+        // (u ≤ 0, |t| > tan(π/8) or a NaN input)
+        for i in 0..n {
+            let (c, s, dx, dy) = (cf[i], sf[i], dxf[i], dyf[i]);
             let fx = c * dx + s * dy;
             let fy = c * dy - s * dx;
             let r = (fx * fx + fy * fy).sqrt();
-            let er = (o.range - r) * o.inv_sr;
+            let er = (range - r) * inv_sr;
             let e2 = er * er;
-            let u = o.cb * fx + o.sb * fy;
-            let v = o.cb * fy - o.sb * fx;
+            let u = cb * fx + sb * fy;
+            let v = cb * fy - sb * fx;
             let t = v / (r + u);
-            let gated = e2 > GATE_SQ;
-            let fast = u > 0.0 && t.abs() <= crate::fastmath::TAN_PI_8;
-            let e2f = if e2 <= GATE_SQ { e2 } else { f64::INFINITY };
-            tt[i] = t;
-            out[i] = if fast | gated { e2f } else { f64::NAN };
+            let gated = e2 > gate;
+            let fast = u > 0.0 && t.abs() <= crate::fastmath::TAN_PI_8_F32;
+            let e2f = if e2 <= gate { e2 } else { f32::INFINITY };
+            tf[i] = t;
+            qf[i] = if fast | gated { e2f } else { f32::NAN };
             slow |= !gated & !fast;
         }
         // the bearing error and the squared normalised error (∞ from 80 on, as the
         // table form)
-        for (q, &t) in out.iter_mut().zip(tt.iter()) {
+        for (q, &t) in qf.iter_mut().zip(tf.iter()) {
             let e2 = *q;
-            let eb = 2.0 * crate::fastmath::atan_small(t);
+            let eb = 2.0 * crate::fastmath::atan_small_f32(t);
             let q2 = e2 + eb * eb * inv_sb2;
-            *q = if q2 < GATE_SQ {
+            *q = if q2 < gate {
                 q2
             } else if e2.is_nan() {
-                f64::NAN
+                f32::NAN
             } else {
-                f64::INFINITY
+                f32::INFINITY
             };
         }
-        // its Gaussian
-        for q in out.iter_mut() {
-            let g = crate::fastmath::exp_neg_half_bits(q.min(79.0));
-            *q = if *q < GATE_SQ {
+        // its Gaussian, back in double precision
+        for q in qf.iter_mut() {
+            let g = crate::fastmath::exp_neg_half_f32(q.min(79.0));
+            *q = if *q < gate {
                 g
             } else if q.is_nan() {
-                f64::NAN
+                f32::NAN
             } else {
                 0.0
             };
+        }
+        for (m, &q) in out.iter_mut().zip(qf.iter()) {
+            *m = q as f64;
         }
         if slow {
             for i in 0..n {
@@ -488,13 +519,16 @@ mod tests {
         let cs: Vec<f64> = poses.iter().map(|p| libm::cos(p.theta)).collect();
         let ss: Vec<f64> = poses.iter().map(|p| libm::sin(p.theta)).collect();
         let (mut lik, mut fit) = (vec![0.0; 400], vec![0.0; 400]);
-        let (mut sq, mut mm) = (vec![0.0; 400], vec![0.0; 800]);
-        scan.eval_batch(&xs, &ys, &cs, &ss, &mut lik, &mut fit, &mut sq, &mut mm);
+        let (mut sq, mut mm, mut fs) = (vec![0.0; 400], vec![0.0; 400], vec![0.0f32; 2400]);
+        scan.eval_batch(
+            &xs, &ys, &cs, &ss, &mut lik, &mut fit, &mut sq, &mut mm, &mut fs,
+        );
         for i in 0..400 {
             let (l, ft) = scan.eval(xs[i], ys[i], cs[i], ss[i]);
-            // the half-angle bearing differs from atan2 by < 1e-10 rad
-            assert!((lik[i] - l).abs() <= 1e-8 * l, "{i}: {} vs {l}", lik[i]);
-            assert!((fit[i] - ft).abs() <= 1e-8, "{i}: {} vs {ft}", fit[i]);
+            // the batch form runs in single precision (a match within about 1e-5
+            // relative, eval_batch's docs), the reference in double
+            assert!((lik[i] - l).abs() <= 1e-4 * l, "{i}: {} vs {l}", lik[i]);
+            assert!((fit[i] - ft).abs() <= 1e-4, "{i}: {} vs {ft}", fit[i]);
         }
     }
 }

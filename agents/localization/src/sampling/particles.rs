@@ -271,9 +271,10 @@ pub(crate) struct Cloud {
     pub cum: Vec<f64>,
     /// The step's motion noise, three columns of normals (x, y, θ).
     noise: Vec<f64>,
-    /// Scratch of the weighting (`tmp` twice the particle count).
+    /// Scratch of the weighting (`fs` six times the particle count).
     best: Vec<f64>,
     tmp: Vec<f64>,
+    fs: Vec<f32>,
     pub rng: Stream,
     pub motion: Motion,
     pub scan: Scan,
@@ -354,7 +355,8 @@ impl Cloud {
             cum: vec![0.0; cap],
             noise: vec![0.0; 3 * cap],
             best: vec![0.0; cap],
-            tmp: vec![0.0; 2 * cap],
+            tmp: vec![0.0; cap],
+            fs: vec![0.0; 6 * cap],
             rng: Stream::new(ctx.seed.stream(name)),
             motion,
             scan: Scan::new(model),
@@ -522,8 +524,11 @@ impl Cloud {
                 col.resize(n, 0.0);
             }
         }
-        if self.tmp.len() < 2 * n {
-            self.tmp.resize(2 * n, 0.0);
+        if self.tmp.len() < n {
+            self.tmp.resize(n, 0.0);
+        }
+        if self.fs.len() < 6 * n {
+            self.fs.resize(6 * n, 0.0);
         }
         let p = &self.p;
         self.scan.eval_batch(
@@ -535,6 +540,7 @@ impl Cloud {
             &mut self.fit,
             &mut self.best,
             &mut self.tmp,
+            &mut self.fs,
         );
         let (lik, fit, w) = (&self.lik[..n], &self.fit[..n], &mut self.w[..n]);
         let (best_fit, sum_fit, exp_fit, total) = vectorized(
