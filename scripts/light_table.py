@@ -17,23 +17,10 @@ scripts/paired.py). Stdlib only.
 import csv
 import glob
 import os
-import random
 import sys
 
-
-def boot(v, n=2000):
-    m = sum(v) / len(v)
-    r = random.Random(1)
-    bs = sorted(sum(r.choice(v) for _ in v) / len(v) for _ in range(n))
-    return m, bs[int(0.025 * n) - 1], bs[int(0.975 * n) - 1]
-
-
-def verdict(lo, hi):
-    if hi < 0:
-        return "A lower"
-    if lo > 0:
-        return "A higher"
-    return "not significant"
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from paired import boot, verdict  # noqa: E402  (the same bootstrap and verdicts)
 
 
 def main():
