@@ -235,7 +235,8 @@ impl Localizer for Ekf {
                 self.catch_up(now);
             }
             Some(c) if self.lag_frame.is_none_or(|l| c > l) => self.update_delayed(c, percepts),
-            // older than what was applied already (not produced by the harness): as now
+            // older than the lagged copy: captured before a reset (a penalty shorter than
+            // the latency puts the copy at the return frame), applied as if current
             Some(_) => self.correct(percepts),
         }
     }
