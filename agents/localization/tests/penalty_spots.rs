@@ -85,3 +85,69 @@ fn told_it_is_unpenalized_every_stateful_localizer_restarts_on_a_return_spot() {
         }
     }
 }
+
+/// The `ekf` after a 3-frame penalty under percept latency, handed at frame 9 `percepts`
+/// captured at `from` (frame 3 was on the field before the penalty at 5–7; frame 9 is after
+/// the return at frame 8).
+fn ekf_after_late_percepts(field: &FieldMap, from: u64, percepts: &Percepts) -> Pose2 {
+    let landmarks = field.landmarks();
+    let params = Params::new();
+    let start = Pose2::new(-1.0, 1.0, 0.4);
+    let setup = RobotSetup::example(field, &landmarks, start, &params);
+    let mut l = localization::build("ekf", &setup).unwrap();
+    let camera = setup.camera;
+    let none = Percepts::default();
+    for f in 0..10 {
+        let state = if (5..8).contains(&f) {
+            GameState::Penalized
+        } else {
+            GameState::Playing
+        };
+        let mut v = view(field, &camera, f, state);
+        let late = f == 9;
+        if late {
+            v.percepts_from = Some(robot::Capture {
+                frame_index: from,
+                t_s: from as f64 / 30.0,
+            });
+        }
+        l.observe(&v);
+        l.predict(&Pose2::IDENTITY);
+        l.update(if late { percepts } else { &none });
+    }
+    l.estimate().pose
+}
+
+#[test]
+fn the_ekf_drops_percepts_captured_before_its_penalty_reset() {
+    let field = FieldMap::preset("spl-2020").unwrap();
+    let spot = penalty_return_spots(&field)[0];
+    let landmarks = field.landmarks();
+    // a landmark seen 0.3 m nearer than from the return spot: consistent enough to pass
+    // the gate, so applied it moves the estimate
+    let lm = &landmarks[0];
+    let d = lm.position - glam::DVec2::new(spot.x, spot.y);
+    let bearing = angle_diff(libm::atan2(d.y, d.x), spot.theta);
+    let seen = Percepts {
+        items: vec![field::Percept::of_landmark(
+            lm,
+            d.length() - 0.3,
+            bearing,
+            true,
+        )],
+        quality: None,
+    };
+    let untouched = ekf_after_late_percepts(&field, 9, &Percepts::default());
+    // captured after the return (frame 9 itself): applied
+    let after = ekf_after_late_percepts(&field, 9, &seen);
+    assert!(
+        after.distance(&untouched) > 0.01,
+        "a capture after the return must move the ekf: {after:?} vs {untouched:?}"
+    );
+    // captured at frame 3, before the robot was picked up: dropped, bit for bit
+    let before = ekf_after_late_percepts(&field, 3, &seen);
+    assert_eq!(
+        before, untouched,
+        "a capture from before the penalty must be dropped"
+    );
+}

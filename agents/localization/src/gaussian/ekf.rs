@@ -49,8 +49,11 @@ type Candidate = (f64, [f64; 2], [[f64; 3]; 2], M2);
 ///   where they were taken, not at today's pose (exact for the EKF, whose predictions do
 ///   not depend on the percepts). Percepts of the current frame take the plain path, so
 ///   without latency the filter is bit for bit the one without compensation. At most 256
-///   steps are kept (an older step is folded into the lagged copy). With
-///   `compensate_latency = false` delayed percepts are applied as if current.
+///   steps are kept (an older step is folded into the lagged copy). Percepts captured
+///   before the last penalty reset (a penalty shorter than the latency: the capture was
+///   taken on the field before the robot was picked up) are dropped: they were taken at a
+///   pose the reset has discarded. With `compensate_latency = false` delayed percepts are
+///   applied as if current.
 /// * Confidence: a = running acceptance rate of percepts (updated as
 ///   a ← 0.9·a + 0.1·accepted/seen in frames with percepts, starting at 1) times
 ///   exp(−σ_pos / 0.5 m), σ_pos = √(P_xx + P_yy).
@@ -83,6 +86,8 @@ pub(crate) struct Ekf {
     /// …and the odometry steps of the frames after it, oldest first: the current state is
     /// the lagged one predicted through them.
     pending: VecDeque<(u64, Pose2)>,
+    /// The frame of the last penalty-return reset: percepts captured before it are dropped.
+    reset_at: Option<u64>,
 }
 
 /// The most odometry steps kept for delayed percepts (500 ms of latency is 15 frames at
@@ -138,6 +143,7 @@ impl Ekf {
             lag_x: x0,
             lag_p: p0,
             pending: VecDeque::new(),
+            reset_at: None,
         })
     }
 
@@ -203,6 +209,7 @@ impl Localizer for Ekf {
             self.p = self.p0;
             // percepts captured before the robot was put down are of no use after it
             self.catch_up(view.frame_index.checked_sub(1));
+            self.reset_at = Some(view.frame_index);
         }
     }
 
@@ -230,13 +237,16 @@ impl Localizer for Ekf {
         match from {
             // nothing arrived: the lagged copy waits for the percepts still on their way
             None => {}
+            // captured on the field before the robot was picked up (a penalty shorter than
+            // the latency): taken at a pose the reset discarded
+            Some(c) if self.reset_at.is_some_and(|r| c < r) => {}
             Some(c) if Some(c) == now => {
                 self.correct(percepts);
                 self.catch_up(now);
             }
             Some(c) if self.lag_frame.is_none_or(|l| c > l) => self.update_delayed(c, percepts),
-            // older than the lagged copy: captured before a reset (a penalty shorter than
-            // the latency puts the copy at the return frame), applied as if current
+            // older than the lagged copy and not before a reset: only when the latency
+            // exceeds MAX_PENDING frames (beyond `latency_ms`'s range), applied as if current
             Some(_) => self.correct(percepts),
         }
     }
