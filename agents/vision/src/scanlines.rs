@@ -14,7 +14,10 @@
 //!   leftmost and rightmost scan columns with a run of at least `min_run` pixels are the
 //!   goal's ends (side walls at the goal line); each end's ground point (bottom projected
 //!   to the ground when it is visible above carpet, else from the run's length and the
-//!   goal's height) and their midpoint is the goal centre. A goal cut by the image border
+//!   goal's height) and their midpoint is the goal centre — unless the two points lie
+//!   farther apart than a goal's outline diagonal plus an eighth of their summed ranges
+//!   (an end that is a sliver of a side wall, ranged from its length as if it were the
+//!   whole goal's height), when the longest run stands for the goal. A goal cut by the image border
 //!   is reported from its longest run with half the quality. The goal's colour tells own
 //!   from opponent (`field.own_goal_material` / `opp_goal_material`).
 //! * **Ball** (orange): the longest orange run below the horizon; its midpoint is the ball
@@ -227,6 +230,9 @@ pub struct Scanlines {
     own_goal: (Material, Option<LandmarkId>),
     opp_goal: (Material, Option<LandmarkId>),
     goal_height_m: f64,
+    /// The farthest apart two points of a box goal can be on the ground: the diagonal of
+    /// its outline (width between the side walls' outer faces, depth).
+    goal_span_m: f64,
     ball_radius_m: f64,
     ball_material: Material,
     /// Post goals: their geometry (`None` on fields with box goals).
@@ -336,6 +342,8 @@ impl Scanlines {
             own_goal: (field.own_goal_material, goal_id(field::preset::End::Own)),
             opp_goal: (field.opp_goal_material, goal_id(field::preset::End::Opp)),
             goal_height_m: field.goal.height_m,
+            goal_span_m: (2.0 * field.goal.post_centre_y_m + field.goal.post_diameter_m)
+                .hypot(field.goal.depth_m),
             ball_radius_m: field.ball_diameter_m / 2.0,
             ball_material: field.ball_material,
             post_geo: posts_field.then_some(PostGeometry {
@@ -615,11 +623,21 @@ impl Scanlines {
             );
             let cut = l.u < p.step || r.u + p.step >= w;
             let goal_point = |s: Seen| self.goal_point(seg, camera, cam, s);
+            // the ends' midpoint, unless the ends lie farther apart than one goal can
+            // (with a quarter of their mean range for ranging error): an end column whose
+            // run is a sliver of the goal (a side wall's foot, no carpet right under it)
+            // is ranged from its length as if it were the whole goal's height, many
+            // metres too far; the longest run then stands for the goal
             let point = if cut || track.columns < 2 {
                 goal_point(longest)
             } else {
                 match (goal_point(l), goal_point(r)) {
-                    (Some(a), Some(b)) => Some((a + b) / 2.0),
+                    (Some(a), Some(b))
+                        if (a - b).length()
+                            <= self.goal_span_m + 0.125 * (a.length() + b.length()) =>
+                    {
+                        Some((a + b) / 2.0)
+                    }
                     _ => goal_point(longest),
                 }
             };

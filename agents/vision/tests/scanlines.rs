@@ -538,3 +538,87 @@ fn scanlines_declares_the_kinds_it_reports_on_each_field() {
     // two white goals cannot be told apart: posts only; the white SPL ball
     assert_eq!(reports(&FieldMap::spl_2020()), kinds(&[K::Post, K::Ball]));
 }
+
+/// Near a box goal: wherever it lies in the image, head still or turning (the turn
+/// blurring the picture), and seen askew with the head turned towards it (under many noise
+/// seeds), a reported goal is ranged within 30 %, and the goal is reported in most frames.
+/// An end column holding only a sliver of a side wall's foot (no carpet right under it),
+/// ranged from its length as if it were the whole goal's height, once put such a goal,
+/// 1.8 m away, at 8.5–11 m with full quality.
+#[test]
+fn a_goal_near_by_is_ranged_wherever_it_lies_in_the_image() {
+    let f = FieldMap::four_legged_2007();
+    let lms = f.landmarks();
+    let mut d = Scanlines::new(&f, &Params::new()).unwrap();
+    let (mut frames, mut reported, mut bad, mut worst) = (0, 0, 0, (0.0f64, String::new()));
+    let mut shoot = |name: &str, pose: Pose2, shot: &Shot<'_>| {
+        let lm = lms.iter().find(|l| l.name == name).unwrap();
+        let (frame, cam) = common::render(&f, &pose, shot);
+        let mut out = Percepts::default();
+        d.detect(&frame, &cam, &mut out);
+        frames += 1;
+        let (r, _) = truth(&pose, lm.position);
+        for g in goals(&out).iter().filter(|g| g.landmark == Some(lm.id)) {
+            reported += 1;
+            let rel = (g.range_m - r).abs() / r;
+            bad += usize::from(rel >= 0.3);
+            if rel > worst.0 {
+                worst = (
+                    rel,
+                    format!(
+                        "{name} from {pose:?}, seed {}: {} m vs {r:.3} m",
+                        shot.seed, g.range_m
+                    ),
+                );
+            }
+        }
+    };
+    for (name, toward) in [("goal-opp", 1.0), ("goal-own", -1.0)] {
+        let gx = toward * f.field_length_m / 2.0;
+        // the body facing the goal, turned by up to 20° either way
+        for dist in [1.5, 1.7] {
+            for y in [-0.8, 0.0, 0.8] {
+                for rate in [0.0, -1.1] {
+                    for step in -20..=20 {
+                        let (x, y) = (gx - toward * dist, y);
+                        let heading = libm::atan2(-y, gx - x) + f64::from(step).to_radians();
+                        let shot = Shot {
+                            head_yaw_rate_rps: rate,
+                            ..Shot::default()
+                        };
+                        shoot(name, Pose2::new(x, y, heading), &shot);
+                    }
+                }
+            }
+        }
+        // beside the goal, the body turned away and the head 45° back towards it
+        for seed in 1..=10 {
+            for k in -3..=3 {
+                let y = 0.806 + 0.01 * f64::from(k);
+                let pose = Pose2::new(1.204, y, (-65.6f64).to_radians());
+                let pose = if toward > 0.0 {
+                    pose
+                } else {
+                    Pose2::new(-pose.x, -pose.y, pose.theta + std::f64::consts::PI)
+                };
+                let shot = Shot {
+                    seed,
+                    joints: camera::HeadJoints {
+                        yaw_rad: 44.8f64.to_radians(),
+                        pitch_rad: 0.0,
+                    },
+                    head_yaw_rate_rps: -1.1,
+                    ..Shot::default()
+                };
+                shoot(name, pose, &shot);
+            }
+        }
+    }
+    eprintln!(
+        "{reported} of {frames} frames report the goal, {bad} misranged; worst {:.1} %: {}",
+        worst.0 * 100.0,
+        worst.1
+    );
+    assert!(bad == 0, "{bad} misranged, worst: {}", worst.1);
+    assert!(reported * 10 >= frames * 9, "{reported} of {frames}");
+}
