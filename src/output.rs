@@ -190,6 +190,12 @@ impl StreamingFile {
         &self.dest
     }
 
+    /// Writes out what is buffered (the file stays under its temporary name until
+    /// [`StreamingFile::commit`]).
+    pub fn flush(&mut self) -> std::io::Result<()> {
+        self.out.flush()
+    }
+
     /// Flushes, syncs and renames the file into place (counted as a write in progress, so
     /// a signal waits for the rename: see the module docs).
     pub fn commit(mut self) -> std::io::Result<()> {

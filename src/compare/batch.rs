@@ -5,7 +5,10 @@
 
 use super::progress::Progress;
 use crate::output::{run_dir, write_atomic};
-use crate::run::{RunError, RunOutput, RunRequest, Summary, panic_message, run_config_hash};
+use crate::run::{
+    Deferred, PendingCommit, RunError, RunOutput, RunRequest, Summary, panic_message,
+    run_config_hash,
+};
 use crate::scenario::{ControlMode, Scenario};
 use field::Params;
 use std::collections::BTreeMap;
@@ -26,6 +29,17 @@ pub trait Runner: Sync {
         req: &RunRequest<'_>,
         out: Option<&Path>,
     ) -> Vec<(String, Result<Summary, RunError>)>;
+
+    /// [`Runner::run`] that may leave each written run's last step, its
+    /// [`PendingCommit`] (syncing the logs, renaming them into place, `summary.json`), to
+    /// the batch, which applies it on a thread of its own. By default the runs are
+    /// committed by [`Runner::run`] itself (no pending commit).
+    fn run_deferred(&self, req: &RunRequest<'_>, out: Option<&Path>) -> Vec<(String, Deferred)> {
+        self.run(req, out)
+            .into_iter()
+            .map(|(name, r)| (name, r.map(|s| (s, None))))
+            .collect()
+    }
 }
 
 /// The simulator: [`crate::run::run_into`] (the logs streamed to disk as the run goes).
@@ -39,6 +53,10 @@ impl Runner for Simulator {
         out: Option<&Path>,
     ) -> Vec<(String, Result<Summary, RunError>)> {
         crate::run::run_into(req, out)
+    }
+
+    fn run_deferred(&self, req: &RunRequest<'_>, out: Option<&Path>) -> Vec<(String, Deferred)> {
+        crate::run::run_into_deferred(req, out)
     }
 }
 
@@ -357,6 +375,11 @@ pub fn run_batch(b: &Batch<'_>) -> Vec<RunRecord> {
 ///
 /// The jobs are computed from their index as workers take them (memory for the jobs in
 /// progress, not for the whole batch); call [`Batch::validate`] first to bound the batch.
+///
+/// The workers simulate; one more thread commits the runs they finish (syncs the logs,
+/// renames them into place, writes `summary.json` or `error.txt`: [`PendingCommit`]), so
+/// that no worker waits for the disk. A job's runs count as done once committed, and the
+/// batch returns when every run is.
 pub fn run_batch_with(b: &Batch<'_>, progress: &Progress, add_total: bool) -> Vec<RunRecord> {
     let jobs = b.job_list();
     if add_total {
@@ -368,16 +391,28 @@ pub fn run_batch_with(b: &Batch<'_>, progress: &Progress, add_total: bool) -> Ve
         .jobs
         .clamp(1, jobs.len().clamp(1, MAX_JOBS as u64) as usize);
     std::thread::scope(|scope| {
+        // a few finished jobs may wait for the committer; more and the workers wait
+        let (tx, rx) = std::sync::mpsc::sync_channel::<(u64, FinishedJob)>(2 * workers);
+        let done = &done;
+        scope.spawn(move || {
+            for (i, job) in rx {
+                let records = job.commit(b.out);
+                progress.record(&records);
+                done.lock()
+                    .expect("no thread panics holding the lock")
+                    .push((i, records));
+            }
+        });
         for _ in 0..workers {
-            scope.spawn(|| {
+            let tx = tx.clone();
+            let (next, jobs) = (&next, &jobs);
+            scope.spawn(move || {
                 loop {
                     let i = next.fetch_add(1, Ordering::Relaxed);
                     let Some(job) = jobs.get(i) else { break };
-                    let records = run_job(b, &job);
-                    progress.record(&records);
-                    done.lock()
-                        .expect("no worker panics holding the lock")
-                        .push((i, records));
+                    let finished = run_job(b, &job);
+                    tx.send((i, finished))
+                        .expect("the committer runs until every worker is done");
                 }
             });
         }
@@ -449,7 +484,37 @@ fn stored_run(
     }
 }
 
-fn run_job(b: &Batch<'_>, job: &Job<'_>) -> Vec<RunRecord> {
+/// A job's runs: their records, and the commits still to apply to some of them.
+struct FinishedJob {
+    records: Vec<RunRecord>,
+    /// The records that were run (not reused) start here.
+    first_new: usize,
+    /// Record index and the commit that completes that run.
+    pending: Vec<(usize, PendingCommit)>,
+}
+
+impl FinishedJob {
+    /// Applies the commits (a commit that fails fails its run), then writes each failed
+    /// run's `error.txt`; the records.
+    fn commit(mut self, out: Option<&Path>) -> Vec<RunRecord> {
+        for (k, p) in self.pending {
+            if let Err(e) = p.apply() {
+                self.records[k].result = Err(e.to_string());
+            }
+        }
+        if let Some(out) = out {
+            for r in &self.records[self.first_new..] {
+                if let Err(msg) = &r.result {
+                    // best effort: the record carries the message either way
+                    let _ = write_error(out, r, msg);
+                }
+            }
+        }
+        self.records
+    }
+}
+
+fn run_job(b: &Batch<'_>, job: &Job<'_>) -> FinishedJob {
     let sc = &b.scenarios[job.scenario];
     let det = &b.detectors[job.detector];
     let record = |localizer: &str, result, reused| RunRecord {
@@ -480,7 +545,12 @@ fn run_job(b: &Batch<'_>, job: &Job<'_>) -> Vec<RunRecord> {
         }
     }
     if to_run.is_empty() {
-        return records;
+        let first_new = records.len();
+        return FinishedJob {
+            records,
+            first_new,
+            pending: Vec::new(),
+        };
     }
     let req = RunRequest {
         scenario: sc,
@@ -489,22 +559,28 @@ fn run_job(b: &Batch<'_>, job: &Job<'_>) -> Vec<RunRecord> {
         seed: job.seed,
         overrides: b.overrides,
     };
-    let outcome =
-        std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| b.runner.run(&req, b.out)));
-    let first_new = records.len();
-    records.extend(run_outcome(&to_run, outcome, &|l, r| RunRecord {
-        rerun: damaged.get(l).cloned(),
-        ..record(l, r, false)
+    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        b.runner.run_deferred(&req, b.out)
     }));
-    if let Some(out) = b.out {
-        for r in &records[first_new..] {
-            if let Err(msg) = &r.result {
-                // best effort: the record carries the message either way
-                let _ = write_error(out, r, msg);
+    let first_new = records.len();
+    let mut pending = Vec::new();
+    for (l, r) in run_outcome(&to_run, outcome) {
+        let r = r.map(|(summary, p)| {
+            if let Some(p) = p {
+                pending.push((records.len(), p));
             }
-        }
+            summary
+        });
+        records.push(RunRecord {
+            rerun: damaged.get(&l).cloned(),
+            ..record(&l, r, false)
+        });
     }
-    records
+    FinishedJob {
+        records,
+        first_new,
+        pending,
+    }
 }
 
 /// Writes a failed run's message to `error.txt` in its run directory (with an external
@@ -514,26 +590,24 @@ pub fn write_error(out: &Path, r: &RunRecord, msg: &str) -> std::io::Result<()> 
     write_atomic(&dir.join("error.txt"), format!("{msg}\n").as_bytes())
 }
 
-type Outcome = std::thread::Result<Vec<(String, Result<Summary, RunError>)>>;
+type Outcome = std::thread::Result<Vec<(String, Deferred)>>;
 
-fn run_outcome(
-    localizers: &[String],
-    outcome: Outcome,
-    record: &dyn Fn(&str, Result<Summary, String>) -> RunRecord,
-) -> Vec<RunRecord> {
+/// A run's result with its commit still to apply, the error as text.
+type Ran = Result<(Summary, Option<PendingCommit>), String>;
+
+/// Each localizer's result (a panic fails every one with its message), errors as text.
+fn run_outcome(localizers: &[String], outcome: Outcome) -> Vec<(String, Ran)> {
     match outcome {
         Err(p) => {
             let msg = format!("panicked: {}", panic_message(p.as_ref()));
             localizers
                 .iter()
-                .map(|l| record(l, Err(msg.clone())))
+                .map(|l| (l.clone(), Err(msg.clone())))
                 .collect()
         }
         Ok(results) => results
             .into_iter()
-            .map(|(l, r): (String, Result<Summary, RunError>)| {
-                record(&l, r.map_err(|e| e.to_string()))
-            })
+            .map(|(l, r)| (l, r.map_err(|e| e.to_string())))
             .collect(),
     }
 }
@@ -643,6 +717,75 @@ mod tests {
             assert_eq!(b.runs(), runs, "shard {shard:?}");
             assert_eq!(b.validate(), Ok(()));
         }
+    }
+
+    #[test]
+    fn runs_committed_off_the_workers_are_those_of_a_synchronous_run_and_a_failed_commit_fails_its_run()
+     {
+        let dir =
+            std::env::temp_dir().join(format!("fieldsim-batch-commit-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let scenarios = vec![scenario("a", "scripted"), scenario("b", "closed-loop")];
+        let detectors = strings(&["oracle"]);
+        let localizers = strings(&["odometry", "ekf"]);
+        let seeds = vec![1, 2];
+        let overrides = BTreeMap::new();
+        // a directory where one run's summary.json goes: its commit, the last step, fails
+        let blocked = run_dir(&dir, "a", "oracle", "ekf", 2);
+        std::fs::create_dir_all(blocked.join("summary.json")).unwrap();
+        let b = Batch {
+            scenarios: &scenarios,
+            detectors: &detectors,
+            localizers: &localizers,
+            seeds: &seeds,
+            jobs: 2,
+            out: Some(&dir),
+            overrides: &overrides,
+            shard: None,
+            resume: false,
+            runner: &Simulator,
+        };
+        let records = run_batch(&b);
+        assert_eq!(records.len(), 8);
+        for r in &records {
+            let run = run_dir(&dir, &r.scenario, &r.detector, &r.localizer, r.seed);
+            if run == blocked {
+                let e = r.result.as_ref().unwrap_err();
+                assert!(e.contains("summary.json"), "{e}");
+                let written = std::fs::read_to_string(run.join("error.txt")).unwrap();
+                assert!(written.contains("summary.json"), "{written}");
+                continue;
+            }
+            let s = r.result.as_ref().unwrap_or_else(|e| panic!("{e}"));
+            // what a synchronous run of the same request writes and reports
+            let sc = scenarios.iter().find(|x| x.name == r.scenario).unwrap();
+            let req = RunRequest {
+                scenario: sc,
+                detector: "oracle",
+                localizers: std::slice::from_ref(&r.localizer),
+                seed: r.seed,
+                overrides: &overrides,
+            };
+            let direct = crate::run::run(&req).remove(0).1.unwrap();
+            assert_eq!(s.digest, direct.summary.digest);
+            assert_eq!(
+                std::fs::read_to_string(run.join("frames.csv")).unwrap(),
+                direct.frames_csv
+            );
+            assert_eq!(
+                std::fs::read_to_string(run.join("est.tum")).unwrap(),
+                direct.est_tum
+            );
+            let stored: Summary =
+                serde_json::from_slice(&std::fs::read(run.join("summary.json")).unwrap()).unwrap();
+            assert_eq!(stored.digest, s.digest);
+            // nothing left under a temporary name
+            for e in std::fs::read_dir(&run).unwrap() {
+                let name = e.unwrap().file_name().to_string_lossy().into_owned();
+                assert!(!name.starts_with('.'), "{name} left in {}", run.display());
+            }
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

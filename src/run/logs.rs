@@ -51,16 +51,34 @@ impl Log {
         Ok(())
     }
 
-    fn commit(self) -> Result<String, RunError> {
+    /// The text when kept in memory; a file written out (flushed) into `files`, to be
+    /// synced and renamed into place by [`Pending::commit`].
+    fn close(self, files: &mut Vec<StreamingFile>) -> Result<String, RunError> {
         match self {
             Log::Memory(s) => Ok(s),
-            Log::File(f) => {
-                let dest = f.dest().to_path_buf();
-                f.commit().map_err(|e| RunError::output(&dest, e))?;
+            Log::File(mut f) => {
+                f.flush().map_err(|e| RunError::output(f.dest(), e))?;
+                files.push(f);
                 Ok(String::new())
             }
             Log::Discard => Ok(String::new()),
         }
+    }
+}
+
+/// A finished run's files on disk, written out under their temporary names (in the
+/// contract's order), not yet synced and renamed into place.
+pub(super) struct Pending(Vec<StreamingFile>);
+
+impl Pending {
+    /// Syncs each file and renames it into place, in order; the first that fails stops
+    /// the commit (the later ones' temporaries are removed, none reaches its name).
+    pub fn commit(self) -> Result<(), RunError> {
+        for f in self.0 {
+            let dest = f.dest().to_path_buf();
+            f.commit().map_err(|e| RunError::output(&dest, e))?;
+        }
+        Ok(())
     }
 }
 
@@ -134,15 +152,18 @@ impl Logs {
         self.est.push(est)
     }
 
-    /// Renames the files into place (in the contract's order: `frames.csv`,
-    /// `detections.csv`, `gt.tum`, `est.tum`); the texts when kept in memory.
-    pub fn commit(self) -> Result<Committed, RunError> {
-        Ok(Committed {
-            frames_csv: self.frames.commit()?,
-            detections_csv: self.detections.commit()?,
-            gt_tum: self.gt.commit()?,
-            est_tum: self.est.commit()?,
+    /// Ends the logs: the texts when kept in memory, and the files written out, to be
+    /// renamed into place (in the contract's order: `frames.csv`, `detections.csv`,
+    /// `gt.tum`, `est.tum`) by [`Pending::commit`].
+    pub fn close(self) -> Result<(Committed, Pending), RunError> {
+        let mut files = Vec::with_capacity(4);
+        let committed = Committed {
+            frames_csv: self.frames.close(&mut files)?,
+            detections_csv: self.detections.close(&mut files)?,
+            gt_tum: self.gt.close(&mut files)?,
+            est_tum: self.est.close(&mut files)?,
             digest: self.digest.hex(),
-        })
+        };
+        Ok((committed, Pending(files)))
     }
 }

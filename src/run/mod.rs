@@ -27,6 +27,7 @@ mod stream;
 mod summary;
 
 pub use config::{build_id, config_hash, run_config_hash};
+pub use summary::PendingCommit;
 
 use crate::detections::DetectionStats;
 use crate::detector::UnknownDetector;
@@ -41,6 +42,7 @@ use sim::{GroundTruth, SimError, World};
 use std::collections::BTreeMap;
 use std::time::Instant;
 use stream::Stream;
+use summary::Finished;
 
 /// Header of `frames.csv` (the contract's columns, in order; `mirror_err_m`, the distance
 /// from the estimate to the 180°-mirrored ground truth, is appended after them).
@@ -213,7 +215,22 @@ pub struct RunOutput {
 /// the renderer, its most expensive stage); the logs are the same either way, because
 /// rendering draws from its own random stream and nothing else reads the image.
 pub fn run(req: &RunRequest<'_>) -> Vec<(String, Result<RunOutput, RunError>)> {
-    dispatch(req, false, Target::Memory, &mut |_| true)
+    settle(dispatch(req, false, Target::Memory, &mut |_| true))
+}
+
+/// Each result with its commit applied (in request order): a commit that fails fails its
+/// run.
+fn settle(results: Vec<(String, Finished)>) -> Vec<(String, Result<RunOutput, RunError>)> {
+    results
+        .into_iter()
+        .map(|(name, r)| {
+            let r = r.and_then(|(o, pending)| {
+                pending.map_or(Ok(()), PendingCommit::apply)?;
+                Ok(o)
+            });
+            (name, r)
+        })
+        .collect()
 }
 
 /// [`run`], streaming each localizer's logs into its run directory under `out`
@@ -231,9 +248,33 @@ pub fn run_into(
         Some(dir) => Target::Disk(dir),
         None => Target::Discard,
     };
-    dispatch(req, false, target, &mut |_| true)
+    settle(dispatch(req, false, target, &mut |_| true))
         .into_iter()
         .map(|(name, r)| (name, r.map(|o| o.summary)))
+        .collect()
+}
+
+/// A run's summary with the commit that completes it on disk, if any
+/// ([`run_into_deferred`]).
+pub type Deferred = Result<(Summary, Option<PendingCommit>), RunError>;
+
+/// [`run_into`] leaving the last step of each run written to disk to the caller: its
+/// logs are written out under temporary names, and the returned [`PendingCommit`] syncs
+/// them, renames them into place and writes `summary.json` when applied. A batch applies
+/// the commits on a thread of their own, so that its workers go on simulating while the
+/// disk syncs. With `out` = `None` there is nothing to commit (`None` beside each
+/// summary).
+pub fn run_into_deferred(
+    req: &RunRequest<'_>,
+    out: Option<&std::path::Path>,
+) -> Vec<(String, Deferred)> {
+    let target = match out {
+        Some(dir) => Target::Disk(dir),
+        None => Target::Discard,
+    };
+    dispatch(req, false, target, &mut |_| true)
+        .into_iter()
+        .map(|(name, r)| (name, r.map(|(o, p)| (o.summary, p))))
         .collect()
 }
 
@@ -280,7 +321,7 @@ pub fn run_with_hook(
     req: &RunRequest<'_>,
     hook: &mut dyn FnMut(&FrameView<'_>) -> bool,
 ) -> Vec<(String, Result<RunOutput, RunError>)> {
-    dispatch(req, true, Target::Memory, hook)
+    settle(dispatch(req, true, Target::Memory, hook))
 }
 
 /// [`run_into`] (the logs streamed into the run directories under `out`), calling
@@ -294,7 +335,7 @@ pub fn run_into_with_hook(
         Some(dir) => Target::Disk(dir),
         None => Target::Discard,
     };
-    dispatch(req, true, target, hook)
+    settle(dispatch(req, true, target, hook))
         .into_iter()
         .map(|(name, r)| (name, r.map(|o| o.summary)))
         .collect()
@@ -305,7 +346,7 @@ fn dispatch(
     render_always: bool,
     target: Target<'_>,
     hook: &mut dyn FnMut(&FrameView<'_>) -> bool,
-) -> Vec<(String, Result<RunOutput, RunError>)> {
+) -> Vec<(String, Finished)> {
     // the scenario this seed runs: `[vary]`'s draws come from world-side streams
     let varied = match req
         .scenario
@@ -341,7 +382,7 @@ fn run_job(
     render_always: bool,
     target: Target<'_>,
     hook: &mut dyn FnMut(&FrameView<'_>) -> bool,
-) -> Vec<(String, Result<RunOutput, RunError>)> {
+) -> Vec<(String, Finished)> {
     let sc = req.scenario;
     let mut c = match Components::build(req, names, render_always, target) {
         Ok(c) => c,

@@ -1,18 +1,44 @@
 //! The end of a job: each localizer's result in request order, a finished slot's
 //! [`Summary`] (error statistics, kidnap recoveries, the shared detection statistics,
-//! resets, speed, digest) beside its logs; when streaming to disk, its files renamed into
-//! place and `summary.json` written last.
+//! resets, speed, digest) beside its logs; when streaming to disk, its files written out
+//! and left to a [`PendingCommit`]: renamed into place, then `summary.json` written last.
 
 use super::components::Components;
+use super::logs::Pending;
 use super::stream::Stream;
 use super::{RunError, RunOutput, RunRequest, Summary};
+use std::path::PathBuf;
+
+/// A finished run whose logs are written out under temporary names but not yet in place.
+/// [`PendingCommit::apply`] syncs and renames them (`frames.csv`, `detections.csv`,
+/// `gt.tum`, `est.tum`), removes a failed earlier attempt's `error.txt` and writes
+/// `summary.json` last (its presence means the run is complete). Dropped without being
+/// applied, it leaves no file of the run under a final name.
+pub struct PendingCommit {
+    files: Pending,
+    dir: PathBuf,
+    summary_json: String,
+}
+
+impl PendingCommit {
+    /// Puts the run's files into place and writes its `summary.json`; an error names the
+    /// file that could not be written.
+    pub fn apply(self) -> Result<(), RunError> {
+        self.files.commit()?;
+        write_summary(&self.dir, &self.summary_json)
+    }
+}
+
+/// One localizer's result: its output, with the commit still to apply when its logs go
+/// to a run directory.
+pub(super) type Finished = Result<(RunOutput, Option<PendingCommit>), RunError>;
 
 /// Every requested localizer's result, in request order.
 pub(super) fn finish(
     req: &RunRequest<'_>,
     c: Components,
     stream: &Stream,
-) -> Vec<(String, Result<RunOutput, RunError>)> {
+) -> Vec<(String, Finished)> {
     let sc = req.scenario;
     let sim_s = stream.t_s;
     let frames = stream.frames;
@@ -22,7 +48,7 @@ pub(super) fn finish(
         .into_iter()
         .map(|(name, r)| {
             if let Some(r) = r {
-                return (name, r);
+                return (name, r.map(|o| (o, None)));
             }
             let slot = slots.next().expect("one slot per built localizer");
             if let Some(e) = slot.failed {
@@ -50,7 +76,7 @@ pub(super) fn finish(
                 Ok(s) => s,
                 Err(e) => return (name, Err(e)),
             };
-            let logs = match slot.logs.commit() {
+            let (logs, files) = match slot.logs.close() {
                 Ok(l) => l,
                 Err(e) => return (name, Err(e)),
             };
@@ -78,20 +104,23 @@ pub(super) fn finish(
                 config_hash,
                 fieldsim_version: env!("CARGO_PKG_VERSION").to_string(),
             };
-            if let Some(dir) = &dir
-                && let Err(e) = write_summary(dir, &summary)
-            {
-                return (name, Err(e));
-            }
+            let pending = dir.map(|dir| PendingCommit {
+                files,
+                dir,
+                summary_json: serde_json::to_string_pretty(&summary).expect("summary serialises"),
+            });
             (
                 name,
-                Ok(RunOutput {
-                    frames_csv: logs.frames_csv,
-                    gt_tum: logs.gt_tum,
-                    est_tum: logs.est_tum,
-                    detections_csv: logs.detections_csv,
-                    summary,
-                }),
+                Ok((
+                    RunOutput {
+                        frames_csv: logs.frames_csv,
+                        gt_tum: logs.gt_tum,
+                        est_tum: logs.est_tum,
+                        detections_csv: logs.detections_csv,
+                        summary,
+                    },
+                    pending,
+                )),
             )
         })
         .collect()
@@ -99,7 +128,7 @@ pub(super) fn finish(
 
 /// The end of a run directory whose logs are in place: a failed earlier attempt's
 /// `error.txt` removed, then `summary.json` (its presence means the run is complete).
-fn write_summary(dir: &std::path::Path, summary: &Summary) -> Result<(), RunError> {
+fn write_summary(dir: &std::path::Path, json: &str) -> Result<(), RunError> {
     let error = dir.join("error.txt");
     match std::fs::remove_file(&error) {
         Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
@@ -107,7 +136,6 @@ fn write_summary(dir: &std::path::Path, summary: &Summary) -> Result<(), RunErro
         }
         _ => {}
     }
-    let json = serde_json::to_string_pretty(summary).expect("summary serialises");
     let path = dir.join("summary.json");
     crate::output::write_atomic(&path, json.as_bytes()).map_err(|e| RunError::output(&path, e))
 }
