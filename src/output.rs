@@ -153,6 +153,9 @@ impl StreamingFile {
     /// is not a regular file ([`check_replaceable`]), before anything is written.
     pub fn create(dest: &Path) -> std::io::Result<StreamingFile> {
         install_interrupt_guard();
+        // counted as a write while the temporary comes into being: a signal meanwhile
+        // waits for it to be registered and created, and then removes it
+        let _writing = Writing::begin()?;
         check_replaceable(dest)?;
         let tmp = temp_beside(dest)?;
         let _ = fs::remove_file(&tmp);
