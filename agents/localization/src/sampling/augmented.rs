@@ -1,7 +1,7 @@
 //! `augmented-mcl`: Augmented MCL (Thrun, Burgard & Fox, *Probabilistic Robotics*, table
 //! 8.3) with KLD-adaptive sample counts (Fox 2003), as nav2's AMCL combines them.
 
-use super::particles::{Cloud, CloudParams};
+use super::particles::{Cloud, CloudParams, EstimateMemo, Particle};
 use super::particles::{KNOWN_START, START_SIGMA_DEG, START_SIGMA_M};
 use crate::{Belief, Estimate, Localizer, LocalizerStats, RobotSetup, RobotView};
 use field::params::{Flag, Int, Real};
@@ -49,11 +49,16 @@ pub(crate) struct AugmentedMcl {
     stamps: Vec<u32>,
     /// The resampling's guide table.
     guide: Vec<u32>,
+    /// The resampling's picks (`Particles::gather_picks`) and injected poses.
+    picks: Vec<u32>,
+    injections: Vec<Particle>,
     epoch: u32,
     w_slow: f64,
     w_fast: f64,
     injected: u64,
     reset_averages: bool,
+    /// The estimate of the current particles once computed ([`EstimateMemo`]).
+    memo: EstimateMemo,
 }
 
 impl AugmentedMcl {
@@ -142,6 +147,8 @@ impl AugmentedMcl {
             nbt,
             stamps: vec![0; nbx * nby * nbt],
             guide: Vec::with_capacity(max_n),
+            picks: Vec::with_capacity(max_n),
+            injections: Vec::with_capacity(max_n),
             epoch: 0,
             w_slow: 0.0,
             w_fast: 0.0,
@@ -151,6 +158,7 @@ impl AugmentedMcl {
                 false,
                 "nav2's reset of w_slow and w_fast after a frame with injections",
             ))?,
+            memo: EstimateMemo::default(),
         })
     }
 
@@ -167,9 +175,10 @@ impl AugmentedMcl {
     }
 
     fn bin(&self, x: f64, y: f64, th: f64) -> usize {
-        // floor, then clamp to the grid: for v ≥ 0 the cast truncates, which is the floor,
-        // and below 0 (or NaN) both give 0
-        let c = |v: f64, n: usize| (v.max(0.0) as usize).min(n - 1);
+        // clamp to the grid, then floor: for v ≥ 0 the cast truncates, which is the floor,
+        // and below 0 (or NaN) both give 0; clamping first to the last bin (an integer)
+        // is the same as clamping the floor, and lets the cast be the cheap one to u32
+        let c = |v: f64, n: usize| v.max(0.0).min((n - 1) as f64) as u32 as usize;
         let bx = c((x + self.cloud.hx) / self.bin_m, self.nbx);
         let by = c((y + self.cloud.hy) / self.bin_m, self.nby);
         let bt = c((th + PI) / self.bin_rad, self.nbt);
@@ -192,28 +201,36 @@ impl AugmentedMcl {
         let mut k = 0;
         let mut limit = self.kld_limit(k);
         let mut injected = 0;
-        let mut out = self.cloud.take_back();
-        out.clear();
+        // the picks: an index into the set, or n + i for the i-th injected pose; the new
+        // set is gathered from them afterwards, column by column
+        self.picks.clear();
+        self.injections.clear();
         loop {
-            let q = if p_inject > 0.0 && self.cloud.rng.uniform() < p_inject {
+            let (x, y, th, pick) = if p_inject > 0.0 && self.cloud.rng.uniform() < p_inject {
                 injected += 1;
-                self.cloud.random_pose()
+                let q = self.cloud.random_pose();
+                self.injections.push(q);
+                (q.x, q.y, q.th, n + self.injections.len() - 1)
             } else {
                 let u = self.cloud.rng.uniform() * acc;
                 let j = guide.first_at_least(&self.guide, &self.cloud.cum[..n], u);
-                self.cloud.p.get(j.min(n - 1))
+                let j = j.min(n - 1);
+                let p = &self.cloud.p;
+                (p.x[j], p.y[j], p.th[j], j)
             };
-            let b = self.bin(q.x, q.y, q.th);
+            let b = self.bin(x, y, th);
             if self.stamps[b] != self.epoch {
                 self.stamps[b] = self.epoch;
                 k += 1;
                 limit = self.kld_limit(k);
             }
-            out.push(q);
-            if out.len() >= self.max_n || out.len() >= limit {
+            self.picks.push(pick as u32);
+            if self.picks.len() >= self.max_n || self.picks.len() >= limit {
                 break;
             }
         }
+        let mut out = self.cloud.take_back();
+        out.gather_picks(&self.cloud.p, &self.picks, &self.injections);
         self.cloud.swap_in(out);
         injected
     }
@@ -228,7 +245,8 @@ impl AugmentedMcl {
 struct Guide {
     /// Buckets per unit of `u`.
     scale: f64,
-    buckets: usize,
+    /// The last bucket, as a float.
+    last: f64,
 }
 
 impl Guide {
@@ -249,13 +267,18 @@ impl Guide {
             }
             table.push(j as u32);
         }
-        Guide { scale, buckets }
+        Guide {
+            scale,
+            last: (buckets - 1) as f64,
+        }
     }
 
     /// The first `j` with `cum[j] ≥ u` (`cum.len()` when there is none).
     #[inline]
     fn first_at_least(&self, table: &[u32], cum: &[f64], u: f64) -> usize {
-        let g = ((u * self.scale).max(0.0) as usize).min(self.buckets - 1);
+        // clamped to the last bucket (an integer) before the cast: the floor of the clamp
+        // is the clamp of the floor (as in `AugmentedMcl::bin`)
+        let g = (u * self.scale).max(0.0).min(self.last) as u32 as usize;
         let mut j = (table[g] as usize).min(cum.len());
         while j > 0 && cum[j - 1] >= u {
             j -= 1;
@@ -274,14 +297,17 @@ impl Localizer for AugmentedMcl {
 
     /// Re-seeds on the penalty-return spots when told it is unpenalized (as `mcl`).
     fn observe(&mut self, view: &RobotView<'_>) {
+        self.memo.clear();
         self.cloud.observe_game(view);
     }
 
     fn predict(&mut self, odometry: &Pose2) {
+        self.memo.clear();
         self.cloud.predict(odometry);
     }
 
     fn update(&mut self, percepts: &Percepts) {
+        self.memo.clear();
         let Some(wg) = self.cloud.weigh(percepts) else {
             return;
         };
@@ -310,7 +336,7 @@ impl Localizer for AugmentedMcl {
     }
 
     fn estimate(&self) -> Estimate {
-        self.cloud.estimate()
+        self.memo.get_or(|| self.cloud.estimate())
     }
 
     fn belief(&self) -> Belief {

@@ -1,7 +1,7 @@
 //! `mcl`, `mcl-reinit` and `mcl-restarts`: Monte Carlo localization and the thesis's two
 //! answers to wrong convergence (ch. 5.1.3).
 
-use super::particles::{Cloud, CloudParams};
+use super::particles::{Cloud, CloudParams, EstimateMemo};
 use crate::{Belief, Estimate, Localizer, LocalizerStats, RobotSetup, RobotView};
 use field::params::{Int, Real};
 use field::{ParamError, Percepts, Pose2};
@@ -97,6 +97,8 @@ pub(crate) struct Mcl {
     reinit_fit: f64,
     stab: Option<Stability>,
     resets: u64,
+    /// The estimate of the current particles once computed ([`EstimateMemo`]).
+    memo: EstimateMemo,
 }
 
 impl Mcl {
@@ -182,14 +184,16 @@ impl Mcl {
             reinit_fit,
             stab,
             resets: 0,
+            memo: EstimateMemo::default(),
         })
     }
 
-    fn restarts_step(&mut self, best_fit: f64, mean_fit: f64) {
-        let Some(st) = self.stab.as_mut() else {
-            return;
-        };
-        let e = self.cloud.estimate().pose;
+    /// The stability decision of one frame with percepts; returns the estimate it was
+    /// made on (of the particles after this frame's weighting).
+    fn restarts_step(&mut self, best_fit: f64, mean_fit: f64) -> Option<Estimate> {
+        let st = self.stab.as_mut()?;
+        let est = self.cloud.estimate();
+        let e = est.pose;
         st.hist.push_back((e.x, e.y));
         if st.hist.len() > st.n {
             st.hist.pop_front();
@@ -199,7 +203,7 @@ impl Mcl {
             st.fits.pop_front();
         }
         if st.hist.len() < st.n {
-            return; // undecided
+            return Some(est); // undecided
         }
         let range = |f: fn(&(f64, f64)) -> f64| {
             let (lo, hi) = st
@@ -218,7 +222,7 @@ impl Mcl {
             st.stable_run += 1;
             st.unstable_run = 0;
             st.reference = Some(self.cloud.mean_xy());
-            return;
+            return Some(est);
         }
         if st.stable_run >= st.n
             && let Some((cx, cy)) = st.reference
@@ -230,7 +234,7 @@ impl Mcl {
             st.unstable_run = 1;
             st.hist.clear();
             self.resets += 1;
-            return;
+            return Some(est);
         }
         st.stable_run = 0;
         st.unstable_run += 1;
@@ -241,6 +245,7 @@ impl Mcl {
             st.hist.clear();
             self.resets += 1;
         }
+        Some(est)
     }
 }
 
@@ -250,6 +255,7 @@ impl Localizer for Mcl {
     }
 
     fn observe(&mut self, view: &RobotView<'_>) {
+        self.memo.clear();
         if self.cloud.observe_game(view)
             && let Some(st) = self.stab.as_mut()
         {
@@ -262,10 +268,12 @@ impl Localizer for Mcl {
     }
 
     fn predict(&mut self, odometry: &Pose2) {
+        self.memo.clear();
         self.cloud.predict(odometry);
     }
 
     fn update(&mut self, percepts: &Percepts) {
+        self.memo.clear();
         let Some(wg) = self.cloud.weigh(percepts) else {
             return;
         };
@@ -281,17 +289,25 @@ impl Localizer for Mcl {
             }
             Variant::Restarts => {
                 let before = self.resets;
-                self.restarts_step(wg.best_fit, wg.mean_fit);
+                let est = self.restarts_step(wg.best_fit, wg.mean_fit);
                 if self.resets != before {
                     return;
                 }
+                // the stability decision's estimate stays the estimate unless the
+                // particles are resampled now
+                if !self.cloud.resample_if(self.resample_ess)
+                    && let Some(e) = est
+                {
+                    self.memo.keep(e);
+                }
+                return;
             }
         }
         self.cloud.resample_if(self.resample_ess);
     }
 
     fn estimate(&self) -> Estimate {
-        self.cloud.estimate()
+        self.memo.get_or(|| self.cloud.estimate())
     }
 
     fn belief(&self) -> Belief {

@@ -220,6 +220,21 @@ impl Particles {
             dst.extend(idx.iter().map(|&j| col[j as usize]));
         }
     }
+
+    /// `self` becomes the picks `idx` of `src`, where a pick `j ≥ src.len()` is
+    /// `extra[j − src.len()]` (a resampler's injected poses).
+    pub fn gather_picks(&mut self, src: &Particles, idx: &[u32], extra: &[Particle]) {
+        if extra.is_empty() {
+            self.gather(src, idx);
+            return;
+        }
+        let n = src.len();
+        self.clear();
+        for &j in idx {
+            let j = j as usize;
+            self.push(if j < n { src.get(j) } else { extra[j - n] });
+        }
+    }
 }
 
 /// Scratch for the estimate (`estimate(&self)` needs buffers).
@@ -309,6 +324,39 @@ fn small_sincos(x: f64) -> (f64, f64) {
             - z * (1.0 / 24.0
                 - z * (1.0 / 720.0 - z * (1.0 / 40_320.0 - z * (1.0 / 3_628_800.0)))));
     (s, c)
+}
+
+/// A localizer's estimate, kept from the first [`crate::Localizer::estimate`] after a
+/// change until the next change: the harness asks twice per frame in closed loop (once
+/// to log it, once to walk on it), and `mcl-restarts` computes it inside its update
+/// already. The owner clears it at the start of every `&mut self` method (`observe`,
+/// `predict`, `update`), so a kept estimate is always the one of the current particles.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct EstimateMemo(std::cell::Cell<Option<Estimate>>);
+
+impl EstimateMemo {
+    /// Forgets the kept estimate (the particles are about to change).
+    #[inline]
+    pub fn clear(&self) {
+        self.0.set(None);
+    }
+
+    /// Keeps `e`, the estimate of the current particles.
+    #[inline]
+    pub fn keep(&self, e: Estimate) {
+        self.0.set(Some(e));
+    }
+
+    /// The kept estimate, or `f()` (then kept).
+    #[inline]
+    pub fn get_or(&self, f: impl FnOnce() -> Estimate) -> Estimate {
+        if let Some(e) = self.0.get() {
+            return e;
+        }
+        let e = f();
+        self.0.set(Some(e));
+        e
+    }
 }
 
 /// Cluster bin size of the estimate, m.

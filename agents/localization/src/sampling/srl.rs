@@ -1,6 +1,6 @@
 //! `sensor-resetting`: Sensor Resetting Localization (Lenser & Veloso, 2000).
 
-use super::particles::{Cloud, CloudParams, Particle};
+use super::particles::{Cloud, CloudParams, EstimateMemo, Particle};
 use super::{Obs, Scan};
 use crate::{Belief, Estimate, Localizer, LocalizerStats, RobotSetup, RobotView};
 use field::params::Real;
@@ -39,6 +39,8 @@ pub(crate) struct SensorResetting {
     reset_fit: f64,
     resample_ess: f64,
     replaced: u64,
+    /// The estimate of the current particles once computed ([`EstimateMemo`]).
+    memo: EstimateMemo,
 }
 
 impl SensorResetting {
@@ -57,6 +59,7 @@ impl SensorResetting {
             ))?,
             resample_ess: p.real(super::RESAMPLE_ESS)?,
             replaced: 0,
+            memo: EstimateMemo::default(),
         })
     }
 }
@@ -149,14 +152,17 @@ impl Localizer for SensorResetting {
 
     /// Re-seeds on the penalty-return spots when told it is unpenalized (as `mcl`).
     fn observe(&mut self, view: &RobotView<'_>) {
+        self.memo.clear();
         self.cloud.observe_game(view);
     }
 
     fn predict(&mut self, odometry: &Pose2) {
+        self.memo.clear();
         self.cloud.predict(odometry);
     }
 
     fn update(&mut self, percepts: &Percepts) {
+        self.memo.clear();
         let Some(wg) = self.cloud.weigh(percepts) else {
             return;
         };
@@ -176,7 +182,7 @@ impl Localizer for SensorResetting {
     }
 
     fn estimate(&self) -> Estimate {
-        self.cloud.estimate()
+        self.memo.get_or(|| self.cloud.estimate())
     }
 
     fn belief(&self) -> Belief {

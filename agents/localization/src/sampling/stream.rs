@@ -228,20 +228,28 @@ impl Stream {
                 || rectangle_tries(zig, words, dst, flags),
             );
             if any {
-                // eight flags at a time (about one try in 80 misses)
-                for c in (0..take).step_by(8) {
-                    let end = (c + 8).min(take);
-                    let hit = match <[u8; 8]>::try_from(&missed[c..end]) {
-                        Ok(eight) => u64::from_ne_bytes(eight) != 0,
-                        Err(_) => missed[c..end].iter().any(|&m| m != 0),
-                    };
-                    if hit {
-                        for k in c..end {
-                            if missed[k] != 0 {
-                                let (i, u) = layer_and_u(self.buf[first + k]);
-                                out[done + k] = self.normal_slow(i, u, out[done + k]);
-                            }
-                        }
+                // eight flags per 64-bit word (about one try in 80 misses): each set byte
+                // is one miss, visited in ascending order (the fresh words go to the
+                // misses in output order)
+                let flags = &missed[..take];
+                let mut chunks = flags.chunks_exact(8);
+                let mut base = 0;
+                for chunk in &mut chunks {
+                    let mut word = u64::from_le_bytes(chunk.try_into().unwrap_or([0; 8]));
+                    while word != 0 {
+                        let k = base + (word.trailing_zeros() / 8) as usize;
+                        let (i, u) = layer_and_u(self.buf[first + k]);
+                        out[done + k] = self.normal_slow(i, u, out[done + k]);
+                        // each flag byte is 0 or 1: this clears the lowest miss
+                        word &= word - 1;
+                    }
+                    base += 8;
+                }
+                for (k, &m) in chunks.remainder().iter().enumerate() {
+                    if m != 0 {
+                        let k = base + k;
+                        let (i, u) = layer_and_u(self.buf[first + k]);
+                        out[done + k] = self.normal_slow(i, u, out[done + k]);
                     }
                 }
             }
