@@ -41,10 +41,12 @@
 //!   assumes one light per frame, which a window gradient breaks (the carpet in view is
 //!   lit differently from the goal). The carpet samples are also binned into small image
 //!   cells; a cell without carpet takes the key of the nearest carpet cell below it in its
-//!   column, and a cell whose key is more than `local_levels` from the frame's is
-//!   classified with the table entry nearest to the smoothed key plus that offset (the
-//!   cell's light). The rules, qualities and recalibrations above are unchanged; under
-//!   uniform light almost every cell uses the frame's filters.
+//!   column; the cell's light is the smoothed key plus the cell's offset from the
+//!   frame's key, and a cell whose offset is more than `local_levels`, or whose light is
+//!   more than `drift_levels` from a filter's source entry (the drift rule at the cell),
+//!   is classified with the table entry nearest to its light. The rules, qualities and
+//!   recalibrations above are unchanged; under uniform light almost every cell uses the
+//!   frame's filters.
 //!
 //! Parameters (detector table, all optional):
 //!
@@ -507,7 +509,10 @@ impl Calibrator {
         }
         if let (Some(l), Some(fk)) = (self.local.as_mut(), raw) {
             let (table, space) = (&self.table, self.space);
-            l.assign(fk, key, &self.source, entries, |k| table.nearest(space, k));
+            let drift = self.p.drift_levels;
+            l.assign(fk, key, &self.source, entries, drift, |k| {
+                table.nearest(space, k)
+            });
         }
         changed
     }

@@ -162,9 +162,12 @@ fn own_goal(rig: &Rig) -> (glam::DVec2, [glam::DVec2; 4]) {
 /// as the run walks it: the filters are calibrated first in the darker light before the
 /// cloud (gradient 0.6), looking along the goal line at the far corner (no goal in view);
 /// then, after the cloud (gradient 0.3), the robot turns on the spot towards the own goal
-/// and walks towards it along y = `y` at 0.25 m/s. Returns the frames with the whole own
-/// goal in view and those of them whose percepts report it within 25 % of its distance.
-fn dark_side_walk(rig: &mut Rig, calibration: &str, y: f64, seed: u64) -> (u32, u32) {
+/// and walks towards it along y = `y` at 0.25 m/s, its heading swinging by `sweep` rad
+/// either side of the goal's direction (a 1.5 s period; 0: looking straight on). Counts
+/// the frames with the whole own goal in view and with the goal cut by the image border
+/// (some of its outer corners in view, some not), and of each those whose percepts report
+/// it within 25 % of its distance.
+fn dark_side_walk(rig: &mut Rig, calibration: &str, y: f64, seed: u64, sweep: f64) -> Walk {
     let mut p = Params::new();
     p.set("calibration", ParamValue::Str(calibration.into()));
     let mut fe = Frontend::new(&p).unwrap();
@@ -183,7 +186,7 @@ fn dark_side_walk(rig: &mut Rig, calibration: &str, y: f64, seed: u64) -> (u32, 
     let mut pending = None;
     let (goal, ends) = own_goal(rig);
     let lms = rig.field.landmarks();
-    let (mut seen, mut hit) = (0, 0);
+    let mut walk = Walk::default();
     let mut frame = |rig: &mut Rig, lighting: Lighting, pose: Pose2, score: bool| {
         let scene = render::Scene {
             lighting,
@@ -207,19 +210,28 @@ fn dark_side_walk(rig: &mut Rig, calibration: &str, y: f64, seed: u64) -> (u32, 
         }
         pending = req.or(pending);
         let at = glam::DVec2::new(pose.x, pose.y);
-        let in_view = ends.iter().all(|&e| {
-            let d = e - at;
-            field::angle_diff(libm::atan2(d.y, d.x), pose.theta).abs() < rig.half_fov
-        });
-        if score && in_view {
+        let corners_in_view = ends
+            .iter()
+            .filter(|&&e| {
+                let d = e - at;
+                field::angle_diff(libm::atan2(d.y, d.x), pose.theta).abs() < rig.half_fov
+            })
+            .count();
+        if score && corners_in_view > 0 {
             let dist = (goal - at).length();
-            seen += 1;
-            hit += out.items.iter().any(|p| {
+            let hit = out.items.iter().any(|p| {
                 p.kind == ObjectKind::Goal
                     && p.landmark
                         .is_some_and(|id| lms[id.0 as usize].name == "goal-own")
                     && (p.range_m - dist).abs() < 0.25 * dist
             }) as u32;
+            let (seen, hits) = if corners_in_view == ends.len() {
+                (&mut walk.whole, &mut walk.whole_hit)
+            } else {
+                (&mut walk.cut, &mut walk.cut_hit)
+            };
+            *seen += 1;
+            *hits += hit;
         }
     };
     let x0 = 1.45;
@@ -233,9 +245,23 @@ fn dark_side_walk(rig: &mut Rig, calibration: &str, y: f64, seed: u64) -> (u32, 
     }
     for i in 1..=150 {
         let x = x0 - 0.25 / 30.0 * f64::from(i);
-        frame(rig, after, Pose2::new(x, y, heading), true);
+        let swing = sweep * libm::sin(std::f64::consts::TAU * f64::from(i) / 45.0);
+        frame(rig, after, Pose2::new(x, y, heading + swing), true);
     }
-    (seen, hit)
+    walk
+}
+
+/// Frame counts of [`dark_side_walk`].
+#[derive(Debug, Default, Clone, Copy)]
+struct Walk {
+    /// Frames with the whole own goal in view.
+    whole: u32,
+    /// Of those, frames reporting it within 25 % of its distance.
+    whole_hit: u32,
+    /// Frames with the own goal cut by the image border.
+    cut: u32,
+    /// Of those, frames reporting it within 25 % of its distance.
+    cut_hit: u32,
 }
 
 #[test]
@@ -244,9 +270,10 @@ fn the_own_goal_on_the_dark_side_of_a_window_gradient_is_no_worse_than_with_stat
     let (mut seen, mut hit_static, mut hit_auto) = (0, 0, 0);
     for seed in 1..=3 {
         for y in [-0.8, -0.9] {
-            let (s, h) = dark_side_walk(&mut rig, "static", y, seed);
-            let (s2, a) = dark_side_walk(&mut rig, "auto", y, seed);
-            assert_eq!(s, s2, "the same frames");
+            let st = dark_side_walk(&mut rig, "static", y, seed, 0.0);
+            let au = dark_side_walk(&mut rig, "auto", y, seed, 0.0);
+            let (s, h, a) = (st.whole, st.whole_hit, au.whole_hit);
+            assert_eq!(s, au.whole, "the same frames");
             eprintln!("seed {seed} y {y}: own goal in view {s}, reported static {h}, auto {a}");
             seen += s;
             hit_static += h;
@@ -260,6 +287,48 @@ fn the_own_goal_on_the_dark_side_of_a_window_gradient_is_no_worse_than_with_stat
     eprintln!("own goal within 25 %: static {rs:.3}, auto (local light) {ra:.3} of {seen} frames");
     assert!(seen >= 600, "the own goal in view in only {seen} frames");
     assert!(rs >= 0.9, "static filters: {rs:.3} (the test's premise)");
+    assert!(
+        ra >= rs - 0.02,
+        "local-light auto {ra:.3} vs static {rs:.3}"
+    );
+}
+
+/// The same leg with the heading swinging ±0.5 rad, so that the own goal slides out of
+/// the image over either border and back: a goal cut by the border is often lit
+/// differently from the frame by less than `local_levels` (the carpet beneath it, near
+/// the goal, a few levels brighter), while the frame's filters, kept at the darker
+/// entry because the frame's light has not drifted `drift_levels` from it, end below the
+/// goal's yellow. Auto must report the cut goal no less often than static filters do.
+#[test]
+fn the_own_goal_cut_by_the_image_border_on_the_dark_side_is_no_worse_than_with_static_filters() {
+    let mut rig = Rig::new();
+    let (mut seen, mut hit_static, mut hit_auto) = (0, 0, 0);
+    for seed in 1..=3 {
+        for y in [-0.8, -0.9] {
+            let st = dark_side_walk(&mut rig, "static", y, seed, 0.5);
+            let au = dark_side_walk(&mut rig, "auto", y, seed, 0.5);
+            assert_eq!(st.cut, au.cut, "the same frames");
+            eprintln!(
+                "seed {seed} y {y}: own goal cut by the border {}, reported static {}, auto {} (whole in view {}: static {}, auto {})",
+                st.cut, st.cut_hit, au.cut_hit, st.whole, st.whole_hit, au.whole_hit
+            );
+            seen += st.cut;
+            hit_static += st.cut_hit;
+            hit_auto += au.cut_hit;
+        }
+    }
+    let (rs, ra) = (
+        f64::from(hit_static) / f64::from(seen),
+        f64::from(hit_auto) / f64::from(seen),
+    );
+    eprintln!(
+        "own goal cut by the border, within 25 %: static {rs:.3}, auto (local light) {ra:.3} of {seen} frames"
+    );
+    assert!(
+        seen >= 200,
+        "the own goal cut by the border in only {seen} frames"
+    );
+    assert!(rs >= 0.5, "static filters: {rs:.3} (the test's premise)");
     assert!(
         ra >= rs - 0.02,
         "local-light auto {ra:.3} vs static {rs:.3}"

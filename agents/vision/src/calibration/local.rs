@@ -13,18 +13,28 @@
 //!   upright object stands on the carpet beneath it in the image, and the renderer (like
 //!   a room) lights an object with the light at its base. A column with no carpet cell
 //!   below keeps the frame's light.
-//! * **Offset**: a cell's key minus the frame's key (both of this frame, unsmoothed). A
-//!   cell whose offset is at most `local_levels` (Euclidean, levels) uses the frame's
-//!   filters, and so does a cell whose offset reaches no other table entry. Under
-//!   uniform light that is almost every cell (`tests/local_light.rs` checks, on the
-//!   four-legged field at three lights, that the segmentation is then the whole-frame
-//!   calibration's exactly; on the SPL fields a few cells near the horizon, where carpet
-//!   pixels mix with lines, do get their own filters).
-//! * **A cell's filters**: the cell's light is the calibrator's (smoothed) key moved by
-//!   the cell's offset, and the cell is classified with the whole table entry nearest to
-//!   it, every filter at that light; a cell whose entry every filter already has keeps the
-//!   frame's filters. The rules, the quality values and the recalibrations are the
-//!   whole-frame ones; only the light each cell is evaluated at becomes local. (Until
+//! * **Offset**: a cell's key minus the frame's key (both of this frame, unsmoothed); the
+//!   cell's *light* is the calibrator's (smoothed) key moved by the offset. The frame's
+//!   filters hold at a cell when both tests that judge them hold there: the offset is at
+//!   most `local_levels` (Euclidean, levels), and the cell's light is within
+//!   `drift_levels` of the key of every filter's source entry (the whole-frame drift
+//!   rule, evaluated at the cell's light). A cell where they hold, or whose light reaches
+//!   no other table entry, uses the frame's filters. Under uniform light that is almost
+//!   every cell (`tests/local_light.rs` checks, on the four-legged field at three lights,
+//!   that the segmentation is then the whole-frame calibration's exactly; on the SPL
+//!   fields a few cells near the horizon, where carpet pixels mix with lines, do get
+//!   their own filters), except in the few frames between the frame's light drifting
+//!   from the filters' entry and their recalibration, when the cells already take the
+//!   entry of their light. (Until issue 13 item 3's fourth stage only the offset
+//!   counted: with the frame's filters 3–5 levels behind its light, within
+//!   `drift_levels`, a cell 2–3 levels brighter still, within `local_levels`, kept the
+//!   stale entry though its light was nearer the next one; a goal cut by the image
+//!   border on the window gradient's dark side stands over just such cells, and its
+//!   yellow, above the stale box, was lost where static filters found it.)
+//! * **A cell's filters**: the cell is classified with the whole table entry nearest to
+//!   its light, every filter at that light; a cell whose entry every filter already has
+//!   keeps the frame's filters. The rules, the quality values and the recalibrations are
+//!   the whole-frame ones; only the light each cell is evaluated at becomes local. (Until
 //!   issue 13 item 3's third stage each filter took the entry nearest to *its source's*
 //!   key plus the offset. That carried a filter's lag into every cell: a yellow filter
 //!   calibrated on the dark side, kept by the rules while no goal was in view, stayed
@@ -200,14 +210,16 @@ impl LocalLight {
     }
 
     /// Chooses each cell's filters from this frame's key `frame_key`, the smoothed key
-    /// `smoothed` (the calibrator's light estimate), the filters' sources and the table
-    /// `entries`; `nearest` finds the entry nearest to a key.
+    /// `smoothed` (the calibrator's light estimate), the filters' sources, the table
+    /// `entries` and the drift rule's distance `drift` (levels); `nearest` finds the entry
+    /// nearest to a key.
     pub(super) fn assign(
         &mut self,
         frame_key: [u8; 3],
         smoothed: [f64; 3],
         sources: &[Option<usize>; N_CLASSES],
         entries: &[CalibrationEntry],
+        drift: f64,
         nearest: impl Fn([f64; 3]) -> usize,
     ) {
         self.cell_keys();
@@ -216,15 +228,23 @@ impl LocalLight {
         if src.iter().any(Option::is_none) {
             return;
         }
+        // the drift rule at a cell's light: some filter's source entry is more than
+        // `drift` from it
+        let dist = |a: [f64; 3], e: usize| {
+            let k = entries[e].key;
+            norm(std::array::from_fn(|i| a[i] - f64::from(k[i])))
+        };
+        let drifts_here = |light: [f64; 3]| src.iter().flatten().any(|&s| dist(light, s) > drift);
         for cell in 0..self.keys.len() {
             self.want[cell] = None;
             let Some(k) = self.keys[cell] else { continue };
             let off: [f64; 3] = std::array::from_fn(|i| f64::from(k[i]) - fk[i]);
-            if (off[0] * off[0] + off[1] * off[1] + off[2] * off[2]).sqrt() <= self.p.levels {
+            // the cell's light: the frame's estimate moved by the cell's offset
+            let light: [f64; 3] = std::array::from_fn(|i| smoothed[i] + off[i]);
+            if norm(off) <= self.p.levels && !drifts_here(light) {
                 continue;
             }
-            // the cell's light: the frame's estimate moved by the cell's offset
-            let e = nearest(std::array::from_fn(|i| smoothed[i] + off[i]));
+            let e = nearest(light);
             // a light whose entry every filter already has keeps the frame's filters
             if src.iter().any(|&s| s != Some(e)) {
                 self.want[cell] = Some(e as u16);
@@ -301,6 +321,11 @@ const FILTERS: [ColourClass; 5] = [
     ColourClass::SkyBlue,
     ColourClass::Orange,
 ];
+
+/// Euclidean length of a key difference, levels.
+fn norm(d: [f64; 3]) -> f64 {
+    (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
+}
 
 /// The median (the lower one of an even count, as the frame's key) of a non-empty
 /// sample, reordering it.
