@@ -352,13 +352,18 @@ fn integral_image_counts_match_a_direct_count() {
     // reaching outside the image) must count what a loop counts
     use rand::RngExt;
     let mut rng = ChaCha8Rng::from_seed([3; 32]);
-    let (w, h) = (37usize, 23usize);
     let mut sat = vision::ga::Integral::default();
-    for trial in 0..20 {
+    // rows of one chunk and a rest, and of several chunks (the AIBO's 208 columns)
+    for (trial, (w, h)) in [(37usize, 23usize); 20]
+        .into_iter()
+        .chain([(208, 40); 10])
+        .enumerate()
+    {
         let mut buf = vec![0u8; w * h];
         let (bx, by) = (rng.random_range(0..w), rng.random_range(0..h));
-        for y in by..h.min(by + 9) {
-            for x in bx..w.min(bx + 13) {
+        let (bw, bh) = if w > 100 { (70, 20) } else { (13, 9) };
+        for y in by..h.min(by + bh) {
+            for x in bx..w.min(bx + bw) {
                 if rng.random::<f64>() < 0.4 {
                     buf[y * w + x] = 3;
                 }

@@ -89,7 +89,14 @@ impl Setup {
     #[inline]
     fn clamp(&self, g: &mut [f64; 4]) {
         for (i, x) in g.iter_mut().enumerate() {
-            *x = x.clamp(self.lo[i], self.hi[i]);
+            // `f64::clamp` (NaN stays NaN) without its check that lo <= hi, which holds
+            let (lo, hi) = (self.lo[i], self.hi[i]);
+            if *x < lo {
+                *x = lo;
+            }
+            if *x > hi {
+                *x = hi;
+            }
         }
     }
 
@@ -457,27 +464,31 @@ fn roulette(pop: &[Ind], subset: Option<(&[usize], usize)>, rng: &mut ChaCha8Rng
         }
         Some((idx, skip)) => {
             // the candidates: the cells of `idx` but `skip`, in order
-            let mut cands = idx.iter().copied().filter(|&j| j != skip);
             let mut m = 0;
             let mut total = 0.0;
             let mut last = idx[0];
-            for j in cands.clone() {
-                total += pop[j].fit;
-                m += 1;
-                last = j;
+            for &j in idx {
+                if j != skip {
+                    total += pop[j].fit;
+                    m += 1;
+                    last = j;
+                }
             }
             if m == 0 {
                 return idx[0];
             }
             if total <= 0.0 {
                 let k = rng.random_range(0..m);
+                let mut cands = idx.iter().copied().filter(|&j| j != skip);
                 return cands.nth(k).expect("k < m candidates");
             }
             let mut r = rng.random::<f64>() * total;
-            for j in cands {
-                r -= pop[j].fit;
-                if r < 0.0 {
-                    return j;
+            for &j in idx {
+                if j != skip {
+                    r -= pop[j].fit;
+                    if r < 0.0 {
+                        return j;
+                    }
                 }
             }
             last
@@ -588,7 +599,9 @@ fn crossover(s: &Setup, a: &mut [f64; 4], b: &mut [f64; 4], rng: &mut ChaCha8Rng
     }
 }
 
-/// Per-gene mutation: a normal deviate of `mutation_scale` × range (Box–Muller).
+/// Per-gene mutation: a normal deviate of `mutation_scale` × range (Box–Muller). The
+/// genes are clamped to their ranges where the child is evaluated ([`Work::eval`]), the
+/// only place a mutated child goes.
 fn mutate(p: &GaParams, s: &Setup, g: &mut [f64; 4], rng: &mut ChaCha8Rng) {
     for &gi in &s.active[..s.n_active] {
         if rng.random::<f64>() < p.mutation {
@@ -598,7 +611,6 @@ fn mutate(p: &GaParams, s: &Setup, g: &mut [f64; 4], rng: &mut ChaCha8Rng) {
             g[gi] += z * p.mutation_scale * (s.hi[gi] - s.lo[gi]);
         }
     }
-    s.clamp(g);
 }
 
 #[cfg(test)]

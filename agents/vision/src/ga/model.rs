@@ -235,19 +235,50 @@ struct Panel {
     /// Bottom edge ends.
     ba: DVec2,
     bb: DVec2,
+    /// The top and bottom edges as lines in u.
+    top: Edge,
+    bottom: Edge,
     umin: f64,
     umax: f64,
     class: u8,
 }
 
-#[inline]
-fn edge_v(a: DVec2, b: DVec2, u: f64, top: bool) -> f64 {
-    let du = b.x - a.x;
-    if du.abs() < 1e-9 {
-        return if top { a.y.min(b.y) } else { a.y.max(b.y) };
+/// A projected edge A–B as v of u: the differences taken once per panel rather than
+/// once per strip (the same operations on the same values, so the same v bit for bit).
+#[derive(Debug, Clone, Copy)]
+struct Edge {
+    ax: f64,
+    ay: f64,
+    /// `b.x − a.x`, `b.y − a.y`.
+    du: f64,
+    dv: f64,
+    /// An edge seen end-on (|du| < 1e-9) has the v of its upper end (a top edge) or of
+    /// its lower end (a bottom edge) everywhere.
+    vertical: Option<f64>,
+}
+
+impl Edge {
+    #[inline]
+    fn new(a: DVec2, b: DVec2, top: bool) -> Edge {
+        let du = b.x - a.x;
+        Edge {
+            ax: a.x,
+            ay: a.y,
+            du,
+            dv: b.y - a.y,
+            vertical: (du.abs() < 1e-9).then(|| if top { a.y.min(b.y) } else { a.y.max(b.y) }),
+        }
     }
-    let t = ((u - a.x) / du).clamp(0.0, 1.0);
-    a.y + t * (b.y - a.y)
+
+    /// v at column `u` (the end's v beyond either end).
+    #[inline]
+    fn v(&self, u: f64) -> f64 {
+        if let Some(v) = self.vertical {
+            return v;
+        }
+        let t = ((u - self.ax) / self.du).clamp(0.0, 1.0);
+        self.ay + t * self.dv
+    }
 }
 
 impl Panel {
@@ -266,11 +297,11 @@ impl Panel {
 
     #[inline]
     fn top(&self, u: f64) -> f64 {
-        edge_v(self.ta, self.tb, u, true)
+        self.top.v(u)
     }
     #[inline]
     fn bottom(&self, u: f64) -> f64 {
-        edge_v(self.ba, self.bb, u, false)
+        self.bottom.v(u)
     }
 }
 
@@ -494,15 +525,12 @@ impl Projector {
                 z_top_m,
             } => {
                 let (a, b) = facing(r.truncate(), diameter_m);
-                self.push(
-                    camera,
-                    a,
-                    b,
-                    z0 + z_lower_m,
-                    z0 + z_mid_m,
-                    obj.lower_class as u8,
-                );
-                self.push(camera, a, b, z0 + z_mid_m, z0 + z_top_m, obj.class as u8);
+                // the bands share the corners between them: projected once
+                let p = |g: DVec2, z: f64| camera.project(g.extend(z));
+                let (za, zm, zt) = (z0 + z_lower_m, z0 + z_mid_m, z0 + z_top_m);
+                let (ma, mb) = (p(a, zm), p(b, zm));
+                self.push_corners([ma, mb, p(a, za), p(b, za)], obj.lower_class as u8);
+                self.push_corners([p(a, zt), p(b, zt), ma, mb], obj.class as u8);
                 self.count_disjoint(sats, raster, &mut out);
             }
             Shape::Ball { diameter_m } => {
@@ -524,8 +552,13 @@ impl Projector {
     /// Projects a panel; skipped when a corner is behind the near plane.
     fn push(&mut self, camera: &Fast, a: DVec2, b: DVec2, z0: f64, z1: f64, class: u8) {
         let p = |g: DVec2, z: f64| camera.project(g.extend(z));
-        let (Some(ta), Some(tb), Some(ba), Some(bb)) = (p(a, z1), p(b, z1), p(a, z0), p(b, z0))
-        else {
+        self.push_corners([p(a, z1), p(b, z1), p(a, z0), p(b, z0)], class);
+    }
+
+    /// A panel of projected corners (top A, top B, bottom A, bottom B); skipped when one
+    /// is behind the near plane.
+    fn push_corners(&mut self, corners: [Option<DVec2>; 4], class: u8) {
+        let [Some(ta), Some(tb), Some(ba), Some(bb)] = corners else {
             return;
         };
         let umin = ta.x.min(tb.x).min(ba.x).min(bb.x);
@@ -535,6 +568,8 @@ impl Projector {
             tb,
             ba,
             bb,
+            top: Edge::new(ta, tb, true),
+            bottom: Edge::new(ba, bb, false),
             umin,
             umax,
             class,
@@ -620,10 +655,10 @@ impl Projector {
 #[inline]
 fn rect(sat: &Integral, u0: f64, v0: f64, u1: f64, v1: f64, w: f64, h: f64, out: &mut Counts) {
     // round half up of non-negative values
-    let x0 = (u0.clamp(0.0, w) + 0.5) as i32;
-    let x1 = (u1.clamp(0.0, w) + 0.5) as i32;
-    let y0 = (v0.clamp(0.0, h) + 0.5) as i32;
-    let y1 = (v1.clamp(0.0, h) + 0.5) as i32;
+    let x0 = pixel_edge(u0, w);
+    let x1 = pixel_edge(u1, w);
+    let y0 = pixel_edge(v0, h);
+    let y1 = pixel_edge(v1, h);
     if x1 <= x0 || y1 <= y0 {
         return;
     }
@@ -637,10 +672,53 @@ fn rect(sat: &Integral, u0: f64, v0: f64, u1: f64, v1: f64, w: f64, h: f64, out:
     out.hits += sat.rect(x0, y0, x1, y1) as u64;
 }
 
+/// `(v.clamp(0.0, hi) + 0.5) as i32` (`hi` ≥ 0) without `clamp`'s check of its bounds:
+/// NaN and −0 go to 0 as there.
+#[inline]
+fn pixel_edge(v: f64, hi: f64) -> i32 {
+    let c = if v > 0.0 {
+        if v < hi { v } else { hi }
+    } else {
+        0.0
+    };
+    (c + 0.5) as i32
+}
+
 #[cfg(test)]
 mod tests {
     use rand::{RngExt, SeedableRng};
     use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn pixel_edges_are_those_of_clamp_and_rounding() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let specials = [
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            0.49999999999999994,
+            207.5,
+            208.0,
+            208.49999999999997,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            1e300,
+            -1e300,
+            f64::MIN_POSITIVE,
+        ];
+        for hi in [0.0, 1.0, 160.0, 208.0, 240.0, 320.0] {
+            let want = |v: f64| (v.clamp(0.0, hi) + 0.5) as i32;
+            for v in specials {
+                assert_eq!(super::pixel_edge(v, hi), want(v), "{v} in [0, {hi}]");
+            }
+            for _ in 0..100_000 {
+                let v = rng.random_range(-50.0..400.0);
+                assert_eq!(super::pixel_edge(v, hi), want(v), "{v} in [0, {hi}]");
+            }
+        }
+    }
 
     #[test]
     fn sincos_is_sin_and_cos() {

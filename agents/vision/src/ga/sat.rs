@@ -24,6 +24,17 @@ pub struct Integral {
 /// Chunk width of the byte searches.
 const CHUNK: usize = 32;
 
+/// Whether `class` occurs in `chunk` (at most [`CHUNK`] bytes): a full chunk is compared
+/// as a whole, without branches, in vector registers (`memchr`'s set-up cost more than
+/// its search on 32 bytes).
+#[inline]
+fn has(chunk: &[u8], class: u8) -> bool {
+    match <&[u8; CHUNK]>::try_from(chunk) {
+        Ok(full) => full.iter().fold(0u8, |any, &c| any | u8::from(c == class)) != 0,
+        Err(_) => chunk.contains(&class),
+    }
+}
+
 impl Integral {
     /// Rebuilds the table for class id `class` over a row-major class buffer of
     /// `w × h` (reallocates only when the box outgrows the buffer).
@@ -33,12 +44,12 @@ impl Integral {
         let (mut x0, mut x1, mut y0, mut y1) = (w, 0, h, 0);
         for y in 0..h {
             let row = &classes[y * w..(y + 1) * w];
-            let Some(first) = row.chunks(CHUNK).position(|c| c.contains(&class)) else {
+            let Some(first) = row.chunks(CHUNK).position(|c| has(c, class)) else {
                 continue;
             };
             let last = row
                 .chunks(CHUNK)
-                .rposition(|c| c.contains(&class))
+                .rposition(|c| has(c, class))
                 .unwrap_or(first);
             let a = first * CHUNK;
             let b = ((last + 1) * CHUNK).min(w);
@@ -94,8 +105,9 @@ impl Integral {
     /// inverted rectangle counts 0).
     #[inline]
     pub fn rect(&self, x0: i32, y0: i32, x1: i32, y1: i32) -> u32 {
-        let cx = |x: i32| (x.max(0) as usize).clamp(self.bx0, self.bx1) - self.bx0;
-        let cy = |y: i32| (y.max(0) as usize).clamp(self.by0, self.by1) - self.by0;
+        // `max` then `min` is `clamp` (the box is never inverted) without its check
+        let cx = |x: i32| (x.max(0) as usize).max(self.bx0).min(self.bx1) - self.bx0;
+        let cy = |y: i32| (y.max(0) as usize).max(self.by0).min(self.by1) - self.by0;
         let (x0, x1, y0, y1) = (cx(x0), cx(x1), cy(y0), cy(y1));
         if x1 <= x0 || y1 <= y0 {
             return 0;
