@@ -13,11 +13,13 @@
 //!   goal stands on the carpet, with at most the goal line between): the
 //!   leftmost and rightmost scan columns with a run of at least `min_run` pixels are the
 //!   goal's ends (side walls at the goal line); each end's ground point (bottom projected
-//!   to the ground when it is visible above carpet, else from the run's length and the
-//!   goal's height) and their midpoint is the goal centre — unless the two points lie
-//!   farther apart than a goal's outline diagonal plus an eighth of their summed ranges
-//!   (an end that is a sliver of a side wall, ranged from its length as if it were the
-//!   whole goal's height), when the longest run stands for the goal. A goal cut by the image border
+//!   to the ground when it is visible above carpet or a line, possibly past up to
+//!   `max_gap` unclassified rows — a distant line too thin to be classified — else from
+//!   the run's length and the goal's height) and their midpoint is the goal centre —
+//!   unless the two points lie farther apart than a goal's outline diagonal plus an
+//!   eighth of their summed ranges (an end that is a sliver of a side wall, ranged from
+//!   its length as if it were the whole goal's height), when the longest run stands for
+//!   the goal. A goal cut by the image border
 //!   is reported from its longest run with half the quality. The goal's colour tells own
 //!   from opponent (`field.own_goal_material` / `opp_goal_material`).
 //! * **Ball** (orange): the longest orange run below the horizon; its midpoint is the ball
@@ -33,8 +35,9 @@
 //!   the centre row, the row through it the centre column, and the centroid of the ball
 //!   pixels inside the disc of radius ρ refines the centre three times. **Distance**: the
 //!   centre's ray to the plane at the ball's radius, through the camera model (sub-pixel
-//!   from the centroid). The disc must be ≥ 80 % ball pixels, ≥ 20 % white, and from ρ ≥
-//!   3 px ≥ 4 % patch pixels (unclassified with white above and below in their column: a
+//!   from the centroid). The disc must be ≥ 90 % ball pixels, ≥ 10 % white, and from ρ ≥
+//!   3 px ≥ 4 % patch pixels (below 3 px, where patches cannot show, ≥ 40 % white: a
+//!   junction of lines too thin to be classified is otherwise a ball) (unclassified with white above and below in their column: a
 //!   line's mixed edge has not); the ring around it ≥ 50 % green among its classified
 //!   pixels; ρ ≥ 2.4 px (about 6 m with the NAO V6 at 320 × 240). **Apparent size**
 //!   cross-check: in five columns across the disc the height of the ball pixels against
@@ -57,7 +60,9 @@
 //!   middle one on ties), its pixels are followed up and down (unclassified pixels
 //!   bridged: blur breaks a thin post up): the **foot** is the first classified row below
 //!   (the unclassified rows between are the post's blurred or shaded foot) when that is
-//!   carpet, or a line below a coloured post; for a white post whose white goes on into
+//!   carpet, or a line below a coloured post, or before it an unclassified row whose
+//!   stretch reaches well beyond the post's last row (a line too thin to be classified
+//!   running under the post); for a white post whose white goes on into
 //!   a line below it, the first row where the white stretch narrows to a line or widens
 //!   along one is the foot too, and of the two feet the one whose implied height is
 //!   nearer the post's is taken. The **distance** is the foot's pixel projected to the ground through the
@@ -702,7 +707,9 @@ impl Scanlines {
     }
 
     /// Ground point (robot frame) of a goal run: the bottom projected to the ground when
-    /// carpet is visible right below it, else from the run's length and the goal height.
+    /// carpet (or a line) is visible right below it, or below at most `max_gap`
+    /// unclassified rows (a distant line along the goal's base, too thin to be
+    /// classified), else from the run's length and the goal height.
     fn goal_point(
         &self,
         seg: &Segmenter,
@@ -713,7 +720,12 @@ impl Scanlines {
         let h = seg.height();
         let below = s.run.bottom + 1;
         if below < h {
-            let c = seg.class_at(s.u, below);
+            // up to `max_gap` unclassified rows first: a line too thin to be classified
+            // (partly covering its pixels) along the goal's base, or the mixed edge
+            let c = (below..h.min(below + 1 + self.params.max_gap))
+                .map(|v| seg.class_at(s.u, v))
+                .find(|&c| c != ColourClass::None)
+                .unwrap_or(ColourClass::None);
             if matches!(c, ColourClass::Green | ColourClass::White) {
                 let px = DVec2::new(s.u as f64 + 0.5, below as f64);
                 if let Some(g) = camera.pixel_to_ground(px) {

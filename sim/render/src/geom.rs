@@ -241,6 +241,38 @@ impl Geometry {
         s: &mut ClipScratch,
         pb: &mut PathBuilder,
     ) -> bool {
+        self.image_polys(o, proj, s, |poly, area2| {
+            let mut push = |i: usize, first: bool| {
+                let p = poly[i];
+                if first {
+                    pb.move_to(p.x as f32, p.y as f32);
+                } else {
+                    pb.line_to(p.x as f32, p.y as f32);
+                }
+            };
+            if area2 > 0.0 {
+                for i in 0..poly.len() {
+                    push(i, i == 0);
+                }
+            } else {
+                for i in (0..poly.len()).rev() {
+                    push(i, i == poly.len() - 1);
+                }
+            }
+            pb.close();
+        })
+    }
+
+    /// Calls `f` with each of object `o`'s polygons in the image (clipped at the near
+    /// plane, projected, clipped to the frame and its guard band; at least three points
+    /// and a non-zero area) and twice its signed area. Returns whether there was any.
+    pub fn image_polys(
+        &self,
+        o: &Obj,
+        proj: &Projector<'_>,
+        s: &mut ClipScratch,
+        mut f: impl FnMut(&[DVec2], f64),
+    ) -> bool {
         let mut any = false;
         for &(a, b) in &self.polys[o.first as usize..o.end as usize] {
             let pts = &self.verts[a as usize..b as usize];
@@ -269,24 +301,7 @@ impl Geometry {
             if area2.is_nan() || area2.abs() <= 1e-9 {
                 continue;
             }
-            let mut push = |i: usize, first: bool| {
-                let p = poly[i];
-                if first {
-                    pb.move_to(p.x as f32, p.y as f32);
-                } else {
-                    pb.line_to(p.x as f32, p.y as f32);
-                }
-            };
-            if area2 > 0.0 {
-                for i in 0..poly.len() {
-                    push(i, i == 0);
-                }
-            } else {
-                for i in (0..poly.len()).rev() {
-                    push(i, i == poly.len() - 1);
-                }
-            }
-            pb.close();
+            f(poly, area2);
             any = true;
         }
         any

@@ -26,9 +26,13 @@
 //!
 //! Where p is evaluated: ground surfaces (floor, carpet, lines) per pixel at the pixel
 //! ray's ground point (rays at or above the horizon: far along the ray, i.e. the carpet
-//! edge in that direction); every upright object once, at its base position (a beacon's
-//! bands, a post, a goal wall, a robot, the ball, a panel); the walls at the middle of
-//! their carpet edge; the ceiling at the centre spot.
+//! edge in that direction); upright objects per pixel on a vertical plane: a panel, a
+//! wall and a goal's crossbar on their own plane, everything else (a beacon's bands, a
+//! post, a box goal's wall, a robot, the ball) on the plane through its base centre square
+//! to the line of sight, at the point where the pixel's ray meets that plane, kept within
+//! the object's half width of the centre (a ray parallel to the plane, or meeting it behind
+//! the camera: the centre); the ceiling at the centre spot. Under uniform light E is the
+//! same everywhere and every surface is one signal.
 //!
 //! Then, per row: a horizontal box blur of width
 //! `|head_yaw_rate| · exposure · fx + extra_blur_px` pixels (exact box over the
@@ -42,15 +46,26 @@
 //! Implementation: objects are painted as surface *ids* into a tiny-skia pixmap without
 //! anti-aliasing (ground layers first, then upright objects far to near by the distance
 //! of their reference point, ties in insertion order), so the light model works on exact
-//! float reflectances. Γ and the noise scale come from one log-domain LUT (bins of 1/128
-//! relative width, signals below 2⁻¹⁶ are black); `n` is read from a fixed table of 65 536
-//! normal deviates at an offset drawn from the caller's `rng` once per row. A blur of up to
+//! float reflectances. The field lines are the exception: they are painted with
+//! anti-aliasing into a coverage mask, and a floor or carpet pixel (one no upright object
+//! covers) of coverage `a` takes `(1 − a)·ρ_ground + a·ρ_line`, so that a line thinner than
+//! a pixel stays a continuous faint line instead of breaking into dashes. Γ and the noise
+//! scale come from one log-domain LUT (bins of 1/128 relative width, signals below 2⁻¹⁶
+//! are black). `n` is read from a fixed table of 65 536 normal deviates (Box–Muller from
+//! its own fixed stream) in blocks of one row: per frame one `u64` key is drawn from the
+//! caller's `rng`; row `v` reads its R, G and B noise from three consecutive runs of the
+//! row's width at the table offset given by a counter-based hash of the key and `v`
+//! (SplitMix64's output function of `key ^ ((v + 1)·0x9E3779B97F4A7C15)`, modulo the
+//! table length less three rows), so each block is addressed by its position alone and the
+//! bits do not depend on the order or the threads the rows are shaded in. A blur of up to
 //! 48 taps is a fixed kernel of the pixels' overlaps with the window, evaluated only where
 //! it changes anything: not inside a run of one constant signal at least a kernel wide,
-//! which keeps its value (a wider blur takes running sums over the whole row).
+//! which keeps its value; a row with pixels lit one by one takes the kernel up to 16 taps,
+//! running sums over the whole row beyond (as does any blur wider than 48 taps).
 
 #![forbid(unsafe_code)]
 
+mod coverage;
 mod geom;
 mod light;
 mod row;
@@ -209,6 +224,14 @@ const MAX_BLUR_FACTOR: usize = 4;
 /// Segments of the polygonised centre circle.
 const CIRCLE_SEGMENTS: usize = 48;
 
+/// Taps up to which a blurred row takes the fixed kernel even where it has pixels lit one
+/// by one (their pieces are blurred by the kernel, cheaper than running sums there); a
+/// wider kernel only over rows of constant runs.
+const KERNEL_TAPS_PER_PIXEL: usize = 16;
+/// Id flag of a ground pixel partly covered by a line ([`Renderer::mask`]): the low bits
+/// are the ground surface under the line.
+const MIXED: u16 = 0x8000;
+
 /// Where a surface's illuminance is evaluated.
 #[derive(Debug, Clone, Copy)]
 enum LightAt {
@@ -216,6 +239,53 @@ enum LightAt {
     Ground,
     /// Once per object, at this field position (clamped to the carpet).
     Point(DVec2),
+    /// Per pixel, where the pixel's ray meets the vertical plane through `q` along the
+    /// horizontal unit vector `axis`, that point moved along the plane to within `half`
+    /// metres of `q` (then clamped to the carpet): an upright object's face.
+    Plane { q: DVec2, axis: DVec2, half: f64 },
+}
+
+impl LightAt {
+    /// An upright object around `c` of half width `half` (metres), seen from `eye`: its
+    /// light per pixel on the vertical plane through `c` square to the line of sight (a
+    /// camera right above `c`: at `c`).
+    fn facing(eye: DVec3, c: DVec2, half: f64) -> LightAt {
+        let d = c - eye.truncate();
+        let len = d.length();
+        if len.is_nan() || len < 1e-6 {
+            return LightAt::Point(c);
+        }
+        LightAt::Plane {
+            q: c,
+            axis: d.perp() / len,
+            half,
+        }
+    }
+
+    /// A vertical panel from `a` to `b`: its light per pixel on its own plane.
+    fn panel(a: DVec2, b: DVec2) -> LightAt {
+        let (mid, d) = ((a + b) / 2.0, b - a);
+        let len = d.length();
+        if len.is_nan() || len < 1e-9 {
+            return LightAt::Point(mid);
+        }
+        LightAt::Plane {
+            q: mid,
+            axis: d / len,
+            half: len / 2.0,
+        }
+    }
+}
+
+/// How a surface's signal is made in the shading rows.
+#[derive(Debug, Clone, Copy)]
+enum Lit {
+    /// One signal for every pixel.
+    Constant,
+    /// Times the illuminance at each pixel's ground point.
+    Ground,
+    /// Times the illuminance on an upright face, per pixel.
+    Plane(row::PlaneLight),
 }
 
 /// A painted surface: what an id in the pixmap stands for.
@@ -237,9 +307,19 @@ pub struct Renderer {
     geom: geom::Geometry,
     clip: geom::ClipScratch,
     surfaces: Vec<Surface>,
-    /// Per surface: linear signal before the per-pixel illuminance (if `per_pixel`).
+    /// Per surface: linear signal before the per-pixel illuminance (if `lit` is not
+    /// constant).
     lin: Vec<[f32; 3]>,
-    per_pixel: Vec<bool>,
+    lit: Vec<Lit>,
+    /// Coverage of the field lines (exact area per pixel, [`coverage`]; 255 = fully
+    /// covered): a ground pixel (floor or carpet) under a line takes the line's signal in
+    /// that share.
+    mask: Vec<u8>,
+    coverage: coverage::Coverage,
+    /// Surface ids of the floor, the carpet and the lines of the current frame.
+    ground_ids: [u16; 3],
+    /// Line coverage of one row (a copy of the mask's row).
+    cov: Vec<u8>,
     /// Surface ids of one row.
     rid: Vec<u16>,
     /// Linear signal of one row per channel (R, G, B), before the blur.
@@ -288,7 +368,11 @@ impl Renderer {
             clip: geom::ClipScratch::default(),
             surfaces: Vec::with_capacity(64),
             lin: Vec::with_capacity(64),
-            per_pixel: Vec::with_capacity(64),
+            lit: Vec::with_capacity(64),
+            mask: vec![0; w as usize * h as usize],
+            coverage: coverage::Coverage::new(w as usize, h as usize),
+            ground_ids: [u16::MAX; 3],
+            cov: vec![0; w as usize],
             rid: vec![0; w as usize],
             lrow: std::array::from_fn(|_| vec![0.0; w as usize]),
             brow: std::array::from_fn(|_| vec![0.0; w as usize]),
@@ -374,18 +458,18 @@ impl Renderer {
             for i in 0..4 {
                 let (a, b) = (corners[i], corners[(i + 1) % 4]);
                 let mid = (a + b) / 2.0;
-                let id = self.surface(border, LightAt::Point(mid));
+                let id = self.surface(border, LightAt::panel(a, b));
                 self.geom.begin(id, mid.extend(0.0));
                 self.geom.panel(a, b, 0.0, f.wall_height_m);
                 self.geom.end();
             }
         }
-        let id = self.surface(border, LightAt::Ground);
-        self.geom.begin(id, DVec3::ZERO);
+        let floor = self.surface(border, LightAt::Ground);
+        self.geom.begin(floor, DVec3::ZERO);
         self.geom.ground(&corners);
         self.geom.end();
-        let id = self.surface(Material::Carpet.albedo(), LightAt::Ground);
-        self.geom.begin(id, DVec3::ZERO);
+        let carpet = self.surface(Material::Carpet.albedo(), LightAt::Ground);
+        self.geom.begin(carpet, DVec3::ZERO);
         self.geom.ground(&[
             DVec2::new(half.x, half.y),
             DVec2::new(-half.x, half.y),
@@ -393,9 +477,10 @@ impl Renderer {
             DVec2::new(half.x, -half.y),
         ]);
         self.geom.end();
-        // lines, centre circle, penalty marks: one surface
+        // lines, centre circle, penalty marks: one surface, painted into the coverage mask
         let w = f.line_width_m;
         let id = self.surface(Material::Line.albedo(), LightAt::Ground);
+        self.ground_ids = [floor, carpet, id];
         self.geom.begin(id, DVec3::ZERO);
         for l in &self.lines {
             self.geom.ground_strip(l.from, l.to, w);
@@ -440,7 +525,7 @@ impl Renderer {
                         ),
                     ];
                     for (c, h) in walls {
-                        let id = self.surface(alb, LightAt::Point(c));
+                        let id = self.surface(alb, LightAt::facing(eye, c, h.length()));
                         self.geom.begin(id, c.extend(g.height_m / 2.0));
                         self.geom.cuboid(c, DVec2::X, h, 0.0, g.height_m);
                         self.geom.end();
@@ -449,13 +534,17 @@ impl Renderer {
                 GoalKind::Posts => {
                     for y in [g.post_centre_y_m, -g.post_centre_y_m] {
                         let c = DVec2::new(x0, y);
-                        let id = self.surface(alb, LightAt::Point(c));
+                        let id = self.surface(alb, LightAt::facing(eye, c, d / 2.0));
                         self.geom.begin(id, c.extend(g.height_m / 2.0));
                         self.geom.cylinder(c, d / 2.0, 0.0, g.height_m, true);
                         self.geom.end();
                     }
                     let c = DVec2::new(x0, 0.0);
-                    let id = self.surface(alb, LightAt::Point(c));
+                    let light = LightAt::panel(
+                        DVec2::new(x0, -g.post_centre_y_m),
+                        DVec2::new(x0, g.post_centre_y_m),
+                    );
+                    let id = self.surface(alb, light);
                     self.geom.begin(id, c.extend(g.height_m - d / 2.0));
                     self.geom.cuboid(
                         c,
@@ -475,7 +564,8 @@ impl Renderer {
             let mut z = 0.0;
             let n = b.bands.len();
             for (i, &(mat, h)) in b.bands.iter().enumerate() {
-                let id = self.surface(mat.albedo(), LightAt::Point(c));
+                let light = LightAt::facing(eye, c, b.diameter_m / 2.0);
+                let id = self.surface(mat.albedo(), light);
                 self.geom.begin(id, reference);
                 self.geom
                     .cylinder(c, b.diameter_m / 2.0, z, z + h, i + 1 == n);
@@ -485,14 +575,15 @@ impl Renderer {
         }
         // ball
         if let Some(ball) = scene.ball {
-            let id = self.surface(f.ball_material.albedo(), LightAt::Point(ball.truncate()));
+            let light = LightAt::facing(eye, ball.truncate(), f.ball_diameter_m / 2.0);
+            let id = self.surface(f.ball_material.albedo(), light);
             self.geom.begin(id, ball);
             self.geom.sphere(ball, f.ball_diameter_m / 2.0);
             self.geom.end();
             if f.ball_material == Material::White {
                 // the SPL ball's black patches: the same reference point, so the stable
                 // sort draws them right after the ball, and the same light
-                let id = self.surface(Material::Black.albedo(), LightAt::Point(ball.truncate()));
+                let id = self.surface(Material::Black.albedo(), light);
                 self.geom.begin(id, ball);
                 self.geom
                     .sphere_patches(ball, f.ball_diameter_m / 2.0, &self.patches);
@@ -502,7 +593,13 @@ impl Renderer {
         // other robots
         for r in scene.robots {
             let c = r.pose.position();
-            let id = self.surface(r.material.albedo(), LightAt::Point(c));
+            let half = match r.footprint {
+                Footprint::Box { length_m, width_m } => {
+                    DVec2::new(length_m, width_m).length() / 2.0
+                }
+                Footprint::Circle { diameter_m } => diameter_m / 2.0,
+            };
+            let id = self.surface(r.material.albedo(), LightAt::facing(eye, c, half));
             self.geom.begin(id, c.extend(r.height_m / 2.0));
             match r.footprint {
                 Footprint::Box { length_m, width_m } => self.geom.cuboid(
@@ -523,7 +620,7 @@ impl Renderer {
         for p in scene.clutter.iter().chain(scene.occluders.iter()) {
             let (a, b) = (DVec2::from(p.from_m), DVec2::from(p.to_m));
             let mid = (a + b) / 2.0;
-            let id = self.surface(p.material.albedo(), LightAt::Point(mid));
+            let id = self.surface(p.material.albedo(), LightAt::panel(a, b));
             self.geom
                 .begin(id, mid.extend((p.bottom_m + p.top_m) / 2.0));
             self.geom.panel(a, b, p.bottom_m, p.top_m);
@@ -535,6 +632,7 @@ impl Renderer {
     /// Paints every object's surface id into the pixmap, in painter's order.
     fn rasterise(&mut self, camera: &CameraModel, robot: &Pose2) {
         self.pixmap.fill(Color::from_rgba8(0, 0, 0, 255));
+        let lines = self.ground_ids[2];
         let proj = geom::Projector::new(camera, robot);
         let mut paint = Paint {
             anti_alias: false,
@@ -543,6 +641,15 @@ impl Renderer {
         };
         for i in 0..self.geom.objs.len() {
             let o = self.geom.objs[i];
+            if o.surface == lines {
+                // the lines' coverage, exact: a line thinner than a pixel stays continuous
+                // (a point-sampled fill breaks it into dashes where it misses the pixel
+                // centres)
+                let cov = &mut self.coverage;
+                self.geom
+                    .image_polys(&o, &proj, &mut self.clip, |poly, _| cov.add(poly));
+                continue;
+            }
             let mut pb = self.pb.take().unwrap_or_default();
             let any = self.geom.outline(&o, &proj, &mut self.clip, &mut pb);
             if !any {
@@ -565,6 +672,7 @@ impl Renderer {
                 None => self.pb = Some(PathBuilder::new()),
             }
         }
+        self.coverage.finish(&mut self.mask);
     }
 
     /// The light model, per pixel: surface signal × illuminance, blur, noise, clipping,
@@ -588,20 +696,31 @@ impl Renderer {
         let gain = sensor.gain.max(0.0);
         let k = exposure * gain;
         self.lin.clear();
-        self.per_pixel.clear();
+        self.lit.clear();
         for s in &self.surfaces {
-            let e = match s.light {
-                LightAt::Point(p) => Some(ill.at(p)),
-                LightAt::Ground if ill.uniform() => Some(ill.at(DVec2::ZERO)),
-                LightAt::Ground => None,
+            // under uniform light every surface is one signal (E is the same everywhere)
+            let (e, lit) = match s.light {
+                LightAt::Point(p) => (ill.at(p), Lit::Constant),
+                LightAt::Ground | LightAt::Plane { .. } if ill.uniform() => {
+                    (ill.at(DVec2::ZERO), Lit::Constant)
+                }
+                LightAt::Ground => (1.0, Lit::Ground),
+                LightAt::Plane { q, axis, half } => (
+                    1.0,
+                    Lit::Plane(row::PlaneLight {
+                        q: [q.x as f32, q.y as f32],
+                        axis: [axis.x as f32, axis.y as f32],
+                        half: half as f32,
+                    }),
+                ),
             };
-            let m = k * e.unwrap_or(1.0);
+            let m = k * e;
             self.lin.push([
                 (f64::from(s.albedo[0]) * wb[0] * m) as f32,
                 (f64::from(s.albedo[1]) * wb[1] * m) as f32,
                 (f64::from(s.albedo[2]) * wb[2] * m) as f32,
             ]);
-            self.per_pixel.push(e.is_none());
+            self.lit.push(lit);
         }
         let noise = effects.noise;
         let key = [noise.shot_noise, noise.read_noise, gain];
@@ -694,43 +813,80 @@ impl Renderer {
             kernel,
         } = *rows;
         let ids = self.pixmap.data();
+        let mask = &self.mask;
         let nsurf = self.lin.len();
+        let [floor, carpet, line] = self.ground_ids;
+        let line_id = usize::from(line).min(nsurf.saturating_sub(1));
+        let key = rng.next_u64();
         for v in 0..h {
             let yn = ((v as f64 + 0.5 - cy) / fy) as f32;
             rays.d0 = (fwd - up * yn - left * xn0).to_array();
             let row_ids = &ids[v * w * 4..(v + 1) * w * 4];
-            for (d, px) in self.rid.iter_mut().zip(row_ids.chunks_exact(4)) {
-                *d = u16::from_le_bytes([px[0], px[1]]);
+            self.cov.copy_from_slice(&mask[v * w..(v + 1) * w]);
+            // a ground pixel under a line: fully covered, the line; partly, the ground
+            // surface's id flagged as mixed
+            for ((d, px), &c) in self
+                .rid
+                .iter_mut()
+                .zip(row_ids.chunks_exact(4))
+                .zip(&self.cov)
+            {
+                let id = u16::from_le_bytes([px[0], px[1]]);
+                let ground = c != 0 && (id == floor || id == carpet);
+                let mixed = if c == 255 { line } else { id | MIXED };
+                *d = if ground { mixed } else { id };
             }
             // runs of one surface: a constant signal, or the surface's signal times the
-            // illuminance at each pixel's ground point
+            // illuminance at each pixel's ground point or on its upright face, or the mix
+            // of a ground surface and the lines by each pixel's coverage
             let [lr, lg, lb] = &mut self.lrow;
             self.runs.clear();
             let mut u0 = 0;
             while u0 < w {
-                let id = self.rid[u0];
+                let key = self.rid[u0];
                 let u1 = run_end(&self.rid, u0);
-                let id = usize::from(id);
+                let id = usize::from(key & !MIXED);
                 let id = if id < nsurf { id } else { 0 };
                 let s = self.lin[id];
                 let (r, g, b) = (&mut lr[u0..u1], &mut lg[u0..u1], &mut lb[u0..u1]);
-                if self.per_pixel[id] {
-                    row::ground_light(&rays, u0, s, r, g, b);
+                if key & MIXED != 0 {
+                    let sl = self.lin[line_id];
+                    row::mix(s, sl, &self.cov[u0..u1], r, g, b);
+                    if let Lit::Ground = self.lit[id] {
+                        row::ground_scale(&rays, u0, r, g, b);
+                    }
                     self.runs.push((u0, u1, None));
-                } else {
-                    r.fill(s[0]);
-                    g.fill(s[1]);
-                    b.fill(s[2]);
-                    self.runs.push((u0, u1, Some(s)));
+                    u0 = u1;
+                    continue;
+                }
+                match self.lit[id] {
+                    Lit::Constant => {
+                        r.fill(s[0]);
+                        g.fill(s[1]);
+                        b.fill(s[2]);
+                        self.runs.push((u0, u1, Some(s)));
+                    }
+                    Lit::Ground => {
+                        row::ground_light(&rays, u0, s, r, g, b);
+                        self.runs.push((u0, u1, None));
+                    }
+                    Lit::Plane(pl) => {
+                        row::plane_light(&rays, &pl, u0, s, r, g, b);
+                        self.runs.push((u0, u1, None));
+                    }
                 }
                 u0 = u1;
             }
-            // the blur: in a row of constant runs by the fixed kernel, only where it
-            // changes anything (not inside a run wider than the kernel); in a row with
-            // light per pixel (where the kernel would run over every pixel of the ground),
-            // or a blur too wide for the kernel, by running sums over the whole row
+            // the blur: by the fixed kernel, only where it changes anything (not inside a
+            // constant run wider than the kernel), where the kernel is narrow or the row
+            // all constant runs; a wider kernel in a row lit per pixel (where it would run
+            // over every pixel of the ground), or a blur too wide for the kernel, by
+            // running sums over the whole row
             let blurred = blur_px > 1e-3;
-            let by_kernel = blurred && kernel.is_some() && self.runs.iter().all(|r| r.2.is_some());
+            let by_kernel = blurred
+                && kernel.as_ref().is_some_and(|k| {
+                    k.taps() <= KERNEL_TAPS_PER_PIXEL || self.runs.iter().all(|r| r.2.is_some())
+                });
             if let (true, Some(kern)) = (by_kernel, &kernel) {
                 blurred_runs(&self.runs, kern, w, &mut self.bruns);
                 for ch in 0..3 {
@@ -745,9 +901,9 @@ impl Renderer {
                 let (src, dst) = ([&r[..], &g[..], &b[..]], &mut self.brow);
                 light::blur_rows(src, dst, &mut self.pad, &mut self.prefix, blur_px);
             }
-            // one random offset per row into the noise table; the row's three channels
-            // read three consecutive runs of it
-            let off = rng.next_u32() as usize % (light::GAUSS_LEN - 3 * w);
+            // the row's offset into the noise table, from the frame's key and the row
+            // index; its three channels read three consecutive runs of it
+            let off = light::noise_offset(key, v, light::GAUSS_LEN - 3 * w);
             for ch in 0..3 {
                 let noise = &self.gauss[off + ch * w..off + (ch + 1) * w];
                 let g = &mut self.grow[ch];

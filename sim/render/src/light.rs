@@ -193,6 +193,24 @@ pub(super) fn gauss_table() -> Vec<f32> {
     out
 }
 
+/// The offset of row `v`'s noise in the Gaussian table, in `0..span`: a counter-based
+/// hash of the frame's key (one `u64` drawn from the caller's generator per frame) and the
+/// row index, so that every row's block of noise is addressed by its position alone (the
+/// rows could be shaded in any order, by any number of threads, with the same bits). The
+/// hash is SplitMix64's output function of `key ^ ((v + 1) · φ64)`, φ64 = ⌊2⁶⁴/φ⌋ odd
+/// (0x9E37_79B9_7F4A_7C15), reduced modulo `span` (≥ 1).
+#[inline]
+pub(super) fn noise_offset(key: u64, v: usize, span: usize) -> usize {
+    let mut z = key
+        ^ (v as u64)
+            .wrapping_add(1)
+            .wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^= z >> 31;
+    (z % span.max(1) as u64) as usize
+}
+
 /// Horizontal box blur of width `w` pixels (centred; the row's edge pixels extended) of
 /// the three channels `src` into `dst`. Exact for a piecewise-constant row: each output is
 /// the mean of the row over `[x + ½ − w/2, x + ½ + w/2]`. `pad` and `prefix` are scratch
@@ -307,6 +325,11 @@ impl BoxKernel {
         })
     }
 
+    /// Number of taps, `hi − lo + 1`.
+    pub fn taps(&self) -> usize {
+        (self.hi - self.lo) as usize + 1
+    }
+
     /// Blurs pixels `a..b` of `src` (a row of `src.len()` pixels, edges extended) into
     /// `dst[a..b]`: per pixel the taps in order from the first, each weight times its
     /// pixel, summed from zero. `pad` is scratch of length ≥ `src.len() + hi − lo`.
@@ -317,12 +340,14 @@ impl BoxKernel {
             return;
         }
         let (left, right) = ((-self.lo) as usize, self.hi as usize);
-        // pad[i] = src[clamp(i − left)] for i in a .. b + left + right
+        // pad[i] = src[clamp(i − left)] for i in a .. b + left + right: the part before
+        // the row's first pixel, the row, the part after its last
         let (p0, p1) = (a, b + left + right);
-        for (i, p) in pad[p0..p1].iter_mut().enumerate() {
-            let j = (p0 + i).saturating_sub(left).min(n - 1);
-            *p = src[j];
-        }
+        let lo_end = left.clamp(p0, p1);
+        let hi_start = (n + left).clamp(lo_end, p1);
+        pad[p0..lo_end].fill(src[0]);
+        pad[lo_end..hi_start].copy_from_slice(&src[lo_end - left..hi_start - left]);
+        pad[hi_start..p1].fill(src[n - 1]);
         let taps = (self.hi - self.lo) as usize + 1;
         let d = &mut dst[a..b];
         d.fill(0.0);

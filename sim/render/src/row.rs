@@ -98,6 +98,120 @@ pub(crate) type Simd = pulp::x86::V3;
 #[derive(Debug, Clone, Copy)]
 pub(crate) enum Simd {}
 
+/// Multiplies `r`, `g`, `b` (columns `u0..u0 + r.len()`) by the illuminance at each
+/// pixel's ground point: [`ground_light`] over a per-pixel signal.
+#[inline(always)]
+pub(crate) fn ground_scale(
+    rays: &GroundRays,
+    u0: usize,
+    r: &mut [f32],
+    g: &mut [f32],
+    b: &mut [f32],
+) {
+    let [d0x, d0y, d0z] = rays.d0;
+    let [dlx, dly, dlz] = rays.dl;
+    let [cx, cy, cz] = rays.c;
+    let [hx, hy] = rays.half;
+    let (ga, gb, gc, gfloor) = rays.lin;
+    let n = r.len().min(g.len()).min(b.len());
+    let (r, g, b) = (&mut r[..n], &mut g[..n], &mut b[..n]);
+    let base = u0 as u32;
+    for i in 0..n {
+        let u = (base + i as u32) as f32;
+        let dx = d0x - dlx * u;
+        let dy = d0y - dly * u;
+        let dz = d0z - dlz * u;
+        let t = if dz < -1e-6 { -cz / dz } else { 1e6 };
+        let x = clampf(cx + dx * t, -hx, hx);
+        let y = clampf(cy + dy * t, -hy, hy);
+        let e = maxf(ga * x + gb * y + gc, gfloor);
+        r[i] *= e;
+        g[i] *= e;
+        b[i] *= e;
+    }
+}
+
+/// An upright face's light: the vertical plane through `q` along the horizontal unit
+/// vector `axis`, and how far along it (from `q`) a lit point may lie.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct PlaneLight {
+    /// A point of the plane (the object's base centre), field frame.
+    pub q: [f32; 2],
+    /// Horizontal unit vector along the plane.
+    pub axis: [f32; 2],
+    /// Half width: the lit point stays within this distance of `q`.
+    pub half: f32,
+}
+
+/// Fills `r`, `g`, `b` (columns `u0..u0 + r.len()`) with the surface signal `s` times the
+/// illuminance where each pixel's ray meets the face's plane `pl` (the point moved along
+/// the plane to within `pl.half` of `pl.q`; a ray parallel to the plane or meeting it
+/// behind the camera: at `pl.q`), clamped to the carpet.
+#[inline(always)]
+pub(crate) fn plane_light(
+    rays: &GroundRays,
+    pl: &PlaneLight,
+    u0: usize,
+    s: [f32; 3],
+    r: &mut [f32],
+    g: &mut [f32],
+    b: &mut [f32],
+) {
+    let [d0x, d0y, _] = rays.d0;
+    let [dlx, dly, _] = rays.dl;
+    let [cx, cy, _] = rays.c;
+    let [hx, hy] = rays.half;
+    let (ga, gb, gc, gfloor) = rays.lin;
+    let [qx, qy] = pl.q;
+    let [ax, ay] = pl.axis;
+    let (nx, ny) = (-ay, ax);
+    // the plane: n · (p − q) = 0; the ray c + t·d meets it at t = n · (q − c) / (n · d)
+    let k = nx * (qx - cx) + ny * (qy - cy);
+    let half = pl.half;
+    let n = r.len().min(g.len()).min(b.len());
+    let (r, g, b) = (&mut r[..n], &mut g[..n], &mut b[..n]);
+    let base = u0 as u32;
+    for i in 0..n {
+        let u = (base + i as u32) as f32;
+        let dx = d0x - dlx * u;
+        let dy = d0y - dly * u;
+        let den = nx * dx + ny * dy;
+        let t = k / den;
+        let along = ax * (cx + dx * t - qx) + ay * (cy + dy * t - qy);
+        // t > 0 is false for NaN (a parallel ray through q) as for a hit behind
+        let along = if t > 0.0 && t < 1e6 { along } else { 0.0 };
+        let along = clampf(along, -half, half);
+        let x = clampf(qx + ax * along, -hx, hx);
+        let y = clampf(qy + ay * along, -hy, hy);
+        let e = maxf(ga * x + gb * y + gc, gfloor);
+        r[i] = s[0] * e;
+        g[i] = s[1] * e;
+        b[i] = s[2] * e;
+    }
+}
+
+/// Fills `r`, `g`, `b` with the mix of the ground signal `su` and the lines' `sl` by each
+/// pixel's line coverage `cov` (255 = all line).
+#[inline(always)]
+pub(crate) fn mix(
+    su: [f32; 3],
+    sl: [f32; 3],
+    cov: &[u8],
+    r: &mut [f32],
+    g: &mut [f32],
+    b: &mut [f32],
+) {
+    let n = cov.len().min(r.len()).min(g.len()).min(b.len());
+    let (cov, r, g, b) = (&cov[..n], &mut r[..n], &mut g[..n], &mut b[..n]);
+    let d = [sl[0] - su[0], sl[1] - su[1], sl[2] - su[2]];
+    for i in 0..n {
+        let a = f32::from(cov[i]) * (1.0 / 255.0);
+        r[i] = su[0] + d[0] * a;
+        g[i] = su[1] + d[1] * a;
+        b[i] = su[2] + d[2] * a;
+    }
+}
+
 /// Tone mapping with noise for one channel of constant signal `s`: [`tone_row`] with one
 /// LUT read for the whole run (the same bits as one read per pixel).
 #[inline(always)]

@@ -8,6 +8,16 @@
 //!   ([`carpet_key`](super::carpet_key)'s grid and green-hue test) are binned by cell, and
 //!   a cell with at least `local_min_samples` of them has its own key, the per-channel
 //!   median of its samples.
+//! * **Samples mixed with a line** are left out of a cell's key: a thin or distant field
+//!   line covers part of a pixel, and its white raises the pixel's luma and pulls its
+//!   chroma towards neutral, while more or less light scales a carpet pixel's luma and
+//!   chroma together (the calibration table's carpet keys keep their chroma per luma
+//!   within 5 % over a factor of two of light). A sample whose luma exceeds the luma its
+//!   chroma implies at the frame key's ratio by more than [`LINE_MIX_LEVELS`] is such a
+//!   pixel. Near the horizon a cell of 8 rows can be more than half line (the goal line
+//!   and the goal area's lines at a goal's base), and its median then reads 9 levels of
+//!   light too bright: the goal and the beacons standing on it, which take their light
+//!   from it, were classified with the filters of a brighter light and lost.
 //! * **Cells without carpet** (goals, beacons, walls, everything above the horizon) take
 //!   the key of the nearest cell below them in the same image column that has one: an
 //!   upright object stands on the carpet beneath it in the image, and the renderer (like
@@ -55,6 +65,19 @@ const CACHE_CAP: usize = 24;
 
 /// Marks a cell that uses the frame's filters.
 const FRAME_FILTERS: u16 = u16::MAX;
+
+/// Luma levels a cell's carpet sample may lie above the luma its chroma implies at the
+/// frame's carpet (the frame key's luma per level of chroma) before it counts as carpet
+/// mixed with a line and is left out of the cell's key (module docs). About three
+/// standard deviations of that difference on pure carpet (the chroma noise, times the
+/// carpet's luma per chroma of about 3.4, measured 5–6 levels); a pixel a tenth covered
+/// by a white line lies about 23 above.
+pub const LINE_MIX_LEVELS: f64 = 18.0;
+
+/// Least chroma (levels from neutral) of the frame key for the line test: a carpet key
+/// nearer grey than this tells light from a line's white too poorly, and every sample
+/// counts.
+const MIN_KEY_CHROMA: f64 = 8.0;
 
 /// Parameters of the local light (module docs).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -191,10 +214,32 @@ impl LocalLight {
         s[2].push(px[2]);
     }
 
-    /// Per-cell keys (medians), filled from below (module docs).
-    fn cell_keys(&mut self) {
+    /// Per-cell keys (medians of the samples not mixed with a line, see
+    /// [`LINE_MIX_LEVELS`]; `frame_key` is this frame's key), filled from below (module
+    /// docs).
+    fn cell_keys(&mut self, frame_key: [u8; 3]) {
         let min = self.p.min_samples as usize;
+        let chroma = |u: u8, v: u8| (f64::from(u) - 128.0).hypot(f64::from(v) - 128.0);
+        // the luma per level of chroma of the frame's carpet (none: no test)
+        let luma_per_chroma = Some(chroma(frame_key[1], frame_key[2]))
+            .filter(|&c| c >= MIN_KEY_CHROMA)
+            .map(|c| f64::from(frame_key[0]) / c);
         for (k, s) in self.keys.iter_mut().zip(&mut self.samples) {
+            if let Some(r) = luma_per_chroma {
+                let mut n = 0;
+                for i in 0..s[0].len() {
+                    let (y, u, v) = (s[0][i], s[1][i], s[2][i]);
+                    if f64::from(y) - r * chroma(u, v) <= LINE_MIX_LEVELS {
+                        s[0][n] = y;
+                        s[1][n] = u;
+                        s[2][n] = v;
+                        n += 1;
+                    }
+                }
+                for ch in s.iter_mut() {
+                    ch.truncate(n);
+                }
+            }
             *k = (s[0].len() >= min.max(1)).then(|| s.each_mut().map(|v| median(v)));
         }
         for col in 0..self.cols {
@@ -222,7 +267,7 @@ impl LocalLight {
         drift: f64,
         nearest: impl Fn([f64; 3]) -> usize,
     ) {
-        self.cell_keys();
+        self.cell_keys(frame_key);
         let fk = frame_key.map(f64::from);
         let src: [Option<usize>; 5] = std::array::from_fn(|i| sources[FILTERS[i] as usize]);
         if src.iter().any(Option::is_none) {

@@ -33,10 +33,21 @@ const MAX_SEEDS: usize = 400;
 const SEED_MIN: usize = 2;
 /// Shortest predicted radius (pixels) of a ball the detector looks for.
 const MIN_RHO_PX: f64 = 2.4;
-/// Share of ball pixels inside the disc a ball needs.
-const MIN_BALL_SHARE: f64 = 0.8;
+/// Share of ball pixels inside the disc a ball needs. Only the rim's mixed pixels and
+/// the centring error let carpet into a ball's disc (at least 0.93 over the 653 discs
+/// `tests/white_ball.rs` accepts on balls); where two lines cross, their edge pixels,
+/// partly covered and so unclassified, are ball pixels too, and a disc there reaches
+/// 0.80 (it was 0.8 while far lines were drawn without their partly covered pixels).
+const MIN_BALL_SHARE: f64 = 0.9;
 /// Share of white pixels inside the disc a ball needs.
 const MIN_WHITE_SHARE: f64 = 0.1;
+/// Share of white pixels inside the disc a ball too small to show its patches (radius
+/// under [`PATCH_RHO_PX`]) needs: then a junction of lines too thin to be classified
+/// (their pixels partly covered, unclassified) with a few white pixels where they
+/// overlap looks like a ball in every other count (measured 16 % white at 6.4 m), and
+/// only the white tells a ball (sharp, 60–75 % white at 5–6 m). A ball that far blurred
+/// by a turning head (11–25 % white) is not reported.
+const MIN_SMALL_WHITE_SHARE: f64 = 0.4;
 /// Share of unclassified pixels (its black patches) inside the disc a ball needs, once
 /// its radius is at least [`PATCH_RHO_PX`].
 const MIN_PATCH_SHARE: f64 = 0.04;
@@ -365,6 +376,7 @@ fn test_seed(
     if ball_share < MIN_BALL_SHARE
         || white_share < MIN_WHITE_SHARE
         || (rho >= PATCH_RHO_PX && patch_share < MIN_PATCH_SHARE)
+        || (rho < PATCH_RHO_PX && white_share < MIN_SMALL_WHITE_SHARE)
         || k.ring_classified == 0
         || ring_green < MIN_RING_GREEN
     {

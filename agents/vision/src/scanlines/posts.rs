@@ -158,12 +158,22 @@ pub(super) fn find(
 /// The horizontal span `(first, last)` of `class` pixels on row `v` through column `u`
 /// (which must be of `class`).
 fn span(seg: &Segmenter, class: ColourClass, u: usize, v: usize) -> (usize, usize) {
+    wide_span(seg, u, v, |c| c == class)
+}
+
+/// The stretch of pixels of row `v` through column `u` whose classes satisfy `keep`.
+fn wide_span(
+    seg: &Segmenter,
+    u: usize,
+    v: usize,
+    keep: impl Fn(ColourClass) -> bool,
+) -> (usize, usize) {
     let w = seg.width();
     let (mut l, mut r) = (u, u);
-    while l > 0 && seg.class_at(l - 1, v) == class {
+    while l > 0 && keep(seg.class_at(l - 1, v)) {
         l -= 1;
     }
-    while r + 1 < w && seg.class_at(r + 1, v) == class {
+    while r + 1 < w && keep(seg.class_at(r + 1, v)) {
         r += 1;
     }
     (l, r)
@@ -199,9 +209,27 @@ fn run_top(seg: &Segmenter, class: ColourClass, u: usize, v: usize) -> usize {
 /// The foot below a post's pixels ending at row `bottom` of column `u`: the first
 /// classified row below (unclassified rows between are the post's blurred or shaded
 /// foot), when it is carpet (or a line, below a post that is not white). `None` when
-/// something else is below, or the image ends first.
+/// something else is below, or the image ends first. An unclassified row between whose
+/// stretch reaches well beyond the post's last row (its pixels of `class` and its
+/// blurred edges) is a line too thin to be classified running under the post (a distant
+/// goal line, partly covering its pixels): the post stands there, and that row is the
+/// foot, as a classified line's first row is below a coloured post.
 fn foot_below(seg: &Segmenter, class: ColourClass, u: usize, bottom: usize) -> Option<usize> {
-    let first = (bottom + 1..seg.height()).find(|&v| seg.class_at(u, v) != ColourClass::None)?;
+    let post = |c: ColourClass| c == class || c == ColourClass::None;
+    let (l0, r0) = wide_span(seg, u, bottom, post);
+    let tol = (0.3 * (r0 + 1 - l0) as f64).max(2.0);
+    let mut first = None;
+    for v in bottom + 1..seg.height() {
+        if seg.class_at(u, v) != ColourClass::None {
+            first = Some(v);
+            break;
+        }
+        let (l, r) = wide_span(seg, u, v, |c| c == ColourClass::None);
+        if (l as f64) < l0 as f64 - tol || (r as f64) > r0 as f64 + tol {
+            return Some(v);
+        }
+    }
+    let first = first?;
     match seg.class_at(u, first) {
         ColourClass::Green => Some(first),
         ColourClass::White if class != ColourClass::White => Some(first),
