@@ -43,6 +43,35 @@ pub(super) struct Geometry {
     pub eye: DVec3,
     open: Option<(u16, DVec3)>,
     open_first: u32,
+    /// The rings' cosines and sines.
+    trig: Trig,
+}
+
+/// Corners of a cylinder's cap.
+const CAP_N: usize = 12;
+/// Corners of a sphere's silhouette.
+const SPHERE_N: usize = 20;
+
+/// `(cos a, sin a)` at `a = i · 2π / n` for the cap and silhouette rings, made once (the
+/// same libm calls every frame made before).
+struct Trig {
+    cap: [(f64, f64); CAP_N],
+    sphere: [(f64, f64); SPHERE_N],
+}
+
+impl Default for Trig {
+    fn default() -> Trig {
+        fn ring<const N: usize>() -> [(f64, f64); N] {
+            std::array::from_fn(|i| {
+                let a = i as f64 * std::f64::consts::TAU / N as f64;
+                (libm::cos(a), libm::sin(a))
+            })
+        }
+        Trig {
+            cap: ring(),
+            sphere: ring(),
+        }
+    }
 }
 
 impl Geometry {
@@ -154,12 +183,10 @@ impl Geometry {
         };
         self.panel(c - side, c + side, z0, z1);
         if caps {
-            const N: usize = 12;
-            let mut ring = [DVec3::ZERO; N];
+            let mut ring = [DVec3::ZERO; CAP_N];
             for z in [z0, z1] {
-                for (i, p) in ring.iter_mut().enumerate() {
-                    let a = i as f64 * std::f64::consts::TAU / N as f64;
-                    *p = DVec3::new(c.x + r * libm::cos(a), c.y + r * libm::sin(a), z);
+                for (p, &(cos, sin)) in ring.iter_mut().zip(&self.trig.cap) {
+                    *p = DVec3::new(c.x + r * cos, c.y + r * sin, z);
                 }
                 self.poly(&ring);
             }
@@ -180,11 +207,9 @@ impl Geometry {
         let helper = if n.z.abs() < 0.9 { DVec3::Z } else { DVec3::X };
         let e1 = n.cross(helper).normalize();
         let e2 = n.cross(e1);
-        const N: usize = 20;
-        let mut ring = [DVec3::ZERO; N];
-        for (i, p) in ring.iter_mut().enumerate() {
-            let a = i as f64 * std::f64::consts::TAU / N as f64;
-            *p = q + (e1 * libm::cos(a) + e2 * libm::sin(a)) * rho;
+        let mut ring = [DVec3::ZERO; SPHERE_N];
+        for (p, &(cos, sin)) in ring.iter_mut().zip(&self.trig.sphere) {
+            *p = q + (e1 * cos + e2 * sin) * rho;
         }
         self.poly(&ring);
     }
