@@ -313,7 +313,7 @@ impl CalibrationParams {
                 3.0,
                 0.0..=255.0,
                 "levels",
-                "(auto, local_light) carpet-key offset of a cell from the frame's beyond which it gets filters of its own",
+                "(auto, local_light) carpet-key offset of a cell from the frame's beyond which it gets filters of its own (so does a cell whose light lies more than drift_levels from a frame filter's source entry)",
             ))?,
         };
         let out = CalibrationParams {
