@@ -44,7 +44,12 @@ impl Coverage {
     pub fn add(&mut self, pts: &[DVec2]) {
         self.poly.clear();
         self.poly.extend_from_slice(pts);
-        clip(&mut self.poly, &mut self.tmp, self.w as f64, self.h as f64);
+        crate::geom::clip_to(
+            &mut self.poly,
+            &mut self.tmp,
+            [0.0, self.w as f64],
+            [0.0, self.h as f64],
+        );
         let n = self.poly.len();
         if n < 3 {
             return;
@@ -155,41 +160,6 @@ impl Coverage {
                 *o = (v * 255.0 + 0.5) as u8;
             }
             row[s0..s1].fill(0.0);
-        }
-    }
-}
-
-/// Sutherland–Hodgman clip of `poly` to `[0, w] × [0, h]` (`tmp` scratch); fewer than three
-/// points left: empty.
-fn clip(poly: &mut Vec<DVec2>, tmp: &mut Vec<DVec2>, w: f64, h: f64) {
-    for (axis, lim, ge) in [(0, 0.0, true), (0, w, false), (1, 0.0, true), (1, h, false)] {
-        tmp.clear();
-        let n = poly.len();
-        let inside = |p: DVec2| {
-            let c = if axis == 0 { p.x } else { p.y };
-            if ge { c >= lim } else { c <= lim }
-        };
-        for i in 0..n {
-            let (a, b) = (poly[i], poly[(i + 1) % n]);
-            let (ia, ib) = (inside(a), inside(b));
-            if ia {
-                tmp.push(a);
-            }
-            if ia != ib {
-                let (ca, cb) = if axis == 0 { (a.x, b.x) } else { (a.y, b.y) };
-                let mut p = a + (b - a) * ((lim - ca) / (cb - ca));
-                if axis == 0 {
-                    p.x = lim;
-                } else {
-                    p.y = lim;
-                }
-                tmp.push(p);
-            }
-        }
-        std::mem::swap(poly, tmp);
-        if poly.len() < 3 {
-            poly.clear();
-            return;
         }
     }
 }

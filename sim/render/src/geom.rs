@@ -470,13 +470,24 @@ pub(super) fn clip_near(input: &[DVec3], out: &mut Vec<DVec3>) {
 
 /// Clips an image polygon in place against the frame grown by [`GUARD_PX`].
 fn clip_rect(poly: &mut Vec<DVec2>, tmp: &mut Vec<DVec2>, w: f64, h: f64) {
-    let lo = -GUARD_PX;
+    clip_to(
+        poly,
+        tmp,
+        [-GUARD_PX, w + GUARD_PX],
+        [-GUARD_PX, h + GUARD_PX],
+    );
+}
+
+/// Sutherland–Hodgman clip of `poly` in place to `x[0] ..= x[1]` × `y[0] ..= y[1]` (`tmp`
+/// scratch); fewer than three points left: empty. Shared by the id polygons
+/// ([`clip_rect`]) and the line coverage (`coverage.rs`).
+pub(crate) fn clip_to(poly: &mut Vec<DVec2>, tmp: &mut Vec<DVec2>, x: [f64; 2], y: [f64; 2]) {
     // (axis, limit, keep >= limit?)
     for (axis, lim, ge) in [
-        (0, lo, true),
-        (0, w + GUARD_PX, false),
-        (1, lo, true),
-        (1, h + GUARD_PX, false),
+        (0, x[0], true),
+        (0, x[1], false),
+        (1, y[0], true),
+        (1, y[1], false),
     ] {
         tmp.clear();
         let n = poly.len();

@@ -65,27 +65,34 @@ pub(crate) fn ground_light(
     g: &mut [f32],
     b: &mut [f32],
 ) {
+    let n = r.len().min(g.len()).min(b.len());
+    let (r, g, b) = (&mut r[..n], &mut g[..n], &mut b[..n]);
+    let base = u0 as u32;
+    for i in 0..n {
+        let e = ground_illuminance(rays, (base + i as u32) as f32);
+        r[i] = s[0] * e;
+        g[i] = s[1] * e;
+        b[i] = s[2] * e;
+    }
+}
+
+/// The illuminance at the ground point of column `u`'s ray (far along it at or above the
+/// horizon), clamped to the carpet: the one formula of [`ground_light`] and
+/// [`ground_scale`].
+#[inline(always)]
+fn ground_illuminance(rays: &GroundRays, u: f32) -> f32 {
     let [d0x, d0y, d0z] = rays.d0;
     let [dlx, dly, dlz] = rays.dl;
     let [cx, cy, cz] = rays.c;
     let [hx, hy] = rays.half;
     let (ga, gb, gc, gfloor) = rays.lin;
-    let n = r.len().min(g.len()).min(b.len());
-    let (r, g, b) = (&mut r[..n], &mut g[..n], &mut b[..n]);
-    let base = u0 as u32;
-    for i in 0..n {
-        let u = (base + i as u32) as f32;
-        let dx = d0x - dlx * u;
-        let dy = d0y - dly * u;
-        let dz = d0z - dlz * u;
-        let t = if dz < -1e-6 { -cz / dz } else { 1e6 };
-        let x = clampf(cx + dx * t, -hx, hx);
-        let y = clampf(cy + dy * t, -hy, hy);
-        let e = maxf(ga * x + gb * y + gc, gfloor);
-        r[i] = s[0] * e;
-        g[i] = s[1] * e;
-        b[i] = s[2] * e;
-    }
+    let dx = d0x - dlx * u;
+    let dy = d0y - dly * u;
+    let dz = d0z - dlz * u;
+    let t = if dz < -1e-6 { -cz / dz } else { 1e6 };
+    let x = clampf(cx + dx * t, -hx, hx);
+    let y = clampf(cy + dy * t, -hy, hy);
+    maxf(ga * x + gb * y + gc, gfloor)
 }
 
 /// The vector unit the row kernels use beyond what the compiler emits from plain loops:
@@ -108,23 +115,11 @@ pub(crate) fn ground_scale(
     g: &mut [f32],
     b: &mut [f32],
 ) {
-    let [d0x, d0y, d0z] = rays.d0;
-    let [dlx, dly, dlz] = rays.dl;
-    let [cx, cy, cz] = rays.c;
-    let [hx, hy] = rays.half;
-    let (ga, gb, gc, gfloor) = rays.lin;
     let n = r.len().min(g.len()).min(b.len());
     let (r, g, b) = (&mut r[..n], &mut g[..n], &mut b[..n]);
     let base = u0 as u32;
     for i in 0..n {
-        let u = (base + i as u32) as f32;
-        let dx = d0x - dlx * u;
-        let dy = d0y - dly * u;
-        let dz = d0z - dlz * u;
-        let t = if dz < -1e-6 { -cz / dz } else { 1e6 };
-        let x = clampf(cx + dx * t, -hx, hx);
-        let y = clampf(cy + dy * t, -hy, hy);
-        let e = maxf(ga * x + gb * y + gc, gfloor);
+        let e = ground_illuminance(rays, (base + i as u32) as f32);
         r[i] *= e;
         g[i] *= e;
         b[i] *= e;
