@@ -246,7 +246,8 @@ impl Localizer for Ekf {
             }
             Some(c) if self.lag_frame.is_none_or(|l| c > l) => self.update_delayed(c, percepts),
             // older than the lagged copy and not before a reset: only when the latency
-            // exceeds MAX_PENDING frames (beyond `latency_ms`'s range), applied as if current
+            // exceeds MAX_PENDING frames (500 ms at more than 512 Hz, within the scenario
+            // ranges), applied as if current
             Some(_) => self.correct(percepts),
         }
     }
