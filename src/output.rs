@@ -268,6 +268,8 @@ fn remove_stale_temps(dir: &Path, prefix: &str) {
 pub struct Guard {
     state: AtomicUsize,
     signal: AtomicUsize,
+    /// Set once a caller has been told to end the process: it is told to one caller only.
+    ending: std::sync::atomic::AtomicBool,
 }
 
 impl Guard {
@@ -279,6 +281,7 @@ impl Guard {
         Guard {
             state: AtomicUsize::new(0),
             signal: AtomicUsize::new(0),
+            ending: std::sync::atomic::AtomicBool::new(false),
         }
     }
 
@@ -314,7 +317,11 @@ impl Guard {
 
     /// Uncounts one write; the exit status when it was the last one after a signal.
     fn leave(&self) -> Option<i32> {
-        (self.state.fetch_sub(1, Ordering::SeqCst) == Self::STOP | 1).then(|| self.status())
+        if self.state.fetch_sub(1, Ordering::SeqCst) == Self::STOP | 1 {
+            self.end_once()
+        } else {
+            None
+        }
     }
 
     /// Signal `sig` asks to stop: `Some(status)` when no write is in progress (the caller
@@ -322,7 +329,20 @@ impl Guard {
     pub fn stop(&self, sig: i32) -> Option<i32> {
         self.signal.store(sig as usize, Ordering::SeqCst);
         let before = self.state.fetch_or(Self::STOP, Ordering::SeqCst);
-        (before & !Self::STOP == 0).then(|| self.status())
+        if before & !Self::STOP == 0 {
+            self.end_once()
+        } else {
+            None
+        }
+    }
+
+    /// The exit status for the first caller that finds the count at zero after a signal;
+    /// `None` for any later one. Once the last write is done, a writer refused afterwards
+    /// also counts itself in and out "last": were it told to end the process too, its
+    /// `exit` could cut short the first caller's removal of the streamed temporaries
+    /// (which left `.detections.csv.tmp-PID` behind in CI).
+    fn end_once(&self) -> Option<i32> {
+        (!self.ending.swap(true, Ordering::SeqCst)).then(|| self.status())
     }
 
     /// 128 + the signal that asked to stop.
@@ -348,8 +368,10 @@ static STREAMING: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::ne
 /// Ends the process with `status` (asked for by a signal) after removing the temporaries
 /// of the files still being streamed.
 fn exit_after_signal(status: i32) -> ! {
-    let temps = std::mem::take(&mut *STREAMING.lock().unwrap_or_else(|e| e.into_inner()));
-    for t in temps {
+    // the lock is held until the process ends: no temporary is registered or unregistered
+    // meanwhile, and whoever else reaches here waits instead of ending the process first
+    let temps = STREAMING.lock().unwrap_or_else(|e| e.into_inner());
+    for t in temps.iter() {
         let _ = fs::remove_file(t);
     }
     std::process::exit(status)
@@ -477,6 +499,28 @@ mod tests {
             Some(130),
             "B was the last: nobody else will end it"
         );
+    }
+
+    #[test]
+    fn once_told_to_end_the_process_no_later_writer_is_told_again() {
+        // the last write ends the process; a writer refused after it counts itself in and
+        // out with nobody else counted, and must not end the process a second time (its
+        // exit would race the first caller's clean-up of the temporaries)
+        let g = Guard::new();
+        g.begin().unwrap();
+        assert_eq!(g.stop(15), None);
+        assert_eq!(g.end(), Some(143), "the last write in progress ends it");
+        assert_eq!(
+            g.begin(),
+            Err(None),
+            "refused, and not told to end it again"
+        );
+        assert_eq!(g.begin(), Err(None));
+        // and when the signal itself ends it (no write in progress)
+        let g = Guard::new();
+        assert_eq!(g.stop(2), Some(130));
+        assert_eq!(g.begin(), Err(None));
+        assert_eq!(g.stop(2), None, "a second signal does not end it again");
     }
 
     #[test]
