@@ -154,11 +154,10 @@ fn a_crashing_client_fails_its_run_with_the_frame_and_its_last_stderr_lines() {
 
 #[test]
 fn a_hanging_client_fails_its_run_after_the_timeout() {
-    let (name, e) = misbehave("hang", &[("timeout_s", ParamValue::Float(0.5))]);
+    // 2 s: long enough that the replies before frame 5 never miss it on a loaded machine
+    let (name, e) = misbehave("hang", &[("timeout_s", ParamValue::Float(2.0))]);
     assert!(
-        e.starts_with(&format!(
-            "`{name}` failed at frame 5: no reply within 500ms"
-        )),
+        e.starts_with(&format!("`{name}` failed at frame 5: no reply within 2s")),
         "{e}"
     );
     assert!(e.contains("| misbehave.py: about to hang"), "{e}");

@@ -158,9 +158,10 @@ impl Client {
             Ok(Err(e)) => Err(ProcessError::Read(e)),
             Err(RecvTimeoutError::Timeout) => Err(ProcessError::Timeout(timeout)),
             Err(RecvTimeoutError::Disconnected) => {
-                // give a crashing process a moment to be reaped, for its status
+                // give a crashing process a moment to be reaped, for its status (up to
+                // 2 s: a loaded machine may not run its exit at once; only failures wait)
                 let mut status = String::new();
-                for _ in 0..50 {
+                for _ in 0..1000 {
                     if let Ok(Some(s)) = self.child.try_wait() {
                         status = format!(": {s}");
                         break;
@@ -179,7 +180,9 @@ impl Client {
         if let Ok(Some(_)) = self.child.try_wait()
             && let Some(h) = self.threads.get(1)
         {
-            for _ in 0..50 {
+            // up to 2 s (a loaded machine may not run the reader at once); only a failed
+            // run asks for the tail
+            for _ in 0..1000 {
                 if h.is_finished() {
                     break;
                 }
