@@ -783,7 +783,13 @@ impl Renderer {
         if !self.portable
             && let Some(simd) = pulp::x86::V3::try_new()
         {
-            simd.vectorize(|| self.shade_rows_impl(rows, rng, out, Some(simd)));
+            simd.vectorize(ShadeRows {
+                renderer: self,
+                rows,
+                rng,
+                out,
+                simd,
+            });
             return;
         }
         self.shade_rows_impl(rows, rng, out, None);
@@ -928,8 +934,37 @@ impl Renderer {
             }
             let out_row = &mut out[v * w * 3..(v + 1) * w * 3];
             let [gr, gg, gb] = &self.grow;
-            row::convert_row(cs, gr, gg, gb, &mut self.packed, out_row);
+            row::convert_row(cs, gr, gg, gb, &mut self.packed, out_row, simd);
         }
+    }
+}
+
+/// [`Renderer::shade_rows_impl`] as the operation `pulp` runs inside its function compiled
+/// for AVX2: a call that is always inlined there (a closure's body is inlined only at the
+/// compiler's discretion, and where it is not, every vector operation becomes a call).
+#[cfg(target_arch = "x86_64")]
+struct ShadeRows<'a> {
+    renderer: &'a mut Renderer,
+    rows: &'a Rows,
+    rng: &'a mut ChaCha8Rng,
+    out: &'a mut [u8],
+    simd: pulp::x86::V3,
+}
+
+#[cfg(target_arch = "x86_64")]
+impl pulp::NullaryFnOnce for ShadeRows<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn call(self) {
+        let ShadeRows {
+            renderer,
+            rows,
+            rng,
+            out,
+            simd,
+        } = self;
+        renderer.shade_rows_impl(rows, rng, out, Some(simd));
     }
 }
 
@@ -1262,7 +1297,7 @@ mod tests {
                     let gg = vec![g; b.len()];
                     let mut out = vec![0u8; 3 * b.len()];
                     let mut packed = vec![0u32; b.len()];
-                    convert_row(cs, &rr, &gg, &b, &mut packed, &mut out);
+                    convert_row(cs, &rr, &gg, &b, &mut packed, &mut out, None);
                     for (i, &bb) in b.iter().enumerate() {
                         let want = cs.from_rgb(r, g, bb);
                         for c in 0..3 {

@@ -335,19 +335,10 @@ pub(crate) fn tone_row(
     }
 }
 
-/// BT.601 conversion of one row of gamma-encoded R'G'B' in `[0, 1]` into interleaved
-/// 8-bit channels: the matrix and ranges of [`camera::ColourSpace::from_rgb`], written as
-/// one affine map per channel over structure-of-arrays input. `packed` is scratch of the
-/// row's length (the three bytes of each pixel packed into a `u32`).
+/// The affine rows of the BT.601 conversion of [`convert_row`] (luma, Cb, Cr), each
+/// `[r, g, b, offset]` with the rounding offset (+0.5) folded in.
 #[inline(always)]
-pub(crate) fn convert_row(
-    cs: camera::ColourSpace,
-    r: &[f32],
-    g: &[f32],
-    b: &[f32],
-    packed: &mut [u32],
-    out: &mut [u8],
-) {
+fn bt601_rows(cs: camera::ColourSpace) -> [[f32; 4]; 3] {
     let (ys, cs_, y0) = match cs {
         camera::ColourSpace::YCbCr => (219.0f32, 224.0f32, 16.0f32),
         camera::ColourSpace::Yuv => (255.0, 255.0, 0.0),
@@ -357,14 +348,141 @@ pub(crate) fn convert_row(
     const KB: f32 = 0.114;
     const PB: f32 = 0.564_334_1;
     const PR: f32 = 0.713_266_3;
-    // rows of the affine map, rounding offset (+0.5) folded in
-    let my = [ys * KR, ys * KG, ys * KB, y0 + 0.5];
-    let mb = [-cs_ * PB * KR, -cs_ * PB * KG, cs_ * PB * (1.0 - KB), 128.5];
-    let mr = [cs_ * PR * (1.0 - KR), -cs_ * PR * KG, -cs_ * PR * KB, 128.5];
+    [
+        [ys * KR, ys * KG, ys * KB, y0 + 0.5],
+        [-cs_ * PB * KR, -cs_ * PB * KG, cs_ * PB * (1.0 - KB), 128.5],
+        [cs_ * PR * (1.0 - KR), -cs_ * PR * KG, -cs_ * PR * KB, 128.5],
+    ]
+}
+
+/// Eight pixels of [`convert_row`] in AVX2 registers: per channel the affine map in the
+/// scalar loop's order (`((m0·r + m1·g) + m2·b) + m3`), the clamp to `[0, 255]` as
+/// [`trunc_byte`] does it (`max(v, 0)` sends NaN and −0.0 to 0 as `v > 0 ? v : 0` does,
+/// `min(v, 255)` is `v < 255 ? v : 255`), the truncation by the truncating convert (exact
+/// on `[0, 255]`), and the three bytes of each pixel moved together by one byte shuffle
+/// and one permute into the 24 bytes of `o24`.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn convert_chunk(
+    simd: Simd,
+    m: &[[f32; 4]; 3],
+    r8: &[f32],
+    g8: &[f32],
+    b8: &[f32],
+    o24: &mut [u8],
+) {
+    use core::arch::x86_64::__m256;
+    let (Ok(r8), Ok(g8), Ok(b8), Ok(o24)) = (
+        <&[f32; 8]>::try_from(r8),
+        <&[f32; 8]>::try_from(g8),
+        <&[f32; 8]>::try_from(b8),
+        <&mut [u8; 24]>::try_from(o24),
+    ) else {
+        return;
+    };
+    let (avx, avx2) = (simd.avx, simd.avx2);
+    let (r, g, b): (__m256, __m256, __m256) = (pulp::cast(*r8), pulp::cast(*g8), pulp::cast(*b8));
+    let y = bt601_chunk(simd, &m[0], r, g, b);
+    let cb = bt601_chunk(simd, &m[1], r, g, b);
+    let cr = bt601_chunk(simd, &m[2], r, g, b);
+    let packed = avx2._mm256_or_si256(
+        avx2._mm256_or_si256(y, avx2._mm256_slli_epi32::<8>(cb)),
+        avx2._mm256_slli_epi32::<16>(cr),
+    );
+    // per 128-bit lane: the low three bytes of its four pixels into its first 12 bytes
+    const Z: i8 = -128;
+    let shuffle = avx._mm256_setr_epi8(
+        0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, Z, Z, Z, Z, //
+        0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, Z, Z, Z, Z,
+    );
+    let bytes = avx2._mm256_shuffle_epi8(packed, shuffle);
+    // the two lanes' 12 bytes next to each other
+    let bytes =
+        avx2._mm256_permutevar8x32_epi32(bytes, avx._mm256_setr_epi32(0, 1, 2, 4, 5, 6, 3, 7));
+    let all: [u8; 32] = pulp::cast(bytes);
+    o24.copy_from_slice(&all[..24]);
+}
+
+/// One channel of [`convert_chunk`]: the affine map `m` of eight pixels, clamped to
+/// `[0, 255]` and truncated to integers.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn bt601_chunk(
+    simd: Simd,
+    m: &[f32; 4],
+    r: core::arch::x86_64::__m256,
+    g: core::arch::x86_64::__m256,
+    b: core::arch::x86_64::__m256,
+) -> core::arch::x86_64::__m256i {
+    let avx = simd.avx;
+    let v = avx._mm256_add_ps(
+        avx._mm256_mul_ps(avx._mm256_set1_ps(m[0]), r),
+        avx._mm256_mul_ps(avx._mm256_set1_ps(m[1]), g),
+    );
+    let v = avx._mm256_add_ps(v, avx._mm256_mul_ps(avx._mm256_set1_ps(m[2]), b));
+    let v = avx._mm256_add_ps(v, avx._mm256_set1_ps(m[3]));
+    let v = avx._mm256_max_ps(v, avx._mm256_set1_ps(0.0));
+    let v = avx._mm256_min_ps(v, avx._mm256_set1_ps(255.0));
+    avx._mm256_cvttps_epi32(v)
+}
+
+/// BT.601 conversion of one row of gamma-encoded R'G'B' in `[0, 1]` into interleaved
+/// 8-bit channels: the matrix and ranges of [`camera::ColourSpace::from_rgb`], written as
+/// one affine map per channel over structure-of-arrays input. `packed` is scratch of the
+/// row's length (the three bytes of each pixel packed into a `u32`). With `simd`, eight
+/// pixels at a time in AVX2 registers ([`convert_chunk`], the same bits), the rest as
+/// without.
+#[inline(always)]
+pub(crate) fn convert_row(
+    cs: camera::ColourSpace,
+    r: &[f32],
+    g: &[f32],
+    b: &[f32],
+    packed: &mut [u32],
+    out: &mut [u8],
+    simd: Option<Simd>,
+) {
+    let [my, mb, mr] = bt601_rows(cs);
     let q = |v: f32| trunc_byte(v);
-    let n = r.len().min(g.len()).min(b.len()).min(packed.len());
-    let (r, g, b, packed) = (&r[..n], &g[..n], &b[..n], &mut packed[..n]);
-    for i in 0..n {
+    let n = r
+        .len()
+        .min(g.len())
+        .min(b.len())
+        .min(packed.len())
+        .min(out.len() / 3);
+    let (r, g, b, packed, out) = (
+        &r[..n],
+        &g[..n],
+        &b[..n],
+        &mut packed[..n],
+        &mut out[..3 * n],
+    );
+    let done = match simd {
+        #[cfg(target_arch = "x86_64")]
+        Some(simd) => {
+            let m = [my, mb, mr];
+            let chunks = r
+                .chunks_exact(8)
+                .zip(g.chunks_exact(8))
+                .zip(b.chunks_exact(8))
+                .zip(out.chunks_exact_mut(24));
+            for (((r8, g8), b8), o24) in chunks {
+                convert_chunk(simd, &m, r8, g8, b8, o24);
+            }
+            n - n % 8
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        Some(never) => match never {},
+        None => 0,
+    };
+    let (r, g, b, packed, out) = (
+        &r[done..],
+        &g[done..],
+        &b[done..],
+        &mut packed[done..],
+        &mut out[3 * done..],
+    );
+    for i in 0..r.len() {
         let (r, g, b) = (r[i], g[i], b[i]);
         let y = q(my[0] * r + my[1] * g + my[2] * b + my[3]);
         let cb = q(mb[0] * r + mb[1] * g + mb[2] * b + mb[3]);
@@ -373,8 +491,6 @@ pub(crate) fn convert_row(
     }
     // four pixels (their low three bytes) into three little-endian words, then the rest
     // one pixel at a time
-    let n = n.min(out.len() / 3);
-    let (out, packed) = (&mut out[..3 * n], &packed[..n]);
     let mut oc = out.chunks_exact_mut(12);
     let mut pc = packed.chunks_exact(4);
     for (o, p) in (&mut oc).zip(&mut pc) {
@@ -481,6 +597,36 @@ mod tests {
                     let mut one = [0.0];
                     tone_row(&s[i..=i], &noise[i..=i], &tone, &mut one, None);
                     assert_eq!(one[0].to_bits(), whole[i].to_bits(), "pixel {i}");
+                }
+            }
+        }
+    }
+
+    /// The vector conversion (where the CPU has AVX2) gives the bytes of the scalar one on
+    /// rows of every length around a chunk's, over values in and beyond `[0, 1]`, NaN and
+    /// infinities included, in both colour spaces.
+    #[test]
+    fn vector_conversion_equals_the_scalar_one() {
+        #[cfg(target_arch = "x86_64")]
+        let Some(simd) = pulp::x86::V3::try_new() else {
+            eprintln!("no AVX2 on this CPU: nothing to compare");
+            return;
+        };
+        #[cfg(not(target_arch = "x86_64"))]
+        let simd: Simd = return;
+        let probes = probes();
+        let at = |k: usize| probes[k % probes.len()] / 255.0;
+        for cs in [camera::ColourSpace::YCbCr, camera::ColourSpace::Yuv] {
+            for n in [0, 1, 7, 8, 9, 15, 16, 17, 208, 333] {
+                for start in (0..probes.len()).step_by(9_973) {
+                    let r: Vec<f32> = (0..n).map(|i| at(start + i)).collect();
+                    let g: Vec<f32> = (0..n).map(|i| at(start + 3 * i + 1)).collect();
+                    let b: Vec<f32> = (0..n).map(|i| at(start + 7 * i + 2)).collect();
+                    let mut packed = vec![0u32; n];
+                    let (mut want, mut got) = (vec![0u8; 3 * n], vec![1u8; 3 * n]);
+                    convert_row(cs, &r, &g, &b, &mut packed, &mut want, None);
+                    convert_row(cs, &r, &g, &b, &mut packed, &mut got, Some(simd));
+                    assert_eq!(want, got, "{cs:?}, {n} pixels from probe {start}");
                 }
             }
         }
