@@ -895,10 +895,14 @@ impl Renderer {
                 });
             if let (true, Some(kern)) = (by_kernel, &kernel) {
                 blurred_runs(&self.runs, kern, w, &mut self.bruns);
-                for ch in 0..3 {
-                    for &(a, b, constant) in &self.bruns {
-                        if constant.is_none() {
-                            kern.apply(&self.lrow[ch], a, b, &mut self.pad[ch], &mut self.brow[ch]);
+                if self.bruns.iter().any(|r| r.2.is_none()) {
+                    for ch in 0..3 {
+                        let pad = &mut self.pad[ch];
+                        kern.pad_row(&self.lrow[ch][..w], pad);
+                        for &(a, b, constant) in &self.bruns {
+                            if constant.is_none() {
+                                kern.apply_padded(pad, w, a, b, &mut self.brow[ch]);
+                            }
                         }
                     }
                 }

@@ -330,33 +330,79 @@ impl BoxKernel {
         (self.hi - self.lo) as usize + 1
     }
 
-    /// Blurs pixels `a..b` of `src` (a row of `src.len()` pixels, edges extended) into
-    /// `dst[a..b]`: per pixel the taps in order from the first, each weight times its
-    /// pixel, summed from zero. `pad` is scratch of length ≥ `src.len() + hi − lo`.
+    /// The edge-extended copy of a row `src` that [`BoxKernel::apply_padded`] reads:
+    /// `pad[i] = src[clamp(i − left, 0, n − 1)]` for `i < n + hi − lo`, `left = −lo`.
+    /// `pad` must hold `src.len() + hi − lo` values.
     #[inline(always)]
-    pub fn apply(&self, src: &[f32], a: usize, b: usize, pad: &mut [f32], dst: &mut [f32]) {
+    pub fn pad_row(&self, src: &[f32], pad: &mut [f32]) {
         let n = src.len();
-        if n == 0 || a >= b {
+        if n == 0 {
             return;
         }
         let (left, right) = ((-self.lo) as usize, self.hi as usize);
-        // pad[i] = src[clamp(i − left)] for i in a .. b + left + right: the part before
-        // the row's first pixel, the row, the part after its last
-        let (p0, p1) = (a, b + left + right);
-        let lo_end = left.clamp(p0, p1);
-        let hi_start = (n + left).clamp(lo_end, p1);
-        pad[p0..lo_end].fill(src[0]);
-        pad[lo_end..hi_start].copy_from_slice(&src[lo_end - left..hi_start - left]);
-        pad[hi_start..p1].fill(src[n - 1]);
-        let taps = (self.hi - self.lo) as usize + 1;
-        let d = &mut dst[a..b];
-        d.fill(0.0);
-        for (k, &wt) in self.weights[..taps].iter().enumerate() {
-            let col = &pad[a + k..a + k + d.len()];
-            for (o, &v) in d.iter_mut().zip(col) {
-                *o += wt * v;
+        pad[..left].fill(src[0]);
+        pad[left..left + n].copy_from_slice(src);
+        pad[left + n..left + n + right].fill(src[n - 1]);
+    }
+
+    /// Blurs pixels `a..b` of a row of `n` pixels into `dst` from its padded copy `pad`
+    /// ([`BoxKernel::pad_row`]): per pixel the taps in order from the first, each weight
+    /// times its pixel, summed from zero (the bits of blurring that pixel alone). Eight
+    /// pixels at a time (the taps outer, the pixels inner: one vector of sums per eight
+    /// pixels), so a piece is rounded up to whole groups of eight, which may blur up to
+    /// seven pixels past `b` (their true blurred values; the last group of the row moved
+    /// back to end at `n`).
+    #[inline(always)]
+    pub fn apply_padded(&self, pad: &[f32], n: usize, a: usize, b: usize, dst: &mut [f32]) {
+        let b = b.min(n).min(dst.len());
+        if a >= b {
+            return;
+        }
+        if n < 8 {
+            let wts = &self.weights[..self.taps().min(MAX_TAPS)];
+            for (x, d) in dst[a..b].iter_mut().enumerate() {
+                let mut acc = 0.0f32;
+                for (&wt, &v) in wts.iter().zip(&pad[a + x..]) {
+                    acc += wt * v;
+                }
+                *d = acc;
+            }
+            return;
+        }
+        // a kernel of up to 16 taps with its weights as constants of the loop (kept in
+        // registers, the taps unrolled), a wider one with them read per group
+        macro_rules! fixed {
+            ($($t:literal)*) => {
+                match self.taps() {
+                    $($t => {
+                        let mut wts = [0.0f32; $t];
+                        wts.copy_from_slice(&self.weights[..$t]);
+                        groups(&wts, pad, n, a, b, dst)
+                    })*
+                    t => groups(&self.weights[..t.min(MAX_TAPS)], pad, n, a, b, dst),
+                }
+            };
+        }
+        fixed!(1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16);
+    }
+}
+
+/// The groups of eight pixels of [`BoxKernel::apply_padded`] (`n ≥ 8`) for the weights
+/// `wts`: per group the sums from zero over the taps in order.
+#[inline(always)]
+fn groups(wts: &[f32], pad: &[f32], n: usize, a: usize, b: usize, dst: &mut [f32]) {
+    let mut x = a;
+    while x < b {
+        let x0 = x.min(n - 8);
+        let mut acc = [0.0f32; 8];
+        let win = pad.get(x0..x0 + wts.len() + 7).unwrap_or_default();
+        for (col, &wt) in win.windows(8).zip(wts) {
+            for (s, &v) in acc.iter_mut().zip(col) {
+                *s += wt * v;
             }
         }
+        dst[x0..x0 + 8].copy_from_slice(&acc);
+        x += 8;
     }
 }
 
@@ -419,8 +465,9 @@ mod tests {
             let mut pad = vec![0.0; n + MAX_TAPS + 8];
             let mut out = vec![f32::NAN; n];
             // in pieces, as the renderer calls it
-            kern.apply(&src, 0, n / 3, &mut pad, &mut out);
-            kern.apply(&src, n / 3, n, &mut pad, &mut out);
+            kern.pad_row(&src, &mut pad);
+            kern.apply_padded(&pad, n, 0, n / 3, &mut out);
+            kern.apply_padded(&pad, n, n / 3, n, &mut out);
             let mut pad3: [Vec<f32>; 3] = std::array::from_fn(|_| vec![0.0; 4 * n + 8]);
             let mut prefix: [Vec<f32>; 3] = std::array::from_fn(|_| vec![0.0; 4 * n + 9]);
             let mut sums: [Vec<f32>; 3] = std::array::from_fn(|_| vec![0.0; n]);
@@ -451,7 +498,46 @@ mod tests {
         assert_eq!((kern.lo, kern.hi), (0, 0));
         let mut pad = vec![0.0; 200];
         let mut out = vec![0.0; 100];
-        kern.apply(&src, 0, 100, &mut pad, &mut out);
+        kern.pad_row(&src, &mut pad);
+        kern.apply_padded(&pad, 100, 0, 100, &mut out);
         assert_eq!(out, src);
+    }
+
+    /// The blur of pixel `x` as the kernel defines it, one pixel alone: the taps in
+    /// order, each weight times its (edge-extended) pixel, summed from zero.
+    fn one_pixel(kern: &BoxKernel, src: &[f32], x: usize) -> f32 {
+        let n = src.len() as isize;
+        let mut acc = 0.0f32;
+        for k in 0..kern.taps() {
+            let j = (x as isize + kern.lo + k as isize).clamp(0, n - 1) as usize;
+            acc += kern.weights[k] * src[j];
+        }
+        acc
+    }
+
+    /// Blurring in pieces of every length, eight pixels at a time with the overshoot past
+    /// a piece's end and the last group moved back, gives every pixel of every piece the
+    /// bits of blurring it alone.
+    #[test]
+    fn pieces_blurred_eight_at_a_time_have_the_bits_of_one_pixel_alone() {
+        for (n, w) in [(208, 0.7), (208, 3.84), (37, 9.5), (7, 2.2), (320, 47.0)] {
+            let src = row(n, 7);
+            let kern = BoxKernel::new(w).expect("few taps");
+            let mut pad = vec![f32::NAN; n + kern.taps()];
+            kern.pad_row(&src, &mut pad);
+            for len in [1, 3, 8, 11, 30] {
+                let mut a = 0;
+                while a < n {
+                    let b = (a + len).min(n);
+                    let mut out = vec![f32::NAN; n];
+                    kern.apply_padded(&pad, n, a, b, &mut out);
+                    for (x, got) in out.iter().enumerate().take(b).skip(a) {
+                        let want = one_pixel(&kern, &src, x);
+                        assert_eq!(got.to_bits(), want.to_bits(), "n {n} w {w} {a}..{b} x {x}");
+                    }
+                    a = b + len / 2;
+                }
+            }
+        }
     }
 }
