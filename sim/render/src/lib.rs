@@ -824,6 +824,7 @@ impl Renderer {
         let [floor, carpet, line] = self.ground_ids;
         let line_id = usize::from(line).min(nsurf.saturating_sub(1));
         let key = rng.next_u64();
+        let blurred = blur_px > 1e-3;
         for v in 0..h {
             let yn = ((v as f64 + 0.5 - cy) / fy) as f32;
             rays.d0 = (fwd - up * yn - left * xn0).to_array();
@@ -867,9 +868,13 @@ impl Renderer {
                 }
                 match self.lit[id] {
                     Lit::Constant => {
-                        r.fill(s[0]);
-                        g.fill(s[1]);
-                        b.fill(s[2]);
+                        // the signal row is read at a constant run only by the blur
+                        // (unblurred, its tone mapping takes the run's value)
+                        if blurred {
+                            r.fill(s[0]);
+                            g.fill(s[1]);
+                            b.fill(s[2]);
+                        }
                         self.runs.push((u0, u1, Some(s)));
                     }
                     Lit::Ground => {
@@ -888,7 +893,6 @@ impl Renderer {
             // all constant runs; a wider kernel in a row lit per pixel (where it would run
             // over every pixel of the ground), or a blur too wide for the kernel, by
             // running sums over the whole row
-            let blurred = blur_px > 1e-3;
             let by_kernel = blurred
                 && kernel.as_ref().is_some_and(|k| {
                     k.taps() <= KERNEL_TAPS_PER_PIXEL || self.runs.iter().all(|r| r.2.is_some())
