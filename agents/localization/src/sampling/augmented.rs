@@ -1,8 +1,10 @@
 //! `augmented-mcl`: Augmented MCL (Thrun, Burgard & Fox, *Probabilistic Robotics*, table
 //! 8.3) with KLD-adaptive sample counts (Fox 2003), as nav2's AMCL combines them.
 
-use super::particles::{Cloud, CloudParams, EstimateMemo, Particle};
-use super::particles::{KNOWN_START, START_SIGMA_DEG, START_SIGMA_M};
+use super::particles::{Cloud, CloudParams, EstimateMemo, Particle, Particles};
+use super::particles::{KNOWN_START, ROUND, START_SIGMA_DEG, START_SIGMA_M, floor_small};
+use super::stream::uniform_of;
+use crate::fastmath::vectorized;
 use crate::{Belief, Estimate, Localizer, LocalizerStats, RobotSetup, RobotView};
 use field::params::{Flag, Int, Real};
 use field::{ParamError, Percepts, Pose2};
@@ -40,16 +42,23 @@ pub(crate) struct AugmentedMcl {
     alpha_fast: f64,
     kld_err: f64,
     kld_z: f64,
-    bin_m: f64,
-    bin_rad: f64,
-    nbx: usize,
-    nby: usize,
-    nbt: usize,
+    grid: KldGrid,
     /// Epoch stamps of the KLD bins (a bin is occupied when it holds the current epoch).
     stamps: Vec<u32>,
+    /// The resampling's cumulative weights between the sentinels of [`Guide::find`]
+    /// (`max_particles + 4` entries).
+    cum: Vec<f64>,
     /// The resampling's guide table.
     guide: Vec<u32>,
-    /// The resampling's picks (`Particles::gather_picks`) and injected poses.
+    /// The searched picks of a run of draws (`max_particles` of them; first the guide
+    /// table's scratch).
+    cand: Vec<u32>,
+    /// The guide table's histogram.
+    hist: Vec<u32>,
+    /// The KLD bin of each particle of the set being resampled.
+    pbin: Vec<u32>,
+    /// The resampling's picks (`Particles::gather_picks`; `max_particles` of them, the
+    /// first ones used) and injected poses.
     picks: Vec<u32>,
     injections: Vec<Particle>,
     epoch: u32,
@@ -108,6 +117,26 @@ impl AugmentedMcl {
         let nbx = ((2.0 * cloud.hx / bin_m).ceil() as usize).max(1);
         let nby = ((2.0 * cloud.hy / bin_m).ceil() as usize).max(1);
         let nbt = ((2.0 * PI / bin_rad).ceil() as usize).max(1);
+        let bins = nbx.saturating_mul(nby).saturating_mul(nbt);
+        if bins > u32::MAX as usize {
+            // bin indices are 32-bit (`KldGrid::bin`); so many bins (16 GB of stamps)
+            // could not be allocated anyway
+            return Err(ParamError::OutOfRange {
+                key: "kld_bin_m".to_string(),
+                value: format!("{bin_m} (with kld_bin_deg {})", bin_rad.to_degrees()),
+                min: "sizes giving at most 2^32 bins on this carpet".to_string(),
+                max: "10".to_string(),
+            });
+        }
+        let grid = KldGrid {
+            hx: cloud.hx,
+            hy: cloud.hy,
+            bin_m,
+            bin_rad,
+            top: [(nbx - 1) as f64, (nby - 1) as f64, (nbt - 1) as f64],
+            nx: nbx as f64,
+            ny: nby as f64,
+        };
         Ok(AugmentedMcl {
             cloud,
             min_n,
@@ -140,14 +169,14 @@ impl AugmentedMcl {
                 "",
                 "z, the upper standard-normal quantile (2.326 = 0.99)",
             ))?,
-            bin_m,
-            bin_rad,
-            nbx,
-            nby,
-            nbt,
-            stamps: vec![0; nbx * nby * nbt],
+            grid,
+            stamps: vec![0; bins],
+            cum: vec![0.0; max_n + 4],
             guide: Vec::with_capacity(max_n),
-            picks: Vec::with_capacity(max_n),
+            pbin: Vec::with_capacity(max_n),
+            cand: vec![0; max_n],
+            hist: Vec::with_capacity(max_n + 1),
+            picks: vec![0; max_n],
             injections: Vec::with_capacity(max_n),
             epoch: 0,
             w_slow: 0.0,
@@ -162,128 +191,356 @@ impl AugmentedMcl {
         })
     }
 
-    /// The KLD bound for `k` occupied bins, clamped to [min, max].
-    fn kld_limit(&self, k: usize) -> usize {
-        if k <= 1 {
-            return self.min_n;
-        }
-        let k1 = (k - 1) as f64;
-        let b = 2.0 / (9.0 * k1);
-        let x = 1.0 - b + b.sqrt() * self.kld_z;
-        let m = (k1 / (2.0 * self.kld_err) * x * x * x).ceil();
-        (m as usize).clamp(self.min_n, self.max_n)
-    }
-
-    fn bin(&self, x: f64, y: f64, th: f64) -> usize {
-        // clamp to the grid, then floor: for v ≥ 0 the cast truncates, which is the floor,
-        // and below 0 (or NaN) both give 0; clamping first to the last bin (an integer)
-        // is the same as clamping the floor, and lets the cast be the cheap one to u32
-        let c = |v: f64, n: usize| v.max(0.0).min((n - 1) as f64) as u32 as usize;
-        let bx = c((x + self.cloud.hx) / self.bin_m, self.nbx);
-        let by = c((y + self.cloud.hy) / self.bin_m, self.nby);
-        let bt = c((th + PI) / self.bin_rad, self.nbt);
-        (bt * self.nby + by) * self.nbx + bx
-    }
-
     fn resample_kld(&mut self, p_inject: f64) -> u64 {
         let n = self.cloud.p.len();
-        let mut acc = 0.0;
-        for i in 0..n {
-            acc += self.cloud.w[i];
-            self.cloud.cum[i] = acc;
+        if self.cum.len() < n + 4 {
+            self.cum.resize(n + 4, 0.0);
         }
-        let guide = Guide::build(&self.cloud.cum[..n], acc, &mut self.guide);
+        // the cumulative weights between the search's sentinels (`Guide::find`)
+        let cum = &mut self.cum[..n + 4];
+        cum[0] = f64::NEG_INFINITY;
+        let mut acc = 0.0;
+        for (c, &w) in cum[1..].iter_mut().zip(&self.cloud.w[..n]) {
+            acc += w;
+            *c = acc;
+        }
+        cum[n + 1..].fill(f64::INFINITY);
+        let cum = &*cum;
+        let guide = Guide::build(
+            &cum[1..n + 1],
+            acc,
+            &mut self.guide,
+            &mut self.cand,
+            &mut self.hist,
+        );
         self.epoch = self.epoch.wrapping_add(1);
         if self.epoch == 0 {
             self.stamps.fill(0);
             self.epoch = 1;
         }
-        let mut k = 0;
-        let mut limit = self.kld_limit(k);
+        // every particle's bin at once (a pick's bin is its particle's), in one vector pass
+        let grid = self.grid;
+        self.pbin.resize(n, 0);
+        {
+            let (p, pbin) = (&self.cloud.p, &mut self.pbin[..n]);
+            vectorized(
+                #[inline(always)]
+                || grid.bins(p, pbin),
+            );
+        }
+        if self.picks.len() < self.max_n {
+            self.picks.resize(self.max_n, 0);
+        }
+        let bound = KldBound {
+            min_n: self.min_n,
+            max_n: self.max_n,
+            err: self.kld_err,
+            z: self.kld_z,
+        };
+        let mut kld = KldCount {
+            stamps: &mut self.stamps,
+            epoch: self.epoch,
+            occupied: 0,
+            limit: bound.limit(0),
+            bound,
+            picks: &mut self.picks,
+            taken: 0,
+        };
         let mut injected = 0;
         // the picks: an index into the set, or n + i for the i-th injected pose; the new
         // set is gathered from them afterwards, column by column
-        self.picks.clear();
         self.injections.clear();
+        let injections = &mut self.injections;
+        let (hx, hy) = (self.cloud.hx, self.cloud.hy);
+        let (table, pbin) = (&self.guide[..], &self.pbin[..n]);
+        let cand = &mut self.cand[..];
+        let search = |u: f64, g: usize| guide.find(table, cum, u, g).min(n - 1);
+        // each pick draws, in stream order: with p_inject > 0 a uniform for the injection
+        // test, then either an injected pose (three uniforms) or the uniform of a draw
+        // from the set. Runs of picks take their uniforms straight from the words in the
+        // stream's buffer (`Stream::pending`: the values `Stream::uniform` draws) and mark
+        // what they used; a pick that might need more words than are left draws through
+        // the stream itself, which refills its buffer.
         loop {
-            let (x, y, th, pick) = if p_inject > 0.0 && self.cloud.rng.uniform() < p_inject {
-                injected += 1;
-                let q = self.cloud.random_pose();
-                self.injections.push(q);
-                (q.x, q.y, q.th, n + self.injections.len() - 1)
+            let words = self.cloud.rng.pending();
+            let mut used = 0;
+            let mut stop = false;
+            if p_inject > 0.0 {
+                while !stop && used + 8 <= words.len() {
+                    let w = &words[used..used + 8];
+                    let u = |i: usize| uniform_of(w[2 * i], w[2 * i + 1]);
+                    if u(0) < p_inject {
+                        injected += 1;
+                        let q = Cloud::pose_of_uniforms(hx, hy, u(1), u(2), u(3));
+                        injections.push(q);
+                        stop = kld.take(n + injections.len() - 1, grid.bin(q.x, q.y, q.th));
+                        used += 8;
+                    } else {
+                        let u = u(1) * acc;
+                        let j = search(u, guide.bucket(u));
+                        stop = kld.take(j, pbin[j]);
+                        used += 4;
+                    }
+                }
             } else {
-                let u = self.cloud.rng.uniform() * acc;
-                let j = guide.first_at_least(&self.guide, &self.cloud.cum[..n], u);
-                let j = j.min(n - 1);
-                let p = &self.cloud.p;
-                (p.x[j], p.y[j], p.th[j], j)
-            };
-            let b = self.bin(x, y, th);
-            if self.stamps[b] != self.epoch {
-                self.stamps[b] = self.epoch;
-                k += 1;
-                limit = self.kld_limit(k);
+                // the common case, one uniform per pick: first the searches of as many
+                // picks as the bound asks for at least (independent of each other), then
+                // the count over them, which may stop earlier (should the bound fall)
+                let run = (words.len() / 2)
+                    .min(kld.limit.saturating_sub(kld.taken).max(1))
+                    .min(cand.len());
+                let (words, cand) = (&words[..2 * run], &mut cand[..run]);
+                for (c, w) in cand.iter_mut().zip(words.chunks_exact(2)) {
+                    *c = search(uniform_of(w[0], w[1]) * acc, guide.bucket_of_word(w[1])) as u32;
+                }
+                for &j in &*cand {
+                    used += 2;
+                    if kld.take(j as usize, pbin[j as usize]) {
+                        stop = true;
+                        break;
+                    }
+                }
             }
-            self.picks.push(pick as u32);
-            if self.picks.len() >= self.max_n || self.picks.len() >= limit {
+            self.cloud.rng.consume(used);
+            if stop {
+                break;
+            }
+            let rng = &mut self.cloud.rng;
+            let done = if p_inject > 0.0 && rng.uniform() < p_inject {
+                injected += 1;
+                let (a, b, c) = (rng.uniform(), rng.uniform(), rng.uniform());
+                let q = Cloud::pose_of_uniforms(hx, hy, a, b, c);
+                injections.push(q);
+                kld.take(n + injections.len() - 1, grid.bin(q.x, q.y, q.th))
+            } else {
+                let u = rng.uniform() * acc;
+                let j = search(u, guide.bucket(u));
+                kld.take(j, pbin[j])
+            };
+            if done {
                 break;
             }
         }
+        let taken = kld.taken;
         let mut out = self.cloud.take_back();
-        out.gather_picks(&self.cloud.p, &self.picks, &self.injections);
+        out.gather_picks(&self.cloud.p, &self.picks[..taken], &self.injections);
         self.cloud.swap_in(out);
         injected
     }
 }
 
+/// The count of one KLD resampling: the occupied bins (those stamped with the epoch),
+/// the bound for them, and the picks so far.
+struct KldCount<'a> {
+    stamps: &'a mut [u32],
+    epoch: u32,
+    occupied: usize,
+    limit: usize,
+    bound: KldBound,
+    picks: &'a mut [u32],
+    taken: usize,
+}
+
+impl KldCount<'_> {
+    /// Takes pick `pick` (in bin `b`); true when the count has reached the bound (which
+    /// is at most `max_particles`, the length of `picks`).
+    #[inline(always)]
+    fn take(&mut self, pick: usize, b: u32) -> bool {
+        let b = b as usize;
+        if self.stamps[b] != self.epoch {
+            self.stamps[b] = self.epoch;
+            self.occupied += 1;
+            self.limit = self.bound.limit(self.occupied);
+        }
+        self.picks[self.taken] = pick as u32;
+        self.taken += 1;
+        self.taken >= self.bound.max_n || self.taken >= self.limit
+    }
+}
+
+/// The KLD bound of a filter (its parameters).
+#[derive(Debug, Clone, Copy)]
+struct KldBound {
+    min_n: usize,
+    max_n: usize,
+    err: f64,
+    z: f64,
+}
+
+impl KldBound {
+    /// The KLD bound for `k` occupied bins, clamped to [min, max].
+    #[inline]
+    fn limit(&self, k: usize) -> usize {
+        if k <= 1 {
+            return self.min_n;
+        }
+        let k1 = (k - 1) as f64;
+        let b = 2.0 / (9.0 * k1);
+        let x = 1.0 - b + b.sqrt() * self.z;
+        let m = (k1 / (2.0 * self.err) * x * x * x).ceil();
+        (m as usize).clamp(self.min_n, self.max_n)
+    }
+}
+
+/// The KLD bins over the carpet: `bin_m` × `bin_m` × `bin_rad`, column-major in x, then
+/// y, then θ.
+#[derive(Debug, Clone, Copy)]
+struct KldGrid {
+    hx: f64,
+    hy: f64,
+    bin_m: f64,
+    bin_rad: f64,
+    /// The last bin in x, y and θ.
+    top: [f64; 3],
+    /// Bins in x and y.
+    nx: f64,
+    ny: f64,
+}
+
+impl KldGrid {
+    /// The bin of a pose: each coordinate's bin is the floor of its position in bins,
+    /// clamped to the grid (below 0 or NaN: 0), and the index
+    /// `(bt·nby + by)·nbx + bx`. All in `f64` without a float-to-integer conversion (so a
+    /// loop of it vectorises): the clamp comes first (clamping to the last bin, an
+    /// integer, and then flooring is flooring and then clamping), [`floor_small`] floors,
+    /// and the index is an exact small integer (below 2³², checked when the grid is
+    /// built) read by [`small_int`].
+    #[inline(always)]
+    fn bin(&self, x: f64, y: f64, th: f64) -> u32 {
+        let c = |v: f64, top: f64| floor_small(v.max(0.0).min(top));
+        let bx = c((x + self.hx) / self.bin_m, self.top[0]);
+        let by = c((y + self.hy) / self.bin_m, self.top[1]);
+        let bt = c((th + PI) / self.bin_rad, self.top[2]);
+        small_int((bt * self.ny + by) * self.nx + bx)
+    }
+
+    /// [`KldGrid::bin`] of every particle of `p` into `out` (as long as `p`).
+    #[inline(always)]
+    fn bins(&self, p: &Particles, out: &mut [u32]) {
+        let n = out.len();
+        let (xs, ys, ths) = (&p.x[..n], &p.y[..n], &p.th[..n]);
+        for i in 0..n {
+            out[i] = self.bin(xs[i], ys[i], ths[i]);
+        }
+    }
+}
+
 /// A guide table over cumulative weights (Chen & Asau's index search): bucket `g` of the
-/// `G` equal parts of `[0, total)` holds the first index whose cumulative weight reaches
-/// the bucket's start, so finding the first `j` with `cum[j] ≥ u` is a short scan from
-/// there instead of a binary search. The scan corrects for the rounding of the bucket
-/// computation in both directions, so the answer is exactly `partition_point(c < u)`.
+/// `G` equal parts of `[0, total)` holds the number of weights whose cumulative weight
+/// falls in an earlier bucket (`⌊cum·G/total⌋ < g`), which is at or just before the first
+/// `j` with `cum[j] ≥ u` for the `u` of that bucket; the search steps forward from there
+/// and checks its answer (`cum[j − 1] < u ≤ cum[j]`), scanning when the check fails, so
+/// its answer is exactly `partition_point(c < u)` whatever the rounding of the bucket
+/// computations and of the bucket guess (the table only makes the search short). Built
+/// without branches that depend on the data: each weight's bucket in one vector pass,
+/// then a histogram of them and its running sum.
 #[derive(Debug, Clone, Copy)]
 struct Guide {
     /// Buckets per unit of `u`.
     scale: f64,
     /// The last bucket, as a float.
     last: f64,
+    /// The number of buckets `G`.
+    buckets: u64,
+}
+
+/// A float that is an exact integer in `[0, 2³²)` as that integer ([`ROUND`]'s low bits).
+#[inline(always)]
+fn small_int(v: f64) -> u32 {
+    (v + ROUND).to_bits() as u32
 }
 
 impl Guide {
-    /// Fills `table` (one bucket per weight) for `cum` (non-decreasing, last = `total`).
-    fn build(cum: &[f64], total: f64, table: &mut Vec<u32>) -> Guide {
-        let buckets = cum.len().max(1);
+    /// Fills `table` (one bucket per weight) for `cum` (non-decreasing, last = `total`),
+    /// with `bucket` (as long as `cum`) and `hist` as scratch.
+    fn build(
+        cum: &[f64],
+        total: f64,
+        table: &mut Vec<u32>,
+        bucket: &mut [u32],
+        hist: &mut Vec<u32>,
+    ) -> Guide {
+        let n = cum.len();
+        let buckets = n.max(1);
         let scale = if total > 0.0 && total.is_finite() {
             buckets as f64 / total
         } else {
             0.0
         };
+        // each weight's bucket, in 0..=G (the total itself lands in G)
+        let top = buckets as f64;
+        let bucket = &mut bucket[..n];
+        vectorized(
+            #[inline(always)]
+            || {
+                for (b, &c) in bucket.iter_mut().zip(cum) {
+                    *b = small_int(floor_small((c * scale).max(0.0).min(top)));
+                }
+            },
+        );
+        hist.clear();
+        hist.resize(buckets + 1, 0);
+        for &b in &*bucket {
+            hist[b as usize] += 1;
+        }
         table.clear();
-        let mut j = 0;
-        for g in 0..buckets {
-            let start = g as f64 / scale;
-            while j < cum.len() && cum[j] < start {
-                j += 1;
-            }
-            table.push(j as u32);
+        table.resize(buckets, 0);
+        let mut before = 0;
+        for (t, &h) in table.iter_mut().zip(&*hist) {
+            *t = before;
+            before += h;
         }
         Guide {
             scale,
             last: (buckets - 1) as f64,
+            buckets: buckets as u64,
         }
     }
 
-    /// The first `j` with `cum[j] ≥ u` (`cum.len()` when there is none).
-    #[inline]
-    fn first_at_least(&self, table: &[u32], cum: &[f64], u: f64) -> usize {
-        // clamped to the last bucket (an integer) before the cast: the floor of the clamp
-        // is the clamp of the floor (as in `AugmentedMcl::bin`)
-        let g = (u * self.scale).max(0.0).min(self.last) as u32 as usize;
-        let mut j = (table[g] as usize).min(cum.len());
+    /// The bucket of `u` (a cumulative weight in `[0, total]`).
+    #[inline(always)]
+    fn bucket(&self, u: f64) -> usize {
+        small_int(floor_small((u * self.scale).max(0.0).min(self.last))) as usize
+    }
+
+    /// The bucket of `u·total` for the uniform `u` of [`uniform_of`]`(_, hi)` (as long
+    /// as `total` is positive and finite), or one short of it: `⌊hi·G/2³²⌋`, an integer
+    /// product instead of the float chain of [`Guide::bucket`] (the search does not need
+    /// the exact bucket, only a near one).
+    #[inline(always)]
+    fn bucket_of_word(&self, hi: u32) -> usize {
+        ((hi as u64 * self.buckets) >> 32) as usize
+    }
+
+    /// The first `j` with `cum[j] ≥ u` (`n` when there is none), from bucket `g` (any,
+    /// though a near one is fast), where `bounded` is `−∞`, the `n` cumulative weights of
+    /// the table, then `+∞` three times. In the common case without branches that depend
+    /// on the data: from the bucket's entry `j₀`, the four values around it are loaded at
+    /// once, and when `cum[j₀ − 1] < u ≤ cum[j₀ + 2]` the answer is `j₀` plus the number
+    /// of `cum[j₀]` and `cum[j₀ + 1]` below `u` (`cum` is non-decreasing); [`Guide::scan`]
+    /// otherwise (the buckets' rounding, or more than two light particles in one bucket).
+    #[inline(always)]
+    fn find(&self, table: &[u32], bounded: &[f64], u: f64, g: usize) -> usize {
+        let n = bounded.len() - 4;
+        let j0 = (table[g.min(table.len() - 1)] as usize).min(n);
+        // bounded[j0 + k] is cum[j0 + k − 1]
+        let q = &bounded[j0..j0 + 4];
+        let j = j0 + usize::from(q[1] < u) + usize::from(q[2] < u);
+        if (q[0] < u) & (q[3] >= u) {
+            return j;
+        }
+        Guide::scan(&bounded[1..n + 1], n, u, j)
+    }
+
+    /// The first `j` with `cum[j] ≥ u` in `cum[..n]` (`n` when there is none), scanning
+    /// back and then forward from `j` (`cum` non-decreasing).
+    #[cold]
+    #[inline(never)]
+    fn scan(cum: &[f64], n: usize, u: f64, mut j: usize) -> usize {
         while j > 0 && cum[j - 1] >= u {
             j -= 1;
         }
-        while j < cum.len() && cum[j] < u {
+        while j < n && cum[j] < u {
             j += 1;
         }
         j
@@ -352,13 +609,201 @@ impl Localizer for AugmentedMcl {
 
 #[cfg(test)]
 mod tests {
-    //! The guide-table search must pick exactly the particle a binary search picks.
+    //! The guide-table search must pick exactly the particle a binary search picks, and
+    //! the resampling (runs of draws from the stream's buffer, bins computed per particle)
+    //! must be the plain one-draw-at-a-time algorithm bit for bit.
     use super::*;
+    use field::{FieldMap, ParamValue, Params, Percept};
+
+    /// The KLD resampling as first written: one pick at a time through the stream, a
+    /// binary search, each pick's bin from its pose with integer casts.
+    fn resample_reference(a: &mut AugmentedMcl, p_inject: f64) -> u64 {
+        let c = &mut a.cloud;
+        let n = c.p.len();
+        let mut acc = 0.0;
+        let cum: Vec<f64> = c.w[..n]
+            .iter()
+            .map(|w| {
+                acc += w;
+                acc
+            })
+            .collect();
+        let g = a.grid;
+        let bin = |x: f64, y: f64, th: f64| {
+            let c = |v: f64, top: f64| v.max(0.0).min(top) as u32 as usize;
+            let bx = c((x + g.hx) / g.bin_m, g.top[0]);
+            let by = c((y + g.hy) / g.bin_m, g.top[1]);
+            let bt = c((th + PI) / g.bin_rad, g.top[2]);
+            (bt * g.ny as usize + by) * g.nx as usize + bx
+        };
+        let bound = KldBound {
+            min_n: a.min_n,
+            max_n: a.max_n,
+            err: a.kld_err,
+            z: a.kld_z,
+        };
+        let mut seen = std::collections::BTreeSet::new();
+        let (mut picks, mut extra) = (Vec::new(), Vec::new());
+        let mut injected = 0;
+        loop {
+            let (q, pick) = if p_inject > 0.0 && c.rng.uniform() < p_inject {
+                injected += 1;
+                let q = c.random_pose();
+                extra.push(q);
+                (q, n + extra.len() - 1)
+            } else {
+                let u = c.rng.uniform() * acc;
+                let j = cum.partition_point(|&v| v < u).min(n - 1);
+                let q = Particle {
+                    x: c.p.x[j],
+                    y: c.p.y[j],
+                    th: c.p.th[j],
+                    c: c.p.c[j],
+                    s: c.p.s[j],
+                };
+                (q, j)
+            };
+            seen.insert(bin(q.x, q.y, q.th));
+            picks.push(pick as u32);
+            if picks.len() >= bound.limit(seen.len()) {
+                break;
+            }
+        }
+        let mut out = c.take_back();
+        out.gather_picks(&c.p, &picks, &extra);
+        c.swap_in(out);
+        injected
+    }
+
+    #[test]
+    fn resampling_is_the_one_draw_at_a_time_algorithm() {
+        let f = FieldMap::four_legged_2007();
+        let lm = f.landmarks();
+        let start = Pose2::new(0.5, 0.0, PI);
+        for (min_n, max_n) in [(500, 2000), (37, 301), (1, 64)] {
+            let mut params = Params::new();
+            params.set("known_start", ParamValue::Bool(true));
+            params.set("min_particles", ParamValue::Int(min_n));
+            params.set("max_particles", ParamValue::Int(max_n));
+            let ctx = RobotSetup {
+                field: &f,
+                landmarks: &lm,
+                camera: robot::example_camera(),
+                frame_rate_hz: 30.0,
+                start: Some(start),
+                seed: robot::RobotSeed::from_root(5),
+                params: &params,
+            };
+            let (mut a, mut b) = (
+                AugmentedMcl::new(&ctx).unwrap(),
+                AugmentedMcl::new(&ctx).unwrap(),
+            );
+            let mut truth = start;
+            for k in 0..120 {
+                let odo = Pose2::new(0.02, 0.0, 0.01);
+                truth = truth.compose(&odo);
+                let mut ps = Percepts::default();
+                for l in &lm {
+                    let (r, br) = truth.range_bearing_to(l.position);
+                    if br.abs() < 1.2 {
+                        ps.items
+                            .push(Percept::of_landmark(l, r * 1.03, br + 0.02, true));
+                    }
+                }
+                a.cloud.predict(&odo);
+                b.cloud.predict(&odo);
+                if a.cloud.weigh(&ps).is_none() {
+                    continue;
+                }
+                b.cloud.weigh(&ps);
+                // no injections, rare ones, many (every path of the runs, and the words
+                // left at the end of the buffer)
+                let p_inject = [0.0, 0.0, 0.02, 0.4, 1.0][k % 5];
+                let (ia, ib) = (
+                    a.resample_kld(p_inject),
+                    resample_reference(&mut b, p_inject),
+                );
+                assert_eq!(ia, ib, "{min_n}..{max_n}, frame {k}: injections");
+                for (ca, cb) in [
+                    (&a.cloud.p.x, &b.cloud.p.x),
+                    (&a.cloud.p.y, &b.cloud.p.y),
+                    (&a.cloud.p.th, &b.cloud.p.th),
+                    (&a.cloud.p.c, &b.cloud.p.c),
+                    (&a.cloud.p.s, &b.cloud.p.s),
+                ] {
+                    assert_eq!(ca.len(), cb.len(), "{min_n}..{max_n}, frame {k}: count");
+                    assert!(
+                        ca.iter().zip(cb).all(|(x, y)| x.to_bits() == y.to_bits()),
+                        "{min_n}..{max_n}, frame {k}: particles"
+                    );
+                }
+                assert_eq!(
+                    a.cloud.rng.uniform().to_bits(),
+                    b.cloud.rng.uniform().to_bits(),
+                    "{min_n}..{max_n}, frame {k}: the stream's position"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_pose_s_bin_is_the_integer_cast_formula() {
+        let f = FieldMap::four_legged_2007();
+        let lm = f.landmarks();
+        let params = Params::new();
+        let ctx = RobotSetup {
+            field: &f,
+            landmarks: &lm,
+            camera: robot::example_camera(),
+            frame_rate_hz: 30.0,
+            start: None,
+            seed: robot::RobotSeed::from_root(5),
+            params: &params,
+        };
+        let g = AugmentedMcl::new(&ctx).unwrap().grid;
+        let want = |x: f64, y: f64, th: f64| {
+            let c = |v: f64, top: f64| v.max(0.0).min(top) as u32 as usize;
+            let bx = c((x + g.hx) / g.bin_m, g.top[0]);
+            let by = c((y + g.hy) / g.bin_m, g.top[1]);
+            let bt = c((th + PI) / g.bin_rad, g.top[2]);
+            (bt * g.ny as usize + by) * g.nx as usize + bx
+        };
+        let mut s = super::super::stream::Stream::new([4; 32]);
+        let specials = [
+            0.0,
+            -0.0,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            -g.hx,
+            g.hx,
+            -PI,
+            PI,
+            0.5,
+            -0.5,
+            1e300,
+            -1e300,
+        ];
+        for k in 0..20_000 {
+            let mut v = || match s.range(0, 3) {
+                0 => specials[s.range(0, specials.len())],
+                // bin edges and their neighbours
+                1 => (s.range(0, 40) as f64 * 0.5 - g.hx) + [0.0, 1e-16, -1e-16][s.range(0, 3)],
+                _ => (s.uniform() * 2.0 - 1.0) * 4.0,
+            };
+            let (x, y, th) = (v(), v(), v());
+            assert_eq!(
+                g.bin(x, y, th) as usize,
+                want(x, y, th),
+                "case {k}: {x} {y} {th}"
+            );
+        }
+    }
 
     #[test]
     fn guide_table_search_is_the_binary_search() {
         let mut s = super::super::stream::Stream::new([9; 32]);
-        let mut table = Vec::new();
+        let (mut table, mut bucket, mut hist) = (Vec::new(), vec![0; 300], Vec::new());
         for case in 0..200 {
             let n = 1 + s.range(0, 300);
             // weights with zeros, ties and a few heavy ones
@@ -378,7 +823,12 @@ mod tests {
                     acc
                 })
                 .collect();
-            let g = Guide::build(&cum, acc, &mut table);
+            let g = Guide::build(&cum, acc, &mut table, &mut bucket, &mut hist);
+            let bounded: Vec<f64> = [f64::NEG_INFINITY]
+                .into_iter()
+                .chain(cum.iter().copied())
+                .chain([f64::INFINITY; 3])
+                .collect();
             for k in 0..500 {
                 let u = match k {
                     0 => 0.0,
@@ -388,9 +838,16 @@ mod tests {
                 };
                 let want = cum.partition_point(|&c| c < u);
                 assert_eq!(
-                    g.first_at_least(&table, &cum, u),
+                    g.find(&table, &bounded, u, g.bucket(u)),
                     want,
                     "case {case}, u {u}"
+                );
+                // any bucket gives the answer (the word's guess may be one off)
+                let any = s.range(0, table.len());
+                assert_eq!(
+                    g.find(&table, &bounded, u, any),
+                    want,
+                    "case {case}, u {u}, bucket {any}"
                 );
             }
         }

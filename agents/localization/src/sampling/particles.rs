@@ -185,18 +185,6 @@ impl Particles {
         self.s.push(q.s);
     }
 
-    /// Particle `i`.
-    #[inline]
-    pub fn get(&self, i: usize) -> Particle {
-        Particle {
-            x: self.x[i],
-            y: self.y[i],
-            th: self.th[i],
-            c: self.c[i],
-            s: self.s[i],
-        }
-    }
-
     /// Replaces particle `i`.
     #[inline]
     pub fn set(&mut self, i: usize, q: Particle) {
@@ -209,30 +197,55 @@ impl Particles {
 
     /// `self` becomes `src` picked at `idx` (`self[k] = src[idx[k]]`).
     fn gather(&mut self, src: &Particles, idx: &[u32]) {
-        for (dst, col) in [
-            (&mut self.x, &src.x),
-            (&mut self.y, &src.y),
-            (&mut self.th, &src.th),
-            (&mut self.c, &src.c),
-            (&mut self.s, &src.s),
-        ] {
-            dst.clear();
-            dst.extend(idx.iter().map(|&j| col[j as usize]));
-        }
+        self.gather_picks(src, idx, &[]);
     }
 
     /// `self` becomes the picks `idx` of `src`, where a pick `j ≥ src.len()` is
-    /// `extra[j − src.len()]` (a resampler's injected poses).
+    /// `extra[j − src.len()]` (a resampler's injected poses). One pass over the picks
+    /// writes all five columns (resized to the picks' count in place: the old values are
+    /// overwritten, not cleared first).
     pub fn gather_picks(&mut self, src: &Particles, idx: &[u32], extra: &[Particle]) {
-        if extra.is_empty() {
-            self.gather(src, idx);
-            return;
+        let (n, m) = (src.len(), idx.len());
+        for col in [
+            &mut self.x,
+            &mut self.y,
+            &mut self.th,
+            &mut self.c,
+            &mut self.s,
+        ] {
+            if col.len() > m {
+                col.truncate(m);
+            } else {
+                col.resize(m, 0.0);
+            }
         }
-        let n = src.len();
-        self.clear();
-        for &j in idx {
-            let j = j as usize;
-            self.push(if j < n { src.get(j) } else { extra[j - n] });
+        let (sx, sy, st, sc, ss) = (
+            &src.x[..n],
+            &src.y[..n],
+            &src.th[..n],
+            &src.c[..n],
+            &src.s[..n],
+        );
+        let (dx, dy, dt) = (&mut self.x[..m], &mut self.y[..m], &mut self.th[..m]);
+        let (dc, ds) = (&mut self.c[..m], &mut self.s[..m]);
+        for k in 0..m {
+            let j = idx[k] as usize;
+            let q = if j < n {
+                Particle {
+                    x: sx[j],
+                    y: sy[j],
+                    th: st[j],
+                    c: sc[j],
+                    s: ss[j],
+                }
+            } else {
+                extra[j - n]
+            };
+            dx[k] = q.x;
+            dy[k] = q.y;
+            dt[k] = q.th;
+            dc[k] = q.c;
+            ds[k] = q.s;
         }
     }
 }
@@ -283,7 +296,6 @@ pub(crate) struct Cloud {
     idx: Vec<u32>,
     pub lik: Vec<f64>,
     pub fit: Vec<f64>,
-    pub cum: Vec<f64>,
     /// The step's motion noise, three columns of normals (x, y, θ).
     noise: Vec<f64>,
     /// Scratch of the weighting (`fs` six times the particle count).
@@ -400,7 +412,6 @@ impl Cloud {
             idx: Vec::with_capacity(cap),
             lik: vec![0.0; cap],
             fit: vec![0.0; cap],
-            cum: vec![0.0; cap],
             noise: vec![0.0; 3 * cap],
             best: vec![0.0; cap],
             tmp: vec![0.0; cap],
@@ -483,9 +494,19 @@ impl Cloud {
 
     /// A pose drawn uniformly over the carpet with a uniform heading.
     pub fn random_pose(&mut self) -> Particle {
-        let x = (self.rng.uniform() * 2.0 - 1.0) * self.hx;
-        let y = (self.rng.uniform() * 2.0 - 1.0) * self.hy;
-        let th = self.rng.uniform() * TAU - PI;
+        let a = self.rng.uniform();
+        let b = self.rng.uniform();
+        let c = self.rng.uniform();
+        Cloud::pose_of_uniforms(self.hx, self.hy, a, b, c)
+    }
+
+    /// The pose [`Cloud::random_pose`] makes of its three uniforms `a`, `b`, `c` (in
+    /// `[0, 1)`, drawn in that order) on a carpet of half extents `hx`, `hy`.
+    #[inline]
+    pub fn pose_of_uniforms(hx: f64, hy: f64, a: f64, b: f64, c: f64) -> Particle {
+        let x = (a * 2.0 - 1.0) * hx;
+        let y = (b * 2.0 - 1.0) * hy;
+        let th = c * TAU - PI;
         Particle::new(x, y, th)
     }
 
@@ -655,11 +676,10 @@ impl Cloud {
         self.uniform_weights();
     }
 
-    /// The back buffer (empty, with its capacity) for a resampler that fills it itself.
+    /// The back buffer (holding some former set, with its capacity) for a resampler that
+    /// fills it itself ([`Particles::gather_picks`] overwrites it).
     pub fn take_back(&mut self) -> Particles {
-        let mut b = std::mem::take(&mut self.back);
-        b.clear();
-        b
+        std::mem::take(&mut self.back)
     }
 
     /// Installs a resampled set produced in the buffer from [`Cloud::take_back`]; the old
@@ -798,11 +818,11 @@ impl Cloud {
 
 /// 1.5·2⁵²: adding it rounds a float below 2⁵¹ to an integer held in the low mantissa
 /// bits.
-const ROUND: f64 = 6_755_399_441_055_744.0;
+pub(crate) const ROUND: f64 = 6_755_399_441_055_744.0;
 
 /// `floor(v)` for `0 ≤ v < 2⁵¹`, exact, without a float-to-integer conversion.
 #[inline(always)]
-fn floor_small(v: f64) -> f64 {
+pub(crate) fn floor_small(v: f64) -> f64 {
     let r = (v + ROUND) - ROUND;
     if r > v { r - 1.0 } else { r }
 }

@@ -131,7 +131,29 @@ impl Stream {
     /// Uniform in `[0, 1)` with 53 random bits.
     #[inline]
     pub fn uniform(&mut self) -> f64 {
-        (self.word() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+        let lo = self.word32();
+        let hi = self.word32();
+        uniform_of(lo, hi)
+    }
+
+    /// The words of the buffer not used yet (refilled first when none is left; at least
+    /// one), for a caller that draws a run of values from them itself and then marks
+    /// what it used with [`Stream::consume`]: the values are the ones [`Stream::uniform`]
+    /// would have drawn ([`uniform_of`] on the words `2i`, `2i + 1`), and words it leaves
+    /// unused stay for the next draws.
+    #[inline]
+    pub fn pending(&mut self) -> &[u32] {
+        if self.pos >= BLOCK {
+            self.refill();
+        }
+        &self.buf[self.pos..]
+    }
+
+    /// Marks the first `k` words of [`Stream::pending`] used.
+    #[inline]
+    pub fn consume(&mut self, k: usize) {
+        debug_assert!(self.pos + k <= BLOCK);
+        self.pos = (self.pos + k).min(BLOCK);
     }
 
     /// A word straight from the generator, past the buffer: the rare paths of the
@@ -258,6 +280,13 @@ impl Stream {
     }
 }
 
+/// The uniform [`Stream::uniform`] makes of the words `lo` and `hi` (the 64-bit word
+/// `lo | hi << 32`): in `[0, 1)`, 53 random bits.
+#[inline(always)]
+pub(crate) fn uniform_of(lo: u32, hi: u32) -> f64 {
+    ((lo as u64 | (hi as u64) << 32) >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+}
+
 /// The layer `i` (low 8 bits) and the uniform `u ∈ [−1, 1)` (high 24 bits, as a float in
 /// `[2, 4)` minus 3: `k·2⁻²³ − 1`) of one try.
 #[inline(always)]
@@ -356,6 +385,31 @@ mod tests {
         // the tail beyond R is reached, with about its probability (2·(1 − Φ(R)) ≈ 2.6e-4)
         let tail = v.iter().filter(|x| x.abs() > ZIG_R).count() as f64 / n as f64;
         assert!((tail - 2.58e-4).abs() < 0.4e-4, "tail share {tail}");
+    }
+
+    #[test]
+    fn uniforms_drawn_from_the_pending_words_are_the_stream_s() {
+        let (mut a, mut b) = (Stream::new([5; 32]), Stream::new([5; 32]));
+        let mut k = 0;
+        while k < 5000 {
+            // runs of every length, some ending on an odd word (the next uniform then
+            // straddles a refill, drawn by `uniform`)
+            let words = a.pending();
+            let run = (k % 37).min(words.len() / 2);
+            let got: Vec<u64> = (0..run)
+                .map(|i| uniform_of(words[2 * i], words[2 * i + 1]).to_bits())
+                .collect();
+            a.consume(2 * run);
+            for g in got {
+                assert_eq!(g, b.uniform().to_bits(), "draw {k}");
+                k += 1;
+            }
+            assert_eq!(a.uniform().to_bits(), b.uniform().to_bits(), "draw {k}");
+            if k % 3 == 0 {
+                assert_eq!(a.normal().to_bits(), b.normal().to_bits());
+            }
+            k += 1;
+        }
     }
 
     #[test]
