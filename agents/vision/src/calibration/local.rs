@@ -100,8 +100,19 @@ pub struct LocalLight {
     height: usize,
     cols: usize,
     rows: usize,
-    /// Per cell, per channel, the green-hue samples of this frame.
-    samples: Vec<[Vec<u8>; 3]>,
+    /// The green-hue samples of this frame, cell by cell: cell `i`'s are
+    /// `samples[i * per..i * per + counts[i]]`.
+    samples: Vec<[u8; 3]>,
+    /// Samples per cell this frame.
+    counts: Vec<u32>,
+    /// Most samples a cell can hold (its sample grid's rows times columns).
+    per: usize,
+    /// The cell column of each sample column (`x / 4`).
+    col_of: Vec<u32>,
+    /// The first cell of each pixel row's cell row.
+    row_of: Vec<u32>,
+    /// Per channel, the histogram of one cell's kept samples (all zero between cells).
+    hist: Box<[[u32; 256]; 3]>,
     /// Per cell, its key after filling (None: the frame's light).
     keys: Vec<Option<[u8; 3]>>,
     /// Per cell, the index into `cache`, or [`FRAME_FILTERS`].
@@ -126,6 +137,11 @@ impl LocalLight {
             cols: 0,
             rows: 0,
             samples: Vec::new(),
+            counts: Vec::new(),
+            per: 0,
+            col_of: Vec::new(),
+            row_of: Vec::new(),
+            hist: Box::new([[0; 256]; 3]),
             keys: Vec::new(),
             cell_lut: Vec::new(),
             want: Vec::new(),
@@ -187,31 +203,30 @@ impl LocalLight {
             self.cols = w.div_ceil(c);
             self.rows = h.div_ceil(r);
             let n = self.cols * self.rows;
-            let per = (r / 2 + 1) * (c / 4 + 1);
-            self.samples = (0..n)
-                .map(|_| std::array::from_fn(|_| Vec::with_capacity(per)))
-                .collect();
+            // the grid's rows (every 2nd) and columns (every 4th) inside one cell
+            self.per = r.div_ceil(2) * c.div_ceil(4);
+            self.samples = vec![[0; 3]; n * self.per];
+            self.counts = vec![0; n];
+            self.col_of = (0..w.div_ceil(4)).map(|i| ((4 * i) / c) as u32).collect();
+            self.row_of = (0..h).map(|y| ((y / r) * self.cols) as u32).collect();
             self.keys = vec![None; n];
             self.cell_lut = vec![FRAME_FILTERS; n];
             self.want = vec![None; n];
         }
-        for s in &mut self.samples {
-            for ch in s {
-                ch.clear();
-            }
-        }
+        self.counts.fill(0);
         self.cell_lut.fill(FRAME_FILTERS);
         self.local_cells = 0;
     }
 
-    /// One green-hue sample at pixel (`x`, `y`).
+    /// One green-hue sample at pixel (`x`, `y`), `x` a multiple of 4 (the sample grid's
+    /// columns); the cell from the per-column and per-row tables, without a division.
     #[inline]
     pub(super) fn push(&mut self, x: usize, y: usize, px: [u8; 3]) {
-        let (c, r) = (self.p.cell_px as usize, self.p.cell_rows as usize);
-        let s = &mut self.samples[(y / r) * self.cols + x / c];
-        s[0].push(px[0]);
-        s[1].push(px[1]);
-        s[2].push(px[2]);
+        debug_assert_eq!(x % 4, 0, "a sample column");
+        let cell = self.row_of[y] as usize + self.col_of[x / 4] as usize;
+        let n = &mut self.counts[cell];
+        self.samples[cell * self.per + *n as usize] = px;
+        *n += 1;
     }
 
     /// Per-cell keys (medians of the samples not mixed with a line, see
@@ -219,28 +234,26 @@ impl LocalLight {
     /// docs).
     fn cell_keys(&mut self, frame_key: [u8; 3]) {
         let min = self.p.min_samples as usize;
-        let chroma = |u: u8, v: u8| (f64::from(u) - 128.0).hypot(f64::from(v) - 128.0);
+        let table = chroma_table();
         // the luma per level of chroma of the frame's carpet (none: no test)
-        let luma_per_chroma = Some(chroma(frame_key[1], frame_key[2]))
+        let luma_per_chroma = Some(chroma(table, frame_key[1], frame_key[2]))
             .filter(|&c| c >= MIN_KEY_CHROMA)
             .map(|c| f64::from(frame_key[0]) / c);
-        for (k, s) in self.keys.iter_mut().zip(&mut self.samples) {
+        let per = self.per;
+        for (cell, k) in self.keys.iter_mut().enumerate() {
+            let s = &mut self.samples[cell * per..cell * per + self.counts[cell] as usize];
+            let mut n = s.len();
             if let Some(r) = luma_per_chroma {
-                let mut n = 0;
-                for i in 0..s[0].len() {
-                    let (y, u, v) = (s[0][i], s[1][i], s[2][i]);
-                    if f64::from(y) - r * chroma(u, v) <= LINE_MIX_LEVELS {
-                        s[0][n] = y;
-                        s[1][n] = u;
-                        s[2][n] = v;
+                n = 0;
+                for i in 0..s.len() {
+                    let [y, u, v] = s[i];
+                    if f64::from(y) - r * chroma(table, u, v) <= LINE_MIX_LEVELS {
+                        s[n] = [y, u, v];
                         n += 1;
                     }
                 }
-                for ch in s.iter_mut() {
-                    ch.truncate(n);
-                }
             }
-            *k = (s[0].len() >= min.max(1)).then(|| s.each_mut().map(|v| median(v)));
+            *k = (n >= min.max(1)).then(|| medians(&s[..n], &mut self.hist));
         }
         for col in 0..self.cols {
             let mut below: Option<[u8; 3]> = None;
@@ -372,9 +385,101 @@ fn norm(d: [f64; 3]) -> f64 {
     (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
 }
 
-/// The median (the lower one of an even count, as the frame's key) of a non-empty
-/// sample, reordering it.
-fn median(v: &mut [u8]) -> u8 {
-    let mid = (v.len() - 1) / 2;
-    *v.select_nth_unstable(mid).1
+/// Per channel, the median (the lower one of an even count, as the frame's key) of a
+/// non-empty sample: the smallest level whose cumulative count reaches (n − 1) / 2 + 1,
+/// from a histogram (`hist`, all zero before and after) instead of a selection that
+/// reorders the sample; the same value, since the median of a multiset does not depend
+/// on how it is found.
+fn medians(s: &[[u8; 3]], hist: &mut [[u32; 256]; 3]) -> [u8; 3] {
+    let mut lo = [255u8; 3];
+    let mut hi = [0u8; 3];
+    for px in s {
+        for ch in 0..3 {
+            let x = px[ch];
+            hist[ch][usize::from(x)] += 1;
+            lo[ch] = lo[ch].min(x);
+            hi[ch] = hi[ch].max(x);
+        }
+    }
+    // the element at index (n - 1) / 2 of the sorted sample
+    let want = (s.len() as u32 - 1) / 2 + 1;
+    std::array::from_fn(|ch| {
+        let h = &mut hist[ch];
+        let (a, b) = (usize::from(lo[ch]), usize::from(hi[ch]));
+        let mut acc = 0;
+        let mut m = b;
+        for (i, &c) in h[a..=b].iter().enumerate() {
+            acc += c;
+            if acc >= want {
+                m = a + i;
+                break;
+            }
+        }
+        h[a..=b].fill(0);
+        m as u8
+    })
+}
+
+/// `hypot(u − 128, v − 128)` for every pair of chroma levels, indexed by the offsets'
+/// magnitudes (`|u − 128| · 129 + |v − 128|`; `hypot` depends on the magnitudes only),
+/// built once per process: the line test's chroma per sample is a look-up, the same
+/// value as computing it (`tests::the_chroma_table_is_hypot`).
+fn chroma_table() -> &'static [f64] {
+    static TABLE: std::sync::OnceLock<Vec<f64>> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| {
+        (0..129 * 129)
+            .map(|i| f64::from(i / 129).hypot(f64::from(i % 129)))
+            .collect()
+    })
+}
+
+/// The chroma (distance from neutral, levels) of a pixel's chroma pair, from
+/// [`chroma_table`].
+#[inline]
+fn chroma(table: &[f64], u: u8, v: u8) -> f64 {
+    let m = |c: u8| (i32::from(c) - 128).unsigned_abs() as usize;
+    table[m(u) * 129 + m(v)]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{chroma, chroma_table, medians};
+
+    #[test]
+    fn the_chroma_table_is_hypot() {
+        let t = chroma_table();
+        for u in 0..=255u8 {
+            for v in 0..=255u8 {
+                let want = (f64::from(u) - 128.0).hypot(f64::from(v) - 128.0);
+                assert_eq!(chroma(t, u, v).to_bits(), want.to_bits(), "u {u} v {v}");
+            }
+        }
+    }
+
+    #[test]
+    fn medians_are_those_of_a_selection() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let mut hist = Box::new([[0u32; 256]; 3]);
+        for n in 1..80 {
+            for spread in [1u8, 3, 20, 255] {
+                let s: Vec<[u8; 3]> = (0..n)
+                    .map(|_| {
+                        let base: u8 = rng.random();
+                        std::array::from_fn(|_| base.saturating_add(rng.random_range(0..=spread)))
+                    })
+                    .collect();
+                let want: [u8; 3] = std::array::from_fn(|ch| {
+                    let mut v: Vec<u8> = s.iter().map(|p| p[ch]).collect();
+                    let mid = (v.len() - 1) / 2;
+                    *v.select_nth_unstable(mid).1
+                });
+                assert_eq!(medians(&s, &mut hist), want, "n {n} spread {spread}");
+                assert!(
+                    hist.iter().flatten().all(|&c| c == 0),
+                    "histograms left clean"
+                );
+            }
+        }
+    }
 }
