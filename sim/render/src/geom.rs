@@ -11,7 +11,6 @@ use camera::CameraModel;
 use camera::model::NEAR_PLANE_M;
 use field::Pose2;
 use glam::{DVec2, DVec3};
-use tiny_skia::PathBuilder;
 
 /// Margin of the image-space clip rectangle around the frame, pixels.
 const GUARD_PX: f64 = 2.0;
@@ -256,35 +255,23 @@ impl Geometry {
         tail.sort_by(|a, b| b.key.total_cmp(&a.key));
     }
 
-    /// Appends the image-space outline of object `o`'s polygons to `pb`, all in the same
-    /// (positive-area) orientation so that a winding fill paints their union. Returns
-    /// whether anything was added.
+    /// Appends the image-space outline of object `o`'s polygons to `raster`'s path, each a
+    /// closed contour, all in the same (positive-area) orientation so that a winding fill
+    /// paints their union. Returns whether anything was added.
     pub fn outline(
         &self,
         o: &Obj,
         proj: &Projector<'_>,
         s: &mut ClipScratch,
-        pb: &mut PathBuilder,
+        raster: &mut crate::raster::Raster,
     ) -> bool {
         self.image_polys(o, proj, s, |poly, area2| {
-            let mut push = |i: usize, first: bool| {
-                let p = poly[i];
-                if first {
-                    pb.move_to(p.x as f32, p.y as f32);
-                } else {
-                    pb.line_to(p.x as f32, p.y as f32);
-                }
-            };
+            let pt = |p: &DVec2| [p.x as f32, p.y as f32];
             if area2 > 0.0 {
-                for i in 0..poly.len() {
-                    push(i, i == 0);
-                }
+                raster.contour(poly.iter().map(pt));
             } else {
-                for i in (0..poly.len()).rev() {
-                    push(i, i == poly.len() - 1);
-                }
+                raster.contour(poly.iter().rev().map(pt));
             }
-            pb.close();
         })
     }
 

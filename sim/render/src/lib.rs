@@ -43,8 +43,8 @@
 //! in the dark, absolute noise with the gain) and `n` a standard normal deviate; finally
 //! [`camera::ColourSpace::from_rgb`] (BT.601) into the frame.
 //!
-//! Implementation: objects are painted as surface *ids* into a tiny-skia pixmap without
-//! anti-aliasing (ground layers first, then upright objects far to near by the distance
+//! Implementation: objects are painted as surface *ids* into an id buffer without
+//! anti-aliasing (tiny-skia's fill rule, ported: `raster.rs`) (ground layers first, then upright objects far to near by the distance
 //! of their reference point, ties in insertion order), so the light model works on exact
 //! float reflectances. The field lines are the exception: they are painted with
 //! anti-aliasing into a coverage mask, and a floor or carpet pixel (one no upright object
@@ -68,6 +68,7 @@
 mod coverage;
 mod geom;
 mod light;
+mod raster;
 mod row;
 mod top;
 pub mod visibility;
@@ -80,7 +81,6 @@ use glam::{DVec2, DVec3};
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::Rng;
 use serde::{Deserialize, Serialize};
-use tiny_skia::{BlendMode, Color, FillRule, Paint, PathBuilder, Pixmap, Transform};
 
 pub use camera::NOMINAL_EXPOSURE_MS;
 /// Colour temperature the camera's white balance is set for.
@@ -295,15 +295,15 @@ struct Surface {
     light: LightAt,
 }
 
-/// Reusable render buffers for one camera resolution. Rendering allocates nothing per frame
-/// (beyond what tiny-skia's rasteriser does internally); the first frame, and a frame with
-/// a different field, grow the buffers once.
+/// Reusable render buffers for one camera resolution. Rendering allocates nothing per frame;
+/// the first frame, and a frame with a different field, grow the buffers once.
 pub struct Renderer {
     width: u32,
     height: u32,
-    /// Surface ids (R = low byte, G = high byte), painted without anti-aliasing.
-    pixmap: Pixmap,
-    pb: Option<PathBuilder>,
+    /// Surface id per pixel (rows of `width`), painted without anti-aliasing.
+    ids: Vec<u16>,
+    /// The id rasteriser's path and edges.
+    raster: raster::Raster,
     geom: geom::Geometry,
     clip: geom::ClipScratch,
     surfaces: Vec<Surface>,
@@ -362,8 +362,8 @@ impl Renderer {
         Renderer {
             width,
             height,
-            pixmap: Pixmap::new(w, h).expect("frame size too large for a pixmap"),
-            pb: Some(PathBuilder::with_capacity(256, 256)),
+            ids: vec![0; w as usize * h as usize],
+            raster: raster::Raster::default(),
             geom: geom::Geometry::default(),
             clip: geom::ClipScratch::default(),
             surfaces: Vec::with_capacity(64),
@@ -629,16 +629,11 @@ impl Renderer {
         self.geom.sort();
     }
 
-    /// Paints every object's surface id into the pixmap, in painter's order.
+    /// Paints every object's surface id into the id buffer, in painter's order.
     fn rasterise(&mut self, camera: &CameraModel, robot: &Pose2) {
-        self.pixmap.fill(Color::from_rgba8(0, 0, 0, 255));
+        self.ids.fill(0);
         let lines = self.ground_ids[2];
         let proj = geom::Projector::new(camera, robot);
-        let mut paint = Paint {
-            anti_alias: false,
-            blend_mode: BlendMode::Source,
-            ..Paint::default()
-        };
         for i in 0..self.geom.objs.len() {
             let o = self.geom.objs[i];
             if o.surface == lines {
@@ -650,26 +645,17 @@ impl Renderer {
                     .image_polys(&o, &proj, &mut self.clip, |poly, _| cov.add(poly));
                 continue;
             }
-            let mut pb = self.pb.take().unwrap_or_default();
-            let any = self.geom.outline(&o, &proj, &mut self.clip, &mut pb);
-            if !any {
-                self.pb = Some(pb);
-                continue;
-            }
-            match pb.finish() {
-                Some(path) => {
-                    let [lo, hi] = o.surface.to_le_bytes();
-                    paint.set_color_rgba8(lo, hi, 0, 255);
-                    self.pixmap.fill_path(
-                        &path,
-                        &paint,
-                        FillRule::Winding,
-                        Transform::identity(),
-                        None,
-                    );
-                    self.pb = Some(path.clear());
-                }
-                None => self.pb = Some(PathBuilder::new()),
+            self.raster.clear();
+            if self
+                .geom
+                .outline(&o, &proj, &mut self.clip, &mut self.raster)
+            {
+                self.raster.fill(
+                    &mut self.ids,
+                    self.width.max(1),
+                    self.height.max(1),
+                    o.surface,
+                );
             }
         }
         self.coverage.finish(&mut self.mask);
@@ -818,7 +804,7 @@ impl Renderer {
             blur_px,
             kernel,
         } = *rows;
-        let ids = self.pixmap.data();
+        let ids = &self.ids;
         let mask = &self.mask;
         let nsurf = self.lin.len();
         let [floor, carpet, line] = self.ground_ids;
@@ -828,17 +814,11 @@ impl Renderer {
         for v in 0..h {
             let yn = ((v as f64 + 0.5 - cy) / fy) as f32;
             rays.d0 = (fwd - up * yn - left * xn0).to_array();
-            let row_ids = &ids[v * w * 4..(v + 1) * w * 4];
+            let row_ids = &ids[v * w..(v + 1) * w];
             self.cov.copy_from_slice(&mask[v * w..(v + 1) * w]);
             // a ground pixel under a line: fully covered, the line; partly, the ground
             // surface's id flagged as mixed
-            for ((d, px), &c) in self
-                .rid
-                .iter_mut()
-                .zip(row_ids.chunks_exact(4))
-                .zip(&self.cov)
-            {
-                let id = u16::from_le_bytes([px[0], px[1]]);
+            for ((d, &id), &c) in self.rid.iter_mut().zip(row_ids).zip(&self.cov) {
                 let ground = c != 0 && (id == floor || id == carpet);
                 let mixed = if c == 255 { line } else { id | MIXED };
                 *d = if ground { mixed } else { id };
