@@ -335,11 +335,19 @@ fn wrap2(a: f64) -> f64 {
 /// branch-free loop that vectorises: `tab` the landmark's table entries of the bin's
 /// cells, `bb` the measured bearing plus the bin's heading, `d` the states' heading
 /// offsets, `t` their `1 / (σ_b² + v)`. Writes the match into `bm` and the bearing error
-/// (heading too large by e ⇒ e) into `be` where it beats `bm` (or always, `first`).
-/// Matches whose squared normalised error reaches [`GATE_SQ`] are 0.
+/// (heading too large by e ⇒ e) into `be`: with `FIRST` (the percept's first candidate)
+/// everywhere, otherwise where the match beats the best so far `prev` (its match and
+/// error), the rest from `prev`. Matches whose squared normalised error reaches
+/// [`GATE_SQ`] are 0.
+///
+/// The outputs are never the inputs and are stored at every state: a select stored back
+/// to where one of its values was loaded from (`bm = if take { m } else { bm }`, or the
+/// loop-invariant `first || m > bm` this had) is compiled to masked loads and stores
+/// (`vmaskmovpd`), slow on some processors (on this AMD one the update took about a
+/// fifth longer with them).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn track_column(
+fn track_column<const FIRST: bool>(
     tab: [&[f64]; 5],
     range: f64,
     inv_sr: f64,
@@ -348,17 +356,21 @@ fn track_column(
     ddy: f64,
     d: &[f64],
     t: &[f64],
-    bm: &mut [f64],
-    be: &mut [f64],
-    first: bool,
+    prev: (&[f64], &[f64]),
+    (bm, be): (&mut [f64], &mut [f64]),
 ) {
     let [r0s, cas, sas, a0s, ir0s] = tab;
     let n = d.len();
     let (r0s, cas, sas, a0s, ir0s) = (&r0s[..n], &cas[..n], &sas[..n], &a0s[..n], &ir0s[..n]);
     let (t, bm, be) = (&t[..n], &mut bm[..n], &mut be[..n]);
+    let (pm, pe) = if FIRST {
+        (&prev.0[..0], &prev.1[..0])
+    } else {
+        (&prev.0[..n], &prev.1[..n])
+    };
     for c in 0..n {
         let (r0, ca, sa, a0, ir0) = (r0s[c], cas[c], sas[c], a0s[c], ir0s[c]);
-        let (d, t, bm, be) = (d[c], t[c], &mut bm[c], &mut be[c]);
+        let (d, t) = (d[c], t[c]);
         let r = r0 - (ca * ddx + sa * ddy);
         let er = (range - r) * inv_sr;
         let alpha = a0 + (sa * ddx - ca * ddy) * ir0;
@@ -369,11 +381,17 @@ fn track_column(
         } else {
             0.0
         };
-        // both stored every time (a conditional store became a masked store, slow on
-        // some processors)
-        let take = first || m > *bm;
-        *bm = if take { m } else { *bm };
-        *be = if take { eb } else { *be };
+        if FIRST {
+            bm[c] = m;
+            be[c] = eb;
+        } else {
+            // both loaded before the selects (a load inside an arm is a branch, which
+            // became masked stores as well)
+            let (pm, pe) = (pm[c], pe[c]);
+            let take = m > pm;
+            bm[c] = if take { m } else { pm };
+            be[c] = if take { eb } else { pe };
+        }
     }
 }
 
@@ -657,7 +675,8 @@ struct Track {
     /// The per-cell landmark table as columns: landmark-major, then the five fields of
     /// [`Entry`], then the cells (so the update's loops read contiguous runs).
     cols: Vec<f64>,
-    /// One bin's best match and its bearing error, per cell (one percept at a time).
+    /// One bin's best match and its bearing error, per cell (one percept at a time),
+    /// twice: the best so far and the next (`track_column`).
     bm: Vec<f64>,
     be: Vec<f64>,
 }
@@ -667,8 +686,8 @@ impl Track {
         let u = 1.0 / n as f64;
         Track {
             cols: Vec::new(),
-            bm: vec![0.0; n / NB],
-            be: vec![0.0; n / NB],
+            bm: vec![0.0; 2 * (n / NB)],
+            be: vec![0.0; 2 * (n / NB)],
             sb2,
             m1: vec![0.0; n],
             m2: vec![u * V0; n],
@@ -1247,24 +1266,54 @@ impl Markov {
                 let [ddx, ddy] = self.res[b];
                 let r = b * s..(b + 1) * s;
                 let (d, tt) = (&tr.d[r.clone()], &tr.t[r.clone()]);
+                // the best so far alternates between the two halves of bm and be
+                let (bm0, bm1) = tr.bm.split_at_mut(s);
+                let (be0, be1) = tr.be.split_at_mut(s);
+                let mut cur = 0;
                 for (k, &(_, li)) in cands.iter().enumerate() {
                     let base = li * 5 * s;
                     let tab: [&[f64]; 5] =
                         std::array::from_fn(|f| &tr.cols[base + f * s..base + (f + 1) * s]);
-                    track_column(
-                        tab,
-                        o.range,
-                        o.inv_sr,
-                        bb,
-                        ddx,
-                        ddy,
-                        d,
-                        tt,
-                        &mut tr.bm,
-                        &mut tr.be,
-                        k == 0,
-                    );
+                    let (range, inv_sr) = (o.range, o.inv_sr);
+                    let ((pm, pe), out) = if cur == 0 {
+                        ((&*bm0, &*be0), (&mut *bm1, &mut *be1))
+                    } else {
+                        ((&*bm1, &*be1), (&mut *bm0, &mut *be0))
+                    };
+                    if k == 0 {
+                        track_column::<true>(
+                            tab,
+                            range,
+                            inv_sr,
+                            bb,
+                            ddx,
+                            ddy,
+                            d,
+                            tt,
+                            (pm, pe),
+                            out,
+                        );
+                    } else {
+                        track_column::<false>(
+                            tab,
+                            range,
+                            inv_sr,
+                            bb,
+                            ddx,
+                            ddy,
+                            d,
+                            tt,
+                            (pm, pe),
+                            out,
+                        );
+                    }
+                    cur = 1 - cur;
                 }
+                let (bm, be) = if cur == 0 {
+                    (&*bm0, &*be0)
+                } else {
+                    (&*bm1, &*be1)
+                };
                 // the percept's likelihood, then its Kalman step on each state's heading
                 // (prior N(δ, v), measurement e + ε ~ N(0, σ_b²) weighted by the inlier
                 // responsibility r): v′ = v·σ_b²/(σ_b² + r·v), δ′ = δ − r·v·e/(σ_b² + r·v);
@@ -1277,8 +1326,8 @@ impl Markov {
                     &mut tr.v[r.clone()],
                     &mut tr.t[r.clone()],
                     &mut tr.f[r.clone()],
-                    &tr.bm[..],
-                    &tr.be[..],
+                    bm,
+                    be,
                 );
                 if oi + 1 == n_obs && !ga {
                     kalman_column::<false>(cols, qf, floor, sb2);

@@ -242,7 +242,7 @@ impl Scan {
 
     /// [`Scan::eval`] at `n` poses given as columns (`xs`, `ys`, heading cosines `cs` and
     /// sines `ss`), into `lik[..n]` and `fit[..n]`; `best` and `tmp` are scratch of length
-    /// ≥ n, `fs` of length ≥ 6n.
+    /// ≥ n and ≥ 2n, `fs` of length ≥ 6n.
     ///
     /// The same model, organised for speed: for each percept and candidate landmark
     /// branch-free passes over all poses compute the match in single precision (the
@@ -292,7 +292,8 @@ impl Scan {
     ) {
         let n = xs.len();
         let (lik, fit) = (&mut lik[..n], &mut fit[..n]);
-        let (best, tmp) = (&mut best[..n], &mut tmp[..n]);
+        let best = &mut best[..n];
+        let (tmp, better) = tmp[..2 * n].split_at_mut(n);
         // the headings' cosines and sines in single precision, once for every percept
         let (cf, rest) = fs.split_at_mut(n);
         let (sf, work) = rest.split_at_mut(n);
@@ -316,9 +317,14 @@ impl Scan {
                 best.fill(0.0);
                 for &([lx, ly], _) in cands {
                     self.match_column(o, lx, ly, xs, ys, cs, ss, [cf, sf], tmp, work);
-                    for (b, &m) in best.iter_mut().zip(tmp.iter()) {
-                        *b = if m > *b { m } else { *b };
+                    // the better into the free scratch, then back: a select stored where
+                    // one of its values was loaded from (`b = if m > b { m } else { b }`)
+                    // is compiled to masked stores (`vmaskmovpd`), slow on some processors
+                    let out = &mut *better;
+                    for ((o, &b), &m) in out.iter_mut().zip(best.iter()).zip(tmp.iter()) {
+                        *o = if m > b { m } else { b };
                     }
+                    best.copy_from_slice(out);
                 }
             }
             for ((l, f), &m) in lik.iter_mut().zip(fit.iter_mut()).zip(best.iter()) {
@@ -519,7 +525,7 @@ mod tests {
         let cs: Vec<f64> = poses.iter().map(|p| libm::cos(p.theta)).collect();
         let ss: Vec<f64> = poses.iter().map(|p| libm::sin(p.theta)).collect();
         let (mut lik, mut fit) = (vec![0.0; 400], vec![0.0; 400]);
-        let (mut sq, mut mm, mut fs) = (vec![0.0; 400], vec![0.0; 400], vec![0.0f32; 2400]);
+        let (mut sq, mut mm, mut fs) = (vec![0.0; 400], vec![0.0; 800], vec![0.0f32; 2400]);
         scan.eval_batch(
             &xs, &ys, &cs, &ss, &mut lik, &mut fit, &mut sq, &mut mm, &mut fs,
         );

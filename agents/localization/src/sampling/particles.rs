@@ -298,7 +298,7 @@ pub(crate) struct Cloud {
     pub fit: Vec<f64>,
     /// The step's motion noise, three columns of normals (x, y, θ).
     noise: Vec<f64>,
-    /// Scratch of the weighting (`fs` six times the particle count).
+    /// Scratch of the weighting (`tmp` twice and `fs` six times the particle count).
     best: Vec<f64>,
     tmp: Vec<f64>,
     fs: Vec<f32>,
@@ -414,7 +414,7 @@ impl Cloud {
             fit: vec![0.0; cap],
             noise: vec![0.0; 3 * cap],
             best: vec![0.0; cap],
-            tmp: vec![0.0; cap],
+            tmp: vec![0.0; 2 * cap],
             fs: vec![0.0; 6 * cap],
             rng: Stream::new(ctx.seed.stream(name)),
             motion,
@@ -593,8 +593,8 @@ impl Cloud {
                 col.resize(n, 0.0);
             }
         }
-        if self.tmp.len() < n {
-            self.tmp.resize(n, 0.0);
+        if self.tmp.len() < 2 * n {
+            self.tmp.resize(2 * n, 0.0);
         }
         if self.fs.len() < 6 * n {
             self.fs.resize(6 * n, 0.0);
