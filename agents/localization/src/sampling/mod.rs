@@ -22,6 +22,7 @@
 
 mod augmented;
 mod grid;
+mod guide;
 mod mcl;
 mod particles;
 mod srl;
