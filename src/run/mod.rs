@@ -409,6 +409,7 @@ fn run_job(
         }
         stream.evaluate(frame, &obs, &gt, &c.world, &c.landmarks);
         stream.deliver(frame, &view);
+        stream.log_columns(frame, obs.t_s, &gt);
         view.percepts_from = stream.delivered_from;
         stream.shared_time += t0.elapsed();
 

@@ -13,7 +13,6 @@ use field::{Pose2, angle_diff};
 use localization::{Estimate, Localizer};
 use robot::RobotView;
 use sim::{GroundTruth, Observation};
-use std::fmt::Write as _;
 use std::time::{Duration, Instant};
 
 /// A localizer being fed, with its logs.
@@ -102,22 +101,21 @@ impl Slot {
             });
             return None;
         }
-        self.log(frame, obs.t_s, gt, &est, stream);
+        self.log(obs.t_s, gt, &est, stream);
         self.failed.is_none().then_some(est)
     }
 
     /// The frame's row of `frames.csv` and lines of the TUM files, and `detections.csv`'s
     /// rows of the frame (shared by the job's localizers); a write that fails fails the
     /// slot.
-    fn log(&mut self, frame: u64, t_s: f64, gt: &GroundTruth, est: &Estimate, stream: &Stream) {
-        if let Err(e) = self.try_log(frame, t_s, gt, est, stream) {
+    fn log(&mut self, t_s: f64, gt: &GroundTruth, est: &Estimate, stream: &Stream) {
+        if let Err(e) = self.try_log(t_s, gt, est, stream) {
             self.failed = Some(e);
         }
     }
 
     fn try_log(
         &mut self,
-        frame: u64,
         t_s: f64,
         gt: &GroundTruth,
         est: &Estimate,
@@ -133,14 +131,11 @@ impl Slot {
         self.errors
             .push(t_s, pos_err, theta_err, mirror_err, kidnap)
             .map_err(|e| RunError::output(&self.spill_path(), e))?;
+        // the columns every localizer shares come from the stream, formatted once
         let s = &mut self.row;
         s.clear();
-        let _ = write!(s, "{frame},");
+        s.push_str(&stream.truth_columns);
         for v in [
-            t_s,
-            gt.pose.x,
-            gt.pose.y,
-            gt.pose.theta.to_degrees(),
             est.pose.x,
             est.pose.y,
             est.pose.theta.to_degrees(),
@@ -149,27 +144,14 @@ impl Slot {
         ] {
             fmt_f(s, v);
         }
-        let percepts = stream.fed();
-        let quality = percepts
-            .quality
-            .as_ref()
-            .map(|q| q.class.name())
-            .unwrap_or("");
-        let _ = write!(
-            s,
-            "{quality},{},{},",
-            percepts.landmarks().count(),
-            stream.event
-        );
+        s.push_str(&stream.percept_columns);
         push_fixed(s, mirror_err, 6);
         s.push('\n');
         self.logs.frames(&self.row)?;
         self.logs.detections(&stream.frame_detections)?;
-        self.row.clear();
         self.est_line.clear();
-        tum_line(&mut self.row, t_s, &gt.pose);
         tum_line(&mut self.est_line, t_s, &est.pose);
-        self.logs.tum(&self.row, &self.est_line)
+        self.logs.tum(&stream.truth_tum, &self.est_line)
     }
 
     /// Where the spill of the errors is (for an error message).
@@ -182,7 +164,7 @@ impl Slot {
     }
 }
 
-fn fmt_f(s: &mut String, v: f64) {
+pub(super) fn fmt_f(s: &mut String, v: f64) {
     // fixed precision: the text (and so the digest) depends only on the value
     push_fixed(s, v, 6);
     s.push(',');
@@ -190,7 +172,7 @@ fn fmt_f(s: &mut String, v: f64) {
 
 /// One TUM trajectory line: `t x y z qx qy qz qw`, z = 0, the heading as a rotation about
 /// z (qz = sin(θ/2), qw = cos(θ/2)).
-fn tum_line(out: &mut String, t_s: f64, pose: &Pose2) {
+pub(super) fn tum_line(out: &mut String, t_s: f64, pose: &Pose2) {
     let half = 0.5 * pose.theta;
     // as `"{t_s:.6} {:.9} {:.9} 0 0 0 {:.9} {:.9}\n"` of x, y, qz, qw
     push_fixed(out, t_s, 6);

@@ -60,6 +60,15 @@ pub(super) struct Stream {
     pub event: String,
     /// Frames simulated so far (including the one in progress).
     pub frames: u64,
+    /// This frame's first columns of `frames.csv`, the same in every localizer's: the
+    /// frame, the time and the true pose (`frame,t_s,gt_x,gt_y,gt_theta_deg,`); written
+    /// once per frame by [`Stream::log_columns`] rather than once per localizer.
+    pub truth_columns: String,
+    /// This frame's shared columns after the estimate and its errors: the percepts'
+    /// quality class, their landmark count and the events (`quality,landmarks,event,`).
+    pub percept_columns: String,
+    /// This frame's line of `gt.tum` (every localizer's log gets it).
+    pub truth_tum: String,
     sensor_request: Option<SensorControls>,
 }
 
@@ -86,6 +95,9 @@ impl Stream {
             shared_time: Duration::ZERO,
             event: String::new(),
             frames: 0,
+            truth_columns: String::with_capacity(64),
+            percept_columns: String::with_capacity(64),
+            truth_tum: String::with_capacity(128),
             sensor_request: None,
         }
     }
@@ -225,6 +237,40 @@ impl Stream {
                 self.delivered_from = None;
             }
         }
+    }
+
+    /// This frame's columns and lines of the logs that do not depend on the localizer
+    /// ([`Stream::truth_columns`], [`Stream::percept_columns`], [`Stream::truth_tum`]),
+    /// from the capture time `t_s` and the truth `gt`; after [`Stream::evaluate`] and
+    /// [`Stream::deliver`] (the events, the percepts fed).
+    pub fn log_columns(&mut self, frame: u64, t_s: f64, gt: &GroundTruth) {
+        use std::fmt::Write as _;
+        let s = &mut self.truth_columns;
+        s.clear();
+        let _ = write!(s, "{frame},");
+        for v in [t_s, gt.pose.x, gt.pose.y, gt.pose.theta.to_degrees()] {
+            super::slot::fmt_f(s, v);
+        }
+        let percepts = if self.delay == 0 {
+            &self.percepts
+        } else {
+            &self.delivered
+        };
+        let quality = percepts
+            .quality
+            .as_ref()
+            .map(|q| q.class.name())
+            .unwrap_or("");
+        let s = &mut self.percept_columns;
+        s.clear();
+        let _ = write!(
+            s,
+            "{quality},{},{},",
+            percepts.landmarks().count(),
+            self.event
+        );
+        self.truth_tum.clear();
+        super::slot::tum_line(&mut self.truth_tum, t_s, &gt.pose);
     }
 
     /// The percepts the localizers get this frame.
