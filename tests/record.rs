@@ -148,7 +148,7 @@ fn events_of(frames_csv: &str) -> u64 {
 }
 
 struct Recorded {
-    dir: PathBuf,
+    dir: common::Scratch,
     file: PathBuf,
     out: PathBuf,
     plain: PathBuf,

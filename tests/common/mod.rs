@@ -9,12 +9,44 @@ pub fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_fieldsim"))
 }
 
-/// A fresh scratch directory for one test of one test binary.
-pub fn scratch(binary: &str, name: &str) -> PathBuf {
+/// A fresh scratch directory for one test of one test binary (removed when the test
+/// passes, see [`Scratch`]).
+pub fn scratch(binary: &str, name: &str) -> Scratch {
     let d = std::env::temp_dir().join(format!("fieldsim-{binary}-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
-    d
+    Scratch(d)
+}
+
+/// A scratch directory, removed when the test that made it passes (dropped without a
+/// panic); a failing test leaves it for inspection. Derefs to its path.
+pub struct Scratch(PathBuf);
+
+impl std::ops::Deref for Scratch {
+    type Target = PathBuf;
+    fn deref(&self) -> &PathBuf {
+        &self.0
+    }
+}
+
+impl AsRef<Path> for Scratch {
+    fn as_ref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl AsRef<std::ffi::OsStr> for Scratch {
+    fn as_ref(&self) -> &std::ffi::OsStr {
+        self.0.as_os_str()
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        if !std::thread::panicking() {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
 }
 
 /// A 3 s scenario on the 2007 field with one kidnap at `kidnap_at_s`, written into `dir`.
