@@ -9,8 +9,11 @@
 //! without percepts, with percepts at range 0 (standing on a landmark), with contradictory
 //! percepts and after huge odometry jumps.
 
+mod common;
+
 use camera::SensorControls;
 use camera::{CameraModel, CameraPreset, Frame, HeadJoints};
+use common::Scratch;
 use field::{FieldMap, Pose2, RobotSpec};
 use fieldsim::scenario::{load, load_str};
 use proptest::prelude::*;
@@ -21,46 +24,10 @@ use render::{FrameEffects, Renderer, Scene};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-/// A fresh scratch directory for one test (removed when the test passes, see [`Scratch`]).
+/// A fresh scratch directory for one test (removed when the test passes, see
+/// [`Scratch`]).
 fn scratch(name: &str) -> Scratch {
-    let d = std::env::temp_dir().join(format!(
-        "fieldsim-reliability-{}-{name}",
-        std::process::id()
-    ));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    Scratch(d)
-}
-
-/// A scratch directory, removed when the test that made it passes (dropped without a
-/// panic); a failing test leaves it for inspection. Derefs to its path.
-struct Scratch(PathBuf);
-
-impl std::ops::Deref for Scratch {
-    type Target = PathBuf;
-    fn deref(&self) -> &PathBuf {
-        &self.0
-    }
-}
-
-impl AsRef<Path> for Scratch {
-    fn as_ref(&self) -> &Path {
-        &self.0
-    }
-}
-
-impl AsRef<std::ffi::OsStr> for Scratch {
-    fn as_ref(&self) -> &std::ffi::OsStr {
-        self.0.as_os_str()
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        if !std::thread::panicking() {
-            let _ = std::fs::remove_dir_all(&self.0);
-        }
-    }
+    common::scratch("reliability", name)
 }
 
 /// Runs `fieldsim run <scenario> --out <out>` and checks the bad-input contract: exit
