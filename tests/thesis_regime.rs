@@ -66,19 +66,12 @@ fn every_thesis_file_loads_in_the_thesis_regime() {
             "{}: odometry {o:?}",
             f.display()
         );
-        for loc in [
-            "vision",
-            "ekf",
-            "ukf-mht",
-            "markov",
-            "iqe-markov",
-            "markov-ga-grid",
-            "mcl",
-            "mcl-reinit",
-            "mcl-restarts",
-            "augmented-mcl",
-            "sensor-resetting",
-        ] {
+        // every registered localizer that reads percepts (all but dead reckoning), so a
+        // localizer registered later is held to the regime too
+        for loc in localization::names()
+            .into_iter()
+            .filter(|n| *n != "odometry")
+        {
             assert_eq!(
                 param(&s, loc, "sensor_model").as_deref(),
                 Some("range-only"),
