@@ -5,7 +5,8 @@
 # (scripts/calib_compare.sh), the thesis regime (scripts/thesis_regime.sh) and the GA
 # experiments, Tables 6.1-6.9 (scripts/ga_experiments.sh). The image-quality sweep
 # (`cargo run --release --locked --example iqe_sweep`, ~7 min) is not included: pass
-# IQE=1 to add it.
+# IQE=1 to add it. Nor is the whole-suite table of every localizer (scripts/loc_suite.sh,
+# ~17 min): pass SUITE=1 to add it.
 #
 # Usage: scripts/rerun_tables.sh [OUT_DIR]     (default out/tables; ~8 min on 2 quiet cores)
 # SEEDS as the scripts take it (default 10). A failing script is reported and the others
@@ -35,6 +36,9 @@ one regime scripts/thesis_regime.sh "$out/regime"
 one ga sh scripts/ga_experiments.sh
 if [ "${IQE:-0}" = 1 ]; then
     one iqe cargo run --release --locked -q --example iqe_sweep
+fi
+if [ "${SUITE:-0}" = 1 ]; then
+    one suite scripts/loc_suite.sh "$out/suite"
 fi
 if [ ${#failed[@]} -gt 0 ]; then
     echo "failed: ${failed[*]}"
