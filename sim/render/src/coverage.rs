@@ -22,6 +22,9 @@ pub(super) struct Coverage {
     acc: Vec<f32>,
     /// Per row, the cells `span.0..span.1` edges wrote into (empty: none).
     span: Vec<(usize, usize)>,
+    /// Per row, the bytes `written.0..written.1` of the output the last
+    /// [`finish`](Self::finish) wrote (outside them the output row is zero).
+    written: Vec<(usize, usize)>,
     poly: Vec<DVec2>,
     tmp: Vec<DVec2>,
 }
@@ -34,6 +37,7 @@ impl Coverage {
             h,
             acc: vec![0.0; (w + 2) * h],
             span: vec![(usize::MAX, 0); h],
+            written: vec![(0, 0); h],
             poly: Vec::with_capacity(16),
             tmp: Vec::with_capacity(16),
         }
@@ -135,33 +139,62 @@ impl Coverage {
 
     /// Writes the coverage as bytes (0 = none, 255 = all) into `out` (`w × h`, row-major)
     /// and empties the accumulation for the next frame. Rows nothing touched are zero.
+    ///
+    /// `out` must be the buffer the previous call wrote (or all zero): only the bytes this
+    /// call or the last one wrote are stored (the rest of `out` is zero already), so a frame
+    /// costs what its lines cover, not the whole mask.
     pub fn finish(&mut self, out: &mut [u8]) {
         let (w, stride) = (self.w, self.w + 2);
-        out.fill(0);
-        for (y, span) in self.span.iter_mut().enumerate() {
+        for (y, (span, written)) in self.span.iter_mut().zip(&mut self.written).enumerate() {
             // left of the first cell written the sum is 0; right of the last, back to 0
             // (within rounding) for polygons inside the image
             let (s0, s1) = (span.0.min(stride), span.1.min(stride));
             *span = (usize::MAX, 0);
+            let out_row = &mut out[y * w..(y + 1) * w];
+            let (p0, p1) = std::mem::take(written);
             if s0 >= s1 {
+                out_row[p0..p1].fill(0);
                 continue;
             }
             let row = &mut self.acc[y * stride..(y + 1) * stride];
             let (a, b) = (s0.min(w), s1.min(w));
+            // last frame's bytes outside this one's: back to zero
+            out_row[p0.min(a)..p1.min(a)].fill(0);
+            out_row[p0.max(b)..p1.max(b)].fill(0);
+            *written = (a, b);
             // the running sum in place (serial), then the bytes (vectorised)
             let mut sum = 0.0f32;
             for c in &mut row[a..b] {
                 sum += *c;
                 *c = sum;
             }
-            for (o, c) in out[y * w + a..y * w + b].iter_mut().zip(&row[a..b]) {
-                let v = c.abs();
-                let v = if v < 1.0 { v } else { 1.0 };
-                *o = (v * 255.0 + 0.5) as u8;
+            for (o, &c) in out_row[a..b].iter_mut().zip(&row[a..b]) {
+                *o = coverage_byte(c);
             }
             row[s0..s1].fill(0.0);
         }
     }
+}
+
+/// A running coverage sum as a byte: `|c|` clamped to 1, times 255, rounded half up, i.e.
+/// `(v · 255 + 0.5) as u8`. That value `x` lies in `[0.5, 255.5]` (the clamp takes NaN to
+/// 1), where [`floor_small`] truncates it as `as u8` does, in lanes the compiler vectorises.
+#[inline(always)]
+fn coverage_byte(c: f32) -> u8 {
+    let v = c.abs();
+    let v = if v < 1.0 { v } else { 1.0 };
+    floor_small(v * 255.0 + 0.5)
+}
+
+/// `x as u8` for `x` in `[0, 256)`, without the saturating
+/// conversion (which the compiler does one lane at a time): `x + 2²³` rounds `x` to the
+/// nearest integer in the low mantissa bits (exactly: the sum's spacing is 1), and one is
+/// taken off where that rounded up. `floor_small_is_the_saturating_cast` checks every
+/// `f32` in `[0.5, 255.5]`.
+#[inline(always)]
+fn floor_small(x: f32) -> u8 {
+    let r = (x + 8_388_608.0).to_bits() as i32 - 0x4b00_0000;
+    (r - i32::from(r as f32 > x)) as u8
 }
 
 #[cfg(test)]
@@ -196,6 +229,56 @@ mod tests {
                 let col: f64 = (0..12).map(|r| c[r * 32 + u]).sum();
                 assert!((col - 0.1).abs() < 0.03, "column {u}: {col}");
             }
+        }
+    }
+
+    /// The truncation equals the saturating `as u8` for every `f32` in `[0.5, 255.5]`,
+    /// the range of `v · 255 + 0.5` for `v` in `[0, 1]`; and the whole byte conversion
+    /// equals the former one on a sample of sums (either sign, beyond 1, NaN, infinities).
+    #[test]
+    fn floor_small_is_the_saturating_cast() {
+        for bits in 0.5f32.to_bits()..=255.5f32.to_bits() {
+            let x = f32::from_bits(bits);
+            assert_eq!(floor_small(x), x as u8, "{x:e}");
+        }
+        let reference = |c: f32| {
+            let v = c.abs();
+            let v = if v < 1.0 { v } else { 1.0 };
+            (v * 255.0 + 0.5) as u8
+        };
+        let one = 1.0f32.to_bits();
+        let sums = (0..=one).step_by(97).chain([one + 1, 2.0f32.to_bits()]);
+        for c in sums.map(f32::from_bits).chain([f32::INFINITY, f32::NAN]) {
+            for c in [c, -c] {
+                assert_eq!(coverage_byte(c), reference(c), "{c:e}");
+            }
+        }
+    }
+
+    /// Frames that cover different pixels: each frame's mask equals a fresh one's (the
+    /// bytes a former frame wrote and this one does not are zero again).
+    #[test]
+    fn a_reused_mask_equals_a_fresh_one() {
+        let frames: [&[DVec2]; 4] = [
+            &[v(1.0, 1.0), v(30.0, 2.0), v(30.0, 9.0), v(1.0, 8.0)],
+            &[v(10.0, 3.0), v(12.5, 3.0), v(12.5, 5.5), v(10.0, 5.5)],
+            &[],
+            &[v(-5.0, 6.0), v(40.0, 6.3), v(40.0, 6.5), v(-5.0, 6.2)],
+        ];
+        let mut reused = Coverage::new(32, 12);
+        let mut out = vec![0u8; 32 * 12];
+        for (i, poly) in frames.iter().enumerate() {
+            if !poly.is_empty() {
+                reused.add(poly);
+            }
+            reused.finish(&mut out);
+            let mut fresh = Coverage::new(32, 12);
+            if !poly.is_empty() {
+                fresh.add(poly);
+            }
+            let mut want = vec![0u8; 32 * 12];
+            fresh.finish(&mut want);
+            assert_eq!(out, want, "frame {i}");
         }
     }
 

@@ -437,6 +437,12 @@ impl<'a> Projector<'a> {
 /// dropped.
 pub(super) fn clip_near(input: &[DVec3], out: &mut Vec<DVec3>) {
     out.clear();
+    // every vertex in front of the plane (and finite): the clip keeps them all, in order,
+    // and creates none
+    if input.iter().all(|a| a.z >= NEAR_PLANE_M && a.is_finite()) {
+        out.extend_from_slice(input);
+        return;
+    }
     let n = input.len();
     for i in 0..n {
         let a = input[i];
@@ -469,6 +475,17 @@ fn clip_rect(poly: &mut Vec<DVec2>, tmp: &mut Vec<DVec2>, w: f64, h: f64) {
 /// scratch); fewer than three points left: empty. Shared by the id polygons
 /// ([`clip_rect`]) and the line coverage (`coverage.rs`).
 pub(crate) fn clip_to(poly: &mut Vec<DVec2>, tmp: &mut Vec<DVec2>, x: [f64; 2], y: [f64; 2]) {
+    // every point inside the rectangle: each of the four passes keeps them all, in order,
+    // and creates none (a NaN coordinate is outside every limit and goes the long way)
+    if poly
+        .iter()
+        .all(|p| p.x >= x[0] && p.x <= x[1] && p.y >= y[0] && p.y <= y[1])
+    {
+        if poly.len() < 3 {
+            poly.clear();
+        }
+        return;
+    }
     // (axis, limit, keep >= limit?)
     for (axis, lim, ge) in [
         (0, x[0], true),
