@@ -363,6 +363,13 @@ fn reduce_chunks<const K: usize>(
     acc
 }
 
+/// The widest level [`vectorized`] may use on this thread (for kernels that pick their
+/// own instructions).
+#[inline(always)]
+pub(crate) fn widest_level() -> Level {
+    widest()
+}
+
 /// The widest level [`vectorized`] may use on this thread.
 #[inline(always)]
 fn widest() -> Level {

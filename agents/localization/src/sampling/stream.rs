@@ -46,6 +46,9 @@ const ZIG_V: f64 = 0.004_928_673_233_99;
 pub(crate) struct Zig {
     pub x: [f64; LAYERS + 1],
     pub f: [f64; LAYERS + 1],
+    /// `(x[i], x[i + 1])`: a layer's width and the next one's, the two values the
+    /// rectangle test reads, side by side (one 16-byte load).
+    pub pairs: [[f64; 2]; LAYERS],
 }
 
 fn pdf(x: f64) -> f64 {
@@ -67,7 +70,8 @@ pub(crate) fn zig() -> &'static Zig {
         for (fi, &xi) in f.iter_mut().zip(&x) {
             *fi = pdf(xi);
         }
-        Zig { x, f }
+        let pairs = std::array::from_fn(|i| [x[i], x[i + 1]]);
+        Zig { x, f, pairs }
     })
 }
 
@@ -233,7 +237,7 @@ impl Stream {
     /// differs.
     pub fn fill_normal(&mut self, out: &mut [f64]) {
         let zig = self.zig;
-        let mut missed = [0u8; BLOCK];
+        let mut missed = [0u64; BLOCK / 64];
         let mut done = 0;
         while done < out.len() {
             if self.pos >= BLOCK {
@@ -244,34 +248,18 @@ impl Stream {
             self.pos += take;
             let words = &self.buf[first..first + take];
             let dst = &mut out[done..done + take];
-            let flags = &mut missed[..take];
-            let any = crate::fastmath::vectorized(
-                #[inline(always)]
-                || rectangle_tries(zig, words, dst, flags),
-            );
+            let flags = &mut missed[..take.div_ceil(64)];
+            let any = rectangle_tries(zig, words, dst, flags);
             if any {
-                // eight flags per 64-bit word (about one try in 80 misses): each set byte
-                // is one miss, visited in ascending order (the fresh words go to the
-                // misses in output order)
-                let flags = &missed[..take];
-                let mut chunks = flags.chunks_exact(8);
-                let mut base = 0;
-                for chunk in &mut chunks {
-                    let mut word = u64::from_le_bytes(chunk.try_into().unwrap_or([0; 8]));
+                // one flag bit per try (about one try in 80 misses), visited in ascending
+                // order (the fresh words go to the misses in output order)
+                for (base, &flags) in (0..).step_by(64).zip(&missed[..take.div_ceil(64)]) {
+                    let mut word = flags;
                     while word != 0 {
-                        let k = base + (word.trailing_zeros() / 8) as usize;
+                        let k = base + word.trailing_zeros() as usize;
                         let (i, u) = layer_and_u(self.buf[first + k]);
                         out[done + k] = self.normal_slow(i, u, out[done + k]);
-                        // each flag byte is 0 or 1: this clears the lowest miss
                         word &= word - 1;
-                    }
-                    base += 8;
-                }
-                for (k, &m) in chunks.remainder().iter().enumerate() {
-                    if m != 0 {
-                        let k = base + k;
-                        let (i, u) = layer_and_u(self.buf[first + k]);
-                        out[done + k] = self.normal_slow(i, u, out[done + k]);
                     }
                 }
             }
@@ -296,21 +284,101 @@ fn layer_and_u(bits: u32) -> (usize, f64) {
     (i, u)
 }
 
-/// The first try of the Ziggurat for each word: `dst[k] = u·Xᵢ` from `words[k]`, and
-/// `missed[k] = 1` where the try fell outside its layer's rectangle (to be redone), else
-/// 0; true when any try missed. Branch-free (table loads become gathers where the vector
-/// unit has them).
+/// The first try of the Ziggurat for each word: `dst[k] = u·Xᵢ` from `words[k]`, and bit
+/// `k mod 64` of `missed[k / 64]` set where the try fell outside its layer's rectangle
+/// (to be redone), else clear; true when any try missed. With AVX2 four tries at a time
+/// in vector registers ([`rectangle_tries_avx2`]), else [`rectangle_tries_portable`]:
+/// the same multiplication and comparison, so the same values and flags.
+#[inline]
+fn rectangle_tries(zig: &Zig, words: &[u32], dst: &mut [f64], missed: &mut [u64]) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if crate::fastmath::widest_level() >= crate::fastmath::Level::V3
+        && let Some(simd) = pulp::x86::V3::try_new()
+    {
+        return simd.vectorize(
+            #[inline(always)]
+            || rectangle_tries_avx2(simd, zig, words, dst, missed),
+        );
+    }
+    rectangle_tries_portable(zig, words, dst, missed)
+}
+
+/// [`rectangle_tries`] one try at a time (the reference the vector form is tested on,
+/// and the path without AVX2).
 #[inline(always)]
-fn rectangle_tries(zig: &Zig, words: &[u32], dst: &mut [f64], missed: &mut [u8]) -> bool {
+fn rectangle_tries_portable(zig: &Zig, words: &[u32], dst: &mut [f64], missed: &mut [u64]) -> bool {
     let n = dst.len();
-    let (words, missed) = (&words[..n], &mut missed[..n]);
-    let mut any = 0u8;
+    let (words, missed) = (&words[..n], &mut missed[..n.div_ceil(64)]);
+    missed.fill(0);
+    let mut any = 0u64;
     for k in 0..n {
         let (i, u) = layer_and_u(words[k]);
         let x = u * zig.x[i];
         dst[k] = x;
-        let m = u8::from(crate::fastmath::not_below(x.abs(), zig.x[i + 1]));
-        missed[k] = m;
+        let m = u64::from(crate::fastmath::not_below(x.abs(), zig.x[i + 1]));
+        missed[k / 64] |= m << (k % 64);
+        any |= m;
+    }
+    any != 0
+}
+
+/// [`rectangle_tries`] with AVX2, four tries per step: `u` built in the vector registers
+/// from the words' high 24 bits ([`layer_and_u`]'s bit pattern), each layer's `(Xᵢ,
+/// Xᵢ₊₁)` read as one 16-byte pair ([`Zig::pairs`]) and the four pairs regrouped into
+/// the four `Xᵢ` and the four `Xᵢ₊₁` by two unpacks (the compiler's own vector form read
+/// the two tables one `f64` at a time, eight loads and six shuffles per four tries),
+/// the comparison's four flags taken with one mask move. The tail (fewer than four)
+/// runs as the portable form.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn rectangle_tries_avx2(
+    simd: pulp::x86::V3,
+    zig: &Zig,
+    words: &[u32],
+    dst: &mut [f64],
+    missed: &mut [u64],
+) -> bool {
+    use core::arch::x86_64::{__m128d, __m128i, __m256d, _CMP_NLT_UQ};
+    let n = dst.len();
+    let (words, missed) = (&words[..n], &mut missed[..n.div_ceil(64)]);
+    missed.fill(0);
+    let (avx, avx2, sse2) = (simd.avx, simd.avx2, simd.sse2);
+    let two = avx._mm256_set1_epi64x(0x4000_0000_0000_0000);
+    let three = avx._mm256_set1_pd(3.0);
+    let abs = avx._mm256_castsi256_pd(avx._mm256_set1_epi64x(0x7fff_ffff_ffff_ffff));
+    let mut any = 0u64;
+    let whole = n - n % 4;
+    let (wq, _) = words[..whole].as_chunks::<4>();
+    let (dq, _) = dst[..whole].as_chunks_mut::<4>();
+    // sixteen steps of four tries fill one flag word, kept in a register meanwhile
+    for (flags, (wg, dg)) in missed.iter_mut().zip(wq.chunks(16).zip(dq.chunks_mut(16))) {
+        let mut bits = 0u64;
+        for (j, (w4, d4)) in wg.iter().zip(dg.iter_mut()).enumerate() {
+            // u = f64::from_bits((bits >> 8) << 28 | 2.0's bits) − 3 (layer_and_u)
+            let wv: __m128i = pulp::cast(*w4);
+            let wide = avx2._mm256_cvtepu32_epi64(sse2._mm_srli_epi32::<8>(wv));
+            let ub = avx2._mm256_or_si256(avx2._mm256_slli_epi64::<28>(wide), two);
+            let u = avx._mm256_sub_pd(avx._mm256_castsi256_pd(ub), three);
+            let pair = |k: usize| -> __m128d { pulp::cast(zig.pairs[(w4[k] & 0xff) as usize]) };
+            let lo = |k: usize| avx._mm256_castpd128_pd256(pair(k));
+            let a = avx._mm256_insertf128_pd::<1>(lo(0), pair(2));
+            let b = avx._mm256_insertf128_pd::<1>(lo(1), pair(3));
+            let xi = avx._mm256_unpacklo_pd(a, b);
+            let next = avx._mm256_unpackhi_pd(a, b);
+            let x = avx._mm256_mul_pd(u, xi);
+            *d4 = pulp::cast::<__m256d, [f64; 4]>(x);
+            let miss = avx._mm256_cmp_pd::<_CMP_NLT_UQ>(avx._mm256_and_pd(x, abs), next);
+            bits |= (avx._mm256_movemask_pd(miss) as u64) << (4 * j);
+        }
+        *flags = bits;
+        any |= bits;
+    }
+    for k in whole..n {
+        let (i, u) = layer_and_u(words[k]);
+        let x = u * zig.x[i];
+        dst[k] = x;
+        let m = u64::from(crate::fastmath::not_below(x.abs(), zig.x[i + 1]));
+        missed[k / 64] |= m << (k % 64);
         any |= m;
     }
     any != 0
@@ -385,6 +453,39 @@ mod tests {
         // the tail beyond R is reached, with about its probability (2·(1 − Φ(R)) ≈ 2.6e-4)
         let tail = v.iter().filter(|x| x.abs() > ZIG_R).count() as f64 / n as f64;
         assert!((tail - 2.58e-4).abs() < 0.4e-4, "tail share {tail}");
+    }
+
+    #[test]
+    fn vector_rectangle_tries_are_the_portable_ones() {
+        // every length up to a block and a half's worth of flag words, on generator words
+        // and on words built to hit every layer's edges (u = ±1 and near 0)
+        let z = zig();
+        let mut s = Stream::new([9; 32]);
+        let mut words: Vec<u32> = (0..BLOCK).map(|_| s.word32()).collect();
+        for (k, w) in words.iter_mut().enumerate().take(3 * 256) {
+            let hi = [0u32, 0x00ff_ffff, 0x0080_0000, 0x007f_ffff][k / 256 % 4];
+            *w = hi << 8 | (k % 256) as u32;
+        }
+        for n in (0..=BLOCK).filter(|n| n % 7 == 0 || *n < 70 || n % 64 < 5) {
+            let (mut d0, mut d1) = (vec![0.0; n], vec![1.0; n]);
+            let (mut m0, mut m1) = ([0u64; BLOCK / 64], [u64::MAX; BLOCK / 64]);
+            let k = n.div_ceil(64);
+            let a0 = rectangle_tries_portable(z, &words[..n], &mut d0, &mut m0[..k]);
+            let a1 = rectangle_tries(z, &words[..n], &mut d1, &mut m1[..k]);
+            assert_eq!(a0, a1, "n = {n}");
+            assert_eq!(m0[..k], m1[..k], "n = {n}");
+            assert!(
+                d0.iter().zip(&d1).all(|(a, b)| a.to_bits() == b.to_bits()),
+                "n = {n}"
+            );
+            // the flags are the misses of Stream::normal's rectangle test
+            for (i, &w) in words[..n].iter().enumerate() {
+                let (l, u) = layer_and_u(w);
+                let miss = !((u * z.x[l]).abs() < z.x[l + 1]);
+                assert_eq!(m0[i / 64] >> (i % 64) & 1 == 1, miss, "n = {n}, try {i}");
+            }
+            words.rotate_left(13);
+        }
     }
 
     #[test]
