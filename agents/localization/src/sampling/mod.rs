@@ -88,6 +88,49 @@ pub(crate) const REGISTRATIONS: &[Registration] = &[
 /// `exp(-x/2)` for `x` above this is below 4e-18: the match is treated as 0.
 const GATE_SQ: f64 = 80.0;
 
+/// One percept's matches `m(i)` into the poses' likelihoods and fits: `lᵢ ← lᵢ·(floor +
+/// qf·m)`, `fᵢ ← fᵢ + q·m`; `FIRST` (the frame's first percept) from `lᵢ = 1`, `fᵢ = 0`
+/// (the same operations on those values, so the same bits as filling them first);
+/// `LAST` (the frame's last percept): the fit then divided by the frame's percept count
+/// `n_obs`, in the same pass (the divisions overlap the rest of it instead of running
+/// alone).
+#[inline(always)]
+fn fold_match<const FIRST: bool, const LAST: bool>(
+    lik: &mut [f64],
+    fit: &mut [f64],
+    (floor, qf, q): (f64, f64, f64),
+    n_obs: f64,
+    m: impl Fn(usize) -> f64,
+) {
+    let n = lik.len();
+    let fit = &mut fit[..n];
+    for i in 0..n {
+        let m = m(i);
+        let (l0, f0) = if FIRST { (1.0, 0.0) } else { (lik[i], fit[i]) };
+        lik[i] = l0 * (floor + qf * m);
+        let f = f0 + q * m;
+        fit[i] = if LAST { f / n_obs } else { f };
+    }
+}
+
+/// [`fold_match`] for percept `oi` of `k` (its `FIRST` and `LAST` from them).
+#[inline(always)]
+fn fold_match_at(
+    (oi, k): (usize, usize),
+    lik: &mut [f64],
+    fit: &mut [f64],
+    c: (f64, f64, f64),
+    m: impl Fn(usize) -> f64,
+) {
+    let kf = k as f64;
+    match (oi == 0, oi + 1 == k) {
+        (true, true) => fold_match::<true, true>(lik, fit, c, kf, m),
+        (true, false) => fold_match::<true, false>(lik, fit, c, kf, m),
+        (false, true) => fold_match::<false, true>(lik, fit, c, kf, m),
+        (false, false) => fold_match::<false, false>(lik, fit, c, kf, m),
+    }
+}
+
 /// One landmark percept, prepared.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Obs {
@@ -303,16 +346,30 @@ impl Scan {
             *s32 = s as f32;
         }
         let (cf, sf) = (&*cf, &*sf);
-        lik.fill(1.0);
-        fit.fill(0.0);
         if self.obs.is_empty() {
+            lik.fill(1.0);
+            fit.fill(0.0);
             return;
         }
         let floor = self.model.outlier;
-        for o in &self.obs {
+        let n_obs = self.obs.len();
+        for (oi, o) in self.obs.iter().enumerate() {
             let qf = (1.0 - floor) * o.q;
             let cands = &self.cand[o.first..o.end];
-            if let [([lx, ly], _)] = *cands {
+            if let [([lx, ly], _)] = *cands
+                && !self.model.range_only
+            {
+                // one candidate: where no pose needs the scalar path, its matches go
+                // straight from the single-precision column into the likelihood and fit
+                let slow = self.match_passes(o, lx, ly, xs, ys, [cf, sf], work);
+                let m32 = &work[n..2 * n];
+                if !slow {
+                    let m = |i: usize| m32[i] as f64;
+                    fold_match_at((oi, n_obs), lik, fit, (floor, qf, o.q), m);
+                    continue;
+                }
+                self.finish_column(o, lx, ly, xs, ys, cs, ss, m32, best);
+            } else if let [([lx, ly], _)] = *cands {
                 self.match_column(o, lx, ly, xs, ys, cs, ss, [cf, sf], best, work);
             } else {
                 best.fill(0.0);
@@ -328,14 +385,8 @@ impl Scan {
                     best.copy_from_slice(out);
                 }
             }
-            for ((l, f), &m) in lik.iter_mut().zip(fit.iter_mut()).zip(best.iter()) {
-                *l *= floor + qf * m;
-                *f += o.q * m;
-            }
-        }
-        let n_obs = self.obs.len() as f64;
-        for f in fit.iter_mut() {
-            *f /= n_obs;
+            let best = &*best;
+            fold_match_at((oi, n_obs), lik, fit, (floor, qf, o.q), |i| best[i]);
         }
     }
 
@@ -376,6 +427,27 @@ impl Scan {
             }
             return;
         }
+        self.match_passes(o, lx, ly, xs, ys, [cf, sf], work);
+        self.finish_column(o, lx, ly, xs, ys, cs, ss, &work[n..2 * n], out);
+    }
+
+    /// The vector passes of [`Scan::match_column`] (not range-only): the matches of
+    /// percept `o` against the candidate at `(lx, ly)` in single precision into
+    /// `work[n..2n]` (NaN where the scalar path decides); true when some pose needs it.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn match_passes(
+        &self,
+        o: &Obs,
+        lx: f64,
+        ly: f64,
+        xs: &[f64],
+        ys: &[f64],
+        [cf, sf]: [&[f32]; 2],
+        work: &mut [f32],
+    ) -> bool {
+        let n = xs.len();
+        let (xs, ys) = (&xs[..n], &ys[..n]);
         // single precision from here on (eight lanes per AVX2 vector instead of four):
         // the offsets to the landmark are taken in double precision first, so positions
         // of a few metres keep their micrometres; the match's relative error stays below
@@ -384,10 +456,10 @@ impl Scan {
         let (range, inv_sr, cb, sb) = (one(o.range), one(o.inv_sr), one(o.cb), one(o.sb));
         let inv_sb2 = one(self.inv_sb * self.inv_sb);
         let gate = GATE_SQ as f32;
-        let (dxf, rest) = work.split_at_mut(n);
-        let (dyf, rest) = rest.split_at_mut(n);
-        let (tf, rest) = rest.split_at_mut(n);
-        let qf = &mut rest[..n];
+        let (tf, rest) = work.split_at_mut(n);
+        let (qf, rest) = rest.split_at_mut(n);
+        let (dxf, rest) = rest.split_at_mut(n);
+        let dyf = &mut rest[..n];
         let (cf, sf) = (&cf[..n], &sf[..n]);
         for i in 0..n {
             dxf[i] = (lx - xs[i]) as f32;
@@ -432,7 +504,7 @@ impl Scan {
                 f32::INFINITY
             };
         }
-        // its Gaussian, back in double precision
+        // its Gaussian (in double precision where it is used)
         for q in qf.iter_mut() {
             let g = crate::fastmath::exp_neg_half_f32(q.min(79.0));
             *q = if *q < gate {
@@ -443,8 +515,32 @@ impl Scan {
                 0.0
             };
         }
-        for (m, &q) in out.iter_mut().zip(qf.iter()) {
+        slow
+    }
+
+    /// The end of [`Scan::match_column`]: the single-precision matches `m32` (from
+    /// [`Scan::match_passes`]) into `out` in double precision, and the scalar path where
+    /// they are NaN.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn finish_column(
+        &self,
+        o: &Obs,
+        lx: f64,
+        ly: f64,
+        xs: &[f64],
+        ys: &[f64],
+        cs: &[f64],
+        ss: &[f64],
+        m32: &[f32],
+        out: &mut [f64],
+    ) {
+        let n = out.len();
+        let (xs, ys, cs, ss, m32) = (&xs[..n], &ys[..n], &cs[..n], &ss[..n], &m32[..n]);
+        let mut slow = false;
+        for (m, &q) in out.iter_mut().zip(m32) {
             *m = q as f64;
+            slow |= q.is_nan();
         }
         if slow {
             for i in 0..n {
@@ -492,6 +588,99 @@ mod tests {
                 "{got} vs {want}"
             );
             assert!((0.0..=1.0).contains(&fit));
+        }
+    }
+
+    /// [`Scan::eval_batch`] as it was before its passes were folded together: every
+    /// percept's matches into a column (the best over its candidates), then the
+    /// likelihood and fit from a filled 1 and 0, then the fits divided by the count.
+    fn eval_batch_separate(
+        scan: &Scan,
+        xs: &[f64],
+        ys: &[f64],
+        cs: &[f64],
+        ss: &[f64],
+    ) -> (Vec<f64>, Vec<f64>) {
+        let n = xs.len();
+        let (mut lik, mut fit) = (vec![1.0; n], vec![0.0; n]);
+        let cf: Vec<f32> = cs.iter().map(|&c| c as f32).collect();
+        let sf: Vec<f32> = ss.iter().map(|&s| s as f32).collect();
+        let (mut best, mut tmp, mut work) = (vec![0.0; n], vec![0.0; n], vec![0.0f32; 4 * n]);
+        let floor = scan.model.outlier;
+        for o in &scan.obs {
+            let qf = (1.0 - floor) * o.q;
+            best.fill(0.0);
+            for &([lx, ly], _) in &scan.cand[o.first..o.end] {
+                scan.match_column(o, lx, ly, xs, ys, cs, ss, [&cf, &sf], &mut tmp, &mut work);
+                for (b, &m) in best.iter_mut().zip(&tmp) {
+                    *b = if m > *b { m } else { *b };
+                }
+            }
+            if o.end - o.first == 1 {
+                // one candidate: its column as it is (no max with 0, which drops NaN)
+                best.copy_from_slice(&tmp);
+            }
+            for ((l, f), &m) in lik.iter_mut().zip(fit.iter_mut()).zip(&best) {
+                *l *= floor + qf * m;
+                *f += o.q * m;
+            }
+        }
+        let k = scan.obs.len() as f64;
+        if !scan.obs.is_empty() {
+            for f in fit.iter_mut() {
+                *f /= k;
+            }
+        }
+        (lik, fit)
+    }
+
+    #[test]
+    fn folded_batch_evaluation_is_the_separate_passes_bit_for_bit() {
+        let f = FieldMap::four_legged_2007();
+        let lm = f.landmarks();
+        let truth = Pose2::new(-0.7, 0.9, -2.2);
+        // poses near the truth (no scalar path), and everywhere (the scalar path too)
+        for (spread, frames) in [(0.05, 0..5), (3.0, 5..10)] {
+            for k in frames {
+                let mut ps = Percepts::default();
+                for (i, l) in lm.iter().enumerate().filter(|(i, _)| (i + k) % 3 != 0) {
+                    let (r, b) = truth.range_bearing_to(l.position);
+                    ps.items.push(Percept {
+                        quality: 0.5 + 0.1 * (i % 4) as f64,
+                        // some identified (one candidate), some ambiguous (several)
+                        ..Percept::of_landmark(l, r * 1.02, b + 0.01, (i + k) % 2 == 0)
+                    });
+                }
+                ps.items.truncate(1 + k % 4);
+                let mut scan = Scan::new(SensorModel::default());
+                scan.load(&ps, &lm);
+                let n = 203;
+                let poses: Vec<Pose2> = (0..n)
+                    .map(|j| {
+                        let a = (j * 7 + k) as f64 * 0.61;
+                        let c = if spread < 1.0 { 0.1 } else { 3.0 };
+                        Pose2::new(
+                            truth.x + spread * libm::sin(a),
+                            truth.y + spread * libm::cos(1.7 * a),
+                            truth.theta + c * libm::sin(0.3 * a),
+                        )
+                    })
+                    .collect();
+                let xs: Vec<f64> = poses.iter().map(|p| p.x).collect();
+                let ys: Vec<f64> = poses.iter().map(|p| p.y).collect();
+                let cs: Vec<f64> = poses.iter().map(|p| libm::cos(p.theta)).collect();
+                let ss: Vec<f64> = poses.iter().map(|p| libm::sin(p.theta)).collect();
+                let (want_l, want_f) =
+                    crate::fastmath::vectorized(|| eval_batch_separate(&scan, &xs, &ys, &cs, &ss));
+                let (mut lik, mut fit) = (vec![0.5; n], vec![0.5; n]);
+                let (mut b, mut t, mut fs) = (vec![0.0; n], vec![0.0; 2 * n], vec![0.0f32; 6 * n]);
+                scan.eval_batch(
+                    &xs, &ys, &cs, &ss, &mut lik, &mut fit, &mut b, &mut t, &mut fs,
+                );
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&lik), bits(&want_l), "frame {k}: likelihoods");
+                assert_eq!(bits(&fit), bits(&want_f), "frame {k}: fits");
+            }
         }
     }
 
