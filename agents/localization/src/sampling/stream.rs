@@ -481,7 +481,7 @@ mod tests {
             // the flags are the misses of Stream::normal's rectangle test
             for (i, &w) in words[..n].iter().enumerate() {
                 let (l, u) = layer_and_u(w);
-                let miss = !((u * z.x[l]).abs() < z.x[l + 1]);
+                let miss = crate::fastmath::not_below((u * z.x[l]).abs(), z.x[l + 1]);
                 assert_eq!(m0[i / 64] >> (i % 64) & 1 == 1, miss, "n = {n}, try {i}");
             }
             words.rotate_left(13);
