@@ -471,6 +471,38 @@ fn clip_rect(poly: &mut Vec<DVec2>, tmp: &mut Vec<DVec2>, w: f64, h: f64) {
     );
 }
 
+/// One Sutherland–Hodgman pass of [`clip_to`]: the points of `poly` on the kept side of
+/// the line `x = lim` (`Y`: `y = lim`), kept where `c >= lim` if `GE` else `c <= lim`, into
+/// `tmp`, with the crossing points on the line (exactly on it in the clipped coordinate).
+#[inline(always)]
+fn clip_pass<const Y: bool, const GE: bool>(poly: &[DVec2], tmp: &mut Vec<DVec2>, lim: f64) {
+    tmp.clear();
+    let coord = |p: DVec2| if Y { p.y } else { p.x };
+    let inside = |p: DVec2| {
+        if GE { coord(p) >= lim } else { coord(p) <= lim }
+    };
+    let n = poly.len();
+    for i in 0..n {
+        let a = poly[i];
+        let b = poly[if i + 1 == n { 0 } else { i + 1 }];
+        let (ia, ib) = (inside(a), inside(b));
+        if ia {
+            tmp.push(a);
+        }
+        if ia != ib {
+            let (ca, cb) = (coord(a), coord(b));
+            let t = (lim - ca) / (cb - ca);
+            let mut p = a + (b - a) * t;
+            if Y {
+                p.y = lim;
+            } else {
+                p.x = lim;
+            }
+            tmp.push(p);
+        }
+    }
+}
+
 /// Sutherland–Hodgman clip of `poly` in place to `x[0] ..= x[1]` × `y[0] ..= y[1]` (`tmp`
 /// scratch); fewer than three points left: empty. Shared by the id polygons
 /// ([`clip_rect`]) and the line coverage (`coverage.rs`).
@@ -486,37 +518,13 @@ pub(crate) fn clip_to(poly: &mut Vec<DVec2>, tmp: &mut Vec<DVec2>, x: [f64; 2], 
         }
         return;
     }
-    // (axis, limit, keep >= limit?)
-    for (axis, lim, ge) in [
-        (0, x[0], true),
-        (0, x[1], false),
-        (1, y[0], true),
-        (1, y[1], false),
-    ] {
-        tmp.clear();
-        let n = poly.len();
-        let inside = |p: DVec2| {
-            let c = if axis == 0 { p.x } else { p.y };
-            if ge { c >= lim } else { c <= lim }
-        };
-        for i in 0..n {
-            let a = poly[i];
-            let b = poly[(i + 1) % n];
-            let (ia, ib) = (inside(a), inside(b));
-            if ia {
-                tmp.push(a);
-            }
-            if ia != ib {
-                let (ca, cb) = if axis == 0 { (a.x, b.x) } else { (a.y, b.y) };
-                let t = (lim - ca) / (cb - ca);
-                let mut p = a + (b - a) * t;
-                if axis == 0 {
-                    p.x = lim;
-                } else {
-                    p.y = lim;
-                }
-                tmp.push(p);
-            }
+    // the four passes in order: x >= x0, x <= x1, y >= y0, y <= y1
+    for pass in 0..4 {
+        match pass {
+            0 => clip_pass::<false, true>(poly, tmp, x[0]),
+            1 => clip_pass::<false, false>(poly, tmp, x[1]),
+            2 => clip_pass::<true, true>(poly, tmp, y[0]),
+            _ => clip_pass::<true, false>(poly, tmp, y[1]),
         }
         std::mem::swap(poly, tmp);
         if poly.len() < 3 {
