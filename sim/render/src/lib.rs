@@ -372,9 +372,9 @@ impl Renderer {
             mask: vec![0; w as usize * h as usize],
             coverage: coverage::Coverage::new(w as usize, h as usize),
             ground_ids: [u16::MAX; 3],
-            cov: vec![0; w as usize],
+            cov: vec![0; w as usize + row::SPAN_PAD],
             rid: vec![0; w as usize],
-            lrow: std::array::from_fn(|_| vec![0.0; w as usize]),
+            lrow: std::array::from_fn(|_| vec![0.0; w as usize + row::SPAN_PAD]),
             brow: std::array::from_fn(|_| vec![0.0; w as usize]),
             grow: std::array::from_fn(|_| vec![0.0; w as usize]),
             packed: vec![0; w as usize],
@@ -815,7 +815,7 @@ impl Renderer {
             let yn = ((v as f64 + 0.5 - cy) / fy) as f32;
             rays.d0 = (fwd - up * yn - left * xn0).to_array();
             let row_ids = &ids[v * w..(v + 1) * w];
-            self.cov.copy_from_slice(&mask[v * w..(v + 1) * w]);
+            self.cov[..w].copy_from_slice(&mask[v * w..(v + 1) * w]);
             // a ground pixel under a line: fully covered, the line; partly, the ground
             // surface's id flagged as mixed
             for ((d, &id), &c) in self.rid.iter_mut().zip(row_ids).zip(&self.cov) {
@@ -831,17 +831,17 @@ impl Renderer {
             let mut u0 = 0;
             while u0 < w {
                 let key = self.rid[u0];
-                let u1 = run_end(&self.rid, u0);
+                let u1 = run_end(&self.rid, u0, simd);
                 let id = usize::from(key & !MIXED);
                 let id = if id < nsurf { id } else { 0 };
                 let s = self.lin[id];
-                let (r, g, b) = (&mut lr[u0..u1], &mut lg[u0..u1], &mut lb[u0..u1]);
+                // the span kernels may fill up to seven pixels past the run (the rows'
+                // padding, or the runs after it, which fill their own pixels later)
+                let (r, g, b) = (&mut lr[..], &mut lg[..], &mut lb[..]);
                 if key & MIXED != 0 {
                     let sl = self.lin[line_id];
-                    row::mix(s, sl, &self.cov[u0..u1], r, g, b);
-                    if let Lit::Ground = self.lit[id] {
-                        row::ground_scale(&rays, u0, r, g, b);
-                    }
+                    let scale = matches!(self.lit[id], Lit::Ground).then_some(&rays);
+                    row::mix(s, sl, &self.cov, scale, u0, u1, r, g, b);
                     self.runs.push((u0, u1, None));
                     u0 = u1;
                     continue;
@@ -851,18 +851,18 @@ impl Renderer {
                         // the signal row is read at a constant run only by the blur
                         // (unblurred, its tone mapping takes the run's value)
                         if blurred {
-                            r.fill(s[0]);
-                            g.fill(s[1]);
-                            b.fill(s[2]);
+                            r[u0..u1].fill(s[0]);
+                            g[u0..u1].fill(s[1]);
+                            b[u0..u1].fill(s[2]);
                         }
                         self.runs.push((u0, u1, Some(s)));
                     }
                     Lit::Ground => {
-                        row::ground_light(&rays, u0, s, r, g, b);
+                        row::ground_light(&rays, u0, u1, s, r, g, b);
                         self.runs.push((u0, u1, None));
                     }
                     Lit::Plane(pl) => {
-                        row::plane_light(&rays, &pl, u0, s, r, g, b);
+                        row::plane_light(&rays, &pl, u0, u1, s, r, g, b);
                         self.runs.push((u0, u1, None));
                     }
                 }
@@ -892,7 +892,7 @@ impl Renderer {
                 }
             } else if blurred {
                 let [r, g, b] = &self.lrow;
-                let (src, dst) = ([&r[..], &g[..], &b[..]], &mut self.brow);
+                let (src, dst) = ([&r[..w], &g[..w], &b[..w]], &mut self.brow);
                 light::blur_rows(src, dst, &mut self.pad, &mut self.prefix, blur_px);
             }
             // the row's offset into the noise table, from the frame's key and the row
@@ -905,20 +905,12 @@ impl Renderer {
                     row::tone_row(&self.brow[ch], noise, &self.tone, g, simd);
                     continue;
                 }
-                // a run of constant signal takes one LUT read (the same bits as one read
-                // per pixel)
                 let (s, runs) = if by_kernel {
-                    (&self.brow[ch], &self.bruns)
+                    (&self.brow[ch][..w], &self.bruns)
                 } else {
-                    (&self.lrow[ch], &self.runs)
+                    (&self.lrow[ch][..w], &self.runs)
                 };
-                for &(a, b, constant) in runs {
-                    let (n, g) = (&noise[a..b], &mut g[a..b]);
-                    match constant {
-                        Some(k) => row::tone_const(k[ch], n, &self.tone, g),
-                        None => row::tone_row(&s[a..b], n, &self.tone, g, simd),
-                    }
-                }
+                row::tone_runs(s, noise, &self.tone, g, runs, ch, simd);
             }
             let out_row = &mut out[v * w * 3..(v + 1) * w * 3];
             let [gr, gg, gb] = &self.grow;
@@ -976,14 +968,35 @@ fn circle_points(f: &FieldMap) -> Vec<[DVec2; 2]> {
 }
 
 /// The end of the run of equal ids that starts at `u0 < ids.len()`: sixteen ids at a time
-/// (one vector compare) while they all match, then one at a time.
+/// while they all match (with `simd`, one vector compare whose lanes' mismatches, as a bit
+/// mask, give the first that differs), then one at a time.
 #[inline(always)]
-fn run_end(ids: &[u16], u0: usize) -> usize {
+fn run_end(ids: &[u16], u0: usize, simd: Option<row::Simd>) -> usize {
     let id = ids[u0];
     let mut u1 = u0 + 1;
     while let Some(c) = ids.get(u1..u1 + 16) {
-        if c.iter().fold(0, |a, &x| a | (x ^ id)) != 0 {
-            break;
+        match simd {
+            #[cfg(target_arch = "x86_64")]
+            Some(simd) => {
+                let Ok(c) = <&[u16; 16]>::try_from(c) else {
+                    break;
+                };
+                let (avx, avx2) = (simd.avx, simd.avx2);
+                let same =
+                    avx2._mm256_cmpeq_epi16(pulp::cast(*c), avx._mm256_set1_epi16(id as i16));
+                // two bits per id, set where it equals the run's
+                let differ = !(avx2._mm256_movemask_epi8(same) as u32);
+                if differ != 0 {
+                    return u1 + differ.trailing_zeros() as usize / 2;
+                }
+            }
+            #[cfg(not(target_arch = "x86_64"))]
+            Some(never) => match never {},
+            None => {
+                if c.iter().fold(0, |a, &x| a | (x ^ id)) != 0 {
+                    break;
+                }
+            }
         }
         u1 += 16;
     }
@@ -1251,6 +1264,40 @@ mod tests {
             .fold(f64::INFINITY, f64::min);
         let want = (1.0 / 5f64.sqrt()).acos().to_degrees();
         assert!((near - want).abs() < 0.5, "{near} vs {want} (φ = {phi})");
+    }
+
+    /// The end of a run found sixteen ids at a time (with the vector unit's bit mask where
+    /// the CPU has AVX2, the portable compare else) is where the ids first differ, from
+    /// every start in rows of runs of every length.
+    #[test]
+    fn run_end_is_where_the_ids_first_differ() {
+        #[cfg(target_arch = "x86_64")]
+        let simds = [None, pulp::x86::V3::try_new()];
+        #[cfg(not(target_arch = "x86_64"))]
+        let simds: [Option<row::Simd>; 1] = [None];
+        let mut state = 0x1234_5678_9ABC_DEF1u64;
+        let mut next = |n: u64| {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1);
+            (state >> 33) % n
+        };
+        for w in [1, 15, 16, 17, 31, 33, 208, 320] {
+            for max in [2, 8, 20, 70, 400] {
+                let mut ids = Vec::with_capacity(w);
+                while ids.len() < w {
+                    let id = next(5) as u16 | if next(4) == 0 { MIXED } else { 0 };
+                    let len = 1 + next(max) as usize;
+                    ids.extend(std::iter::repeat_n(id, len.min(w - ids.len())));
+                }
+                for u0 in 0..w {
+                    let want = u0 + ids[u0..].iter().take_while(|&&x| x == ids[u0]).count();
+                    for simd in simds {
+                        assert_eq!(run_end(&ids, u0, simd), want, "w {w} from {u0} {simd:?}");
+                    }
+                }
+            }
+        }
     }
 
     /// A blurred row keeps the interiors of its constant runs (where every tap of the

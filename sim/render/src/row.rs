@@ -54,31 +54,59 @@ fn trunc_byte(v: f32) -> u32 {
     a.to_bits() - MAGIC.to_bits() - up
 }
 
-/// Fills `r`, `g`, `b` (columns `u0..u0 + r.len()`) with the surface signal `s` times the
-/// illuminance at each pixel's ground point (far along the ray at or above the horizon).
+/// Pixels per chunk of the span kernels.
+pub(crate) const LANES: usize = 8;
+
+/// Padding the light kernels' row buffers need past the row's last pixel: they fill a span
+/// rounded up to whole chunks ([`padded`]).
+pub(crate) const SPAN_PAD: usize = LANES;
+
+/// The pixels the light kernels fill for the span `a..b`: from `a`, the span's length
+/// rounded up to a multiple of [`LANES`], so that the compiler's vector loop covers it
+/// whole and its scalar tail never runs. The pixels past `b` get their own light of the
+/// kernel's surface; the caller fills the runs of a row from its left, each over what the
+/// one before it wrote past its end.
+#[inline(always)]
+fn padded(a: usize, b: usize) -> core::ops::Range<usize> {
+    a..a + b.saturating_sub(a).next_multiple_of(LANES)
+}
+
+/// Column `a` as the light kernels count it: an `i32` (a row is narrower than 2²⁴ pixels,
+/// so that every column and its `f32` are exact, as from a `u32`; the signed conversion
+/// is one vector instruction, the unsigned one six).
+#[inline(always)]
+fn column(a: usize) -> i32 {
+    a.min(1 << 24) as i32
+}
+
+/// Fills pixels `a..b` of the rows `r`, `g`, `b` with the surface signal `s` times the
+/// illuminance at each pixel's ground point (far along the ray at or above the horizon);
+/// also the pixels up to [`padded`]'s end, so the rows must hold `b + SPAN_PAD` pixels.
 #[inline(always)]
 pub(crate) fn ground_light(
     rays: &GroundRays,
-    u0: usize,
+    a: usize,
+    b: usize,
     s: [f32; 3],
     r: &mut [f32],
     g: &mut [f32],
-    b: &mut [f32],
+    bl: &mut [f32],
 ) {
-    let n = r.len().min(g.len()).min(b.len());
-    let (r, g, b) = (&mut r[..n], &mut g[..n], &mut b[..n]);
-    let base = u0 as u32;
+    let p = padded(a, b);
+    let (r, g, bl) = (&mut r[p.clone()], &mut g[p.clone()], &mut bl[p]);
+    let n = r.len().min(g.len()).min(bl.len());
+    let (r, g, bl) = (&mut r[..n], &mut g[..n], &mut bl[..n]);
+    let base = column(a);
     for i in 0..n {
-        let e = ground_illuminance(rays, (base + i as u32) as f32);
+        let e = ground_illuminance(rays, (base + i as i32) as f32);
         r[i] = s[0] * e;
         g[i] = s[1] * e;
-        b[i] = s[2] * e;
+        bl[i] = s[2] * e;
     }
 }
 
 /// The illuminance at the ground point of column `u`'s ray (far along it at or above the
-/// horizon), clamped to the carpet: the one formula of [`ground_light`] and
-/// [`ground_scale`].
+/// horizon), clamped to the carpet: the one formula of [`ground_light`] and [`mix`].
 #[inline(always)]
 fn ground_illuminance(rays: &GroundRays, u: f32) -> f32 {
     let [d0x, d0y, d0z] = rays.d0;
@@ -105,27 +133,6 @@ pub(crate) type Simd = pulp::x86::V3;
 #[derive(Debug, Clone, Copy)]
 pub(crate) enum Simd {}
 
-/// Multiplies `r`, `g`, `b` (columns `u0..u0 + r.len()`) by the illuminance at each
-/// pixel's ground point: [`ground_light`] over a per-pixel signal.
-#[inline(always)]
-pub(crate) fn ground_scale(
-    rays: &GroundRays,
-    u0: usize,
-    r: &mut [f32],
-    g: &mut [f32],
-    b: &mut [f32],
-) {
-    let n = r.len().min(g.len()).min(b.len());
-    let (r, g, b) = (&mut r[..n], &mut g[..n], &mut b[..n]);
-    let base = u0 as u32;
-    for i in 0..n {
-        let e = ground_illuminance(rays, (base + i as u32) as f32);
-        r[i] *= e;
-        g[i] *= e;
-        b[i] *= e;
-    }
-}
-
 /// An upright face's light: the vertical plane through `q` along the horizontal unit
 /// vector `axis`, and how far along it (from `q`) a lit point may lie.
 #[derive(Debug, Clone, Copy)]
@@ -138,19 +145,22 @@ pub(crate) struct PlaneLight {
     pub half: f32,
 }
 
-/// Fills `r`, `g`, `b` (columns `u0..u0 + r.len()`) with the surface signal `s` times the
+/// Fills pixels `a..b` of the rows `r`, `g`, `b` with the surface signal `s` times the
 /// illuminance where each pixel's ray meets the face's plane `pl` (the point moved along
 /// the plane to within `pl.half` of `pl.q`; a ray parallel to the plane or meeting it
-/// behind the camera: at `pl.q`), clamped to the carpet.
+/// behind the camera: at `pl.q`), clamped to the carpet; also the pixels up to
+/// [`padded`]'s end, as [`ground_light`].
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn plane_light(
     rays: &GroundRays,
     pl: &PlaneLight,
-    u0: usize,
+    a: usize,
+    b: usize,
     s: [f32; 3],
     r: &mut [f32],
     g: &mut [f32],
-    b: &mut [f32],
+    bl: &mut [f32],
 ) {
     let [d0x, d0y, _] = rays.d0;
     let [dlx, dly, _] = rays.dl;
@@ -163,11 +173,13 @@ pub(crate) fn plane_light(
     // the plane: n · (p − q) = 0; the ray c + t·d meets it at t = n · (q − c) / (n · d)
     let k = nx * (qx - cx) + ny * (qy - cy);
     let half = pl.half;
-    let n = r.len().min(g.len()).min(b.len());
-    let (r, g, b) = (&mut r[..n], &mut g[..n], &mut b[..n]);
-    let base = u0 as u32;
+    let p = padded(a, b);
+    let (r, g, bl) = (&mut r[p.clone()], &mut g[p.clone()], &mut bl[p]);
+    let n = r.len().min(g.len()).min(bl.len());
+    let (r, g, bl) = (&mut r[..n], &mut g[..n], &mut bl[..n]);
+    let base = column(a);
     for i in 0..n {
-        let u = (base + i as u32) as f32;
+        let u = (base + i as i32) as f32;
         let dx = d0x - dlx * u;
         let dy = d0y - dly * u;
         let den = nx * dx + ny * dy;
@@ -181,40 +193,203 @@ pub(crate) fn plane_light(
         let e = maxf(ga * x + gb * y + gc, gfloor);
         r[i] = s[0] * e;
         g[i] = s[1] * e;
-        b[i] = s[2] * e;
+        bl[i] = s[2] * e;
     }
 }
 
-/// Fills `r`, `g`, `b` with the mix of the ground signal `su` and the lines' `sl` by each
-/// pixel's line coverage `cov` (255 = all line).
+/// Fills pixels `a..b` of the rows `r`, `g`, `b` with the mix of the ground signal `su`
+/// and the lines' `sl` by each pixel's line coverage `cov` (255 = all line), then
+/// multiplies them by the illuminance at each pixel's ground point where `rays` is given;
+/// also the pixels up to [`padded`]'s end, as [`ground_light`] (from `cov` there, which
+/// must hold `b + SPAN_PAD` pixels too).
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn mix(
     su: [f32; 3],
     sl: [f32; 3],
     cov: &[u8],
+    rays: Option<&GroundRays>,
+    a: usize,
+    b: usize,
     r: &mut [f32],
     g: &mut [f32],
-    b: &mut [f32],
+    bl: &mut [f32],
 ) {
-    let n = cov.len().min(r.len()).min(g.len()).min(b.len());
-    let (cov, r, g, b) = (&cov[..n], &mut r[..n], &mut g[..n], &mut b[..n]);
+    let p = padded(a, b);
+    let (cov, r, g, bl) = (
+        &cov[p.clone()],
+        &mut r[p.clone()],
+        &mut g[p.clone()],
+        &mut bl[p],
+    );
+    let n = cov.len().min(r.len()).min(g.len()).min(bl.len());
+    let (cov, r, g, bl) = (&cov[..n], &mut r[..n], &mut g[..n], &mut bl[..n]);
     let d = [sl[0] - su[0], sl[1] - su[1], sl[2] - su[2]];
     for i in 0..n {
-        let a = f32::from(cov[i]) * (1.0 / 255.0);
-        r[i] = su[0] + d[0] * a;
-        g[i] = su[1] + d[1] * a;
-        b[i] = su[2] + d[2] * a;
+        let t = f32::from(cov[i]) * (1.0 / 255.0);
+        r[i] = su[0] + d[0] * t;
+        g[i] = su[1] + d[1] * t;
+        bl[i] = su[2] + d[2] * t;
+    }
+    if let Some(rays) = rays {
+        let base = column(a);
+        for i in 0..n {
+            let e = ground_illuminance(rays, (base + i as i32) as f32);
+            r[i] *= e;
+            g[i] *= e;
+            bl[i] *= e;
+        }
     }
 }
 
 /// Tone mapping with noise for one channel of constant signal `s`: [`tone_row`] with one
-/// LUT read for the whole run (the same bits as one read per pixel).
+/// LUT read for the whole run (the same bits as one read per pixel). With `simd`, eight
+/// pixels at a time where the run has eight, the last chunk moved back to end with the
+/// run (it recomputes pixels of the run); else, and in a shorter run, one pixel at a time.
 #[inline(always)]
-pub(crate) fn tone_const(s: f32, noise: &[f32], tone: &light::ToneLut, out: &mut [f32]) {
+pub(crate) fn tone_const(
+    s: f32,
+    noise: &[f32],
+    tone: &light::ToneLut,
+    out: &mut [f32],
+    simd: Option<Simd>,
+) {
     let i = light::lut_index(s);
     let (gv, gs) = (tone.v[i], tone.s[i]);
-    for (o, &n) in out.iter_mut().zip(noise) {
-        *o = clampf(gv + gs * n, 0.0, 1.0);
+    let n = noise.len().min(out.len());
+    let (noise, out) = (&noise[..n], &mut out[..n]);
+    match simd {
+        #[cfg(target_arch = "x86_64")]
+        Some(simd) if n >= LANES => {
+            let m = n - n % LANES;
+            for (n8, o8) in noise[..m]
+                .chunks_exact(LANES)
+                .zip(out[..m].chunks_exact_mut(LANES))
+            {
+                tone_const_chunk(simd, gv, gs, n8, o8);
+            }
+            if m < n {
+                let r = n - LANES..n;
+                tone_const_chunk(simd, gv, gs, &noise[r.clone()], &mut out[r]);
+            }
+        }
+        _ => {
+            for (o, &n) in out.iter_mut().zip(noise) {
+                *o = clampf(gv + gs * n, 0.0, 1.0);
+            }
+        }
+    }
+}
+
+/// Eight pixels of [`tone_const`] in AVX2 registers: `clampf(gv + gs · n, 0, 1)` with the
+/// clamps as [`tone_chunk`] does them.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn tone_const_chunk(simd: Simd, gv: f32, gs: f32, n8: &[f32], o8: &mut [f32]) {
+    use core::arch::x86_64::__m256;
+    let (Ok(n8), Ok(o8)) = (<&[f32; 8]>::try_from(n8), <&mut [f32; 8]>::try_from(o8)) else {
+        return;
+    };
+    let avx = simd.avx;
+    let n: __m256 = pulp::cast(*n8);
+    let x = avx._mm256_add_ps(
+        avx._mm256_set1_ps(gv),
+        avx._mm256_mul_ps(avx._mm256_set1_ps(gs), n),
+    );
+    let x = avx._mm256_max_ps(avx._mm256_set1_ps(0.0), x);
+    let x = avx._mm256_min_ps(avx._mm256_set1_ps(1.0), x);
+    *o8 = pulp::cast(x);
+}
+
+/// Tone mapping with noise of the pixels `a..b` of one channel's row `s` into `out`
+/// (with the row's `noise`): [`tone_row`]'s bits, with `simd` eight pixels at a time
+/// ([`tone_chunk`]) over the whole span, its last chunk moved back to end at `b` where
+/// the span has eight pixels, else the one chunk from `a`, or, where that would pass the
+/// row's end, the row's last eight pixels. So it may also write up to seven pixels of
+/// `out` on either side of the span (within the row) with the tone mapping of `s` there:
+/// the caller tones the spans of a row in order from its left and the runs of constant
+/// signal (which [`tone_const`] gives the same bits) after them, so that every pixel ends
+/// up with its own value. Without `simd` (or in a row narrower than eight): [`tone_row`]
+/// over the span alone.
+#[inline(always)]
+pub(crate) fn tone_span(
+    s: &[f32],
+    noise: &[f32],
+    tone: &light::ToneLut,
+    out: &mut [f32],
+    (a, b): (usize, usize),
+    simd: Option<Simd>,
+) {
+    let n = s.len().min(noise.len()).min(out.len());
+    let b = b.min(n);
+    if a >= b {
+        return;
+    }
+    match simd {
+        #[cfg(target_arch = "x86_64")]
+        Some(simd) if n >= LANES => {
+            let m = (b - a) - (b - a) % LANES;
+            let r = a..a + m;
+            let chunks = s[r.clone()]
+                .chunks_exact(LANES)
+                .zip(noise[r.clone()].chunks_exact(LANES))
+                .zip(out[r].chunks_exact_mut(LANES));
+            for ((s8, n8), o8) in chunks {
+                tone_chunk(simd, s8, n8, tone, o8);
+            }
+            if a + m < b {
+                // the tail: the span's last eight pixels, or in a span shorter than that,
+                // eight from its start or ending at the row's end
+                let x = if m > 0 { b - LANES } else { a.min(n - LANES) };
+                let r = x..x + LANES;
+                tone_chunk(simd, &s[r.clone()], &noise[r.clone()], tone, &mut out[r]);
+            }
+        }
+        _ => tone_row(&s[a..b], &noise[a..b], tone, &mut out[a..b], simd),
+    }
+}
+
+/// A run of one surface in a row: pixels `a..b` and, where it is constant, its signal per
+/// channel.
+pub(crate) type Run = (usize, usize, Option<[f32; 3]>);
+
+/// Tone mapping with noise of channel `ch` of a row of runs (consecutive, from the row's
+/// left) into `out`: `s` the row's signal (read only where a run is not constant). The
+/// runs of non-constant signal first, neighbouring ones as one span of [`tone_span`], from
+/// the row's left (a span may rewrite up to seven pixels on either side: those of spans
+/// before it with their own bits, those of constant runs with whatever `s` holds there),
+/// then every constant run with [`tone_const`] over them: every pixel gets the bits of
+/// [`tone_row`] on it alone.
+#[inline(always)]
+pub(crate) fn tone_runs(
+    s: &[f32],
+    noise: &[f32],
+    tone: &light::ToneLut,
+    out: &mut [f32],
+    runs: &[Run],
+    ch: usize,
+    simd: Option<Simd>,
+) {
+    let mut span: Option<(usize, usize)> = None;
+    for &(a, b, constant) in runs {
+        match (constant, span) {
+            (None, Some((sa, sb))) if sb == a => span = Some((sa, b)),
+            (None, _) => {
+                if let Some(sp) = span {
+                    tone_span(s, noise, tone, out, sp, simd);
+                }
+                span = Some((a, b));
+            }
+            (Some(_), _) => {}
+        }
+    }
+    if let Some(sp) = span {
+        tone_span(s, noise, tone, out, sp, simd);
+    }
+    for &(a, b, constant) in runs {
+        if let (Some(k), Some(n), Some(o)) = (constant, noise.get(a..b), out.get_mut(a..b)) {
+            tone_const(k[ch.min(2)], n, tone, o, simd);
+        }
     }
 }
 
@@ -403,6 +578,38 @@ fn convert_chunk(
     o24.copy_from_slice(&all[..24]);
 }
 
+/// The whole chunks of [`convert_row`] as a call of their own (`pulp`'s `vectorize`).
+#[cfg(target_arch = "x86_64")]
+struct ConvertChunks<'a> {
+    simd: Simd,
+    m: [[f32; 4]; 3],
+    rgb: [&'a [f32]; 3],
+    out: &'a mut [u8],
+}
+
+#[cfg(target_arch = "x86_64")]
+impl pulp::NullaryFnOnce for ConvertChunks<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn call(self) {
+        let ConvertChunks {
+            simd,
+            m,
+            rgb: [r, g, b],
+            out,
+        } = self;
+        let chunks = r
+            .chunks_exact(8)
+            .zip(g.chunks_exact(8))
+            .zip(b.chunks_exact(8))
+            .zip(out.chunks_exact_mut(24));
+        for (((r8, g8), b8), o24) in chunks {
+            convert_chunk(simd, &m, r8, g8, b8, o24);
+        }
+    }
+}
+
 /// One channel of [`convert_chunk`]: the affine map `m` of eight pixels, clamped to
 /// `[0, 255]` and truncated to integers.
 #[cfg(target_arch = "x86_64")]
@@ -460,15 +667,12 @@ pub(crate) fn convert_row(
     let done = match simd {
         #[cfg(target_arch = "x86_64")]
         Some(simd) => {
-            let m = [my, mb, mr];
-            let chunks = r
-                .chunks_exact(8)
-                .zip(g.chunks_exact(8))
-                .zip(b.chunks_exact(8))
-                .zip(out.chunks_exact_mut(24));
-            for (((r8, g8), b8), o24) in chunks {
-                convert_chunk(simd, &m, r8, g8, b8, o24);
-            }
+            simd.vectorize(ConvertChunks {
+                simd,
+                m: [my, mb, mr],
+                rgb: [r, g, b],
+                out,
+            });
             n - n % 8
         }
         #[cfg(not(target_arch = "x86_64"))]
@@ -532,6 +736,177 @@ mod tests {
         }
         v.extend((0..100_000).map(|i| i as f32 * 0.002_611 - 3.0));
         v
+    }
+
+    /// A small deterministic generator for the tests' rows (xorshift64*).
+    struct Lcg(u64);
+
+    impl Lcg {
+        fn next(&mut self) -> u64 {
+            self.0 ^= self.0 >> 12;
+            self.0 ^= self.0 << 25;
+            self.0 ^= self.0 >> 27;
+            self.0.wrapping_mul(0x2545_F491_4F6C_DD1D)
+        }
+        fn below(&mut self, n: usize) -> usize {
+            (self.next() >> 33) as usize % n.max(1)
+        }
+        fn unit(&mut self) -> f32 {
+            (self.next() >> 40) as f32 / (1u64 << 24) as f32
+        }
+    }
+
+    /// Consecutive runs from 0 to `w`, each 1 to `max` pixels long.
+    fn partition(rng: &mut Lcg, w: usize, max: usize) -> Vec<(usize, usize)> {
+        let mut out = Vec::new();
+        let mut a = 0;
+        while a < w {
+            let b = (a + 1 + rng.below(max)).min(w);
+            out.push((a, b));
+            a = b;
+        }
+        out
+    }
+
+    /// The light kernels count columns as `i32`: every column of a row (below 2²⁴) has the
+    /// same `f32` as from the `u32` they were counted as before.
+    #[test]
+    fn signed_columns_convert_as_unsigned_ones() {
+        for u in 0..=(1u32 << 24) {
+            let c = column(u as usize);
+            assert_eq!((c as f32).to_bits(), (u as f32).to_bits(), "{u}");
+        }
+    }
+
+    /// A frame's ray geometry with a light gradient, for the light kernels.
+    fn rays() -> GroundRays {
+        GroundRays {
+            d0: [0.93, 0.41, -0.12],
+            dl: [0.0011, -0.0047, -0.0003],
+            c: [-2.0, 0.8, 0.27],
+            half: [2.7, 1.8],
+            lin: (0.041, 0.033, 1.0, 0.05),
+        }
+    }
+
+    /// The light kernels fill a span rounded up to whole chunks: a row's runs filled from
+    /// its left, each over what the one before it wrote past its end, leave every pixel
+    /// with the bits of its own run's kernel on that pixel alone; in rows of every width
+    /// around a chunk's, with runs of every kind and length.
+    #[test]
+    fn light_spans_filled_in_order_have_each_pixel_s_own_bits() {
+        let rays = rays();
+        let pl = PlaneLight {
+            q: [-1.1, 0.55],
+            axis: [0.6, -0.8],
+            half: 0.12,
+        };
+        let (su, sl) = ([0.11f32, 0.31, 0.07], [0.62f32, 0.6, 0.58]);
+        let mut rng = Lcg(0x5EED_1234_5678_9ABC);
+        // kind 0: ground, 1: plane, 2: mix, 3: mix times the ground light, 4: constant
+        // (writes nothing, as in an unblurred row)
+        let fill = |kind: usize, a: usize, b: usize, cov: &[u8], rows: &mut [Vec<f32>; 3]| {
+            let [r, g, bl] = rows;
+            match kind {
+                0 => ground_light(&rays, a, b, su, r, g, bl),
+                1 => plane_light(&rays, &pl, a, b, su, r, g, bl),
+                2 => mix(su, sl, cov, None, a, b, r, g, bl),
+                3 => mix(su, sl, cov, Some(&rays), a, b, r, g, bl),
+                _ => {}
+            }
+        };
+        for w in [1, 7, 8, 9, 13, 16, 17, 208, 320] {
+            for round in 0..20 {
+                let runs = partition(&mut rng, w, if round % 2 == 0 { 5 } else { 40 });
+                let kinds: Vec<usize> = runs.iter().map(|_| rng.below(5)).collect();
+                let mut cov = vec![0u8; w + SPAN_PAD];
+                for c in cov.iter_mut().take(w) {
+                    *c = rng.below(256) as u8;
+                }
+                let mut rows: [Vec<f32>; 3] = std::array::from_fn(|_| vec![f32::NAN; w + SPAN_PAD]);
+                for (&(a, b), &kind) in runs.iter().zip(&kinds) {
+                    fill(kind, a, b, &cov, &mut rows);
+                }
+                for (&(a, b), &kind) in runs.iter().zip(&kinds) {
+                    if kind == 4 {
+                        continue;
+                    }
+                    for u in a..b {
+                        let mut alone: [Vec<f32>; 3] =
+                            std::array::from_fn(|_| vec![f32::NAN; w + SPAN_PAD]);
+                        fill(kind, u, u + 1, &cov, &mut alone);
+                        for ch in 0..3 {
+                            assert_eq!(
+                                rows[ch][u].to_bits(),
+                                alone[ch][u].to_bits(),
+                                "w {w} kind {kind} run {a}..{b} pixel {u} channel {ch}"
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// The tone mapping of a row of runs, its spans of non-constant signal eight pixels
+    /// at a time with tails that reach into their neighbours and its constant runs over
+    /// them, gives every pixel the bits of [`tone_row`] on that pixel alone (without the
+    /// vector unit), whatever the signal row holds at the constant runs (NaN, huge,
+    /// negative); in rows of every width around a chunk's, with and without AVX2.
+    #[test]
+    fn tone_runs_give_every_pixel_the_bits_of_tone_row_alone() {
+        let mut tone = light::ToneLut::new();
+        light::tone_lut(&mut tone, 0.01, 0.004, 1.0);
+        let mut rng = Lcg(0xC0FF_EE00_D15E_A5E5);
+        #[cfg(target_arch = "x86_64")]
+        let simds = [None, pulp::x86::V3::try_new()];
+        #[cfg(not(target_arch = "x86_64"))]
+        let simds: [Option<Simd>; 1] = [None];
+        let garbage = [f32::NAN, 1e30, -5.0, f32::INFINITY, -0.0];
+        for w in [1, 7, 8, 9, 15, 16, 23, 208, 320] {
+            for round in 0..30 {
+                let max = [3, 9, 40][round % 3];
+                let runs: Vec<Run> = partition(&mut rng, w, max)
+                    .into_iter()
+                    .map(|(a, b)| {
+                        let k = [rng.unit() * 1.2 - 0.1, rng.unit(), rng.unit() * 0.01];
+                        (a, b, (rng.below(3) == 0).then_some(k))
+                    })
+                    .collect();
+                let mut s = vec![0.0f32; w];
+                let slope = 0.002 * rng.unit();
+                let base = rng.unit();
+                for &(a, b, constant) in &runs {
+                    for (u, v) in s.iter_mut().enumerate().take(b).skip(a) {
+                        *v = match constant {
+                            Some(_) => garbage[rng.below(garbage.len())],
+                            // slow ramps (windows hit) and jumps (they miss)
+                            None if round % 2 == 0 => base + slope * u as f32,
+                            None => rng.unit() * 1.2 - 0.1,
+                        };
+                    }
+                }
+                let noise: Vec<f32> = (0..w).map(|_| rng.unit() * 6.0 - 3.0).collect();
+                for simd in simds {
+                    for ch in 0..3 {
+                        let mut out = vec![f32::NAN; w];
+                        tone_runs(&s, &noise, &tone, &mut out, &runs, ch, simd);
+                        for &(a, b, constant) in &runs {
+                            for u in a..b {
+                                let sig = constant.map_or(s[u], |k| k[ch]);
+                                let mut one = [0.0];
+                                tone_row(&[sig], &noise[u..=u], &tone, &mut one, None);
+                                assert_eq!(
+                                    out[u].to_bits(),
+                                    one[0].to_bits(),
+                                    "w {w} round {round} run {a}..{b} pixel {u} ch {ch} {simd:?}"
+                                );
+                            }
+                        }
+                    }
+                }
+            }
+        }
     }
 
     #[test]
