@@ -95,7 +95,7 @@
 //! camera's position in the robot frame.
 
 use crate::colour::{ColourClass, ColourTables, Lut};
-use crate::segment::{CLEANUP_K, Segmenter};
+use crate::segment::{CLEANUP_K, Segmenter, run_end};
 use camera::{CameraModel, ColourSpace, Frame};
 use field::params::Int;
 use field::preset::{FieldMap, LandmarkId, LandmarkKind};
@@ -229,6 +229,9 @@ pub struct Scanlines {
     lut_yuv: Lut,
     seg: Segmenter,
     runs: Vec<Run>,
+    /// The scan columns of the frame's cleaned classes, each contiguous (column `k`, at
+    /// `u = step / 2 + k · step`, is `columns[k * h..(k + 1) * h]`).
+    columns: Vec<u8>,
     /// The frame's goal-coloured runs (box goals), kept until the beacons are known.
     goal_runs: Vec<Seen>,
     beacons: Vec<BeaconPattern>,
@@ -342,6 +345,7 @@ impl Scanlines {
             lut_yuv: Lut::build(&tables.yuv),
             seg: Segmenter::new(0, 0, params.cleanup_k),
             runs: Vec::with_capacity(64),
+            columns: Vec::new(),
             goal_runs: Vec::with_capacity(256),
             beacons,
             own_goal: (field.own_goal_material, goal_id(field::preset::End::Own)),
@@ -428,9 +432,12 @@ impl Scanlines {
             .filter(|g| cam.z < g.height_m - 2.0 * g.radius_m);
         let box_goals = self.post_geo.is_none();
         self.goal_runs.clear();
+        self.gather_columns(seg);
         let mut u = p.step / 2;
+        let mut k = 0;
         while u < w {
-            self.column_runs(seg, u);
+            self.column_runs(k, h);
+            k += 1;
             let n = self.runs.len();
             let mut used = [false; 64];
             // beacons: upper band run directly above a lower band run
@@ -782,10 +789,66 @@ impl Scanlines {
         (foot - c).length() < STAND_RATIO * (whole - c).length()
     }
 
-    /// Fills the reused run list for column `u` (gaps of up to `max_gap` unclassified
-    /// pixels inside a run are bridged; green and white runs are kept as separators).
-    fn column_runs(&mut self, seg: &Segmenter, u: usize) {
+    /// Copies the scan columns of `seg`'s cleaned classes into [`Scanlines::columns`],
+    /// one after the other (the run lists read them top down; a column of the row-major
+    /// image is `w` bytes apart from pixel to pixel).
+    fn gather_columns(&mut self, seg: &Segmenter) {
+        let (w, h) = (seg.width(), seg.height());
+        let step = self.params.step;
+        let n = w.saturating_sub(step / 2).div_ceil(step);
+        self.columns.resize(n * h, 0);
+        if n == 0 {
+            return;
+        }
+        for (v, row) in seg.cleaned().chunks_exact(w).take(h).enumerate() {
+            for (k, &id) in row[step / 2..].iter().step_by(step).enumerate() {
+                self.columns[k * h + v] = id;
+            }
+        }
+    }
+
+    /// Fills the reused run list for scan column `k` (of height `h`, gathered by
+    /// [`gather_columns`](Self::gather_columns)): gaps of up to `max_gap` unclassified
+    /// pixels inside a run are bridged; green and white runs are kept as separators.
+    /// Taken run of equal ids by run (eight at a time), the same runs as pixel by pixel:
+    /// inside a run of equal ids, every pixel after the first extends the run the first
+    /// one started or extended.
+    fn column_runs(&mut self, k: usize, h: usize) {
         self.runs.clear();
+        let col = &self.columns[k * h..(k + 1) * h];
+        let gap = self.params.max_gap;
+        let mut cur: Option<Run> = None;
+        let mut v = 0;
+        while v < h {
+            let c = ColourClass::from_id(col[v]);
+            let end = run_end(col, v);
+            if c != ColourClass::None {
+                match cur.as_mut() {
+                    Some(r) if r.class == c && v <= r.bottom + 1 + gap => r.bottom = end - 1,
+                    _ => {
+                        if let Some(r) = cur.take() {
+                            self.runs.push(r);
+                        }
+                        cur = Some(Run {
+                            class: c,
+                            top: v,
+                            bottom: end - 1,
+                        });
+                    }
+                }
+            }
+            v = end;
+        }
+        if let Some(r) = cur {
+            self.runs.push(r);
+        }
+    }
+
+    /// The run list of column `u` pixel by pixel, as it was before the gathered columns
+    /// (the reference of `tests::column_runs_are_the_pixel_by_pixel_ones`).
+    #[cfg(test)]
+    fn column_runs_reference(&self, seg: &Segmenter, u: usize) -> Vec<Run> {
+        let mut runs = Vec::new();
         let (w, h) = (seg.width(), seg.height());
         let cl = seg.cleaned();
         let gap = self.params.max_gap;
@@ -799,7 +862,7 @@ impl Scanlines {
                 Some(r) if r.class == c && v <= r.bottom + 1 + gap => r.bottom = v,
                 _ => {
                     if let Some(r) = cur.take() {
-                        self.runs.push(r);
+                        runs.push(r);
                     }
                     cur = Some(Run {
                         class: c,
@@ -810,8 +873,9 @@ impl Scanlines {
             }
         }
         if let Some(r) = cur {
-            self.runs.push(r);
+            runs.push(r);
         }
+        runs
     }
 }
 
@@ -875,5 +939,64 @@ fn point_from_run(
             .pixel_to_plane(DVec2::new(u, vt), z_top)
             .map(|p| (p, true)),
         _ => None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{ScanParams, Scanlines};
+    use crate::segment::Segmenter;
+    use field::Params;
+    use field::params::ParamValue;
+    use field::preset::FieldMap;
+    use rand::{RngExt, SeedableRng};
+
+    #[test]
+    fn column_runs_are_the_pixel_by_pixel_ones() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let field = FieldMap::preset("spl-2020").expect("a preset");
+        for (w, h) in [(320usize, 240usize), (208, 160), (7, 5), (1, 3)] {
+            for step in [1usize, 2, 3, 4, 5, 8, 32] {
+                for gap in [0usize, 1, 2, 5] {
+                    let mut params = Params::new();
+                    params.set("step", ParamValue::Int(step as i64));
+                    params.set("max_gap", ParamValue::Int(gap as i64));
+                    let mut d = Scanlines::new(&field, &params).expect("a detector");
+                    assert_eq!(
+                        *d.params(),
+                        ScanParams {
+                            step,
+                            max_gap: gap,
+                            ..*d.params()
+                        }
+                    );
+                    // runs of random length and class (ids past the classes read as none)
+                    let mut ids = Vec::with_capacity(w * h);
+                    while ids.len() < w * h {
+                        let id = if rng.random_range(0..20) == 0 {
+                            7
+                        } else {
+                            rng.random_range(0..6)
+                        };
+                        let len = rng.random_range(1..12);
+                        ids.extend(std::iter::repeat_n(id, len));
+                    }
+                    ids.truncate(w * h);
+                    let seg = Segmenter::from_cleaned(w, h, ids);
+                    d.gather_columns(&seg);
+                    let (mut u, mut k) = (step / 2, 0);
+                    while u < w {
+                        d.column_runs(k, h);
+                        assert_eq!(
+                            d.runs,
+                            d.column_runs_reference(&seg, u),
+                            "u {u} step {step}"
+                        );
+                        u += step;
+                        k += 1;
+                    }
+                }
+            }
+        }
     }
 }

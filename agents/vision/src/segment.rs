@@ -77,6 +77,21 @@ impl Segmenter {
         }
     }
 
+    /// Buffers holding `cleaned` as both the raw and the cleaned class ids (statistics
+    /// zero), for tests of the code that reads a segmentation.
+    #[cfg(test)]
+    pub(crate) fn from_cleaned(width: usize, height: usize, cleaned: Vec<u8>) -> Segmenter {
+        assert_eq!(cleaned.len(), width * height, "one id per pixel");
+        Segmenter {
+            width,
+            height,
+            raw: cleaned.clone(),
+            cleaned,
+            stats: [ClassStats::default(); N_CLASSES],
+            k: DEFAULT_CLEANUP_K,
+        }
+    }
+
     /// Width of the buffers.
     pub fn width(&self) -> usize {
         self.width
@@ -250,7 +265,7 @@ impl Segmenter {
 
 /// End (exclusive) of the run of equal bytes that starts at `a`: eight bytes at a time.
 #[inline]
-fn run_end(row: &[u8], a: usize) -> usize {
+pub(crate) fn run_end(row: &[u8], a: usize) -> usize {
     let c = row[a];
     let splat = u64::from_ne_bytes([c; 8]);
     let mut j = a + 1;

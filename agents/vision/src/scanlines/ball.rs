@@ -73,6 +73,12 @@ fn ballish(c: ColourClass) -> bool {
     matches!(c, ColourClass::White | ColourClass::None)
 }
 
+/// [`ballish`] of a class id.
+#[inline]
+fn ballish_id(id: u8) -> bool {
+    ballish(ColourClass::from_id(id))
+}
+
 /// The ball whose centre is seen at image point `px`: its centre on the ground (robot
 /// frame) and its radius in the image, pixels. `None` when the ray does not meet the
 /// plane at the ball's radius in front of the camera.
@@ -129,6 +135,7 @@ struct DiscCounts {
 
 /// Whether the unclassified pixel `(x, y)` has white within `reach` rows above and
 /// below it in its column (horizontal motion blur leaves that order alone).
+#[cfg(test)]
 fn enclosed(seg: &Segmenter, x: usize, y: usize, reach: usize) -> bool {
     let h = seg.height();
     let white = |yy: &usize| seg.class_at(x, *yy) == ColourClass::White;
@@ -136,10 +143,107 @@ fn enclosed(seg: &Segmenter, x: usize, y: usize, reach: usize) -> bool {
         && (y + 1..(y + 1 + reach).min(h)).any(|yy| white(&yy))
 }
 
+/// [`enclosed`] on the cleaned class ids `ids` (row-major, `w` wide, `h` high).
+#[inline]
+fn enclosed_ids(ids: &[u8], w: usize, h: usize, x: usize, y: usize, reach: usize) -> bool {
+    const WHITE: u8 = ColourClass::White as u8;
+    (y.saturating_sub(reach)..y)
+        .rev()
+        .any(|yy| ids[yy * w + x] == WHITE)
+        && (y + 1..(y + 1 + reach).min(h)).any(|yy| ids[yy * w + x] == WHITE)
+}
+
+/// The largest `q` with `q.sqrt() <= r` (`-∞` when no `q ≥ 0` has it: `r` negative or
+/// NaN). `sqrt` is correctly rounded and so monotone, so for every `q ≥ 0`
+/// `q.sqrt() <= r` exactly when `q <= sq_limit(r)`, and `q.sqrt() > r` exactly when
+/// `q > sq_limit(r)` (both false for a NaN `q`): a distance test without the root
+/// (`tests::sq_limit_is_the_root_test`).
+fn sq_limit(r: f64) -> f64 {
+    if r.is_nan() || r < 0.0 {
+        return f64::NEG_INFINITY;
+    }
+    if r == f64::INFINITY {
+        return f64::INFINITY;
+    }
+    let mut t = r * r;
+    while t > 0.0 && t.sqrt() > r {
+        t = t.next_down();
+    }
+    while t.next_up().sqrt() <= r {
+        t = t.next_up();
+    }
+    t
+}
+
+/// The pixels `x` in `lo..hi` of a row whose squared distance `q(x) = dx² + dy2` (`dx =
+/// x + 0.5 − cx`, evaluated as [`count_disc`] does) is at most `t`, as a range (empty
+/// when none). `q` falls and then rises along the row (its rounding is monotone in
+/// `|dx|`, which is least at `x = ⌊cx⌋`), so those pixels are one interval: its ends are
+/// estimated from the root and then moved pixel by pixel by the exact test.
+#[inline]
+fn row_interval(lo: i64, hi: i64, cx: f64, dy2: f64, t: f64) -> std::ops::Range<i64> {
+    let inside = |x: i64| {
+        let dx = x as f64 + 0.5 - cx;
+        dx * dx + dy2 <= t
+    };
+    // the ends the root gives; they are the interval's when each end is inside and its
+    // outer neighbour is not (or is off the row)
+    let half = (t - dy2).max(0.0).sqrt();
+    let a = ((cx - 0.5 - half).ceil() as i64).max(lo);
+    let b = ((cx - 0.5 + half).floor() as i64).min(hi - 1);
+    if a <= b
+        && inside(a)
+        && inside(b)
+        && (a == lo || !inside(a - 1))
+        && (b == hi - 1 || !inside(b + 1))
+    {
+        return a..b + 1;
+    }
+    row_interval_walk(lo, hi, cx, dy2, t)
+}
+
+/// [`row_interval`] from the pixel nearest to the centre outwards, for the rows where
+/// the root's ends were off (or the interval is empty).
+fn row_interval_walk(lo: i64, hi: i64, cx: f64, dy2: f64, t: f64) -> std::ops::Range<i64> {
+    if lo >= hi {
+        return lo..lo;
+    }
+    let inside = |x: i64| {
+        let dx = x as f64 + 0.5 - cx;
+        dx * dx + dy2 <= t
+    };
+    let xm = (cx.floor() as i64).clamp(lo, hi - 1);
+    if !inside(xm) {
+        return lo..lo;
+    }
+    let (mut a, mut b) = (xm, xm);
+    while a > lo && inside(a - 1) {
+        a -= 1;
+    }
+    while b + 1 < hi && inside(b + 1) {
+        b += 1;
+    }
+    a..b + 1
+}
+
+/// The class counts of the disc of radius `rho` about `c` and of the ring around it
+/// (pixel centres at `x + 0.5`, `y + 0.5`): a pixel at distance `d` from `c` is in the
+/// disc when `d <= rho`, in the ring when `ring_in < d <= ring_out`. The distances are
+/// compared squared against [`sq_limit`]s, the same decisions as comparing the roots,
+/// and per row the disc, the ring's inner edge and its outer edge are each one
+/// interval ([`row_interval`]); the disc's pixels are visited row by row, left to
+/// right, so the centroid's sums are the same sums in the same order
+/// (`tests::count_disc_is_the_reference`). The class ids are the segmenter's (0–5).
 fn count_disc(seg: &Segmenter, c: DVec2, rho: f64) -> DiscCounts {
-    let (w, h) = (seg.width() as i64, seg.height() as i64);
+    const WHITE: u8 = ColourClass::White as u8;
+    const GREEN: u8 = ColourClass::Green as u8;
+    const NONE: u8 = ColourClass::None as u8;
+    let (wu, hu) = (seg.width(), seg.height());
+    let (w, h) = (wu as i64, hu as i64);
+    let ids = seg.cleaned();
     let ring_in = rho * 1.3 + 1.0;
     let ring_out = ring_in + (0.5 * rho).max(2.0);
+    let (t_disc, t_in, t_out) = (sq_limit(rho), sq_limit(ring_in), sq_limit(ring_out));
     let mut k = DiscCounts::default();
     // a patch spans up to about 0.7 of the ball's radius
     let reach = (0.7 * rho).ceil().max(3.0) as usize;
@@ -151,31 +255,74 @@ fn count_disc(seg: &Segmenter, c: DVec2, rho: f64) -> DiscCounts {
         (c.y - ring_out).floor() as i64,
         (c.y + ring_out).ceil() as i64,
     );
+    // the disc lies inside the ring's inner edge, which lies inside its outer edge
+    let nested = t_disc <= t_in && t_in <= t_out;
+    let (lo, hi) = (x0.max(0), x1.min(w));
+    if lo >= hi {
+        return k;
+    }
     for y in y0.max(0)..y1.min(h) {
         let dy = y as f64 + 0.5 - c.y;
-        for x in x0.max(0)..x1.min(w) {
-            let dx = x as f64 + 0.5 - c.x;
-            let d = (dx * dx + dy * dy).sqrt();
-            let cl = seg.class_at(x as usize, y as usize);
-            if d <= rho {
-                k.n += 1;
-                match cl {
-                    ColourClass::White => k.white += 1,
-                    ColourClass::None => {
-                        k.none += 1;
-                        if enclosed(seg, x as usize, y as usize, reach) {
-                            k.patch += 1;
+        let dy2 = dy * dy;
+        let yu = y as usize;
+        let row = &ids[yu * wu..(yu + 1) * wu];
+        if !nested {
+            for x in lo..hi {
+                let dx = x as f64 + 0.5 - c.x;
+                let q = dx * dx + dy2;
+                let cl = row[x as usize];
+                if q <= t_disc {
+                    k.n += 1;
+                    match cl {
+                        WHITE => k.white += 1,
+                        NONE => {
+                            k.none += 1;
+                            if enclosed_ids(ids, wu, hu, x as usize, yu, reach) {
+                                k.patch += 1;
+                            }
                         }
+                        _ => continue,
                     }
-                    _ => continue,
+                    k.sx += x as f64 + 0.5;
+                    k.sy += y as f64 + 0.5;
+                } else if q > t_in && q <= t_out && cl != NONE {
+                    k.ring_classified += 1;
+                    if cl == GREEN {
+                        k.ring_green += 1;
+                    }
                 }
-                k.sx += x as f64 + 0.5;
-                k.sy += y as f64 + 0.5;
-            } else if d > ring_in && d <= ring_out && cl != ColourClass::None {
-                k.ring_classified += 1;
-                if cl == ColourClass::Green {
-                    k.ring_green += 1;
+            }
+            continue;
+        }
+        let disc = row_interval(lo, hi, c.x, dy2, t_disc);
+        let inner = row_interval(lo, hi, c.x, dy2, t_in);
+        let outer = row_interval(lo, hi, c.x, dy2, t_out);
+        k.n += (disc.end - disc.start) as u32;
+        let yc = y as f64 + 0.5;
+        for x in disc {
+            match row[x as usize] {
+                WHITE => k.white += 1,
+                NONE => {
+                    k.none += 1;
+                    if enclosed_ids(ids, wu, hu, x as usize, yu, reach) {
+                        k.patch += 1;
+                    }
                 }
+                _ => continue,
+            }
+            k.sx += x as f64 + 0.5;
+            k.sy += yc;
+        }
+        // the ring: the outer interval less the inner one (which holds the disc)
+        let (ia, ib) = if inner.is_empty() {
+            (outer.end, outer.end)
+        } else {
+            (inner.start, inner.end)
+        };
+        for part in [outer.start..ia, ib..outer.end] {
+            for &cl in &row[part.start as usize..part.end as usize] {
+                k.ring_classified += u32::from(cl != NONE);
+                k.ring_green += u32::from(cl == GREEN);
             }
         }
     }
@@ -474,7 +621,9 @@ pub(super) fn find(
     hz: Option<&Horizon>,
     step: usize,
 ) -> Option<BallFix> {
+    const WHITE: u8 = ColourClass::White as u8;
     let (w, h) = (seg.width(), seg.height());
+    let ids = seg.cleaned();
     let step = (step / 2).max(1);
     let mut best: Option<BallFix> = None;
     // the discs tested so far (a seed inside one is not tested again)
@@ -486,14 +635,22 @@ pub(super) fn find(
         let v0 = v_min(hz, u, w, h);
         let mut v = v0;
         while v < h {
-            if !ballish(seg.class_at(u, v)) {
+            if !ballish_id(ids[v * w + u]) {
                 v += 1;
                 continue;
             }
-            let (top, bottom, te, be) = column_stretch(seg, u, v, v0);
-            let white = (top..=bottom)
-                .filter(|&y| seg.class_at(u, y) == ColourClass::White)
-                .count();
+            // the stretch of ball pixels from `v` down, and its white pixels: as
+            // `column_stretch(seg, u, v, v0)`, whose top is `v` here (`v` is `v0`, or the
+            // pixel above it is not a ball pixel: it was stepped over)
+            let top = v;
+            let mut bottom = v;
+            let mut white = usize::from(ids[v * w + u] == WHITE);
+            while bottom + 1 < h && ballish_id(ids[(bottom + 1) * w + u]) {
+                bottom += 1;
+                white += usize::from(ids[bottom * w + u] == WHITE);
+            }
+            let (te, be) = (top > v0, bottom + 1 < h);
+            debug_assert_eq!((top, bottom, te, be), column_stretch(seg, u, v, v0));
             let mid = DVec2::new(u as f64 + 0.5, (top + bottom + 1) as f64 / 2.0);
             let seen = discs[..n_discs]
                 .iter()
@@ -521,4 +678,130 @@ pub(super) fn find(
         u += step;
     }
     best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{ColourClass, DVec2, DiscCounts, Segmenter, count_disc, enclosed, sq_limit};
+    use rand::{RngExt, SeedableRng};
+
+    /// `count_disc` as it was: every pixel's distance by its root.
+    fn reference(seg: &Segmenter, c: DVec2, rho: f64) -> DiscCounts {
+        let (w, h) = (seg.width() as i64, seg.height() as i64);
+        let ring_in = rho * 1.3 + 1.0;
+        let ring_out = ring_in + (0.5 * rho).max(2.0);
+        let mut k = DiscCounts::default();
+        let reach = (0.7 * rho).ceil().max(3.0) as usize;
+        let (x0, x1) = (
+            (c.x - ring_out).floor() as i64,
+            (c.x + ring_out).ceil() as i64,
+        );
+        let (y0, y1) = (
+            (c.y - ring_out).floor() as i64,
+            (c.y + ring_out).ceil() as i64,
+        );
+        for y in y0.max(0)..y1.min(h) {
+            let dy = y as f64 + 0.5 - c.y;
+            for x in x0.max(0)..x1.min(w) {
+                let dx = x as f64 + 0.5 - c.x;
+                let d = (dx * dx + dy * dy).sqrt();
+                let cl = seg.class_at(x as usize, y as usize);
+                if d <= rho {
+                    k.n += 1;
+                    match cl {
+                        ColourClass::White => k.white += 1,
+                        ColourClass::None => {
+                            k.none += 1;
+                            if enclosed(seg, x as usize, y as usize, reach) {
+                                k.patch += 1;
+                            }
+                        }
+                        _ => continue,
+                    }
+                    k.sx += x as f64 + 0.5;
+                    k.sy += y as f64 + 0.5;
+                } else if d > ring_in && d <= ring_out && cl != ColourClass::None {
+                    k.ring_classified += 1;
+                    if cl == ColourClass::Green {
+                        k.ring_green += 1;
+                    }
+                }
+            }
+        }
+        k
+    }
+
+    #[test]
+    fn sq_limit_is_the_root_test() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let mut rs: Vec<f64> = vec![0.0, -0.0, 1.0, 2.0, 2.4, 3.0, 0.5, 1e-300, 1e300, f64::MAX];
+        rs.extend((0..20_000).map(|_| rng.random_range(0.0..80.0)));
+        rs.extend((0..2_000).map(|i| f64::from(i) / 8.0));
+        for r in rs {
+            let t = sq_limit(r);
+            // sqrt is monotone: the test at t and at the next double decides every q
+            assert!(t.sqrt() <= r, "r {r}: sqrt({t}) > r");
+            assert!(t.next_up().sqrt() > r, "r {r}: sqrt(next({t})) <= r");
+        }
+        assert_eq!(sq_limit(-1.0), f64::NEG_INFINITY);
+        assert_eq!(sq_limit(f64::NAN), f64::NEG_INFINITY);
+        assert_eq!(sq_limit(f64::INFINITY), f64::INFINITY);
+    }
+
+    fn same(a: &DiscCounts, b: &DiscCounts) -> bool {
+        (
+            a.n,
+            a.white,
+            a.none,
+            a.patch,
+            a.ring_green,
+            a.ring_classified,
+        ) == (
+            b.n,
+            b.white,
+            b.none,
+            b.patch,
+            b.ring_green,
+            b.ring_classified,
+        ) && a.sx.to_bits() == b.sx.to_bits()
+            && a.sy.to_bits() == b.sy.to_bits()
+    }
+
+    #[test]
+    fn count_disc_is_the_reference() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        for (w, h) in [(320usize, 240usize), (208, 160), (17, 9)] {
+            // blobs of white and unclassified on green, with lines and noise
+            let ids: Vec<u8> = (0..w * h)
+                .map(|i| {
+                    let (x, y) = ((i % w) as f64, (i / w) as f64);
+                    let blob = ((x * 0.21).sin() + (y * 0.17).cos()) > 0.9;
+                    match rng.random_range(0..10) {
+                        0 => rng.random_range(0..6),
+                        _ if blob => [0, 2, 2][rng.random_range(0..3)],
+                        _ => 1,
+                    }
+                })
+                .collect();
+            let seg = Segmenter::from_cleaned(w, h, ids);
+            for _ in 0..3_000 {
+                let c = DVec2::new(
+                    rng.random_range(-30.0..w as f64 + 30.0),
+                    rng.random_range(-30.0..h as f64 + 30.0),
+                );
+                // on and near half-pixel grid points too, where roots tie
+                let c = if rng.random_range(0..3) == 0 {
+                    DVec2::new(c.x.round() + 0.5, c.y.round())
+                } else {
+                    c
+                };
+                let rho = match rng.random_range(0..4) {
+                    0 => f64::from(rng.random_range(1..40)) / 2.0,
+                    _ => rng.random_range(0.5..40.0),
+                };
+                let (a, b) = (count_disc(&seg, c, rho), reference(&seg, c, rho));
+                assert!(same(&a, &b), "c {c} rho {rho}: {a:?} vs {b:?}");
+            }
+        }
+    }
 }
