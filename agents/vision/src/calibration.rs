@@ -92,9 +92,12 @@ fn carpet_key_sampled(
     let mut n = 0u32;
     for y in (0..h).step_by(2) {
         let row = &frame.data[y * w * 3..(y + 1) * w * 3];
-        for (i, px) in row.chunks_exact(12).enumerate() {
+        // every 4th pixel: the first 3 bytes of each whole 12 (a last partial group of
+        // pixels is not sampled)
+        let (groups, _) = row.as_chunks::<12>();
+        for (i, px) in groups.iter().enumerate() {
             let (l, u, v) = (px[0], px[1], px[2]);
-            if u < lim && v < lim {
+            if (u < lim) & (v < lim) {
                 hist[0][l as usize] += 1;
                 hist[1][u as usize] += 1;
                 hist[2][v as usize] += 1;

@@ -240,20 +240,28 @@ impl LocalLight {
             .filter(|&c| c >= MIN_KEY_CHROMA)
             .map(|c| f64::from(frame_key[0]) / c);
         let per = self.per;
+        let hist = &mut *self.hist;
         for (cell, k) in self.keys.iter_mut().enumerate() {
-            let s = &mut self.samples[cell * per..cell * per + self.counts[cell] as usize];
-            let mut n = s.len();
-            if let Some(r) = luma_per_chroma {
-                n = 0;
-                for i in 0..s.len() {
-                    let [y, u, v] = s[i];
-                    if f64::from(y) - r * chroma(table, u, v) <= LINE_MIX_LEVELS {
-                        s[n] = [y, u, v];
-                        n += 1;
+            let s = &self.samples[cell * per..cell * per + self.counts[cell] as usize];
+            // the kept samples straight into the histograms (the same multiset as
+            // keeping them first, so the same medians)
+            let mut acc = Histograms::new(hist);
+            match luma_per_chroma {
+                Some(r) => {
+                    for &[y, u, v] in s {
+                        if f64::from(y) - r * chroma(table, u, v) <= LINE_MIX_LEVELS {
+                            acc.add([y, u, v]);
+                        }
                     }
                 }
+                None => s.iter().for_each(|&px| acc.add(px)),
             }
-            *k = (n >= min.max(1)).then(|| medians(&s[..n], &mut self.hist));
+            *k = if acc.n as usize >= min.max(1) {
+                Some(acc.medians())
+            } else {
+                acc.clear();
+                None
+            };
         }
         for col in 0..self.cols {
             let mut below: Option<[u8; 3]> = None;
@@ -390,34 +398,78 @@ fn norm(d: [f64; 3]) -> f64 {
 /// from a histogram (`hist`, all zero before and after) instead of a selection that
 /// reorders the sample; the same value, since the median of a multiset does not depend
 /// on how it is found.
+#[cfg(test)]
 fn medians(s: &[[u8; 3]], hist: &mut [[u32; 256]; 3]) -> [u8; 3] {
-    let mut lo = [255u8; 3];
-    let mut hi = [0u8; 3];
-    for px in s {
-        for ch in 0..3 {
-            let x = px[ch];
-            hist[ch][usize::from(x)] += 1;
-            lo[ch] = lo[ch].min(x);
-            hi[ch] = hi[ch].max(x);
+    let mut acc = Histograms::new(hist);
+    s.iter().for_each(|&px| acc.add(px));
+    acc.medians()
+}
+
+/// One cell's per-channel histograms being filled (`hist`, all zero before and after
+/// `medians` or `clear`), with the range of levels they hold.
+struct Histograms<'a> {
+    hist: &'a mut [[u32; 256]; 3],
+    lo: [u8; 3],
+    hi: [u8; 3],
+    n: u32,
+}
+
+impl<'a> Histograms<'a> {
+    fn new(hist: &'a mut [[u32; 256]; 3]) -> Histograms<'a> {
+        Histograms {
+            hist,
+            lo: [255; 3],
+            hi: [0; 3],
+            n: 0,
         }
     }
-    // the element at index (n - 1) / 2 of the sorted sample
-    let want = (s.len() as u32 - 1) / 2 + 1;
-    std::array::from_fn(|ch| {
-        let h = &mut hist[ch];
-        let (a, b) = (usize::from(lo[ch]), usize::from(hi[ch]));
-        let mut acc = 0;
-        let mut m = b;
-        for (i, &c) in h[a..=b].iter().enumerate() {
-            acc += c;
-            if acc >= want {
-                m = a + i;
-                break;
-            }
+
+    #[inline]
+    fn add(&mut self, px: [u8; 3]) {
+        for ch in 0..3 {
+            let x = px[ch];
+            self.hist[ch][usize::from(x)] += 1;
+            self.lo[ch] = self.lo[ch].min(x);
+            self.hi[ch] = self.hi[ch].max(x);
         }
-        h[a..=b].fill(0);
-        m as u8
-    })
+        self.n += 1;
+    }
+
+    /// Per channel, the median of the non-empty sample added (the lower one of an even
+    /// count, as the frame's key): the smallest level whose cumulative count reaches
+    /// (n − 1) / 2 + 1; clears the histograms.
+    fn medians(self) -> [u8; 3] {
+        // the element at index (n - 1) / 2 of the sorted sample
+        let want = (self.n - 1) / 2 + 1;
+        let (lo, hi) = (self.lo, self.hi);
+        let hist = self.hist;
+        std::array::from_fn(|ch| {
+            let h = &mut hist[ch];
+            let (a, b) = (usize::from(lo[ch]), usize::from(hi[ch]));
+            let mut acc = 0;
+            let mut m = b;
+            for (i, &c) in h[a..=b].iter().enumerate() {
+                acc += c;
+                if acc >= want {
+                    m = a + i;
+                    break;
+                }
+            }
+            h[a..=b].fill(0);
+            m as u8
+        })
+    }
+
+    /// Empties the histograms without a median.
+    fn clear(self) {
+        if self.n == 0 {
+            return;
+        }
+        for ch in 0..3 {
+            let (a, b) = (usize::from(self.lo[ch]), usize::from(self.hi[ch]));
+            self.hist[ch][a..=b].fill(0);
+        }
+    }
 }
 
 /// `hypot(u − 128, v − 128)` for every pair of chroma levels, indexed by the offsets'
