@@ -426,8 +426,7 @@ impl<'a> Histograms<'a> {
 
     #[inline]
     fn add(&mut self, px: [u8; 3]) {
-        for ch in 0..3 {
-            let x = px[ch];
+        for (ch, &x) in px.iter().enumerate() {
             self.hist[ch][usize::from(x)] += 1;
             self.lo[ch] = self.lo[ch].min(x);
             self.hi[ch] = self.hi[ch].max(x);

@@ -73,10 +73,15 @@ fn ballish(c: ColourClass) -> bool {
     matches!(c, ColourClass::White | ColourClass::None)
 }
 
-/// [`ballish`] of a class id.
+/// [`ballish`] of a class id (`ColourClass::from_id`: ids past the classes are `None`;
+/// `tests::ballish_id_is_ballish`).
 #[inline]
 fn ballish_id(id: u8) -> bool {
-    ballish(ColourClass::from_id(id))
+    const G: u8 = ColourClass::Green as u8;
+    const Y: u8 = ColourClass::Yellow as u8;
+    const B: u8 = ColourClass::SkyBlue as u8;
+    const O: u8 = ColourClass::Orange as u8;
+    !matches!(id, G | Y | B | O)
 }
 
 /// The ball whose centre is seen at image point `px`: its centre on the ground (robot
@@ -180,7 +185,7 @@ fn sq_limit(r: f64) -> f64 {
 /// when none). `q` falls and then rises along the row (its rounding is monotone in
 /// `|dx|`, which is least at `x = ⌊cx⌋`), so those pixels are one interval: its ends are
 /// estimated from the root and then moved pixel by pixel by the exact test.
-#[inline]
+#[inline(always)]
 fn row_interval(lo: i64, hi: i64, cx: f64, dy2: f64, t: f64) -> std::ops::Range<i64> {
     let inside = |x: i64| {
         let dx = x as f64 + 0.5 - cx;
@@ -189,8 +194,10 @@ fn row_interval(lo: i64, hi: i64, cx: f64, dy2: f64, t: f64) -> std::ops::Range<
     // the ends the root gives; they are the interval's when each end is inside and its
     // outer neighbour is not (or is off the row)
     let half = (t - dy2).max(0.0).sqrt();
-    let a = ((cx - 0.5 - half).ceil() as i64).max(lo);
-    let b = ((cx - 0.5 + half).floor() as i64).min(hi - 1);
+    // (`floor` and `ceil` are calls on the baseline x86-64 target; an estimate needs
+    // neither: a truncation off by one only costs the walk)
+    let a = (((cx - 0.5 - half) as i64) + 1).max(lo);
+    let b = ((cx - 0.5 + half) as i64).min(hi - 1);
     if a <= b
         && inside(a)
         && inside(b)
@@ -299,12 +306,14 @@ fn count_disc(seg: &Segmenter, c: DVec2, rho: f64) -> DiscCounts {
         let outer = row_interval(lo, hi, c.x, dy2, t_out);
         k.n += (disc.end - disc.start) as u32;
         let yc = y as f64 + 0.5;
-        for x in disc {
-            match row[x as usize] {
+        let xs = disc.start as usize;
+        for (j, &cl) in row[xs..disc.end as usize].iter().enumerate() {
+            let x = xs + j;
+            match cl {
                 WHITE => k.white += 1,
                 NONE => {
                     k.none += 1;
-                    if enclosed_ids(ids, wu, hu, x as usize, yu, reach) {
+                    if enclosed_ids(ids, wu, hu, x, yu, reach) {
                         k.patch += 1;
                     }
                 }
@@ -682,7 +691,10 @@ pub(super) fn find(
 
 #[cfg(test)]
 mod tests {
-    use super::{ColourClass, DVec2, DiscCounts, Segmenter, count_disc, enclosed, sq_limit};
+    use super::{
+        ColourClass, DVec2, DiscCounts, Segmenter, ballish, ballish_id, count_disc, enclosed,
+        sq_limit,
+    };
     use rand::{RngExt, SeedableRng};
 
     /// `count_disc` as it was: every pixel's distance by its root.
@@ -732,6 +744,13 @@ mod tests {
     }
 
     #[test]
+    fn ballish_id_is_ballish() {
+        for id in 0..=255u8 {
+            assert_eq!(ballish_id(id), ballish(ColourClass::from_id(id)), "id {id}");
+        }
+    }
+
+    #[test]
     fn sq_limit_is_the_root_test() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
         let mut rs: Vec<f64> = vec![0.0, -0.0, 1.0, 2.0, 2.4, 3.0, 0.5, 1e-300, 1e300, f64::MAX];
@@ -775,7 +794,7 @@ mod tests {
             let ids: Vec<u8> = (0..w * h)
                 .map(|i| {
                     let (x, y) = ((i % w) as f64, (i / w) as f64);
-                    let blob = ((x * 0.21).sin() + (y * 0.17).cos()) > 0.9;
+                    let blob = (libm::sin(x * 0.21) + libm::cos(y * 0.17)) > 0.9;
                     match rng.random_range(0..10) {
                         0 => rng.random_range(0..6),
                         _ if blob => [0, 2, 2][rng.random_range(0..3)],
