@@ -66,13 +66,19 @@ def main():
                 cells.append(f"{v:.2f}" + (f" ({fail} failed)" if fail else ''))
             print(f"| `{l}` | " + ' | '.join(cells)
                   + f" | **{mean(vals):.2f}** | {mean(colour):.2f} |")
+        # kidnaps (returns) that landed the robot on its estimate are counted apart by
+        # `compare` (kidnaps_not_displaced; absent in batches before that column)
+        def nd(r, col):
+            return int(r.get(col) or 0)
         ks = [s for s in scen
-              if any(int(r['kidnaps'] or 0) + int(r['penalty_returns'] or 0) > 0
+              if any(int(r['kidnaps'] or 0) + int(r['penalty_returns'] or 0)
+                     + nd(r, 'kidnaps_not_displaced') + nd(r, 'returns_not_displaced') > 0
                      for (s2, _), r in d.items() if s2 == s)]
         if not ks:
             continue
-        print(f"\nKidnaps recovered / kidnaps (median recovery s), {det}; "
-              f"on `penalty-*` the returns from the penalty:\n")
+        print(f"\nKidnaps recovered / kidnaps that displaced the robot (median recovery s), "
+              f"{det}; `+n` kidnaps that put it on its estimate; on `penalty-*` the returns "
+              f"from the penalty:\n")
         print('| localizer | ' + ' | '.join(short(s) for s in ks) + ' |')
         print('|---|' + '---:|' * len(ks))
         for l in locs_here:
@@ -82,11 +88,14 @@ def main():
                 if r is None:
                     cells.append('–')
                     continue
-                if int(r['kidnaps'] or 0) > 0:
+                if int(r['kidnaps'] or 0) + nd(r, 'kidnaps_not_displaced') > 0:
                     n, k, med = r['recovered'], r['kidnaps'], r['recovery_median_s']
+                    m = nd(r, 'kidnaps_not_displaced')
                 else:
                     n, k, med = r['returns_recovered'], r['penalty_returns'], r['return_median_s']
-                cells.append(f"{n}/{k}" + (f" ({float(med):.1f})" if med else ''))
+                    m = nd(r, 'returns_not_displaced')
+                cells.append(f"{n}/{k}" + (f" ({float(med):.1f})" if med else '')
+                             + (f" +{m}" if m else ''))
             print(f"| `{l}` | " + ' | '.join(cells) + ' |')
 
 

@@ -430,7 +430,10 @@ pub fn measure(metric: &str, runs: &[&Summary]) -> f64 {
         "recovered_after_s" => {
             let all: Vec<Option<f64>> = runs
                 .iter()
-                .flat_map(|s| s.kidnaps.iter().map(|k| k.recovered_after_s))
+                .flat_map(|s| s.kidnaps.iter())
+                // a kidnap onto the estimate tests no recovery (as in `compare`)
+                .filter(|k| k.displaced)
+                .map(|k| k.recovered_after_s)
                 .collect();
             if all.is_empty() {
                 f64::NAN
@@ -713,6 +716,7 @@ mod tests {
                 .map(|k| KidnapRecovery {
                     at_s: 1.0,
                     recovered_after_s: *k,
+                    displaced: true,
                 })
                 .collect(),
             penalty_returns: Vec::new(),

@@ -20,6 +20,41 @@ pub struct KidnapRecovery {
     /// Seconds from the kidnap to the start of the first stretch of
     /// [`RECOVERED_HOLD_S`] with errors below the thresholds; `None` if never.
     pub recovered_after_s: Option<f64>,
+    /// Whether the event carried the robot away from its estimate ([`displaced`]): false
+    /// when it landed the robot where the localizer already put it (a mirror kidnap of a
+    /// filter that had settled on the twin pose). Such an event tests no recovery, so
+    /// `compare` counts it apart. Summaries written before this field read as displaced.
+    #[serde(default = "displaced_by_default")]
+    pub displaced: bool,
+}
+
+fn displaced_by_default() -> bool {
+    true
+}
+
+/// An event whose recovery is scored (a kidnap, a penalty return): its time, and whether
+/// it [`displaced`] the robot from its estimate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Displacement {
+    /// Time of the event, seconds (as [`KidnapRecovery::at_s`]).
+    pub at_s: f64,
+    /// [`displaced`] of the estimate before the event and the truth after it.
+    pub displaced: bool,
+}
+
+/// Whether an event that moved the robot to `truth_after` displaced it from its estimate:
+/// the localizer's last estimate before the event (`None` before the first frame) was not
+/// within the recovery thresholds ([`RECOVERED_POS_M`], [`RECOVERED_THETA_DEG`]) of the
+/// true pose after it. Errors below the thresholds right after a kidnap that did not
+/// displace the robot are luck, not a recovery.
+pub fn displaced(estimate_before: Option<&field::Pose2>, truth_after: &field::Pose2) -> bool {
+    estimate_before.is_none_or(|e| {
+        let pos = truth_after.distance(e);
+        let theta = field::angle_diff(e.theta, truth_after.theta)
+            .abs()
+            .to_degrees();
+        !(pos < RECOVERED_POS_M && theta < RECOVERED_THETA_DEG)
+    })
 }
 
 /// Whether a field's landmarks are point-symmetric: every landmark has a twin of the same
@@ -136,14 +171,15 @@ impl ErrorSeries {
         }
     }
 
-    /// Recovery after each kidnap at the given frame indices. A stretch is cut short by
-    /// the next kidnap: recovery must happen before it.
-    pub fn kidnap_recoveries(&self, kidnap_frames: &[usize]) -> Vec<KidnapRecovery> {
+    /// Recovery after each kidnap at the given frame indices, each with whether it
+    /// [`displaced`] the robot. A stretch is cut short by the next kidnap: recovery must
+    /// happen before it.
+    pub fn kidnap_recoveries(&self, kidnap_frames: &[(usize, bool)]) -> Vec<KidnapRecovery> {
         let mut out = Vec::with_capacity(kidnap_frames.len());
-        for (k, &start) in kidnap_frames.iter().enumerate() {
+        for (k, &(start, displaced)) in kidnap_frames.iter().enumerate() {
             let end = kidnap_frames
                 .get(k + 1)
-                .copied()
+                .map(|&(f, _)| f)
                 .unwrap_or(self.t_s.len())
                 .min(self.t_s.len());
             let at_s = self.t_s.get(start).copied().unwrap_or(0.0);
@@ -165,6 +201,7 @@ impl ErrorSeries {
             out.push(KidnapRecovery {
                 at_s,
                 recovered_after_s: found,
+                displaced,
             });
         }
         out
@@ -383,21 +420,21 @@ pub struct ErrorAccumulator {
 #[derive(Debug, Default)]
 struct Recoveries {
     done: Vec<KidnapRecovery>,
-    /// The event whose recovery is being looked for: its time, the start of the current
-    /// stretch below the thresholds, and whether it was found.
-    pending: Option<(f64, Option<f64>, bool)>,
+    /// The event whose recovery is being looked for, the start of the current stretch
+    /// below the thresholds, and whether it was found.
+    pending: Option<(Displacement, Option<f64>, bool)>,
 }
 
 impl Recoveries {
-    /// An event at `at_s` (closes the search for the one before).
-    fn start(&mut self, at_s: f64) {
+    /// An event (closes the search for the one before).
+    fn start(&mut self, event: Displacement) {
         self.close();
-        self.pending = Some((at_s, None, false));
+        self.pending = Some((event, None, false));
     }
 
     /// One frame's errors at capture time `t_s`.
     fn frame(&mut self, t_s: f64, pos_err_m: f64, theta_err_deg: f64) {
-        if let Some((at_s, stretch, found)) = &mut self.pending
+        if let Some((event, stretch, found)) = &mut self.pending
             && !*found
         {
             if pos_err_m < RECOVERED_POS_M && theta_err_deg < RECOVERED_THETA_DEG {
@@ -405,8 +442,9 @@ impl Recoveries {
                 if t_s - s >= RECOVERED_HOLD_S {
                     *found = true;
                     self.done.push(KidnapRecovery {
-                        at_s: *at_s,
-                        recovered_after_s: Some(s - *at_s),
+                        at_s: event.at_s,
+                        recovered_after_s: Some(s - event.at_s),
+                        displaced: event.displaced,
                     });
                 }
             } else {
@@ -416,10 +454,11 @@ impl Recoveries {
     }
 
     fn close(&mut self) {
-        if let Some((at_s, _, false)) = self.pending.take() {
+        if let Some((event, _, false)) = self.pending.take() {
             self.done.push(KidnapRecovery {
-                at_s,
+                at_s: event.at_s,
                 recovered_after_s: None,
+                displaced: event.displaced,
             });
         }
     }
@@ -447,11 +486,11 @@ impl ErrorAccumulator {
         }
     }
 
-    /// A penalty return at `at_s` (the start of the frame it happened in, as a kidnap's
-    /// time): its recovery is looked for from the next [`ErrorAccumulator::push`] on,
-    /// until the next return, like a kidnap's ([`ErrorAccumulator::finish_returns`]).
-    pub fn penalty_return(&mut self, at_s: f64) {
-        self.returns.start(at_s);
+    /// A penalty return (its time the start of the frame it happened in, as a kidnap's):
+    /// its recovery is looked for from the next [`ErrorAccumulator::push`] on, until the
+    /// next return, like a kidnap's ([`ErrorAccumulator::finish_returns`]).
+    pub fn penalty_return(&mut self, event: Displacement) {
+        self.returns.start(event);
     }
 
     /// The recovery after each penalty return, in order (the same definition as a
@@ -465,15 +504,15 @@ impl ErrorAccumulator {
         self.frames
     }
 
-    /// Takes in one frame (as [`ErrorSeries::push`]); `kidnap_at_s` when a kidnap fired
-    /// at this frame (its recovery is looked for from this frame on, until the next one).
+    /// Takes in one frame (as [`ErrorSeries::push`]); `kidnap` when a kidnap fired at
+    /// this frame (its recovery is looked for from this frame on, until the next one).
     pub fn push(
         &mut self,
         t_s: f64,
         pos_err_m: f64,
         theta_err_deg: f64,
         mirror_err_m: f64,
-        kidnap_at_s: Option<f64>,
+        kidnap: Option<Displacement>,
     ) -> std::io::Result<()> {
         self.spill.push(pos_err_m, theta_err_deg)?;
         self.frames += 1;
@@ -482,8 +521,8 @@ impl ErrorAccumulator {
         self.sum_theta += theta_err_deg;
         self.lost += u64::from(pos_err_m > LOST_M);
         self.mirrored += u64::from(mirror_err_m < pos_err_m);
-        if let Some(at_s) = kidnap_at_s {
-            self.kidnaps.start(at_s);
+        if let Some(event) = kidnap {
+            self.kidnaps.start(event);
         }
         self.kidnaps.frame(t_s, pos_err_m, theta_err_deg);
         self.returns.frame(t_s, pos_err_m, theta_err_deg);
@@ -594,7 +633,7 @@ mod tests {
             let e = if t < 1.0 || i == 15 { 1.0 } else { 0.1 };
             s.push(t, e, 1.0, 5.0);
         }
-        let r = s.kidnap_recoveries(&[5]);
+        let r = s.kidnap_recoveries(&[(5, true)]);
         assert_eq!(r.len(), 1);
         assert!((r[0].at_s - 0.5).abs() < 1e-12);
         assert!(
@@ -602,12 +641,38 @@ mod tests {
             "{r:?}"
         );
         // good from 4.0 s to the end at 5.9 s: 1.9 s is short of the 2 s hold
-        let r = s.kidnap_recoveries(&[40]);
+        let r = s.kidnap_recoveries(&[(40, true)]);
         assert_eq!(r[0].recovered_after_s, None);
         // a second kidnap cuts the first one's search short
-        let r = s.kidnap_recoveries(&[5, 12]);
+        let r = s.kidnap_recoveries(&[(5, true), (12, false)]);
         assert_eq!(r[0].recovered_after_s, None);
         assert!(r[1].recovered_after_s.is_some());
+        assert!(r[0].displaced && !r[1].displaced);
+    }
+
+    #[test]
+    fn an_event_displaces_unless_the_estimate_before_is_within_the_thresholds_after() {
+        use field::Pose2;
+        let truth = Pose2::new(1.0, -0.5, 0.3);
+        // the first frame has no estimate before it
+        assert!(displaced(None, &truth));
+        assert!(!displaced(Some(&truth), &truth));
+        // just inside and just outside each threshold
+        let near = Pose2::new(1.0 + 0.29, -0.5, 0.3 + 14.9f64.to_radians());
+        assert!(!displaced(Some(&near), &truth));
+        assert!(displaced(Some(&Pose2::new(1.31, -0.5, 0.3)), &truth));
+        assert!(displaced(
+            Some(&Pose2::new(1.0, -0.5, 0.3 + 15.1f64.to_radians())),
+            &truth
+        ));
+        // the heading error wraps: 359° off is 1° off
+        let wrapped = Pose2::new(1.0, -0.5, 0.3 + 359f64.to_radians());
+        assert!(!displaced(Some(&wrapped), &truth));
+        // the mirrored twin of a pose is far from it
+        assert!(displaced(
+            Some(&Pose2::new(-1.0, 0.5, 0.3 + std::f64::consts::PI)),
+            &truth
+        ));
     }
 
     /// Pseudo-random errors with ties, runs below the recovery thresholds and kidnaps.
@@ -649,7 +714,7 @@ mod tests {
             for (i, &(t, p, th, m, k)) in f.iter().enumerate() {
                 series.push(t, p, th, m);
                 if k {
-                    kidnaps.push(i);
+                    kidnaps.push((i, i % 2 == 0));
                 }
             }
             let want = (series.stats(), series.kidnap_recoveries(&kidnaps));
@@ -661,8 +726,12 @@ mod tests {
                 (Spill::file_in(&dir).unwrap(), true),
             ] {
                 let mut acc = ErrorAccumulator::new(spill);
-                for &(t, p, th, m, k) in &f {
-                    acc.push(t, p, th, m, k.then_some(t)).unwrap();
+                for (i, &(t, p, th, m, k)) in f.iter().enumerate() {
+                    let event = Displacement {
+                        at_s: t,
+                        displaced: i % 2 == 0,
+                    };
+                    acc.push(t, p, th, m, k.then_some(event)).unwrap();
                 }
                 // read back into memory, and by passes over the spill
                 let got = acc.finish_with(if long { 0 } else { usize::MAX }).unwrap();

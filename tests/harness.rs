@@ -630,3 +630,81 @@ fn check_digests_names_every_changed_new_and_missing_run_and_update_rewrites_the
     let o = digests(&["--baseline", "x.toml"]);
     assert_eq!(o.status.code(), Some(2));
 }
+
+/// A kidnap that puts the robot down where its localizer already believes it to be
+/// (here 5 cm away, for dead reckoning that is centimetres off) tests no recovery: it is
+/// not `displaced`, and `compare` counts it apart; a kidnap across the field is.
+#[test]
+fn a_kidnap_onto_the_estimate_is_not_scored_as_a_recovery() {
+    let d = common::scratch("harness", "displaced");
+    let sc = d.join("nudge.toml");
+    std::fs::write(
+        &sc,
+        r#"description = "test: a nudge, then a kidnap across the field"
+field = "four-legged-2007"
+duration_s = 7.0
+
+[start]
+x_m = -1.0
+y_m = 0.0
+
+[tour]
+looping = true
+waypoints = [ { x_m = 1.0, y_m = 0.5 }, { x_m = -1.0, y_m = -0.5 } ]
+
+[[events]]
+at_s = 1.0
+kind = "kidnap"
+by = { x_m = 0.05 }
+
+[[events]]
+at_s = 4.0
+kind = "kidnap"
+to = { x_m = 1.5, y_m = -1.0, theta_deg = 180 }
+"#,
+    )
+    .unwrap();
+    let out = d.join("out");
+    ok(&bin()
+        .args([
+            "compare",
+            sc.to_str().unwrap(),
+            "-d",
+            "oracle",
+            "-l",
+            "odometry",
+        ])
+        .args(["--seeds", "1", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap());
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join("nudge/oracle/odometry/seed-1/summary.json")).unwrap(),
+    )
+    .unwrap();
+    let kidnaps = summary["kidnaps"].as_array().unwrap();
+    assert_eq!(kidnaps.len(), 2, "{summary}");
+    // the nudge: dead reckoning stays within 0.3 m and 15° of the truth, so it "recovers"
+    // at once, but that is no recovery
+    assert_eq!(kidnaps[0]["displaced"], false, "{summary}");
+    assert!(kidnaps[0]["recovered_after_s"].is_number(), "{summary}");
+    // across the field: dead reckoning never comes back
+    assert_eq!(kidnaps[1]["displaced"], true, "{summary}");
+    assert!(kidnaps[1]["recovered_after_s"].is_null(), "{summary}");
+    let csv = std::fs::read_to_string(out.join("compare.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let row: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |c: &str| row[header.iter().position(|h| *h == c).unwrap()];
+    assert_eq!(
+        (
+            col("kidnaps"),
+            col("recovered"),
+            col("kidnaps_not_displaced")
+        ),
+        ("1", "0", "1"),
+        "{csv}"
+    );
+    let md = std::fs::read_to_string(out.join("compare.md")).unwrap();
+    assert!(md.contains("| 0/1 (+1 on its estimate) |"), "{md}");
+}

@@ -2,7 +2,7 @@
 //! interval (fixed seed), kidnap recoveries, and `--versus` paired differences.
 
 use super::batch::RunRecord;
-use crate::metrics::quantile;
+use crate::metrics::{KidnapRecovery, quantile};
 use crate::run::Summary;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -84,18 +84,25 @@ pub struct Row {
     /// seeds); `None` on a field that is not point-symmetric, where no twin pose exists
     /// to confuse ([`Summary::symmetric_field`]).
     pub mirror_share: Option<f64>,
-    /// Kidnaps across seeds.
+    /// Kidnaps across seeds that displaced the robot from its estimate
+    /// ([`crate::metrics::displaced`]); the others are [`Row::kidnaps_not_displaced`].
     pub kidnaps: usize,
-    /// Kidnaps recovered from.
+    /// Displaced kidnaps recovered from.
     pub recovered: usize,
-    /// Median recovery time, seconds.
+    /// Median recovery time of the displaced kidnaps recovered from, seconds.
     pub recovery_median_s: Option<f64>,
-    /// Returns from a penalty across seeds.
+    /// Returns from a penalty across seeds that displaced the robot from its estimate.
     pub penalty_returns: usize,
-    /// Penalty returns recovered from (the kidnap recovery's definition).
+    /// Displaced penalty returns recovered from (the kidnap recovery's definition).
     pub returns_recovered: usize,
-    /// Median recovery time after a penalty return, seconds.
+    /// Median recovery time after a displaced penalty return, seconds.
     pub return_median_s: Option<f64>,
+    /// Kidnaps that put the robot where its localizer already believed it to be (a
+    /// mirror kidnap of a filter settled on the twin pose): no test of recovery, so left
+    /// out of [`Row::kidnaps`], [`Row::recovered`] and the recovery times.
+    pub kidnaps_not_displaced: usize,
+    /// Penalty returns that did not displace the robot from its estimate.
+    pub returns_not_displaced: usize,
     /// Median frames per second over seeds.
     pub frames_per_s: f64,
     /// Paired differences against the `--versus` localizer (`None` without `--versus`).
@@ -148,16 +155,17 @@ fn per_seed(records: &[&RunRecord], f: &dyn Fn(&Summary) -> f64) -> Vec<((u64, u
         .collect()
 }
 
-/// Recovery times keyed by (seed, kidnap index), only kidnaps recovered from.
+/// Recovery times keyed by (seed, kidnap index), only displaced kidnaps recovered from.
 fn recoveries(records: &[&RunRecord]) -> Vec<((u64, usize), f64)> {
     records
         .iter()
         .filter_map(|r| r.result.as_ref().ok().map(|s| (r.seed, s)))
         .flat_map(|(seed, s)| {
-            s.kidnaps
-                .iter()
-                .enumerate()
-                .filter_map(move |(k, kid)| kid.recovered_after_s.map(|t| ((seed, k), t)))
+            s.kidnaps.iter().enumerate().filter_map(move |(k, kid)| {
+                kid.recovered_after_s
+                    .filter(|_| kid.displaced)
+                    .map(|t| ((seed, k), t))
+            })
         })
         .collect()
 }
@@ -224,14 +232,18 @@ pub fn aggregate(records: &[RunRecord]) -> Vec<Row> {
                 ok.iter().map(|s| f(s)).sum::<f64>() / ok.len() as f64
             }
         };
-        let rec: Vec<f64> = ok
-            .iter()
-            .flat_map(|s| s.kidnaps.iter().filter_map(|k| k.recovered_after_s))
-            .collect();
-        let ret: Vec<f64> = ok
-            .iter()
-            .flat_map(|s| s.penalty_returns.iter().filter_map(|k| k.recovered_after_s))
-            .collect();
+        // only events that displaced the robot test a recovery
+        let scored = |f: &dyn Fn(&Summary) -> &[KidnapRecovery]| -> (usize, usize, Vec<f64>) {
+            let events = || ok.iter().flat_map(|s| f(s).iter());
+            let displaced = events().filter(|k| k.displaced).count();
+            let times = events()
+                .filter(|k| k.displaced)
+                .filter_map(|k| k.recovered_after_s)
+                .collect();
+            (displaced, events().count() - displaced, times)
+        };
+        let (kidnaps, kidnaps_not_displaced, rec) = scored(&|s| &s.kidnaps);
+        let (returns, returns_not_displaced, ret) = scored(&|s| &s.penalty_returns);
         let fps: Vec<f64> = ok.iter().map(|s| s.frames_per_s).collect();
         rows.push(Row {
             scenario: r0.scenario.clone(),
@@ -249,12 +261,14 @@ pub fn aggregate(records: &[RunRecord]) -> Vec<Row> {
                 .iter()
                 .all(|s| s.symmetric_field)
                 .then(|| mean(&|s| s.stats.mirror_share)),
-            kidnaps: ok.iter().map(|s| s.kidnaps.len()).sum(),
+            kidnaps,
             recovered: rec.len(),
             recovery_median_s: (!rec.is_empty()).then(|| quantile(&rec, 0.5)),
-            penalty_returns: ok.iter().map(|s| s.penalty_returns.len()).sum(),
+            penalty_returns: returns,
             returns_recovered: ret.len(),
             return_median_s: (!ret.is_empty()).then(|| quantile(&ret, 0.5)),
+            kidnaps_not_displaced,
+            returns_not_displaced,
             frames_per_s: if fps.is_empty() {
                 0.0
             } else {
@@ -272,6 +286,44 @@ mod tests {
     use super::super::tables::{csv, markdown};
     use super::super::test_support::{record, summary};
     use super::*;
+
+    #[test]
+    fn kidnaps_onto_the_estimate_are_counted_apart_from_the_recoveries() {
+        // seed 1: a displaced kidnap recovered after 2 s and one onto the estimate
+        // "recovered" at once; seed 2: a displaced kidnap never recovered from
+        let mut a = summary(0.1, 0.2, &[Some(2.0), Some(0.033)]);
+        a.kidnaps[1].displaced = false;
+        let b = summary(0.1, 0.2, &[None]);
+        let mut c = summary(0.1, 0.2, &[Some(1.0)]);
+        c.kidnaps[0].displaced = false;
+        let recs = [
+            record("x", 1, Ok(a.clone())),
+            record("x", 2, Ok(b)),
+            record("y", 1, Ok(a)),
+            record("y", 2, Ok(c)),
+        ];
+        let rows = aggregate(&recs);
+        let x = &rows[0];
+        assert_eq!((x.kidnaps, x.recovered, x.kidnaps_not_displaced), (2, 1, 1));
+        assert_eq!(x.recovery_median_s, Some(2.0));
+        let y = &rows[1];
+        assert_eq!((y.kidnaps, y.recovered, y.kidnaps_not_displaced), (1, 1, 2));
+        let md = markdown(&rows);
+        assert!(md.contains("| 1/2 (+1 on its estimate) | 2.000 |"), "{md}");
+        let csv = csv(&rows);
+        let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+        let at = |c: &str| header.iter().position(|h| *h == c).unwrap();
+        let x_row: Vec<&str> = csv.lines().nth(1).unwrap().split(',').collect();
+        assert_eq!(x_row[at("kidnaps")], "2");
+        assert_eq!(x_row[at("kidnaps_not_displaced")], "1");
+        // the paired recovery times pair displaced kidnaps only: seed 1's first kidnap (its
+        // second, onto the estimate, is in neither side)
+        let mut rows = rows;
+        add_versus(&mut rows, &recs, "y");
+        let d = rows[0].versus.as_ref().unwrap().recovery_s.unwrap();
+        assert_eq!(d.pairs, 1);
+        assert!(d.diff.mean.abs() < 1e-12, "{d:?}");
+    }
 
     #[test]
     fn paired_differences_use_only_the_keys_both_sides_have() {

@@ -19,6 +19,10 @@ pub fn markdown(rows: &[Row]) -> String {
         } else {
             format!("{}/{}", r.recovered, r.kidnaps)
         };
+        // kidnaps that landed the robot on its estimate test no recovery: counted apart
+        if r.kidnaps_not_displaced > 0 {
+            let _ = write!(kid, " (+{} on its estimate)", r.kidnaps_not_displaced);
+        }
         // seconds to the millisecond: a recovery within a frame or two is 0.033 s, not 0.0
         let mut med = r
             .recovery_median_s
@@ -35,6 +39,9 @@ pub fn markdown(rows: &[Row]) -> String {
                 " · returns {}/{}",
                 r.returns_recovered, r.penalty_returns
             );
+            if r.returns_not_displaced > 0 {
+                let _ = write!(kid, " (+{} on its estimate)", r.returns_not_displaced);
+            }
             let _ = write!(med, " · returns {m}");
         }
         let mirror = r
@@ -124,7 +131,7 @@ pub fn markdown(rows: &[Row]) -> String {
 pub fn csv(rows: &[Row]) -> String {
     let with_versus = rows.iter().any(|r| r.versus.is_some());
     let mut s = String::from(
-        "scenario,detector,localizer,seeds,failed,pos_mae_m,pos_mae_lo_m,pos_mae_hi_m,pos_rmse_m,pos_p95_m,theta_mae_deg,lost_share,mirror_share,kidnaps,recovered,recovery_median_s,penalty_returns,returns_recovered,return_median_s,",
+        "scenario,detector,localizer,seeds,failed,pos_mae_m,pos_mae_lo_m,pos_mae_hi_m,pos_rmse_m,pos_p95_m,theta_mae_deg,lost_share,mirror_share,kidnaps,recovered,recovery_median_s,penalty_returns,returns_recovered,return_median_s,kidnaps_not_displaced,returns_not_displaced,",
     );
     if with_versus {
         s.push_str(VERSUS_COLUMNS);
@@ -134,7 +141,7 @@ pub fn csv(rows: &[Row]) -> String {
     for r in rows {
         let _ = write!(
             s,
-            "{},{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{},{},{},{},{},{},{},",
+            "{},{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{},{},{},{},{},{},{},{},{},",
             r.scenario,
             r.detector,
             r.localizer,
@@ -160,6 +167,8 @@ pub fn csv(rows: &[Row]) -> String {
             r.return_median_s
                 .map(|m| format!("{m:.3}"))
                 .unwrap_or_default(),
+            r.kidnaps_not_displaced,
+            r.returns_not_displaced,
         );
         if with_versus {
             match &r.versus {

@@ -27,6 +27,7 @@ pub(crate) fn summary(mae: f64, rmse: f64, recovered: &[Option<f64>]) -> Summary
             .map(|r| KidnapRecovery {
                 at_s: 1.0,
                 recovered_after_s: *r,
+                displaced: true,
             })
             .collect(),
         penalty_returns: Vec::new(),

@@ -7,7 +7,7 @@
 use super::RunError;
 use super::logs::{Logs, Target};
 use super::stream::Stream;
-use crate::metrics::ErrorAccumulator;
+use crate::metrics::{Displacement, ErrorAccumulator, displaced};
 use crate::output::push_fixed;
 use field::{Pose2, angle_diff};
 use localization::{Estimate, Localizer};
@@ -34,6 +34,9 @@ pub(super) struct Slot {
     /// This frame's row of `frames.csv`, then its TUM lines (reused).
     row: String,
     est_line: String,
+    /// The estimate logged at the frame before, against which a kidnap or penalty
+    /// return is judged to have displaced the robot ([`displaced`]).
+    last_est: Option<Pose2>,
 }
 
 impl Slot {
@@ -56,6 +59,7 @@ impl Slot {
             config_hash,
             row: String::with_capacity(256),
             est_line: String::with_capacity(128),
+            last_est: None,
         })
     }
 
@@ -124,10 +128,18 @@ impl Slot {
         let pos_err = gt.pose.distance(&est.pose);
         let theta_err = angle_diff(est.pose.theta, gt.pose.theta).abs().to_degrees();
         let mirror_err = libm::hypot(est.pose.x + gt.pose.x, est.pose.y + gt.pose.y);
-        let kidnap = stream.kidnap_now.then_some(stream.kidnap_at_s);
+        // an event that put the robot where this localizer already believed it to be
+        // tests no recovery; the truth is the one after the event
+        let event = |at_s| Displacement {
+            at_s,
+            displaced: displaced(self.last_est.as_ref(), &gt.pose),
+        };
+        let kidnap = stream.kidnap_now.then(|| event(stream.kidnap_at_s));
         if let Some(at_s) = stream.return_at_s {
-            self.errors.penalty_return(at_s);
+            let e = event(at_s);
+            self.errors.penalty_return(e);
         }
+        self.last_est = Some(est.pose);
         self.errors
             .push(t_s, pos_err, theta_err, mirror_err, kidnap)
             .map_err(|e| RunError::output(&self.spill_path(), e))?;
