@@ -791,8 +791,22 @@ fn a_second_fieldsim_into_a_locked_output_directory_exits_2_naming_the_holder() 
         );
     }
     drop(held);
-    // the lock file stays behind, and blocks no one
-    ok(&compare(o));
+    // the lock file stays behind, and blocks no one. A child that another test thread of
+    // this process forked while `held` was open shares its open file description (and so
+    // its lock) until that child's exec closes it (close-on-exec): on a loaded machine
+    // that can outlast the drop, so a refusal naming this very process is waited out
+    // (for at most 30 s); any other outcome counts at once.
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(30);
+    let last = loop {
+        let r = compare(o);
+        let err = String::from_utf8_lossy(&r.stderr);
+        let ours = r.status.code() == Some(2) && err.contains(&format!("({holder}"));
+        if !ours || std::time::Instant::now() > deadline {
+            break r;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(200));
+    };
+    ok(&last);
     assert!(out.join("compare.md").is_file() && out.join(".fieldsim.lock").is_file());
 }
 
