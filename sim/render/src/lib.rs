@@ -816,13 +816,13 @@ impl Renderer {
             rays.d0 = (fwd - up * yn - left * xn0).to_array();
             let row_ids = &ids[v * w..(v + 1) * w];
             self.cov[..w].copy_from_slice(&mask[v * w..(v + 1) * w]);
-            // a ground pixel under a line: fully covered, the line; partly, the ground
-            // surface's id flagged as mixed
-            for ((d, &id), &c) in self.rid.iter_mut().zip(row_ids).zip(&self.cov) {
-                let ground = c != 0 && (id == floor || id == carpet);
-                let mixed = if c == 255 { line } else { id | MIXED };
-                *d = if ground { mixed } else { id };
-            }
+            mark_lines(
+                row_ids,
+                &self.cov[..w],
+                &mut self.rid,
+                [floor, carpet, line],
+                simd,
+            );
             // runs of one surface: a constant signal, or the surface's signal times the
             // illuminance at each pixel's ground point or on its upright face, or the mix
             // of a ground surface and the lines by each pixel's coverage
@@ -965,6 +965,71 @@ fn circle_points(f: &FieldMap) -> Vec<[DVec2; 2]> {
     (0..=CIRCLE_SEGMENTS)
         .map(|i| [at(i, ri), at(i, ro)])
         .collect()
+}
+
+/// The surface ids of a row (`rid`) from the painted ones (`ids`) and the lines' coverage
+/// `cov`: a ground pixel (`floor` or `carpet`) under a line fully covered is the line's,
+/// partly covered the ground surface's id flagged as [`MIXED`]; every other pixel keeps
+/// its id. With `simd`, sixteen pixels at a time as compares and blends of the same
+/// selects, the rest one at a time.
+#[inline(always)]
+fn mark_lines(
+    ids: &[u16],
+    cov: &[u8],
+    rid: &mut [u16],
+    [floor, carpet, line]: [u16; 3],
+    simd: Option<row::Simd>,
+) {
+    let n = ids.len().min(cov.len()).min(rid.len());
+    let (ids, cov, rid) = (&ids[..n], &cov[..n], &mut rid[..n]);
+    let one = |id: u16, c: u8| {
+        let ground = c != 0 && (id == floor || id == carpet);
+        let mixed = if c == 255 { line } else { id | MIXED };
+        if ground { mixed } else { id }
+    };
+    let done = match simd {
+        #[cfg(target_arch = "x86_64")]
+        Some(simd) => {
+            let (avx, avx2) = (simd.avx, simd.avx2);
+            let set = |x: u16| avx._mm256_set1_epi16(x as i16);
+            let (vfloor, vcarpet, vline, vmixed) = (set(floor), set(carpet), set(line), set(MIXED));
+            let (zero, full) = (set(0), set(255));
+            let chunks = ids
+                .chunks_exact(16)
+                .zip(cov.chunks_exact(16))
+                .zip(rid.chunks_exact_mut(16));
+            for ((i16s, c16), d16) in chunks {
+                let (Ok(i16s), Ok(c16), Ok(d16)) = (
+                    <&[u16; 16]>::try_from(i16s),
+                    <&[u8; 16]>::try_from(c16),
+                    <&mut [u16; 16]>::try_from(d16),
+                ) else {
+                    break;
+                };
+                let id = pulp::cast(*i16s);
+                let c = avx2._mm256_cvtepu8_epi16(pulp::cast(*c16));
+                let on_ground = avx2._mm256_or_si256(
+                    avx2._mm256_cmpeq_epi16(id, vfloor),
+                    avx2._mm256_cmpeq_epi16(id, vcarpet),
+                );
+                // ground = c ≠ 0 and on the ground; mixed = c = 255 ? line : id | MIXED
+                let ground = avx2._mm256_andnot_si256(avx2._mm256_cmpeq_epi16(c, zero), on_ground);
+                let mixed = avx2._mm256_blendv_epi8(
+                    avx2._mm256_or_si256(id, vmixed),
+                    vline,
+                    avx2._mm256_cmpeq_epi16(c, full),
+                );
+                *d16 = pulp::cast(avx2._mm256_blendv_epi8(id, mixed, ground));
+            }
+            n - n % 16
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        Some(never) => match never {},
+        None => 0,
+    };
+    for ((d, &id), &c) in rid[done..].iter_mut().zip(&ids[done..]).zip(&cov[done..]) {
+        *d = one(id, c);
+    }
 }
 
 /// The end of the run of equal ids that starts at `u0 < ids.len()`: sixteen ids at a time
@@ -1295,6 +1360,52 @@ mod tests {
                     for simd in simds {
                         assert_eq!(run_end(&ids, u0, simd), want, "w {w} from {u0} {simd:?}");
                     }
+                }
+            }
+        }
+    }
+
+    /// The row's surface ids with the lines marked (sixteen pixels at a time in AVX2
+    /// registers where the CPU has them) are those of the per-pixel selects, for every
+    /// combination of ground and other ids with no, partial and full coverage, in rows of
+    /// every length around a chunk's.
+    #[test]
+    fn lines_are_marked_as_the_per_pixel_selects_say() {
+        #[cfg(target_arch = "x86_64")]
+        let simds = [None, pulp::x86::V3::try_new()];
+        #[cfg(not(target_arch = "x86_64"))]
+        let simds: [Option<row::Simd>; 1] = [None];
+        let (floor, carpet, line) = (3u16, 4u16, 5u16);
+        let mut state = 0x00DD_BA11_u64;
+        let mut next = |n: u64| {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1);
+            (state >> 33) % n
+        };
+        for n in [0, 1, 15, 16, 17, 33, 208, 320] {
+            for _ in 0..50 {
+                let ids: Vec<u16> = (0..n).map(|_| next(8) as u16).collect();
+                let cov: Vec<u8> = (0..n)
+                    .map(|_| [0, 255, 1, 128, 254][next(5) as usize])
+                    .collect();
+                let want: Vec<u16> = ids
+                    .iter()
+                    .zip(&cov)
+                    .map(|(&id, &c)| {
+                        if c == 0 || (id != floor && id != carpet) {
+                            id
+                        } else if c == 255 {
+                            line
+                        } else {
+                            id | MIXED
+                        }
+                    })
+                    .collect();
+                for simd in simds {
+                    let mut got = vec![u16::MAX; n];
+                    mark_lines(&ids, &cov, &mut got, [floor, carpet, line], simd);
+                    assert_eq!(got, want, "{n} pixels, {simd:?}");
                 }
             }
         }
