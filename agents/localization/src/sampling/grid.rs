@@ -345,6 +345,11 @@ fn wrap2(a: f64) -> f64 {
 /// loop-invariant `first || m > bm` this had) is compiled to masked loads and stores
 /// (`vmaskmovpd`), slow on some processors (on this AMD one the update took about a
 /// fifth longer with them).
+///
+/// Two passes, the geometry (the squared normalised error into `bm`, the bearing error
+/// into `be`, or into the scratch `eq` when `prev` is read) and then the Gaussian and
+/// the choice, each with a short dependency chain, so that the processor overlaps many
+/// states (in one pass the chain through the wrap and the polynomial was the bound).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn track_column<const FIRST: bool>(
@@ -358,6 +363,7 @@ fn track_column<const FIRST: bool>(
     t: &[f64],
     prev: (&[f64], &[f64]),
     (bm, be): (&mut [f64], &mut [f64]),
+    eq: &mut [f64],
 ) {
     let [r0s, cas, sas, a0s, ir0s] = tab;
     let n = d.len();
@@ -368,6 +374,7 @@ fn track_column<const FIRST: bool>(
     } else {
         (&prev.0[..n], &prev.1[..n])
     };
+    let eq = if FIRST { &mut eq[..0] } else { &mut eq[..n] };
     for c in 0..n {
         let (r0, ca, sa, a0, ir0) = (r0s[c], cas[c], sas[c], a0s[c], ir0s[c]);
         let (d, t) = (d[c], t[c]);
@@ -375,7 +382,15 @@ fn track_column<const FIRST: bool>(
         let er = (range - r) * inv_sr;
         let alpha = a0 + (sa * ddx - ca * ddy) * ir0;
         let eb = wrap2(bb + d - alpha);
-        let x = er * er + eb * eb * t;
+        bm[c] = er * er + eb * eb * t;
+        if FIRST {
+            be[c] = eb;
+        } else {
+            eq[c] = eb;
+        }
+    }
+    for c in 0..n {
+        let x = bm[c];
         let m = if x < GATE_SQ {
             exp_neg_half_bits(x)
         } else {
@@ -383,11 +398,10 @@ fn track_column<const FIRST: bool>(
         };
         if FIRST {
             bm[c] = m;
-            be[c] = eb;
         } else {
             // both loaded before the selects (a load inside an arm is a branch, which
             // became masked stores as well)
-            let (pm, pe) = (pm[c], pe[c]);
+            let (pm, pe, eb) = (pm[c], pe[c], eq[c]);
             let take = m > pm;
             bm[c] = if take { m } else { pm };
             be[c] = if take { eb } else { pe };
@@ -679,6 +693,8 @@ struct Track {
     /// twice: the best so far and the next (`track_column`).
     bm: Vec<f64>,
     be: Vec<f64>,
+    /// Scratch of `track_column`: one bin's bearing errors against the candidate.
+    eq: Vec<f64>,
 }
 
 impl Track {
@@ -688,6 +704,7 @@ impl Track {
             cols: Vec::new(),
             bm: vec![0.0; 2 * (n / NB)],
             be: vec![0.0; 2 * (n / NB)],
+            eq: vec![0.0; n / NB],
             sb2,
             m1: vec![0.0; n],
             m2: vec![u * V0; n],
@@ -1292,6 +1309,7 @@ impl Markov {
                             tt,
                             (pm, pe),
                             out,
+                            &mut tr.eq,
                         );
                     } else {
                         track_column::<false>(
@@ -1305,6 +1323,7 @@ impl Markov {
                             tt,
                             (pm, pe),
                             out,
+                            &mut tr.eq,
                         );
                     }
                     cur = 1 - cur;
