@@ -310,6 +310,11 @@ mod tests {
         assert_eq!((y.kidnaps, y.recovered, y.kidnaps_not_displaced), (1, 1, 2));
         let md = markdown(&rows);
         assert!(md.contains("| 1/2 (+1 on its estimate) | 2.000 |"), "{md}");
+        // with every kidnap onto the estimate the row still says there were kidnaps
+        let mut only = summary(0.1, 0.2, &[Some(0.033)]);
+        only.kidnaps[0].displaced = false;
+        let md = markdown(&aggregate(&[record("z", 1, Ok(only))]));
+        assert!(md.contains("| 0/0 (+1 on its estimate) | – |"), "{md}");
         let csv = csv(&rows);
         let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
         let at = |c: &str| header.iter().position(|h| *h == c).unwrap();

@@ -14,7 +14,7 @@ pub fn markdown(rows: &[Row]) -> String {
          |---|---|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     for r in rows {
-        let mut kid = if r.kidnaps == 0 {
+        let mut kid = if r.kidnaps == 0 && r.kidnaps_not_displaced == 0 {
             "–".to_string()
         } else {
             format!("{}/{}", r.recovered, r.kidnaps)
