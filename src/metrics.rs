@@ -53,8 +53,14 @@ pub fn displaced(estimate_before: Option<&field::Pose2>, truth_after: &field::Po
         let theta = field::angle_diff(e.theta, truth_after.theta)
             .abs()
             .to_degrees();
-        !(pos < RECOVERED_POS_M && theta < RECOVERED_THETA_DEG)
+        !within_recovery(pos, theta)
     })
+}
+
+/// Whether a frame's errors are below the recovery thresholds ([`RECOVERED_POS_M`],
+/// [`RECOVERED_THETA_DEG`]): the one test behind recoveries and [`displaced`].
+fn within_recovery(pos_err_m: f64, theta_err_deg: f64) -> bool {
+    pos_err_m < RECOVERED_POS_M && theta_err_deg < RECOVERED_THETA_DEG
 }
 
 /// Whether a field's landmarks are point-symmetric: every landmark has a twin of the same
@@ -186,8 +192,7 @@ impl ErrorSeries {
             let mut stretch: Option<usize> = None;
             let mut found = None;
             for i in start..end {
-                let ok = self.pos_err_m[i] < RECOVERED_POS_M
-                    && self.theta_err_deg[i] < RECOVERED_THETA_DEG;
+                let ok = within_recovery(self.pos_err_m[i], self.theta_err_deg[i]);
                 if !ok {
                     stretch = None;
                     continue;
@@ -437,7 +442,7 @@ impl Recoveries {
         if let Some((event, stretch, found)) = &mut self.pending
             && !*found
         {
-            if pos_err_m < RECOVERED_POS_M && theta_err_deg < RECOVERED_THETA_DEG {
+            if within_recovery(pos_err_m, theta_err_deg) {
                 let s = *stretch.get_or_insert(t_s);
                 if t_s - s >= RECOVERED_HOLD_S {
                     *found = true;
