@@ -104,6 +104,7 @@ use glam::{DVec2, DVec3};
 use posts::{PostFix, PostGeometry, Span};
 
 mod ball;
+mod gather;
 mod posts;
 
 /// Scan-line detector parameters (scenario `[detector.scanlines]`).
@@ -797,14 +798,7 @@ impl Scanlines {
         let step = self.params.step;
         let n = w.saturating_sub(step / 2).div_ceil(step);
         self.columns.resize(n * h, 0);
-        if n == 0 {
-            return;
-        }
-        for (v, row) in seg.cleaned().chunks_exact(w).take(h).enumerate() {
-            for (k, &id) in row[step / 2..].iter().step_by(step).enumerate() {
-                self.columns[k * h + v] = id;
-            }
-        }
+        gather::gather(seg.cleaned(), w, h, step, &mut self.columns);
     }
 
     /// Fills the reused run list for scan column `k` (of height `h`, gathered by
