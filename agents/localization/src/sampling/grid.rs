@@ -250,56 +250,106 @@ enum Axis {
     Heading,
 }
 
-/// One bin's slab `src` shifted by whole cells into `dst`, piling up at the edges.
+/// One bin's slab `src` shifted by whole cells into `dst`, piling up at the edges: the
+/// source cells are added into the zeroed `dst` row by row, each row's cells in order, as
+/// a plain loop over every cell with clamped targets does (so an edge cell's pile is summed
+/// in that order), but each row in three runs: the columns that pile into the first
+/// column, those that move one to one (a vector loop), those that pile into the last.
 #[inline(always)]
 fn shift_slab(src: &[f64], dst: &mut [f64], nx: usize, ny: usize, kx: i64, ky: i64) {
-    let (nx, ny) = (nx as i64, ny as i64);
+    let (nxi, nyi) = (nx as i64, ny as i64);
     dst.fill(0.0);
+    // source columns [0, a) land in column 0, [a, b) in column ix + kx, [b, nx) in nx − 1
+    let a = (1 - kx).clamp(0, nxi);
+    let b = (nxi - 1 - kx).clamp(a, nxi);
+    let (ta, tb) = ((a + kx) as usize, (b + kx) as usize);
+    let (a, b) = (a as usize, b as usize);
     for iy in 0..ny {
-        let ty = (iy + ky).clamp(0, ny - 1);
-        for ix in 0..nx {
-            let tx = (ix + kx).clamp(0, nx - 1);
-            dst[(ty * nx + tx) as usize] += src[(iy * nx + ix) as usize];
+        let ty = (iy as i64 + ky).clamp(0, nyi - 1) as usize;
+        let s = &src[iy * nx..(iy + 1) * nx];
+        let d = &mut dst[ty * nx..(ty + 1) * nx];
+        for &v in &s[..a] {
+            d[0] += v;
+        }
+        if b > a {
+            for (d, &v) in d[ta..tb].iter_mut().zip(&s[a..b]) {
+                *d += v;
+            }
+        }
+        for &v in &s[b..] {
+            d[nx - 1] += v;
         }
     }
 }
 
 /// One 3-tap pass along x of every row of every bin, reflecting at the ends (mass that
-/// would leave stays in the edge cell).
+/// would leave stays in the edge cell): every cell first as an inner one, its neighbours
+/// at ±1 in the flat array (one vector loop over all rows), then each row's two end cells
+/// again with the reflection (their value from the first pass is overwritten; every cell
+/// ends up with the same operations as in a loop row by row).
 #[inline(always)]
 fn blur_x(src: &[f64], dst: &mut [f64], nx: usize, _ny: usize, a: f64) {
     let k = 1.0 - 2.0 * a;
+    let n = src.len().min(dst.len());
+    if nx == 1 {
+        dst[..n].copy_from_slice(&src[..n]);
+        return;
+    }
+    if n < 3 {
+        blur_x_ends(src, dst, nx, k, a);
+        return;
+    }
+    let (l, m, r) = (&src[..n - 2], &src[1..n - 1], &src[2..n]);
+    for (((d, &l), &m), &r) in dst[1..n - 1].iter_mut().zip(l).zip(m).zip(r) {
+        *d = k * m + a * (l + r);
+    }
+    blur_x_ends(src, dst, nx, k, a);
+}
+
+/// The end cells of every row of [`blur_x`] (`nx ≥ 2`).
+#[inline(always)]
+fn blur_x_ends(src: &[f64], dst: &mut [f64], nx: usize, k: f64, a: f64) {
     for (src, dst) in src.chunks_exact(nx).zip(dst.chunks_exact_mut(nx)) {
-        if nx == 1 {
-            dst[0] = src[0];
-            continue;
-        }
         dst[0] = k * src[0] + a * (src[0] + src[1]);
-        for i in 1..nx - 1 {
-            dst[i] = k * src[i] + a * (src[i - 1] + src[i + 1]);
-        }
         dst[nx - 1] = k * src[nx - 1] + a * (src[nx - 2] + src[nx - 1]);
     }
 }
 
-/// One 3-tap pass along y (whole rows at a time), reflecting at the ends.
+/// One 3-tap pass along y (whole rows at a time), reflecting at the ends: per bin the
+/// first row, the inner rows as one flat vector loop (neighbours at ±nx), the last row.
 #[inline(always)]
 fn blur_y(src: &[f64], dst: &mut [f64], nx: usize, ny: usize, a: f64) {
     let s = nx * ny;
     let k = 1.0 - 2.0 * a;
+    let row = |out: &mut [f64], row: &[f64], up: &[f64], dn: &[f64]| {
+        for (((o, &r), &u), &d) in out.iter_mut().zip(row).zip(up).zip(dn) {
+            *o = k * r + a * (u + d);
+        }
+    };
     for b in 0..NB {
         let src = &src[b * s..(b + 1) * s];
         let dst = &mut dst[b * s..(b + 1) * s];
-        for iy in 0..ny {
-            let (up, dn) = (iy.saturating_sub(1), (iy + 1).min(ny - 1));
-            let row = &src[iy * nx..(iy + 1) * nx];
-            let rup = &src[up * nx..(up + 1) * nx];
-            let rdn = &src[dn * nx..(dn + 1) * nx];
-            let out = &mut dst[iy * nx..(iy + 1) * nx];
-            for i in 0..nx {
-                out[i] = k * row[i] + a * (rup[i] + rdn[i]);
-            }
+        if ny == 1 {
+            row(dst, src, src, src);
+            continue;
         }
+        row(&mut dst[..nx], &src[..nx], &src[..nx], &src[nx..2 * nx]);
+        if ny > 2 {
+            let inner = &mut dst[nx..(ny - 1) * nx];
+            row(
+                inner,
+                &src[nx..(ny - 1) * nx],
+                &src[..(ny - 2) * nx],
+                &src[2 * nx..],
+            );
+        }
+        let last = (ny - 1) * nx;
+        row(
+            &mut dst[last..],
+            &src[last..],
+            &src[last - nx..last],
+            &src[last..],
+        );
     }
 }
 
@@ -318,6 +368,31 @@ fn blur_heading(src: &[f64], dst: &mut [f64], nx: usize, ny: usize, a: f64) {
         let out = &mut dst[b * s..(b + 1) * s];
         for c in 0..s {
             out[c] = k * p0[c] + a * (pl[c] + pr[c]);
+        }
+    }
+}
+
+/// The heading noise's mixing ([`Markov::heading_noise`]) of the belief and its two
+/// moments at once: per state `out = (1 − 2·a₀)·x₀ + a_l·x_l + a_r·x_r`, with `a` the
+/// shares each state moves to each neighbouring bin and l, r the bins on either side
+/// (circular).
+#[inline(always)]
+fn mix_headings(src: [&[f64]; 3], out: [&mut [f64]; 3], a: &[f64], s: usize) {
+    let [p, m1, m2] = src;
+    let [op, o1, o2] = out;
+    for b in 0..NB {
+        let (bl, br) = ((b + NB - 1) % NB, (b + 1) % NB);
+        let r = |k: usize| k * s..(k + 1) * s;
+        let (a0, al, ar) = (&a[r(b)], &a[r(bl)], &a[r(br)]);
+        let (p0, pl, pr) = (&p[r(b)], &p[r(bl)], &p[r(br)]);
+        let (x0, xl, xr) = (&m1[r(b)], &m1[r(bl)], &m1[r(br)]);
+        let (y0, yl, yr) = (&m2[r(b)], &m2[r(bl)], &m2[r(br)]);
+        let (op, o1, o2) = (&mut op[r(b)], &mut o1[r(b)], &mut o2[r(b)]);
+        for c in 0..s {
+            let (k0, al, ar) = (1.0 - 2.0 * a0[c], al[c], ar[c]);
+            op[c] = k0 * p0[c] + al * pl[c] + ar * pr[c];
+            o1[c] = k0 * x0[c] + al * xl[c] + ar * xr[c];
+            o2[c] = k0 * y0[c] + al * yl[c] + ar * yr[c];
         }
     }
 }
@@ -695,6 +770,9 @@ struct Track {
     be: Vec<f64>,
     /// Scratch of `track_column`: one bin's bearing errors against the candidate.
     eq: Vec<f64>,
+    /// The heading noise's outputs for the two moments (the belief's is `Markov::scratch`).
+    s1: Vec<f64>,
+    s2: Vec<f64>,
 }
 
 impl Track {
@@ -715,6 +793,8 @@ impl Track {
             w: vec![0.0; n],
             we: vec![0.0; n],
             a: vec![0.0; n],
+            s1: vec![0.0; n],
+            s2: vec![0.0; n],
         }
     }
 
@@ -1044,27 +1124,19 @@ impl Markov {
         if crate::fastmath::max(&tr.a) <= 0.0 {
             return;
         }
-        for m in [&mut self.p, &mut tr.m1, &mut tr.m2] {
-            let (src, a) = (&*m, &tr.a);
-            for b in 0..NB {
-                let (bl, br) = ((b + NB - 1) % NB, (b + 1) % NB);
-                let out = &mut self.scratch[b * s..(b + 1) * s];
-                let (x0, xl, xr) = (
-                    &src[b * s..(b + 1) * s],
-                    &src[bl * s..(bl + 1) * s],
-                    &src[br * s..(br + 1) * s],
-                );
-                let (a0, al, ar) = (
-                    &a[b * s..(b + 1) * s],
-                    &a[bl * s..(bl + 1) * s],
-                    &a[br * s..(br + 1) * s],
-                );
-                for c in 0..s {
-                    out[c] = (1.0 - 2.0 * a0[c]) * x0[c] + al[c] * xl[c] + ar[c] * xr[c];
-                }
-            }
-            std::mem::swap(m, &mut self.scratch);
-        }
+        // the belief and both moments in one pass (the shares loaded once for the three)
+        let n = self.p.len();
+        tr.s1.resize(n, 0.0);
+        tr.s2.resize(n, 0.0);
+        mix_headings(
+            [&self.p, &tr.m1, &tr.m2],
+            [&mut self.scratch, &mut tr.s1, &mut tr.s2],
+            &tr.a,
+            s,
+        );
+        std::mem::swap(&mut self.p, &mut self.scratch);
+        std::mem::swap(&mut tr.m1, &mut tr.s1);
+        std::mem::swap(&mut tr.m2, &mut tr.s2);
     }
 
     #[inline(always)]
@@ -1854,6 +1926,118 @@ mod tests {
             }
         }
         best
+    }
+
+    /// The former forms of the motion passes (a plain loop over every cell with clamped
+    /// targets, row-by-row blurs, the mixing one array at a time): the references the
+    /// passes are pinned to bit for bit.
+    fn shift_slab_plain(src: &[f64], dst: &mut [f64], nx: usize, ny: usize, kx: i64, ky: i64) {
+        let (nx, ny) = (nx as i64, ny as i64);
+        dst.fill(0.0);
+        for iy in 0..ny {
+            let ty = (iy + ky).clamp(0, ny - 1);
+            for ix in 0..nx {
+                let tx = (ix + kx).clamp(0, nx - 1);
+                dst[(ty * nx + tx) as usize] += src[(iy * nx + ix) as usize];
+            }
+        }
+    }
+
+    fn blur_x_plain(src: &[f64], dst: &mut [f64], nx: usize, a: f64) {
+        let k = 1.0 - 2.0 * a;
+        for (src, dst) in src.chunks_exact(nx).zip(dst.chunks_exact_mut(nx)) {
+            if nx == 1 {
+                dst[0] = src[0];
+                continue;
+            }
+            dst[0] = k * src[0] + a * (src[0] + src[1]);
+            for i in 1..nx - 1 {
+                dst[i] = k * src[i] + a * (src[i - 1] + src[i + 1]);
+            }
+            dst[nx - 1] = k * src[nx - 1] + a * (src[nx - 2] + src[nx - 1]);
+        }
+    }
+
+    fn blur_y_plain(src: &[f64], dst: &mut [f64], nx: usize, ny: usize, a: f64) {
+        let s = nx * ny;
+        let k = 1.0 - 2.0 * a;
+        for b in 0..NB {
+            let src = &src[b * s..(b + 1) * s];
+            let dst = &mut dst[b * s..(b + 1) * s];
+            for iy in 0..ny {
+                let (up, dn) = (iy.saturating_sub(1), (iy + 1).min(ny - 1));
+                for i in 0..nx {
+                    dst[iy * nx + i] =
+                        k * src[iy * nx + i] + a * (src[up * nx + i] + src[dn * nx + i]);
+                }
+            }
+        }
+    }
+
+    fn mix_plain(src: &[f64], out: &mut [f64], a: &[f64], s: usize) {
+        for b in 0..NB {
+            let (bl, br) = ((b + NB - 1) % NB, (b + 1) % NB);
+            for c in 0..s {
+                out[b * s + c] = (1.0 - 2.0 * a[b * s + c]) * src[b * s + c]
+                    + a[bl * s + c] * src[bl * s + c]
+                    + a[br * s + c] * src[br * s + c];
+            }
+        }
+    }
+
+    /// Values as the moments hold them: both signs, signed zeros, tiny and large ones.
+    fn cell_value() -> impl Strategy<Value = f64> {
+        prop_oneof![
+            4 => -1.0f64..1.0,
+            1 => Just(0.0),
+            1 => Just(-0.0),
+            1 => Just(1e-300),
+            1 => -1e6f64..1e6,
+        ]
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(400))]
+        #[test]
+        fn motion_passes_are_the_plain_loops_bit_for_bit(
+            nx in 1usize..9,
+            ny in 1usize..7,
+            kx in -10i64..10,
+            ky in -8i64..8,
+            a in prop_oneof![0.0f64..0.25, Just(0.25), Just(0.0)],
+            seed in proptest::collection::vec(cell_value(), 64),
+            shares in proptest::collection::vec(0.0f64..0.25, 64),
+        ) {
+            let s = nx * ny;
+            let n = s * NB;
+            let v: Vec<f64> = (0..n).map(|i| seed[(i * 7 + i / 5) % 64]).collect();
+            let sh: Vec<f64> = (0..n).map(|i| shares[(i * 3 + i / 7) % 64]).collect();
+            let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+            let (mut want, mut got) = (vec![7.0; s], vec![7.0; s]);
+            shift_slab_plain(&v[..s], &mut want, nx, ny, kx, ky);
+            // the passes as the predict runs them (compiled for the widest vector unit)
+            crate::fastmath::vectorized(|| shift_slab(&v[..s], &mut got, nx, ny, kx, ky));
+            prop_assert_eq!(bits(&got), bits(&want), "shift {} {} {} {}", nx, ny, kx, ky);
+            let (mut want, mut got) = (vec![7.0; n], vec![7.0; n]);
+            blur_x_plain(&v, &mut want, nx, a);
+            crate::fastmath::vectorized(|| blur_x(&v, &mut got, nx, ny, a));
+            prop_assert_eq!(bits(&got), bits(&want), "blur x {} {}", nx, ny);
+            blur_y_plain(&v, &mut want, nx, ny, a);
+            crate::fastmath::vectorized(|| blur_y(&v, &mut got, nx, ny, a));
+            prop_assert_eq!(bits(&got), bits(&want), "blur y {} {}", nx, ny);
+            let w: Vec<f64> = v.iter().map(|x| x * 0.5 - 0.1).collect();
+            let u: Vec<f64> = v.iter().map(|x| x.abs()).collect();
+            let mut want = [vec![7.0; n], vec![7.0; n], vec![7.0; n]];
+            for (src, out) in [&u, &v, &w].into_iter().zip(want.iter_mut()) {
+                mix_plain(src, out, &sh, s);
+            }
+            let mut got = [vec![7.0; n], vec![7.0; n], vec![7.0; n]];
+            let [g0, g1, g2] = &mut got;
+            crate::fastmath::vectorized(|| mix_headings([&u, &v, &w], [g0, g1, g2], &sh, s));
+            for (g, w) in got.iter().zip(&want) {
+                prop_assert_eq!(bits(g), bits(w), "mix {} {}", nx, ny);
+            }
+        }
     }
 
     #[test]
