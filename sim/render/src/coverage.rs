@@ -45,6 +45,7 @@ impl Coverage {
 
     /// Adds one polygon (image coordinates, pixel `(u, v)` the square `[u, u+1) × [v, v+1)`,
     /// any orientation), clipped to the image.
+    #[inline(always)]
     pub fn add(&mut self, pts: &[DVec2]) {
         self.poly.clear();
         self.poly.extend_from_slice(pts);
@@ -76,6 +77,7 @@ impl Coverage {
     }
 
     /// One edge from `p` to `q` (inside the image), weighted by `sign`.
+    #[inline(always)]
     fn edge(&mut self, p: DVec2, q: DVec2, sign: f32) {
         let (p0x, p0y, p1x, p1y) = (p.x as f32, p.y as f32, q.x as f32, q.y as f32);
         if (p0y - p1y).abs() <= f32::EPSILON {
@@ -143,6 +145,7 @@ impl Coverage {
     /// `out` must be the buffer the previous call wrote (or all zero): only the bytes this
     /// call or the last one wrote are stored (the rest of `out` is zero already), so a frame
     /// costs what its lines cover, not the whole mask.
+    #[inline(always)]
     pub fn finish(&mut self, out: &mut [u8]) {
         let (w, stride) = (self.w, self.w + 2);
         for (y, (span, written)) in self.span.iter_mut().zip(&mut self.written).enumerate() {
@@ -173,6 +176,14 @@ impl Coverage {
             }
             row[s0..s1].fill(0.0);
         }
+    }
+}
+
+/// The line polygons in the image, from [`crate::geom::Geometry::image_polys`].
+impl crate::geom::PolySink for Coverage {
+    #[inline(always)]
+    fn poly(&mut self, pts: &[DVec2], _area2: f64) {
+        self.add(pts);
     }
 }
 

@@ -6,6 +6,13 @@
 //! (Sutherland–Hodgman) *before* projection with [`CameraModel::project_optical`], then
 //! clipped in the image against a rectangle slightly larger than the frame so that the
 //! rasteriser never sees huge or non-finite coordinates.
+//!
+//! Before any of that, a polygon (and an object, the union of its polygons) whose bounding
+//! sphere lies wholly behind the near plane or wholly beyond one side of the clip
+//! rectangle's viewing frustum is skipped ([`Projector::out`]): the clips would leave
+//! nothing of it. The test takes a margin far above the rounding of the transforms, so it
+//! skips only polygons whose every point the clips would drop; the frames are the same bit
+//! for bit, and the transforms of objects out of view are saved.
 
 use camera::CameraModel;
 use camera::model::NEAR_PLANE_M;
@@ -26,14 +33,50 @@ pub(super) struct Obj {
     pub end: u32,
     /// Squared distance from the camera centre to the object's reference point.
     pub key: f64,
+    /// The shapes of its polygons ([`Geometry::shapes`]): first, one past the last.
+    pub shapes: (u32, u32),
+}
+
+/// A sphere holding the points of a shape in the field frame (NaN where they are not
+/// finite).
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Bound {
+    /// Centre.
+    pub c: DVec3,
+    /// Radius (grown a little over the farthest point's distance, for its rounding).
+    pub r: f64,
+}
+
+impl Bound {
+    /// A sphere around `c` of radius `r` (exact), grown for the rounding of the points a
+    /// shape computes on it or inside it.
+    fn new(c: DVec3, r: f64) -> Bound {
+        Bound {
+            c,
+            r: r.abs() * (1.0 + 1e-9) + 1e-9,
+        }
+    }
+
+    /// The sphere around the box of ground points `pts` (none empty).
+    fn of_ground(pts: &[DVec2]) -> Bound {
+        let (mut lo, mut hi) = (pts[0], pts[0]);
+        for &p in &pts[1..] {
+            lo = lo.min(p);
+            hi = hi.max(p);
+        }
+        Bound::new(((lo + hi) * 0.5).extend(0.0), (hi - lo).length() * 0.5)
+    }
 }
 
 /// World-space polygons of one frame, in reusable buffers.
 #[derive(Default)]
 pub(super) struct Geometry {
     verts: Vec<DVec3>,
-    /// `(first vertex, one past the last vertex)`.
-    polys: Vec<(u32, u32)>,
+    /// `(first vertex, one past the last vertex, shape)`.
+    polys: Vec<(u32, u32, u32)>,
+    /// Per shape (a strip, panel, box, cylinder, sphere, ground polygon…: each call that
+    /// adds polygons), a sphere holding its vertices.
+    shapes: Vec<Bound>,
     /// Objects; the first `n_fixed` keep their insertion order, the rest get sorted.
     pub objs: Vec<Obj>,
     /// Number of leading objects drawn in insertion order (background, floor, carpet, lines).
@@ -42,6 +85,7 @@ pub(super) struct Geometry {
     pub eye: DVec3,
     open: Option<(u16, DVec3)>,
     open_first: u32,
+    open_shape: u32,
     /// The rings' cosines and sines.
     trig: Trig,
 }
@@ -78,6 +122,7 @@ impl Geometry {
     pub fn clear(&mut self, eye: DVec3) {
         self.verts.clear();
         self.polys.clear();
+        self.shapes.clear();
         self.objs.clear();
         self.n_fixed = 0;
         self.eye = eye;
@@ -89,6 +134,7 @@ impl Geometry {
         debug_assert!(self.open.is_none());
         self.open = Some((surface, reference));
         self.open_first = self.polys.len() as u32;
+        self.open_shape = self.shapes.len() as u32;
     }
 
     /// Ends the current object.
@@ -101,6 +147,7 @@ impl Geometry {
                     first: self.open_first,
                     end,
                     key: (r - self.eye).length_squared(),
+                    shapes: (self.open_shape, self.shapes.len() as u32),
                 });
             }
         }
@@ -111,24 +158,42 @@ impl Geometry {
         self.n_fixed = self.objs.len();
     }
 
-    /// Adds a polygon (any orientation, at least three vertices) to the current object.
-    pub fn poly(&mut self, pts: &[DVec3]) {
+    /// Starts a shape of the current object: the polygons added until the next holds
+    /// their every vertex in the sphere `b`.
+    fn shape(&mut self, b: Bound) {
+        self.shapes.push(b);
+    }
+
+    /// Adds a polygon (any orientation, at least three vertices) of the current shape.
+    fn poly(&mut self, pts: &[DVec3]) {
         if pts.len() < 3 {
             return;
         }
         let first = self.verts.len() as u32;
         self.verts.extend_from_slice(pts);
-        self.polys.push((first, self.verts.len() as u32));
+        self.push_poly(first);
     }
 
-    /// A ground polygon (z = 0).
+    /// Closes the polygon of the vertices from `first` on, of the current shape.
+    fn push_poly(&mut self, first: u32) {
+        let shape = self.shapes.len() as u32 - 1;
+        self.polys.push((first, self.verts.len() as u32, shape));
+    }
+
+    /// A ground polygon (z = 0), a shape of its own.
     pub fn ground(&mut self, pts: &[DVec2]) {
         if pts.len() < 3 {
             return;
         }
+        self.shape(Bound::of_ground(pts));
+        self.ground_poly(pts);
+    }
+
+    /// A ground polygon of the current shape.
+    fn ground_poly(&mut self, pts: &[DVec2]) {
         let first = self.verts.len() as u32;
         self.verts.extend(pts.iter().map(|p| p.extend(0.0)));
-        self.polys.push((first, self.verts.len() as u32));
+        self.push_poly(first);
     }
 
     /// A ground rectangle of width `w` around the segment `a`–`b`, extended by `w/2` at
@@ -141,17 +206,33 @@ impl Geometry {
         }
         let t = d / len * (w / 2.0);
         let n = DVec2::new(-t.y, t.x);
-        self.ground(&[a - t - n, b + t - n, b + t + n, a - t + n]);
+        // the corners lie (len/2 + w/2, ±w/2) from the middle, along and across
+        let (along, across) = (len / 2.0 + w.abs() / 2.0, w / 2.0);
+        let r = (along * along + across * across).sqrt();
+        self.shape(Bound::new(((a + b) * 0.5).extend(0.0), r));
+        self.ground_poly(&[a - t - n, b + t - n, b + t + n, a - t + n]);
     }
 
     /// A vertical panel from the ground segment `a`–`b`, between heights `z0` and `z1`.
     pub fn panel(&mut self, a: DVec2, b: DVec2, z0: f64, z1: f64) {
+        let (half, dz) = ((b - a).length() / 2.0, (z1 - z0) / 2.0);
+        let c = ((a + b) * 0.5).extend((z0 + z1) / 2.0);
+        self.shape(Bound::new(c, (half * half + dz * dz).sqrt()));
+        self.panel_poly(a, b, z0, z1);
+    }
+
+    /// A panel's polygon, of the current shape.
+    fn panel_poly(&mut self, a: DVec2, b: DVec2, z0: f64, z1: f64) {
         self.poly(&[a.extend(z0), b.extend(z0), b.extend(z1), a.extend(z1)]);
     }
 
     /// A box: an oriented rectangle footprint (centre, unit x axis, half extents) between
     /// heights. All faces but the bottom; the painted union is the silhouette.
     pub fn cuboid(&mut self, c: DVec2, ax: DVec2, half: DVec2, z0: f64, z1: f64) {
+        // the corners lie (±half.x, ±half.y) from the centre along the unit axes
+        let dz = (z1 - z0) / 2.0;
+        let r = (half.length_squared() + dz * dz).sqrt() * ax.length().max(1.0);
+        self.shape(Bound::new(c.extend((z0 + z1) / 2.0), r));
         let ay = DVec2::new(-ax.y, ax.x);
         let k = [
             c + ax * half.x + ay * half.y,
@@ -160,7 +241,7 @@ impl Geometry {
             c + ax * half.x - ay * half.y,
         ];
         for i in 0..4 {
-            self.panel(k[i], k[(i + 1) % 4], z0, z1);
+            self.panel_poly(k[i], k[(i + 1) % 4], z0, z1);
         }
         self.poly(&[
             k[0].extend(z1),
@@ -173,6 +254,12 @@ impl Geometry {
     /// A vertical cylinder: a camera-facing quad of its diameter plus, if `caps`, its top
     /// and bottom discs (12-gons). The painted union approximates the silhouette.
     pub fn cylinder(&mut self, c: DVec2, r: f64, z0: f64, z1: f64, caps: bool) {
+        // the quad's corners and the caps' lie r from the axis
+        let dz = (z1 - z0) / 2.0;
+        self.shape(Bound::new(
+            c.extend((z0 + z1) / 2.0),
+            (r * r + dz * dz).sqrt(),
+        ));
         let v = c - self.eye.truncate();
         let l = v.length();
         let side = if l > 1e-9 {
@@ -180,7 +267,7 @@ impl Geometry {
         } else {
             DVec2::new(0.0, r)
         };
-        self.panel(c - side, c + side, z0, z1);
+        self.panel_poly(c - side, c + side, z0, z1);
         if caps {
             let mut ring = [DVec3::ZERO; CAP_N];
             for z in [z0, z1] {
@@ -206,6 +293,8 @@ impl Geometry {
         let helper = if n.z.abs() < 0.9 { DVec3::Z } else { DVec3::X };
         let e1 = n.cross(helper).normalize();
         let e2 = n.cross(e1);
+        // the silhouette circle lies on the sphere
+        self.shape(Bound::new(c, r));
         let mut ring = [DVec3::ZERO; SPHERE_N];
         for (p, &(cos, sin)) in ring.iter_mut().zip(&self.trig.sphere) {
             *p = q + (e1 * cos + e2 * sin) * rho;
@@ -228,6 +317,8 @@ impl Geometry {
         let u = v / d;
         // a point of the sphere is in view when (p - c)·u > r² / d
         let cut = r * r / d;
+        // the outlines lie on the sphere, their cuts on chords of it
+        self.shape(Bound::new(c, r));
         for patch in patches {
             let first = self.verts.len();
             for i in 0..PATCH_VERTS {
@@ -241,7 +332,7 @@ impl Geometry {
                 }
             }
             if self.verts.len() - first >= 3 {
-                self.polys.push((first as u32, self.verts.len() as u32));
+                self.push_poly(first as u32);
             } else {
                 self.verts.truncate(first);
             }
@@ -258,6 +349,7 @@ impl Geometry {
     /// Appends the image-space outline of object `o`'s polygons to `raster`'s path, each a
     /// closed contour, all in the same (positive-area) orientation so that a winding fill
     /// paints their union. Returns whether anything was added.
+    #[inline(always)]
     pub fn outline(
         &self,
         o: &Obj,
@@ -265,28 +357,37 @@ impl Geometry {
         s: &mut ClipScratch,
         raster: &mut crate::raster::Raster,
     ) -> bool {
-        self.image_polys(o, proj, s, |poly, area2| {
-            let pt = |p: &DVec2| [p.x as f32, p.y as f32];
-            if area2 > 0.0 {
-                raster.contour(poly.iter().map(pt));
-            } else {
-                raster.contour(poly.iter().rev().map(pt));
-            }
-        })
+        self.image_polys(o, proj, s, raster)
     }
 
-    /// Calls `f` with each of object `o`'s polygons in the image (clipped at the near
+    /// Hands `sink` each of object `o`'s polygons in the image (clipped at the near
     /// plane, projected, clipped to the frame and its guard band; at least three points
     /// and a non-zero area) and twice its signed area. Returns whether there was any.
+    #[inline(always)]
     pub fn image_polys(
         &self,
         o: &Obj,
         proj: &Projector<'_>,
         s: &mut ClipScratch,
-        mut f: impl FnMut(&[DVec2], f64),
+        sink: &mut impl PolySink,
     ) -> bool {
+        // one shape: its sphere decides for the object; several (the lines): for each
+        let (s0, s1) = o.shapes;
+        if s1 == s0 + 1 && proj.out(self.shapes[s0 as usize]) {
+            return false;
+        }
+        let each = s1 > s0 + 1;
+        let mut shape = (u32::MAX, false);
         let mut any = false;
-        for &(a, b) in &self.polys[o.first as usize..o.end as usize] {
+        for &(a, b, sh) in &self.polys[o.first as usize..o.end as usize] {
+            if each {
+                if sh != shape.0 {
+                    shape = (sh, proj.out(self.shapes[sh as usize]));
+                }
+                if shape.1 {
+                    continue;
+                }
+            }
             let pts = &self.verts[a as usize..b as usize];
             s.opt.clear();
             s.opt.extend(pts.iter().map(|&p| proj.to_optical(p)));
@@ -313,10 +414,32 @@ impl Geometry {
             if area2.is_nan() || area2.abs() <= 1e-9 {
                 continue;
             }
-            f(poly, area2);
+            sink.poly(poly, area2);
             any = true;
         }
         any
+    }
+}
+
+/// What takes an object's polygons in the image ([`Geometry::image_polys`]): a trait
+/// rather than a closure so that its call is inlined (with the vector unit's features
+/// where the caller has them).
+pub(super) trait PolySink {
+    /// One polygon (image coordinates) and twice its signed area (non-zero).
+    fn poly(&mut self, pts: &[DVec2], area2: f64);
+}
+
+/// The id rasteriser's path takes each polygon as a closed contour, all in the same
+/// (positive-area) orientation so that a winding fill paints their union.
+impl PolySink for crate::raster::Raster {
+    #[inline(always)]
+    fn poly(&mut self, pts: &[DVec2], area2: f64) {
+        let pt = |p: &DVec2| [p.x as f32, p.y as f32];
+        if area2 > 0.0 {
+            self.contour(pts.iter().map(pt));
+        } else {
+            self.contour(pts.iter().rev().map(pt));
+        }
     }
 }
 
@@ -402,24 +525,58 @@ pub(super) struct Projector<'a> {
     cos: f64,
     w: f64,
     h: f64,
+    /// The clip frustum's sides in the optical frame: a point `p` (in front of the camera)
+    /// projects outside the clip rectangle on side `i` where `planes[i] · p < 0`
+    /// (left, right, top, bottom); with each normal's length.
+    planes: [(DVec3, f64); 4],
+    /// Skip the shapes out of view ([`Projector::out`]); tests turn it off to compare.
+    cull: bool,
 }
 
 impl<'a> Projector<'a> {
     /// For a camera on a robot at `robot`.
     pub fn new(camera: &'a CameraModel, robot: &Pose2) -> Projector<'a> {
         let k = camera.intrinsics();
+        let (w, h) = (f64::from(k.width), f64::from(k.height));
+        // u = cx + fx·x/z ≥ −G ⇔ fx·x + (cx + G)·z ≥ 0 (z > 0), and so on
+        let plane = |n: DVec3| (n, n.length());
         Projector {
             camera,
             robot: *robot,
             sin: libm::sin(robot.theta),
             cos: libm::cos(robot.theta),
-            w: f64::from(k.width),
-            h: f64::from(k.height),
+            w,
+            h,
+            planes: [
+                plane(DVec3::new(k.fx, 0.0, k.cx + GUARD_PX)),
+                plane(DVec3::new(-k.fx, 0.0, w + GUARD_PX - k.cx)),
+                plane(DVec3::new(0.0, k.fy, k.cy + GUARD_PX)),
+                plane(DVec3::new(0.0, -k.fy, h + GUARD_PX - k.cy)),
+            ],
+            cull: true,
         }
     }
 
-    /// A field-frame point in the camera's optical frame.
+    /// Whether the field-frame sphere `b` lies wholly behind the near plane or wholly beyond
+    /// one side of the clip frustum, so that the clips leave nothing of any polygon inside
+    /// it. The sphere is grown by a
+    /// margin (a micrometre, more for far spheres) many orders above the rounding of the
+    /// transform and the projection, so that every vertex, and every point the near clip
+    /// makes on an edge, of a polygon in a sphere called out lies behind the near plane or
+    /// projects beyond the same side of the clip rectangle in floating point too. A NaN
+    /// sphere is never out.
     #[inline]
+    pub fn out(&self, b: Bound) -> bool {
+        let c = self.to_optical(b.c);
+        let r = b.r + 1e-6 * (1.0 + c.length() + b.r);
+        // a NaN compares false: not out
+        self.cull
+            && (c.z + r < NEAR_PLANE_M
+                || self.planes.iter().any(|&(n, len)| n.dot(c) + len * r < 0.0))
+    }
+
+    /// A field-frame point in the camera's optical frame.
+    #[inline(always)]
     pub fn to_optical(&self, p: DVec3) -> DVec3 {
         let dx = p.x - self.robot.x;
         let dy = p.y - self.robot.y;
@@ -435,6 +592,7 @@ impl<'a> Projector<'a> {
 /// Sutherland–Hodgman clip of a polygon against `z >= NEAR_PLANE_M` (optical frame).
 /// Vertices created on the plane get exactly `z = NEAR_PLANE_M`; non-finite vertices are
 /// dropped.
+#[inline(always)]
 pub(super) fn clip_near(input: &[DVec3], out: &mut Vec<DVec3>) {
     out.clear();
     // every vertex in front of the plane (and finite): the clip keeps them all, in order,
@@ -462,6 +620,7 @@ pub(super) fn clip_near(input: &[DVec3], out: &mut Vec<DVec3>) {
 }
 
 /// Clips an image polygon in place against the frame grown by [`GUARD_PX`].
+#[inline(always)]
 fn clip_rect(poly: &mut Vec<DVec2>, tmp: &mut Vec<DVec2>, w: f64, h: f64) {
     clip_to(
         poly,
@@ -506,6 +665,7 @@ fn clip_pass<const Y: bool, const GE: bool>(poly: &[DVec2], tmp: &mut Vec<DVec2>
 /// Sutherland–Hodgman clip of `poly` in place to `x[0] ..= x[1]` × `y[0] ..= y[1]` (`tmp`
 /// scratch); fewer than three points left: empty. Shared by the id polygons
 /// ([`clip_rect`]) and the line coverage (`coverage.rs`).
+#[inline(always)]
 pub(crate) fn clip_to(poly: &mut Vec<DVec2>, tmp: &mut Vec<DVec2>, x: [f64; 2], y: [f64; 2]) {
     // every point inside the rectangle: each of the four passes keeps them all, in order,
     // and creates none (a NaN coordinate is outside every limit and goes the long way)
@@ -531,5 +691,105 @@ pub(crate) fn clip_to(poly: &mut Vec<DVec2>, tmp: &mut Vec<DVec2>, x: [f64; 2], 
             poly.clear();
             return;
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use camera::{CameraPreset, HeadJoints};
+    use field::RobotSpec;
+    use rand::RngExt;
+    use rand_chacha::ChaCha8Rng;
+    use rand_chacha::rand_core::SeedableRng;
+
+    /// Collects the image polygons.
+    impl PolySink for Vec<(Vec<DVec2>, f64)> {
+        fn poly(&mut self, pts: &[DVec2], area2: f64) {
+            self.push((pts.to_vec(), area2));
+        }
+    }
+
+    /// Every kind of shape, at random places around random cameras (some near the camera,
+    /// straddling the near plane, some straddling a side of the frustum or just beyond
+    /// it, some metres away): the image polygons with the shapes out of view skipped are
+    /// those without, bit for bit, and a good share of the shapes is skipped.
+    #[test]
+    fn culling_skips_only_what_the_clips_would_drop() {
+        let mut rng = ChaCha8Rng::seed_from_u64(21);
+        let patches = ball_patches();
+        let (mut shapes, mut skipped) = (0usize, 0usize);
+        for case in 0..600 {
+            let robot = ["aibo-ers7", "nao-v6"][case % 2];
+            let spec = RobotSpec::preset(robot).unwrap();
+            let preset = CameraPreset::preset(&spec.camera).unwrap();
+            let mut camera = CameraModel::for_robot(&preset, &spec);
+            camera.set_pose(
+                HeadJoints {
+                    yaw_rad: rng.random_range(-1.5..1.5),
+                    pitch_rad: rng.random_range(-0.5..1.0),
+                },
+                rng.random_range(-0.2..0.2),
+            );
+            let pose = Pose2::new(
+                rng.random_range(-3.0..3.0),
+                rng.random_range(-2.0..2.0),
+                rng.random_range(-3.2..3.2),
+            );
+            let (_, eye) = camera.world_extrinsics(&pose);
+            let proj = Projector::new(&camera, &pose);
+            let mut all = Projector::new(&camera, &pose);
+            all.cull = false;
+            let mut g = Geometry::default();
+            g.clear(eye);
+            let spread = [0.3, 1.5, 6.0][case % 3];
+            let at = |rng: &mut ChaCha8Rng| {
+                DVec2::new(
+                    eye.x + rng.random_range(-spread..spread),
+                    eye.y + rng.random_range(-spread..spread),
+                )
+            };
+            for i in 0..24u16 {
+                g.begin(i, DVec3::ZERO);
+                let (a, b) = (at(&mut rng), at(&mut rng));
+                let z0 = rng.random_range(0.0..0.3);
+                let z1 = z0 + rng.random_range(0.01..0.6);
+                match i % 8 {
+                    0 => g.ground_strip(a, b, rng.random_range(0.005..0.1)),
+                    1 => g.ground(&[a, b, at(&mut rng), at(&mut rng)]),
+                    2 => g.panel(a, b, z0, z1),
+                    3 => {
+                        let t: f64 = rng.random_range(-3.2..3.2);
+                        let ax = DVec2::new(libm::cos(t), libm::sin(t));
+                        let half =
+                            DVec2::new(rng.random_range(0.01..0.4), rng.random_range(0.01..0.4));
+                        g.cuboid(a, ax, half, z0, z1);
+                    }
+                    4 => g.cylinder(a, rng.random_range(0.01..0.2), z0, z1, i % 16 == 4),
+                    5 => g.sphere(a.extend(0.05), 0.05),
+                    6 => g.sphere_patches(a.extend(0.05), 0.05, &patches),
+                    _ => {
+                        // several strips in one object, as the lines are
+                        for _ in 0..6 {
+                            g.ground_strip(at(&mut rng), at(&mut rng), 0.05);
+                        }
+                    }
+                }
+                g.end();
+            }
+            let mut s = ClipScratch::default();
+            for o in &g.objs {
+                let (mut got, mut want) = (Vec::new(), Vec::new());
+                let a = g.image_polys(o, &proj, &mut s, &mut got);
+                let b = g.image_polys(o, &all, &mut s, &mut want);
+                assert_eq!((a, &got), (b, &want), "case {case}, object {}", o.surface);
+                for sh in o.shapes.0..o.shapes.1 {
+                    shapes += 1;
+                    skipped += usize::from(proj.out(g.shapes[sh as usize]));
+                }
+            }
+        }
+        assert!(skipped * 4 > shapes, "{skipped} of {shapes} shapes skipped");
+        eprintln!("{skipped} of {shapes} shapes skipped");
     }
 }

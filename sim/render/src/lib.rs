@@ -348,8 +348,9 @@ pub struct Renderer {
     /// constant runs (their value, untouched by the blur) and the pixels between them
     /// (`None`: blurred by the kernel).
     bruns: Vec<(usize, usize, Option<[f32; 3]>)>,
-    /// Always take the portable copy of the shading rows (tests compare the copies; the
-    /// `FIELDSIM_RENDER_PORTABLE` environment variable sets it, e.g. to time it).
+    /// Always take the portable copy of the shading rows and the rasteriser (tests compare
+    /// the copies; the `FIELDSIM_RENDER_PORTABLE` environment variable sets it, e.g. to
+    /// time it).
     portable: bool,
     /// The SPL ball's patch outlines ([`geom::ball_patches`]).
     patches: [[DVec3; geom::PATCH_VERTS]; geom::N_PATCHES],
@@ -629,8 +630,29 @@ impl Renderer {
         self.geom.sort();
     }
 
-    /// Paints every object's surface id into the id buffer, in painter's order.
+    /// Paints every object's surface id into the id buffer, in painter's order: on x86-64
+    /// CPUs with AVX2 compiled for them, as the shading rows are ([`Renderer::shade_rows`]:
+    /// the same scalar IEEE operations, only the fills and roundings take the wider
+    /// instructions, so the same ids and line coverage; `vector_unit_does_not_change_a_frame`
+    /// compares the copies).
     fn rasterise(&mut self, camera: &CameraModel, robot: &Pose2) {
+        #[cfg(target_arch = "x86_64")]
+        if !self.portable
+            && let Some(simd) = pulp::x86::V3::try_new()
+        {
+            simd.vectorize(Rasterise {
+                renderer: self,
+                camera,
+                robot,
+            });
+            return;
+        }
+        self.rasterise_impl(camera, robot);
+    }
+
+    /// The work of [`Renderer::rasterise`] (inlined into each copy).
+    #[inline(always)]
+    fn rasterise_impl(&mut self, camera: &CameraModel, robot: &Pose2) {
         self.ids.fill(0);
         let lines = self.ground_ids[2];
         let proj = geom::Projector::new(camera, robot);
@@ -640,9 +662,8 @@ impl Renderer {
                 // the lines' coverage, exact: a line thinner than a pixel stays continuous
                 // (a point-sampled fill breaks it into dashes where it misses the pixel
                 // centres)
-                let cov = &mut self.coverage;
                 self.geom
-                    .image_polys(&o, &proj, &mut self.clip, |poly, _| cov.add(poly));
+                    .image_polys(&o, &proj, &mut self.clip, &mut self.coverage);
                 continue;
             }
             self.raster.clear();
@@ -965,6 +986,25 @@ fn circle_points(f: &FieldMap) -> Vec<[DVec2; 2]> {
     (0..=CIRCLE_SEGMENTS)
         .map(|i| [at(i, ri), at(i, ro)])
         .collect()
+}
+
+/// [`Renderer::rasterise_impl`] as the operation `pulp` runs inside its function compiled
+/// for AVX2 (as [`ShadeRows`] for the shading rows).
+#[cfg(target_arch = "x86_64")]
+struct Rasterise<'a> {
+    renderer: &'a mut Renderer,
+    camera: &'a CameraModel,
+    robot: &'a Pose2,
+}
+
+#[cfg(target_arch = "x86_64")]
+impl pulp::NullaryFnOnce for Rasterise<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn call(self) {
+        self.renderer.rasterise_impl(self.camera, self.robot);
+    }
 }
 
 /// The surface ids of a row (`rid`) from the painted ones (`ids`) and the lines' coverage

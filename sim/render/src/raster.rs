@@ -66,6 +66,7 @@ impl Raster {
 
     /// Fills the path's interior (non-zero winding) with `id` in `ids`, a `w` × `h` frame
     /// of rows of `w` ids: the pixels tiny-skia's `fill_path` would paint.
+    #[inline(always)]
     pub fn fill(&mut self, ids: &mut [u16], w: u32, h: u32, id: u16) {
         // PathBuilder::finish: a path of one point, or with a non-finite one, is none
         if self.pts.len() < 2 || ids.len() < w as usize * h as usize || w == 0 || h == 0 {
@@ -199,6 +200,7 @@ fn fdot16_mul(a: i32, b: i32) -> i32 {
 
 /// The line edge from `p0` to `p1` (tiny-skia's `LineEdge::new` without a shift), or none
 /// for a line that covers no row's centre.
+#[inline(always)]
 fn line_edge(p0: [f32; 2], p1: [f32; 2]) -> Option<Edge> {
     let scale = 64.0f32;
     let mut x0 = (p0[0] * scale) as i32;
@@ -279,6 +281,7 @@ fn combine_vertical(edge: &Edge, last: &mut Edge) -> Combine {
 }
 
 /// tiny-skia's `BasicEdgeBuilder::push_line`.
+#[inline(always)]
 fn push_line(edges: &mut Vec<Edge>, p0: [f32; 2], p1: [f32; 2]) {
     let Some(edge) = line_edge(p0, p1) else {
         return;
@@ -300,6 +303,7 @@ fn push_line(edges: &mut Vec<Edge>, p0: [f32; 2], p1: [f32; 2]) {
 /// `line_clipper::clip` does it for scan conversion (parts above or below dropped, parts
 /// left or right of the clip turned into vertical segments on its sides, the original
 /// direction kept): its points in `out`, returns how many (0, or 2 ..= 4).
+#[inline(always)]
 fn clip_line(src: [[f32; 2]; 2], clip: [f32; 4], out: &mut [[f32; 2]; 4]) -> usize {
     let [left, top, right, bottom] = clip;
     let (mut i0, mut i1) = if src[0][1] < src[1][1] {
@@ -417,7 +421,7 @@ fn pin_unsorted_f64(value: f64, a: f64, b: f64) -> f64 {
 
 /// Fills `width` pixels of row `y` from `x` with `id` (tiny-skia's `blit_h`; kept inside
 /// the frame, where tiny-skia would have panicked instead).
-#[inline]
+#[inline(always)]
 fn blit_h(ids: &mut [u16], w: u32, h: u32, x: u32, y: u32, width: u32, id: u16) {
     if y >= h || x >= w {
         return;
@@ -430,6 +434,7 @@ fn blit_h(ids: &mut [u16], w: u32, h: u32, x: u32, y: u32, width: u32, id: u16) 
 /// tiny-skia's `walk_edges` for the non-zero winding rule over the linked list `edges`
 /// (head and tail sentinels included), rows `start_y..stop_y`.
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 fn walk_edges(
     edges: &mut [Edge],
     start_y: u32,
