@@ -24,8 +24,12 @@ use std::f64::consts::{PI, TAU};
 /// matches; otherwise (or when the circles do not meet) one percept and candidate are
 /// picked and the robot is put on the circle of the (perturbed) measured range around it
 /// at a uniform angle. The heading then makes the measured bearing (perturbed by its σ)
-/// point at the landmark. Draws off the carpet are retried up to 4 times. Every replaced
-/// particle counts as a reset (an injection).
+/// point at the landmark. Draws off the carpet are retried up to 4 times; when all five
+/// fall off it, the particle is kept as resampled (a robot is never off the carpet, and
+/// the percepts then offer no pose on it for this draw: on the symmetric spl-2020 field,
+/// where a post has four candidate posts, a wrong pair of candidates puts the circles'
+/// intersection behind a goal, where the same ranges and bearings are seen). Every
+/// replaced particle counts as a reset (an injection).
 ///
 /// With `sensor_model = "range-only"` the draw uses no bearing, as the likelihood it
 /// resets against: the side of the two circles' intersection is picked at random, and
@@ -64,17 +68,16 @@ impl SensorResetting {
     }
 }
 
-/// A pose drawn from the percepts in `scan` (struct docs of [`SensorResetting`]).
-fn draw_from_percepts(cloud: &mut Cloud) -> Particle {
-    let mut last = None;
+/// A pose on the carpet drawn from the percepts in `scan` (struct docs of
+/// [`SensorResetting`]), or `None` when five draws in a row fall off it.
+fn draw_from_percepts(cloud: &mut Cloud) -> Option<Particle> {
     for _ in 0..5 {
         let q = draw_once(cloud);
         if q.x.abs() <= cloud.hx && q.y.abs() <= cloud.hy {
-            return q;
+            return Some(q);
         }
-        last = Some(q);
     }
-    last.unwrap_or_else(|| cloud.random_pose())
+    None
 }
 
 fn pick_candidate(cloud: &mut Cloud, o: &Obs) -> [f64; 2] {
@@ -170,8 +173,9 @@ impl Localizer for SensorResetting {
             let share = (1.0 - wg.expected_fit / self.reset_fit).clamp(0.0, 1.0);
             self.cloud.resample();
             for i in 0..self.cloud.p.len() {
-                if self.cloud.rng.uniform() < share {
-                    let q = draw_from_percepts(&mut self.cloud);
+                if self.cloud.rng.uniform() < share
+                    && let Some(q) = draw_from_percepts(&mut self.cloud)
+                {
                     self.cloud.p.set(i, q);
                     self.replaced += 1;
                 }
