@@ -322,7 +322,8 @@ pub struct Renderer {
     cov: Vec<u8>,
     /// Surface ids of one row.
     rid: Vec<u16>,
-    /// Linear signal of one row per channel (R, G, B), before the blur.
+    /// Linear signal of one row per channel (R, G, B), before the blur, the row at
+    /// [`light::BoxKernel::ROW_OFFSET`] with room for the kernel's edge extension.
     lrow: [Vec<f32>; 3],
     /// The same after the blur.
     brow: [Vec<f32>; 3],
@@ -832,6 +833,15 @@ impl Renderer {
         let line_id = usize::from(line).min(nsurf.saturating_sub(1));
         let key = rng.next_u64();
         let blurred = blur_px > 1e-3;
+        // the signal rows hold the row at an offset, with room on either side for the
+        // blur kernel's edge extension (grown once, on the first frame)
+        const OFF: usize = light::BoxKernel::ROW_OFFSET;
+        for r in &mut self.lrow {
+            let need = OFF + w + light::BoxKernel::ROW_TAIL;
+            if r.len() < need {
+                r.resize(need, 0.0);
+            }
+        }
         for v in 0..h {
             let yn = ((v as f64 + 0.5 - cy) / fy) as f32;
             rays.d0 = (fwd - up * yn - left * xn0).to_array();
@@ -858,7 +868,7 @@ impl Renderer {
                 let s = self.lin[id];
                 // the span kernels may fill up to seven pixels past the run (the rows'
                 // padding, or the runs after it, which fill their own pixels later)
-                let (r, g, b) = (&mut lr[..], &mut lg[..], &mut lb[..]);
+                let (r, g, b) = (&mut lr[OFF..], &mut lg[OFF..], &mut lb[OFF..]);
                 if key & MIXED != 0 {
                     let sl = self.lin[line_id];
                     let scale = matches!(self.lit[id], Lit::Ground).then_some(&rays);
@@ -900,20 +910,17 @@ impl Renderer {
                 });
             if let (true, Some(kern)) = (by_kernel, &kernel) {
                 blurred_runs(&self.runs, kern, w, &mut self.bruns);
-                if self.bruns.iter().any(|r| r.2.is_none()) {
-                    for ch in 0..3 {
-                        let pad = &mut self.pad[ch];
-                        kern.pad_row(&self.lrow[ch][..w], pad);
-                        for &(a, b, constant) in &self.bruns {
-                            if constant.is_none() {
-                                kern.apply_padded(pad, w, a, b, &mut self.brow[ch]);
-                            }
-                        }
-                    }
-                }
+                let [r, g, b] = &mut self.lrow;
+                let [dr, dg, db] = &mut self.brow;
+                let (rows, dst) = (
+                    [&mut r[..], &mut g[..], &mut b[..]],
+                    [&mut dr[..], &mut dg[..], &mut db[..]],
+                );
+                light::blur_pieces(kern, rows, w, &self.bruns, dst, simd);
             } else if blurred {
                 let [r, g, b] = &self.lrow;
-                let (src, dst) = ([&r[..w], &g[..w], &b[..w]], &mut self.brow);
+                let row = OFF..OFF + w;
+                let (src, dst) = ([&r[row.clone()], &g[row.clone()], &b[row]], &mut self.brow);
                 light::blur_rows(src, dst, &mut self.pad, &mut self.prefix, blur_px);
             }
             // the row's offset into the noise table, from the frame's key and the row
@@ -929,7 +936,7 @@ impl Renderer {
                 let (s, runs) = if by_kernel {
                     (&self.brow[ch][..w], &self.bruns)
                 } else {
-                    (&self.lrow[ch][..w], &self.runs)
+                    (&self.lrow[ch][OFF..OFF + w], &self.runs)
                 };
                 row::tone_runs(s, noise, &self.tone, g, runs, ch, simd);
             }

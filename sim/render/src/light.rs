@@ -330,42 +330,66 @@ impl BoxKernel {
         (self.hi - self.lo) as usize + 1
     }
 
-    /// The edge-extended copy of a row `src` that [`BoxKernel::apply_padded`] reads:
-    /// `pad[i] = src[clamp(i − left, 0, n − 1)]` for `i < n + hi − lo`, `left = −lo`.
-    /// `pad` must hold `src.len() + hi − lo` values.
+    /// Pixels the row buffers of [`blur_pieces`] need before the row: the widest
+    /// kernel's reach to the left (≤ [`MAX_TAPS`] / 2 + 1), rounded up.
+    pub const ROW_OFFSET: usize = 32;
+
+    /// Pixels the row buffers of [`blur_pieces`] need past the row's end: the widest
+    /// window read past the last group's first tap.
+    pub const ROW_TAIL: usize = MAX_TAPS + 8;
+
+    /// Extends the row of `n ≥ 1` pixels at `buf[ROW_OFFSET..ROW_OFFSET + n]` by its edge
+    /// pixels over the kernel's reach on either side (`buf` at least `ROW_OFFSET + n +
+    /// ROW_TAIL` long), so that every tap of every pixel reads the buffer in place.
     #[inline(always)]
-    pub fn pad_row(&self, src: &[f32], pad: &mut [f32]) {
-        let n = src.len();
-        if n == 0 {
+    pub fn extend_edges(&self, buf: &mut [f32], n: usize) {
+        let off = Self::ROW_OFFSET;
+        let (left, right) = (self.lo.unsigned_abs(), self.hi.unsigned_abs());
+        if n == 0 || left > off || buf.len() < off + n + right {
             return;
         }
-        let (left, right) = ((-self.lo) as usize, self.hi as usize);
-        pad[..left].fill(src[0]);
-        pad[left..left + n].copy_from_slice(src);
-        pad[left + n..left + n + right].fill(src[n - 1]);
+        let (first, last) = (buf[off], buf[off + n - 1]);
+        buf[off - left..off].fill(first);
+        buf[off + n..off + n + right].fill(last);
     }
 
-    /// Blurs pixels `a..b` of a row of `n` pixels into `dst` from its padded copy `pad`
-    /// ([`BoxKernel::pad_row`]): per pixel the taps in order from the first, each weight
-    /// times its pixel, summed from zero (the bits of blurring that pixel alone). Eight
-    /// pixels at a time (the taps outer, the pixels inner: one vector of sums per eight
-    /// pixels), so a piece is rounded up to whole groups of eight, which may blur up to
-    /// seven pixels past `b` (their true blurred values; the last group of the row moved
-    /// back to end at `n`).
+    /// Blurs pixels `a..b` of the three channels of a row of `n` pixels into `dst`, the
+    /// row in `ext` as [`BoxKernel::extend_edges`] leaves it: per pixel and channel the
+    /// taps in order from the first, each weight times its pixel, summed from zero (the
+    /// bits of blurring that pixel alone). Eight pixels at a time, the three channels in
+    /// one pass (the taps outer, the pixels inner: one vector of sums per eight pixels and
+    /// channel, the weights loaded once for the three), so a piece is rounded up to whole
+    /// groups of eight, which may blur up to seven pixels past `b` (their true blurred
+    /// values; the last group of the row moved back to end at `n`). Rows too short for
+    /// the buffers' layout are left untouched.
     #[inline(always)]
-    pub fn apply_padded(&self, pad: &[f32], n: usize, a: usize, b: usize, dst: &mut [f32]) {
-        let b = b.min(n).min(dst.len());
-        if a >= b {
+    pub fn apply(&self, ext: [&[f32]; 3], n: usize, a: usize, b: usize, dst: [&mut [f32]; 3]) {
+        let [r, g, bl] = ext;
+        let [dr, dg, db] = dst;
+        let need = Self::ROW_OFFSET + n + Self::ROW_TAIL;
+        let left = self.lo.unsigned_abs();
+        let b = b.min(n);
+        if a >= b
+            || left > Self::ROW_OFFSET
+            || [r.len(), g.len(), bl.len()].into_iter().any(|l| l < need)
+            || [dr.len(), dg.len(), db.len()].into_iter().any(|l| l < n)
+        {
             return;
         }
+        // pixel x's first tap at x in these
+        let s0 = Self::ROW_OFFSET - left;
+        let ext = [&r[s0..need], &g[s0..need], &bl[s0..need]];
+        let dst = [&mut dr[..n], &mut dg[..n], &mut db[..n]];
         if n < 8 {
             let wts = &self.weights[..self.taps().min(MAX_TAPS)];
-            for (x, d) in dst[a..b].iter_mut().enumerate() {
-                let mut acc = 0.0f32;
-                for (&wt, &v) in wts.iter().zip(&pad[a + x..]) {
-                    acc += wt * v;
+            for (s, d) in ext.into_iter().zip(dst) {
+                for (x, d) in d.iter_mut().enumerate().take(b).skip(a) {
+                    let mut acc = 0.0f32;
+                    for (&wt, &v) in wts.iter().zip(&s[x..]) {
+                        acc += wt * v;
+                    }
+                    *d = acc;
                 }
-                *d = acc;
             }
             return;
         }
@@ -377,9 +401,16 @@ impl BoxKernel {
                     $($t => {
                         let mut wts = [0.0f32; $t];
                         wts.copy_from_slice(&self.weights[..$t]);
-                        groups(&wts, pad, n, a, b, dst)
+                        groups::<{ $t + 7 }>(&wts, ext, n, a, b, dst)
                     })*
-                    t => groups(&self.weights[..t.min(MAX_TAPS)], pad, n, a, b, dst),
+                    t => groups::<{ MAX_TAPS + 7 }>(
+                        &self.weights[..t.min(MAX_TAPS)],
+                        ext,
+                        n,
+                        a,
+                        b,
+                        dst,
+                    ),
                 }
             };
         }
@@ -387,23 +418,149 @@ impl BoxKernel {
     }
 }
 
-/// The groups of eight pixels of [`BoxKernel::apply_padded`] (`n ≥ 8`) for the weights
-/// `wts`: per group the sums from zero over the taps in order.
+/// The blur of a row by `kern`: [`BoxKernel::extend_edges`] on the three channels of
+/// `rows` (the row at [`BoxKernel::ROW_OFFSET`], `w` pixels), then [`BoxKernel::apply`]
+/// over every run of `runs` that is not constant into `dst`. With `simd`, in a function of
+/// its own compiled for AVX2 ([`crate::row::isolated`]).
 #[inline(always)]
-fn groups(wts: &[f32], pad: &[f32], n: usize, a: usize, b: usize, dst: &mut [f32]) {
-    let mut x = a;
-    while x < b {
-        let x0 = x.min(n - 8);
-        let mut acc = [0.0f32; 8];
-        let win = pad.get(x0..x0 + wts.len() + 7).unwrap_or_default();
-        for (col, &wt) in win.windows(8).zip(wts) {
+pub(super) fn blur_pieces(
+    kern: &BoxKernel,
+    rows: [&mut [f32]; 3],
+    w: usize,
+    runs: &[crate::row::Run],
+    dst: [&mut [f32]; 3],
+    simd: Option<crate::row::Simd>,
+) {
+    let op = BlurPieces {
+        kern,
+        rows,
+        w,
+        runs,
+        dst,
+    };
+    match simd {
+        #[cfg(target_arch = "x86_64")]
+        Some(simd) => crate::row::isolated(simd, op),
+        #[cfg(not(target_arch = "x86_64"))]
+        Some(never) => match never {},
+        None => pulp::NullaryFnOnce::call(op),
+    }
+}
+
+/// [`blur_pieces`] as an operation for [`crate::row::isolated`].
+struct BlurPieces<'a> {
+    kern: &'a BoxKernel,
+    rows: [&'a mut [f32]; 3],
+    w: usize,
+    runs: &'a [crate::row::Run],
+    dst: [&'a mut [f32]; 3],
+}
+
+impl pulp::NullaryFnOnce for BlurPieces<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn call(self) {
+        let BlurPieces {
+            kern,
+            rows: [r, g, b],
+            w,
+            runs,
+            dst: [dr, dg, db],
+        } = self;
+        if runs.iter().all(|r| r.2.is_some()) {
+            return;
+        }
+        for row in [&mut *r, &mut *g, &mut *b] {
+            kern.extend_edges(row, w);
+        }
+        for &(a, e, constant) in runs {
+            if constant.is_none() {
+                kern.apply([r, g, b], w, a, e, [&mut *dr, &mut *dg, &mut *db]);
+            }
+        }
+    }
+}
+
+/// The sums of one group of eight pixels of [`BoxKernel::apply`] for the weights `wts`
+/// in the three channels' windows `win` (from the first pixel's first tap on, at least
+/// `wts.len() + 7` values): per pixel the sum from zero over the taps in order.
+#[inline(always)]
+fn group<const W: usize>(wts: &[f32], win: [&[f32; W]; 3]) -> [[f32; 8]; 3] {
+    let mut acc = [[0.0f32; 8]; 3];
+    for (k, &wt) in wts.iter().enumerate() {
+        for (acc, win) in acc.iter_mut().zip(win) {
+            let Some(col) = win.get(k..k + 8) else {
+                continue;
+            };
             for (s, &v) in acc.iter_mut().zip(col) {
                 *s += wt * v;
             }
         }
-        dst[x0..x0 + 8].copy_from_slice(&acc);
-        x += 8;
     }
+    acc
+}
+
+/// The groups of eight pixels of [`BoxKernel::apply`] (`8 ≤ n`; `ext` the rows from the
+/// first pixel's first tap on, at least `n − 8 + W` long, `dst` `n` long) for the weights
+/// `wts` (`wts.len() + 7 ≤ W`): from `a` on in steps of eight while below `b`, each group
+/// moved back to end at `n` at the latest.
+#[inline(always)]
+fn groups<const W: usize>(
+    wts: &[f32],
+    ext: [&[f32]; 3],
+    n: usize,
+    a: usize,
+    b: usize,
+    dst: [&mut [f32]; 3],
+) {
+    let [dr, dg, db] = dst;
+    // the groups that fit before the row's end, then the one moved back to end there
+    let m = if a + 8 <= n {
+        (b - a).div_ceil(8).min((n - 8 - a) / 8 + 1)
+    } else {
+        0
+    };
+    if m > 0 {
+        run::<W>(wts, ext, a, m, [&mut *dr, &mut *dg, &mut *db]);
+    }
+    if a + 8 * m < b {
+        run::<W>(wts, ext, n - 8, 1, [dr, dg, db]);
+    }
+}
+
+/// The `m ≥ 1` groups of [`groups`] from pixel `x` on: the rows' pieces they read and
+/// write sliced once, so that every window and store is in bounds by construction.
+#[inline(always)]
+fn run<const W: usize>(wts: &[f32], ext: [&[f32]; 3], x: usize, m: usize, dst: [&mut [f32]; 3]) {
+    let len = 8 * (m - 1) + W;
+    let [Some(r), Some(g), Some(bl)] = ext.map(|s| s.get(x..x + len)) else {
+        return;
+    };
+    let [Some(or), Some(og), Some(ob)] = dst.map(|d| d.get_mut(x..x + 8 * m)) else {
+        return;
+    };
+    let outs = or
+        .as_chunks_mut::<8>()
+        .0
+        .iter_mut()
+        .zip(og.as_chunks_mut::<8>().0)
+        .zip(ob.as_chunks_mut::<8>().0);
+    for (j, ((or, og), ob)) in outs.enumerate() {
+        let o = 8 * j;
+        let (Some(wr), Some(wg), Some(wb)) =
+            (window::<W>(r, o), window::<W>(g, o), window::<W>(bl, o))
+        else {
+            return;
+        };
+        [*or, *og, *ob] = group(wts, [wr, wg, wb]);
+    }
+}
+
+/// The `W` pixels of `s` from `o` on.
+#[inline(always)]
+fn window<const W: usize>(s: &[f32], o: usize) -> Option<&[f32; W]> {
+    s.get(o..o + W).and_then(|s| s.try_into().ok())
 }
 
 /// `next_u32` without depending on how rand 0.10 names its traits in this file's users.
@@ -450,6 +607,44 @@ mod tests {
             .collect()
     }
 
+    /// The vector units to test the row kernels with: none, and AVX2 where the CPU has it.
+    fn simds() -> Vec<Option<crate::row::Simd>> {
+        #[cfg(target_arch = "x86_64")]
+        return vec![None, pulp::x86::V3::try_new()];
+        #[cfg(not(target_arch = "x86_64"))]
+        vec![None]
+    }
+
+    /// The three rows `src` blurred by `kern` over the pieces `pieces` as the renderer
+    /// does it ([`blur_pieces`]: each row at [`BoxKernel::ROW_OFFSET`] in a buffer of NaN,
+    /// its edges extended, the kernel over the pieces); NaN where nothing was written.
+    fn blurred(
+        kern: &BoxKernel,
+        src: [&[f32]; 3],
+        pieces: &[(usize, usize)],
+        simd: Option<crate::row::Simd>,
+    ) -> [Vec<f32>; 3] {
+        let n = src[0].len();
+        let mut rows: [Vec<f32>; 3] = std::array::from_fn(|ch| {
+            let mut r = vec![f32::NAN; BoxKernel::ROW_OFFSET + n + BoxKernel::ROW_TAIL];
+            r[BoxKernel::ROW_OFFSET..BoxKernel::ROW_OFFSET + n].copy_from_slice(src[ch]);
+            r
+        });
+        let mut out: [Vec<f32>; 3] = std::array::from_fn(|_| vec![f32::NAN; n]);
+        let runs: Vec<crate::row::Run> = pieces.iter().map(|&(a, b)| (a, b, None)).collect();
+        let [r0, r1, r2] = &mut rows;
+        let [o0, o1, o2] = &mut out;
+        blur_pieces(
+            kern,
+            [&mut r0[..], &mut r1[..], &mut r2[..]],
+            n,
+            &runs,
+            [&mut o0[..], &mut o1[..], &mut o2[..]],
+            simd,
+        );
+        out
+    }
+
     #[test]
     fn the_kernel_is_the_exact_box_and_agrees_with_the_running_sums() {
         for (n, w) in [
@@ -462,27 +657,26 @@ mod tests {
         ] {
             let src = row(n, n as u32);
             let kern = BoxKernel::new(w).expect("few taps");
-            let mut pad = vec![0.0; n + MAX_TAPS + 8];
-            let mut out = vec![f32::NAN; n];
-            // in pieces, as the renderer calls it
-            kern.pad_row(&src, &mut pad);
-            kern.apply_padded(&pad, n, 0, n / 3, &mut out);
-            kern.apply_padded(&pad, n, n / 3, n, &mut out);
-            let mut pad3: [Vec<f32>; 3] = std::array::from_fn(|_| vec![0.0; 4 * n + 8]);
-            let mut prefix: [Vec<f32>; 3] = std::array::from_fn(|_| vec![0.0; 4 * n + 9]);
-            let mut sums: [Vec<f32>; 3] = std::array::from_fn(|_| vec![0.0; n]);
-            blur_rows([&src, &src, &src], &mut sums, &mut pad3, &mut prefix, w);
-            for x in 0..n {
-                let want = exact_box(&src, x, w);
-                assert!(
-                    (f64::from(out[x]) - want).abs() < 2e-6,
-                    "w {w} x {x}: {} vs {want}",
-                    out[x]
-                );
-                // the running sums lose digits for a narrow blur (a difference of large
-                // prefix sums over w): compare only where they keep five
-                if w >= 0.5 {
-                    assert!((out[x] - sums[0][x]).abs() < 1e-4, "w {w} x {x}");
+            for simd in simds() {
+                // in pieces, as the renderer calls it
+                let [out, _, _] =
+                    blurred(&kern, [&src, &src, &src], &[(0, n / 3), (n / 3, n)], simd);
+                let mut pad3: [Vec<f32>; 3] = std::array::from_fn(|_| vec![0.0; 4 * n + 8]);
+                let mut prefix: [Vec<f32>; 3] = std::array::from_fn(|_| vec![0.0; 4 * n + 9]);
+                let mut sums: [Vec<f32>; 3] = std::array::from_fn(|_| vec![0.0; n]);
+                blur_rows([&src, &src, &src], &mut sums, &mut pad3, &mut prefix, w);
+                for x in 0..n {
+                    let want = exact_box(&src, x, w);
+                    assert!(
+                        (f64::from(out[x]) - want).abs() < 2e-6,
+                        "w {w} x {x}: {} vs {want}",
+                        out[x]
+                    );
+                    // the running sums lose digits for a narrow blur (a difference of
+                    // large prefix sums over w): compare only where they keep five
+                    if w >= 0.5 {
+                        assert!((out[x] - sums[0][x]).abs() < 1e-4, "w {w} x {x}");
+                    }
                 }
             }
         }
@@ -496,11 +690,10 @@ mod tests {
         let src = row(100, 3);
         let kern = BoxKernel::new(0.01).unwrap();
         assert_eq!((kern.lo, kern.hi), (0, 0));
-        let mut pad = vec![0.0; 200];
-        let mut out = vec![0.0; 100];
-        kern.pad_row(&src, &mut pad);
-        kern.apply_padded(&pad, 100, 0, 100, &mut out);
-        assert_eq!(out, src);
+        for simd in simds() {
+            let [out, _, _] = blurred(&kern, [&src, &src, &src], &[(0, 100)], simd);
+            assert_eq!(out, src);
+        }
     }
 
     /// The blur of pixel `x` as the kernel defines it, one pixel alone: the taps in
@@ -515,27 +708,36 @@ mod tests {
         acc
     }
 
-    /// Blurring in pieces of every length, eight pixels at a time with the overshoot past
-    /// a piece's end and the last group moved back, gives every pixel of every piece the
-    /// bits of blurring it alone.
+    /// Blurring three channels in pieces of every length, eight pixels at a time with the
+    /// overshoot past a piece's end and the last group moved back, read in place from
+    /// rows extended at their edges, gives every pixel of every piece in every channel the
+    /// bits of blurring it alone; for kernels of every width the renderer unrolls and
+    /// wider, with and without AVX2.
     #[test]
     fn pieces_blurred_eight_at_a_time_have_the_bits_of_one_pixel_alone() {
-        for (n, w) in [(208, 0.7), (208, 3.84), (37, 9.5), (7, 2.2), (320, 47.0)] {
-            let src = row(n, 7);
+        let mut cases = vec![(208, 0.7), (208, 3.84), (37, 9.5), (7, 2.2), (320, 47.0)];
+        cases.extend((1..=20).map(|k| (61, k as f64 * 0.93)));
+        for (n, w) in cases {
+            let src = [row(n, 7), row(n, 11), row(n, 2).into_iter().rev().collect()];
             let kern = BoxKernel::new(w).expect("few taps");
-            let mut pad = vec![f32::NAN; n + kern.taps()];
-            kern.pad_row(&src, &mut pad);
-            for len in [1, 3, 8, 11, 30] {
-                let mut a = 0;
-                while a < n {
-                    let b = (a + len).min(n);
-                    let mut out = vec![f32::NAN; n];
-                    kern.apply_padded(&pad, n, a, b, &mut out);
-                    for (x, got) in out.iter().enumerate().take(b).skip(a) {
-                        let want = one_pixel(&kern, &src, x);
-                        assert_eq!(got.to_bits(), want.to_bits(), "n {n} w {w} {a}..{b} x {x}");
+            for simd in simds() {
+                for len in [1, 3, 8, 11, 30] {
+                    let mut a = 0;
+                    while a < n {
+                        let b = (a + len).min(n);
+                        let out = blurred(&kern, [&src[0], &src[1], &src[2]], &[(a, b)], simd);
+                        for ch in 0..3 {
+                            for (x, got) in out[ch].iter().enumerate().take(b).skip(a) {
+                                let want = one_pixel(&kern, &src[ch], x);
+                                assert_eq!(
+                                    got.to_bits(),
+                                    want.to_bits(),
+                                    "n {n} w {w} {a}..{b} x {x} ch {ch} {simd:?}"
+                                );
+                            }
+                        }
+                        a = b + len / 2;
                     }
-                    a = b + len / 2;
                 }
             }
         }

@@ -133,6 +133,16 @@ pub(crate) type Simd = pulp::x86::V3;
 #[derive(Debug, Clone, Copy)]
 pub(crate) enum Simd {}
 
+/// Runs `op` in a function of its own compiled for AVX2 (`pulp`'s `vectorize`, called from
+/// here, a function that is never inlined and has no target features, so that the
+/// compiled operation cannot be inlined into its caller either): a row kernel's loop gets
+/// the registers to itself, whatever the code around its call site.
+#[cfg(target_arch = "x86_64")]
+#[inline(never)]
+pub(crate) fn isolated<F: pulp::NullaryFnOnce>(simd: Simd, op: F) -> F::Output {
+    simd.vectorize(op)
+}
+
 /// An upright face's light: the vertical plane through `q` along the horizontal unit
 /// vector `axis`, and how far along it (from `q`) a lit point may lie.
 #[derive(Debug, Clone, Copy)]
