@@ -926,20 +926,22 @@ impl Renderer {
             // the row's offset into the noise table, from the frame's key and the row
             // index; its three channels read three consecutive runs of it
             let off = light::noise_offset(key, v, light::GAUSS_LEN - 3 * w);
-            for ch in 0..3 {
-                let noise = &self.gauss[off + ch * w..off + (ch + 1) * w];
-                let g = &mut self.grow[ch];
-                if blurred && !by_kernel {
-                    row::tone_row(&self.brow[ch], noise, &self.tone, g, simd);
-                    continue;
-                }
-                let (s, runs) = if by_kernel {
-                    (&self.brow[ch][..w], &self.bruns)
-                } else {
-                    (&self.lrow[ch][OFF..OFF + w], &self.runs)
-                };
-                row::tone_runs(s, noise, &self.tone, g, runs, ch, simd);
-            }
+            let noise: [&[f32]; 3] =
+                std::array::from_fn(|ch| &self.gauss[off + ch * w..off + (ch + 1) * w]);
+            let [gr, gg, gb] = &mut self.grow;
+            let grows = [&mut gr[..], &mut gg[..], &mut gb[..]];
+            let [br, bg, bb] = &self.brow;
+            let [lr, lg, lb] = &self.lrow;
+            let row = OFF..OFF + w;
+            let (s, runs) = match (blurred, by_kernel) {
+                (true, false) => ([&br[..w], &bg[..w], &bb[..w]], None),
+                (true, true) => ([&br[..w], &bg[..w], &bb[..w]], Some(&self.bruns[..])),
+                (false, _) => (
+                    [&lr[row.clone()], &lg[row.clone()], &lb[row]],
+                    Some(&self.runs[..]),
+                ),
+            };
+            row::tone_rows(s, noise, &self.tone, grows, runs, simd);
             let out_row = &mut out[v * w * 3..(v + 1) * w * 3];
             let [gr, gg, gb] = &self.grow;
             row::convert_row(cs, gr, gg, gb, &mut self.packed, out_row, simd);

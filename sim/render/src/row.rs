@@ -403,6 +403,68 @@ pub(crate) fn tone_runs(
     }
 }
 
+/// Tone mapping with noise of the three channels of a row: `s` the signal rows, `noise`
+/// their noise, `out` the gamma rows; with `runs`, [`tone_runs`] over them, else
+/// [`tone_row`] over the whole rows. With `simd`, in a function of its own compiled for
+/// AVX2 ([`isolated`]).
+#[inline(always)]
+pub(crate) fn tone_rows(
+    s: [&[f32]; 3],
+    noise: [&[f32]; 3],
+    tone: &light::ToneLut,
+    out: [&mut [f32]; 3],
+    runs: Option<&[Run]>,
+    simd: Option<Simd>,
+) {
+    let op = ToneRows {
+        s,
+        noise,
+        tone,
+        out,
+        runs,
+        simd,
+    };
+    match simd {
+        #[cfg(target_arch = "x86_64")]
+        Some(simd) => isolated(simd, op),
+        #[cfg(not(target_arch = "x86_64"))]
+        Some(never) => match never {},
+        None => pulp::NullaryFnOnce::call(op),
+    }
+}
+
+/// [`tone_rows`] as an operation for [`isolated`].
+struct ToneRows<'a> {
+    s: [&'a [f32]; 3],
+    noise: [&'a [f32]; 3],
+    tone: &'a light::ToneLut,
+    out: [&'a mut [f32]; 3],
+    runs: Option<&'a [Run]>,
+    simd: Option<Simd>,
+}
+
+impl pulp::NullaryFnOnce for ToneRows<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn call(self) {
+        let ToneRows {
+            s,
+            noise,
+            tone,
+            out,
+            runs,
+            simd,
+        } = self;
+        for (ch, ((s, noise), out)) in s.into_iter().zip(noise).zip(out).enumerate() {
+            match runs {
+                Some(runs) => tone_runs(s, noise, tone, out, runs, ch, simd),
+                None => tone_row(s, noise, tone, out, simd),
+            }
+        }
+    }
+}
+
 /// The LUT entries of eight bin indices (each `< LUT_SIZE`), one read per index and table.
 #[inline(always)]
 fn lut_scalar(idx: &[u32; 8], tone: &light::ToneLut) -> ([f32; 8], [f32; 8]) {
