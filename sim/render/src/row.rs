@@ -465,13 +465,16 @@ impl pulp::NullaryFnOnce for ToneRows<'_> {
     }
 }
 
-/// The LUT entries of eight bin indices (each `< LUT_SIZE`), one read per index and table.
+/// The LUT entries of eight bin indices (each `< LUT_SIZE`), one read per index and table
+/// (the index masked to the table's power-of-two size, which keeps every index below it
+/// and needs no bounds check).
 #[inline(always)]
 fn lut_scalar(idx: &[u32; 8], tone: &light::ToneLut) -> ([f32; 8], [f32; 8]) {
     let (mut v, mut s) = ([0.0f32; 8], [0.0f32; 8]);
     for ((v, s), &i) in v.iter_mut().zip(&mut s).zip(idx) {
-        *v = tone.v[i as usize];
-        *s = tone.s[i as usize];
+        let i = i as usize & (light::LUT_SIZE - 1);
+        *v = tone.v[i];
+        *s = tone.s[i];
     }
     (v, s)
 }
@@ -499,17 +502,21 @@ fn tone_chunk(simd: Simd, s8: &[f32], n8: &[f32], tone: &light::ToneLut, o8: &mu
     let s = avx._mm256_max_ps(s, avx._mm256_set1_ps(light::LUT_FLOOR));
     let s = avx._mm256_min_ps(s, avx._mm256_set1_ps(1.0));
     let bits = avx2._mm256_srli_epi32::<{ light::LUT_SHIFT as i32 }>(avx._mm256_castps_si256(s));
-    let idx = avx2._mm256_and_si256(
-        avx2._mm256_sub_epi32(bits, avx._mm256_set1_epi32(light::LUT_OFFSET as i32)),
-        avx._mm256_set1_epi32((light::LUT_SIZE - 1) as i32),
+    // the clamped signal's bin is in 0..LUT_LEN already: lut_index's mask (< LUT_SIZE)
+    // changes nothing here
+    let idx = avx2._mm256_sub_epi32(bits, avx._mm256_set1_epi32(light::LUT_OFFSET as i32));
+    // the smaller of the first and the last index, in lane 0 (then in every lane)
+    let last = avx2._mm256_permutevar8x32_epi32(idx, avx._mm256_set1_epi32(7));
+    let low = avx2._mm256_min_epu32(idx, last);
+    let base = avx2._mm256_cvtsi256_si32(low) as u32;
+    let rel: __m256i = avx2._mm256_sub_epi32(
+        idx,
+        avx2._mm256_broadcastd_epi32(avx._mm256_castsi256_si128(low)),
     );
-    let i0 = avx2._mm256_extract_epi32::<0>(idx) as u32;
-    let i7 = avx2._mm256_extract_epi32::<7>(idx) as u32;
-    let base = i0.min(i7);
-    let rel: __m256i = avx2._mm256_sub_epi32(idx, avx._mm256_set1_epi32(base as i32));
     // every lane in 0..8: no bit above the lowest three (a negative lane has them all);
-    // base < LUT_SIZE, so the window lies in the tables (TONE_LEN = LUT_SIZE + 8)
-    let b = base as usize;
+    // base < LUT_SIZE (the mask changes nothing but shows it), so the window lies in the
+    // tables (TONE_LEN = LUT_SIZE + 8)
+    let b = base as usize & (light::LUT_SIZE - 1);
     let window = (avx._mm256_testz_si256(rel, avx._mm256_set1_epi32(!7)) != 0)
         .then(|| {
             let wv: [f32; 8] = tone.v.get(b..b + 8)?.try_into().ok()?;
