@@ -81,6 +81,8 @@ pub(super) struct Geometry {
     pub objs: Vec<Obj>,
     /// Number of leading objects drawn in insertion order (background, floor, carpet, lines).
     pub n_fixed: usize,
+    /// The vertices, polygons and shapes of the first `n_fixed` objects.
+    fixed: (usize, usize, usize),
     /// Camera centre in the field frame.
     pub eye: DVec3,
     open: Option<(u16, DVec3)>,
@@ -125,6 +127,20 @@ impl Geometry {
         self.shapes.clear();
         self.objs.clear();
         self.n_fixed = 0;
+        self.fixed = (0, 0, 0);
+        self.eye = eye;
+        self.open = None;
+    }
+
+    /// Empties the buffers but for the objects drawn in insertion order
+    /// ([`fix_order`](Self::fix_order)), for a frame from `eye` (their sort keys are
+    /// stale: they are never sorted).
+    pub fn keep_fixed(&mut self, eye: DVec3) {
+        let (verts, polys, shapes) = self.fixed;
+        self.verts.truncate(verts);
+        self.polys.truncate(polys);
+        self.shapes.truncate(shapes);
+        self.objs.truncate(self.n_fixed);
         self.eye = eye;
         self.open = None;
     }
@@ -156,6 +172,7 @@ impl Geometry {
     /// Marks every object so far as drawn in insertion order, before the sorted ones.
     pub fn fix_order(&mut self) {
         self.n_fixed = self.objs.len();
+        self.fixed = (self.verts.len(), self.polys.len(), self.shapes.len());
     }
 
     /// Starts a shape of the current object: the polygons added until the next holds

@@ -337,6 +337,9 @@ pub struct Renderer {
     pad: [Vec<f32>; 3],
     tone_key: Option<[f64; 3]>,
     field: Option<FieldMap>,
+    /// Surfaces of the field's layers (ceiling, walls, floor, carpet, lines) kept from the
+    /// last frame with their polygons in `geom` (0: none, to be built).
+    fixed: usize,
     lines: Vec<LineSegment>,
     marks: Vec<DVec2>,
     /// The centre circle's inner and outer points at the segment angles, the first repeated
@@ -388,6 +391,7 @@ impl Renderer {
             }),
             tone_key: None,
             field: None,
+            fixed: 0,
             lines: Vec::new(),
             marks: Vec::new(),
             circle: Vec::new(),
@@ -423,6 +427,7 @@ impl Renderer {
         }
         if self.field.as_ref() != Some(scene.field) {
             self.field = Some(scene.field.clone());
+            self.fixed = 0;
             self.lines = scene.field.lines();
             self.marks = scene.field.penalty_marks();
             self.circle = circle_points(scene.field);
@@ -442,8 +447,23 @@ impl Renderer {
     /// upright objects (sorted far to near).
     fn build(&mut self, scene: &Scene<'_>, eye: DVec3) {
         let f = scene.field;
-        self.surfaces.clear();
-        self.geom.clear(eye);
+        if self.fixed > 0 {
+            // the field's layers as the last frame built them (they depend on the field
+            // alone: nothing of them on the eye, the scene or the light)
+            self.surfaces.truncate(self.fixed);
+            self.geom.keep_fixed(eye);
+        } else {
+            self.surfaces.clear();
+            self.geom.clear(eye);
+            self.build_layers(f);
+            self.fixed = self.surfaces.len();
+        }
+        self.build_objects(scene, eye);
+    }
+
+    /// The field's layers, drawn first in this order: the ceiling (id 0), the walls, the
+    /// floor, the carpet, the lines.
+    fn build_layers(&mut self, f: &FieldMap) {
         // id 0: ceiling / background (the pixmap's fill)
         self.surface(CEILING_ALBEDO, LightAt::Point(DVec2::ZERO));
         let half = f.carpet_half_extent();
@@ -499,7 +519,11 @@ impl Renderer {
         }
         self.geom.end();
         self.geom.fix_order();
+    }
 
+    /// The frame's upright objects, sorted far to near.
+    fn build_objects(&mut self, scene: &Scene<'_>, eye: DVec3) {
+        let f = scene.field;
         // goals
         let g = &f.goal;
         let gx = -f.own_goal_line_x();
@@ -654,7 +678,8 @@ impl Renderer {
     /// The work of [`Renderer::rasterise`] (inlined into each copy).
     #[inline(always)]
     fn rasterise_impl(&mut self, camera: &CameraModel, robot: &Pose2) {
-        self.ids.fill(0);
+        // every row is cleared to 0 by the first span written into it (or at the end)
+        self.raster.begin_frame(self.height.max(1));
         let lines = self.ground_ids[2];
         let proj = geom::Projector::new(camera, robot);
         for i in 0..self.geom.objs.len() {
@@ -680,6 +705,7 @@ impl Renderer {
                 );
             }
         }
+        self.raster.end_frame(&mut self.ids, self.width.max(1));
         self.coverage.finish(&mut self.mask);
     }
 

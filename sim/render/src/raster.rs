@@ -40,15 +40,40 @@ struct Edge {
 }
 
 /// Reusable buffers of the rasteriser: the path being built (points and the end of each
-/// closed contour) and the edges of a fill.
+/// closed contour), the edges of a fill, and which rows of the frame no fill has written
+/// yet.
 #[derive(Debug, Default)]
 pub(crate) struct Raster {
     pts: Vec<[f32; 2]>,
     ends: Vec<usize>,
     edges: Vec<Edge>,
+    /// Per row of the frame between [`Raster::begin_frame`] and [`Raster::end_frame`]:
+    /// whether its ids are still last frame's (its first span clears the rest of it).
+    stale: Vec<bool>,
 }
 
 impl Raster {
+    /// Starts a frame of `h` rows whose ids are last frame's: each row is cleared to 0 by
+    /// the first span a fill writes into it (everything but the span) or, if none does, by
+    /// [`Raster::end_frame`], as if the frame had been cleared first, without writing the
+    /// pixels of a row's first span twice.
+    pub fn begin_frame(&mut self, h: u32) {
+        self.stale.clear();
+        self.stale.resize(h as usize, true);
+    }
+
+    /// Ends a frame begun by [`Raster::begin_frame`]: the rows no fill wrote are cleared
+    /// to 0 (`ids`: rows of `w` ids).
+    pub fn end_frame(&mut self, ids: &mut [u16], w: u32) {
+        let w = w as usize;
+        for (row, stale) in ids.chunks_exact_mut(w.max(1)).zip(&mut self.stale) {
+            if std::mem::take(stale) {
+                row.fill(0);
+            }
+        }
+        self.stale.clear();
+    }
+
     /// Starts a new path.
     pub fn clear(&mut self) {
         self.pts.clear();
@@ -163,7 +188,14 @@ impl Raster {
         let (Ok(start_y), Ok(stop_y)) = (u32::try_from(start_y), u32::try_from(stop_y)) else {
             return;
         };
-        walk_edges(&mut self.edges, start_y, stop_y, w, ids, w, h, id);
+        let spans = Spans {
+            ids,
+            stale: &mut self.stale,
+            w,
+            h,
+            id,
+        };
+        walk_edges(&mut self.edges, start_y, stop_y, w, spans);
     }
 }
 
@@ -419,32 +451,45 @@ fn pin_unsorted_f64(value: f64, a: f64, b: f64) -> f64 {
     }
 }
 
-/// Fills `width` pixels of row `y` from `x` with `id` (tiny-skia's `blit_h`; kept inside
-/// the frame, where tiny-skia would have panicked instead).
-#[inline(always)]
-fn blit_h(ids: &mut [u16], w: u32, h: u32, x: u32, y: u32, width: u32, id: u16) {
-    if y >= h || x >= w {
-        return;
+/// Where a fill writes its spans: the frame's ids (`w` × `h`), the rows still to be
+/// cleared ([`Raster::begin_frame`]; none outside a frame) and the id.
+struct Spans<'a> {
+    ids: &'a mut [u16],
+    stale: &'a mut [bool],
+    w: u32,
+    h: u32,
+    id: u16,
+}
+
+impl Spans<'_> {
+    /// Fills `width` pixels of row `y` from `x` with the id (tiny-skia's `blit_h`; kept
+    /// inside the frame, where tiny-skia would have panicked instead), the rest of the row
+    /// with 0 if this is the first span written into it this frame.
+    #[inline(always)]
+    fn blit_h(&mut self, x: u32, y: u32, width: u32) {
+        let (w, h) = (self.w, self.h);
+        if y >= h || x >= w {
+            return;
+        }
+        let row = &mut self.ids[y as usize * w as usize..(y as usize + 1) * w as usize];
+        let (x, end) = (
+            x as usize,
+            (x as usize).saturating_add(width as usize).min(w as usize),
+        );
+        if let Some(stale) = self.stale.get_mut(y as usize)
+            && std::mem::take(stale)
+        {
+            row[..x].fill(0);
+            row[end..].fill(0);
+        }
+        row[x..end].fill(self.id);
     }
-    let row = y as usize * w as usize;
-    let end = (x as usize).saturating_add(width as usize).min(w as usize);
-    ids[row + x as usize..row + end].fill(id);
 }
 
 /// tiny-skia's `walk_edges` for the non-zero winding rule over the linked list `edges`
 /// (head and tail sentinels included), rows `start_y..stop_y`.
-#[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn walk_edges(
-    edges: &mut [Edge],
-    start_y: u32,
-    stop_y: u32,
-    right_clip: u32,
-    ids: &mut [u16],
-    w: u32,
-    h: u32,
-    id: u16,
-) {
+fn walk_edges(edges: &mut [Edge], start_y: u32, stop_y: u32, right_clip: u32, mut spans: Spans) {
     let mut curr_y = start_y;
     loop {
         let mut wind = 0i32;
@@ -460,7 +505,7 @@ fn walk_edges(
             if wind == 0 {
                 let width = x.wrapping_sub(left);
                 if width != 0 {
-                    blit_h(ids, w, h, left, curr_y, width, id);
+                    spans.blit_h(left, curr_y, width);
                 }
             }
             let next = edges[curr].next;
@@ -480,14 +525,17 @@ fn walk_edges(
         if wind != 0 {
             let width = right_clip.wrapping_sub(left);
             if width != 0 {
-                blit_h(ids, w, h, left, curr_y, width, id);
+                spans.blit_h(left, curr_y, width);
             }
         }
         curr_y += 1;
         if curr_y >= stop_y {
             break;
         }
-        insert_new_edges(curr, curr_y as i32, edges);
+        // (the call returns at once unless an edge starts in this row)
+        if edges[curr].first_y == curr_y as i32 {
+            insert_new_edges(curr, curr_y as i32, edges);
+        }
     }
 }
 
@@ -574,6 +622,51 @@ mod tests {
     use rand_chacha::ChaCha8Rng;
     use rand_chacha::rand_core::SeedableRng;
     use tiny_skia::{BlendMode, Color, FillRule, Paint, PathBuilder, Pixmap, Transform};
+
+    /// Frames painted over the last frame's ids, each row cleared by its first span (or
+    /// at the end of the frame), equal frames painted into a cleared buffer: random
+    /// polygons, some frames with none, some with only a few rows or columns touched.
+    #[test]
+    fn rows_cleared_by_their_first_span_equal_a_cleared_frame() {
+        let mut rng = ChaCha8Rng::seed_from_u64(16);
+        let (w, h) = (64u32, 48u32);
+        let mut raster = Raster::default();
+        let mut reused = vec![0u16; (w * h) as usize];
+        for frame in 0..300 {
+            let mut cleared = vec![0u16; (w * h) as usize];
+            let polys: Vec<(Vec<[f32; 2]>, u16)> = (0..frame % 5)
+                .map(|i| {
+                    let spread = [3.0, 20.0, 80.0][(frame + i) % 3];
+                    let (cx, cy) = (
+                        rng.random_range(-0.3..1.3) * w as f32,
+                        rng.random_range(-0.3..1.3) * h as f32,
+                    );
+                    let pts = (0..rng.random_range(3..7))
+                        .map(|_| {
+                            [
+                                cx + rng.random_range(-1.0..1.0) * spread,
+                                cy + rng.random_range(-1.0..1.0) * spread,
+                            ]
+                        })
+                        .collect();
+                    (pts, 1 + (frame * 7 + i) as u16)
+                })
+                .collect();
+            raster.begin_frame(h);
+            for (pts, id) in &polys {
+                raster.clear();
+                raster.contour(pts.iter().copied());
+                raster.fill(&mut reused, w, h, *id);
+            }
+            raster.end_frame(&mut reused, w);
+            for (pts, id) in &polys {
+                raster.clear();
+                raster.contour(pts.iter().copied());
+                raster.fill(&mut cleared, w, h, *id);
+            }
+            assert_eq!(reused, cleared, "frame {frame}");
+        }
+    }
 
     /// Random polygons (some convex, some not, some reaching far beyond the frame, some
     /// tiny, some with vertical and horizontal edges, several per path) filled by tiny-skia
