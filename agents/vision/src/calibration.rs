@@ -78,31 +78,92 @@ pub const NOMINAL_EXPOSURE_MS: f64 = 10.0;
 /// The carpet key of a frame: per-channel medians of the green-hue pixels on the sample
 /// grid (module docs), `None` when fewer than [`MIN_KEY_SAMPLES`] pixels are green.
 pub fn carpet_key(frame: &Frame) -> Option<[u8; 3]> {
-    carpet_key_sampled(frame, |_, _, _| {})
+    carpet_key_sampled(frame, ())
 }
 
-/// [`carpet_key`], handing every green-hue sample (x, y, pixel) to `each` too.
-fn carpet_key_sampled(
+/// Where [`carpet_key_sampled`] hands the green-hue samples: each row of the grid is
+/// announced, then its samples left to right.
+pub(crate) trait Samples {
+    /// The grid's samples of pixel row `y` follow.
+    fn row(&mut self, y: usize);
+    /// The sample of group `i` of the row (pixel `x = 4 i`).
+    fn push(&mut self, i: usize, px: [u8; 3]);
+}
+
+/// No one but the key wants the samples.
+impl Samples for () {
+    #[inline(always)]
+    fn row(&mut self, _: usize) {}
+    #[inline(always)]
+    fn push(&mut self, _: usize, _: [u8; 3]) {}
+}
+
+/// [`carpet_key`], handing every green-hue sample to `each` too, in the grid's order
+/// (rows top down, each left to right).
+fn carpet_key_sampled(frame: &Frame, each: impl Samples) -> Option<[u8; 3]> {
+    #[cfg(target_arch = "x86_64")]
+    if let Some(simd) = pulp::x86::V3::try_new() {
+        return crate::simd::avx2(
+            simd,
+            #[inline(always)]
+            || {
+                sample_grid(
+                    frame,
+                    each,
+                    #[inline(always)]
+                    |g| x86::green_mask(simd, g),
+                )
+            },
+        );
+    }
+    sample_grid(frame, each, green_mask)
+}
+
+/// The sample grid's green-hue test on one pixel (the first 3 bytes of a group of 4).
+#[inline(always)]
+fn is_green(px: &[u8; 12]) -> bool {
+    const LIM: u8 = 128 - GREEN_CHROMA_MARGIN;
+    (px[1] < LIM) & (px[2] < LIM)
+}
+
+/// Bit `i` set when sample `i` of `groups` (at most 64) is of green hue.
+#[inline(always)]
+fn green_mask(groups: &[[u8; 12]]) -> u64 {
+    debug_assert!(groups.len() <= 64);
+    groups
+        .iter()
+        .enumerate()
+        .fold(0, |m, (i, px)| m | u64::from(is_green(px)) << i)
+}
+
+/// [`carpet_key_sampled`] with the green-hue bit masks of `mask` (64 samples at a time).
+#[inline(always)]
+fn sample_grid(
     frame: &Frame,
-    mut each: impl FnMut(usize, usize, [u8; 3]),
+    mut each: impl Samples,
+    mask: impl Fn(&[[u8; 12]]) -> u64,
 ) -> Option<[u8; 3]> {
     let mut hist = [[0u32; 256]; 3];
     let (w, h) = (frame.width as usize, frame.height as usize);
-    let lim = 128 - GREEN_CHROMA_MARGIN;
     let mut n = 0u32;
     for y in (0..h).step_by(2) {
         let row = &frame.data[y * w * 3..(y + 1) * w * 3];
         // every 4th pixel: the first 3 bytes of each whole 12 (a last partial group of
         // pixels is not sampled)
         let (groups, _) = row.as_chunks::<12>();
-        for (i, px) in groups.iter().enumerate() {
-            let (l, u, v) = (px[0], px[1], px[2]);
-            if (u < lim) & (v < lim) {
+        each.row(y);
+        for (b, block) in groups.chunks(64).enumerate() {
+            let mut m = mask(block);
+            while m != 0 {
+                let i = m.trailing_zeros() as usize;
+                m &= m - 1;
+                let px = &block[i];
+                let (l, u, v) = (px[0], px[1], px[2]);
                 hist[0][l as usize] += 1;
                 hist[1][u as usize] += 1;
                 hist[2][v as usize] += 1;
                 n += 1;
-                each(4 * i, y, [l, u, v]);
+                each.push(64 * b + i, [l, u, v]);
             }
         }
     }
@@ -123,6 +184,53 @@ fn carpet_key_sampled(
     Some([median(&hist[0]), median(&hist[1]), median(&hist[2])])
 }
 
+/// The green-hue masks eight samples (96 bytes) at a time in AVX2 registers, without
+/// `unsafe` of ours (see [`crate::colour`]'s kernels).
+#[cfg(target_arch = "x86_64")]
+mod x86 {
+    use super::{GREEN_CHROMA_MARGIN, green_mask as scalar};
+    use pulp::x86::V3;
+
+    /// [`super::green_mask`]: per 96 bytes, the bytes below the limit as a 96-bit mask
+    /// (compare, move mask); a sample is green when its bytes 1 and 2 both are, so bit
+    /// `12i + 1` of `mask & mask >> 1` is sample `i`'s, and a multiplication gathers
+    /// four such bits 12 apart into four adjacent ones (each partial product lands on a
+    /// bit of its own, so no carries: `12j − 11i` differs for every pair).
+    #[inline(always)]
+    pub(super) fn green_mask(simd: V3, groups: &[[u8; 12]]) -> u64 {
+        let (avx, avx2) = (simd.avx, simd.avx2);
+        let below = avx._mm256_set1_epi8((127 - GREEN_CHROMA_MARGIN) as i8);
+        let (eights, rest) = groups.as_chunks::<8>();
+        let mut m = 0u64;
+        for (k, e) in eights.iter().enumerate() {
+            let bytes: &[[u8; 32]; 3] = e
+                .as_flattened()
+                .as_chunks::<32>()
+                .0
+                .try_into()
+                .expect("96 bytes");
+            let lt = |x: [u8; 32]| -> u32 {
+                let x = pulp::cast(x);
+                // x <= 123 <=> max(x, 123) == 123
+                avx2._mm256_movemask_epi8(
+                    avx2._mm256_cmpeq_epi8(avx2._mm256_max_epu8(x, below), below),
+                ) as u32
+            };
+            let all = u128::from(lt(bytes[0]))
+                | u128::from(lt(bytes[1])) << 32
+                | u128::from(lt(bytes[2])) << 64;
+            let both = all & (all >> 1);
+            const SPREAD: u64 = 1 << 33 | 1 << 22 | 1 << 11 | 1;
+            const EVERY_12: u64 = 1 | 1 << 12 | 1 << 24 | 1 << 36;
+            let four = |bits: u64| ((bits & EVERY_12).wrapping_mul(SPREAD) >> 33) & 0xF;
+            let eight = four((both >> 1) as u64) | four((both >> 49) as u64) << 4;
+            m |= eight << (8 * k);
+        }
+        m | scalar(rest)
+            .checked_shl(8 * eights.len() as u32)
+            .unwrap_or(0)
+    }
+}
 /// One light level of the calibration table.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct CalibrationEntry {
@@ -165,10 +273,15 @@ impl CalibrationTable {
         Ok(t)
     }
 
-    /// The committed table.
+    /// The committed table (parsed once per process: every front end starts from it).
     pub fn committed() -> CalibrationTable {
-        Self::parse(DEFAULT_CALIBRATION_TOML)
-            .expect("the committed calibration table is valid (tested)")
+        static TABLE: std::sync::OnceLock<CalibrationTable> = std::sync::OnceLock::new();
+        TABLE
+            .get_or_init(|| {
+                Self::parse(DEFAULT_CALIBRATION_TOML)
+                    .expect("the committed calibration table is valid (tested)")
+            })
+            .clone()
     }
 
     /// The entries of a colour space.
@@ -465,7 +578,7 @@ impl Calibrator {
         let raw = match self.local.as_mut() {
             Some(l) => {
                 l.start(frame);
-                carpet_key_sampled(frame, |x, y, px| l.push(x, y, px))
+                carpet_key_sampled(frame, l.sampler())
             }
             None => carpet_key(frame),
         };
@@ -630,5 +743,49 @@ impl Calibrator {
             exposure_ms: level,
             ..*sensor
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::green_mask;
+    use rand::{RngExt, SeedableRng};
+
+    #[test]
+    fn the_vector_green_masks_are_the_scalar_ones() {
+        #[cfg(target_arch = "x86_64")]
+        let Some(simd) = pulp::x86::V3::try_new() else {
+            return;
+        };
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(21);
+        for n in 0..=64 {
+            for _ in 0..50 {
+                // chroma near the limit (120-127) or anywhere
+                let groups: Vec<[u8; 12]> = (0..n)
+                    .map(|_| {
+                        std::array::from_fn(|_| {
+                            if rng.random_range(0..4) == 0 {
+                                rng.random()
+                            } else {
+                                rng.random_range(120..=127)
+                            }
+                        })
+                    })
+                    .collect();
+                let want = green_mask(&groups);
+                #[cfg(target_arch = "x86_64")]
+                assert_eq!(
+                    simd.vectorize(|| super::x86::green_mask(simd, &groups)),
+                    want,
+                    "{n} samples"
+                );
+                let bits: Vec<bool> = groups.iter().map(|g| g[1] < 124 && g[2] < 124).collect();
+                assert!(
+                    bits.iter()
+                        .enumerate()
+                        .all(|(i, &b)| (want >> i & 1 == 1) == b)
+                );
+            }
+        }
     }
 }

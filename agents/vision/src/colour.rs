@@ -226,9 +226,13 @@ impl ColourTables {
         Ok(t)
     }
 
-    /// The committed default tables.
+    /// The committed default tables (parsed once per process).
     pub fn defaults() -> ColourTables {
-        Self::parse(DEFAULT_TABLES_TOML).expect("the committed colour tables are valid (tested)")
+        static TABLES: std::sync::OnceLock<ColourTables> = std::sync::OnceLock::new();
+        *TABLES.get_or_init(|| {
+            Self::parse(DEFAULT_TABLES_TOML)
+                .expect("the committed colour tables are valid (tested)")
+        })
     }
 
     /// The table for a colour space.

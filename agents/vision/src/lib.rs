@@ -31,6 +31,7 @@ pub mod ga;
 pub mod quality;
 pub mod scanlines;
 pub mod segment;
+mod simd;
 
 pub use calibration::{CalibrationTable, Calibrator};
 pub use colour::{ChannelBox, ColourClass, ColourError, ColourTable, ColourTables, Lut};

@@ -233,6 +233,8 @@ pub struct Scanlines {
     /// The scan columns of the frame's cleaned classes, each contiguous (column `k`, at
     /// `u = step / 2 + k · step`, is `columns[k * h..(k + 1) * h]`).
     columns: Vec<u8>,
+    /// The white ball's reused buffers.
+    ball_scratch: ball::Scratch,
     /// The frame's goal-coloured runs (box goals), kept until the beacons are known.
     goal_runs: Vec<Seen>,
     beacons: Vec<BeaconPattern>,
@@ -347,6 +349,7 @@ impl Scanlines {
             seg: Segmenter::new(0, 0, params.cleanup_k),
             runs: Vec::with_capacity(64),
             columns: Vec::new(),
+            ball_scratch: ball::Scratch::default(),
             goal_runs: Vec::with_capacity(256),
             beacons,
             own_goal: (field.own_goal_material, goal_id(field::preset::End::Own)),
@@ -683,7 +686,14 @@ impl Scanlines {
         }
         // ball: the white SPL ball by its disc, an orange one by its longest run
         if ColourClass::of_material(self.ball_material) == ColourClass::White {
-            let found = ball::find(seg, camera, self.ball_radius_m, horizon.as_ref(), p.step);
+            let found = ball::find(
+                seg,
+                camera,
+                self.ball_radius_m,
+                horizon.as_ref(),
+                p.step,
+                &mut self.ball_scratch,
+            );
             if let Some(fix) = found {
                 let q = fix.quality * seg.stats(ColourClass::White).kept_share();
                 out.items.push(percept(

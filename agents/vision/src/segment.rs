@@ -149,6 +149,26 @@ impl Segmenter {
     /// its left and right neighbour. The statistics come from the runs in closed form,
     /// corrected pixel by pixel for the (few) removed pixels.
     pub fn clean_and_measure(&mut self) {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(simd) = pulp::x86::V3::try_new() {
+            crate::simd::avx2(
+                simd,
+                #[inline(always)]
+                || {
+                    self.clean_with(
+                        #[inline(always)]
+                        |row, a| x86::run_end(simd, row, a),
+                    )
+                },
+            );
+            return;
+        }
+        self.clean_with(run_end);
+    }
+
+    /// [`clean_and_measure`](Self::clean_and_measure) with the run ends of `run_end`.
+    #[inline(always)]
+    fn clean_with(&mut self, run_end: impl Fn(&[u8], usize) -> usize) {
         let (w, h) = (self.width, self.height);
         let k = self.k;
         let n = w * h;
@@ -180,31 +200,13 @@ impl Segmenter {
                     s[3] += s2(bu) - s2(au);
                     s[4] += len * yy * yy;
                     if k > 0 {
-                        let mut check = |x: usize| {
-                            let horiz = (x > a) as u8 + (x + 1 < b) as u8;
-                            if horiz >= k {
-                                return;
-                            }
-                            let lo = x.saturating_sub(1);
-                            let hi = (x + 1).min(w - 1);
-                            let vert = |r: Option<&[u8]>| {
-                                r.map_or(0u8, |r| r[lo..=hi].iter().map(|&v| (v == c) as u8).sum())
-                            };
-                            if horiz + vert(above) + vert(below) < k {
-                                out[x] = 0;
-                                let xu = x as u64;
-                                s[0] -= 1;
-                                s[1] -= xu;
-                                s[2] -= yy;
-                                s[3] -= xu * xu;
-                                s[4] -= yy * yy;
-                            }
-                        };
+                        let run = Run { a, b, c, y: yy };
+                        let rows = (above, below);
                         if k <= 2 && b - a >= 3 {
-                            check(a);
-                            check(b - 1);
+                            check(a, run, k, rows, out, s);
+                            check(b - 1, run, k, rows, out, s);
                         } else {
-                            (a..b).for_each(&mut check);
+                            (a..b).for_each(|x| check(x, run, k, rows, out, s));
                         }
                     }
                 }
@@ -263,12 +265,58 @@ impl Segmenter {
     }
 }
 
+/// A run of class `c` in row `y`, pixels `a..b`.
+#[derive(Clone, Copy)]
+struct Run {
+    a: usize,
+    b: usize,
+    c: u8,
+    y: u64,
+}
+
+/// The clean-up rule for pixel `x` of `run` (the rows `above` and `below` it, when
+/// there are): with fewer than `k` of its 8 neighbours of its class it is removed from
+/// `out` and from the kept pixels' sums `s` (count, Σx, Σy, Σx², Σy²).
+#[inline(always)]
+fn check(
+    x: usize,
+    run: Run,
+    k: u8,
+    (above, below): (Option<&[u8]>, Option<&[u8]>),
+    out: &mut [u8],
+    s: &mut [u64; 5],
+) {
+    let Run { a, b, c, y } = run;
+    let horiz = (x > a) as u8 + (x + 1 < b) as u8;
+    if horiz >= k {
+        return;
+    }
+    let lo = x.saturating_sub(1);
+    let hi = (x + 1).min(out.len() - 1);
+    let vert =
+        |r: Option<&[u8]>| r.map_or(0u8, |r| r[lo..=hi].iter().map(|&v| (v == c) as u8).sum());
+    if horiz + vert(above) + vert(below) < k {
+        out[x] = 0;
+        let xu = x as u64;
+        s[0] -= 1;
+        s[1] -= xu;
+        s[2] -= y;
+        s[3] -= xu * xu;
+        s[4] -= y * y;
+    }
+}
+
 /// End (exclusive) of the run of equal bytes that starts at `a`: eight bytes at a time.
 #[inline]
 pub(crate) fn run_end(row: &[u8], a: usize) -> usize {
-    let c = row[a];
+    run_end_from(row, a + 1, row[a])
+}
+
+/// The first index from `j` on whose byte is not `c` (`row.len()` when none), eight bytes
+/// at a time.
+#[inline(always)]
+fn run_end_from(row: &[u8], mut j: usize, c: u8) -> usize {
     let splat = u64::from_ne_bytes([c; 8]);
-    let mut j = a + 1;
     while j + 8 <= row.len() {
         let chunk = u64::from_le_bytes(row[j..j + 8].try_into().expect("8 bytes"));
         let diff = chunk ^ splat;
@@ -281,4 +329,61 @@ pub(crate) fn run_end(row: &[u8], a: usize) -> usize {
         j += 1;
     }
     j
+}
+
+/// [`run_end`] 32 bytes at a time in AVX2 registers (compare, move mask), without
+/// `unsafe` of ours (see [`crate::colour`]'s kernels).
+#[cfg(target_arch = "x86_64")]
+mod x86 {
+    use pulp::x86::V3;
+
+    /// [`super::run_end`] (`tests::the_vector_run_ends_are_the_scalar_ones`).
+    #[inline(always)]
+    pub(super) fn run_end(simd: V3, row: &[u8], a: usize) -> usize {
+        let (avx, avx2) = (simd.avx, simd.avx2);
+        let c = row[a];
+        let splat = avx._mm256_set1_epi8(c as i8);
+        let mut j = a + 1;
+        while let Some(chunk) = row.get(j..j + 32) {
+            let x: [u8; 32] = chunk.try_into().expect("32 bytes");
+            let same = avx2._mm256_movemask_epi8(avx2._mm256_cmpeq_epi8(pulp::cast(x), splat));
+            if same != -1 {
+                return j + (!same).trailing_zeros() as usize;
+            }
+            j += 32;
+        }
+        super::run_end_from(row, j, c)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::run_end;
+    use rand::{RngExt, SeedableRng};
+
+    #[test]
+    fn the_vector_run_ends_are_the_scalar_ones() {
+        #[cfg(target_arch = "x86_64")]
+        let Some(simd) = pulp::x86::V3::try_new() else {
+            return;
+        };
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        for len in [1usize, 7, 8, 9, 31, 32, 33, 64, 100, 208, 320] {
+            for _ in 0..20 {
+                let mut row = Vec::with_capacity(len);
+                while row.len() < len {
+                    let id: u8 = rng.random_range(0..4);
+                    row.extend(std::iter::repeat_n(id, rng.random_range(1..80)));
+                }
+                row.truncate(len);
+                for a in 0..len {
+                    // the reference: byte by byte
+                    let want = a + 1 + row[a + 1..].iter().take_while(|&&x| x == row[a]).count();
+                    assert_eq!(run_end(&row, a), want);
+                    #[cfg(target_arch = "x86_64")]
+                    assert_eq!(simd.vectorize(|| super::x86::run_end(simd, &row, a)), want);
+                }
+            }
+        }
+    }
 }

@@ -101,8 +101,9 @@ pub struct LocalLight {
     cols: usize,
     rows: usize,
     /// The green-hue samples of this frame, cell by cell: cell `i`'s are
-    /// `samples[i * per..i * per + counts[i]]`.
-    samples: Vec<[u8; 3]>,
+    /// `samples[i * per..i * per + counts[i]]` (the pixel's 3 bytes and a 0, little
+    /// endian: one store).
+    samples: Vec<u32>,
     /// Samples per cell this frame.
     counts: Vec<u32>,
     /// Most samples a cell can hold (its sample grid's rows times columns).
@@ -205,7 +206,7 @@ impl LocalLight {
             let n = self.cols * self.rows;
             // the grid's rows (every 2nd) and columns (every 4th) inside one cell
             self.per = r.div_ceil(2) * c.div_ceil(4);
-            self.samples = vec![[0; 3]; n * self.per];
+            self.samples = vec![0; n * self.per];
             self.counts = vec![0; n];
             self.col_of = (0..w.div_ceil(4)).map(|i| ((4 * i) / c) as u32).collect();
             self.row_of = (0..h).map(|y| ((y / r) * self.cols) as u32).collect();
@@ -218,15 +219,17 @@ impl LocalLight {
         self.local_cells = 0;
     }
 
-    /// One green-hue sample at pixel (`x`, `y`), `x` a multiple of 4 (the sample grid's
-    /// columns); the cell from the per-column and per-row tables, without a division.
-    #[inline]
-    pub(super) fn push(&mut self, x: usize, y: usize, px: [u8; 3]) {
-        debug_assert_eq!(x % 4, 0, "a sample column");
-        let cell = self.row_of[y] as usize + self.col_of[x / 4] as usize;
-        let n = &mut self.counts[cell];
-        self.samples[cell * self.per + *n as usize] = px;
-        *n += 1;
+    /// The frame's sample lists, to be filled by [`Sampler::push`] (after
+    /// [`start`](Self::start)).
+    pub(super) fn sampler(&mut self) -> Sampler<'_> {
+        Sampler {
+            row_of: &self.row_of,
+            col_of: &self.col_of,
+            counts: &mut self.counts,
+            samples: &mut self.samples,
+            per: self.per,
+            row: 0,
+        }
     }
 
     /// Per-cell keys (medians of the samples not mixed with a line, see
@@ -248,13 +251,17 @@ impl LocalLight {
             let mut acc = Histograms::new(hist);
             match luma_per_chroma {
                 Some(r) => {
-                    for &[y, u, v] in s {
+                    for &px in s {
+                        let [y, u, v, _] = px.to_le_bytes();
                         if f64::from(y) - r * chroma(table, u, v) <= LINE_MIX_LEVELS {
                             acc.add([y, u, v]);
                         }
                     }
                 }
-                None => s.iter().for_each(|&px| acc.add(px)),
+                None => s.iter().for_each(|&px| {
+                    let [y, u, v, _] = px.to_le_bytes();
+                    acc.add([y, u, v]);
+                }),
             }
             *k = if acc.n as usize >= min.max(1) {
                 Some(acc.medians())
@@ -379,6 +386,34 @@ impl LocalLight {
     }
 }
 
+/// The sample lists of a frame being filled ([`LocalLight::sampler`]), the tables and
+/// buffers held as slices, and the first cell of the row being sampled.
+pub(super) struct Sampler<'a> {
+    row_of: &'a [u32],
+    col_of: &'a [u32],
+    counts: &'a mut [u32],
+    samples: &'a mut [u32],
+    per: usize,
+    row: usize,
+}
+
+impl super::Samples for Sampler<'_> {
+    #[inline(always)]
+    fn row(&mut self, y: usize) {
+        self.row = self.row_of[y] as usize;
+    }
+
+    /// One green-hue sample of group `i` (pixel `4 i`) of the row; the cell from the
+    /// per-column and per-row tables, without a division.
+    #[inline(always)]
+    fn push(&mut self, i: usize, px: [u8; 3]) {
+        let cell = self.row + self.col_of[i] as usize;
+        let n = &mut self.counts[cell];
+        self.samples[cell * self.per + *n as usize] = u32::from_le_bytes([px[0], px[1], px[2], 0]);
+        *n += 1;
+    }
+}
+
 /// The colour classes with filters, in id order (as the calibrator's).
 const FILTERS: [ColourClass; 5] = [
     ColourClass::Green,
@@ -484,12 +519,27 @@ fn chroma_table() -> &'static [f64] {
     })
 }
 
+/// Per chroma level `c`, `|c − 128|` ([`CHROMA_ROW`]: times 129, the row of
+/// [`chroma_table`]), so that a pair's index is two look-ups and an addition.
+const CHROMA_COL: [u16; 256] = chroma_offsets(1);
+/// [`CHROMA_COL`] times 129.
+const CHROMA_ROW: [u16; 256] = chroma_offsets(129);
+
+const fn chroma_offsets(times: u16) -> [u16; 256] {
+    let mut t = [0u16; 256];
+    let mut c = 0;
+    while c < 256 {
+        t[c] = (c as i32 - 128).unsigned_abs() as u16 * times;
+        c += 1;
+    }
+    t
+}
+
 /// The chroma (distance from neutral, levels) of a pixel's chroma pair, from
 /// [`chroma_table`].
 #[inline]
 fn chroma(table: &[f64], u: u8, v: u8) -> f64 {
-    let m = |c: u8| (i32::from(c) - 128).unsigned_abs() as usize;
-    table[m(u) * 129 + m(v)]
+    table[usize::from(CHROMA_ROW[usize::from(u)] + CHROMA_COL[usize::from(v)])]
 }
 
 #[cfg(test)]

@@ -158,9 +158,15 @@ impl QualityModel {
         Self::new(tree)
     }
 
-    /// The committed tree.
+    /// The committed tree (loaded once per process).
     pub fn committed() -> QualityModel {
-        Self::from_json(DEFAULT_TREE_JSON).expect("the committed quality tree loads (tested)")
+        static MODEL: std::sync::OnceLock<QualityModel> = std::sync::OnceLock::new();
+        MODEL
+            .get_or_init(|| {
+                Self::from_json(DEFAULT_TREE_JSON)
+                    .expect("the committed quality tree loads (tested)")
+            })
+            .clone()
     }
 
     /// The tree.

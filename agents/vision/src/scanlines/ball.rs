@@ -620,46 +620,58 @@ fn v_min(hz: Option<&Horizon>, u: usize, w: usize, h: usize) -> usize {
     })
 }
 
+/// Reused buffers of [`find`]: its seed columns, each contiguous, and their per-row
+/// bit masks.
+#[derive(Debug, Clone, Default)]
+pub(super) struct Scratch {
+    columns: Vec<u8>,
+    ballish: Vec<u32>,
+    white: Vec<u32>,
+}
+
 /// The best white ball in the segmentation (module docs), if any: every stretch of ball
 /// pixels with some white on every other scan column below the horizon is a seed (at
-/// most [`MAX_SEEDS`] per frame, none inside a ball already found).
+/// most [`MAX_SEEDS`] per frame, none inside a ball already found). The seed columns are
+/// gathered ([`super::gather`]) and walked by their bit masks ([`column_masks`],
+/// [`next_stretch`]): the same stretches, top down, as pixel by pixel.
 pub(super) fn find(
     seg: &Segmenter,
     camera: &CameraModel,
     radius_m: f64,
     hz: Option<&Horizon>,
     step: usize,
+    scratch: &mut Scratch,
 ) -> Option<BallFix> {
-    const WHITE: u8 = ColourClass::White as u8;
     let (w, h) = (seg.width(), seg.height());
-    let ids = seg.cleaned();
     let step = (step / 2).max(1);
+    let n = w.saturating_sub(step / 2).div_ceil(step);
+    let words = h.div_ceil(32);
+    scratch.columns.resize(n * h, 0);
+    scratch.ballish.resize(words, 0);
+    scratch.white.resize(words, 0);
+    super::gather::gather(seg.cleaned(), w, h, step, &mut scratch.columns);
     let mut best: Option<BallFix> = None;
     // the discs tested so far (a seed inside one is not tested again)
     let mut discs = [(DVec2::ZERO, 0.0); 16];
     let mut n_discs = 0usize;
     let mut n_seeds = 0usize;
     let mut u = step / 2;
+    let mut k = 0;
     'columns: while u < w {
         let v0 = v_min(hz, u, w, h);
+        column_masks(
+            &scratch.columns[k * h..(k + 1) * h],
+            &mut scratch.ballish,
+            &mut scratch.white,
+        );
         let mut v = v0;
-        while v < h {
-            if !ballish_id(ids[v * w + u]) {
-                v += 1;
-                continue;
-            }
-            // the stretch of ball pixels from `v` down, and its white pixels: as
-            // `column_stretch(seg, u, v, v0)`, whose top is `v` here (`v` is `v0`, or the
-            // pixel above it is not a ball pixel: it was stepped over)
-            let top = v;
-            let mut bottom = v;
-            let mut white = usize::from(ids[v * w + u] == WHITE);
-            while bottom + 1 < h && ballish_id(ids[(bottom + 1) * w + u]) {
-                bottom += 1;
-                white += usize::from(ids[bottom * w + u] == WHITE);
-            }
+        // the stretch of ball pixels from the first one at or below `v` down, and its
+        // white pixels: as `column_stretch(seg, u, top, v0)` (`top` is `v0`, or the
+        // pixel above it is not a ball pixel)
+        while let Some((top, bottom, white)) = next_stretch(&scratch.ballish, &scratch.white, h, v)
+        {
             let (te, be) = (top > v0, bottom + 1 < h);
-            debug_assert_eq!((top, bottom, te, be), column_stretch(seg, u, v, v0));
+            debug_assert_eq!((top, bottom, te, be), column_stretch(seg, u, top, v0));
             let mid = DVec2::new(u as f64 + 0.5, (top + bottom + 1) as f64 / 2.0);
             let seen = discs[..n_discs]
                 .iter()
@@ -685,15 +697,123 @@ pub(super) fn find(
             v = bottom + 1;
         }
         u += step;
+        k += 1;
     }
     best
+}
+
+/// Per row of a column's class ids `col` (top down), bit `v % 32` of word `v / 32`: in
+/// `ballish` whether it is a ball pixel ([`ballish_id`]), in `white` whether it is white
+/// (bits past the column's end clear in both). 32 rows at a time in AVX2 registers where
+/// the CPU has them (`tests::the_vector_masks_are_the_scalar_ones`).
+fn column_masks(col: &[u8], ballish: &mut [u32], white: &mut [u32]) {
+    #[cfg(target_arch = "x86_64")]
+    if let Some(simd) = pulp::x86::V3::try_new() {
+        crate::simd::avx2(
+            simd,
+            #[inline(always)]
+            || x86::column_masks(simd, col, ballish, white),
+        );
+        return;
+    }
+    column_masks_scalar(col, ballish, white);
+}
+
+/// [`column_masks`] row by row.
+fn column_masks_scalar(col: &[u8], ballish: &mut [u32], white: &mut [u32]) {
+    const WHITE: u8 = ColourClass::White as u8;
+    ballish.fill(0);
+    white.fill(0);
+    for (v, &id) in col.iter().enumerate() {
+        ballish[v / 32] |= u32::from(ballish_id(id)) << (v % 32);
+        white[v / 32] |= u32::from(id == WHITE) << (v % 32);
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod x86 {
+    use super::ColourClass;
+    use pulp::x86::V3;
+
+    /// [`super::column_masks`]: per 32 rows, the ids equal to each class that is not a
+    /// ball pixel (green, yellow, sky-blue, orange) and to white, as move masks; a last
+    /// partial chunk is padded with green (neither).
+    #[inline(always)]
+    pub(super) fn column_masks(simd: V3, col: &[u8], ballish: &mut [u32], white: &mut [u32]) {
+        let (avx, avx2) = (simd.avx, simd.avx2);
+        let id = |c: ColourClass| avx._mm256_set1_epi8(c as u8 as i8);
+        let (g, y, b, o, wh) = (
+            id(ColourClass::Green),
+            id(ColourClass::Yellow),
+            id(ColourClass::SkyBlue),
+            id(ColourClass::Orange),
+            id(ColourClass::White),
+        );
+        let (chunks, rest) = col.as_chunks::<32>();
+        let mut pad = [ColourClass::Green as u8; 32];
+        pad[..rest.len()].copy_from_slice(rest);
+        let last = (!rest.is_empty()).then_some(&pad);
+        for (k, c) in chunks.iter().chain(last).enumerate() {
+            let x = pulp::cast(*c);
+            let not = avx2._mm256_or_si256(
+                avx2._mm256_or_si256(avx2._mm256_cmpeq_epi8(x, g), avx2._mm256_cmpeq_epi8(x, y)),
+                avx2._mm256_or_si256(avx2._mm256_cmpeq_epi8(x, b), avx2._mm256_cmpeq_epi8(x, o)),
+            );
+            ballish[k] = !(avx2._mm256_movemask_epi8(not) as u32);
+            white[k] = avx2._mm256_movemask_epi8(avx2._mm256_cmpeq_epi8(x, wh)) as u32;
+        }
+    }
+}
+
+/// The first bit at or after `from` of `words` (bit `i % 32` of word `i / 32`) that is
+/// set, or with `clear` clear.
+#[inline]
+fn first_bit(words: &[u32], from: usize, clear: bool) -> Option<usize> {
+    let flip = if clear { u32::MAX } else { 0 };
+    let mut k = from / 32;
+    let mut bits = (*words.get(k)? ^ flip) & (u32::MAX << (from % 32));
+    while bits == 0 {
+        k += 1;
+        bits = *words.get(k)? ^ flip;
+    }
+    Some(32 * k + bits.trailing_zeros() as usize)
+}
+
+/// The first stretch of ball pixels at or below row `v` of a column of height `h` whose
+/// [`column_masks`] are `ballish` and `white`: its top, its bottom (the last ball pixel
+/// before a pixel that is not one or the column's end) and its white pixels.
+fn next_stretch(
+    ballish: &[u32],
+    white: &[u32],
+    h: usize,
+    v: usize,
+) -> Option<(usize, usize, usize)> {
+    if v >= h {
+        return None;
+    }
+    let top = first_bit(ballish, v, false)?;
+    let end = first_bit(ballish, top, true).map_or(h, |e| e.min(h));
+    // the white pixels of rows top..end
+    let mut n = 0;
+    for (k, &wk) in white
+        .iter()
+        .enumerate()
+        .take(end.div_ceil(32))
+        .skip(top / 32)
+    {
+        let lo = top.max(32 * k) - 32 * k;
+        let hi = end.min(32 * k + 32) - 32 * k;
+        let range = (u32::MAX << lo) & (u32::MAX >> (32 - hi));
+        n += (wk & range).count_ones() as usize;
+    }
+    Some((top, end - 1, n))
 }
 
 #[cfg(test)]
 mod tests {
     use super::{
-        ColourClass, DVec2, DiscCounts, Segmenter, ballish, ballish_id, count_disc, enclosed,
-        sq_limit,
+        ColourClass, DVec2, DiscCounts, Segmenter, ballish, ballish_id, column_masks,
+        column_masks_scalar, count_disc, enclosed, next_stretch, sq_limit,
     };
     use rand::{RngExt, SeedableRng};
 
@@ -741,6 +861,64 @@ mod tests {
             }
         }
         k
+    }
+
+    /// The stretches of a column pixel by pixel (the walk `find` did before the masks).
+    fn stretches_reference(col: &[u8], v0: usize) -> Vec<(usize, usize, usize)> {
+        let h = col.len();
+        let mut out = Vec::new();
+        let mut v = v0;
+        while v < h {
+            if !ballish_id(col[v]) {
+                v += 1;
+                continue;
+            }
+            let top = v;
+            let mut bottom = v;
+            let mut white = usize::from(col[v] == ColourClass::White as u8);
+            while bottom + 1 < h && ballish_id(col[bottom + 1]) {
+                bottom += 1;
+                white += usize::from(col[bottom] == ColourClass::White as u8);
+            }
+            out.push((top, bottom, white));
+            v = bottom + 1;
+        }
+        out
+    }
+
+    #[test]
+    fn the_stretches_are_the_pixel_by_pixel_ones() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(17);
+        for h in [1usize, 5, 31, 32, 33, 64, 100, 160, 240] {
+            for _ in 0..200 {
+                // runs of random class and length (ids past the classes count as none)
+                let mut col = Vec::with_capacity(h);
+                while col.len() < h {
+                    let id = if rng.random_range(0..30) == 0 {
+                        9
+                    } else {
+                        rng.random_range(0..6)
+                    };
+                    let len = rng.random_range(1..20);
+                    col.extend(std::iter::repeat_n(id, len));
+                }
+                col.truncate(h);
+                let words = h.div_ceil(32);
+                let (mut b, mut w) = (vec![0u32; words], vec![0u32; words]);
+                let (mut bs, mut ws) = (vec![0u32; words], vec![0u32; words]);
+                column_masks(&col, &mut b, &mut w);
+                column_masks_scalar(&col, &mut bs, &mut ws);
+                assert_eq!((&b, &w), (&bs, &ws), "masks, h {h}");
+                let v0 = rng.random_range(0..=h);
+                let mut got = Vec::new();
+                let mut v = v0;
+                while let Some(s) = next_stretch(&b, &w, h, v) {
+                    got.push(s);
+                    v = s.1 + 1;
+                }
+                assert_eq!(got, stretches_reference(&col, v0), "h {h} v0 {v0}");
+            }
+        }
     }
 
     #[test]

@@ -2,11 +2,12 @@
 //! them top down): column `k`, at `x = step / 2 + k · step`, goes to
 //! `columns[k * h..(k + 1) * h]`.
 //!
-//! With the default step of 4 on x86-64 with AVX2, blocks of 8 rows × 8 columns are
-//! transposed in registers (per row one 32-byte load whose bytes 2, 6, …, 30 are the
-//! block's 8 columns; then an 8 × 8 byte transpose by unpacks; one 8-byte store per
-//! column); the rows and columns left over, and every other step, go byte by byte. Both
-//! give the same bytes (`tests::the_blocks_are_the_bytes`).
+//! With steps 4 (the scan lines' default) and 2 (the white ball's seed columns) on
+//! x86-64 with AVX2, blocks of 8 rows × 32 / step columns are transposed in registers
+//! (per row one 32-byte load whose bytes step / 2, step / 2 + step, … are the block's
+//! columns; then 8 × 8 byte transposes by unpacks; one 8-byte store per column); the
+//! rows and columns left over, and every other step, go byte by byte. Both give the same
+//! bytes (`tests::the_blocks_are_the_bytes`).
 
 /// Fills `columns` (length `n · h`, `n` the number of scan columns) from `cleaned`
 /// (`w × h`, row-major).
@@ -23,9 +24,7 @@ pub(super) fn gather(cleaned: &[u8], w: usize, h: usize, step: usize, columns: &
 /// The part the register transpose did: rows `0..rows` of columns `0..cols`.
 fn blocks(cleaned: &[u8], w: usize, h: usize, step: usize, columns: &mut [u8]) -> (usize, usize) {
     #[cfg(target_arch = "x86_64")]
-    if step == 4
-        && let Some(done) = x86::blocks4(cleaned, w, h, columns)
-    {
+    if let Some(done) = x86::blocks(cleaned, w, h, step, columns) {
         return done;
     }
     let _ = (cleaned, w, h, step, columns);
@@ -59,71 +58,134 @@ mod x86 {
     use core::arch::x86_64::__m128i;
     use pulp::x86::V3;
 
-    /// Step 4: rows in blocks of 8, columns in blocks of 8 while the block's 32 bytes lie
-    /// in the row; returns (rows, columns) done, `None` without AVX2.
-    pub(super) fn blocks4(
+    /// Steps 2 and 4: rows in blocks of 8, columns in blocks of 32 / `step` while the
+    /// block's 32 bytes lie in the row; returns (rows, columns) done, `None` for other
+    /// steps or without AVX2.
+    pub(super) fn blocks(
         cleaned: &[u8],
         w: usize,
         h: usize,
+        step: usize,
         columns: &mut [u8],
     ) -> Option<(usize, usize)> {
+        if step != 2 && step != 4 {
+            return None;
+        }
         let simd = V3::try_new()?;
         let (rb, cb) = (h / 8, w / 32);
         if rb == 0 || cb == 0 {
             return Some((0, 0));
         }
-        simd.vectorize(|| {
-            for (b, block) in cleaned.chunks_exact(8 * w).take(rb).enumerate() {
-                // the block's 8 rows as 32-byte chunks, `cb` each
-                let rows: [&[[u8; 32]]; 8] = std::array::from_fn(|r| {
-                    let (c, _) = block[r * w..(r + 1) * w].as_chunks::<32>();
-                    &c[..cb]
-                });
-                (0..cb).for_each(|j| {
-                    let block = std::array::from_fn(|r| rows[r][j]);
-                    transpose(simd, block, j, h, 8 * b, columns);
-                });
-            }
-        });
-        Some((8 * rb, 8 * cb))
+        crate::simd::avx2(
+            simd,
+            #[inline(always)]
+            || blocks_v3(simd, cleaned, w, h, step, (rb, cb), columns),
+        );
+        Some((8 * rb, 32 / step * cb))
     }
 
-    /// Columns `8j..8j + 8` of rows `v..v + 8` from those rows' bytes `32j..32j + 32`
-    /// (the columns are bytes 2, 6, …, 30 of them).
+    /// [`blocks`] inside the AVX2 region: `rb` blocks of rows, `cb` chunks per row.
     #[inline(always)]
-    fn transpose(simd: V3, rows: [[u8; 32]; 8], j: usize, h: usize, v: usize, out: &mut [u8]) {
-        let (avx, avx2, sse2) = (simd.avx, simd.avx2, simd.sse2);
-        // per 16-byte lane, bytes 2, 6, 10, 14 to the lane's first dword; then the two
-        // lanes' first dwords to the low 8 bytes
-        let pick = avx._mm256_setr_epi8(
-            2, 6, 10, 14, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, 2, 6, 10, 14, -1, -1, -1,
-            -1, -1, -1, -1, -1, -1, -1, -1, -1,
-        );
-        let join = avx._mm256_setr_epi32(0, 4, 1, 1, 1, 1, 1, 1);
-        let row = |r: usize| -> __m128i {
-            let s = avx2._mm256_shuffle_epi8(pulp::cast(rows[r]), pick);
-            avx._mm256_castsi256_si128(avx2._mm256_permutevar8x32_epi32(s, join))
+    fn blocks_v3(
+        simd: V3,
+        cleaned: &[u8],
+        w: usize,
+        h: usize,
+        step: usize,
+        (rb, cb): (usize, usize),
+        columns: &mut [u8],
+    ) {
+        let per = 32 / step;
+        for (b, block) in cleaned.chunks_exact(8 * w).take(rb).enumerate() {
+            // the block's 8 rows as 32-byte chunks, `cb` each
+            let rows: [&[[u8; 32]]; 8] =
+                std::array::from_fn(|r| &block[r * w..(r + 1) * w].as_chunks::<32>().0[..cb]);
+            #[allow(clippy::needless_range_loop)] // `j` indexes all 8 rows
+            for j in 0..cb {
+                let chunk = [
+                    rows[0][j], rows[1][j], rows[2][j], rows[3][j], rows[4][j], rows[5][j],
+                    rows[6][j], rows[7][j],
+                ];
+                // column `per · j + c` of rows 8b.. starts at `base + c · h`
+                let base = per * j * h + 8 * b;
+                let picked = pick(simd, chunk, step);
+                store(transpose(simd, picked, false), columns, base, h);
+                if step == 2 {
+                    store(transpose(simd, picked, true), columns, base + 8 * h, h);
+                }
+            }
+        }
+    }
+
+    /// Per row, its columns of the chunk (bytes `step / 2 + step · i`) in the low bytes:
+    /// per 16-byte lane the lane's columns to its first 8 / `step` · 2 bytes, then the two
+    /// lanes' to the low 16 (step 2: columns 0–7, then 8–15) or 8 (step 4) bytes.
+    #[inline(always)]
+    fn pick(simd: V3, rows: [[u8; 32]; 8], step: usize) -> [__m128i; 8] {
+        let (avx, avx2) = (simd.avx, simd.avx2);
+        let (shuffle, join) = if step == 4 {
+            (
+                avx._mm256_setr_epi8(
+                    2, 6, 10, 14, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, 2, 6, 10, 14, -1,
+                    -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1,
+                ),
+                avx._mm256_setr_epi32(0, 4, 1, 1, 1, 1, 1, 1),
+            )
+        } else {
+            (
+                avx._mm256_setr_epi8(
+                    1, 3, 5, 7, 9, 11, 13, 15, -1, -1, -1, -1, -1, -1, -1, -1, 1, 3, 5, 7, 9, 11,
+                    13, 15, -1, -1, -1, -1, -1, -1, -1, -1,
+                ),
+                avx._mm256_setr_epi32(0, 1, 4, 5, 2, 2, 2, 2),
+            )
         };
-        // the 8 × 8 byte transpose: byte pairs, then 16-bit pairs, then 32-bit pairs
-        let a0 = sse2._mm_unpacklo_epi8(row(0), row(1));
-        let a1 = sse2._mm_unpacklo_epi8(row(2), row(3));
-        let a2 = sse2._mm_unpacklo_epi8(row(4), row(5));
-        let a3 = sse2._mm_unpacklo_epi8(row(6), row(7));
+        let mut out = [avx._mm256_castsi256_si128(shuffle); 8];
+        for (o, r) in out.iter_mut().zip(rows) {
+            let s = avx2._mm256_shuffle_epi8(pulp::cast(r), shuffle);
+            *o = avx._mm256_castsi256_si128(avx2._mm256_permutevar8x32_epi32(s, join));
+        }
+        out
+    }
+
+    /// The 8 × 8 byte transpose of the rows' low (or, `high`, high) 8 bytes: byte pairs,
+    /// then 16-bit pairs, then 32-bit pairs; each result holds two columns, 8 rows each.
+    #[inline(always)]
+    fn transpose(simd: V3, r: [__m128i; 8], high: bool) -> [__m128i; 4] {
+        let sse2 = simd.sse2;
+        let pair = |a, b| {
+            if high {
+                sse2._mm_unpackhi_epi8(a, b)
+            } else {
+                sse2._mm_unpacklo_epi8(a, b)
+            }
+        };
+        let (a0, a1, a2, a3) = (
+            pair(r[0], r[1]),
+            pair(r[2], r[3]),
+            pair(r[4], r[5]),
+            pair(r[6], r[7]),
+        );
         let b0 = sse2._mm_unpacklo_epi16(a0, a1);
         let b1 = sse2._mm_unpackhi_epi16(a0, a1);
         let b2 = sse2._mm_unpacklo_epi16(a2, a3);
         let b3 = sse2._mm_unpackhi_epi16(a2, a3);
-        let cols = [
+        [
             sse2._mm_unpacklo_epi32(b0, b2),
             sse2._mm_unpackhi_epi32(b0, b2),
             sse2._mm_unpacklo_epi32(b1, b3),
             sse2._mm_unpackhi_epi32(b1, b3),
-        ];
+        ]
+    }
+
+    /// Column `c` (0–7) of the transpose's 8 rows to `out[base + c · h..][..8]`.
+    #[inline(always)]
+    fn store(cols: [__m128i; 4], out: &mut [u8], base: usize, h: usize) {
         for (p, c) in cols.into_iter().enumerate() {
             let q: [u64; 2] = pulp::cast(c);
             for (half, word) in q.into_iter().enumerate() {
-                let at = (8 * j + 2 * p + half) * h + v;
-                out[at..at + 8].copy_from_slice(&word.to_le_bytes());
+                let a = base + (2 * p + half) * h;
+                out[a..a + 8].copy_from_slice(&word.to_le_bytes());
             }
         }
     }
@@ -146,7 +208,7 @@ mod tests {
             (31, 9),
             (1, 1),
         ] {
-            for step in [1usize, 3, 4, 5, 8] {
+            for step in [1usize, 2, 3, 4, 5, 8] {
                 let img: Vec<u8> = (0..w * h).map(|_| rng.random()).collect();
                 let n = w.saturating_sub(step / 2).div_ceil(step);
                 let mut want = vec![0u8; n * h];
