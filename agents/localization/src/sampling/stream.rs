@@ -19,15 +19,16 @@
 //! Deterministic everywhere: the tables are built once from `R` and `V` with `libm`, the
 //! wedge test's `exp` is [`crate::fastmath::exp_neg_half_bits`] (plain arithmetic,
 //! relative error below 5e-14) and the tail's `ln` is `libm::log` (`rand_distr` calls the
-//! platform's `exp` and `ln` there). The buffer holds the ChaCha8 output as little-endian
-//! 32-bit words (the same words on every machine). A normal's first try takes one word, a
+//! platform's `exp` and `ln` there). The buffer holds ChaCha8's 32-bit output words
+//! (`ChaCha8Rng`'s words, the same on every machine). A normal's first try takes one word, a
 //! uniform or an integer two (a 64-bit word, the first one low); the Ziggurat's rare paths
 //! take theirs straight from the generator (so that a run of the buffer can be tried in
 //! one pass first): a filter's draws are one reproducible sequence, same seed and same
 //! calls ⇒ same values.
 
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
+use rand::SeedableRng;
+use rand::rand_core::block::Generator;
+use rand_chacha::ChaCha8Core;
 use std::sync::OnceLock;
 
 /// 32-bit words per refill of the buffer.
@@ -75,10 +76,78 @@ pub(crate) fn zig() -> &'static Zig {
     })
 }
 
+/// ChaCha8's output blocks: 64 words (four ChaCha blocks) per call of the core.
+const CORE_WORDS: usize = 64;
+
+/// The ChaCha8 word sequence (`rand_chacha::ChaCha8Rng`'s, word for word: its core, and
+/// the core's last output with the count of its words used, as `rand_core`'s `BlockRng`
+/// keeps them), read either a word at a time or 512 words at once into the stream's
+/// buffer, where the core writes its whole outputs in place (`ChaCha8Rng::fill_bytes`
+/// copied every word through its own output buffer).
+#[derive(Clone)]
+struct Words {
+    core: ChaCha8Core,
+    last: Box<[u32; CORE_WORDS]>,
+    /// Words of `last` used (`CORE_WORDS`: none left).
+    used: usize,
+}
+
+impl Words {
+    fn new(seed: [u8; 32]) -> Words {
+        Words {
+            core: ChaCha8Core::from_seed(seed),
+            last: Box::new([0; CORE_WORDS]),
+            used: CORE_WORDS,
+        }
+    }
+
+    /// The next word.
+    #[inline]
+    fn next_u32(&mut self) -> u32 {
+        if self.used >= CORE_WORDS {
+            self.core.generate(&mut *self.last);
+            self.used = 0;
+        }
+        let w = self.last[self.used];
+        self.used += 1;
+        w
+    }
+
+    /// The next two words, the first one low (`ChaCha8Rng::next_u64`).
+    #[inline]
+    fn next_u64(&mut self) -> u64 {
+        let lo = self.next_u32() as u64;
+        let hi = self.next_u32() as u64;
+        lo | hi << 32
+    }
+
+    /// The next `out.len()` words into `out`: what is left of the last output, then
+    /// whole outputs written in place, then the start of one more.
+    fn fill(&mut self, out: &mut [u32]) {
+        let left = (CORE_WORDS - self.used).min(out.len());
+        out[..left].copy_from_slice(&self.last[self.used..self.used + left]);
+        self.used += left;
+        let mut k = left;
+        while out.len() - k >= CORE_WORDS {
+            let dst: &mut [u32; CORE_WORDS] = (&mut out[k..k + CORE_WORDS])
+                .try_into()
+                .expect("a whole output");
+            self.core.generate(dst);
+            k += CORE_WORDS;
+        }
+        if k < out.len() {
+            self.core.generate(&mut *self.last);
+            let m = out.len() - k;
+            out[k..].copy_from_slice(&self.last[..m]);
+            self.used = m;
+        }
+    }
+}
+
 /// A filter's random stream (module docs).
 #[derive(Clone)]
 pub(crate) struct Stream {
-    rng: ChaCha8Rng,
+    rng: Words,
     buf: Box<[u32; BLOCK]>,
     pos: usize,
     zig: &'static Zig,
@@ -94,7 +163,7 @@ impl Stream {
     /// The stream of a seed (from `field::seed::stream_seed`).
     pub fn new(seed: [u8; 32]) -> Stream {
         Stream {
-            rng: ChaCha8Rng::from_seed(seed),
+            rng: Words::new(seed),
             buf: Box::new([0; BLOCK]),
             pos: BLOCK,
             zig: zig(),
@@ -104,12 +173,7 @@ impl Stream {
     #[cold]
     #[inline(never)]
     fn refill(&mut self) {
-        self.rng
-            .fill_bytes(bytemuck::cast_slice_mut(&mut self.buf[..]));
-        // the generator's bytes are little-endian words (a no-op on little-endian machines)
-        for w in self.buf.iter_mut() {
-            *w = u32::from_le(*w);
-        }
+        self.rng.fill(&mut self.buf[..]);
         self.pos = 0;
     }
 
@@ -389,6 +453,43 @@ mod tests {
     //! The generator must be the standard normal (moments, tail, a χ² test on bins), its
     //! tables must be Doornik's, and the stream must be reproducible.
     use super::*;
+
+    /// The stream's words are `ChaCha8Rng`'s, whatever the mix of word reads, pairs and
+    /// buffer fills (of any length, whole core outputs or not) the stream makes.
+    #[test]
+    fn words_are_chacha8rng_s_word_for_word() {
+        use rand::Rng;
+        for seed in [
+            [0u8; 32],
+            [7u8; 32],
+            std::array::from_fn(|i| (i * 37) as u8),
+        ] {
+            let mut want = rand_chacha::ChaCha8Rng::from_seed(seed);
+            let mut got = Words::new(seed);
+            let mut x = 0x2545_f491_4f6c_dd1du64;
+            for _ in 0..4000 {
+                x ^= x << 13;
+                x ^= x >> 7;
+                x ^= x << 17;
+                match x % 7 {
+                    0..=2 => {
+                        let n = [0, 1, 63, 64, 65, 128, BLOCK, 700][(x >> 8) as usize % 8];
+                        let mut a = vec![0u32; n];
+                        let mut b = vec![0u8; 4 * n];
+                        got.fill(&mut a);
+                        want.fill_bytes(&mut b);
+                        let b: Vec<u32> = b
+                            .chunks_exact(4)
+                            .map(|c| u32::from_le_bytes(c.try_into().unwrap()))
+                            .collect();
+                        assert_eq!(a, b);
+                    }
+                    3..=4 => assert_eq!(got.next_u32(), want.next_u32()),
+                    _ => assert_eq!(got.next_u64(), want.next_u64()),
+                }
+            }
+        }
+    }
 
     #[test]
     fn ziggurat_tables_are_doornik_s_256_layers() {
