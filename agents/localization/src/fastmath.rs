@@ -241,7 +241,9 @@ pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
     reduce([a, b], |[a, b]| a * b, |s, [a, b]| s.mul(a, b))
 }
 
-/// Σ aᵢ·bᵢ·cᵢ (as `(a·b)·c`) over the shortest length, in the order of [`sum`].
+/// Σ aᵢ·bᵢ·cᵢ (as `(a·b)·c`) over the shortest length, in the order of [`sum`] (the
+/// reference the estimate's fused covariance pass, [`reduce_many`], is tested on).
+#[cfg(test)]
 #[inline(always)]
 pub(crate) fn dot3(a: &[f64], b: &[f64], c: &[f64]) -> f64 {
     reduce(
@@ -277,6 +279,83 @@ pub(crate) fn reduce<const K: usize>(
         s += term(std::array::from_fn(|c| cols[c][i]));
     }
     s
+}
+
+/// `M` fixed-order reductions over the same columns in one pass: result `m` is the
+/// [`reduce`] of term `m` (`term` gives the `M` terms of one element, `term4` the same
+/// operations on four elements at once), bit for bit, with each column read once instead
+/// of once per reduction. For the `M` running sums of both halves of a chunk to stay in
+/// registers, `M` is small (≤ 6 with AVX2's sixteen).
+#[inline(always)]
+#[allow(clippy::needless_range_loop)] // the index picks one element of each column
+pub(crate) fn reduce_many<const K: usize, const M: usize>(
+    cols: [&[f64]; K],
+    term: impl Fn([f64; K]) -> [f64; M],
+    term4: impl Fn(Quad, [Quad4; K]) -> [Quad4; M],
+) -> [f64; M] {
+    let n = cols.iter().map(|c| c.len()).min().unwrap_or(0);
+    let cols = cols.map(|c| &c[..n]);
+    let whole = n - n % LANES;
+    let acc = reduce_many_chunks(cols.map(|c| &c[..whole]), &term, term4);
+    let mut s = acc.map(combine);
+    for i in whole..n {
+        let t = term(std::array::from_fn(|c| cols[c][i]));
+        for m in 0..M {
+            s[m] += t[m];
+        }
+    }
+    s
+}
+
+/// The whole chunks of [`reduce_many`]: each reduction's eight partial sums.
+#[inline(always)]
+#[allow(clippy::needless_range_loop)] // the index picks one chunk of each column
+fn reduce_many_chunks<const K: usize, const M: usize>(
+    cols: [&[f64]; K],
+    term: &impl Fn([f64; K]) -> [f64; M],
+    term4: impl Fn(Quad, [Quad4; K]) -> [Quad4; M],
+) -> [[f64; LANES]; M] {
+    let n = cols.first().map_or(0, |c| c.len());
+    #[cfg(target_arch = "x86_64")]
+    if widest() >= Level::V3
+        && let Some(simd) = pulp::x86::V3::try_new()
+    {
+        let q = Quad(simd);
+        return simd.vectorize(
+            #[inline(always)]
+            || {
+                let len = n / LANES;
+                let chunks = cols.map(|c| &c.as_chunks::<LANES>().0[..len]);
+                let mut lo = [q.zero(); M];
+                let mut hi = [q.zero(); M];
+                for j in 0..len {
+                    let halves = |c: usize| -> [[f64; 4]; 2] { pulp::cast(chunks[c][j]) };
+                    let a: [Quad4; K] = std::array::from_fn(|c| pulp::cast(halves(c)[0]));
+                    let b: [Quad4; K] = std::array::from_fn(|c| pulp::cast(halves(c)[1]));
+                    let (ta, tb) = (term4(q, a), term4(q, b));
+                    for m in 0..M {
+                        lo[m] = q.add(lo[m], ta[m]);
+                        hi[m] = q.add(hi[m], tb[m]);
+                    }
+                }
+                std::array::from_fn(|m| {
+                    let (lo, hi): ([f64; 4], [f64; 4]) = (pulp::cast(lo[m]), pulp::cast(hi[m]));
+                    [lo[0], lo[1], lo[2], lo[3], hi[0], hi[1], hi[2], hi[3]]
+                })
+            },
+        );
+    }
+    let _ = &term4;
+    let mut acc = [[0.0; LANES]; M];
+    for i in (0..n).step_by(LANES) {
+        for k in 0..LANES {
+            let t = term(std::array::from_fn(|c| cols[c][i + k]));
+            for m in 0..M {
+                acc[m][k] += t[m];
+            }
+        }
+    }
+    acc
 }
 
 /// Four `f64` lanes of [`Quad`]'s operations.
@@ -488,6 +567,74 @@ mod tests {
             worst = worst.max((got - libm::atan(u as f32 as f64)).abs());
         }
         assert!(worst < 1e-7, "atan: worst absolute error {worst:e}");
+    }
+
+    /// Columns of `n` values with both signs, signed zeros and a spread of magnitudes.
+    fn columns(n: usize, seed: u64) -> [Vec<f64>; 4] {
+        let mut x = seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1;
+        std::array::from_fn(|_| {
+            (0..n)
+                .map(|_| {
+                    x ^= x << 13;
+                    x ^= x >> 7;
+                    x ^= x << 17;
+                    match x % 11 {
+                        0 => 0.0,
+                        1 => -0.0,
+                        k => {
+                            ((x >> 11) as f64 / (1u64 << 53) as f64 - 0.5)
+                                * 10f64.powi(k as i32 - 5)
+                        }
+                    }
+                })
+                .collect()
+        })
+    }
+
+    #[test]
+    fn reduce_many_is_each_reduction_bit_for_bit() {
+        for level in levels() {
+            WIDEST.with(|w| w.set(level));
+            for n in [0, 1, 5, 7, 8, 9, 16, 23, 64, 203, 1000] {
+                let [a, b, c, d] = columns(n, n as u64 + 1);
+                let got = vectorized(|| {
+                    reduce_many(
+                        [&a, &b, &c, &d],
+                        |[m, a, b, c]| {
+                            let (ma, mb, mc) = (m * a, m * b, m * c);
+                            [m, m * b, ma * a, ma * b, mb * c, mc * c]
+                        },
+                        |q, [m, a, b, c]| {
+                            let (ma, mb, mc) = (q.mul(m, a), q.mul(m, b), q.mul(m, c));
+                            [
+                                q.add(m, q.zero()),
+                                q.mul(m, b),
+                                q.mul(ma, a),
+                                q.mul(ma, b),
+                                q.mul(mb, c),
+                                q.mul(mc, c),
+                            ]
+                        },
+                    )
+                });
+                let want = vectorized(|| {
+                    [
+                        sum(&a),
+                        dot(&a, &c),
+                        dot3(&a, &b, &b),
+                        dot3(&a, &b, &c),
+                        dot3(&a, &c, &d),
+                        dot3(&a, &d, &d),
+                    ]
+                });
+                assert_eq!(
+                    got.map(f64::to_bits),
+                    want.map(f64::to_bits),
+                    "{level:?}, n = {n}: {got:?} vs {want:?}"
+                );
+            }
+        }
+        WIDEST.with(|w| w.set(Level::V4));
     }
 
     #[test]

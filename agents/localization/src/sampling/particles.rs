@@ -14,7 +14,7 @@
 
 use super::Scan;
 use super::stream::Stream;
-use crate::fastmath::{dot, dot3, not_below, sum, vectorized};
+use crate::fastmath::{dot, not_below, reduce_many, sum, vectorized};
 use crate::sensor::SensorModel;
 use crate::{Belief, Estimate, RobotSetup};
 use field::params::{Flag, Int, Real};
@@ -616,8 +616,14 @@ impl Cloud {
             #[inline(always)]
             || {
                 let best_fit = crate::fastmath::max(fit);
-                let sum_fit = sum(fit);
-                let exp_fit = dot(w, fit);
+                // sum(fit) and dot(w, fit) in one pass (the same bits)
+                let [sum_fit, exp_fit] = reduce_many(
+                    [fit, &*w],
+                    #[inline(always)]
+                    |[f, w]| [f, w * f],
+                    #[inline(always)]
+                    |q, [f, w]| [q.add(f, q.zero()), q.mul(w, f)],
+                );
                 for (w, &l) in w.iter_mut().zip(lik) {
                     *w *= l;
                 }
@@ -766,14 +772,22 @@ impl Cloud {
                     let inside = ((bx - cbx).abs() <= 1.0) & ((by - cby).abs() <= 1.0);
                     *m = if inside { wi } else { 0.0 };
                 }
-                let mw = &*mw;
-                [
-                    sum(mw),
-                    dot(mw, &p.x),
-                    dot(mw, &p.y),
-                    dot(mw, &p.c),
-                    dot(mw, &p.s),
-                ]
+                // sum(mw) and dot(mw, ·) of x, y, cos, sin in one pass (the same bits)
+                reduce_many(
+                    [&*mw, &p.x, &p.y, &p.c, &p.s],
+                    #[inline(always)]
+                    |[m, x, y, c, s]| [m, m * x, m * y, m * c, m * s],
+                    #[inline(always)]
+                    |q, [m, x, y, c, s]| {
+                        [
+                            q.add(m, q.zero()),
+                            q.mul(m, x),
+                            q.mul(m, y),
+                            q.mul(m, c),
+                            q.mul(m, s),
+                        ]
+                    },
+                )
             },
         );
         if m.is_nan() || m <= 0.0 {
@@ -796,15 +810,27 @@ impl Cloud {
                     dy[i] = py[i] - y;
                     dt[i] = angle_diff_small(pt[i], th);
                 }
-                let (dx, dy, dt) = (&*dx, &*dy, &*dt);
-                [
-                    dot3(mw, dx, dx),
-                    dot3(mw, dx, dy),
-                    dot3(mw, dx, dt),
-                    dot3(mw, dy, dy),
-                    dot3(mw, dy, dt),
-                    dot3(mw, dt, dt),
-                ]
+                // the six dot3(mw, ·, ·) of the offsets in one pass (the same bits)
+                reduce_many(
+                    [mw, &*dx, &*dy, &*dt],
+                    #[inline(always)]
+                    |[m, a, b, c]| {
+                        let (ma, mb, mc) = (m * a, m * b, m * c);
+                        [ma * a, ma * b, ma * c, mb * b, mb * c, mc * c]
+                    },
+                    #[inline(always)]
+                    |q, [m, a, b, c]| {
+                        let (ma, mb, mc) = (q.mul(m, a), q.mul(m, b), q.mul(m, c));
+                        [
+                            q.mul(ma, a),
+                            q.mul(ma, b),
+                            q.mul(ma, c),
+                            q.mul(mb, b),
+                            q.mul(mb, c),
+                            q.mul(mc, c),
+                        ]
+                    },
+                )
             },
         );
         let [xx, xy, xt, yy, yt, tt] = c6.map(|v| v / m);
