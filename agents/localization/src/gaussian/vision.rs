@@ -11,6 +11,19 @@ use glam::DVec2;
 /// Samples along a single landmark's range ring (1° apart: 5 cm at 3 m).
 const RING_SAMPLES: usize = 360;
 
+/// `(sin φ, cos φ)` of the ring's sample angles `φ = 2π·k / RING_SAMPLES` (libm's, built
+/// once: every frame's ring search reads them instead of evaluating both again per
+/// sample and candidate).
+fn ring_angles() -> &'static [(f64, f64); RING_SAMPLES] {
+    static TABLE: std::sync::OnceLock<[(f64, f64); RING_SAMPLES]> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| {
+        std::array::from_fn(|k| {
+            let phi = std::f64::consts::TAU * k as f64 / RING_SAMPLES as f64;
+            (libm::sin(phi), libm::cos(phi))
+        })
+    })
+}
+
 /// How a frame whose percepts leave a ring of equally probable poses picks one.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum OneLandmark {
@@ -176,10 +189,10 @@ impl Vision {
         let (r, b) = (anchor.range_m, wrap_angle(anchor.bearing_rad));
         self.ring.clear();
         let mut max = 0.0f64;
+        let angles = ring_angles();
         for l in self.landmarks.iter().filter(|l| could_be(anchor, l)) {
-            for k in 0..RING_SAMPLES {
+            for (k, &(s, c)) in angles.iter().enumerate() {
                 let phi = std::f64::consts::TAU * k as f64 / RING_SAMPLES as f64;
-                let (s, c) = (libm::sin(phi), libm::cos(phi));
                 let (x, y) = (l.position.x + r * c, l.position.y + r * s);
                 if x.abs() > self.half.x || y.abs() > self.half.y {
                     continue;
