@@ -5,7 +5,11 @@
 //!
 //! `cargo build --release -p localization --example profile_step`, then
 //! `valgrind --tool=callgrind target/release/examples/profile_step markov 200`; further
-//! arguments set the localizer's parameters (`profile_step markov 200 heading=thesis`).
+//! arguments set the localizer's parameters (`profile_step markov 200 heading=thesis`),
+//! except `field=NAME` (a field preset instead of `four-legged-2007`) and `known=false`
+//! (percepts without their landmark's identity, so that each may be any landmark of its
+//! kind and colour: on `spl-2020`'s identical white goals, the main job's case of several
+//! candidates per percept).
 //! Without valgrind it prints the median and minimum wall time per phase and step.
 //!
 //! `profile_step --setting` prints the setting as JSON (field, carpet, landmarks, start
@@ -16,12 +20,12 @@ use field::{FieldMap, ParamValue, Params, Percept, Percepts, Pose2};
 use localization::{RobotSetup, build};
 use std::hint::black_box;
 
-fn percepts_at(pose: &Pose2, field: &FieldMap) -> Percepts {
+fn percepts_at(pose: &Pose2, field: &FieldMap, known: bool) -> Percepts {
     let mut ps = Percepts::default();
     for l in field.landmarks() {
         let (r, b) = pose.range_bearing_to(l.position);
         if ps.items.len() < 3 && b.abs() < 1.2 {
-            ps.items.push(Percept::of_landmark(&l, r, b, true));
+            ps.items.push(Percept::of_landmark(&l, r, b, known));
         }
     }
     ps
@@ -64,20 +68,35 @@ fn main() {
         return;
     }
     let steps: usize = args.next().and_then(|s| s.parse().ok()).unwrap_or(200);
-    let f = FieldMap::four_legged_2007();
-    let lm = f.landmarks();
+    let mut f = FieldMap::four_legged_2007();
+    let mut known = true;
     let mut params = Params::new();
     if !name.contains("markov") {
         params.set("known_start", ParamValue::Bool(true));
     }
-    // further arguments: the localizer's parameters as KEY=VALUE (`heading=thesis`)
+    // further arguments: the localizer's parameters as KEY=VALUE (`heading=thesis`), and
+    // the setting's `field` and `known`
     for kv in args {
         let Some((k, v)) = kv.split_once('=') else {
             eprintln!("profile_step: `{kv}` is not KEY=VALUE");
             std::process::exit(2);
         };
-        params.set(k, ParamValue::parse(v));
+        match (k, v) {
+            ("field", v) => {
+                f = FieldMap::preset(v).unwrap_or_else(|e| {
+                    eprintln!("profile_step: {e}");
+                    std::process::exit(2);
+                })
+            }
+            ("known", "true" | "false") => known = v == "true",
+            ("known", _) => {
+                eprintln!("profile_step: `known` is true or false, not `{v}`");
+                std::process::exit(2);
+            }
+            _ => params.set(k, ParamValue::parse(v)),
+        }
     }
+    let lm = f.landmarks();
     let start = START;
     let ctx = RobotSetup {
         field: &f,
@@ -99,7 +118,7 @@ fn main() {
         let next = if next.x.abs() > 1.5 { start } else { next };
         let odo = truth.between(&next);
         truth = next;
-        let ps = percepts_at(&truth, &f);
+        let ps = percepts_at(&truth, &f, known);
         let t0 = std::time::Instant::now();
         loc.predict(&odo);
         let t1 = std::time::Instant::now();
