@@ -464,24 +464,90 @@ fn track_column<const FIRST: bool>(
             eq[c] = eb;
         }
     }
-    for c in 0..n {
-        let x = bm[c];
-        let m = if x < GATE_SQ {
+    for m in bm.iter_mut() {
+        let x = *m;
+        *m = if x < GATE_SQ {
             exp_neg_half_bits(x)
         } else {
             0.0
         };
-        if FIRST {
-            bm[c] = m;
-        } else {
-            // both loaded before the selects (a load inside an arm is a branch, which
-            // became masked stores as well)
-            let (pm, pe, eb) = (pm[c], pe[c], eq[c]);
-            let take = m > pm;
-            bm[c] = if take { m } else { pm };
-            be[c] = if take { eb } else { pe };
-        }
     }
+    if !FIRST {
+        keep_better(bm, be, (pm, pe), eq);
+    }
+}
+
+/// A later candidate's matches `bm` (with their bearing errors `eq`) against the best so
+/// far `(pm, pe)`: where the candidate's match is larger it is kept with its error, else
+/// the best so far (`bm ← if bm > pm { bm } else { pm }`, `be ← if bm > pm { eq } else
+/// { pe }`), in its own pass after the Gaussians. With AVX2 as compares and blends in
+/// vector registers ([`keep_better_avx2`]): in one loop with the Gaussians the compiler
+/// turned the select of two loaded errors into a choice of the address to load from,
+/// which kept that loop scalar, with a branch per state for the gate (the markov update
+/// with several candidates per percept, spl-2020's white goals, spent half its time
+/// there).
+#[inline(always)]
+fn keep_better(bm: &mut [f64], be: &mut [f64], (pm, pe): (&[f64], &[f64]), eq: &[f64]) {
+    #[cfg(target_arch = "x86_64")]
+    if crate::fastmath::widest_level() >= crate::fastmath::Level::V3
+        && let Some(simd) = pulp::x86::V3::try_new()
+    {
+        return simd.vectorize(
+            #[inline(always)]
+            || keep_better_avx2(simd, bm, be, (pm, pe), eq),
+        );
+    }
+    keep_better_portable(bm, be, (pm, pe), eq);
+}
+
+/// [`keep_better`] one state at a time (the reference the vector form is tested on, and
+/// the path without AVX2).
+#[inline(always)]
+fn keep_better_portable(bm: &mut [f64], be: &mut [f64], (pm, pe): (&[f64], &[f64]), eq: &[f64]) {
+    let n = bm.len();
+    let (be, pm, pe, eq) = (&mut be[..n], &pm[..n], &pe[..n], &eq[..n]);
+    for c in 0..n {
+        let take = bm[c] > pm[c];
+        bm[c] = if take { bm[c] } else { pm[c] };
+        be[c] = if take { eq[c] } else { pe[c] };
+    }
+}
+
+/// [`keep_better`] with AVX2, four states per step (an ordered greater-than compare,
+/// false for NaN as Rust's `>`, and two blends); the tail as the portable form.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn keep_better_avx2(
+    simd: pulp::x86::V3,
+    bm: &mut [f64],
+    be: &mut [f64],
+    (pm, pe): (&[f64], &[f64]),
+    eq: &[f64],
+) {
+    use core::arch::x86_64::{__m256d, _CMP_GT_OQ};
+    let avx = simd.avx;
+    let n = bm.len();
+    let (be, pm, pe, eq) = (&mut be[..n], &pm[..n], &pe[..n], &eq[..n]);
+    let whole = n - n % 4;
+    let (bq, _) = bm[..whole].as_chunks_mut::<4>();
+    let (eq4, _) = be[..whole].as_chunks_mut::<4>();
+    let (pmq, _) = pm[..whole].as_chunks::<4>();
+    let (peq, _) = pe[..whole].as_chunks::<4>();
+    let (qq, _) = eq[..whole].as_chunks::<4>();
+    for ((((b4, e4), pm4), pe4), q4) in bq.iter_mut().zip(eq4).zip(pmq).zip(peq).zip(qq) {
+        let m: __m256d = pulp::cast(*b4);
+        let p: __m256d = pulp::cast(*pm4);
+        let take = avx._mm256_cmp_pd::<_CMP_GT_OQ>(m, p);
+        let e = avx._mm256_blendv_pd(pulp::cast(*pe4), pulp::cast(*q4), take);
+        *b4 = pulp::cast(avx._mm256_blendv_pd(p, m, take));
+        *e4 = pulp::cast(e);
+    }
+    keep_better_portable(
+        &mut bm[whole..],
+        &mut be[whole..],
+        (&pm[whole..], &pe[whole..]),
+        &eq[whole..],
+    );
 }
 
 /// One percept's likelihood and Kalman step over one bin's states (`heading =
@@ -1981,6 +2047,30 @@ mod tests {
                 out[b * s + c] = (1.0 - 2.0 * a[b * s + c]) * src[b * s + c]
                     + a[bl * s + c] * src[bl * s + c]
                     + a[br * s + c] * src[br * s + c];
+            }
+        }
+    }
+
+    #[test]
+    fn vector_keep_better_is_the_portable_one_on_ties_zeros_and_nans() {
+        let vals = [0.0, -0.0, 0.5, 0.5, 1.0, 1e-300, f64::NAN, 0.25, 3.0];
+        for n in [0usize, 1, 3, 4, 5, 8, 17, 81] {
+            let pick = |k: usize, salt: usize| vals[(k * 7 + salt * 3 + k / 5) % vals.len()];
+            let bm0: Vec<f64> = (0..n).map(|k| pick(k, 1)).collect();
+            let pm: Vec<f64> = (0..n).map(|k| pick(k, 2)).collect();
+            let pe: Vec<f64> = (0..n).map(|k| k as f64 - 0.5).collect();
+            let eq: Vec<f64> = (0..n).map(|k| -(k as f64) - 0.25).collect();
+            let (mut bw, mut ew) = (bm0.clone(), vec![9.0; n]);
+            keep_better_portable(&mut bw, &mut ew, (&pm, &pe), &eq);
+            let (mut bg, mut eg) = (bm0.clone(), vec![9.0; n]);
+            keep_better(&mut bg, &mut eg, (&pm, &pe), &eq);
+            let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&bg), bits(&bw), "matches, n = {n}");
+            assert_eq!(bits(&eg), bits(&ew), "errors, n = {n}");
+            // the plain select, as the update wrote it
+            for k in 0..n {
+                let take = bm0[k] > pm[k];
+                assert_eq!(ew[k].to_bits(), if take { eq[k] } else { pe[k] }.to_bits());
             }
         }
     }
