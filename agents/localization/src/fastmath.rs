@@ -400,45 +400,15 @@ impl Quad {
 }
 
 /// The whole chunks of [`reduce`] (column lengths a multiple of [`LANES`]): the eight
-/// partial sums.
+/// partial sums, as [`reduce_many_chunks`] of the one term (the same additions in the same
+/// order).
 #[inline(always)]
-#[allow(clippy::needless_range_loop)] // the index picks one chunk of each column
 fn reduce_chunks<const K: usize>(
     cols: [&[f64]; K],
     term: &impl Fn([f64; K]) -> f64,
     term4: impl Fn(Quad, [Quad4; K]) -> Quad4,
 ) -> [f64; LANES] {
-    let n = cols.first().map_or(0, |c| c.len());
-    #[cfg(target_arch = "x86_64")]
-    if widest() >= Level::V3
-        && let Some(simd) = pulp::x86::V3::try_new()
-    {
-        let q = Quad(simd);
-        return simd.vectorize(
-            #[inline(always)]
-            || {
-                let len = n / LANES;
-                let chunks = cols.map(|c| &c.as_chunks::<LANES>().0[..len]);
-                let (mut lo, mut hi) = (q.zero(), q.zero());
-                for j in 0..len {
-                    let halves = |c: usize| -> [[f64; 4]; 2] { pulp::cast(chunks[c][j]) };
-                    let a: [Quad4; K] = std::array::from_fn(|c| pulp::cast(halves(c)[0]));
-                    let b: [Quad4; K] = std::array::from_fn(|c| pulp::cast(halves(c)[1]));
-                    lo = q.add(lo, term4(q, a));
-                    hi = q.add(hi, term4(q, b));
-                }
-                let (lo, hi): ([f64; 4], [f64; 4]) = (pulp::cast(lo), pulp::cast(hi));
-                [lo[0], lo[1], lo[2], lo[3], hi[0], hi[1], hi[2], hi[3]]
-            },
-        );
-    }
-    let _ = &term4;
-    let mut acc = [0.0; LANES];
-    for i in (0..n).step_by(LANES) {
-        for (k, a) in acc.iter_mut().enumerate() {
-            *a += term(std::array::from_fn(|c| cols[c][i + k]));
-        }
-    }
+    let [acc] = reduce_many_chunks(cols, &|x| [term(x)], |q, a| [term4(q, a)]);
     acc
 }
 
