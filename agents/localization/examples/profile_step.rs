@@ -9,7 +9,9 @@
 //! except `field=NAME` (a field preset instead of `four-legged-2007`) and `known=false`
 //! (percepts without their landmark's identity, so that each may be any landmark of its
 //! kind and colour: on `spl-2020`'s identical white goals, the main job's case of several
-//! candidates per percept).
+//! candidates per percept), and `simd=portable|v3|v4` (the widest vector level the kernels
+//! may use, [`localization::cap_vector_level`]: every level gives the same bits, so only
+//! the speed differs; valgrind has no AVX-512, so under it the default runs V3).
 //! Without valgrind it prints the median and minimum wall time per phase and step.
 //!
 //! `profile_step --setting` prints the setting as JSON (field, carpet, landmarks, start
@@ -89,6 +91,15 @@ fn main() {
                 })
             }
             ("known", "true" | "false") => known = v == "true",
+            ("simd", v) => localization::cap_vector_level(match v {
+                "portable" => localization::VectorLevel::Portable,
+                "v3" => localization::VectorLevel::V3,
+                "v4" => localization::VectorLevel::V4,
+                _ => {
+                    eprintln!("profile_step: `simd` is portable, v3 or v4, not `{v}`");
+                    std::process::exit(2);
+                }
+            }),
             ("known", _) => {
                 eprintln!("profile_step: `known` is true or false, not `{v}`");
                 std::process::exit(2);

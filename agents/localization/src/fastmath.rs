@@ -147,10 +147,7 @@ pub(crate) const TAN_PI_8_F32: f32 = 0.414_213_57;
 pub(crate) fn vectorized<R>(f: impl FnOnce() -> R) -> R {
     #[cfg(target_arch = "x86_64")]
     {
-        #[cfg(test)]
-        let widest = WIDEST.with(|w| w.get());
-        #[cfg(not(test))]
-        let widest = Level::V4;
+        let widest = widest();
         if widest >= Level::V4
             && let Some(simd) = pulp::x86::V4::try_new()
         {
@@ -165,16 +162,32 @@ pub(crate) fn vectorized<R>(f: impl FnOnce() -> R) -> R {
     f()
 }
 
-/// The instruction sets [`vectorized`] may use, narrowest first.
+/// The vector instruction sets the localizers' kernels may use, narrowest first
+/// ([`crate::VectorLevel`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
-#[cfg_attr(not(test), allow(dead_code))]
-pub(crate) enum Level {
+pub enum Level {
     /// The build's baseline (SSE2 on x86-64).
     Portable,
     /// x86-64-v3 (AVX2).
     V3,
     /// x86-64-v4 (AVX-512).
     V4,
+}
+
+/// The widest level [`vectorized`] may use in this process ([`cap_level`]; tests use the
+/// per-thread [`WIDEST`] instead).
+#[cfg(not(test))]
+static CAP: std::sync::atomic::AtomicU8 = std::sync::atomic::AtomicU8::new(Level::V4 as u8);
+
+/// Caps the vector level the localizers' kernels may use ([`crate::VectorLevel`]), in this
+/// process (in the crate's tests: on this thread). Every level gives the same bits, so
+/// this changes speed only (for profiling one level against another); by default every
+/// level the CPU has may be used.
+pub fn cap_level(level: Level) {
+    #[cfg(test)]
+    WIDEST.with(|w| w.set(level));
+    #[cfg(not(test))]
+    CAP.store(level as u8, std::sync::atomic::Ordering::Relaxed);
 }
 
 #[cfg(test)]
@@ -425,7 +438,11 @@ fn widest() -> Level {
     #[cfg(test)]
     return WIDEST.with(|w| w.get());
     #[cfg(not(test))]
-    return Level::V4;
+    return match CAP.load(std::sync::atomic::Ordering::Relaxed) {
+        0 => Level::Portable,
+        1 => Level::V3,
+        _ => Level::V4,
+    };
 }
 
 /// `!(a < b)`: true when `a ≥ b` or either is NaN (the flag the vector passes raise for

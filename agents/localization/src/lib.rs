@@ -16,6 +16,7 @@ mod odometry;
 mod sampling;
 pub mod sensor;
 
+pub use fastmath::{Level as VectorLevel, cap_level as cap_vector_level};
 pub use odometry::DeadReckoning;
 
 use field::{ParamError, Percepts, Pose2};
