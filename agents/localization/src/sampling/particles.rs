@@ -253,6 +253,8 @@ impl Particles {
 /// Scratch for the estimate (`estimate(&self)` needs buffers).
 #[derive(Debug, Clone, Default)]
 struct EstScratch {
+    /// The [`BIN_SUMS`] copies of the bins' weights, all zero between estimates
+    /// ([`heaviest_bin`]).
     bins: Vec<f64>,
     /// Bin column and row of each particle (exact small integers), and its bin index.
     fx: Vec<f64>,
@@ -376,6 +378,8 @@ const EST_BIN_M: f64 = 0.5;
 
 /// Partial sums per bin of the estimate's histogram.
 const BIN_SUMS: usize = 4;
+// heaviest_bin's four copies
+const _: () = assert!(BIN_SUMS == 4);
 
 impl Cloud {
     /// The particles with their normalised weights, in cloud order (for recordings:
@@ -729,39 +733,10 @@ impl Cloud {
         let (hx, hy, nbx, nby) = (self.hx, self.hy, self.nbx, self.nby);
         {
             let (fx, fy, idx) = (&mut sc.fx[..n], &mut sc.fy[..n], &mut sc.idx[..n]);
-            vectorized(
-                #[inline(always)]
-                || bin_columns(p, [hx, hy], [nbx, nby], fx, fy, idx),
-            );
+            bin_columns(p, [hx, hy], [nbx, nby], fx, fy, idx);
         }
-        // the weight per bin, in BIN_SUMS interleaved partial sums (particle i into copy
-        // i mod BIN_SUMS): a converged cloud sits in a few bins, and one running sum per
-        // bin would be one long chain of dependent adds through memory
         let nb = nbx * nby;
-        sc.bins.fill(0.0);
-        let idx = &sc.idx[..n];
-        let mut chunks = idx.chunks_exact(BIN_SUMS).zip(w.chunks_exact(BIN_SUMS));
-        for (ks, ws) in &mut chunks {
-            for c in 0..BIN_SUMS {
-                sc.bins[c * nb + ks[c] as usize] += ws[c];
-            }
-        }
-        let rest = n - n % BIN_SUMS;
-        for (c, (&k, &wi)) in idx[rest..].iter().zip(&w[rest..]).enumerate() {
-            sc.bins[c * nb + k as usize] += wi;
-        }
-        let (head, copies) = sc.bins.split_at_mut(nb);
-        for c in 0..BIN_SUMS - 1 {
-            for (b, &v) in head.iter_mut().zip(&copies[c * nb..(c + 1) * nb]) {
-                *b += v;
-            }
-        }
-        let mut best = 0;
-        for (i, &m) in head.iter().enumerate() {
-            if m > head[best] {
-                best = i;
-            }
-        }
+        let best = heaviest_bin(&mut sc.bins[..BIN_SUMS * nb], &sc.idx[..n], w);
         let (cbx, cby) = ((best % nbx) as f64, (best / nbx) as f64);
         let (fx, fy) = (&sc.fx[..n], &sc.fy[..n]);
         let mw = &mut sc.mw[..n];
@@ -854,27 +829,98 @@ pub(crate) fn floor_small(v: f64) -> f64 {
 }
 
 /// Each particle's estimate bin: its column and row as floats (floor of the position in
-/// bins, clamped to the grid; NaN lands in 0) and its index `row·nbx + column`.
-#[inline(always)]
+/// bins, clamped to the grid; NaN lands in 0) and its index `row·nbx + column`. Where the
+/// CPU has AVX2 (and SSE4.1's rounding) the floor is one rounding instruction
+/// ([`f64::floor`] inside [`vectorized`]), else [`floor_small`]: the same value on the
+/// clamped range.
+#[inline]
 fn bin_columns(
+    p: &Particles,
+    bounds: [f64; 2],
+    bins: [usize; 2],
+    fx: &mut [f64],
+    fy: &mut [f64],
+    idx: &mut [u32],
+) {
+    #[cfg(target_arch = "x86_64")]
+    if crate::fastmath::widest_level() >= crate::fastmath::Level::V3
+        && pulp::x86::V3::try_new().is_some()
+    {
+        return vectorized(
+            #[inline(always)]
+            || bin_columns_with(p, bounds, bins, fx, fy, idx, f64::floor),
+        );
+    }
+    bin_columns_with(p, bounds, bins, fx, fy, idx, floor_small)
+}
+
+/// [`bin_columns`] with `floor` the floor of a value in `[0, 2⁵¹)`.
+#[inline(always)]
+fn bin_columns_with(
     p: &Particles,
     [hx, hy]: [f64; 2],
     [nbx, nby]: [usize; 2],
     fx: &mut [f64],
     fy: &mut [f64],
     idx: &mut [u32],
+    floor: impl Fn(f64) -> f64,
 ) {
     let n = fx.len();
     let (xs, ys, fy, idx) = (&p.x[..n], &p.y[..n], &mut fy[..n], &mut idx[..n]);
     let (mx, my, w) = ((nbx - 1) as f64, (nby - 1) as f64, nbx as f64);
     for i in 0..n {
-        let bx = floor_small(((xs[i] + hx) * (1.0 / EST_BIN_M)).max(0.0).min(mx));
-        let by = floor_small(((ys[i] + hy) * (1.0 / EST_BIN_M)).max(0.0).min(my));
+        let bx = floor(((xs[i] + hx) * (1.0 / EST_BIN_M)).max(0.0).min(mx));
+        let by = floor(((ys[i] + hy) * (1.0 / EST_BIN_M)).max(0.0).min(my));
         fx[i] = bx;
         fy[i] = by;
         // an exact small integer: its value is the low bits of the sum with ROUND
         idx[i] = ((by * w + bx) + ROUND).to_bits() as u32;
     }
+}
+
+/// The index of the estimate's heaviest bin (the first of the heaviest; 0 when the first
+/// bin's weight is NaN): the weight per bin summed in [`BIN_SUMS`] interleaved partial sums
+/// (particle `i` into copy `i mod BIN_SUMS`, each copy in particle order; a converged cloud
+/// sits in a few bins, and one running sum per bin would be one long chain of dependent
+/// adds through memory), the copies added in order, `((c₀ + c₁) + c₂) + c₃`. `bins` holds
+/// the copies (`BIN_SUMS` × the bin count), all zero on entry, and is left all zero (the
+/// copies are cleared as they are read, instead of a fill before every estimate).
+#[inline]
+fn heaviest_bin(bins: &mut [f64], idx: &[u32], w: &[f64]) -> usize {
+    let nb = bins.len() / BIN_SUMS;
+    let n = idx.len().min(w.len());
+    let (idx, w) = (&idx[..n], &w[..n]);
+    let (c0, rest) = bins.split_at_mut(nb);
+    let (c1, rest) = rest.split_at_mut(nb);
+    let (c2, c3) = rest.split_at_mut(nb);
+    let c3 = &mut c3[..nb];
+    let whole = n - n % BIN_SUMS;
+    for (ks, ws) in idx[..whole]
+        .chunks_exact(BIN_SUMS)
+        .zip(w[..whole].chunks_exact(BIN_SUMS))
+    {
+        c0[ks[0] as usize] += ws[0];
+        c1[ks[1] as usize] += ws[1];
+        c2[ks[2] as usize] += ws[2];
+        c3[ks[3] as usize] += ws[3];
+    }
+    for (c, (&k, &wi)) in idx[whole..].iter().zip(&w[whole..]).enumerate() {
+        [&mut *c0, &mut *c1, &mut *c2, &mut *c3][c][k as usize] += wi;
+    }
+    // the copies into the first, the others cleared
+    for (((a, b), c), d) in c0.iter_mut().zip(c1.iter_mut()).zip(c2.iter_mut()).zip(c3) {
+        *a = ((*a + *b) + *c) + *d;
+        (*b, *c, *d) = (0.0, 0.0, 0.0);
+    }
+    let mut best = 0;
+    let mut heaviest = c0.first().copied().unwrap_or(0.0);
+    for (i, m) in c0.iter_mut().enumerate() {
+        if *m > heaviest {
+            (best, heaviest) = (i, *m);
+        }
+        *m = 0.0;
+    }
+    best
 }
 
 /// The motion pass of [`Cloud::predict`] over the columns: every particle moves by the
@@ -1012,6 +1058,106 @@ mod tests {
         }
         crate::fastmath::WIDEST.with(|w| w.set(crate::fastmath::Level::V4));
         bits
+    }
+
+    /// The estimate's bins and heaviest bin as they were computed before [`heaviest_bin`]
+    /// and the rounding floor: [`floor_small`] in one pass, the copies filled with 0 first,
+    /// added into the first, then the first of the heaviest.
+    fn bins_before(
+        p: &Particles,
+        w: &[f64],
+        [hx, hy]: [f64; 2],
+        [nbx, nby]: [usize; 2],
+    ) -> (Vec<u64>, Vec<u64>, Vec<u32>, usize) {
+        let n = p.len();
+        let (mx, my, wd) = ((nbx - 1) as f64, (nby - 1) as f64, nbx as f64);
+        let (mut fx, mut fy, mut idx) = (vec![], vec![], vec![]);
+        for i in 0..n {
+            let bx = floor_small(((p.x[i] + hx) * (1.0 / EST_BIN_M)).max(0.0).min(mx));
+            let by = floor_small(((p.y[i] + hy) * (1.0 / EST_BIN_M)).max(0.0).min(my));
+            fx.push(bx.to_bits());
+            fy.push(by.to_bits());
+            idx.push(((by * wd + bx) + ROUND).to_bits() as u32);
+        }
+        let nb = nbx * nby;
+        let mut bins = vec![0.0; BIN_SUMS * nb];
+        for i in 0..n {
+            bins[(i % BIN_SUMS) * nb + idx[i] as usize] += w[i];
+        }
+        let (head, copies) = bins.split_at_mut(nb);
+        for c in 0..BIN_SUMS - 1 {
+            for (b, &v) in head.iter_mut().zip(&copies[c * nb..(c + 1) * nb]) {
+                *b += v;
+            }
+        }
+        let mut best = 0;
+        for (i, &m) in head.iter().enumerate() {
+            if m > head[best] {
+                best = i;
+            }
+        }
+        (fx, fy, idx, best)
+    }
+
+    #[test]
+    fn estimate_bins_are_the_former_ones_on_every_instruction_set() {
+        let (hx, hy, nbx, nby) = (3.1, 2.05, 13, 9);
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        };
+        let mut bins = vec![0.0; BIN_SUMS * nbx * nby];
+        for level in crate::fastmath::levels() {
+            crate::fastmath::WIDEST.with(|w| w.set(level));
+            for case in 0..60 {
+                let n = [0, 1, 3, 4, 5, 7, 8, 203, 1000][case % 9];
+                let mut p = Particles::default();
+                let mut w = vec![];
+                for i in 0..n {
+                    let r = next();
+                    // converged clouds, clouds everywhere, off the carpet, on bin edges
+                    let (px, py) = match (case / 9) % 4 {
+                        0 => (
+                            0.3 + (r % 1000) as f64 * 1e-4,
+                            -0.2 + (r >> 20) as f64 * 1e-22,
+                        ),
+                        1 => (
+                            (r % 7000) as f64 * 1e-3 - 3.5,
+                            ((r >> 16) % 5000) as f64 * 1e-3 - 2.5,
+                        ),
+                        2 => ((r % 9) as f64 * 0.5 - hx, ((r >> 8) % 7) as f64 * 0.5 - hy),
+                        _ => (-hx - 1.0 + (r % 3) as f64 * 4.0, f64::from_bits(r) % 9.0),
+                    };
+                    let px = if case % 13 == 5 && i == 2 {
+                        f64::NAN
+                    } else {
+                        px
+                    };
+                    p.push(Particle::new(px, py, 0.0));
+                    // equal weights (ties between bins), random ones, a NaN now and then
+                    w.push(match case % 3 {
+                        0 => 1.0 / n as f64,
+                        1 => (next() % 1000) as f64 * 1e-3,
+                        _ if i == 0 && case % 2 == 0 => f64::NAN,
+                        _ => (next() % 5) as f64,
+                    });
+                }
+                let (fx0, fy0, idx0, best0) = bins_before(&p, &w, [hx, hy], [nbx, nby]);
+                let (mut fx, mut fy, mut idx) = (vec![0.0; n], vec![0.0; n], vec![0; n]);
+                bin_columns(&p, [hx, hy], [nbx, nby], &mut fx, &mut fy, &mut idx);
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&fx), fx0, "{level:?}, case {case}: columns");
+                assert_eq!(bits(&fy), fy0, "{level:?}, case {case}: rows");
+                assert_eq!(idx, idx0, "{level:?}, case {case}: indices");
+                let best = heaviest_bin(&mut bins, &idx, &w);
+                assert_eq!(best, best0, "{level:?}, case {case}: heaviest bin");
+                assert!(bins.iter().all(|&b| b.to_bits() == 0), "bins left cleared");
+            }
+        }
+        crate::fastmath::WIDEST.with(|w| w.set(crate::fastmath::Level::V4));
     }
 
     #[test]
