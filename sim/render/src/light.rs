@@ -276,6 +276,10 @@ pub(super) fn blur_rows(
     }
 }
 
+/// The reach of a kernel [`BoxKernel::extend_edges`] writes as one block on either side
+/// of the row (at most [`BoxKernel::ROW_OFFSET`] and [`BoxKernel::ROW_TAIL`]).
+pub(super) const EDGE_BLOCK: usize = 8;
+
 /// Taps of the box blur as a fixed kernel (see [`BoxKernel::new`]) at most this many: a
 /// wider blur takes [`blur_rows`]'s running sums.
 pub(super) const MAX_TAPS: usize = 48;
@@ -340,7 +344,10 @@ impl BoxKernel {
 
     /// Extends the row of `n ≥ 1` pixels at `buf[ROW_OFFSET..ROW_OFFSET + n]` by its edge
     /// pixels over the kernel's reach on either side (`buf` at least `ROW_OFFSET + n +
-    /// ROW_TAIL` long), so that every tap of every pixel reads the buffer in place.
+    /// ROW_TAIL` long), so that every tap of every pixel reads the buffer in place. A reach
+    /// of up to [`EDGE_BLOCK`] pixels is written as one block of that many on either side
+    /// (one store each; the taps never read past the reach, and the buffer's room before
+    /// and after the row holds nothing else).
     #[inline(always)]
     pub fn extend_edges(&self, buf: &mut [f32], n: usize) {
         let off = Self::ROW_OFFSET;
@@ -349,27 +356,40 @@ impl BoxKernel {
             return;
         }
         let (first, last) = (buf[off], buf[off + n - 1]);
+        const B: usize = EDGE_BLOCK;
+        if left <= B && right <= B && buf.len() >= off + n + B {
+            buf[off - B..off].copy_from_slice(&[first; B]);
+            buf[off + n..off + n + B].copy_from_slice(&[last; B]);
+            return;
+        }
         buf[off - left..off].fill(first);
         buf[off + n..off + n + right].fill(last);
     }
 
-    /// Blurs pixels `a..b` of the three channels of a row of `n` pixels into `dst`, the
-    /// row in `ext` as [`BoxKernel::extend_edges`] leaves it: per pixel and channel the
-    /// taps in order from the first, each weight times its pixel, summed from zero (the
-    /// bits of blurring that pixel alone). Eight pixels at a time, the three channels in
-    /// one pass (the taps outer, the pixels inner: one vector of sums per eight pixels and
-    /// channel, the weights loaded once for the three), so a piece is rounded up to whole
-    /// groups of eight, which may blur up to seven pixels past `b` (their true blurred
-    /// values; the last group of the row moved back to end at `n`). Rows too short for
-    /// the buffers' layout are left untouched.
+    /// Blurs the pixels of every run of `runs` that is not constant (`a..b`, from the
+    /// row's left) of the three channels of a row of `n` pixels into `dst`, the row in
+    /// `ext` as [`BoxKernel::extend_edges`] leaves it: per pixel and channel the taps in
+    /// order from the first, each weight times its pixel, summed from zero (the bits of
+    /// blurring that pixel alone). Eight pixels at a time, the three channels in one pass
+    /// (the taps outer, the pixels inner: one vector of sums per eight pixels and channel,
+    /// the weights loaded once for the three), so a run is rounded up to whole groups of
+    /// eight, which may blur up to seven pixels past `b` (their true blurred values; the
+    /// last group of the row moved back to end at `n`). The kernel's width is dispatched
+    /// on once for all the runs. Rows too short for the buffers' layout are left
+    /// untouched.
     #[inline(always)]
-    pub fn apply(&self, ext: [&[f32]; 3], n: usize, a: usize, b: usize, dst: [&mut [f32]; 3]) {
+    pub fn apply(
+        &self,
+        ext: [&[f32]; 3],
+        n: usize,
+        runs: &[crate::row::Run],
+        dst: [&mut [f32]; 3],
+    ) {
         let [r, g, bl] = ext;
         let [dr, dg, db] = dst;
         let need = Self::ROW_OFFSET + n + Self::ROW_TAIL;
         let left = self.lo.unsigned_abs();
-        let b = b.min(n);
-        if a >= b
+        if n == 0
             || left > Self::ROW_OFFSET
             || [r.len(), g.len(), bl.len()].into_iter().any(|l| l < need)
             || [dr.len(), dg.len(), db.len()].into_iter().any(|l| l < n)
@@ -383,12 +403,17 @@ impl BoxKernel {
         if n < 8 {
             let wts = &self.weights[..self.taps().min(MAX_TAPS)];
             for (s, d) in ext.into_iter().zip(dst) {
-                for (x, d) in d.iter_mut().enumerate().take(b).skip(a) {
-                    let mut acc = 0.0f32;
-                    for (&wt, &v) in wts.iter().zip(&s[x..]) {
-                        acc += wt * v;
+                for &(a, b, constant) in runs {
+                    if constant.is_some() {
+                        continue;
                     }
-                    *d = acc;
+                    for (x, d) in d.iter_mut().enumerate().take(b.min(n)).skip(a) {
+                        let mut acc = 0.0f32;
+                        for (&wt, &v) in wts.iter().zip(&s[x..]) {
+                            acc += wt * v;
+                        }
+                        *d = acc;
+                    }
                 }
             }
             return;
@@ -401,20 +426,37 @@ impl BoxKernel {
                     $($t => {
                         let mut wts = [0.0f32; $t];
                         wts.copy_from_slice(&self.weights[..$t]);
-                        groups::<{ $t + 7 }>(&wts, ext, n, a, b, dst)
+                        runs_of::<{ $t + 7 }>(&wts, ext, n, runs, dst)
                     })*
-                    t => groups::<{ MAX_TAPS + 7 }>(
+                    t => runs_of::<{ MAX_TAPS + 7 }>(
                         &self.weights[..t.min(MAX_TAPS)],
                         ext,
                         n,
-                        a,
-                        b,
+                        runs,
                         dst,
                     ),
                 }
             };
         }
         fixed!(1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16);
+    }
+}
+
+/// The runs of [`BoxKernel::apply`] that are not constant, each by [`groups`] (`8 ≤ n`).
+#[inline(always)]
+fn runs_of<const W: usize>(
+    wts: &[f32],
+    ext: [&[f32]; 3],
+    n: usize,
+    runs: &[crate::row::Run],
+    dst: [&mut [f32]; 3],
+) {
+    let [dr, dg, db] = dst;
+    for &(a, b, constant) in runs {
+        let b = b.min(n);
+        if constant.is_none() && a < b {
+            groups::<W>(wts, ext, n, a, b, [&mut *dr, &mut *dg, &mut *db]);
+        }
     }
 }
 
@@ -474,11 +516,7 @@ impl pulp::NullaryFnOnce for BlurPieces<'_> {
         for row in [&mut *r, &mut *g, &mut *b] {
             kern.extend_edges(row, w);
         }
-        for &(a, e, constant) in runs {
-            if constant.is_none() {
-                kern.apply([r, g, b], w, a, e, [&mut *dr, &mut *dg, &mut *db]);
-            }
-        }
+        kern.apply([r, g, b], w, runs, [dr, dg, db]);
     }
 }
 
@@ -706,6 +744,79 @@ mod tests {
             acc += kern.weights[k] * src[j];
         }
         acc
+    }
+
+    /// A row of runs, some constant (skipped) and the rest blurred, all in one call as the
+    /// renderer makes it (the kernel's width dispatched once for the row, the edges
+    /// extended as one block for a narrow kernel and pixel by pixel for a wide one): every
+    /// pixel of every run that is not constant gets the bits of blurring it alone, and the
+    /// constant runs' pixels that no group of eight reaches are left as they were.
+    #[test]
+    fn a_row_of_runs_blurred_in_one_call_has_the_bits_of_one_pixel_alone() {
+        let mut state = 0xB1A5_u64;
+        let mut next = |n: usize| {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1);
+            (state >> 33) as usize % n.max(1)
+        };
+        for (n, w) in [
+            (208, 3.84),
+            (208, 0.7),
+            (61, 9.3),
+            (61, 17.5),
+            (50, 40.0),
+            (7, 2.2),
+        ] {
+            let src = [row(n, 3), row(n, 8), row(n, 1).into_iter().rev().collect()];
+            let kern = BoxKernel::new(w).expect("few taps");
+            for simd in simds() {
+                for round in 0..12 {
+                    let mut runs: Vec<crate::row::Run> = Vec::new();
+                    let mut a = 0;
+                    while a < n {
+                        let b = (a + 1 + next([4, 12, 40][round % 3])).min(n);
+                        let constant = (next(3) == 0).then_some([0.5f32; 3]);
+                        runs.push((a, b, constant));
+                        a = b;
+                    }
+                    let mut rows: [Vec<f32>; 3] = std::array::from_fn(|ch| {
+                        let mut r = vec![f32::NAN; BoxKernel::ROW_OFFSET + n + BoxKernel::ROW_TAIL];
+                        r[BoxKernel::ROW_OFFSET..BoxKernel::ROW_OFFSET + n]
+                            .copy_from_slice(&src[ch]);
+                        r
+                    });
+                    let mut out: [Vec<f32>; 3] = std::array::from_fn(|_| vec![f32::NAN; n]);
+                    let [r0, r1, r2] = &mut rows;
+                    let [o0, o1, o2] = &mut out;
+                    blur_pieces(
+                        &kern,
+                        [&mut r0[..], &mut r1[..], &mut r2[..]],
+                        n,
+                        &runs,
+                        [&mut o0[..], &mut o1[..], &mut o2[..]],
+                        simd,
+                    );
+                    for &(a, b, constant) in &runs {
+                        for (ch, (out, src)) in out.iter().zip(&src).enumerate() {
+                            for (x, got) in out.iter().enumerate().take(b).skip(a) {
+                                let want = one_pixel(&kern, src, x);
+                                if constant.is_some() {
+                                    // written only by a group that reaches into the run
+                                    assert!(got.is_nan() || got.to_bits() == want.to_bits());
+                                    continue;
+                                }
+                                assert_eq!(
+                                    got.to_bits(),
+                                    want.to_bits(),
+                                    "n {n} w {w} run {a}..{b} x {x} ch {ch} {simd:?}"
+                                );
+                            }
+                        }
+                    }
+                }
+            }
+        }
     }
 
     /// Blurring three channels in pieces of every length, eight pixels at a time with the
