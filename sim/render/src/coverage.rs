@@ -139,6 +139,12 @@ impl Coverage {
         }
     }
 
+    /// The bytes `a..b` of row `y` of the output the last [`finish`](Self::finish) wrote:
+    /// outside them the row is zero (`a >= b`: all of it).
+    pub fn row_span(&self, y: usize) -> (usize, usize) {
+        self.written.get(y).copied().unwrap_or((0, 0))
+    }
+
     /// Writes the coverage as bytes (0 = none, 255 = all) into `out` (`w × h`, row-major)
     /// and empties the accumulation for the next frame. Rows nothing touched are zero.
     ///
@@ -268,6 +274,42 @@ mod tests {
 
     /// Frames that cover different pixels: each frame's mask equals a fresh one's (the
     /// bytes a former frame wrote and this one does not are zero again).
+    /// Every row of the mask is zero outside the bytes [`Coverage::row_span`] says the
+    /// last finish wrote, frame after frame (a row's span shrinking, moving and emptying).
+    #[test]
+    fn mask_rows_are_zero_outside_their_span() {
+        let (w, h) = (37, 23);
+        let mut c = Coverage::new(w, h);
+        let mut out = vec![0u8; w * h];
+        let frames: [&[&[DVec2]]; 4] = [
+            &[&[v(2.0, 1.0), v(30.5, 3.0), v(29.0, 12.2), v(3.3, 9.0)]],
+            &[&[v(20.0, 5.0), v(22.0, 5.0), v(22.0, 20.0), v(20.0, 20.0)]],
+            &[],
+            &[
+                &[v(-5.0, -5.0), v(10.0, 0.5), v(4.0, 30.0)],
+                &[v(33.0, 2.0), v(36.9, 2.0), v(36.9, 2.4)],
+            ],
+        ];
+        let mut touched = 0;
+        for polys in frames {
+            for p in polys {
+                c.add(p);
+            }
+            c.finish(&mut out);
+            for y in 0..h {
+                let (a, b) = c.row_span(y);
+                let row = &out[y * w..(y + 1) * w];
+                for (x, &byte) in row.iter().enumerate() {
+                    if byte != 0 {
+                        assert!(a <= x && x < b, "row {y} pixel {x} outside {a}..{b}");
+                        touched += 1;
+                    }
+                }
+            }
+        }
+        assert!(touched > 100, "{touched}");
+    }
+
     #[test]
     fn a_reused_mask_equals_a_fresh_one() {
         let frames: [&[DVec2]; 4] = [

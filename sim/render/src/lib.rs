@@ -872,14 +872,14 @@ impl Renderer {
             let yn = ((v as f64 + 0.5 - cy) / fy) as f32;
             rays.d0 = (fwd - up * yn - left * xn0).to_array();
             let row_ids = &ids[v * w..(v + 1) * w];
-            self.cov[..w].copy_from_slice(&mask[v * w..(v + 1) * w]);
-            mark_lines(
-                row_ids,
-                &self.cov[..w],
-                &mut self.rid,
-                [floor, carpet, line],
-                simd,
-            );
+            // the lines' pixels marked where the row has line coverage (outside the bytes
+            // the coverage wrote, the mask is zero: the ids stay as painted)
+            let span = self.coverage.row_span(v);
+            if span.0 < span.1.min(w) {
+                self.cov[..w].copy_from_slice(&mask[v * w..(v + 1) * w]);
+            }
+            let ground = [floor, carpet, line];
+            let rid = marked_row(row_ids, &self.cov[..w], span, &mut self.rid, ground, simd);
             // runs of one surface: a constant signal, or the surface's signal times the
             // illuminance at each pixel's ground point or on its upright face, or the mix
             // of a ground surface and the lines by each pixel's coverage
@@ -887,8 +887,8 @@ impl Renderer {
             self.runs.clear();
             let mut u0 = 0;
             while u0 < w {
-                let key = self.rid[u0];
-                let u1 = run_end(&self.rid, u0, simd);
+                let key = rid[u0];
+                let u1 = run_end(rid, u0, simd);
                 let id = usize::from(key & !MIXED);
                 let id = if id < nsurf { id } else { 0 };
                 let s = self.lin[id];
@@ -1105,6 +1105,32 @@ fn mark_lines(
     for ((d, &id), &c) in rid[done..].iter_mut().zip(&ids[done..]).zip(&cov[done..]) {
         *d = one(id, c);
     }
+}
+
+/// A row's surface ids with the lines marked ([`mark_lines`]), where `cov` (the row's
+/// line coverage) may be non-zero only at the pixels `span.0..span.1`: the painted ids
+/// `ids` themselves where the span is empty, else them copied into `rid` and marked from
+/// the span's start rounded down to a multiple of sixteen (the vector marking's chunks) to
+/// its end (outside it the marking keeps every id).
+#[inline(always)]
+fn marked_row<'a>(
+    ids: &'a [u16],
+    cov: &[u8],
+    span: (usize, usize),
+    rid: &'a mut [u16],
+    ground: [u16; 3],
+    simd: Option<row::Simd>,
+) -> &'a [u16] {
+    let n = ids.len().min(cov.len()).min(rid.len());
+    let (a, b) = (span.0, span.1.min(n));
+    if a >= b {
+        return ids;
+    }
+    let rid = &mut rid[..n];
+    rid.copy_from_slice(&ids[..n]);
+    let x = a - a % 16;
+    mark_lines(&ids[x..b], &cov[x..b], &mut rid[x..b], ground, simd);
+    rid
 }
 
 /// The end of the run of equal ids that starts at `u0 < ids.len()`: sixteen ids at a time
@@ -1481,6 +1507,53 @@ mod tests {
                     let mut got = vec![u16::MAX; n];
                     mark_lines(&ids, &cov, &mut got, [floor, carpet, line], simd);
                     assert_eq!(got, want, "{n} pixels, {simd:?}");
+                }
+            }
+        }
+    }
+
+    /// The row's ids marked only over the span of its line coverage (from a multiple of
+    /// sixteen), or not at all where the span is empty, equal the whole row marked, for
+    /// coverage anywhere in the span (its ends included) and zero outside, in rows of
+    /// every length around a chunk's.
+    #[test]
+    fn lines_marked_over_the_coverage_span_equal_the_whole_row_marked() {
+        #[cfg(target_arch = "x86_64")]
+        let simds = [None, pulp::x86::V3::try_new()];
+        #[cfg(not(target_arch = "x86_64"))]
+        let simds: [Option<row::Simd>; 1] = [None];
+        let ground = [3u16, 4u16, 5u16];
+        let mut state = 0x005E_A50F_u64;
+        let mut next = |n: u64| {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1);
+            (state >> 33) % n.max(1)
+        };
+        for n in [1usize, 15, 16, 17, 33, 208, 320] {
+            for round in 0..60 {
+                let ids: Vec<u16> = (0..n).map(|_| next(8) as u16).collect();
+                let (a, b) = if round % 5 == 0 {
+                    (0, 0)
+                } else {
+                    let a = next(n as u64) as usize;
+                    (a, a + 1 + next((n - a) as u64) as usize)
+                };
+                let mut cov = vec![0u8; n];
+                for (u, c) in cov.iter_mut().enumerate().take(b).skip(a) {
+                    // the span's ends always covered (as the coverage's span is tight)
+                    *c = if u == a || u + 1 == b {
+                        [255, 1, 128][next(3) as usize]
+                    } else {
+                        [0, 255, 1, 128, 254][next(5) as usize]
+                    };
+                }
+                for simd in simds {
+                    let mut want = vec![u16::MAX; n];
+                    mark_lines(&ids, &cov, &mut want, ground, simd);
+                    let mut rid = vec![u16::MAX; n];
+                    let got = marked_row(&ids, &cov, (a, b), &mut rid, ground, simd);
+                    assert_eq!(got, &want[..], "{n} pixels, span {a}..{b}, {simd:?}");
                 }
             }
         }
