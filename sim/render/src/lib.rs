@@ -1135,22 +1135,21 @@ fn marked_row<'a>(
 
 /// The end of the run of equal ids that starts at `u0 < ids.len()`: sixteen ids at a time
 /// while they all match (with `simd`, one vector compare whose lanes' mismatches, as a bit
-/// mask, give the first that differs), then one at a time.
+/// mask, give the first that differs), then, with `simd` in a row of sixteen ids or more,
+/// the row's last sixteen in one compare (the ids before the ones left unread taken as
+/// equal), else one at a time.
 #[inline(always)]
 fn run_end(ids: &[u16], u0: usize, simd: Option<row::Simd>) -> usize {
     let id = ids[u0];
     let mut u1 = u0 + 1;
-    while let Some(c) = ids.get(u1..u1 + 16) {
+    for c in ids[u1..].as_chunks::<16>().0 {
         match simd {
             #[cfg(target_arch = "x86_64")]
             Some(simd) => {
-                let Ok(c) = <&[u16; 16]>::try_from(c) else {
-                    break;
-                };
                 let (avx, avx2) = (simd.avx, simd.avx2);
                 let same =
                     avx2._mm256_cmpeq_epi16(pulp::cast(*c), avx._mm256_set1_epi16(id as i16));
-                // two bits per id, set where it equals the run's
+                // two bits per id, set where it differs from the run's
                 let differ = !(avx2._mm256_movemask_epi8(same) as u32);
                 if differ != 0 {
                     return u1 + differ.trailing_zeros() as usize / 2;
@@ -1165,6 +1164,24 @@ fn run_end(ids: &[u16], u0: usize, simd: Option<row::Simd>) -> usize {
             }
         }
         u1 += 16;
+    }
+    // fewer than sixteen ids left (or a mismatch among the sixteen without simd)
+    #[cfg(target_arch = "x86_64")]
+    if let (Some(simd), Some(start)) = (simd, ids.len().checked_sub(16))
+        && u1 < ids.len()
+        && let Ok(c) = <&[u16; 16]>::try_from(&ids[start..])
+    {
+        let (avx, avx2) = (simd.avx, simd.avx2);
+        let same = avx2._mm256_cmpeq_epi16(pulp::cast(*c), avx._mm256_set1_epi16(id as i16));
+        // two bits per id, set where it differs from the run's, cleared before u1
+        // (start ≤ u1 < start + 16)
+        let before = 2 * (u1 - start).min(15) as u32;
+        let differ = !(avx2._mm256_movemask_epi8(same) as u32) & (u32::MAX << before);
+        return if differ != 0 {
+            start + differ.trailing_zeros() as usize / 2
+        } else {
+            ids.len()
+        };
     }
     u1 + ids[u1..].iter().take_while(|&&x| x == id).count()
 }
