@@ -934,15 +934,20 @@ impl Renderer {
                 && kernel.as_ref().is_some_and(|k| {
                     k.taps() <= KERNEL_TAPS_PER_PIXEL || self.runs.iter().all(|r| r.2.is_some())
                 });
+            // with the vector unit, the fixed-kernel blur toned in the same pass below
+            // (light::blur_tone: the bits of the two passes)
+            let fused = by_kernel && w >= 8 && simd.is_some();
             if let (true, Some(kern)) = (by_kernel, &kernel) {
                 blurred_runs(&self.runs, kern, w, &mut self.bruns);
-                let [r, g, b] = &mut self.lrow;
-                let [dr, dg, db] = &mut self.brow;
-                let (rows, dst) = (
-                    [&mut r[..], &mut g[..], &mut b[..]],
-                    [&mut dr[..], &mut dg[..], &mut db[..]],
-                );
-                light::blur_pieces(kern, rows, w, &self.bruns, dst, simd);
+                if !fused {
+                    let [r, g, b] = &mut self.lrow;
+                    let [dr, dg, db] = &mut self.brow;
+                    let (rows, dst) = (
+                        [&mut r[..], &mut g[..], &mut b[..]],
+                        [&mut dr[..], &mut dg[..], &mut db[..]],
+                    );
+                    light::blur_pieces(kern, rows, w, &self.bruns, dst, simd);
+                }
             } else if blurred {
                 let [r, g, b] = &self.lrow;
                 let row = OFF..OFF + w;
@@ -956,18 +961,29 @@ impl Renderer {
                 std::array::from_fn(|ch| &self.gauss[off + ch * w..off + (ch + 1) * w]);
             let [gr, gg, gb] = &mut self.grow;
             let grows = [&mut gr[..], &mut gg[..], &mut gb[..]];
-            let [br, bg, bb] = &self.brow;
-            let [lr, lg, lb] = &self.lrow;
-            let row = OFF..OFF + w;
-            let (s, runs) = match (blurred, by_kernel) {
-                (true, false) => ([&br[..w], &bg[..w], &bb[..w]], None),
-                (true, true) => ([&br[..w], &bg[..w], &bb[..w]], Some(&self.bruns[..])),
-                (false, _) => (
-                    [&lr[row.clone()], &lg[row.clone()], &lb[row]],
-                    Some(&self.runs[..]),
-                ),
-            };
-            row::tone_rows(s, noise, &self.tone, grows, runs, simd);
+            match (simd, &kernel) {
+                #[cfg(target_arch = "x86_64")]
+                (Some(simd), Some(kern)) if fused => {
+                    let [r, g, b] = &mut self.lrow;
+                    let rows = [&mut r[..], &mut g[..], &mut b[..]];
+                    let tone = &self.tone;
+                    light::blur_tone(kern, rows, w, &self.bruns, noise, tone, grows, simd);
+                }
+                _ => {
+                    let [br, bg, bb] = &self.brow;
+                    let [lr, lg, lb] = &self.lrow;
+                    let row = OFF..OFF + w;
+                    let (s, runs) = match (blurred, by_kernel) {
+                        (true, false) => ([&br[..w], &bg[..w], &bb[..w]], None),
+                        (true, true) => ([&br[..w], &bg[..w], &bb[..w]], Some(&self.bruns[..])),
+                        (false, _) => (
+                            [&lr[row.clone()], &lg[row.clone()], &lb[row]],
+                            Some(&self.runs[..]),
+                        ),
+                    };
+                    row::tone_rows(s, noise, &self.tone, grows, runs, simd);
+                }
+            }
             let out_row = &mut out[v * w * 3..(v + 1) * w * 3];
             let [gr, gg, gb] = &self.grow;
             row::convert_row(cs, gr, gg, gb, &mut self.packed, out_row, simd);

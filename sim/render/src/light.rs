@@ -385,20 +385,13 @@ impl BoxKernel {
         runs: &[crate::row::Run],
         dst: [&mut [f32]; 3],
     ) {
-        let [r, g, bl] = ext;
         let [dr, dg, db] = dst;
-        let need = Self::ROW_OFFSET + n + Self::ROW_TAIL;
-        let left = self.lo.unsigned_abs();
-        if n == 0
-            || left > Self::ROW_OFFSET
-            || [r.len(), g.len(), bl.len()].into_iter().any(|l| l < need)
-            || [dr.len(), dg.len(), db.len()].into_iter().any(|l| l < n)
-        {
+        if [dr.len(), dg.len(), db.len()].into_iter().any(|l| l < n) {
             return;
         }
-        // pixel x's first tap at x in these
-        let s0 = Self::ROW_OFFSET - left;
-        let ext = [&r[s0..need], &g[s0..need], &bl[s0..need]];
+        let Some(ext) = self.taps_from(ext, n) else {
+            return;
+        };
         let dst = [&mut dr[..n], &mut dg[..n], &mut db[..n]];
         if n < 8 {
             let wts = &self.weights[..self.taps().min(MAX_TAPS)];
@@ -418,6 +411,35 @@ impl BoxKernel {
             }
             return;
         }
+        self.apply_groups(ext, n, runs, &mut Store(dst));
+    }
+
+    /// The rows of a row of `n` pixels extended at its edges ([`BoxKernel::extend_edges`])
+    /// from the first pixel's first tap on, up to the last one's last tap and the
+    /// buffers' tail (`None` where the buffers are too short for the layout).
+    #[inline(always)]
+    fn taps_from<'e>(&self, ext: [&'e [f32]; 3], n: usize) -> Option<[&'e [f32]; 3]> {
+        let need = Self::ROW_OFFSET + n + Self::ROW_TAIL;
+        let left = self.lo.unsigned_abs();
+        if n == 0 || left > Self::ROW_OFFSET || ext.iter().any(|r| r.len() < need) {
+            return None;
+        }
+        // pixel x's first tap at x in these
+        let s0 = Self::ROW_OFFSET - left;
+        Some(ext.map(|r| &r[s0..need]))
+    }
+
+    /// The groups of eight pixels of [`BoxKernel::apply`] (`8 ≤ n`, `ext` from
+    /// [`BoxKernel::taps_from`]) over every run that is not constant, handed to `sink`;
+    /// the kernel's width dispatched on once for all the runs.
+    #[inline(always)]
+    fn apply_groups<G: GroupSink>(
+        &self,
+        ext: [&[f32]; 3],
+        n: usize,
+        runs: &[crate::row::Run],
+        sink: &mut G,
+    ) {
         // a kernel of up to 16 taps with its weights as constants of the loop (kept in
         // registers, the taps unrolled), a wider one with them read per group
         macro_rules! fixed {
@@ -426,14 +448,14 @@ impl BoxKernel {
                     $($t => {
                         let mut wts = [0.0f32; $t];
                         wts.copy_from_slice(&self.weights[..$t]);
-                        runs_of::<{ $t + 7 }>(&wts, ext, n, runs, dst)
+                        runs_of::<{ $t + 7 }, G>(&wts, ext, n, runs, sink)
                     })*
-                    t => runs_of::<{ MAX_TAPS + 7 }>(
+                    t => runs_of::<{ MAX_TAPS + 7 }, G>(
                         &self.weights[..t.min(MAX_TAPS)],
                         ext,
                         n,
                         runs,
-                        dst,
+                        sink,
                     ),
                 }
             };
@@ -442,20 +464,37 @@ impl BoxKernel {
     }
 }
 
+/// Where [`groups`] puts the blurred groups of eight pixels.
+trait GroupSink {
+    /// The `m ≥ 1` groups from pixel `x` on, blurred by the weights `wts` (`wts.len() + 7
+    /// ≤ W`) from the rows `ext` (from the first pixel's first tap on).
+    fn run<const W: usize>(&mut self, wts: &[f32], ext: [&[f32]; 3], x: usize, m: usize);
+}
+
+/// The blurred groups stored into three rows (of the row's length).
+struct Store<'a>([&'a mut [f32]; 3]);
+
+impl GroupSink for Store<'_> {
+    #[inline(always)]
+    fn run<const W: usize>(&mut self, wts: &[f32], ext: [&[f32]; 3], x: usize, m: usize) {
+        let [r, g, b] = &mut self.0;
+        run::<W>(wts, ext, x, m, [&mut **r, &mut **g, &mut **b]);
+    }
+}
+
 /// The runs of [`BoxKernel::apply`] that are not constant, each by [`groups`] (`8 ≤ n`).
 #[inline(always)]
-fn runs_of<const W: usize>(
+fn runs_of<const W: usize, G: GroupSink>(
     wts: &[f32],
     ext: [&[f32]; 3],
     n: usize,
     runs: &[crate::row::Run],
-    dst: [&mut [f32]; 3],
+    sink: &mut G,
 ) {
-    let [dr, dg, db] = dst;
     for &(a, b, constant) in runs {
         let b = b.min(n);
         if constant.is_none() && a < b {
-            groups::<W>(wts, ext, n, a, b, [&mut *dr, &mut *dg, &mut *db]);
+            groups::<W, G>(wts, ext, n, a, b, sink);
         }
     }
 }
@@ -540,19 +579,18 @@ fn group<const W: usize>(wts: &[f32], win: [&[f32; W]; 3]) -> [[f32; 8]; 3] {
 }
 
 /// The groups of eight pixels of [`BoxKernel::apply`] (`8 ≤ n`; `ext` the rows from the
-/// first pixel's first tap on, at least `n − 8 + W` long, `dst` `n` long) for the weights
-/// `wts` (`wts.len() + 7 ≤ W`): from `a` on in steps of eight while below `b`, each group
-/// moved back to end at `n` at the latest.
+/// first pixel's first tap on, at least `n − 8 + W` long) for the weights `wts`
+/// (`wts.len() + 7 ≤ W`), into `sink`: from `a` on in steps of eight while below `b`, each
+/// group moved back to end at `n` at the latest.
 #[inline(always)]
-fn groups<const W: usize>(
+fn groups<const W: usize, G: GroupSink>(
     wts: &[f32],
     ext: [&[f32]; 3],
     n: usize,
     a: usize,
     b: usize,
-    dst: [&mut [f32]; 3],
+    sink: &mut G,
 ) {
-    let [dr, dg, db] = dst;
     // the groups that fit before the row's end, then the one moved back to end there
     let m = if a + 8 <= n {
         (b - a).div_ceil(8).min((n - 8 - a) / 8 + 1)
@@ -560,10 +598,10 @@ fn groups<const W: usize>(
         0
     };
     if m > 0 {
-        run::<W>(wts, ext, a, m, [&mut *dr, &mut *dg, &mut *db]);
+        sink.run::<W>(wts, ext, a, m);
     }
     if a + 8 * m < b {
-        run::<W>(wts, ext, n - 8, 1, [dr, dg, db]);
+        sink.run::<W>(wts, ext, n - 8, 1);
     }
 }
 
@@ -592,6 +630,176 @@ fn run<const W: usize>(wts: &[f32], ext: [&[f32]; 3], x: usize, m: usize, dst: [
             return;
         };
         [*or, *og, *ob] = group(wts, [wr, wg, wb]);
+    }
+}
+
+/// The blurred groups toned (with noise) and stored into three gamma rows: the noise
+/// rows, the tone LUT and the gamma rows (each of the row's length at least).
+#[cfg(target_arch = "x86_64")]
+struct ToneSink<'a> {
+    noise: [&'a [f32]; 3],
+    tone: &'a ToneLut,
+    out: [&'a mut [f32]; 3],
+    simd: crate::row::Simd,
+}
+
+#[cfg(target_arch = "x86_64")]
+impl GroupSink for ToneSink<'_> {
+    /// [`run`]'s groups, each group's three channels of sums toned in registers
+    /// ([`crate::row::tone8`]) instead of stored and read back.
+    #[inline(always)]
+    fn run<const W: usize>(&mut self, wts: &[f32], ext: [&[f32]; 3], x: usize, m: usize) {
+        let (tone, simd) = (self.tone, self.simd);
+        let len = 8 * (m - 1) + W;
+        let [Some(r), Some(g), Some(bl)] = ext.map(|s| s.get(x..x + len)) else {
+            return;
+        };
+        let [Some(nr), Some(ng), Some(nb)] = self.noise.map(|s| s.get(x..x + 8 * m)) else {
+            return;
+        };
+        let [or, og, ob] = &mut self.out;
+        let (Some(or), Some(og), Some(ob)) = (
+            or.get_mut(x..x + 8 * m),
+            og.get_mut(x..x + 8 * m),
+            ob.get_mut(x..x + 8 * m),
+        ) else {
+            return;
+        };
+        let outs = or
+            .as_chunks_mut::<8>()
+            .0
+            .iter_mut()
+            .zip(og.as_chunks_mut::<8>().0)
+            .zip(ob.as_chunks_mut::<8>().0)
+            .zip(
+                nr.as_chunks::<8>()
+                    .0
+                    .iter()
+                    .zip(ng.as_chunks::<8>().0)
+                    .zip(nb.as_chunks::<8>().0),
+            );
+        for (j, (((or, og), ob), ((nr, ng), nb))) in outs.enumerate() {
+            let o = 8 * j;
+            let (Some(wr), Some(wg), Some(wb)) =
+                (window::<W>(r, o), window::<W>(g, o), window::<W>(bl, o))
+            else {
+                return;
+            };
+            let [sr, sg, sb] = group(wts, [wr, wg, wb]);
+            crate::row::tone8(simd, &sr, nr, tone, or);
+            crate::row::tone8(simd, &sg, ng, tone, og);
+            crate::row::tone8(simd, &sb, nb, tone, ob);
+        }
+    }
+}
+
+/// The blur of a row by `kern` and the tone mapping with noise of the blurred row in one
+/// pass, in a function of its own compiled for AVX2 ([`crate::row::isolated`]): for a row
+/// of `w ≥ 8` pixels the bits of [`blur_pieces`] into rows of signal, then
+/// [`crate::row::tone_runs`] of those over the same runs into `out`, without the rows of
+/// blurred signal. Every group of eight blurred pixels (the three channels' sums in
+/// registers) is toned at once, then every constant run by [`crate::row::tone_const`]
+/// over them: a group past its run's end tones the true blurred values there, as the
+/// separate passes' spans do, and every pixel ends up with its own run's value. For a row
+/// narrower than eight (or rows too short for [`blur_pieces`]' layout), only the constant
+/// runs are toned: the caller takes the separate passes there.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(super) fn blur_tone(
+    kern: &BoxKernel,
+    rows: [&mut [f32]; 3],
+    w: usize,
+    runs: &[crate::row::Run],
+    noise: [&[f32]; 3],
+    tone: &ToneLut,
+    out: [&mut [f32]; 3],
+    simd: crate::row::Simd,
+) {
+    crate::row::isolated(
+        simd,
+        BlurTone {
+            kern,
+            rows,
+            w,
+            runs,
+            noise,
+            tone,
+            out,
+            simd,
+        },
+    );
+}
+
+/// [`blur_tone`] as an operation for [`crate::row::isolated`].
+#[cfg(target_arch = "x86_64")]
+struct BlurTone<'a> {
+    kern: &'a BoxKernel,
+    rows: [&'a mut [f32]; 3],
+    w: usize,
+    runs: &'a [crate::row::Run],
+    noise: [&'a [f32]; 3],
+    tone: &'a ToneLut,
+    out: [&'a mut [f32]; 3],
+    simd: crate::row::Simd,
+}
+
+#[cfg(target_arch = "x86_64")]
+impl pulp::NullaryFnOnce for BlurTone<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn call(self) {
+        let BlurTone {
+            kern,
+            rows: [r, g, b],
+            w,
+            runs,
+            noise,
+            tone,
+            out,
+            simd,
+        } = self;
+        if !runs.iter().all(|r| r.2.is_some()) {
+            for row in [&mut *r, &mut *g, &mut *b] {
+                kern.extend_edges(row, w);
+            }
+            if let Some(ext) = kern.taps_from([&*r, &*g, &*b], w)
+                && w >= 8
+            {
+                let [o0, o1, o2] = out;
+                let mut sink = ToneSink {
+                    noise,
+                    tone,
+                    out: [&mut *o0, &mut *o1, &mut *o2],
+                    simd,
+                };
+                kern.apply_groups(ext, w, runs, &mut sink);
+                tone_constants(noise, tone, [o0, o1, o2], runs, simd);
+            }
+            return;
+        }
+        tone_constants(noise, tone, out, runs, simd);
+    }
+}
+
+/// The constant runs of `runs` toned with noise into the three gamma rows `out`
+/// ([`crate::row::tone_const`]).
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn tone_constants(
+    noise: [&[f32]; 3],
+    tone: &ToneLut,
+    out: [&mut [f32]; 3],
+    runs: &[crate::row::Run],
+    simd: crate::row::Simd,
+) {
+    for (ch, (noise, out)) in noise.into_iter().zip(out).enumerate() {
+        for &(a, b, constant) in runs {
+            if let (Some(k), Some(n), Some(o)) = (constant, noise.get(a..b), out.get_mut(a..b)) {
+                crate::row::tone_const(k[ch], n, tone, o, Some(simd));
+            }
+        }
     }
 }
 
@@ -813,6 +1021,114 @@ mod tests {
                                 );
                             }
                         }
+                    }
+                }
+            }
+        }
+    }
+
+    /// The blur toned in the same pass (where the CPU has AVX2) gives every pixel of
+    /// every channel the bits of the separate passes without the vector unit (the blur
+    /// into rows of signal, then the tone mapping with noise of those over the same
+    /// runs), for rows of random runs (constant ones and blurred ones, as
+    /// `blurred_runs` makes them), narrow and wide kernels, slow ramps and jumps.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn the_blur_toned_in_one_pass_equals_the_two_passes() {
+        let Some(simd) = pulp::x86::V3::try_new() else {
+            eprintln!("no AVX2 on this CPU: nothing to compare");
+            return;
+        };
+        let mut tone = ToneLut::new();
+        tone_lut(&mut tone, 0.01, 0.004, 1.0);
+        let mut state = 0x70_4E5B_u64;
+        let mut next = |n: usize| {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1);
+            (state >> 33) as usize % n.max(1)
+        };
+        for (n, w) in [
+            (208, 3.84),
+            (208, 0.7),
+            (64, 9.3),
+            (61, 17.5),
+            (50, 40.0),
+            (8, 2.2),
+        ] {
+            let kern = BoxKernel::new(w).expect("few taps");
+            for round in 0..16 {
+                let src: [Vec<f32>; 3] = std::array::from_fn(|ch| {
+                    if round % 2 == 0 {
+                        row(n, 3 + ch as u32)
+                    } else {
+                        (0..n).map(|_| next(1000) as f32 / 800.0 - 0.1).collect()
+                    }
+                });
+                let noise: [Vec<f32>; 3] = std::array::from_fn(|_| {
+                    (0..n).map(|_| next(600) as f32 / 100.0 - 3.0).collect()
+                });
+                let mut runs: Vec<crate::row::Run> = Vec::new();
+                let mut a = 0;
+                while a < n {
+                    let b = (a + 1 + next([4, 12, 40][round % 3])).min(n);
+                    let constant =
+                        (next(3) == 0).then(|| [0.3, 0.5, 0.01].map(|k| k * (1 + next(3)) as f32));
+                    runs.push((a, b, constant));
+                    a = b;
+                }
+                let fresh = |src: &[Vec<f32>; 3]| -> [Vec<f32>; 3] {
+                    std::array::from_fn(|ch| {
+                        let mut r = vec![f32::NAN; BoxKernel::ROW_OFFSET + n + BoxKernel::ROW_TAIL];
+                        r[BoxKernel::ROW_OFFSET..BoxKernel::ROW_OFFSET + n]
+                            .copy_from_slice(&src[ch]);
+                        r
+                    })
+                };
+                // the two passes, portable
+                let mut rows = fresh(&src);
+                let mut blurred: [Vec<f32>; 3] = std::array::from_fn(|_| vec![f32::NAN; n]);
+                {
+                    let [r0, r1, r2] = &mut rows;
+                    let [b0, b1, b2] = &mut blurred;
+                    blur_pieces(
+                        &kern,
+                        [&mut r0[..], &mut r1[..], &mut r2[..]],
+                        n,
+                        &runs,
+                        [&mut b0[..], &mut b1[..], &mut b2[..]],
+                        None,
+                    );
+                }
+                let mut want: [Vec<f32>; 3] = std::array::from_fn(|_| vec![f32::NAN; n]);
+                for (ch, want) in want.iter_mut().enumerate() {
+                    let (s, noise) = (&blurred[ch], &noise[ch]);
+                    crate::row::tone_runs(s, noise, &tone, want, &runs, ch, None);
+                }
+                // one pass
+                let mut rows = fresh(&src);
+                let mut got: [Vec<f32>; 3] = std::array::from_fn(|_| vec![f32::NAN; n]);
+                {
+                    let [r0, r1, r2] = &mut rows;
+                    let [g0, g1, g2] = &mut got;
+                    blur_tone(
+                        &kern,
+                        [&mut r0[..], &mut r1[..], &mut r2[..]],
+                        n,
+                        &runs,
+                        [&noise[0], &noise[1], &noise[2]],
+                        &tone,
+                        [&mut g0[..], &mut g1[..], &mut g2[..]],
+                        simd,
+                    );
+                }
+                for (ch, (got, want)) in got.iter().zip(&want).enumerate() {
+                    for (x, (g, v)) in got.iter().zip(want).enumerate() {
+                        assert_eq!(
+                            g.to_bits(),
+                            v.to_bits(),
+                            "n {n} w {w} round {round} x {x} ch {ch}"
+                        );
                     }
                 }
             }

@@ -489,7 +489,6 @@ fn lut_scalar(idx: &[u32; 8], tone: &light::ToneLut) -> ([f32; 8], [f32; 8]) {
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
 fn tone_chunk(simd: Simd, s8: &[f32], n8: &[f32], tone: &light::ToneLut, o8: &mut [f32]) {
-    use core::arch::x86_64::{__m256, __m256i};
     let (Ok(s8), Ok(n8), Ok(o8)) = (
         <&[f32; 8]>::try_from(s8),
         <&[f32; 8]>::try_from(n8),
@@ -497,6 +496,20 @@ fn tone_chunk(simd: Simd, s8: &[f32], n8: &[f32], tone: &light::ToneLut, o8: &mu
     ) else {
         return;
     };
+    tone8(simd, s8, n8, tone, o8);
+}
+
+/// [`tone_chunk`] of eight pixels as arrays.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+pub(crate) fn tone8(
+    simd: Simd,
+    s8: &[f32; 8],
+    n8: &[f32; 8],
+    tone: &light::ToneLut,
+    o8: &mut [f32; 8],
+) {
+    use core::arch::x86_64::{__m256, __m256i};
     let (avx, avx2) = (simd.avx, simd.avx2);
     let s: __m256 = pulp::cast(*s8);
     let s = avx._mm256_max_ps(s, avx._mm256_set1_ps(light::LUT_FLOOR));
