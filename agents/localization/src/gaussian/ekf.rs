@@ -32,6 +32,8 @@ type Candidate = (f64, [f64; 2], [[f64; 3]; 2], M2);
 ///   innovation and unit variance, algebraically the scalar range update), so the
 ///   heading is corrected only through its correlation with the position; the gate is
 ///   still `gate_chi2` (now on the 1-DOF d², so looser than its 2-DOF meaning).
+/// * **On the carpet**: a predict or an update that takes the mean off the carpet puts it
+///   back on the carpet's edge (x, y clamped; heading and P kept: [`super::Carpet`]).
 /// * A single hypothesis: after a kidnap every percept fails the gate and the filter
 ///   keeps dead-reckoning; it does not recover by itself (methods §3.7).
 /// * **Penalties**: when the robot is told it is unpenalized (`RobotView::game_state`
@@ -67,6 +69,8 @@ pub(crate) struct Ekf {
     noise: MotionNoise,
     gate: f64,
     bounds: VarBounds,
+    /// The carpet the mean is kept on ([`super::Carpet`]).
+    carpet: super::Carpet,
     x: Pose2,
     p: M3,
     accept: f64,
@@ -130,6 +134,7 @@ impl Ekf {
             noise: MotionNoise::from_params(prm)?,
             gate: gate_param(prm)?,
             bounds,
+            carpet: super::Carpet::of(ctx),
             x: x0,
             p: p0,
             accept: 1.0,
@@ -160,7 +165,7 @@ impl Ekf {
             [0.0, 0.0, 1.0],
         ];
         let q = self.noise.field_noise(x.theta, u);
-        *x = x.compose(u);
+        *x = self.carpet.keep(x.compose(u));
         *p = make_pd3(&add3(&sandwich3(&f, p), &q), &self.bounds);
     }
 
@@ -354,7 +359,11 @@ impl Ekf {
                     *v = k[a][0] * r[0][0] * k[b][0] + k[a][1] * r[1][1] * k[b][1];
                 }
             }
-            self.x = Pose2::new(self.x.x + dx[0], self.x.y + dx[1], self.x.theta + dx[2]);
+            self.x = self.carpet.keep(Pose2::new(
+                self.x.x + dx[0],
+                self.x.y + dx[1],
+                self.x.theta + dx[2],
+            ));
             self.p = make_pd3(&add3(&sandwich3(&ikh, &self.p), &krk), &self.bounds);
             accepted += 1;
         }

@@ -33,6 +33,35 @@ pub(crate) const REGISTRATIONS: &[Registration] = &[
     ),
 ];
 
+/// The carpet a filter's state is kept on. The robot knows it stands on the carpet, whose
+/// walls it cannot pass: a mean that a step or an update takes off it is put back on its
+/// edge (x and y clamped to the carpet's half extents, heading and covariance kept). This
+/// is the estimate projection of D. Simon's survey of state-constrained Kalman filtering
+/// (IET Control Theory & Applications, 2010) with the identity as its weight, and what
+/// B-Human-style self-locators do when they clip or prune a hypothesis off the carpet.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Carpet {
+    hx: f64,
+    hy: f64,
+}
+
+impl Carpet {
+    /// The carpet of the robot's field.
+    pub fn of(ctx: &crate::RobotSetup<'_>) -> Carpet {
+        let h = ctx.field.carpet_half_extent();
+        Carpet { hx: h.x, hy: h.y }
+    }
+
+    /// `x` with its position clamped onto the carpet (a NaN stays NaN).
+    pub fn keep(&self, x: Pose2) -> Pose2 {
+        Pose2 {
+            x: x.x.clamp(-self.hx, self.hx),
+            y: x.y.clamp(-self.hy, self.hy),
+            ..x
+        }
+    }
+}
+
 /// The bounds every covariance of this family is clamped into: σ of x and y in
 /// [1 mm, 20 m], σ of θ in [0.01°, 2π].
 pub(crate) fn bounds() -> VarBounds {

@@ -44,6 +44,9 @@ struct Hyp {
 ///   when d² ≤ `gate_chi2`. With `sensor_model = "range-only"` the bearing row is
 ///   dropped (zero innovation and spread, unit variance: the scalar range update, and
 ///   ℓ the 1-D density ratio). P is symmetrised and clamped (as in `ekf`) after every step.
+/// * **On the carpet**: a predict or an update that takes a hypothesis' mean off the
+///   carpet puts it back on the carpet's edge (x, y clamped; heading and P kept:
+///   [`super::Carpet`]).
 /// * **Merging**: two hypotheses within `merge_distance_m` and `merge_angle_deg` are
 ///   merged into the heavier one (weights added) and the freed slot is re-seeded at the
 ///   next spread pose (cycling) with the floor weight.
@@ -72,6 +75,8 @@ pub(crate) struct UkfMht {
     noise: MotionNoise,
     bounds: VarBounds,
     gate: f64,
+    /// The carpet every hypothesis' mean is kept on ([`super::Carpet`]).
+    carpet: super::Carpet,
     kappa: f64,
     weight_floor: f64,
     reset_distance: f64,
@@ -171,6 +176,7 @@ impl UkfMht {
             noise: MotionNoise::from_params(prm)?,
             bounds,
             gate: gate_param(prm)?,
+            carpet: super::Carpet::of(ctx),
             kappa: prm.real(Real::new(
                 "ukf_kappa",
                 1.0,
@@ -402,7 +408,9 @@ impl UkfMht {
                     }
                 }
                 let hk = &mut self.hyps[k];
-                hk.x = Pose2::new(h.x.x + dx[0], h.x.y + dx[1], h.x.theta + dx[2]);
+                hk.x =
+                    self.carpet
+                        .keep(Pose2::new(h.x.x + dx[0], h.x.y + dx[1], h.x.theta + dx[2]));
                 hk.p = make_pd3(&p, &self.bounds);
             }
         }
@@ -543,7 +551,7 @@ impl Localizer for UkfMht {
             let (mean, p) = Self::moments(&pts, w0, wi);
             let q = self.noise.field_noise(mean.theta, u);
             let hk = &mut self.hyps[k];
-            hk.x = mean;
+            hk.x = self.carpet.keep(mean);
             hk.p = make_pd3(&add3(&p, &q), &self.bounds);
         }
     }

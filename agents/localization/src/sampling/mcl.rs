@@ -41,7 +41,8 @@ struct Stability {
 ///
 /// **Every step.** Predict: each particle moves by the odometry step perturbed by
 /// Gaussian noise of the shared motion-noise model (the `sigma_*` keys of
-/// [`field::MotionNoise`], with this family's defaults). Update (frames
+/// [`field::MotionNoise`], with this family's defaults); a particle the step takes off
+/// the carpet is put back on its edge (the robot cannot pass the walls). Update (frames
 /// with landmark percepts only): `wᵢ ← wᵢ·p(z|xᵢ)` with the shared sensor model (product
 /// over percepts), normalised (all-zero → uniform); low-variance (systematic) resampling
 /// when the effective sample size `1/Σwᵢ²` falls below `resample_ess`·N. Estimate: the

@@ -546,7 +546,11 @@ impl Cloud {
     }
 
     /// Moves every particle by the odometry step with sampled noise: the step's normals
-    /// are drawn as three columns (x for every particle, then y, then θ).
+    /// are drawn as three columns (x for every particle, then y, then θ). A particle
+    /// that the step takes off the carpet is put back on its edge (x and y clamped to the
+    /// carpet's half extents): the robot knows it stands on the carpet, whose walls it
+    /// cannot pass (the map prior p(x | m) of the motion model, applied as B-Human's and
+    /// GT07's sample sets are clipped to the carpet).
     pub fn predict(&mut self, odo: &Pose2) {
         if !odo.is_finite() {
             return;
@@ -582,6 +586,11 @@ impl Cloud {
                 }
             }
         }
+        let (hx, hy) = (self.hx, self.hy);
+        vectorized(
+            #[inline(always)]
+            || clamp_columns(p, hx, hy),
+        );
     }
 
     /// Weights the particles by the frame's percepts: `wᵢ ← wᵢ·p(z|xᵢ)`, normalised (all
@@ -966,6 +975,19 @@ fn move_columns(
         slow |= not_below(nth.abs(), SMALL_TURN) | !(th > -PI && th <= PI);
     }
     slow
+}
+
+/// Puts every particle back on the carpet of half extents `hx`, `hy` (x and y clamped;
+/// a NaN stays NaN). The end of [`Cloud::predict`].
+#[inline(always)]
+fn clamp_columns(p: &mut Particles, hx: f64, hy: f64) {
+    let n = p.len();
+    for x in &mut p.x[..n] {
+        *x = x.clamp(-hx, hx);
+    }
+    for y in &mut p.y[..n] {
+        *y = y.clamp(-hy, hy);
+    }
 }
 
 /// `angle_diff` for two angles already in `(−π, π]` (one conditional wrap, no `fmod`).
