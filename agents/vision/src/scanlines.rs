@@ -12,13 +12,23 @@
 //!   of the distance the run would have as a whole goal, is a band on its pole — a
 //!   goal stands on the carpet, with at most the goal line between): the
 //!   leftmost and rightmost scan columns with a run of at least `min_run` pixels are the
-//!   goal's ends (side walls at the goal line); each end's ground point (bottom projected
-//!   to the ground when it is visible above carpet or a line, possibly past up to
-//!   `max_gap` unclassified rows — a distant line too thin to be classified — else from
-//!   the run's length and the goal's height) and their midpoint is the goal centre —
-//!   unless the two points lie farther apart than a goal's outline diagonal plus an
+//!   goal's ends. The goal is reported at its goal line's centre (the landmark), the
+//!   midpoint of its two **front corners** (the side walls' front faces): each end is
+//!   followed pixel by pixel along its run's middle row to the outline's outermost
+//!   column, and from there towards the outline's middle while the foot (the goal's
+//!   pixels followed down, then carpet or a line right below, possibly past up to
+//!   `max_gap` unclassified rows — a distant line too thin to be classified) goes on
+//!   down the image; where it rises, the corner is passed. The outline's end is a front
+//!   corner where the camera is between the side walls' outer faces, the near side
+//!   wall's back corner (the goal's depth behind the goal line) where it is beyond one,
+//!   whose outer face then runs down to the front corner; an end scan column lies up to
+//!   a step inside the outline, where a distant goal shows its back wall through the
+//!   mouth. When a side has no foot in view: each end column's ground point (bottom
+//!   projected to the ground as above, else from the run's length and the goal's
+//!   height) and their midpoint. Either way, when the two points lie farther apart
+//!   than a goal's outline diagonal plus an
 //!   eighth of their summed ranges (an end that is a sliver of a side wall, ranged from
-//!   its length as if it were the whole goal's height), when the longest run stands for
+//!   its length as if it were the whole goal's height), the longest run stands for
 //!   the goal. A goal cut by the image border
 //!   is reported from its longest run with half the quality. The goal's colour tells own
 //!   from opponent (`field.own_goal_material` / `opp_goal_material`).
@@ -639,13 +649,16 @@ impl Scanlines {
             );
             let cut = l.u < p.step || r.u + p.step >= w;
             let goal_point = |s: Seen| self.goal_point(seg, camera, cam, s);
-            // the ends' midpoint, unless the ends lie farther apart than one goal can
+            // the front corners' midpoint (the goal line's centre), else the end columns'
+            // midpoint, unless the ends lie farther apart than one goal can
             // (with a quarter of their mean range for ranging error): an end column whose
             // run is a sliver of the goal (a side wall's foot, no carpet right under it)
             // is ranged from its length as if it were the whole goal's height, many
             // metres too far; the longest run then stands for the goal
             let point = if cut || track.columns < 2 {
                 goal_point(longest)
+            } else if let Some(pt) = self.goal_from_corners(seg, camera, l, r) {
+                Some(pt)
             } else {
                 match (goal_point(l), goal_point(r)) {
                     (Some(a), Some(b))
@@ -752,6 +765,112 @@ impl Scanlines {
             }
         }
         point_from_run(camera, cam, s, self.goal_height_m, 0.0, h).map(|x| x.0)
+    }
+
+    /// The goal-line centre of a box goal (robot frame) from its two front corners, `l`
+    /// and `r` the leftmost and rightmost scan columns' runs. The goal is open at the
+    /// front: its side walls run back from the goal line to the back wall, and the
+    /// landmark is the goal line's centre, between the side walls' front faces. An end
+    /// scan column lies up to a step inside the goal's outline, where it may see a side
+    /// wall's face or, through the mouth, the back wall, whose feet are up to the goal's
+    /// depth behind the goal line; and where the camera is beyond a side wall's outer
+    /// face, the outline's end on that side is the wall's back corner. Seen from the
+    /// field, each front corner is the nearest point of the goal on its side (a side
+    /// wall's outer face recedes from it, its inner face and the back wall lie behind
+    /// it): so each end is followed pixel by pixel along its run's middle row to the
+    /// outline's outermost column, and from there inwards to the outline's middle, the
+    /// column whose foot is lowest in the image (the outermost on ties) is the front
+    /// corner. `None` when a side has no column with a foot on the carpet (or a line) in
+    /// view, or the two corners lie farther apart than the goal's outline diagonal (with
+    /// an eighth of their summed ranges for ranging error).
+    fn goal_from_corners(
+        &self,
+        seg: &Segmenter,
+        camera: &CameraModel,
+        l: Seen,
+        r: Seen,
+    ) -> Option<DVec2> {
+        let (ul, vl) = self.outline_end(seg, l, -1)?;
+        let (ur, vr) = self.outline_end(seg, r, 1)?;
+        if ur < ul {
+            return None;
+        }
+        let mid = (ul + ur) / 2;
+        let class = l.run.class;
+        let corner = |cols: &mut dyn Iterator<Item = usize>, v: usize| -> Option<DVec2> {
+            let mut best: Option<(usize, usize)> = None;
+            for u in cols {
+                let Some(below) = self.foot_in_column(seg, class, u, v) else {
+                    continue;
+                };
+                match best {
+                    // the foot rises: past the corner
+                    Some(b) if below < b.1 => break,
+                    Some(b) if below == b.1 => {}
+                    _ => best = Some((u, below)),
+                }
+            }
+            let (u, below) = best?;
+            camera.pixel_to_ground(DVec2::new(u as f64 + 0.5, below as f64))
+        };
+        let a = corner(&mut (ul..=mid), vl)?;
+        let b = corner(&mut (mid..=ur).rev(), vr)?;
+        if (a - b).length() > self.goal_span_m + 0.125 * (a.length() + b.length()) {
+            return None;
+        }
+        Some((a + b) / 2.0)
+    }
+
+    /// The outermost column of a box goal's outline at one end, and the row it was found
+    /// on: from the middle row of the end scan column's run `s`, the goal's pixels
+    /// followed outwards (`dir` −1: left, +1: right) to the last one of its class.
+    fn outline_end(&self, seg: &Segmenter, s: Seen, dir: isize) -> Option<(usize, usize)> {
+        let w = seg.width();
+        let class = s.run.class;
+        let v = (s.run.top + s.run.bottom) / 2;
+        if seg.class_at(s.u, v) != class {
+            return None;
+        }
+        let mut u = s.u;
+        loop {
+            let next = u as isize + dir;
+            if next < 0 || next >= w as isize || seg.class_at(next as usize, v) != class {
+                return Some((u, v));
+            }
+            u = next as usize;
+        }
+    }
+
+    /// The row below a goal's pixels of `class` in column `u` from row `v` down
+    /// (unclassified pixels bridged, as a run's gaps are), when carpet or a line is right
+    /// below it (past at most `max_gap` unclassified rows, as [`Self::goal_point`]);
+    /// `None` when row `v` is not of `class`, or something else is below.
+    fn foot_in_column(
+        &self,
+        seg: &Segmenter,
+        class: ColourClass,
+        u: usize,
+        v: usize,
+    ) -> Option<usize> {
+        let h = seg.height();
+        if seg.class_at(u, v) != class {
+            return None;
+        }
+        let gap = self.params.max_gap;
+        let (mut bottom, mut y) = (v, v + 1);
+        while y < h && y <= bottom + 1 + gap {
+            match seg.class_at(u, y) {
+                c if c == class => bottom = y,
+                ColourClass::None => {}
+                _ => break,
+            }
+            y += 1;
+        }
+        let below = bottom + 1;
+        let c = (below..h.min(below + 1 + gap))
+            .map(|y| seg.class_at(u, y))
+            .find(|&c| c != ColourClass::None)?;
+        matches!(c, ColourClass::Green | ColourClass::White).then_some(below)
     }
 
     /// Whether the goal-coloured run `s` stands on an upright (a beacon's pole, and its

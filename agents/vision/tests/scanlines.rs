@@ -116,6 +116,47 @@ fn fully_visible_goal_distance_within_tolerance_and_identified() {
     }
 }
 
+/// A box goal is open at the front and the landmark is its goal line's centre, between
+/// the side walls' front faces: ranged from the feet of its outline's ends it must not be
+/// reported behind the goal line (an end scan column inside the outline sees the back
+/// wall through the mouth, and from beyond a side wall the outline's end is that wall's
+/// back corner, both up to the goal's depth, 0.3 m, behind). From 32 poses 1–4.5 m in
+/// front of the goal, straight on and from beyond a side wall, head level, no blur: the
+/// mean signed range error within ±2 cm (it was +7.8 cm with the ends' feet taken as on
+/// the goal line) and every error within 10 cm (the foot's pixel at 4.5 m is 0.36 m of
+/// ground; it was 27 cm), the bearing within 0.03 rad (it was up to 0.083).
+#[test]
+fn box_goal_is_ranged_to_its_goal_line() {
+    let f = FieldMap::four_legged_2007();
+    let goal = f
+        .landmarks()
+        .into_iter()
+        .find(|l| l.name == "goal-opp")
+        .unwrap()
+        .position;
+    let mut errors = Vec::new();
+    for y in [0.0, 0.2, 0.6, 0.9] {
+        for d in [1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 4.0, 4.5] {
+            let at = DVec2::new(goal.x - d, y);
+            let pose = Pose2::new(at.x, at.y, libm::atan2(goal.y - at.y, goal.x - at.x));
+            let out = detect(&f, &pose, 1.0);
+            let g = goals(&out);
+            assert_eq!(g.len(), 1, "from {pose:?}: {:?}", out.items);
+            let (r, b) = truth(&pose, goal);
+            let e = g[0].range_m - r;
+            eprintln!(
+                "from y {y:.1}, {d:.1} m: range {:.3} vs {r:.3} m ({e:+.3})",
+                g[0].range_m
+            );
+            assert!(e.abs() < 0.10, "from {pose:?}: {} vs {r} m", g[0].range_m);
+            assert!(field::angle_diff(g[0].bearing_rad, b).abs() < 0.03);
+            errors.push(e);
+        }
+    }
+    let mean = errors.iter().sum::<f64>() / errors.len() as f64;
+    assert!(mean.abs() < 0.02, "mean signed range error {mean:+.3} m");
+}
+
 #[test]
 fn beacon_band_order_tells_left_from_right() {
     let f = FieldMap::four_legged_2007();
