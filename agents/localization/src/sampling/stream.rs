@@ -20,15 +20,14 @@
 //! wedge test's `exp` is [`crate::fastmath::exp_neg_half_bits`] (plain arithmetic,
 //! relative error below 5e-14) and the tail's `ln` is `libm::log` (`rand_distr` calls the
 //! platform's `exp` and `ln` there). The buffer holds ChaCha8's 32-bit output words
-//! (`ChaCha8Rng`'s words, the same on every machine). A normal's first try takes one word, a
+//! (`ChaCha8Rng`'s words, the same on every machine: the cipher is computed here, eight
+//! blocks side by side in AVX2 or AVX-512 registers where the CPU has them,
+//! [`chacha8_chunk`], and tested word for word against `rand_chacha`). A normal's first try takes one word, a
 //! uniform or an integer two (a 64-bit word, the first one low); the Ziggurat's rare paths
 //! take theirs straight from the generator (so that a run of the buffer can be tried in
 //! one pass first): a filter's draws are one reproducible sequence, same seed and same
 //! calls ⇒ same values.
 
-use rand::SeedableRng;
-use rand::rand_core::block::Generator;
-use rand_chacha::ChaCha8Core;
 use std::sync::OnceLock;
 
 /// 32-bit words per refill of the buffer.
@@ -76,17 +75,265 @@ pub(crate) fn zig() -> &'static Zig {
     })
 }
 
-/// ChaCha8's output blocks: 64 words (four ChaCha blocks) per call of the core.
-const CORE_WORDS: usize = 64;
+/// ChaCha's constant row ("expand 32-byte k").
+const SIGMA: [u32; 4] = [0x6170_7865, 0x3320_646e, 0x7962_2d32, 0x6b20_6574];
 
-/// The ChaCha8 word sequence (`rand_chacha::ChaCha8Rng`'s, word for word: its core, and
-/// the core's last output with the count of its words used, as `rand_core`'s `BlockRng`
-/// keeps them), read either a word at a time or 512 words at once into the stream's
-/// buffer, where the core writes its whole outputs in place (`ChaCha8Rng::fill_bytes`
-/// copied every word through its own output buffer).
+/// ChaCha blocks (16 words each) per keystream chunk: eight, one per lane of a 256-bit
+/// vector of 32-bit words.
+const CHUNK_BLOCKS: usize = 8;
+
+/// Words per keystream chunk.
+const CORE_WORDS: usize = 16 * CHUNK_BLOCKS;
+
+/// The ChaCha8 keystream (ChaCha with eight rounds, a 64-bit block counter in words 12 and
+/// 13 and the nonce words 14 and 15 zero: `rand_chacha::ChaCha8Rng`'s cipher, its stream
+/// 0) of the [`CHUNK_BLOCKS`] blocks from block `pos`, block after block: the words
+/// `16·pos …` of `ChaCha8Rng`'s sequence for the seed `key` (its 32 bytes as
+/// little-endian words). With AVX2 the eight blocks run side by side, one per vector lane
+/// ([`chacha8_lanes`]; with AVX-512 its rotations are single instructions), else one at a
+/// time ([`chacha8_block`]): the same wrapping additions, XORs and rotations, so the same
+/// words.
+fn chacha8_chunk(key: &[u32; 8], pos: u64, out: &mut [u32; CORE_WORDS]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use crate::fastmath::{Level, widest_level};
+        let widest = widest_level();
+        if widest >= Level::V4
+            && let Some(simd) = pulp::x86::V4::try_new()
+        {
+            return simd.vectorize(
+                #[inline(always)]
+                || chacha8_lanes(*simd, RotAvx512(simd), key, pos, out),
+            );
+        }
+        if widest >= Level::V3
+            && let Some(simd) = pulp::x86::V3::try_new()
+        {
+            return simd.vectorize(
+                #[inline(always)]
+                || chacha8_lanes(simd, RotAvx2::new(simd), key, pos, out),
+            );
+        }
+    }
+    for (b, block) in out.as_chunks_mut::<16>().0.iter_mut().enumerate() {
+        chacha8_block(key, pos.wrapping_add(b as u64), block);
+    }
+}
+
+/// ChaCha's quarter round on the words `a`, `b`, `c`, `d` of `x`.
+#[inline(always)]
+fn quarter_round(x: &mut [u32; 16], a: usize, b: usize, c: usize, d: usize) {
+    x[a] = x[a].wrapping_add(x[b]);
+    x[d] = (x[d] ^ x[a]).rotate_left(16);
+    x[c] = x[c].wrapping_add(x[d]);
+    x[b] = (x[b] ^ x[c]).rotate_left(12);
+    x[a] = x[a].wrapping_add(x[b]);
+    x[d] = (x[d] ^ x[a]).rotate_left(8);
+    x[c] = x[c].wrapping_add(x[d]);
+    x[b] = (x[b] ^ x[c]).rotate_left(7);
+}
+
+/// One ChaCha8 block, block `pos` (the portable form of [`chacha8_chunk`]).
+#[inline(always)]
+fn chacha8_block(key: &[u32; 8], pos: u64, out: &mut [u32; 16]) {
+    let mut init = [0u32; 16];
+    init[..4].copy_from_slice(&SIGMA);
+    init[4..12].copy_from_slice(key);
+    init[12] = pos as u32;
+    init[13] = (pos >> 32) as u32;
+    let mut x = init;
+    for _ in 0..4 {
+        quarter_round(&mut x, 0, 4, 8, 12);
+        quarter_round(&mut x, 1, 5, 9, 13);
+        quarter_round(&mut x, 2, 6, 10, 14);
+        quarter_round(&mut x, 3, 7, 11, 15);
+        quarter_round(&mut x, 0, 5, 10, 15);
+        quarter_round(&mut x, 1, 6, 11, 12);
+        quarter_round(&mut x, 2, 7, 8, 13);
+        quarter_round(&mut x, 3, 4, 9, 14);
+    }
+    for (o, (&v, &i)) in out.iter_mut().zip(x.iter().zip(&init)) {
+        *o = v.wrapping_add(i);
+    }
+}
+
+/// The four rotations of ChaCha's quarter round on eight 32-bit lanes.
+#[cfg(target_arch = "x86_64")]
+trait Rotations: Copy {
+    fn r16(self, x: core::arch::x86_64::__m256i) -> core::arch::x86_64::__m256i;
+    fn r12(self, x: core::arch::x86_64::__m256i) -> core::arch::x86_64::__m256i;
+    fn r8(self, x: core::arch::x86_64::__m256i) -> core::arch::x86_64::__m256i;
+    fn r7(self, x: core::arch::x86_64::__m256i) -> core::arch::x86_64::__m256i;
+}
+
+/// [`Rotations`] with AVX2: by 16 and 8 a byte shuffle, by 12 and 7 two shifts and an OR.
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy)]
+struct RotAvx2 {
+    simd: pulp::x86::V3,
+    by16: core::arch::x86_64::__m256i,
+    by8: core::arch::x86_64::__m256i,
+}
+
+#[cfg(target_arch = "x86_64")]
+impl RotAvx2 {
+    #[inline(always)]
+    fn new(simd: pulp::x86::V3) -> RotAvx2 {
+        // the byte order of each 32-bit word rotated left by 16 and by 8 bits
+        let by16: [u8; 32] = std::array::from_fn(|i| (i & !3 | (i + 2) & 3) as u8);
+        let by8: [u8; 32] = std::array::from_fn(|i| (i & !3 | (i + 3) & 3) as u8);
+        RotAvx2 {
+            simd,
+            by16: pulp::cast(by16),
+            by8: pulp::cast(by8),
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Rotations for RotAvx2 {
+    #[inline(always)]
+    fn r16(self, x: core::arch::x86_64::__m256i) -> core::arch::x86_64::__m256i {
+        self.simd.avx2._mm256_shuffle_epi8(x, self.by16)
+    }
+    #[inline(always)]
+    fn r12(self, x: core::arch::x86_64::__m256i) -> core::arch::x86_64::__m256i {
+        let a = self.simd.avx2;
+        a._mm256_or_si256(a._mm256_slli_epi32::<12>(x), a._mm256_srli_epi32::<20>(x))
+    }
+    #[inline(always)]
+    fn r8(self, x: core::arch::x86_64::__m256i) -> core::arch::x86_64::__m256i {
+        self.simd.avx2._mm256_shuffle_epi8(x, self.by8)
+    }
+    #[inline(always)]
+    fn r7(self, x: core::arch::x86_64::__m256i) -> core::arch::x86_64::__m256i {
+        let a = self.simd.avx2;
+        a._mm256_or_si256(a._mm256_slli_epi32::<7>(x), a._mm256_srli_epi32::<25>(x))
+    }
+}
+
+/// [`Rotations`] with AVX-512 (VL): one rotate instruction each.
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy)]
+struct RotAvx512(pulp::x86::V4);
+
+#[cfg(target_arch = "x86_64")]
+impl Rotations for RotAvx512 {
+    #[inline(always)]
+    fn r16(self, x: core::arch::x86_64::__m256i) -> core::arch::x86_64::__m256i {
+        self.0.avx512f._mm256_rol_epi32::<16>(x)
+    }
+    #[inline(always)]
+    fn r12(self, x: core::arch::x86_64::__m256i) -> core::arch::x86_64::__m256i {
+        self.0.avx512f._mm256_rol_epi32::<12>(x)
+    }
+    #[inline(always)]
+    fn r8(self, x: core::arch::x86_64::__m256i) -> core::arch::x86_64::__m256i {
+        self.0.avx512f._mm256_rol_epi32::<8>(x)
+    }
+    #[inline(always)]
+    fn r7(self, x: core::arch::x86_64::__m256i) -> core::arch::x86_64::__m256i {
+        self.0.avx512f._mm256_rol_epi32::<7>(x)
+    }
+}
+
+/// [`chacha8_chunk`] with the eight blocks side by side: vector `j` holds word `j` of every
+/// block (block `b` in lane `b`), the rounds run on the sixteen vectors, and two 8 × 8
+/// transposes (unpacks of 32- and 64-bit words, then 128-bit halves) put each block's words
+/// back in order for the stores.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn chacha8_lanes(
+    simd: pulp::x86::V3,
+    rot: impl Rotations,
+    key: &[u32; 8],
+    pos: u64,
+    out: &mut [u32; CORE_WORDS],
+) {
+    let (avx, avx2) = (simd.avx, simd.avx2);
+    // the initial state, word j of every block in vector j (the counter per block)
+    let mut words = [0u32; 16];
+    words[..4].copy_from_slice(&SIGMA);
+    words[4..12].copy_from_slice(key);
+    let mut init = [avx._mm256_setzero_si256(); 16];
+    for (v, &w) in init.iter_mut().zip(&words) {
+        *v = pulp::cast([w; CHUNK_BLOCKS]);
+    }
+    let lo: [u32; CHUNK_BLOCKS] = std::array::from_fn(|b| pos.wrapping_add(b as u64) as u32);
+    let hi: [u32; CHUNK_BLOCKS] =
+        std::array::from_fn(|b| (pos.wrapping_add(b as u64) >> 32) as u32);
+    init[12] = pulp::cast(lo);
+    init[13] = pulp::cast(hi);
+    let mut x = init;
+    // (a macro, not a closure: a closure would not inherit the vector instructions)
+    macro_rules! qr {
+        ($a:literal, $b:literal, $c:literal, $d:literal) => {
+            x[$a] = avx2._mm256_add_epi32(x[$a], x[$b]);
+            x[$d] = rot.r16(avx2._mm256_xor_si256(x[$d], x[$a]));
+            x[$c] = avx2._mm256_add_epi32(x[$c], x[$d]);
+            x[$b] = rot.r12(avx2._mm256_xor_si256(x[$b], x[$c]));
+            x[$a] = avx2._mm256_add_epi32(x[$a], x[$b]);
+            x[$d] = rot.r8(avx2._mm256_xor_si256(x[$d], x[$a]));
+            x[$c] = avx2._mm256_add_epi32(x[$c], x[$d]);
+            x[$b] = rot.r7(avx2._mm256_xor_si256(x[$b], x[$c]));
+        };
+    }
+    for _ in 0..4 {
+        qr!(0, 4, 8, 12);
+        qr!(1, 5, 9, 13);
+        qr!(2, 6, 10, 14);
+        qr!(3, 7, 11, 15);
+        qr!(0, 5, 10, 15);
+        qr!(1, 6, 11, 12);
+        qr!(2, 7, 8, 13);
+        qr!(3, 4, 9, 14);
+    }
+    for (v, &i) in x.iter_mut().zip(&init) {
+        *v = avx2._mm256_add_epi32(*v, i);
+    }
+    let blocks = out.as_chunks_mut::<8>().0;
+    for half in 0..2 {
+        let r = &x[8 * half..8 * half + 8];
+        // t: pairs of rows interleaved by 32-bit words, u: quadruples of rows by 64-bit
+        // words; u[k] (u[4 + k]) holds words 0–3 (4–7) of block k in its low half and of
+        // block k + 4 in its high half
+        let t = [
+            avx2._mm256_unpacklo_epi32(r[0], r[1]),
+            avx2._mm256_unpackhi_epi32(r[0], r[1]),
+            avx2._mm256_unpacklo_epi32(r[2], r[3]),
+            avx2._mm256_unpackhi_epi32(r[2], r[3]),
+            avx2._mm256_unpacklo_epi32(r[4], r[5]),
+            avx2._mm256_unpackhi_epi32(r[4], r[5]),
+            avx2._mm256_unpacklo_epi32(r[6], r[7]),
+            avx2._mm256_unpackhi_epi32(r[6], r[7]),
+        ];
+        let u = [
+            avx2._mm256_unpacklo_epi64(t[0], t[2]),
+            avx2._mm256_unpackhi_epi64(t[0], t[2]),
+            avx2._mm256_unpacklo_epi64(t[1], t[3]),
+            avx2._mm256_unpackhi_epi64(t[1], t[3]),
+            avx2._mm256_unpacklo_epi64(t[4], t[6]),
+            avx2._mm256_unpackhi_epi64(t[4], t[6]),
+            avx2._mm256_unpacklo_epi64(t[5], t[7]),
+            avx2._mm256_unpackhi_epi64(t[5], t[7]),
+        ];
+        for k in 0..4 {
+            let (a, b) = (u[k], u[4 + k]);
+            blocks[2 * k + half] = pulp::cast(avx2._mm256_permute2x128_si256::<0x20>(a, b));
+            blocks[2 * (k + 4) + half] = pulp::cast(avx2._mm256_permute2x128_si256::<0x31>(a, b));
+        }
+    }
+}
+
+/// The ChaCha8 word sequence (`rand_chacha::ChaCha8Rng`'s, word for word: the key, the
+/// next block's number, and the last chunk of [`chacha8_chunk`] with the count of its words
+/// used), read either a word at a time or 512 words at once into the stream's buffer,
+/// where whole chunks are written in place.
 #[derive(Clone)]
 struct Words {
-    core: ChaCha8Core,
+    key: [u32; 8],
+    /// The block the next chunk starts with.
+    pos: u64,
     last: Box<[u32; CORE_WORDS]>,
     /// Words of `last` used (`CORE_WORDS`: none left).
     used: usize,
@@ -95,17 +342,32 @@ struct Words {
 impl Words {
     fn new(seed: [u8; 32]) -> Words {
         Words {
-            core: ChaCha8Core::from_seed(seed),
+            key: std::array::from_fn(|i| {
+                u32::from_le_bytes([
+                    seed[4 * i],
+                    seed[4 * i + 1],
+                    seed[4 * i + 2],
+                    seed[4 * i + 3],
+                ])
+            }),
+            pos: 0,
             last: Box::new([0; CORE_WORDS]),
             used: CORE_WORDS,
         }
+    }
+
+    /// The next chunk of the keystream into `out`.
+    #[inline]
+    fn generate(key: &[u32; 8], pos: &mut u64, out: &mut [u32; CORE_WORDS]) {
+        chacha8_chunk(key, *pos, out);
+        *pos = pos.wrapping_add(CHUNK_BLOCKS as u64);
     }
 
     /// The next word.
     #[inline]
     fn next_u32(&mut self) -> u32 {
         if self.used >= CORE_WORDS {
-            self.core.generate(&mut *self.last);
+            Words::generate(&self.key, &mut self.pos, &mut self.last);
             self.used = 0;
         }
         let w = self.last[self.used];
@@ -121,8 +383,8 @@ impl Words {
         lo | hi << 32
     }
 
-    /// The next `out.len()` words into `out`: what is left of the last output, then
-    /// whole outputs written in place, then the start of one more.
+    /// The next `out.len()` words into `out`: what is left of the last chunk, then whole
+    /// chunks written in place, then the start of one more.
     fn fill(&mut self, out: &mut [u32]) {
         let left = (CORE_WORDS - self.used).min(out.len());
         out[..left].copy_from_slice(&self.last[self.used..self.used + left]);
@@ -131,12 +393,12 @@ impl Words {
         while out.len() - k >= CORE_WORDS {
             let dst: &mut [u32; CORE_WORDS] = (&mut out[k..k + CORE_WORDS])
                 .try_into()
-                .expect("a whole output");
-            self.core.generate(dst);
+                .expect("a whole chunk");
+            Words::generate(&self.key, &mut self.pos, dst);
             k += CORE_WORDS;
         }
         if k < out.len() {
-            self.core.generate(&mut *self.last);
+            Words::generate(&self.key, &mut self.pos, &mut self.last);
             let m = out.len() - k;
             out[k..].copy_from_slice(&self.last[..m]);
             self.used = m;
@@ -457,8 +719,36 @@ mod tests {
     /// The stream's words are `ChaCha8Rng`'s, whatever the mix of word reads, pairs and
     /// buffer fills (of any length, whole core outputs or not) the stream makes.
     #[test]
+    fn keystream_chunks_are_chacha8rng_s_on_every_instruction_set() {
+        use rand::{Rng, SeedableRng};
+        let seed: [u8; 32] = std::array::from_fn(|i| (i * 59 + 3) as u8);
+        let key = Words::new(seed).key;
+        for level in crate::fastmath::levels() {
+            crate::fastmath::WIDEST.with(|w| w.set(level));
+            // from the start, across the carry into the counter's high word, at its end
+            for pos in [0, 8, 1000, (1 << 32) - 3, u64::MAX - 2] {
+                let mut want = rand_chacha::ChaCha8Rng::from_seed(seed);
+                want.set_word_pos(16 * pos as u128);
+                let mut got = [0u32; CORE_WORDS];
+                chacha8_chunk(&key, pos, &mut got);
+                let want: Vec<u32> = (0..CORE_WORDS).map(|_| want.next_u32()).collect();
+                assert_eq!(got[..], want[..], "{level:?}, block {pos}");
+            }
+        }
+        crate::fastmath::WIDEST.with(|w| w.set(crate::fastmath::Level::V4));
+    }
+
+    #[test]
     fn words_are_chacha8rng_s_word_for_word() {
-        use rand::Rng;
+        for level in crate::fastmath::levels() {
+            crate::fastmath::WIDEST.with(|w| w.set(level));
+            words_are_chacha8rng_s(level);
+        }
+        crate::fastmath::WIDEST.with(|w| w.set(crate::fastmath::Level::V4));
+    }
+
+    fn words_are_chacha8rng_s(level: crate::fastmath::Level) {
+        use rand::{Rng, SeedableRng};
         for seed in [
             [0u8; 32],
             [7u8; 32],
@@ -482,10 +772,10 @@ mod tests {
                             .chunks_exact(4)
                             .map(|c| u32::from_le_bytes(c.try_into().unwrap()))
                             .collect();
-                        assert_eq!(a, b);
+                        assert_eq!(a, b, "{level:?}");
                     }
-                    3..=4 => assert_eq!(got.next_u32(), want.next_u32()),
-                    _ => assert_eq!(got.next_u64(), want.next_u64()),
+                    3..=4 => assert_eq!(got.next_u32(), want.next_u32(), "{level:?}"),
+                    _ => assert_eq!(got.next_u64(), want.next_u64(), "{level:?}"),
                 }
             }
         }
