@@ -9,18 +9,8 @@
 #[path = "sampling_driver.rs"]
 mod driver;
 
-use driver::{make, params};
+use driver::{PARTICLE_FILTERS, make, params};
 use field::{FieldMap, Percepts, Pose2};
-
-const FILTERS: [&str; 7] = [
-    "ekf",
-    "ukf-mht",
-    "mcl",
-    "mcl-reinit",
-    "mcl-restarts",
-    "augmented-mcl",
-    "sensor-resetting",
-];
 
 #[test]
 fn odometry_that_walks_off_the_field_leaves_every_filter_on_the_carpet() {
@@ -30,7 +20,7 @@ fn odometry_that_walks_off_the_field_leaves_every_filter_on_the_carpet() {
         FieldMap::spl_2020(),
     ] {
         let half = f.carpet_half_extent();
-        for name in FILTERS {
+        for name in ["ekf", "ukf-mht"].into_iter().chain(PARTICLE_FILTERS) {
             // start facing +x, 30° off the axis so both x and y run into the edge
             let start = Pose2::new(0.5, 0.3, 30f64.to_radians());
             let mut loc = make(name, &f, start, 5, &params(&[]));

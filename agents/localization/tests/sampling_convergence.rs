@@ -14,13 +14,6 @@ use driver::{make, params, run, settled_from, tour};
 use field::{FieldMap, ParamValue};
 
 const FRAMES: usize = 600; // 20 s at 30 Hz
-const MCL_FAMILY: [&str; 5] = [
-    "mcl",
-    "mcl-reinit",
-    "mcl-restarts",
-    "augmented-mcl",
-    "sensor-resetting",
-];
 
 fn fields() -> [FieldMap; 2] {
     [FieldMap::four_legged_2007(), FieldMap::spl_2008()]
@@ -31,7 +24,7 @@ fn particle_filters_from_the_right_start_stay_within_5_cm_on_average_after_frame
     let p = params(&[("known_start", ParamValue::Bool(true))]);
     for f in fields() {
         let truth = tour(&f, FRAMES);
-        for name in MCL_FAMILY {
+        for name in driver::PARTICLE_FILTERS {
             let mut loc = make(name, &f, truth[0], 7, &p);
             let err = run(loc.as_mut(), &f, &truth, None);
             let mean = err[60..].iter().sum::<f64>() / (FRAMES - 60) as f64;
@@ -84,7 +77,7 @@ fn particle_filters_from_a_uniform_start_settle_within_15_cm_by_frame_450() {
     let p = params(&[]);
     for f in fields() {
         let truth = tour(&f, FRAMES);
-        for name in MCL_FAMILY {
+        for name in driver::PARTICLE_FILTERS {
             let mut loc = make(name, &f, truth[0], 11, &p);
             let err = run(loc.as_mut(), &f, &truth, None);
             let from = settled_from(&err, 0.15);

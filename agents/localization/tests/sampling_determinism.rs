@@ -5,26 +5,17 @@
 #[path = "sampling_driver.rs"]
 mod driver;
 
-use driver::{estimates, make, params, tour};
+use driver::{PARTICLE_FILTERS, estimates, make, params, tour};
 use field::FieldMap;
 
-const ALL: [&str; 8] = [
-    "markov",
-    "iqe-markov",
-    "markov-ga-grid",
-    "mcl",
-    "mcl-reinit",
-    "mcl-restarts",
-    "augmented-mcl",
-    "sensor-resetting",
-];
+const GRIDS: [&str; 3] = ["markov", "iqe-markov", "markov-ga-grid"];
 
 #[test]
 fn same_seed_gives_bit_identical_estimates() {
     let f = FieldMap::four_legged_2007();
     let truth = tour(&f, 120);
     let p = params(&[]);
-    for name in ALL {
+    for name in GRIDS.into_iter().chain(PARTICLE_FILTERS) {
         let a = estimates(make(name, &f, truth[0], 3, &p).as_mut(), &f, &truth);
         let b = estimates(make(name, &f, truth[0], 3, &p).as_mut(), &f, &truth);
         assert_eq!(a, b, "{name}");
@@ -36,7 +27,7 @@ fn particle_filters_differ_between_seeds() {
     let f = FieldMap::four_legged_2007();
     let truth = tour(&f, 30);
     let p = params(&[]);
-    for name in &ALL[3..] {
+    for name in PARTICLE_FILTERS {
         let a = estimates(make(name, &f, truth[0], 3, &p).as_mut(), &f, &truth);
         let b = estimates(make(name, &f, truth[0], 4, &p).as_mut(), &f, &truth);
         assert_ne!(a, b, "{name}");

@@ -6,6 +6,15 @@
 use field::{FieldMap, ParamValue, Params, Percept, Percepts, Pose2};
 use localization::{Localizer, RobotSetup, build};
 
+/// The five particle filters (the MCL family), in registry order.
+pub const PARTICLE_FILTERS: [&str; 5] = [
+    "mcl",
+    "mcl-reinit",
+    "mcl-restarts",
+    "augmented-mcl",
+    "sensor-resetting",
+];
+
 /// The tour: a rounded rectangle walked at 0.3 m/s and 30 Hz, turning on the spot at
 /// the corners, so every landmark comes into view in turn.
 pub fn tour(field: &FieldMap, frames: usize) -> Vec<Pose2> {

@@ -1275,6 +1275,18 @@ mod tests {
     use field::RobotSpec;
     use rand_chacha::rand_core::SeedableRng;
 
+    /// A small seeded generator for the tests' random inputs (Knuth's MMIX LCG, the high
+    /// bits): each call gives a value in `0..n` (`0` for `n = 0`).
+    pub(crate) fn lcg(seed: u64) -> impl FnMut(u64) -> u64 {
+        let mut state = seed;
+        move |n| {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1);
+            (state >> 33) % n.max(1)
+        }
+    }
+
     /// One frame of `field` from `pose`, with everything that takes a different path
     /// through the shading: a gradient, motion blur (or none), lines, a robot, the ball, a
     /// panel.
@@ -1474,13 +1486,7 @@ mod tests {
         let simds = [None, pulp::x86::V3::try_new()];
         #[cfg(not(target_arch = "x86_64"))]
         let simds: [Option<row::Simd>; 1] = [None];
-        let mut state = 0x1234_5678_9ABC_DEF1u64;
-        let mut next = |n: u64| {
-            state = state
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1);
-            (state >> 33) % n
-        };
+        let mut next = lcg(0x1234_5678_9ABC_DEF1u64);
         for w in [1, 15, 16, 17, 31, 33, 208, 320] {
             for max in [2, 8, 20, 70, 400] {
                 let mut ids = Vec::with_capacity(w);
@@ -1510,13 +1516,7 @@ mod tests {
         #[cfg(not(target_arch = "x86_64"))]
         let simds: [Option<row::Simd>; 1] = [None];
         let (floor, carpet, line) = (3u16, 4u16, 5u16);
-        let mut state = 0x00DD_BA11_u64;
-        let mut next = |n: u64| {
-            state = state
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1);
-            (state >> 33) % n
-        };
+        let mut next = lcg(0x00DD_BA11_u64);
         for n in [0, 1, 15, 16, 17, 33, 208, 320] {
             for _ in 0..50 {
                 let ids: Vec<u16> = (0..n).map(|_| next(8) as u16).collect();
@@ -1556,13 +1556,7 @@ mod tests {
         #[cfg(not(target_arch = "x86_64"))]
         let simds: [Option<row::Simd>; 1] = [None];
         let ground = [3u16, 4u16, 5u16];
-        let mut state = 0x005E_A50F_u64;
-        let mut next = |n: u64| {
-            state = state
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1);
-            (state >> 33) % n.max(1)
-        };
+        let mut next = lcg(0x005E_A50F_u64);
         for n in [1usize, 15, 16, 17, 33, 208, 320] {
             for round in 0..60 {
                 let ids: Vec<u16> = (0..n).map(|_| next(8) as u16).collect();

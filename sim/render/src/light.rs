@@ -961,13 +961,8 @@ mod tests {
     /// constant runs' pixels that no group of eight reaches are left as they were.
     #[test]
     fn a_row_of_runs_blurred_in_one_call_has_the_bits_of_one_pixel_alone() {
-        let mut state = 0xB1A5_u64;
-        let mut next = |n: usize| {
-            state = state
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1);
-            (state >> 33) as usize % n.max(1)
-        };
+        let mut lcg = crate::tests::lcg(0xB1A5_u64);
+        let mut next = |n: usize| lcg(n as u64) as usize;
         for (n, w) in [
             (208, 3.84),
             (208, 0.7),
@@ -1041,13 +1036,8 @@ mod tests {
         };
         let mut tone = ToneLut::new();
         tone_lut(&mut tone, 0.01, 0.004, 1.0);
-        let mut state = 0x70_4E5B_u64;
-        let mut next = |n: usize| {
-            state = state
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1);
-            (state >> 33) as usize % n.max(1)
-        };
+        let mut lcg = crate::tests::lcg(0x70_4E5B_u64);
+        let mut next = |n: usize| lcg(n as u64) as usize;
         for (n, w) in [
             (208, 3.84),
             (208, 0.7),
